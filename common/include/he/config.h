@@ -1,0 +1,68 @@
+/* he/config.h — table-driven configuration (INI files under config/, read also by tools/ in
+ * Python's configparser).
+ *
+ * A process describes its keys in a table of {section, key, type, min, max, default, offset};
+ * he_cfg_load() fills the caller's struct from the defaults, then the file, then the
+ * "section.key=value" overrides of the command line. Unknown sections or keys, values that do
+ * not parse, values out of [min, max] and missing required keys are errors: the message names
+ * the file, the line and the key ("config/handeyed.ini:12: [control] rate_hz: 400 is above
+ * the maximum 20"). Sections not in the table may be handed to a callback (repeated objects
+ * such as features or scene objects). */
+#ifndef HE_CONFIG_H
+#define HE_CONFIG_H
+#include <stdbool.h>
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum {
+  HE_CFG_INT,      /* int field */
+  HE_CFG_DOUBLE,   /* double field */
+  HE_CFG_BOOL,     /* bool field: true/false/yes/no/on/off/1/0 */
+  HE_CFG_STRING,   /* char[n] field, n = size; longer is an error */
+  HE_CFG_VEC,      /* double[n] field: n comma- or space-separated numbers, each in [min, max] */
+  HE_CFG_ENUM      /* int field: one of the |-separated words in choices, stored as its index */
+} he_cfg_type_t;
+
+typedef struct {
+  const char *section;
+  const char *key;
+  he_cfg_type_t type;
+  double min, max;        /* numeric bounds (INT, DOUBLE, VEC) */
+  const char *def;        /* default as text; NULL = the key is required */
+  size_t offset;          /* offsetof(struct, field) */
+  size_t size;            /* STRING: buffer size; VEC: element count */
+  const char *choices;    /* ENUM: "dynamic|static" */
+  const char *help;       /* one line, with the unit */
+} he_cfg_entry_t;
+
+/* Called for a key of a section the table does not know. Return 0 if taken, or -1 and write
+ * a reason into why (size whylen) to reject it. */
+typedef int (*he_cfg_other_fn)(void *user, const char *section, const char *key,
+                               const char *value, int line, char *why, size_t whylen);
+
+/* Loads defaults, then path (NULL = none), then overrides. obj is the struct the offsets point
+ * into. Returns 0, or -1 with a message naming file, line and key in err (size errlen). */
+int he_cfg_load(const he_cfg_entry_t *table, size_t n, void *obj, const char *path,
+                const char *const *overrides, int noverrides, he_cfg_other_fn other, void *user,
+                char *err, size_t errlen);
+
+/* Parses one value of the given entry into obj. Returns 0 or -1 with a reason in why. */
+int he_cfg_set(const he_cfg_entry_t *e, void *obj, const char *value, char *why, size_t whylen);
+
+/* Helpers for "other" callbacks: parse n doubles / one double / one int / a bool from text.
+ * Return 0, or -1 if the text is not exactly that. */
+int he_cfg_parse_doubles(const char *text, double *out, size_t n);
+int he_cfg_parse_double(const char *text, double *out);
+int he_cfg_parse_int(const char *text, int *out);
+int he_cfg_parse_bool(const char *text, bool *out);
+
+/* Prints the table as documentation (key, type, range, default, help) to stdout. */
+void he_cfg_print(const he_cfg_entry_t *table, size_t n);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

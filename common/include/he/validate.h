@@ -1,0 +1,67 @@
+/* he/validate.h — checks every decoded message before use (DESIGN.md §5: no process crashes on
+ * a malformed message; it counts it, reports it and goes on).
+ *
+ * Each he_validate_<type>() checks array counts against the type's bounds, that every number is
+ * finite, that enum-like fields are in range and that strings are bounded. It returns 0 when the
+ * message may be used, or a negative HE_EINVAL and writes a one-line reason naming the field
+ * into why (size whylen; may be NULL).
+ *
+ * he_decode_<type>() decodes a raw payload (as received on a channel) into *out and validates
+ * it: 0, or HE_EDECODE (truncated, wrong fingerprint, huge length field: the decoder refused it)
+ * or HE_EINVAL (decoded but invalid). On success the caller owns *out and must call
+ * handeye_<type>_decode_cleanup(out); on failure nothing is left to free. */
+#ifndef HE_VALIDATE_H
+#define HE_VALIDATE_H
+#include <stddef.h>
+
+#include "lcmtypes/handeye_arm_state_t.h"
+#include "lcmtypes/handeye_features_t.h"
+#include "lcmtypes/handeye_heartbeat_t.h"
+#include "lcmtypes/handeye_sim_control_t.h"
+#include "lcmtypes/handeye_sim_truth_t.h"
+#include "lcmtypes/handeye_skill_request_t.h"
+#include "lcmtypes/handeye_status_t.h"
+#include "lcmtypes/handeye_stereo_image_t.h"
+#include "lcmtypes/handeye_tracker_command_t.h"
+#include "lcmtypes/handeye_twist_t.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+enum { HE_OK = 0, HE_EDECODE = -1, HE_EINVAL = -2 };
+
+#define HE_NAME_MAX     63      /* feature, point, line and process names */
+#define HE_TEXT_MAX     255     /* detail, message, step names */
+#define HE_TASK_MAX     65535   /* skill_request_t.task_text */
+#define HE_IMAGE_MAX_DIM 4096
+#define HE_TWIST_MAX_V_MMPS  2000.0   /* absurd-magnitude bounds on a twist */
+#define HE_TWIST_MAX_W_RADPS 10.0
+#define HE_COORD_MAX_MM      1.0e6    /* any position beyond 1 km is absurd */
+
+int he_validate_stereo_image(const handeye_stereo_image_t *m, char *why, size_t whylen);
+int he_validate_features(const handeye_features_t *m, char *why, size_t whylen);
+int he_validate_twist(const handeye_twist_t *m, char *why, size_t whylen);
+int he_validate_arm_state(const handeye_arm_state_t *m, char *why, size_t whylen);
+int he_validate_skill_request(const handeye_skill_request_t *m, char *why, size_t whylen);
+int he_validate_status(const handeye_status_t *m, char *why, size_t whylen);
+int he_validate_heartbeat(const handeye_heartbeat_t *m, char *why, size_t whylen);
+int he_validate_sim_truth(const handeye_sim_truth_t *m, char *why, size_t whylen);
+int he_validate_sim_control(const handeye_sim_control_t *m, char *why, size_t whylen);
+int he_validate_tracker_command(const handeye_tracker_command_t *m, char *why, size_t whylen);
+
+int he_decode_stereo_image(const void *buf, size_t len, handeye_stereo_image_t *out, char *why, size_t whylen);
+int he_decode_features(const void *buf, size_t len, handeye_features_t *out, char *why, size_t whylen);
+int he_decode_twist(const void *buf, size_t len, handeye_twist_t *out, char *why, size_t whylen);
+int he_decode_arm_state(const void *buf, size_t len, handeye_arm_state_t *out, char *why, size_t whylen);
+int he_decode_skill_request(const void *buf, size_t len, handeye_skill_request_t *out, char *why, size_t whylen);
+int he_decode_status(const void *buf, size_t len, handeye_status_t *out, char *why, size_t whylen);
+int he_decode_heartbeat(const void *buf, size_t len, handeye_heartbeat_t *out, char *why, size_t whylen);
+int he_decode_sim_truth(const void *buf, size_t len, handeye_sim_truth_t *out, char *why, size_t whylen);
+int he_decode_sim_control(const void *buf, size_t len, handeye_sim_control_t *out, char *why, size_t whylen);
+int he_decode_tracker_command(const void *buf, size_t len, handeye_tracker_command_t *out, char *why, size_t whylen);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,343 @@
+#include "he/config.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+/* The file format is the subset of INI that Python's configparser reads the same way (with
+ * inline_comment_prefixes=("#", ";")): [section], key = value, full-line comments starting
+ * with # or ;, inline comments after whitespace. Keys appear once per section. */
+
+#define MAX_LINE 1024
+
+static char *trim(char *s)
+{
+  while (isspace((unsigned char)*s)) s++;
+  char *e = s + strlen(s);
+  while (e > s && isspace((unsigned char)e[-1])) *--e = '\0';
+  return s;
+}
+
+int he_cfg_parse_double(const char *text, double *out)
+{
+  char *end;
+  errno = 0;
+  while (isspace((unsigned char)*text)) text++;
+  if (!*text) return -1;
+  double v = strtod(text, &end);
+  while (isspace((unsigned char)*end)) end++;
+  if (*end || errno == ERANGE || !isfinite(v)) return -1;
+  *out = v;
+  return 0;
+}
+
+int he_cfg_parse_int(const char *text, int *out)
+{
+  char *end;
+  errno = 0;
+  while (isspace((unsigned char)*text)) text++;
+  if (!*text) return -1;
+  long v = strtol(text, &end, 10);
+  while (isspace((unsigned char)*end)) end++;
+  if (*end || errno == ERANGE || v < -2147483647L || v > 2147483647L) return -1;
+  *out = (int)v;
+  return 0;
+}
+
+int he_cfg_parse_bool(const char *text, bool *out)
+{
+  static const char *yes[] = {"true", "yes", "on", "1"};
+  static const char *no[] = {"false", "no", "off", "0"};
+  for (size_t i = 0; i < 4; i++) {
+    if (!strcasecmp(text, yes[i])) { *out = true; return 0; }
+    if (!strcasecmp(text, no[i])) { *out = false; return 0; }
+  }
+  return -1;
+}
+
+int he_cfg_parse_doubles(const char *text, double *out, size_t n)
+{
+  char buf[MAX_LINE];
+  snprintf(buf, sizeof buf, "%s", text);
+  size_t k = 0;
+  char *save = NULL;
+  for (char *tok = strtok_r(buf, ", \t", &save); tok; tok = strtok_r(NULL, ", \t", &save)) {
+    if (k >= n) return -1;
+    if (he_cfg_parse_double(tok, &out[k]) != 0) return -1;
+    k++;
+  }
+  return k == n ? 0 : -1;
+}
+
+static const char *type_name(he_cfg_type_t t)
+{
+  switch (t) {
+  case HE_CFG_INT: return "integer";
+  case HE_CFG_DOUBLE: return "number";
+  case HE_CFG_BOOL: return "boolean";
+  case HE_CFG_STRING: return "string";
+  case HE_CFG_VEC: return "vector";
+  case HE_CFG_ENUM: return "choice";
+  }
+  return "?";
+}
+
+static int check_range(const he_cfg_entry_t *e, double v, char *why, size_t whylen)
+{
+  if (v < e->min) {
+    snprintf(why, whylen, "%.10g is below the minimum %.10g", v, e->min);
+    return -1;
+  }
+  if (v > e->max) {
+    snprintf(why, whylen, "%.10g is above the maximum %.10g", v, e->max);
+    return -1;
+  }
+  return 0;
+}
+
+int he_cfg_set(const he_cfg_entry_t *e, void *obj, const char *value, char *why, size_t whylen)
+{
+  char *field = (char *)obj + e->offset;
+  switch (e->type) {
+  case HE_CFG_INT: {
+    int v;
+    if (he_cfg_parse_int(value, &v) != 0) {
+      snprintf(why, whylen, "'%s' is not an integer", value);
+      return -1;
+    }
+    if (check_range(e, v, why, whylen) != 0) return -1;
+    *(int *)field = v;
+    return 0;
+  }
+  case HE_CFG_DOUBLE: {
+    double v;
+    if (he_cfg_parse_double(value, &v) != 0) {
+      snprintf(why, whylen, "'%s' is not a finite number", value);
+      return -1;
+    }
+    if (check_range(e, v, why, whylen) != 0) return -1;
+    *(double *)field = v;
+    return 0;
+  }
+  case HE_CFG_BOOL: {
+    bool v;
+    if (he_cfg_parse_bool(value, &v) != 0) {
+      snprintf(why, whylen, "'%s' is not true or false", value);
+      return -1;
+    }
+    *(bool *)field = v;
+    return 0;
+  }
+  case HE_CFG_STRING: {
+    size_t len = strlen(value);
+    if (len + 1 > e->size) {
+      snprintf(why, whylen, "'%s' is longer than %zu characters", value, e->size - 1);
+      return -1;
+    }
+    memcpy(field, value, len + 1);
+    return 0;
+  }
+  case HE_CFG_VEC: {
+    double tmp[64];
+    if (e->size > 64 || he_cfg_parse_doubles(value, tmp, e->size) != 0) {
+      snprintf(why, whylen, "'%s' is not %zu finite numbers", value, e->size);
+      return -1;
+    }
+    for (size_t i = 0; i < e->size; i++)
+      if (check_range(e, tmp[i], why, whylen) != 0) return -1;
+    memcpy(field, tmp, e->size * sizeof(double));
+    return 0;
+  }
+  case HE_CFG_ENUM: {
+    char buf[256];
+    snprintf(buf, sizeof buf, "%s", e->choices ? e->choices : "");
+    char *save = NULL;
+    int idx = 0;
+    for (char *tok = strtok_r(buf, "|", &save); tok; tok = strtok_r(NULL, "|", &save), idx++) {
+      if (!strcasecmp(tok, value)) {
+        *(int *)field = idx;
+        return 0;
+      }
+    }
+    snprintf(why, whylen, "'%s' is not one of %s", value, e->choices ? e->choices : "");
+    return -1;
+  }
+  }
+  snprintf(why, whylen, "unknown type");
+  return -1;
+}
+
+static const he_cfg_entry_t *find(const he_cfg_entry_t *t, size_t n, const char *sec,
+                                  const char *key, bool *section_known)
+{
+  *section_known = false;
+  for (size_t i = 0; i < n; i++) {
+    if (strcmp(t[i].section, sec) != 0) continue;
+    *section_known = true;
+    if (!strcmp(t[i].key, key)) return &t[i];
+  }
+  return NULL;
+}
+
+int he_cfg_load(const he_cfg_entry_t *table, size_t n, void *obj, const char *path,
+                const char *const *overrides, int noverrides, he_cfg_other_fn other, void *user,
+                char *err, size_t errlen)
+{
+  char why[512];
+  unsigned char *seen = calloc(n ? n : 1, 1);
+  if (!seen) {
+    snprintf(err, errlen, "out of memory");
+    return -1;
+  }
+  int rc = -1;
+  FILE *f = NULL;
+
+  for (size_t i = 0; i < n; i++) {
+    if (!table[i].def) continue;
+    if (he_cfg_set(&table[i], obj, table[i].def, why, sizeof why) != 0) {
+      snprintf(err, errlen, "built-in default of [%s] %s: %s", table[i].section, table[i].key, why);
+      goto out_free;
+    }
+  }
+
+  if (path) {
+    f = fopen(path, "r");
+    if (!f) {
+      snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+      goto out_free;
+    }
+    char line[MAX_LINE + 2];
+    char section[64] = "";
+    int lineno = 0;
+    while (fgets(line, sizeof line, f)) {
+      lineno++;
+      if (!strchr(line, '\n') && !feof(f)) {
+        snprintf(err, errlen, "%s:%d: line longer than %d characters", path, lineno, MAX_LINE);
+        goto out_close;
+      }
+      /* inline comment: # or ; after whitespace */
+      for (char *c = line + 1; *c; c++)
+        if ((*c == '#' || *c == ';') && isspace((unsigned char)c[-1])) {
+          *c = '\0';
+          break;
+        }
+      char *s = trim(line);
+      if (!*s || *s == '#' || *s == ';') continue;
+      if (*s == '[') {
+        char *e = strchr(s, ']');
+        if (!e || e[1] != '\0') {
+          snprintf(err, errlen, "%s:%d: malformed section header '%s'", path, lineno, s);
+          goto out_close;
+        }
+        *e = '\0';
+        char *name = trim(s + 1);
+        if (!*name || strlen(name) >= sizeof section) {
+          snprintf(err, errlen, "%s:%d: bad section name '%s'", path, lineno, name);
+          goto out_close;
+        }
+        snprintf(section, sizeof section, "%s", name);
+        continue;
+      }
+      char *eq = strchr(s, '=');
+      if (!eq) {
+        snprintf(err, errlen, "%s:%d: expected 'key = value', got '%s'", path, lineno, s);
+        goto out_close;
+      }
+      *eq = '\0';
+      char *key = trim(s);
+      char *val = trim(eq + 1);
+      if (!*section) {
+        snprintf(err, errlen, "%s:%d: key '%s' before any [section]", path, lineno, key);
+        goto out_close;
+      }
+      bool known;
+      const he_cfg_entry_t *e = find(table, n, section, key, &known);
+      if (e) {
+        size_t idx = (size_t)(e - table);
+        if (seen[idx]) {
+          snprintf(err, errlen, "%s:%d: [%s] %s: given twice", path, lineno, section, key);
+          goto out_close;
+        }
+        seen[idx] = 1;
+        if (he_cfg_set(e, obj, val, why, sizeof why) != 0) {
+          snprintf(err, errlen, "%s:%d: [%s] %s: %s", path, lineno, section, key, why);
+          goto out_close;
+        }
+      } else if (!known && other) {
+        why[0] = '\0';
+        if (other(user, section, key, val, lineno, why, sizeof why) != 0) {
+          snprintf(err, errlen, "%s:%d: [%s] %s: %s", path, lineno, section, key,
+                   why[0] ? why : "rejected");
+          goto out_close;
+        }
+      } else {
+        snprintf(err, errlen, "%s:%d: [%s] %s: unknown %s", path, lineno, section, key,
+                 known ? "key" : "section");
+        goto out_close;
+      }
+    }
+    fclose(f);
+    f = NULL;
+  }
+
+  for (int i = 0; i < noverrides; i++) {
+    char buf[MAX_LINE];
+    snprintf(buf, sizeof buf, "%s", overrides[i]);
+    char *eq = strchr(buf, '=');
+    char *dot = strchr(buf, '.');
+    if (!eq || !dot || dot > eq) {
+      snprintf(err, errlen, "--set %s: expected SECTION.KEY=VALUE", overrides[i]);
+      goto out_free;
+    }
+    *eq = '\0';
+    *dot = '\0';
+    char *sec = trim(buf), *key = trim(dot + 1), *val = trim(eq + 1);
+    bool known;
+    const he_cfg_entry_t *e = find(table, n, sec, key, &known);
+    if (!e) {
+      snprintf(err, errlen, "--set %s: unknown %s", overrides[i], known ? "key" : "section");
+      goto out_free;
+    }
+    seen[e - table] = 1;
+    if (he_cfg_set(e, obj, val, why, sizeof why) != 0) {
+      snprintf(err, errlen, "--set [%s] %s: %s", sec, key, why);
+      goto out_free;
+    }
+  }
+
+  for (size_t i = 0; i < n; i++)
+    if (!table[i].def && !seen[i]) {
+      snprintf(err, errlen, "%s: [%s] %s: required key is missing", path ? path : "(no file)",
+               table[i].section, table[i].key);
+      goto out_free;
+    }
+  rc = 0;
+  goto out_free;
+
+out_close:
+  fclose(f);
+out_free:
+  free(seen);
+  return rc;
+}
+
+void he_cfg_print(const he_cfg_entry_t *table, size_t n)
+{
+  const char *sec = "";
+  for (size_t i = 0; i < n; i++) {
+    const he_cfg_entry_t *e = &table[i];
+    if (strcmp(sec, e->section)) {
+      printf("[%s]\n", e->section);
+      sec = e->section;
+    }
+    printf("  %-22s %-8s", e->key, type_name(e->type));
+    if (e->type == HE_CFG_INT || e->type == HE_CFG_DOUBLE || e->type == HE_CFG_VEC)
+      printf(" [%g, %g]", e->min, e->max);
+    if (e->type == HE_CFG_ENUM) printf(" {%s}", e->choices);
+    printf(" default %s  %s\n", e->def ? e->def : "(required)", e->help ? e->help : "");
+  }
+}

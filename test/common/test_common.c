@@ -1,0 +1,162 @@
+/* test_common — the shared process scaffolding: config tables, channel names, command line. */
+#include <check.h>
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "he/channels.h"
+#include "he/config.h"
+#include "he/proc.h"
+
+typedef struct {
+  int rate;
+  double gain;
+  bool on;
+  char name[8];
+  double c[3];
+  int mode;
+} cfg_t;
+
+static const he_cfg_entry_t table[] = {
+    {"control", "rate_hz", HE_CFG_INT, 1, 20, "10", offsetof(cfg_t, rate), 0, NULL, "Hz"},
+    {"control", "k1", HE_CFG_DOUBLE, 0, 10, NULL, offsetof(cfg_t, gain), 0, NULL, "1/s"},
+    {"control", "enabled", HE_CFG_BOOL, 0, 0, "true", offsetof(cfg_t, on), 0, NULL, ""},
+    {"control", "mode", HE_CFG_ENUM, 0, 0, "dynamic", offsetof(cfg_t, mode), 0, "dynamic|static", ""},
+    {"camera0", "name", HE_CFG_STRING, 0, 0, "cam", offsetof(cfg_t, name), 8, NULL, ""},
+    {"camera0", "c_mm", HE_CFG_VEC, -5000, 5000, "0,0,0", offsetof(cfg_t, c), 3, NULL, "mm"},
+};
+#define NT (sizeof table / sizeof table[0])
+
+static char path[64];
+
+static void write_file(const char *text)
+{
+  snprintf(path, sizeof path, "/tmp/he_cfg_%d.ini", (int)getpid());
+  FILE *f = fopen(path, "w");
+  ck_assert_ptr_nonnull(f);
+  fputs(text, f);
+  fclose(f);
+}
+
+START_TEST(test_config__loads_values_and_defaults)
+{
+  write_file("# comment\n[control]\nk1 = 1.5   # inline\nmode = static\n[camera0]\nc_mm = 1, 2.5 -3\n");
+  cfg_t c;
+  char err[256];
+  ck_assert_int_eq(he_cfg_load(table, NT, &c, path, NULL, 0, NULL, NULL, err, sizeof err), 0);
+  ck_assert_int_eq(c.rate, 10);
+  ck_assert_double_eq(c.gain, 1.5);
+  ck_assert(c.on);
+  ck_assert_int_eq(c.mode, 1);
+  ck_assert_str_eq(c.name, "cam");
+  ck_assert_double_eq(c.c[2], -3.0);
+  unlink(path);
+}
+END_TEST
+
+START_TEST(test_config__errors_name_file_line_and_key)
+{
+  struct { const char *text, *needle; } cases[] = {
+      {"[control]\nk1 = 1\nrate_hz = 400\n", ":3: [control] rate_hz: 400 is above the maximum 20"},
+      {"[control]\nk1 = abc\n", ":2: [control] k1: 'abc' is not a finite number"},
+      {"[control]\nk1 = nan\n", ":2: [control] k1"},
+      {"[control]\nk1 = 1\nbogus = 2\n", ":3: [control] bogus: unknown key"},
+      {"[nope]\nx = 1\n", ":2: [nope] x: unknown section"},
+      {"[control]\nk1 = 1\nk1 = 2\n", ":3: [control] k1: given twice"},
+      {"[control]\nk1 = 1\n[camera0]\nc_mm = 1,2\n", ":4: [camera0] c_mm"},
+      {"[control]\nk1 = 1\nmode = fast\n", "'fast' is not one of dynamic|static"},
+      {"[control]\nrate_hz = 5\n", "[control] k1: required key is missing"},
+      {"k1 = 1\n", ":1: key 'k1' before any [section]"},
+      {"[control\n", ":1: malformed section header"},
+      {"[control]\nk1 = 1\n[camera0]\nname = much-too-long\n", "longer than 7 characters"},
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+    write_file(cases[i].text);
+    cfg_t c;
+    char err[256] = "";
+    ck_assert_int_eq(he_cfg_load(table, NT, &c, path, NULL, 0, NULL, NULL, err, sizeof err), -1);
+    ck_assert_msg(strstr(err, cases[i].needle) != NULL, "case %zu: '%s' lacks '%s'", i, err,
+                  cases[i].needle);
+    ck_assert_msg(strstr(err, path) != NULL || strstr(cases[i].needle, "missing"), "case %zu: %s", i, err);
+    unlink(path);
+  }
+  cfg_t c;
+  char err[256];
+  ck_assert_int_eq(he_cfg_load(table, NT, &c, "/nonexistent/x.ini", NULL, 0, NULL, NULL, err, sizeof err), -1);
+  ck_assert_ptr_nonnull(strstr(err, "cannot open"));
+}
+END_TEST
+
+START_TEST(test_config__overrides_win_and_are_checked)
+{
+  write_file("[control]\nk1 = 1\n");
+  cfg_t c;
+  char err[256];
+  const char *ok[] = {"control.k1=2.5", "camera0.c_mm=9,8,7"};
+  ck_assert_int_eq(he_cfg_load(table, NT, &c, path, ok, 2, NULL, NULL, err, sizeof err), 0);
+  ck_assert_double_eq(c.gain, 2.5);
+  ck_assert_double_eq(c.c[0], 9.0);
+  const char *bad[] = {"control.rate_hz=0"};
+  ck_assert_int_eq(he_cfg_load(table, NT, &c, path, bad, 1, NULL, NULL, err, sizeof err), -1);
+  ck_assert_ptr_nonnull(strstr(err, "rate_hz: 0 is below the minimum 1"));
+  const char *unknown[] = {"control.nope=1"};
+  ck_assert_int_eq(he_cfg_load(table, NT, &c, path, unknown, 1, NULL, NULL, err, sizeof err), -1);
+  ck_assert_ptr_nonnull(strstr(err, "unknown key"));
+  unlink(path);
+}
+END_TEST
+
+START_TEST(test_channels__prefix_is_checked)
+{
+  char out[HE_CHANNEL_NAME_MAX];
+  ck_assert_int_eq(he_channel_name(out, sizeof out, NULL, HE_CHANNEL_TWIST), 0);
+  ck_assert_str_eq(out, "HANDEYE_TWIST");
+  ck_assert_int_eq(he_channel_name(out, sizeof out, "LAB2_", HE_CHANNEL_TWIST), 0);
+  ck_assert_str_eq(out, "LAB2_HANDEYE_TWIST");
+  ck_assert_int_eq(he_channel_name(out, sizeof out, "bad prefix", HE_CHANNEL_TWIST), -1);
+  ck_assert_int_eq(he_channel_name(out, 8, "", HE_CHANNEL_TWIST), -1);
+}
+END_TEST
+
+START_TEST(test_args__common_options)
+{
+  he_args_t a;
+  char *ok[] = {"p", "--config", "x.ini", "--lcm-url=memq://", "--set", "a.b=1", NULL};
+  ck_assert_int_eq(he_args_parse(&a, 6, ok, "p", NULL, "usage\n", NULL, NULL), 0);
+  ck_assert_str_eq(a.config_path, "x.ini");
+  ck_assert_str_eq(a.lcm_url, "memq://");
+  ck_assert_int_eq(a.noverrides, 1);
+  char *bad[] = {"p", "--frobnicate", NULL};
+  ck_assert_int_eq(he_args_parse(&a, 2, bad, "p", NULL, "usage\n", NULL, NULL), -1);
+  char *missing[] = {"p", "--config", NULL};
+  ck_assert_int_eq(he_args_parse(&a, 2, missing, "p", NULL, "usage\n", NULL, NULL), -1);
+  char *badset[] = {"p", "--set", "novalue", NULL};
+  ck_assert_int_eq(he_args_parse(&a, 3, badset, "p", NULL, "usage\n", NULL, NULL), -1);
+  char *ver[] = {"p", "--version", NULL};
+  ck_assert_int_eq(he_args_parse(&a, 2, ver, "p", NULL, "usage\n", NULL, NULL), 1);
+}
+END_TEST
+
+int main(void)
+{
+  Suite *s = suite_create("common");
+  TCase *tc = tcase_create("config");
+  tcase_add_test(tc, test_config__loads_values_and_defaults);
+  tcase_add_test(tc, test_config__errors_name_file_line_and_key);
+  tcase_add_test(tc, test_config__overrides_win_and_are_checked);
+  suite_add_tcase(s, tc);
+  tc = tcase_create("channels");
+  tcase_add_test(tc, test_channels__prefix_is_checked);
+  suite_add_tcase(s, tc);
+  tc = tcase_create("args");
+  tcase_add_test(tc, test_args__common_options);
+  suite_add_tcase(s, tc);
+  SRunner *sr = srunner_create(s);
+  srunner_run_all(sr, CK_ENV);
+  int failed = srunner_ntests_failed(sr);
+  srunner_free(sr);
+  return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}

@@ -1,0 +1,1 @@
+"""handeye tools: the CLI behind tools/handeye (supervisor, requests, spy, logs, plots, tables)."""
