@@ -1,5 +1,6 @@
 /* test_common — the shared process scaffolding: config tables, channel names, command line. */
 #include <check.h>
+#include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdio.h>
@@ -7,6 +8,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "he/camera_cfg.h"
 #include "he/channels.h"
 #include "he/config.h"
 #include "he/proc.h"
@@ -140,6 +142,41 @@ START_TEST(test_args__common_options)
 }
 END_TEST
 
+START_TEST(test_camera_cfg__default_file_loads_and_poses)
+{
+  he_camera_cfg_t nom, tru;
+  char err[256];
+  ck_assert_msg(he_camera_cfg_load(&nom, "config/cameras.ini", "nominal", 1, NULL, 0, err, sizeof err) == 0, "%s", err);
+  ck_assert_msg(he_camera_cfg_load(&tru, "config/cameras.ini", "true", 1, NULL, 0, err, sizeof err) == 0, "%s", err);
+  double c0[3], R0[9], c1[3], R1[9];
+  ck_assert_int_eq(he_camera_cfg_pose(&nom, c0, R0), 0);
+  ck_assert_int_eq(he_camera_cfg_pose(&tru, c1, R1), 0);
+  /* R is orthonormal and its z row points from c at look_at */
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      double d = 0;
+      for (int k = 0; k < 3; k++) d += R0[i * 3 + k] * R0[j * 3 + k];
+      ck_assert_double_eq_tol(d, i == j, 1e-12);
+    }
+  double a[3], na = 0;
+  for (int i = 0; i < 3; i++) { a[i] = nom.look_at_mm[i] - nom.c_mm[i]; na += a[i] * a[i]; }
+  for (int i = 0; i < 3; i++) ck_assert_double_eq_tol(R0[6 + i], a[i] / sqrt(na), 1e-12);
+  /* image down (y row) points against world up */
+  ck_assert(R0[5] < 0);
+  /* the bump: shift 21.2 mm, rotation 2.5 deg between the nominal and the true z axis */
+  double dc = 0, cz = 0;
+  for (int i = 0; i < 3; i++) { dc += (c1[i] - c0[i]) * (c1[i] - c0[i]); }
+  for (int i = 0; i < 3; i++) cz += R0[6 + i] * R1[6 + i];
+  ck_assert_double_eq_tol(sqrt(dc), sqrt(10 * 10 + 18 * 18 + 5 * 5), 1e-9);
+  ck_assert(acos(cz) * 180 / M_PI > 1.0 && acos(cz) * 180 / M_PI <= 2.5 + 1e-9);
+  /* nominal sections refuse bump keys, and a bad value names the key */
+  const char *bad[] = {"true.camera1.fx_px=-3"};
+  ck_assert_int_eq(he_camera_cfg_load(&tru, "config/cameras.ini", "true", 1, bad, 1, err, sizeof err), -1);
+  ck_assert_ptr_nonnull(strstr(err, "fx_px"));
+  ck_assert_int_eq(he_camera_cfg_load(&tru, "config/cameras.ini", "bogus", 1, NULL, 0, err, sizeof err), -1);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("common");
@@ -150,6 +187,9 @@ int main(void)
   suite_add_tcase(s, tc);
   tc = tcase_create("channels");
   tcase_add_test(tc, test_channels__prefix_is_checked);
+  suite_add_tcase(s, tc);
+  tc = tcase_create("camera_cfg");
+  tcase_add_test(tc, test_camera_cfg__default_file_loads_and_poses);
   suite_add_tcase(s, tc);
   tc = tcase_create("args");
   tcase_add_test(tc, test_args__common_options);
