@@ -46,7 +46,7 @@ include(cmake/HandeyeTest.cmake)
 
 add_subdirectory(lcmtypes)
 add_subdirectory(common)
-foreach(dir libvs plant_sim tracker daemon tools test)
+foreach(dir libvs render plant_sim tracker daemon tools test)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
