@@ -1,0 +1,74 @@
+/* hr/render.h — exact-coverage (area-sampled) polygon renderer for GRAY8 test and simulation
+ * images (library hrender, C11, no allocation except the scratch noted below).
+ *
+ * Pixel frame: pixel (i, j) = column i, row j covers the square [i-0.5, i+0.5] x [j-0.5, j+0.5];
+ * coordinates are in pixels with the origin at the centre of the top-left pixel, x (u) to the
+ * right, y (v) down (the frame of lcmtypes/feature_t.lcm).
+ *
+ * A polygon's coverage of a pixel is the exact area of polygon ∩ pixel square, computed
+ * analytically (Green's theorem over the edges clipped to each pixel row; no supersampling), so
+ * the coverages of a polygon inside the image sum to its area to rounding (~1e-12) and an edge's
+ * position is encoded exactly in the grey levels of the pixels it crosses. Filling composites
+ * over the buffer: out = (1 - c) out + c grey, so later polygons occlude earlier ones.
+ * Polygons: any simple polygon (convex or not, either orientation). A self-intersecting one
+ * gets its winding-number-weighted coverage clamped to [0, 1].
+ *
+ * Two canvases: float (hr_f32_*: compose a whole scene, blur, add noise, then quantise once with
+ * hr_f32_to_gray8) and GRAY8 (hr_gray8_*: compose directly, rounding after each polygon).
+ * Speed (measured -O2, one core of the shared 2-core build machine, 640x480): background + 4
+ * quadrilaterals 0.6-0.7 ms, a full-image polygon ~1 ms, blur sigma 1 px 4-5 ms, noise 5-7 ms,
+ * float -> GRAY8 0.4 ms; bench_tracker prints BENCH render.* figures.
+ *
+ * Functions that act return 0, or a negative HR_E* code. Buffers are caller-owned. */
+#ifndef HR_RENDER_H
+#define HR_RENDER_H
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+enum {
+  HR_OK = 0,
+  HR_EINVAL = -1,   /* bad argument: NULL buffer, size <= 0, stride < width, n < 3, non-finite */
+  HR_ENOMEM = -2    /* scratch allocation failed */
+};
+
+/* Adds the exact coverage (0..1, area of polygon ∩ pixel) of the polygon to cov (width x height
+ * doubles, row-major, row stride = width). xy: n vertices as x0, y0, x1, y1, ... px, n >= 3,
+ * closed implicitly. Allocates scratch of (bbox rows) x (bbox columns + 1) doubles per call
+ * and frees it. Returns 0 or HR_E*. */
+int hr_polygon_coverage(double *cov, int width, int height, const double *xy, int n);
+
+/* Float canvas: width x height floats, row stride `stride` floats (>= width); grey in grey
+ * levels (0 = black, 255 = white; values outside are kept until quantisation). */
+int hr_f32_fill(float *img, int width, int height, int stride, double grey);
+int hr_f32_polygon(float *img, int width, int height, int stride, const double *xy, int n,
+                   double grey);
+/* Separable Gaussian blur, sigma in px (0 = no-op, <0 error), kernel radius ceil(3.5 sigma),
+ * borders replicated. Allocates a scratch of width x height floats per call. */
+int hr_f32_blur(float *img, int width, int height, int stride, double sigma_px);
+/* Adds N(0, sigma^2) noise, sigma in grey levels (0 = no-op). *rng is the caller's RNG state
+ * (any value as a seed; updated so successive calls continue the stream). */
+int hr_f32_noise(float *img, int width, int height, int stride, double sigma_grey, uint64_t *rng);
+/* Rounds to the nearest integer and clamps to 0..255 into out (row stride out_stride bytes). */
+int hr_f32_to_gray8(const float *img, int width, int height, int stride, uint8_t *out,
+                    int out_stride);
+
+/* GRAY8 canvas: width x height bytes, row stride `stride` bytes (>= width). Results are rounded
+ * to the nearest level and clamped to 0..255 after each operation. */
+int hr_gray8_fill(uint8_t *img, int width, int height, int stride, double grey);
+int hr_gray8_polygon(uint8_t *img, int width, int height, int stride, const double *xy, int n,
+                     double grey);
+int hr_gray8_blur(uint8_t *img, int width, int height, int stride, double sigma_px);
+int hr_gray8_noise(uint8_t *img, int width, int height, int stride, double sigma_grey,
+                   uint64_t *rng);
+
+/* One standard normal sample from the RNG state (splitmix64 + Box-Muller). */
+double hr_randn(uint64_t *rng);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

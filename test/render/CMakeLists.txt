@@ -1,0 +1,1 @@
+handeye_check_test(NAME test_render SOURCES test_render.c LIBS hrender TIMEOUT 60)

@@ -1,0 +1,239 @@
+/* Check runner for render/ (hrender): exact coverage, edge positions, compositing, blur, noise,
+ * argument checks. */
+#include <check.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hr/render.h"
+
+enum { W = 64, H = 48 };
+
+static double poly_area(const double *xy, int n)
+{
+  double a = 0.0;
+  for (int k = 0; k < n; k++) {
+    int m = (k + 1) % n;
+    a += xy[2 * k] * xy[2 * m + 1] - xy[2 * m] * xy[2 * k + 1];
+  }
+  return fabs(0.5 * a);
+}
+
+static double cov_sum(const double *xy, int n, double *minc, double *maxc)
+{
+  static double cov[W * H];
+  memset(cov, 0, sizeof cov);
+  ck_assert_int_eq(hr_polygon_coverage(cov, W, H, xy, n), HR_OK);
+  double s = 0.0, lo = 1e9, hi = -1e9;
+  for (int k = 0; k < W * H; k++) {
+    s += cov[k];
+    if (cov[k] < lo) lo = cov[k];
+    if (cov[k] > hi) hi = cov[k];
+  }
+  if (minc) *minc = lo;
+  if (maxc) *maxc = hi;
+  return s;
+}
+
+START_TEST(test_render__coverage_sums_to_area)
+{
+  /* triangle, rotated square, hexagon, a non-convex "L" and a star-shaped simple polygon, in
+   * both orientations, with vertices at arbitrary sub-pixel positions */
+  double tri[] = {3.3, 4.1, 40.7, 9.25, 17.05, 39.9};
+  double sq[8], hex[12], star[20];
+  for (int k = 0; k < 4; k++) {
+    sq[2 * k] = 30.2 + 12.0 * cos(0.3 + k * M_PI / 2);
+    sq[2 * k + 1] = 22.7 + 12.0 * sin(0.3 + k * M_PI / 2);
+  }
+  for (int k = 0; k < 6; k++) {
+    hex[2 * k] = 31.1 + 15.3 * cos(0.1 + k * M_PI / 3);
+    hex[2 * k + 1] = 23.4 + 15.3 * sin(0.1 + k * M_PI / 3);
+  }
+  for (int k = 0; k < 10; k++) {
+    double r = (k % 2) ? 7.1 : 18.3;
+    star[2 * k] = 32.17 + r * cos(0.05 + k * M_PI / 5);
+    star[2 * k + 1] = 23.61 + r * sin(0.05 + k * M_PI / 5);
+  }
+  double ell[] = {5.5, 5.25, 30.1, 5.25, 30.1, 15.7, 14.3, 15.7, 14.3, 40.2, 5.5, 40.2};
+  const double *polys[] = {tri, sq, hex, star, ell};
+  int ns[] = {3, 4, 6, 10, 6};
+  for (int p = 0; p < 5; p++) {
+    for (int rev = 0; rev < 2; rev++) {
+      double v[20];
+      for (int k = 0; k < ns[p]; k++) {
+        int src = rev ? ns[p] - 1 - k : k;
+        v[2 * k] = polys[p][2 * src];
+        v[2 * k + 1] = polys[p][2 * src + 1];
+      }
+      double lo, hi;
+      double s = cov_sum(v, ns[p], &lo, &hi);
+      ck_assert_msg(fabs(s - poly_area(v, ns[p])) < 1e-9, "polygon %d rev %d: sum %.12f area %.12f",
+                    p, rev, s, poly_area(v, ns[p]));
+      ck_assert_msg(lo > -1e-12 && hi < 1.0 + 1e-12, "polygon %d: coverage out of [0,1]", p);
+    }
+  }
+}
+END_TEST
+
+START_TEST(test_render__exact_pixel_values)
+{
+  static double cov[W * H];
+  /* a unit square on pixel (10, 7) covers exactly that pixel */
+  double a[] = {9.5, 6.5, 10.5, 6.5, 10.5, 7.5, 9.5, 7.5};
+  memset(cov, 0, sizeof cov);
+  hr_polygon_coverage(cov, W, H, a, 4);
+  for (int k = 0; k < W * H; k++) ck_assert(fabs(cov[k] - (k == 7 * W + 10 ? 1.0 : 0.0)) < 1e-12);
+  /* shifted by half a pixel each way: four quarters */
+  double b[] = {10, 7, 11, 7, 11, 8, 10, 8};
+  memset(cov, 0, sizeof cov);
+  hr_polygon_coverage(cov, W, H, b, 4);
+  ck_assert(fabs(cov[7 * W + 10] - 0.25) < 1e-12 && fabs(cov[8 * W + 11] - 0.25) < 1e-12);
+  ck_assert(fabs(cov[7 * W + 11] - 0.25) < 1e-12 && fabs(cov[8 * W + 10] - 0.25) < 1e-12);
+  /* a right triangle cutting pixel (20, 20) along its diagonal: half */
+  double c[] = {19.5, 19.5, 20.5, 19.5, 20.5, 20.5};
+  memset(cov, 0, sizeof cov);
+  hr_polygon_coverage(cov, W, H, c, 3);
+  ck_assert(fabs(cov[20 * W + 20] - 0.5) < 1e-12);
+}
+END_TEST
+
+START_TEST(test_render__clipped_to_image)
+{
+  /* a rectangle hanging over the top-left corner: only the part inside the image counts */
+  double r[] = {-10.0, -20.0, 12.3, -20.0, 12.3, 8.8, -10.0, 8.8};
+  double s = cov_sum(r, 4, NULL, NULL);
+  ck_assert_msg(fabs(s - (12.3 + 0.5) * (8.8 + 0.5)) < 1e-9, "sum %.12f", s);
+  /* entirely outside: nothing */
+  double o[] = {-30, -30, -10, -30, -10, -10};
+  ck_assert(fabs(cov_sum(o, 3, NULL, NULL)) < 1e-12);
+}
+END_TEST
+
+START_TEST(test_render__edge_position_exact)
+{
+  /* a slanted straight edge x = e0 + t y (left half-plane filled); in every row the coverage
+   * sum is x_edge(row centre) + 0.5 exactly (the edge is linear across the row) */
+  static double cov[W * H];
+  const double e0 = 20.37, t = 0.2113;
+  double hp[] = {-5.0, -0.5, e0 + t * -0.5, -0.5, e0 + t * (H - 0.5), H - 0.5, -5.0, H - 0.5};
+  memset(cov, 0, sizeof cov);
+  ck_assert_int_eq(hr_polygon_coverage(cov, W, H, hp, 4), HR_OK);
+  for (int j = 0; j < H; j++) {
+    double s = 0.0;
+    for (int i = 0; i < W; i++) s += cov[j * W + i];
+    ck_assert_msg(fabs((s - 0.5) - (e0 + t * j)) < 1e-9, "row %d: %.12f vs %.12f", j, s - 0.5,
+                  e0 + t * j);
+  }
+  /* the same edge in GRAY8, dark 40 and bright 240 (contrast 200): recovered to within the
+   * quantisation (each of <= 3 partial pixels rounds by <= 0.5 level = 0.0025 px) */
+  static uint8_t img[W * H];
+  ck_assert_int_eq(hr_gray8_fill(img, W, H, W, 40), HR_OK);
+  ck_assert_int_eq(hr_gray8_polygon(img, W, H, W, hp, 4, 240), HR_OK);
+  for (int j = 0; j < H; j++) {
+    double s = 0.0;
+    for (int i = 0; i < W; i++) s += (img[j * W + i] - 40) / 200.0;
+    ck_assert_msg(fabs((s - 0.5) - (e0 + t * j)) < 0.0076, "gray8 row %d: %.5f vs %.5f", j,
+                  s - 0.5, e0 + t * j);
+  }
+}
+END_TEST
+
+START_TEST(test_render__later_polygons_occlude)
+{
+  static float f[W * H];
+  ck_assert_int_eq(hr_f32_fill(f, W, H, W, 10.0), HR_OK);
+  double big[] = {5, 5, 50, 5, 50, 40, 5, 40};
+  double small[] = {20.25, 10.25, 30.75, 10.25, 30.75, 20.75, 20.25, 20.75};
+  hr_f32_polygon(f, W, H, W, big, 4, 200.0);
+  hr_f32_polygon(f, W, H, W, small, 4, 100.0);
+  ck_assert(fabs(f[15 * W + 25] - 100.0f) < 1e-4);     /* inside the small one */
+  ck_assert(fabs(f[30 * W + 10] - 200.0f) < 1e-4);     /* inside the big one only */
+  ck_assert(fabs(f[2 * W + 2] - 10.0f) < 1e-4);        /* background */
+  /* the small square's left column is 0.25 inside it (x 20.25..20.5): 0.75*200 + 0.25*100 */
+  ck_assert(fabs(f[15 * W + 20] - 175.0f) < 1e-3);
+}
+END_TEST
+
+START_TEST(test_render__blur_and_noise)
+{
+  static float f[W * H];
+  static uint8_t a[W * H], b[W * H];
+  /* blur keeps a constant image constant and a step's mean level */
+  hr_f32_fill(f, W, H, W, 77.0);
+  ck_assert_int_eq(hr_f32_blur(f, W, H, W, 1.3), HR_OK);
+  for (int k = 0; k < W * H; k++) ck_assert(fabs(f[k] - 77.0f) < 1e-3);
+  double half[] = {-1, -1, 31.5, -1, 31.5, H, -1, H};
+  hr_f32_fill(f, W, H, W, 0.0);
+  hr_f32_polygon(f, W, H, W, half, 4, 100.0);
+  hr_f32_blur(f, W, H, W, 2.0);
+  ck_assert(fabs(f[20 * W + 31] + f[20 * W + 32] - 100.0f) < 1e-3);  /* symmetric about 31.5 */
+  ck_assert(f[20 * W + 31] < 99.0f && f[20 * W + 29] > f[20 * W + 31]);
+  /* noise: seeded, repeatable, right sigma, clamped */
+  uint64_t s1 = 42, s2 = 42;
+  hr_gray8_fill(a, W, H, W, 128);
+  hr_gray8_fill(b, W, H, W, 128);
+  ck_assert_int_eq(hr_gray8_noise(a, W, H, W, 8.0, &s1), HR_OK);
+  ck_assert_int_eq(hr_gray8_noise(b, W, H, W, 8.0, &s2), HR_OK);
+  ck_assert(memcmp(a, b, sizeof a) == 0);
+  double m = 0, v = 0;
+  for (int k = 0; k < W * H; k++) m += a[k];
+  m /= W * H;
+  for (int k = 0; k < W * H; k++) v += (a[k] - m) * (a[k] - m);
+  v = sqrt(v / (W * H - 1));
+  ck_assert_msg(fabs(m - 128.0) < 0.5 && fabs(v - 8.0) < 0.4, "mean %.3f sd %.3f", m, v);
+  hr_gray8_fill(a, W, H, W, 250);
+  hr_gray8_noise(a, W, H, W, 30.0, &s1);
+  int n255 = 0;
+  for (int k = 0; k < W * H; k++) n255 += a[k] == 255;
+  ck_assert(n255 > W * H / 4);   /* clamped at white, not wrapped to black */
+  for (int k = 0; k < W * H; k++) ck_assert(a[k] > 100);
+}
+END_TEST
+
+START_TEST(test_render__bad_arguments)
+{
+  static uint8_t img[W * H];
+  static double cov[W * H];
+  double tri[] = {1, 1, 10, 1, 5, 9};
+  double bad[] = {1, 1, NAN, 1, 5, 9};
+  uint64_t s = 1;
+  ck_assert_int_eq(hr_gray8_polygon(NULL, W, H, W, tri, 3, 1), HR_EINVAL);
+  ck_assert_int_eq(hr_gray8_polygon(img, W, H, W - 1, tri, 3, 1), HR_EINVAL);
+  ck_assert_int_eq(hr_gray8_polygon(img, W, H, W, tri, 2, 1), HR_EINVAL);
+  ck_assert_int_eq(hr_gray8_polygon(img, W, H, W, bad, 3, 1), HR_EINVAL);
+  ck_assert_int_eq(hr_gray8_polygon(img, W, H, W, tri, 3, NAN), HR_EINVAL);
+  ck_assert_int_eq(hr_polygon_coverage(cov, 0, H, tri, 3), HR_EINVAL);
+  ck_assert_int_eq(hr_gray8_blur(img, W, H, W, -1.0), HR_EINVAL);
+  ck_assert_int_eq(hr_gray8_noise(img, W, H, W, 1.0, NULL), HR_EINVAL);
+  ck_assert_int_eq(hr_gray8_noise(img, W, H, W, -1.0, &s), HR_EINVAL);
+  /* degenerate (zero-area) polygons draw nothing and are not an error */
+  double line[] = {1, 1, 5, 5, 9, 9};
+  hr_gray8_fill(img, W, H, W, 0);
+  ck_assert_int_eq(hr_gray8_polygon(img, W, H, W, line, 3, 255), HR_OK);
+  for (int k = 0; k < W * H; k++) ck_assert_int_eq(img[k], 0);
+}
+END_TEST
+
+int main(void)
+{
+  Suite *s = suite_create("render");
+  struct { const char *name; const TTest *t; } cases[] = {
+      {"coverage_sums_to_area", test_render__coverage_sums_to_area},
+      {"exact_pixel_values", test_render__exact_pixel_values},
+      {"clipped_to_image", test_render__clipped_to_image},
+      {"edge_position_exact", test_render__edge_position_exact},
+      {"later_polygons_occlude", test_render__later_polygons_occlude},
+      {"blur_and_noise", test_render__blur_and_noise},
+      {"bad_arguments", test_render__bad_arguments},
+  };
+  for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+    TCase *tc = tcase_create(cases[k].name);
+    tcase_add_test(tc, cases[k].t);
+    suite_add_tcase(s, tc);
+  }
+  SRunner *sr = srunner_create(s);
+  srunner_run_all(sr, CK_ENV);
+  int failed = srunner_ntests_failed(sr);
+  srunner_free(sr);
+  return failed ? 1 : 0;
+}
