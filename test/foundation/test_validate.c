@@ -42,18 +42,18 @@ enum { T_STEREO, T_FEATURES, T_TWIST, T_ARM, T_SKILL, T_STATUS, T_HEARTBEAT, T_T
 /* Backing storage of the variable parts (rebuilt by every make_*). */
 static uint8_t img_data[2][10 * 6];
 static handeye_feature_t feats[70];
-static char feat_names[70][16];
+static char feat_names[70][24];
 static double joints_q[16], joints_qd[16];
 static double st_error[12];
 static char *st_pnames[10], *st_lnames[6];
 static double st_pts_rows[10][3], st_dirs_rows[6][3];
 static double *st_pts[10], *st_dirs[6];
-static char st_pname_buf[10][16], st_lname_buf[6][16];
+static char st_pname_buf[10][24], st_lname_buf[6][24];
 static char *hb_names[20];
-static char hb_name_buf[20][16];
+static char hb_name_buf[20][24];
 static int64_t hb_values[20];
 static char *tr_pnames[70], *tr_lnames[70];
-static char tr_pname_buf[70][16], tr_lname_buf[70][16];
+static char tr_pname_buf[70][24], tr_lname_buf[70][24];
 static double tr_pts_rows[70][3], tr_ld_rows[70][3], tr_lv_rows[70][3];
 static double *tr_pts[70], *tr_ld[70], *tr_lv[70];
 static char long_str[HE_TASK_MAX + 8];
@@ -1100,6 +1100,16 @@ START_TEST(test_validate__null_arguments_handled)
   ck_assert_int_eq(he_decode_twist(b, len, NULL, why, sizeof why), HE_EINVAL);
   ck_assert_int_eq(he_decode_twist(b, len, &t, NULL, 0), HE_OK);
   ck_assert_double_eq(t.v_mmps[1], -5);
+  /* the malloc wrap sees the LCM decoder's own allocations (so the huge-length checks mean something) */
+  any_t f, fo;
+  make_features(&f);
+  size_t flen;
+  uint8_t *fb = encode(T_FEATURES, &f, &flen);
+  g_max_malloc = 0;
+  ck_assert_int_eq(he_decode_features(fb, flen, &fo.features, why, sizeof why), HE_OK);
+  ck_assert_uint_ge(g_max_malloc, 3 * sizeof(handeye_feature_t));
+  handeye_features_t_decode_cleanup(&fo.features);
+  free(fb);
   /* a short reason buffer is truncated, not overrun */
   char tiny[8];
   m.twist.v_mmps[0] = NAN;
