@@ -1,34 +1,242 @@
-// handeye-tracker — process skeleton: joins LCM, publishes HEARTBEAT at 1 Hz, exits 0 on
-// SIGINT/SIGTERM.
+// handeye-tracker — the vision machine (report §5): stereo frames in (HANDEYE_IMAGES over LCM,
+// two video files / image folders, or two live cameras), named features out (HANDEYE_FEATURES,
+// pixels, per-camera status and sigma), placement and setpoints by HANDEYE_TRACKER_COMMAND,
+// HEARTBEAT at 1 Hz with counters frames, dropped, features_lost. See docs/tracker.md.
 #include <lcm/lcm.h>
 
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "he/channels.h"
 #include "he/log.h"
 #include "he/proc.h"
+#include "he/time.h"
+#include "he/validate.h"
+#include "lcmtypes/handeye_features_t.h"
+#include "trk_config.h"
+#include "trk_source.h"
+#include "trk_track.h"
 
-static const char usage[] =
-    "usage: handeye-tracker [--config FILE] [--lcm-url URL] [--set SECTION.KEY=VALUE]... [--help] [--version]\n";
+namespace {
+
+const char usage[] =
+    "usage: handeye-tracker [--config FILE] [--lcm-url URL] [--set SECTION.KEY=VALUE]...\n"
+    "                       [--print-config] [--help] [--version]\n"
+    "  Tracks the features of FILE (default config/tracker.ini) in stereo frames and publishes\n"
+    "  HANDEYE_FEATURES. --print-config lists every [tracker]/[edge]/[corner]/[line]/[track]\n"
+    "  key. Feature sections: [feature NAME] type = corner|line|setpoint|line2 (docs/tracker.md).\n";
+
+struct App {
+  lcm_t *lcm = nullptr;
+  trk::Config cfg;
+  trk::Tracker tracker;
+  trk::FrameCheck fc;
+  he_heartbeat_t hb;
+  int c_frames = -1, c_dropped = -1, c_lost = -1, c_badcmd = -1;
+  std::string ch_features, ch_images, ch_command;
+  handeye_feature_t storage[trk::kMaxFeatures];
+  std::vector<int> prev_status;   // 2 per feature, for logging transitions
+  std::string last_drop_reason;
+  int64_t drops_since_log = 0;
+
+  void count(int idx, int64_t add = 1) { if (idx >= 0) hb.counter_values[idx] += add; }
+
+  void drop(const std::string &why)
+  {
+    count(c_dropped);
+    // log the first of a run of bad frames and then every 100th, not every frame
+    if (why != last_drop_reason || ++drops_since_log % 100 == 0) {
+      he_warn("frame dropped: %s", why.c_str());
+      last_drop_reason = why;
+      drops_since_log = 0;
+    }
+  }
+
+  void process(const trk::Image img[2], int64_t utime, int64_t seq)
+  {
+    int64_t t0 = he_mono_us();
+    tracker.process(img);
+    handeye_features_t msg;
+    memset(&msg, 0, sizeof msg);
+    int lost = tracker.fill(&msg, storage);
+    msg.utime = utime;
+    msg.seq = seq;
+    msg.process_us = he_mono_us() - t0;
+    handeye_features_t_publish(lcm, ch_features.c_str(), &msg);
+    count(c_frames);
+    hb.counter_values[c_lost] = lost;
+    hb.health = lost ? HANDEYE_HEARTBEAT_T_HEALTH_WARN : HANDEYE_HEARTBEAT_T_HEALTH_OK;
+    snprintf(hb.detail, sizeof hb.detail, "%d features, %d feature-camera slots lost",
+             msg.nfeatures, lost);
+    last_drop_reason.clear();
+    static const char *names[] = {"ok", "weak", "lost"};
+    prev_status.resize((size_t)2 * tracker.count(), -1);
+    for (int i = 0; i < tracker.count(); i++)
+      for (int k = 0; k < 2; k++) {
+        const trk::Feature *f = tracker.get(i);
+        if (!f->in_cam[k]) continue;
+        int st = msg.features[i].status[k];
+        int &pr = prev_status[(size_t)(2 * i + k)];
+        if (pr != st && !(pr == -1 && st == HANDEYE_FEATURE_T_STATUS_LOST && !f->cam[k].placed))
+          he_info("%s camera %d: %s -> %s", f->name.c_str(), k, pr < 0 ? "new" : names[pr],
+                  names[st]);
+        pr = st;
+      }
+  }
+};
+
+void on_images(const lcm_recv_buf_t *rbuf, const char *, void *user)
+{
+  App *a = static_cast<App *>(user);
+  handeye_stereo_image_t m;
+  char why[256];
+  if (he_decode_stereo_image(rbuf->data, rbuf->data_size, &m, why, sizeof why) != HE_OK) {
+    a->drop(std::string("bad HANDEYE_IMAGES message: ") + why);
+    return;
+  }
+  trk::Image img[2];
+  std::string bad = trk::frame_check_stereo(&a->fc, &m, img);
+  if (bad.empty()) a->process(img, m.utime, m.seq);
+  else a->drop(bad);
+  handeye_stereo_image_t_decode_cleanup(&m);
+}
+
+void on_command(const lcm_recv_buf_t *rbuf, const char *, void *user)
+{
+  App *a = static_cast<App *>(user);
+  handeye_tracker_command_t m;
+  char why[256];
+  if (he_decode_tracker_command(rbuf->data, rbuf->data_size, &m, why, sizeof why) != HE_OK) {
+    a->count(a->c_badcmd);
+    he_warn("bad HANDEYE_TRACKER_COMMAND rejected: %s", why);
+    return;
+  }
+  std::string what, err;
+  if (trk::apply_command(&a->tracker, m, &what, &err) == 0) {
+    he_info("command %d: %s", m.id, what.c_str());
+  } else {
+    a->count(a->c_badcmd);
+    he_warn("command %d rejected: %s", m.id, err.c_str());
+  }
+  handeye_tracker_command_t_decode_cleanup(&m);
+}
+
+int extra_opt(int, char **argv, int i, void *user)
+{
+  if (!strcmp(argv[i], "--print-config")) {
+    *static_cast<bool *>(user) = true;
+    return 1;
+  }
+  return 0;
+}
+
+// Images need a large socket buffer (FIELD-NOTES): add recv_buf_size to a udpm URL lacking it.
+std::string image_url(const char *url)
+{
+  std::string u = url;
+  if (u.rfind("udpm://", 0) == 0 && u.find("recv_buf_size") == std::string::npos)
+    u += (u.find('?') == std::string::npos ? "?" : "&") + std::string("recv_buf_size=4194304");
+  return u;
+}
+
+}  // namespace
 
 int main(int argc, char **argv)
 {
   he_args_t args;
-  int r = he_args_parse(&args, argc, argv, "handeye-tracker", nullptr, usage, nullptr, nullptr);
+  bool print_config = false;
+  int r = he_args_parse(&args, argc, argv, "handeye-tracker", "config/tracker.ini", usage,
+                        extra_opt, &print_config);
   if (r != 0) return r > 0 ? 0 : 2;
+  if (print_config) {
+    trk::config_print();
+    return 0;
+  }
   he_log_init("handeye-tracker", HE_LOG_INFO);
 
-  int sigfd = he_signals_init();
-  lcm_t *lcm = lcm_create(args.lcm_url);
-  if (sigfd < 0 || !lcm) {
-    he_error("cannot join LCM at %s", args.lcm_url);
+  static App a;  // large (feature storage); one per process
+  std::string err;
+  if (trk::config_load(args.config_path, args.overrides, args.noverrides, &a.cfg, &a.tracker,
+                       &err) != 0) {
+    he_error("config: %s", err.c_str());
+    return 2;
+  }
+  a.fc.width = a.cfg.width;
+  a.fc.height = a.cfg.height;
+  a.fc.min_range = a.cfg.min_frame_range;
+  char ch[HE_CHANNEL_NAME_MAX];
+  const char *pre = a.cfg.channel_prefix;
+  if (he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_FEATURES) != 0) {
+    he_error("config: [tracker] channel_prefix '%s' is not valid ([A-Za-z0-9_], <= 32)", pre);
+    return 2;
+  }
+  a.ch_features = ch;
+  he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_IMAGES);
+  a.ch_images = ch;
+  he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_TRACKER_COMMAND);
+  a.ch_command = ch;
+
+  trk::VideoSource video;
+  bool from_lcm = a.cfg.source == trk::SRC_LCM;
+  if (!from_lcm && video.open(a.cfg, &err) != 0) {
+    he_error("source: %s", err.c_str());
     return 1;
   }
-  he_heartbeat_t hb;
-  he_heartbeat_init(&hb, lcm, nullptr, "handeye-tracker");
-  he_info("started, LCM %s", args.lcm_url);
-  while (!he_signals_stop_requested()) {
-    he_heartbeat_poll(&hb);
-    if (he_lcm_handle_timeout(lcm, sigfd, 100) < 0) break;
+
+  int sigfd = he_signals_init();
+  std::string url = image_url(args.lcm_url);
+  a.lcm = lcm_create(url.c_str());
+  if (sigfd < 0 || !a.lcm) {
+    he_error("cannot join LCM at %s", url.c_str());
+    return 1;
   }
-  he_info("stopping");
-  lcm_destroy(lcm);
-  return 0;
+  he_heartbeat_init(&a.hb, a.lcm, pre, "handeye-tracker");
+  a.c_frames = he_heartbeat_counter(&a.hb, "frames");
+  a.c_dropped = he_heartbeat_counter(&a.hb, "dropped");
+  a.c_lost = he_heartbeat_counter(&a.hb, "features_lost");
+  a.c_badcmd = he_heartbeat_counter(&a.hb, "bad_commands");
+  if (from_lcm) lcm_subscribe(a.lcm, a.ch_images.c_str(), on_images, &a);
+  lcm_subscribe(a.lcm, a.ch_command.c_str(), on_command, &a);
+  he_info("started: %d features, source %s, LCM %s", a.tracker.count(),
+          from_lcm ? a.ch_images.c_str() : (a.cfg.source == trk::SRC_VIDEO ? "video" : "camera"),
+          url.c_str());
+
+  int64_t period = a.cfg.rate_hz > 0 ? (int64_t)(1e6 / a.cfg.rate_hz) : 0;
+  int64_t next_frame = he_mono_us();
+  int rc = 0;
+  while (!he_signals_stop_requested()) {
+    he_heartbeat_poll(&a.hb);
+    int timeout_ms = 100;
+    if (!from_lcm) {
+      int64_t wait = next_frame - he_mono_us();
+      timeout_ms = wait <= 0 ? 0 : (int)std::min<int64_t>(wait / 1000 + 1, 100);
+    }
+    if (he_lcm_handle_timeout(a.lcm, sigfd, timeout_ms) < 0) {
+      he_error("LCM receive failed");
+      rc = 1;
+      break;
+    }
+    if (!from_lcm && he_mono_us() >= next_frame) {
+      next_frame += period;
+      if (period == 0 || next_frame < he_mono_us() - period) next_frame = he_mono_us() + period;
+      trk::Image img[2];
+      std::string why;
+      int64_t utime = he_utime_now();
+      int n = video.next(&a.fc, img, &why);
+      if (n == 0) {
+        he_info("source ended after %lld frames", (long long)video.seq());
+        break;
+      }
+      if (n < 0) a.drop(why);
+      else a.process(img, utime, video.seq());
+    }
+  }
+  he_heartbeat_publish(&a.hb);
+  he_info("stopping: %lld frames, %lld dropped", (long long)a.hb.counter_values[a.c_frames],
+          (long long)a.hb.counter_values[a.c_dropped]);
+  lcm_destroy(a.lcm);
+  return rc;
 }

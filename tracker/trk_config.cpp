@@ -1,0 +1,295 @@
+// Tracker configuration (see trk_config.h).
+#include "trk_config.h"
+
+#include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include "he/config.h"
+
+namespace trk {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+#define F(field) offsetof(Config, field)
+const he_cfg_entry_t kTable[] = {
+    {"tracker", "source", HE_CFG_ENUM, 0, 0, "lcm", F(source), 0, "lcm|video|camera",
+     "image source: HANDEYE_IMAGES, two video files / image folders, or two live cameras"},
+    {"tracker", "channel_prefix", HE_CFG_STRING, 0, 0, "", F(channel_prefix), 33, nullptr,
+     "prefix of every LCM channel name"},
+    {"tracker", "video0", HE_CFG_STRING, 0, 0, "", F(video0), 256, nullptr,
+     "source = video: camera 0's video file or folder of images (sorted by name)"},
+    {"tracker", "video1", HE_CFG_STRING, 0, 0, "", F(video1), 256, nullptr,
+     "source = video: camera 1's video file or folder of images"},
+    {"tracker", "camera0", HE_CFG_INT, 0, 63, "0", F(camera0), 0, nullptr,
+     "source = camera: device index of camera 0"},
+    {"tracker", "camera1", HE_CFG_INT, 0, 63, "1", F(camera1), 0, nullptr,
+     "source = camera: device index of camera 1"},
+    {"tracker", "rate_hz", HE_CFG_DOUBLE, 0, 1000, "20", F(rate_hz), 0, nullptr,
+     "video/camera: frames per second read (0 = as fast as possible), Hz"},
+    {"tracker", "loop", HE_CFG_BOOL, 0, 0, "false", F(loop), 0, nullptr,
+     "video: start again at the end"},
+    {"tracker", "width", HE_CFG_INT, 0, 4096, "640", F(width), 0, nullptr,
+     "expected image width (0 = the first frame's), px"},
+    {"tracker", "height", HE_CFG_INT, 0, 4096, "480", F(height), 0, nullptr,
+     "expected image height (0 = the first frame's), px"},
+    {"tracker", "min_frame_range", HE_CFG_DOUBLE, 0, 255, "10", F(min_frame_range), 0, nullptr,
+     "a frame whose max - min grey is below this is blank (dropped), grey levels"},
+    {"edge", "segment_length_px", HE_CFG_DOUBLE, 6, 200, "20", F(segment_length_px), 0, nullptr,
+     "edge segment length, px"},
+    {"edge", "search_px", HE_CFG_DOUBLE, 2, 100, "10", F(search_px), 0, nullptr,
+     "search half-width perpendicular to the predicted edge, px"},
+    {"edge", "blur_px", HE_CFG_DOUBLE, 0, 5, "0", F(blur_px), 0, nullptr,
+     "expected image blur sigma (widens the sub-pixel window), px"},
+    {"edge", "min_contrast", HE_CFG_DOUBLE, 1, 255, "20", F(min_contrast), 0, nullptr,
+     "weakest edge accepted, grey levels"},
+    {"corner", "gap_px", HE_CFG_DOUBLE, 0, 20, "2", F(corner_gap_px), 0, nullptr,
+     "segments start this far from the corner along each arm, px"},
+    {"corner", "min_angle_deg", HE_CFG_DOUBLE, 1, 89, "20", F(min_angle_deg), 0, nullptr,
+     "corner arms at least this far from parallel, deg"},
+    {"corner", "max_angle_change_deg", HE_CFG_DOUBLE, 1, 90, "15", F(max_angle_change_deg), 0,
+     nullptr, "largest rotation of an edge (and change of a corner's angle) per frame, deg"},
+    {"line", "length_px", HE_CFG_DOUBLE, 10, 400, "60", F(line_length_px), 0, nullptr,
+     "default length of a long line feature's segment, px"},
+    {"track", "predictor", HE_CFG_BOOL, 0, 0, "true", F(predictor), 0, nullptr,
+     "constant-velocity prediction of every primitive"},
+    {"track", "reacquire_search_px", HE_CFG_DOUBLE, 2, 200, "30", F(reacquire_search_px), 0,
+     nullptr, "search half-width around the last position while lost, px"},
+    {"track", "ok_inlier_frac", HE_CFG_DOUBLE, 0, 1, "0.8", F(ok_inlier_frac), 0, nullptr,
+     "fraction of a segment's rows fitted for status ok"},
+    {"track", "weak_inlier_frac", HE_CFG_DOUBLE, 0, 1, "0.5", F(weak_inlier_frac), 0, nullptr,
+     "fraction for status weak (below: lost)"},
+    {"track", "ok_rms_px", HE_CFG_DOUBLE, 0.01, 10, "0.6", F(ok_rms_px), 0, nullptr,
+     "largest rms fit residual for status ok, px"},
+    {"track", "contrast_ratio", HE_CFG_DOUBLE, 1.05, 100, "2", F(contrast_ratio), 0, nullptr,
+     "an edge's contrast must stay within [ref / r, ref * r] of its tracked contrast"},
+};
+#undef F
+constexpr size_t kTableN = sizeof kTable / sizeof kTable[0];
+
+struct Pending {  // one [feature NAME] section as read
+  std::string name;
+  int line = 0;
+  std::string type;
+  int type_line = 0;
+  bool cams[2] = {true, true};
+  bool has_init[2] = {false, false};
+  double init[2][4] = {};
+  std::string ref[2];
+  int ref_line[2] = {0, 0};
+  double d1 = 0, d2 = 0;
+  double length = 0;
+};
+
+struct Loader {
+  std::vector<Pending> feats;
+  std::string path;
+};
+
+int other_cb(void *user, const char *section, const char *key, const char *value, int line,
+             char *why, size_t whylen)
+{
+  Loader *L = static_cast<Loader *>(user);
+  if (strncmp(section, "feature ", 8) != 0) {
+    snprintf(why, whylen, "unknown section (sections: tracker, edge, corner, line, track, "
+                          "'feature NAME')");
+    return -1;
+  }
+  std::string name = section + 8;
+  while (!name.empty() && name[0] == ' ') name.erase(0, 1);
+  if (name.empty() || name.size() > 63 || name.find(' ') != std::string::npos) {
+    snprintf(why, whylen, "feature name must be 1..63 characters without spaces");
+    return -1;
+  }
+  if (L->feats.empty() || L->feats.back().name != name) {
+    for (auto &f : L->feats)
+      if (f.name == name) {
+        snprintf(why, whylen, "feature '%s' defined twice (first at line %d)", name.c_str(),
+                 f.line);
+        return -1;
+      }
+    L->feats.emplace_back();
+    L->feats.back().name = name;
+    L->feats.back().line = line;
+  }
+  Pending &f = L->feats.back();
+  std::string k = key;
+  if (k == "type") {
+    if (strcmp(value, "corner") && strcmp(value, "line") && strcmp(value, "setpoint") &&
+        strcmp(value, "line2")) {
+      snprintf(why, whylen, "'%s' is not one of corner|line|setpoint|line2", value);
+      return -1;
+    }
+    f.type = value;
+    f.type_line = line;
+    return 0;
+  }
+  if (k == "cameras") {
+    if (!strcmp(value, "0,1") || !strcmp(value, "0, 1") || !strcmp(value, "both")) {
+      f.cams[0] = f.cams[1] = true;
+    } else if (!strcmp(value, "0")) {
+      f.cams[0] = true, f.cams[1] = false;
+    } else if (!strcmp(value, "1")) {
+      f.cams[0] = false, f.cams[1] = true;
+    } else {
+      snprintf(why, whylen, "'%s' is not 0, 1 or 0,1", value);
+      return -1;
+    }
+    return 0;
+  }
+  if (k == "init0" || k == "init1") {
+    int cam = k[4] - '0';
+    if (he_cfg_parse_doubles(value, f.init[cam], 4) != 0) {
+      snprintf(why, whylen, "'%s' is not 4 numbers (corner: u v arm1_deg arm2_deg; line: u0 v0 "
+                            "u1 v1)", value);
+      return -1;
+    }
+    for (int i = 0; i < 4; i++)
+      if (std::fabs(f.init[cam][i]) > 1e5) {
+        snprintf(why, whylen, "value %g out of range", f.init[cam][i]);
+        return -1;
+      }
+    f.has_init[cam] = true;
+    return 0;
+  }
+  if (k == "c1" || k == "c2" || k == "p1" || k == "p2") {
+    int i = k[1] - '1';
+    f.ref[i] = value;
+    f.ref_line[i] = line;
+    return 0;
+  }
+  if (k == "d1" || k == "d2") {
+    double v;
+    if (he_cfg_parse_double(value, &v) != 0 || std::fabs(v) > 100) {
+      snprintf(why, whylen, "'%s' is not a number in [-100, 100]", value);
+      return -1;
+    }
+    (k == "d1" ? f.d1 : f.d2) = v;
+    return 0;
+  }
+  if (k == "length_px") {
+    double v;
+    if (he_cfg_parse_double(value, &v) != 0 || v < 10 || v > 400) {
+      snprintf(why, whylen, "'%s' is not a number in [10, 400]", value);
+      return -1;
+    }
+    f.length = v;
+    return 0;
+  }
+  snprintf(why, whylen, "unknown key (feature keys: type, cameras, init0, init1, c1, c2, p1, "
+                        "p2, d1, d2, length_px)");
+  return -1;
+}
+
+}  // namespace
+
+TrackParams Config::track_params() const
+{
+  TrackParams p;
+  p.edge.length_px = segment_length_px;
+  p.edge.search_px = search_px;
+  p.edge.blur_px = blur_px;
+  p.edge.min_contrast = min_contrast;
+  p.corner_gap_px = corner_gap_px;
+  p.line_length_px = line_length_px;
+  p.predictor = predictor;
+  p.reacquire_search_px = reacquire_search_px;
+  p.min_angle_deg = min_angle_deg;
+  p.max_angle_change_deg = max_angle_change_deg;
+  p.ok_inlier_frac = ok_inlier_frac;
+  p.weak_inlier_frac = weak_inlier_frac;
+  p.ok_rms_px = ok_rms_px;
+  p.contrast_ratio = contrast_ratio;
+  return p;
+}
+
+int config_load(const char *path, const char *const *overrides, int noverrides, Config *cfg,
+                Tracker *tracker, std::string *err)
+{
+  Loader L;
+  L.path = path ? path : "(defaults)";
+  char buf[512];
+  if (he_cfg_load(kTable, kTableN, cfg, path, overrides, noverrides, other_cb, &L, buf,
+                  sizeof buf) != 0) {
+    *err = buf;
+    return -1;
+  }
+  auto at = [&](int line, const std::string &sec, const char *key, const std::string &msg) {
+    *err = L.path + ":" + std::to_string(line) + ": [" + sec + "] " + key + ": " + msg;
+    return -1;
+  };
+  if (cfg->weak_inlier_frac > cfg->ok_inlier_frac)
+    return at(0, "track", "weak_inlier_frac", "must not exceed ok_inlier_frac");
+  if (cfg->source == SRC_VIDEO && (!cfg->video0[0] || !cfg->video1[0]))
+    return at(0, "tracker", "video0", "source = video needs video0 and video1");
+  *tracker = Tracker(cfg->track_params());
+  for (const Pending &f : L.feats) {
+    std::string sec = "feature " + f.name;
+    if (f.type.empty()) return at(f.line, sec, "type", "missing (corner|line|setpoint|line2)");
+    int kind = f.type == "corner" ? KIND_CORNER
+               : f.type == "line"   ? KIND_LINE
+               : f.type == "setpoint" ? KIND_SETPOINT
+                                      : KIND_LINE2;
+    bool derived = kind == KIND_SETPOINT || kind == KIND_LINE2;
+    const char *r1 = kind == KIND_SETPOINT ? "c1" : "p1", *r2 = kind == KIND_SETPOINT ? "c2" : "p2";
+    if (derived) {
+      if (f.ref[0].empty() || f.ref[1].empty())
+        return at(f.type_line, sec, f.ref[0].empty() ? r1 : r2, "missing");
+      if (f.has_init[0] || f.has_init[1])
+        return at(f.type_line, sec, "init0", "a derived feature has no initial position");
+    } else if (!f.ref[0].empty() || !f.ref[1].empty()) {
+      return at(f.ref_line[f.ref[0].empty() ? 1 : 0], sec, f.ref[0].empty() ? "c2" : "c1",
+                "only setpoints and line2 features name other features");
+    }
+    if (kind != KIND_SETPOINT && (f.d1 != 0 || f.d2 != 0))
+      return at(f.type_line, sec, "d1", "only setpoints have d1, d2");
+    std::string why;
+    int i = tracker->add(f.name, kind, &why);
+    if (i < 0) return at(f.line, sec, "type", why);
+    Feature *ft = tracker->get(i);
+    ft->in_cam[0] = f.cams[0];
+    ft->in_cam[1] = f.cams[1];
+    ft->ref[0] = f.ref[0];
+    ft->ref[1] = f.ref[1];
+    ft->d1 = f.d1;
+    ft->d2 = f.d2;
+    for (int cam = 0; cam < 2; cam++) {
+      if (!f.has_init[cam]) continue;
+      const double *v = f.init[cam];
+      std::string key = "init" + std::to_string(cam);
+      int r = kind == KIND_CORNER
+                  ? tracker->init_corner(f.name, cam, v[0], v[1], v[2] * kDeg, v[3] * kDeg, &why)
+                  : tracker->init_line(f.name, cam, v[0], v[1], v[2], v[3], &why);
+      if (r != 0) return at(f.type_line, sec, key.c_str(), why);
+      if (kind == KIND_LINE && f.length > 0) ft->cam[cam].length = f.length;
+    }
+  }
+  for (const Pending &f : L.feats) {
+    if (f.type != "setpoint" && f.type != "line2") continue;
+    for (int k = 0; k < 2; k++) {
+      const char *key = f.type == "setpoint" ? (k ? "c2" : "c1") : (k ? "p2" : "p1");
+      int i = tracker->find(f.ref[k]);
+      if (i < 0)
+        return at(f.ref_line[k], "feature " + f.name, key, "no feature '" + f.ref[k] + "'");
+      int rk = tracker->get(i)->kind;
+      if (f.type == "setpoint" ? rk != KIND_CORNER : (rk != KIND_CORNER && rk != KIND_SETPOINT))
+        return at(f.ref_line[k], "feature " + f.name, key,
+                  "'" + f.ref[k] + "' is a " + kind_name(rk) + "; " +
+                      (f.type == "setpoint" ? "a setpoint needs two corners"
+                                            : "a line2 needs two corners or setpoints"));
+    }
+  }
+  std::string why;
+  if (tracker->resolve(&why) != 0) {
+    *err = L.path + ": " + why;
+    return -1;
+  }
+  return 0;
+}
+
+void config_print() { he_cfg_print(kTable, kTableN); }
+
+}  // namespace trk

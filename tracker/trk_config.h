@@ -1,0 +1,44 @@
+// trk_config.h — config/tracker.ini: the [tracker] table (he/config.h) plus repeated
+// [feature NAME] sections taken by the loader's `other` callback. docs/tracker.md lists every key.
+#ifndef TRK_CONFIG_H
+#define TRK_CONFIG_H
+#include <string>
+
+#include "trk_track.h"
+
+namespace trk {
+
+enum SourceKind { SRC_LCM = 0, SRC_VIDEO = 1, SRC_CAMERA = 2 };
+
+struct Config {
+  // [tracker]
+  int source = SRC_LCM;
+  char channel_prefix[33] = "";
+  char video0[256] = "", video1[256] = "";  // video files or folders of images, per camera
+  int camera0 = 0, camera1 = 1;             // device indices for source = camera
+  double rate_hz = 20.0;                    // video/camera sources: frames per second (0 = fast)
+  bool loop = false;                        // video source: start again at the end
+  int width = 640, height = 480;            // expected image size (0 = the first frame's)
+  double min_frame_range = 10.0;            // grey levels: a frame flatter than this is blank
+  // [edge], [corner], [line], [track] fill TrackParams (degrees in the file)
+  double segment_length_px = 20, search_px = 10, blur_px = 0, min_contrast = 20;
+  double corner_gap_px = 2, min_angle_deg = 20, max_angle_change_deg = 15;
+  double line_length_px = 60;
+  bool predictor = true;
+  double reacquire_search_px = 30, ok_inlier_frac = 0.8, weak_inlier_frac = 0.5, ok_rms_px = 0.6,
+         contrast_ratio = 2.0;
+
+  TrackParams track_params() const;
+};
+
+// Loads path (NULL = defaults only) with command-line overrides ("section.key=value"), and
+// adds its features to *tracker (which must be empty). Returns 0, or -1 with a message naming
+// file:line, section and key in *err.
+int config_load(const char *path, const char *const *overrides, int noverrides, Config *cfg,
+                Tracker *tracker, std::string *err);
+
+// Prints the [tracker] table as documentation.
+void config_print();
+
+}  // namespace trk
+#endif

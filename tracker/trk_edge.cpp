@@ -1,0 +1,237 @@
+// Edge segment fit (see trk_edge.h). Fixed-size scratch on the stack: no allocation.
+#include "trk_edge.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace trk {
+namespace {
+
+constexpr int kMaxSamples = 512;   // rows/columns per segment (length_px is capped to this)
+constexpr int kLevelPx = 3;        // pixels averaged per side for the grey levels
+
+// Image accessed in (s, l) coordinates: s along the scan (across the edge), l along the edge.
+struct View {
+  const Image &img;
+  bool rows;  // true: s = x, l = y
+  int smax() const { return rows ? img.width : img.height; }
+  int lmax() const { return rows ? img.height : img.width; }
+  int get(int s, int l) const { return rows ? img.at(s, l) : img.at(l, s); }
+};
+
+struct Sample {
+  int l;
+  int ka, kb;  // area-rule window, inclusive
+  double s;    // sub-pixel crossing
+};
+
+double median_of(double *v, int n)
+{
+  std::nth_element(v, v + n / 2, v + n);
+  return v[n / 2];
+}
+
+struct LineFit {
+  double a = 0, b = 0, lm = 0;  // s = a + b (l - lm)
+  int ninl = 0;
+  double rms = 0, sxx = 0;
+};
+
+// Robust least squares of s on l over samples; marks outliers in inl.
+bool fit_line(const Sample *sm, int n, bool *inl, LineFit *f)
+{
+  for (int i = 0; i < n; i++) inl[i] = true;
+  for (int iter = 0; iter < 4; iter++) {
+    double sw = 0, sl = 0, ss = 0;
+    for (int i = 0; i < n; i++)
+      if (inl[i]) sw += 1, sl += sm[i].l, ss += sm[i].s;
+    if (sw < 3) return false;
+    double lm = sl / sw, sm_ = ss / sw, sxy = 0, sxx = 0;
+    for (int i = 0; i < n; i++)
+      if (inl[i]) {
+        double dl = sm[i].l - lm;
+        sxy += dl * (sm[i].s - sm_);
+        sxx += dl * dl;
+      }
+    if (sxx <= 0) return false;
+    f->b = sxy / sxx, f->a = sm_, f->lm = lm, f->sxx = sxx;
+    double ar[kMaxSamples];
+    int na = 0;
+    for (int i = 0; i < n; i++)
+      if (inl[i]) ar[na++] = std::fabs(sm[i].s - (f->a + f->b * (sm[i].l - lm)));
+    double thr = std::max(3.0 * 1.4826 * median_of(ar, na), 0.35);
+    bool changed = false;
+    int ninl = 0;
+    double se = 0;
+    for (int i = 0; i < n; i++) {
+      double r = std::fabs(sm[i].s - (f->a + f->b * (sm[i].l - lm)));
+      bool now = r <= thr;
+      if (now != inl[i]) changed = true;
+      inl[i] = now;
+      if (now) ninl++, se += r * r;
+    }
+    f->ninl = ninl;
+    f->rms = ninl > 2 ? std::sqrt(se / (ninl - 2)) : 0.0;
+    if (!changed) break;
+  }
+  return f->ninl >= 3;
+}
+
+// Grey levels on the -s side (A) and +s side (B) of the windows (medians over samples).
+bool levels(const View &v, const Sample *sm, int n, double *A, double *B)
+{
+  double as[kMaxSamples], bs[kMaxSamples];
+  for (int i = 0; i < n; i++) {
+    int a = 0, b = 0;
+    for (int m = 1; m <= kLevelPx; m++) {
+      a += v.get(sm[i].ka - m, sm[i].l);
+      b += v.get(sm[i].kb + m, sm[i].l);
+    }
+    as[i] = a / (double)kLevelPx;
+    bs[i] = b / (double)kLevelPx;
+  }
+  if (n < 1) return false;
+  *A = median_of(as, n);
+  *B = median_of(bs, n);
+  return true;
+}
+
+// Area rule (trk_edge.h) in the window ka..kb.
+double crossing(const View &v, const Sample &sm, double A, double B)
+{
+  double sum = 0, inv = 1.0 / (B - A);
+  for (int m = sm.ka; m <= sm.kb; m++) sum += (v.get(m, sm.l) - A) * inv;
+  return sm.kb + 0.5 - sum;
+}
+
+}  // namespace
+
+EdgeFit edge_fit(const Image &img, const EdgeParams &p, double cx, double cy, double theta,
+                 int polarity, double search_px)
+{
+  EdgeFit out;
+  if (!img.data || img.width < 16 || img.height < 16 || !std::isfinite(cx) || !std::isfinite(cy) ||
+      !std::isfinite(theta))
+    return out;
+  double tx = std::cos(theta), ty = std::sin(theta);
+  View v{img, std::fabs(ty) >= std::fabs(tx)};
+  double cs = v.rows ? cx : cy, cl = v.rows ? cy : cx;
+  double ts = v.rows ? tx : ty, tl = v.rows ? ty : tx;
+  double slope = ts / tl;                       // ds/dl of the predicted edge, |slope| <= 1
+  double ns_sign = v.rows ? -ty : tx;           // s-component of n = (-ty, tx)
+  int ns = ns_sign >= 0 ? 1 : -1;
+  int pol_s = polarity * ns;                    // grey change along +s (0 = unknown)
+  double search = search_px > 0 ? search_px : p.search_px;
+  double blur = std::max(0.0, std::min(p.blur_px, 5.0));
+  int hw = 2 + (int)std::ceil(2.5 * blur);
+  double wpad = 0.25 + 2.5 * blur;
+  int R = (int)std::ceil(search / std::fabs(tl)) + 1;
+  int margin = hw + kLevelPx + 3;
+  double half = 0.5 * std::min(p.length_px, (double)kMaxSamples - 2) * std::fabs(tl);
+  int l0 = std::max((int)std::ceil(cl - half), 0);
+  int l1 = std::min((int)std::floor(cl + half), v.lmax() - 1);
+
+  // pass 1: strongest derivative in each row of the search window
+  Sample sm[kMaxSamples];
+  int gsg[kMaxSamples];
+  int n = 0, nrows = 0;
+  for (int l = l0; l <= l1 && n < kMaxSamples; l++) {
+    nrows++;
+    double sp = cs + (l - cl) * slope;
+    if (!std::isfinite(sp) || std::fabs(sp) > 1e6) continue;
+    int kc = (int)std::lround(sp);
+    int ka = std::max(kc - R, margin), kb = std::min(kc + R, v.smax() - 1 - margin);
+    int best = 0, bk = -1;
+    for (int k = ka; k <= kb; k++) {
+      int g = v.get(k + 1, l) + v.get(k + 2, l) - v.get(k - 1, l) - v.get(k - 2, l);
+      int score = pol_s ? pol_s * g : std::abs(g);
+      if (score > best) best = score, bk = k;
+    }
+    if (bk < 0 || best < p.min_contrast) continue;
+    int g = v.get(bk + 1, l) + v.get(bk + 2, l) - v.get(bk - 1, l) - v.get(bk - 2, l);
+    sm[n] = {l, bk - hw, bk + hw, 0.0};
+    gsg[n] = g > 0 ? 1 : -1;
+    n++;
+  }
+  out.nsamples = nrows;
+  if (n < 3) return out;
+  if (!pol_s) {  // take the majority sign, drop the rest
+    int sum = 0;
+    for (int i = 0; i < n; i++) sum += gsg[i];
+    pol_s = sum >= 0 ? 1 : -1;
+    int m = 0;
+    for (int i = 0; i < n; i++)
+      if (gsg[i] == pol_s) sm[m++] = sm[i];
+    n = m;
+    if (n < 3) return out;
+  }
+
+  double A, B;
+  bool inl[kMaxSamples];
+  LineFit f;
+  for (int pass = 0; pass < 3; pass++) {
+    if (!levels(v, sm, n, &A, &B) || (B - A) * pol_s < p.min_contrast) return out;
+    for (int i = 0; i < n; i++) sm[i].s = crossing(v, sm[i], A, B);
+    if (!fit_line(sm, n, inl, &f)) return out;
+    if (pass == 2) break;
+    // passes 2, 3: the smallest window holding the fitted line's crossing of each row; rows
+    // whose derivative there has the wrong sign or is weak (occluded, past the end of the
+    // edge) are dropped
+    int m = 0;
+    double hb = 0.5 * std::fabs(f.b);
+    for (int l = l0; l <= l1 && m < kMaxSamples; l++) {
+      double s = f.a + f.b * (l - f.lm);
+      if (!std::isfinite(s) || std::fabs(s) > 1e6) continue;
+      int k = (int)std::lround(s);
+      int ka = (int)std::lround(s - hb - wpad), kb = (int)std::lround(s + hb + wpad);
+      if (ka < margin - 1 || kb > v.smax() - margin) continue;
+      int g = v.get(k + 1, l) + v.get(k + 2, l) - v.get(k - 1, l) - v.get(k - 2, l);
+      if (pol_s * g < p.min_contrast) continue;
+      sm[m++] = {l, ka, kb, 0.0};
+    }
+    n = m;
+    if (n < 3) return out;
+  }
+
+  // a fit that turned too far found another edge (a corner's other arm, clutter)
+  if (std::fabs(std::atan(f.b) - std::atan(slope)) > p.max_turn_rad) return out;
+
+  // back to the image frame
+  double nb = std::sqrt(1.0 + f.b * f.b);
+  double ux = v.rows ? f.b / nb : 1.0 / nb, uy = v.rows ? 1.0 / nb : f.b / nb;
+  if (ux * tx + uy * ty < 0) ux = -ux, uy = -uy;
+  double sq = f.a + f.b * (cl - f.lm);
+  double qx = v.rows ? sq : cl, qy = v.rows ? cl : sq;
+  double along = (cx - qx) * ux + (cy - qy) * uy;
+  out.px = qx + along * ux;
+  out.py = qy + along * uy;
+  out.tx = ux;
+  out.ty = uy;
+  double nsx = v.rows ? -uy : ux;  // s-component of the fitted normal n = (-uy, ux)
+  out.polarity = pol_s * (nsx >= 0 ? 1 : -1);
+  out.contrast = std::fabs(B - A);
+  out.ninliers = f.ninl;
+  out.rms_px = f.rms;
+  double rms = std::max(f.rms, 0.01);
+  double dl = cl - f.lm;
+  double sig_s = rms * std::sqrt(1.0 / f.ninl + dl * dl / f.sxx);
+  out.sigma_d_px = sig_s / nb;               // offset across the line = offset along s * cos
+  out.sigma_theta = rms / std::sqrt(f.sxx) / (1.0 + f.b * f.b);
+  out.found = std::isfinite(out.px) && std::isfinite(out.py) && std::isfinite(out.tx) &&
+              std::isfinite(out.ty) && std::isfinite(out.sigma_d_px) &&
+              std::isfinite(out.sigma_theta);
+  return out;
+}
+
+bool line_intersect(double p1x, double p1y, double t1x, double t1y, double p2x, double p2y,
+                    double t2x, double t2y, double *x, double *y)
+{
+  double den = t1x * t2y - t1y * t2x;  // sin of the angle between unit directions
+  if (std::fabs(den) < 1e-6) return false;
+  double s = ((p2x - p1x) * t2y - (p2y - p1y) * t2x) / den;
+  *x = p1x + s * t1x;
+  *y = p1y + s * t1y;
+  return std::isfinite(*x) && std::isfinite(*y);
+}
+
+}  // namespace trk

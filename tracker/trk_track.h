@@ -1,0 +1,124 @@
+// trk_track.h — named features over a stereo pair: corners (two edge segments and their
+// intersection), long lines, and the derived features of the report: setpoints (§5.2, Figure 6)
+// and lines through two tracked points (§3.3). One Tracker per process; it owns its features.
+//
+// Setpoint (Figure 6): s = c1 + d2 (c2 - c1) + d1 p, with p = (c2 - c1) rotated by +90° in the
+// image frame, p = (-(c2 - c1).v, (c2 - c1).u): |p| = |c2 - c1|, p ⟂ (c2 - c1). With u right
+// and v down, +90° turns right into down: for c1 = target.tl, c2 = target.tr, d1 > 0 moves the
+// setpoint down the target's face and d1 < 0 above its top edge.
+//
+// Lines (feature_t.lcm): direction t at angle theta, unit normal n = (cos(theta + pi/2),
+// sin(theta + pi/2)) = (-t.v, t.u), offset d = n . x for every x on the line; (u, v) of the
+// feature is a reference point on the line. A tracked line's direction is the one it was
+// placed with (segment start -> end), carried continuously; a line through two points runs
+// from p1 to p2 and its reference point is p1.
+//
+// Status per camera: OK (both segments found, >= ok_inlier_frac of their rows fitted, rms <=
+// ok_rms_px), WEAK (>= weak_inlier_frac), LOST (not found, contrast or polarity changed,
+// corner angle out of bounds or jumped, or never placed). A lost primitive is searched for in
+// a window widened to reacquire_search_px around its last good position every frame.
+#ifndef TRK_TRACK_H
+#define TRK_TRACK_H
+#include <string>
+#include <vector>
+
+#include "lcmtypes/handeye_features_t.h"
+#include "lcmtypes/handeye_tracker_command_t.h"
+#include "trk_edge.h"
+
+namespace trk {
+
+enum Kind { KIND_CORNER = 0, KIND_LINE = 1, KIND_SETPOINT = 2, KIND_LINE2 = 3 };
+enum Status { ST_OK = 0, ST_WEAK = 1, ST_LOST = 2 };
+constexpr int kMaxFeatures = 64;  // features_t.MAX_FEATURES
+
+const char *kind_name(int kind);
+
+struct TrackParams {
+  EdgeParams edge;                   // segment length, search, window, min contrast
+  double corner_gap_px = 2.0;        // segments start this far from the corner along each arm
+  double line_length_px = 60.0;      // default length of a long line segment
+  bool predictor = true;             // constant-velocity prediction of every primitive
+  double reacquire_search_px = 30.0; // search half-width while lost
+  double min_angle_deg = 20.0;       // corner arms at least this far from parallel
+  double max_angle_change_deg = 15.0;// per frame: arm rotation, and change of the corner angle
+  double ok_inlier_frac = 0.8;
+  double weak_inlier_frac = 0.5;
+  double ok_rms_px = 0.6;
+  double contrast_ratio = 2.0;       // contrast must stay within [ref / r, ref * r]
+};
+
+struct CamState {
+  bool placed = false;   // has an initial position (config or command)
+  bool fresh = false;    // placed, not yet tracked: first search uses search_px, not reacquire
+  int status = ST_LOST;
+  double x = 0, y = 0;   // corner / line reference point, px
+  double ang[2] = {0, 0};// corner arm directions leaving the corner / line direction ang[0], rad
+  int pol[2] = {0, 0};   // tracked polarities (0 = not yet known)
+  double ref_contrast[2] = {0, 0};
+  double vx = 0, vy = 0; // velocity, px per frame
+  bool have_v = false;
+  double length = 0;     // line segment length, px
+  double sigma = 0;      // px
+  double tx = 1, ty = 0; // line direction (unit) for output
+};
+
+struct Feature {
+  std::string name;
+  int kind = KIND_CORNER;
+  bool in_cam[2] = {true, true};
+  CamState cam[2];
+  std::string ref[2];    // setpoint c1, c2; line2 p1, p2
+  int iref[2] = {-1, -1};
+  double d1 = 0, d2 = 0; // setpoint coefficients
+};
+
+class Tracker {
+ public:
+  explicit Tracker(const TrackParams &p = TrackParams()) : p_(p) { feats_.reserve(kMaxFeatures); }
+  TrackParams &params() { return p_; }
+
+  // Adds a feature (no state). Returns its index, or -1 with a reason in *err (duplicate name,
+  // full, bad name). Derived features are resolved by resolve().
+  int add(const std::string &name, int kind, std::string *err);
+  // Resolves the references of derived features (must name point features: corners or, for a
+  // line2, setpoints too). Returns 0 or -1 with a reason naming the feature.
+  int resolve(std::string *err);
+  int find(const std::string &name) const;
+  Feature *get(int i) { return &feats_[i]; }
+  const Feature *get(int i) const { return &feats_[i]; }
+  int count() const { return (int)feats_.size(); }
+
+  // Commands (tracker_command_t): return 0 or -1 with a reason. init_* create the primitive if
+  // the name is new. Angles in rad, pixel frame.
+  int init_corner(const std::string &name, int camera, double x, double y, double a1, double a2,
+                  std::string *err);
+  int init_line(const std::string &name, int camera, double x0, double y0, double x1, double y1,
+                std::string *err);
+  int set_setpoint(const std::string &name, double d1, double d2, std::string *err);
+  int remove(const std::string &name, int camera, std::string *err);
+
+  // Tracks every primitive in img[camera], then computes the derived features.
+  void process(const Image img[2]);
+
+  // Fills msg->features / nfeatures for the last processed frame (names point into this
+  // Tracker; msg->features must hold kMaxFeatures). Returns the number of (feature, camera)
+  // slots that are lost among the features configured for that camera.
+  int fill(handeye_features_t *msg, handeye_feature_t *storage) const;
+
+ private:
+  void track_corner(const Image &img, CamState *c);
+  void track_line(const Image &img, CamState *c);
+  void derive(Feature *f, int cam);
+  TrackParams p_;
+  std::vector<Feature> feats_;
+};
+
+// Applies a validated HANDEYE_TRACKER_COMMAND (CMD_INIT_CORNER, CMD_INIT_LINE,
+// CMD_SET_SETPOINT, CMD_REMOVE). Returns 0, or -1 with a reason in *err. On success *what
+// says what was done, for the log.
+int apply_command(Tracker *t, const handeye_tracker_command_t &cmd, std::string *what,
+                  std::string *err);
+
+}  // namespace trk
+#endif
