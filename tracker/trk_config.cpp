@@ -82,6 +82,7 @@ struct Pending {  // one [feature NAME] section as read
   int ref_line[2] = {0, 0};
   double d1 = 0, d2 = 0;
   double length = 0;
+  std::vector<std::pair<std::string, int>> keys;  // seen, with their lines
 };
 
 struct Loader {
@@ -117,6 +118,12 @@ int other_cb(void *user, const char *section, const char *key, const char *value
   }
   Pending &f = L->feats.back();
   std::string k = key;
+  for (auto &kl : f.keys)
+    if (kl.first == k) {
+      snprintf(why, whylen, "given twice (also at line %d)", kl.second);
+      return -1;
+    }
+  f.keys.emplace_back(k, line);
   if (k == "type") {
     if (strcmp(value, "corner") && strcmp(value, "line") && strcmp(value, "setpoint") &&
         strcmp(value, "line2")) {

@@ -37,10 +37,25 @@ struct LineFit {
   double rms = 0, sxx = 0;
 };
 
-// Robust least squares of s on l over samples; marks outliers in inl.
-bool fit_line(const Sample *sm, int n, bool *inl, LineFit *f)
+// Robust least squares of s on l over samples; marks outliers in inl. Starts from the
+// predicted slope b0 and the median intercept, so that a few far samples at one end (a row
+// past a corner that caught the other arm) cannot lever the first fit.
+bool fit_line(const Sample *sm, int n, bool *inl, LineFit *f, double b0)
 {
-  for (int i = 0; i < n; i++) inl[i] = true;
+  if (n < 3) return false;
+  {
+    double lm = 0, r[kMaxSamples], ar[kMaxSamples];
+    for (int i = 0; i < n; i++) lm += sm[i].l;
+    lm /= n;
+    for (int i = 0; i < n; i++) r[i] = sm[i].s - b0 * (sm[i].l - lm);
+    for (int i = 0; i < n; i++) ar[i] = r[i];
+    double a0 = median_of(ar, n);
+    for (int i = 0; i < n; i++) ar[i] = std::fabs(r[i] - a0);
+    double thr = std::max(3.0 * 1.4826 * median_of(ar, n), 0.5);
+    int m = 0;
+    for (int i = 0; i < n; i++) m += (inl[i] = std::fabs(r[i] - a0) <= thr);
+    if (m < 3) return false;
+  }
   for (int iter = 0; iter < 4; iter++) {
     double sw = 0, sl = 0, ss = 0;
     for (int i = 0; i < n; i++)
@@ -104,10 +119,8 @@ double crossing(const View &v, const Sample &sm, double A, double B)
   return sm.kb + 0.5 - sum;
 }
 
-}  // namespace
-
-EdgeFit edge_fit(const Image &img, const EdgeParams &p, double cx, double cy, double theta,
-                 int polarity, double search_px)
+EdgeFit fit_one(const Image &img, const EdgeParams &p, double cx, double cy, double theta,
+                int polarity, double search_px)
 {
   EdgeFit out;
   if (!img.data || img.width < 16 || img.height < 16 || !std::isfinite(cx) || !std::isfinite(cy) ||
@@ -172,7 +185,7 @@ EdgeFit edge_fit(const Image &img, const EdgeParams &p, double cx, double cy, do
   for (int pass = 0; pass < 3; pass++) {
     if (!levels(v, sm, n, &A, &B) || (B - A) * pol_s < p.min_contrast) return out;
     for (int i = 0; i < n; i++) sm[i].s = crossing(v, sm[i], A, B);
-    if (!fit_line(sm, n, inl, &f)) return out;
+    if (!fit_line(sm, n, inl, &f, pass == 0 ? slope : f.b)) return out;
     if (pass == 2) break;
     // passes 2, 3: the smallest window holding the fitted line's crossing of each row; rows
     // whose derivative there has the wrong sign or is weak (occluded, past the end of the
@@ -221,6 +234,23 @@ EdgeFit edge_fit(const Image &img, const EdgeParams &p, double cx, double cy, do
               std::isfinite(out.ty) && std::isfinite(out.sigma_d_px) &&
               std::isfinite(out.sigma_theta);
   return out;
+}
+
+}  // namespace
+
+EdgeFit edge_fit(const Image &img, const EdgeParams &p, double cx, double cy, double theta,
+                 int polarity, double search_px)
+{
+  if (polarity) return fit_one(img, p, cx, cy, theta, polarity > 0 ? 1 : -1, search_px);
+  // polarity not yet known: fit both and keep the one with more rows fitted (then the nearer).
+  // Taking the stronger derivative row by row would mix a corner's two arms where a row
+  // crosses both (arms near 45 degrees).
+  EdgeFit a = fit_one(img, p, cx, cy, theta, 1, search_px);
+  EdgeFit b = fit_one(img, p, cx, cy, theta, -1, search_px);
+  if (!a.found || !b.found) return a.found ? a : b;
+  if (a.ninliers != b.ninliers) return a.ninliers > b.ninliers ? a : b;
+  double da = std::hypot(a.px - cx, a.py - cy), db = std::hypot(b.px - cx, b.py - cy);
+  return da <= db ? a : b;
 }
 
 bool line_intersect(double p1x, double p1y, double t1x, double t1y, double p2x, double p2y,

@@ -1,0 +1,53 @@
+// Rendered test scenes with exact truth (render/): a rotated rectangle ("floppy") of one grey
+// on a background of another, optionally blurred and with Gaussian noise.
+#ifndef TEST_TRACKER_SCENE_H
+#define TEST_TRACKER_SCENE_H
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "hr/render.h"
+#include "trk_edge.h"
+
+struct Rect {
+  double cx, cy, w, h, rot;  // centre, size (px), rotation (rad)
+  // corners in order tl, tr, br, bl (before rotation: top = -y)
+  void corners(double xy[8]) const
+  {
+    const double sx[4] = {-0.5, 0.5, 0.5, -0.5}, sy[4] = {-0.5, -0.5, 0.5, 0.5};
+    double c = std::cos(rot), s = std::sin(rot);
+    for (int k = 0; k < 4; k++) {
+      double x = sx[k] * w, y = sy[k] * h;
+      xy[2 * k] = cx + c * x - s * y;
+      xy[2 * k + 1] = cy + s * x + c * y;
+    }
+  }
+};
+
+struct Scene {
+  int w = 640, h = 480;
+  double bg = 100, fg = 160, blur = 0, noise = 0;
+  std::vector<float> f;
+  std::vector<uint8_t> img;
+  uint64_t rng = 1;
+  Scene(int w_ = 640, int h_ = 480) : w(w_), h(h_), f((size_t)w_ * h_), img((size_t)w_ * h_) {}
+  void begin() { hr_f32_fill(f.data(), w, h, w, bg); }
+  void poly(const double *xy, int n, double grey) { hr_f32_polygon(f.data(), w, h, w, xy, n, grey); }
+  void rect(const Rect &r) { double xy[8]; r.corners(xy); poly(xy, 4, fg); }
+  void finish()
+  {
+    if (blur > 0) hr_f32_blur(f.data(), w, h, w, blur);
+    if (noise > 0) hr_f32_noise(f.data(), w, h, w, noise, &rng);
+    hr_f32_to_gray8(f.data(), w, h, w, img.data(), w);
+  }
+  trk::Image view() const { trk::Image v; v.data = img.data(); v.width = w; v.height = h; v.stride = w; return v; }
+};
+
+// Arm directions (rad) leaving corner k (0 tl, 1 tr, 2 br, 3 bl) towards its two neighbours.
+inline void corner_arms(const double xy[8], int k, double *a1, double *a2)
+{
+  int n1 = (k + 1) % 4, n2 = (k + 3) % 4;
+  *a1 = std::atan2(xy[2 * n1 + 1] - xy[2 * k + 1], xy[2 * n1] - xy[2 * k]);
+  *a2 = std::atan2(xy[2 * n2 + 1] - xy[2 * k + 1], xy[2 * n2] - xy[2 * k]);
+}
+#endif
