@@ -4,3 +4,9 @@ handeye_check_test(NAME test_tracker_lcm SOURCES test_tracker_lcm.cpp
   LIBS hrender hecommon handeye_lcmtypes lcm::lcm LABELS integration TIMEOUT 120)
 target_include_directories(test_tracker_lcm PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tracker)
 add_dependencies(test_tracker_lcm handeye-tracker)
+
+add_executable(bench_tracker bench_tracker.cpp)
+target_compile_options(bench_tracker PRIVATE ${HANDEYE_WARN})
+target_include_directories(bench_tracker PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(bench_tracker PRIVATE trkcore hrender)
+set_target_properties(bench_tracker PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
