@@ -399,7 +399,7 @@ START_TEST(test_frames__garbage_rejected)
   }
   trk::FrameCheck fc;
   trk::Image img[2];
-  ck_assert_str_eq(trk::frame_check_stereo(&fc, &m, img).c_str(), "");
+  ck_assert(trk::frame_check_stereo(&fc, &m, img).empty());
   ck_assert(img[1].data == b && img[1].width == 640);
   // wrong size (a consistent 320x240 image)
   m.images[1].width = 320, m.images[1].height = 240, m.images[1].stride = 320;
@@ -429,7 +429,7 @@ START_TEST(test_frames__garbage_rejected)
   // size locked from the first frame when the config says 0
   trk::FrameCheck any;
   any.width = any.height = 0;
-  ck_assert_str_eq(trk::frame_check_stereo(&any, &m, img).c_str(), "");
+  ck_assert(trk::frame_check_stereo(&any, &m, img).empty());
   ck_assert(any.width == 640 && any.height == 480);
   // the decoder refuses a truncated payload at every length tried
   int len = handeye_stereo_image_t_encoded_size(&m);

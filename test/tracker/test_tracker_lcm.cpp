@@ -96,8 +96,10 @@ START_TEST(test_lcm__rendered_stereo_to_features)
   lcm_t *lcm = lcm_create(kUrl);
   ck_assert_msg(lcm != nullptr, "cannot join %s", kUrl);
   Got got;
-  handeye_features_t_subscribe(lcm, "HANDEYE_FEATURES", on_features, &got);
-  handeye_heartbeat_t_subscribe(lcm, "HANDEYE_HEARTBEAT", on_heartbeat, &got);
+  handeye_features_t_subscription_t *sf =
+      handeye_features_t_subscribe(lcm, "HANDEYE_FEATURES", on_features, &got);
+  handeye_heartbeat_t_subscription_t *sh =
+      handeye_heartbeat_t_subscribe(lcm, "HANDEYE_HEARTBEAT", on_heartbeat, &got);
 
   pid_t pid = fork();
   ck_assert(pid >= 0);
@@ -207,6 +209,8 @@ START_TEST(test_lcm__rendered_stereo_to_features)
   int status = 0;
   ck_assert(waitpid(pid, &status, 0) == pid);
   ck_assert_msg(WIFEXITED(status) && WEXITSTATUS(status) == 0, "tracker exit status %d", status);
+  handeye_features_t_unsubscribe(lcm, sf);
+  handeye_heartbeat_t_unsubscribe(lcm, sh);
   lcm_destroy(lcm);
   remove(cfg);
 }
