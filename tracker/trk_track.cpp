@@ -285,9 +285,15 @@ void Tracker::track_corner(const Image &img, CamState *c)
                                  ? fit[k].contrast
                                  : 0.9 * c->ref_contrast[k] + 0.1 * fit[k].contrast;
       }
-      double s = std::fabs(std::sin(between));
-      c->sigma = std::sqrt(fit[0].sigma_d_px * fit[0].sigma_d_px +
-                           fit[1].sigma_d_px * fit[1].sigma_d_px) / s;
+      // each line's offset error at the corner: at its fit point plus the direction error
+      // times the distance to the corner; the corner moves by that over sin(angle)
+      double var = 0;
+      for (int k = 0; k < 2; k++) {
+        double D = std::hypot(fit[k].px - cx, fit[k].py - cy);
+        var += fit[k].sigma_d_px * fit[k].sigma_d_px +
+               D * D * fit[k].sigma_theta * fit[k].sigma_theta;
+      }
+      c->sigma = std::sqrt(var) / std::fabs(std::sin(between));
     }
   }
   if (st == ST_LOST) c->have_v = false, c->vx = c->vy = 0;

@@ -28,13 +28,13 @@ void place(trk::Tracker *t, const std::string &name, int cam, const Rect &r, int
   t->init_corner(name, cam, xy[2 * k] + 0.5, xy[2 * k + 1] - 0.5, a1, a2, &err);
 }
 
-double corner_rms(double sigma)
+double corner_rms(double sigma, double *mean_sigma)
 {
   Scene sc;
   sc.noise = sigma;
   sc.rng = 4242;
   uint64_t r = 17;
-  double se = 0;
+  double se = 0, ss = 0;
   int n = 0;
   for (int trial = 0; trial < 100; trial++) {
     Rect R{320 + 12 * hr_randn(&r), 240 + 9 * hr_randn(&r), 90 + hr_randn(&r), 94 + hr_randn(&r),
@@ -55,9 +55,11 @@ double corner_rms(double sigma)
       const trk::CamState &c = t.get(k)->cam[0];
       double e2 = c.status == trk::ST_LOST ? 100.0 : std::pow(c.x - xy[2 * k], 2) + std::pow(c.y - xy[2 * k + 1], 2);
       se += e2;  // a lost corner counts as 10 px
+      ss += c.sigma * c.sigma;
       n++;
     }
   }
+  *mean_sigma = std::sqrt(ss / n);
   return std::sqrt(se / n);
 }
 
@@ -162,8 +164,11 @@ int main()
   printf("BENCH tracker.stereo_frame_8corners_us_median %.1f us\n", us[us.size() / 2]);
   printf("BENCH tracker.stereo_frame_8corners_us_p99 %.1f us\n", us[us.size() * 99 / 100]);
   printf("BENCH tracker.stereo_frame_8corners_lost %d count\n", lost);
-  for (double s : {0.0, 5.0, 10.0})
-    printf("BENCH tracker.corner_rms_sigma%g_contrast60 %.4f px\n", s, corner_rms(s));
+  for (double s : {0.0, 5.0, 10.0}) {
+    double ms;
+    printf("BENCH tracker.corner_rms_sigma%g_contrast60 %.4f px\n", s, corner_rms(s, &ms));
+    printf("BENCH tracker.corner_reported_sigma_rms_sigma%g %.4f px\n", s, ms);
+  }
   printf("BENCH tracker.max_speed_no_predictor %.0f px/s\n", max_speed(false));
   printf("BENCH tracker.max_speed_predictor %.0f px/s\n", max_speed(true));
   printf("BENCH render.scene_640x480_ms %.3f ms\n", t_render / (2 * nf) / 1000);
