@@ -35,7 +35,8 @@ struct App {
   trk::Tracker tracker;
   trk::FrameCheck fc;
   he_heartbeat_t hb;
-  int c_frames = -1, c_dropped = -1, c_lost = -1, c_badcmd = -1;
+  int c_frames = -1, c_dropped = -1, c_lost = -1, c_badcmd = -1, c_missed = -1;
+  int64_t last_seq = -1;
   std::string ch_features, ch_images, ch_command;
   handeye_feature_t storage[trk::kMaxFeatures];
   std::vector<int> prev_status;   // 2 per feature, for logging transitions
@@ -57,6 +58,9 @@ struct App {
 
   void process(const trk::Image img[2], int64_t utime, int64_t seq)
   {
+    // frames the source numbered but that never arrived (lost on the network, or bad)
+    if (last_seq >= 0 && seq > last_seq + 1) count(c_missed, seq - last_seq - 1);
+    last_seq = seq;
     int64_t t0 = he_mono_us();
     tracker.process(img);
     handeye_features_t msg;
@@ -198,6 +202,7 @@ int main(int argc, char **argv)
   a.c_dropped = he_heartbeat_counter(&a.hb, "dropped");
   a.c_lost = he_heartbeat_counter(&a.hb, "features_lost");
   a.c_badcmd = he_heartbeat_counter(&a.hb, "bad_commands");
+  a.c_missed = he_heartbeat_counter(&a.hb, "seq_gaps");
   if (from_lcm) lcm_subscribe(a.lcm, a.ch_images.c_str(), on_images, &a);
   lcm_subscribe(a.lcm, a.ch_command.c_str(), on_command, &a);
   he_info("started: %d features, source %s, LCM %s", a.tracker.count(),

@@ -31,7 +31,7 @@ struct Got {
   std::map<int64_t, std::vector<handeye_feature_t>> feats;   // by seq (names not kept)
   std::map<int64_t, int64_t> utime;
   std::map<int64_t, std::vector<std::string>> names;
-  int64_t dropped = -1, frames = -1;
+  int64_t dropped = -1, frames = -1, lost = -1, badcmd = -1, gaps = -1;
   bool alive = false;
 };
 
@@ -54,6 +54,9 @@ void on_heartbeat(const lcm_recv_buf_t *, const char *, const handeye_heartbeat_
   for (int i = 0; i < m->ncounters; i++) {
     if (!strcmp(m->counter_names[i], "dropped")) g->dropped = m->counter_values[i];
     if (!strcmp(m->counter_names[i], "frames")) g->frames = m->counter_values[i];
+    if (!strcmp(m->counter_names[i], "features_lost")) g->lost = m->counter_values[i];
+    if (!strcmp(m->counter_names[i], "bad_commands")) g->badcmd = m->counter_values[i];
+    if (!strcmp(m->counter_names[i], "seq_gaps")) g->gaps = m->counter_values[i];
   }
 }
 
@@ -126,6 +129,13 @@ START_TEST(test_lcm__rendered_stereo_to_features)
   c.d1 = -0.5;   // half a disk width above the top edge (p points down in the image)
   c.d2 = 1.0;    // over target.tr
   handeye_tracker_command_t_publish(lcm, "HANDEYE_TRACKER_COMMAND", &c);
+  // two bad commands: a NaN (refused by he_decode) and a setpoint command on a corner
+  handeye_tracker_command_t bad = c;
+  bad.d1 = NAN;
+  handeye_tracker_command_t_publish(lcm, "HANDEYE_TRACKER_COMMAND", &bad);
+  bad.d1 = 0;
+  bad.name = (char *)"target.tl";
+  handeye_tracker_command_t_publish(lcm, "HANDEYE_TRACKER_COMMAND", &bad);
   spin(lcm, 0.3);
 
   Scene sc[2];
@@ -169,10 +179,13 @@ START_TEST(test_lcm__rendered_stereo_to_features)
   for (int i = 0; i < 10; i++) publish(seq++, 0);
   for (int kind = 1; kind <= 4; kind++) publish(seq++, kind);
   for (int i = 0; i < 5; i++) publish(seq++, 0);
-  for (int i = 0; i < 30 && (got.dropped < 4 || got.frames < 15); i++) spin(lcm, 0.1);  // heartbeats
+  for (int i = 0; i < 30 && (got.dropped < 4 || got.frames < 15 || got.gaps < 4); i++) spin(lcm, 0.1);  // heartbeats
 
   ck_assert_msg(got.dropped == 4, "heartbeat dropped = %lld, want 4", (long long)got.dropped);
   ck_assert_msg(got.frames == 15, "heartbeat frames = %lld, want 15", (long long)got.frames);
+  ck_assert_msg(got.lost == 0, "heartbeat features_lost = %lld", (long long)got.lost);
+  ck_assert_msg(got.badcmd == 2, "heartbeat bad_commands = %lld, want 2", (long long)got.badcmd);
+  ck_assert_msg(got.gaps == 4, "heartbeat seq_gaps = %lld, want 4 (the garbage frames)", (long long)got.gaps);
   for (int s = 110; s < 114; s++) ck_assert_msg(!got.feats.count(s), "garbage frame %d tracked", s);
   int checked = 0;
   for (int s = 102; s < 119; s++) {
