@@ -9,6 +9,7 @@
 #include <string>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "he/validate.h"
 #include "scene.h"
@@ -567,6 +568,55 @@ START_TEST(test_source__image_folders)
 }
 END_TEST
 
+// Recorded footage as two video files (FFV1, lossless; read back as colour and converted).
+START_TEST(test_source__video_files)
+{
+  std::string f0 = "build-tmp-test-tracker-cam0.avi", f1 = "build-tmp-test-tracker-cam1.avi";
+  cv::VideoWriter w0(f0, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), 20, cv::Size(640, 480), false);
+  cv::VideoWriter w1(f1, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), 20, cv::Size(640, 480), false);
+  ck_assert(w0.isOpened() && w1.isOpened());
+  Scene sc;
+  Rect r{300, 240, 90, 94, 0.1};
+  for (int f = 0; f < 8; f++) {
+    r.cy = 240 + 2.5 * f;
+    sc.begin();
+    sc.rect(r);
+    sc.finish();
+    cv::Mat m(480, 640, CV_8UC1, sc.img.data());
+    w0.write(m);
+    w1.write(m);
+  }
+  w0.release();
+  w1.release();
+  trk::Config cfg;
+  cfg.source = trk::SRC_VIDEO;
+  snprintf(cfg.video0, sizeof cfg.video0, "%s", f0.c_str());
+  snprintf(cfg.video1, sizeof cfg.video1, "%s", "build-tmp-no-such-video.avi");
+  trk::VideoSource vs;
+  std::string err;
+  ck_assert(vs.open(cfg, &err) != 0 && err.find("build-tmp-no-such-video.avi") != std::string::npos);
+  snprintf(cfg.video1, sizeof cfg.video1, "%s", f1.c_str());
+  ck_assert_msg(vs.open(cfg, &err) == 0, "%s", err.c_str());
+  trk::Tracker t;
+  r.cy = 240;
+  int i = place_corner(&t, "tl", r, 0, -0.7, 0.4, 0.01);
+  trk::FrameCheck fc;
+  trk::Image img[2];
+  std::string why;
+  for (int f = 0; f < 8; f++) {
+    ck_assert_msg(vs.next(&fc, img, &why) == 1, "frame %d: %s", f, why.c_str());
+    t.process(img);
+    r.cy = 240 + 2.5 * f;
+    ck_assert_int_eq(t.get(i)->cam[0].status, trk::ST_OK);
+    ck_assert(corner_err(t, i, r, 0) < 0.05);
+  }
+  ck_assert_int_eq(vs.next(&fc, img, &why), 0);
+  ck_assert_int_eq(vs.seq(), 8);
+  remove(f0.c_str());
+  remove(f1.c_str());
+}
+END_TEST
+
 int main(void)
 {
   SRunner *sr = srunner_create(nullptr);
@@ -583,6 +633,7 @@ int main(void)
       {"frames", "garbage_rejected", test_frames__garbage_rejected, 30},
       {"config", "default_and_errors", test_config__default_and_errors, 30},
       {"source", "image_folders", test_source__image_folders, 30},
+      {"source", "video_files", test_source__video_files, 30},
   };
   const char *cur = "";
   Suite *s = nullptr;
