@@ -259,6 +259,39 @@ START_TEST(test_corner__occlusion_lost_then_reacquired)
 }
 END_TEST
 
+// Part of an arm hidden (a background-grey block over its far end): weak, still accurate;
+// ok again when it is uncovered.
+START_TEST(test_corner__partly_hidden_is_weak)
+{
+  Scene sc;
+  trk::Tracker t;
+  Rect r{300, 250, 90, 94, 0.0};
+  double xy[8];
+  r.corners(xy);
+  int i = place_corner(&t, "tl", r, 0, 0.5, 0.5, 0.0);
+  for (int f = 0; f < 6; f++) {
+    bool hide = f >= 2 && f < 4;
+    sc.begin();
+    sc.rect(r);
+    if (hide) {  // covers the top edge from 14 px right of the corner on
+      double occ[8] = {xy[0] + 14, xy[1] - 20, xy[0] + 60, xy[1] - 20, xy[0] + 60, xy[1] + 3,
+                       xy[0] + 14, xy[1] + 3};
+      sc.poly(occ, 4, sc.bg);
+    }
+    sc.finish();
+    track(&t, sc);
+    const trk::CamState &c = t.get(i)->cam[0];
+    ck_assert_msg(c.status == (hide ? trk::ST_WEAK : trk::ST_OK), "frame %d status %d", f, c.status);
+    ck_assert_msg(corner_err(t, i, r, 0) < 0.1, "frame %d: %.3f px off", f, corner_err(t, i, r, 0));
+    ck_assert(std::isfinite(c.sigma) && c.sigma > 0 && c.sigma < 0.5);
+  }
+  handeye_features_t msg;
+  handeye_feature_t st[trk::kMaxFeatures];
+  t.fill(&msg, st);
+  ck_assert(st[0].status[0] == HANDEYE_FEATURE_T_STATUS_OK);
+}
+END_TEST
+
 // Figure 6 on tracked corners: s = c1 + d2 (c2 - c1) + d1 p, p = (c2 - c1) rotated +90°.
 START_TEST(test_setpoint__figure6_formula)
 {
@@ -628,6 +661,7 @@ int main(void)
       {"corner", "lock_200pxps_without_predictor", test_corner__lock_200pxps_without_predictor, 60},
       {"corner", "lock_400pxps_with_predictor", test_corner__lock_400pxps_with_predictor, 60},
       {"corner", "occlusion_lost_then_reacquired", test_corner__occlusion_lost_then_reacquired, 60},
+      {"corner", "partly_hidden_is_weak", test_corner__partly_hidden_is_weak, 30},
       {"setpoint", "figure6_formula", test_setpoint__figure6_formula, 30},
       {"command", "bad_commands_rejected", test_command__bad_commands_rejected, 30},
       {"frames", "garbage_rejected", test_frames__garbage_rejected, 30},
