@@ -76,6 +76,14 @@ static int chk_abs_max(why_t *w, const char *f, const double *a, int n, double m
   return 0;
 }
 
+static int chk_abs_max_row(why_t *w, const char *f, int i, const double *a, int m, double max, const char *unit)
+{
+  for (int j = 0; j < m; j++)
+    if (fabs(a[j]) > max)
+      return fail(w, HE_EINVAL, "%s[%d][%d] = %g exceeds +-%g %s", f, i, j, a[j], max, unit);
+  return 0;
+}
+
 static int chk_range(why_t *w, const char *f, long long v, long long lo, long long hi)
 {
   if (v < lo || v > hi) return fail(w, HE_EINVAL, "%s = %lld is out of range [%lld, %lld]", f, v, lo, hi);
@@ -124,23 +132,26 @@ static int chk_unit_quat(why_t *w, const char *f, const double q[4])
   return 0;
 }
 
-static int chk_unit_vec(why_t *w, const char *f, const double *v, int m)
+/* Row i of an array of unit vectors (m = 3) or unit quaternions (m = 4). */
+static int chk_unit_row(why_t *w, const char *f, int i, const double *v, int m)
 {
   double s = 0;
   for (int j = 0; j < m; j++) s += v[j] * v[j];
   double n = sqrt(s);
-  if (fabs(n - 1.0) > 1e-3) return fail(w, HE_EINVAL, "%s is not a unit vector (|v| = %g)", f, n);
+  if (fabs(n - 1.0) > 1e-3)
+    return fail(w, HE_EINVAL, "%s[%d] is not a unit %s (|%s| = %g)", f, i, m == 4 ? "quaternion" : "vector",
+                m == 4 ? "q" : "v", n);
   return 0;
 }
 
 /* Names of one array must be non-empty, bounded and unique. */
 static int chk_names(why_t *w, const char *f, char *const *names, int n)
 {
-  char fi[96];
   for (int i = 0; i < n; i++) {
-    snprintf(fi, sizeof fi, "%s[%d]", f, i);
-    int rc = chk_str(w, fi, names[i], HE_NAME_MAX, true);
-    if (rc) return rc;
+    if (!names[i]) return fail(w, HE_EINVAL, "%s[%d] is NULL", f, i);
+    size_t len = strnlen(names[i], HE_NAME_MAX + 1);
+    if (len > HE_NAME_MAX) return fail(w, HE_EINVAL, "%s[%d] is longer than %d chars", f, i, HE_NAME_MAX);
+    if (len == 0) return fail(w, HE_EINVAL, "%s[%d] is empty", f, i);
     for (int j = 0; j < i; j++)
       if (strcmp(names[i], names[j]) == 0)
         return fail(w, HE_EINVAL, "%s[%d] \"%s\" repeats %s[%d]", f, i, names[i], f, j);
@@ -196,34 +207,39 @@ int he_validate_stereo_image(const handeye_stereo_image_t *m, char *why, size_t 
 int he_validate_features(const handeye_features_t *m, char *why, size_t whylen)
 {
   why_t w = {why, whylen};
-  char f[96];
   TRY(chk_null(&w, "features_t", m));
   TRY(chk_nonneg(&w, "features_t.utime", m->utime));
   TRY(chk_nonneg(&w, "features_t.seq", m->seq));
   TRY(chk_nonneg(&w, "features_t.process_us", m->process_us));
   TRY(chk_count(&w, "features_t.nfeatures", m->nfeatures, HANDEYE_FEATURES_T_MAX_FEATURES, m->features));
+  /* per feature: formats a field name only when failing (this runs at 20 Hz on 64 features) */
   for (int i = 0; i < m->nfeatures; i++) {
     const handeye_feature_t *ft = &m->features[i];
-    snprintf(f, sizeof f, "features_t.features[%d].name", i);
-    TRY(chk_str(&w, f, ft->name, HE_NAME_MAX, true));
+    if (!ft->name) return fail(&w, HE_EINVAL, "features_t.features[%d].name is NULL", i);
+    size_t len = strnlen(ft->name, HE_NAME_MAX + 1);
+    if (len > HE_NAME_MAX)
+      return fail(&w, HE_EINVAL, "features_t.features[%d].name is longer than %d chars", i, HE_NAME_MAX);
+    if (len == 0) return fail(&w, HE_EINVAL, "features_t.features[%d].name is empty", i);
     for (int j = 0; j < i; j++)
       if (strcmp(ft->name, m->features[j].name) == 0)
         return fail(&w, HE_EINVAL, "features_t.features[%d].name \"%s\" repeats features[%d]", i, ft->name, j);
-    snprintf(f, sizeof f, "features_t.features[%d].kind", i);
-    TRY(chk_range(&w, f, ft->kind, HANDEYE_FEATURE_T_KIND_POINT, HANDEYE_FEATURE_T_KIND_LINE));
-    for (int c = 0; c < 2; c++) {
-      snprintf(f, sizeof f, "features_t.features[%d].status[%d]", i, c);
-      TRY(chk_range(&w, f, ft->status[c], HANDEYE_FEATURE_T_STATUS_OK, HANDEYE_FEATURE_T_STATUS_LOST));
-    }
+    if (ft->kind < HANDEYE_FEATURE_T_KIND_POINT || ft->kind > HANDEYE_FEATURE_T_KIND_LINE)
+      return fail(&w, HE_EINVAL, "features_t.features[%d].kind = %d is out of range [%d, %d]", i, ft->kind,
+                  HANDEYE_FEATURE_T_KIND_POINT, HANDEYE_FEATURE_T_KIND_LINE);
+    for (int c = 0; c < 2; c++)
+      if (ft->status[c] < HANDEYE_FEATURE_T_STATUS_OK || ft->status[c] > HANDEYE_FEATURE_T_STATUS_LOST)
+        return fail(&w, HE_EINVAL, "features_t.features[%d].status[%d] = %d is out of range [%d, %d]", i, c,
+                    ft->status[c], HANDEYE_FEATURE_T_STATUS_OK, HANDEYE_FEATURE_T_STATUS_LOST);
     const struct {
       const char *n;
       const double *a;
     } arrs[] = {{"u_px", ft->u_px}, {"v_px", ft->v_px}, {"nx", ft->nx},         {"ny", ft->ny},
                 {"d_px", ft->d_px}, {"sigma_px", ft->sigma_px}};
-    for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; k++) {
-      snprintf(f, sizeof f, "features_t.features[%d].%s", i, arrs[k].n);
-      TRY(chk_finite_arr(&w, f, arrs[k].a, 2));
-    }
+    for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; k++)
+      for (int c = 0; c < 2; c++)
+        if (!isfinite(arrs[k].a[c]))
+          return fail(&w, HE_EINVAL, "features_t.features[%d].%s[%d] is %s", i, arrs[k].n, c,
+                      nonfinite_word(arrs[k].a[c]));
     for (int c = 0; c < 2; c++) {
       if (ft->sigma_px[c] < 0)
         return fail(&w, HE_EINVAL, "features_t.features[%d].sigma_px[%d] = %g is negative", i, c, ft->sigma_px[c]);
@@ -326,7 +342,6 @@ int he_validate_skill_request(const handeye_skill_request_t *m, char *why, size_
 int he_validate_status(const handeye_status_t *m, char *why, size_t whylen)
 {
   why_t w = {why, whylen};
-  char f[96];
   TRY(chk_null(&w, "status_t", m));
   TRY(chk_nonneg(&w, "status_t.utime", m->utime));
   TRY(chk_nonneg(&w, "status_t.seq", m->seq));
@@ -349,8 +364,7 @@ int he_validate_status(const handeye_status_t *m, char *why, size_t whylen)
   TRY(chk_names(&w, "status_t.point_names", m->point_names, m->npoints));
   for (int i = 0; i < m->npoints; i++) {
     TRY(chk_finite_row(&w, "status_t.points_mm", i, m->points_mm[i], 3));
-    snprintf(f, sizeof f, "status_t.points_mm[%d]", i);
-    TRY(chk_abs_max(&w, f, m->points_mm[i], 3, HE_COORD_MAX_MM, "mm"));
+    TRY(chk_abs_max_row(&w, "status_t.points_mm", i, m->points_mm[i], 3, HE_COORD_MAX_MM, "mm"));
   }
   TRY(chk_count(&w, "status_t.nlines", m->nlines, HANDEYE_STATUS_T_MAX_LINES, m->line_names));
   TRY(chk_count(&w, "status_t.nlines", m->nlines, HANDEYE_STATUS_T_MAX_LINES, m->line_dirs));
@@ -386,7 +400,6 @@ int he_validate_heartbeat(const handeye_heartbeat_t *m, char *why, size_t whylen
 int he_validate_sim_truth(const handeye_sim_truth_t *m, char *why, size_t whylen)
 {
   why_t w = {why, whylen};
-  char f[96];
   TRY(chk_null(&w, "sim_truth_t", m));
   TRY(chk_nonneg(&w, "sim_truth_t.utime", m->utime));
   TRY(chk_nonneg(&w, "sim_truth_t.seq", m->seq));
@@ -400,8 +413,7 @@ int he_validate_sim_truth(const handeye_sim_truth_t *m, char *why, size_t whylen
   TRY(chk_names(&w, "sim_truth_t.point_names", m->point_names, m->npoints));
   for (int i = 0; i < m->npoints; i++) {
     TRY(chk_finite_row(&w, "sim_truth_t.points_mm", i, m->points_mm[i], 3));
-    snprintf(f, sizeof f, "sim_truth_t.points_mm[%d]", i);
-    TRY(chk_abs_max(&w, f, m->points_mm[i], 3, HE_COORD_MAX_MM, "mm"));
+    TRY(chk_abs_max_row(&w, "sim_truth_t.points_mm", i, m->points_mm[i], 3, HE_COORD_MAX_MM, "mm"));
   }
   TRY(chk_count(&w, "sim_truth_t.nlines", m->nlines, HANDEYE_SIM_TRUTH_T_MAX_LINES, m->line_names));
   TRY(chk_count(&w, "sim_truth_t.nlines", m->nlines, HANDEYE_SIM_TRUTH_T_MAX_LINES, m->line_d_mm));
@@ -410,18 +422,14 @@ int he_validate_sim_truth(const handeye_sim_truth_t *m, char *why, size_t whylen
   for (int i = 0; i < m->nlines; i++) {
     TRY(chk_finite_row(&w, "sim_truth_t.line_d_mm", i, m->line_d_mm[i], 3));
     TRY(chk_finite_row(&w, "sim_truth_t.line_v", i, m->line_v[i], 3));
-    snprintf(f, sizeof f, "sim_truth_t.line_d_mm[%d]", i);
-    TRY(chk_abs_max(&w, f, m->line_d_mm[i], 3, HE_COORD_MAX_MM, "mm"));
-    snprintf(f, sizeof f, "sim_truth_t.line_v[%d]", i);
-    TRY(chk_unit_vec(&w, f, m->line_v[i], 3));
+    TRY(chk_abs_max_row(&w, "sim_truth_t.line_d_mm", i, m->line_d_mm[i], 3, HE_COORD_MAX_MM, "mm"));
+    TRY(chk_unit_row(&w, "sim_truth_t.line_v", i, m->line_v[i], 3));
   }
   for (int c = 0; c < 2; c++) {
     TRY(chk_finite_row(&w, "sim_truth_t.cam_c_mm", c, m->cam_c_mm[c], 3));
     TRY(chk_finite_row(&w, "sim_truth_t.cam_q", c, m->cam_q[c], 4));
-    snprintf(f, sizeof f, "sim_truth_t.cam_c_mm[%d]", c);
-    TRY(chk_abs_max(&w, f, m->cam_c_mm[c], 3, HE_COORD_MAX_MM, "mm"));
-    snprintf(f, sizeof f, "sim_truth_t.cam_q[%d]", c);
-    TRY(chk_unit_quat(&w, f, m->cam_q[c]));
+    TRY(chk_abs_max_row(&w, "sim_truth_t.cam_c_mm", c, m->cam_c_mm[c], 3, HE_COORD_MAX_MM, "mm"));
+    TRY(chk_unit_row(&w, "sim_truth_t.cam_q", c, m->cam_q[c], 4));
   }
   TRY(chk_finite_arr(&w, "sim_truth_t.cam_fx_px", m->cam_fx_px, 2));
   TRY(chk_finite_arr(&w, "sim_truth_t.cam_fy_px", m->cam_fy_px, 2));
@@ -506,66 +514,78 @@ typedef struct {
 
 static bool w_ok(const wire_t *c) { return c->rc == 0; }
 
-static void w_skip(wire_t *c, size_t n, const char *field)
+/* Field names may hold one %d, filled with idx only when a failure is reported. */
+static const char *fld(char *buf, size_t n, const char *field, int idx)
+{
+  if (idx < 0) return field;
+  snprintf(buf, n, field, idx);
+  return buf;
+}
+
+static void w_skip_i(wire_t *c, size_t n, const char *field, int idx)
 {
   if (!w_ok(c)) return;
   if (n > c->len - c->pos) {
-    c->rc = fail(c->w, HE_EDECODE, "%s: payload truncated at %s (offset %zu of %zu bytes)", c->type, field, c->pos,
-                 c->len);
+    char b[96];
+    c->rc = fail(c->w, HE_EDECODE, "%s: payload truncated at %s (offset %zu of %zu bytes)", c->type,
+                 fld(b, sizeof b, field, idx), c->pos, c->len);
     return;
   }
   c->pos += n;
 }
 
-static int32_t w_i32(wire_t *c, const char *field)
+static void w_skip(wire_t *c, size_t n, const char *field) { w_skip_i(c, n, field, -1); }
+
+static int32_t w_i32(wire_t *c, const char *field, int idx)
 {
   size_t at = c->pos;
-  w_skip(c, 4, field);
+  w_skip_i(c, 4, field, idx);
   if (!w_ok(c)) return 0;
   const uint8_t *b = c->p + at;
   return (int32_t)(((uint32_t)b[0] << 24) | ((uint32_t)b[1] << 16) | ((uint32_t)b[2] << 8) | (uint32_t)b[3]);
 }
 
 /* A string: int32 length including the NUL, then the bytes. */
-static void w_string(wire_t *c, const char *field, size_t max)
+static void w_string_i(wire_t *c, const char *field, int idx, size_t max)
 {
-  int32_t n = w_i32(c, field);
+  char b[96];
+  int32_t n = w_i32(c, field, idx);
   if (!w_ok(c)) return;
   if (n < 1) {
-    c->rc = fail(c->w, HE_EDECODE, "%s.%s: bad string length field %d", c->type, field, (int)n);
+    c->rc = fail(c->w, HE_EDECODE, "%s.%s: bad string length field %d", c->type, fld(b, sizeof b, field, idx), (int)n);
     return;
   }
   if ((size_t)n > c->len - c->pos) {
-    c->rc = fail(c->w, HE_EDECODE, "%s.%s: string length field %d exceeds the %zu bytes left", c->type, field, (int)n,
-                 c->len - c->pos);
+    c->rc = fail(c->w, HE_EDECODE, "%s.%s: string length field %d exceeds the %zu bytes left", c->type,
+                 fld(b, sizeof b, field, idx), (int)n, c->len - c->pos);
     return;
   }
   const uint8_t *s = c->p + c->pos;
   if (s[n - 1] != 0 || memchr(s, 0, (size_t)n - 1)) {
-    c->rc = fail(c->w, HE_EDECODE, "%s.%s: string is not NUL-terminated or holds a NUL", c->type, field);
+    c->rc = fail(c->w, HE_EDECODE, "%s.%s: string is not NUL-terminated or holds a NUL", c->type,
+                 fld(b, sizeof b, field, idx));
     return;
   }
   if ((size_t)n - 1 > max) {
-    c->rc = fail(c->w, HE_EINVAL, "%s.%s is longer than %zu chars", c->type, field, max);
+    c->rc = fail(c->w, HE_EINVAL, "%s.%s is longer than %zu chars", c->type, fld(b, sizeof b, field, idx), max);
     return;
   }
   c->pos += (size_t)n;
 }
 
+static void w_string(wire_t *c, const char *field, size_t max) { w_string_i(c, field, -1, max); }
+
+/* n strings of an array; field holds a %d for the index. */
 static void w_strings(wire_t *c, const char *field, int32_t n, size_t max)
 {
-  char f[96];
-  for (int32_t i = 0; i < n && w_ok(c); i++) {
-    snprintf(f, sizeof f, "%s[%d]", field, (int)i);
-    w_string(c, f, max);
-  }
+  for (int32_t i = 0; i < n && w_ok(c); i++) w_string_i(c, field, (int)i, max);
 }
 
 /* A count field: nonnegative, its elements (each at least min_elem bytes on the wire) must fit
  * in what is left (else it is a huge length field: HE_EDECODE), and it must be <= max. */
 static int32_t w_count(wire_t *c, const char *field, int32_t max, size_t min_elem)
 {
-  int32_t n = w_i32(c, field);
+  int32_t n = w_i32(c, field, -1);
   if (!w_ok(c)) return 0;
   if (n < 0) {
     c->rc = fail(c->w, HE_EDECODE, "%s.%s: negative length field %d", c->type, field, (int)n);
@@ -607,14 +627,10 @@ static void scan_stereo_image(wire_t *c)
   w_hash(c, __handeye_stereo_image_t_get_hash());
   w_skip(c, 2 * I64, "utime/seq");
   w_string(c, "source", HE_NAME_MAX);
-  char f[64];
   for (int i = 0; i < 2 && w_ok(c); i++) {
-    snprintf(f, sizeof f, "images[%d].camera..pixelformat", i);
-    w_skip(c, I8 + 3 * I32 + I8, f);
-    snprintf(f, sizeof f, "images[%d].size", i);
-    int32_t size = w_count(c, f, INT32_MAX, 1);
-    snprintf(f, sizeof f, "images[%d].data", i);
-    w_skip(c, (size_t)size, f);
+    w_skip_i(c, I8 + 3 * I32 + I8, "images[%d].camera..pixelformat", i);
+    int32_t size = w_count(c, i ? "images[1].size" : "images[0].size", INT32_MAX, 1);
+    w_skip_i(c, (size_t)size, "images[%d].data", i);
   }
 }
 
@@ -624,12 +640,9 @@ static void scan_features(wire_t *c)
   w_skip(c, 3 * I64, "utime/seq/process_us");
   const size_t fixed = I8 + 2 * I8 + 6 * 2 * F64;
   int32_t n = w_count(c, "nfeatures", HANDEYE_FEATURES_T_MAX_FEATURES, STRMIN + fixed);
-  char f[64];
   for (int32_t i = 0; i < n && w_ok(c); i++) {
-    snprintf(f, sizeof f, "features[%d].name", (int)i);
-    w_string(c, f, HE_NAME_MAX);
-    snprintf(f, sizeof f, "features[%d].kind..sigma_px", (int)i);
-    w_skip(c, fixed, f);
+    w_string_i(c, "features[%d].name", (int)i, HE_NAME_MAX);
+    w_skip_i(c, fixed, "features[%d].kind..sigma_px", (int)i);
   }
 }
 
@@ -667,10 +680,10 @@ static void scan_status(wire_t *c)
   w_skip(c, (size_t)ne * F64, "error");
   w_skip(c, 4 * F64, "error_norm..sigma_min");
   int32_t np = w_count(c, "npoints", HANDEYE_STATUS_T_MAX_POINTS, STRMIN + 3 * F64);
-  w_strings(c, "point_names", np, HE_NAME_MAX);
+  w_strings(c, "point_names[%d]", np, HE_NAME_MAX);
   w_skip(c, (size_t)np * 3 * F64, "points_mm");
   int32_t nl = w_count(c, "nlines", HANDEYE_STATUS_T_MAX_LINES, STRMIN + 3 * F64);
-  w_strings(c, "line_names", nl, HE_NAME_MAX);
+  w_strings(c, "line_names[%d]", nl, HE_NAME_MAX);
   w_skip(c, (size_t)nl * 3 * F64, "line_dirs");
   w_skip(c, 8 * F64 + 3 * I64, "twist_v_mmps..rejected_requests");
   w_string(c, "message", HE_TEXT_MAX);
@@ -684,7 +697,7 @@ static void scan_heartbeat(wire_t *c)
   w_skip(c, I32 + I8, "pid/health");
   w_string(c, "detail", HE_TEXT_MAX);
   int32_t n = w_count(c, "ncounters", HANDEYE_HEARTBEAT_T_MAX_COUNTERS, STRMIN + I64);
-  w_strings(c, "counter_names", n, HE_NAME_MAX);
+  w_strings(c, "counter_names[%d]", n, HE_NAME_MAX);
   w_skip(c, (size_t)n * I64, "counter_values");
 }
 
@@ -693,10 +706,10 @@ static void scan_sim_truth(wire_t *c)
   w_hash(c, __handeye_sim_truth_t_get_hash());
   w_skip(c, 3 * I64 + 7 * F64, "utime..tool_q");
   int32_t np = w_count(c, "npoints", HANDEYE_SIM_TRUTH_T_MAX_POINTS, STRMIN + 3 * F64);
-  w_strings(c, "point_names", np, HE_NAME_MAX);
+  w_strings(c, "point_names[%d]", np, HE_NAME_MAX);
   w_skip(c, (size_t)np * 3 * F64, "points_mm");
   int32_t nl = w_count(c, "nlines", HANDEYE_SIM_TRUTH_T_MAX_LINES, STRMIN + 6 * F64);
-  w_strings(c, "line_names", nl, HE_NAME_MAX);
+  w_strings(c, "line_names[%d]", nl, HE_NAME_MAX);
   w_skip(c, (size_t)nl * 6 * F64, "line_d_mm/line_v");
   w_skip(c, (6 + 8 + 8) * F64, "cam_c_mm..cam_cy_px");
 }

@@ -25,3 +25,9 @@ if(HANDEYE_JAVA)
     WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
   set_tests_properties(spy_headless PROPERTIES LABELS integration TIMEOUT 60 ENVIRONMENT "${he_test_env}")
 endif()
+
+# Benchmark of decode + validate (run by 'make bench' / tools/handeye bench).
+add_executable(bench_common bench_common.c)
+target_compile_options(bench_common PRIVATE ${HANDEYE_WARN})
+target_link_libraries(bench_common PRIVATE hecommon)
+set_target_properties(bench_common PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

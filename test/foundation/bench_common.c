@@ -1,0 +1,113 @@
+/* bench_common — time of he_decode_<type> (pre-scan + LCM decode + validation) + cleanup on
+ * realistic payloads: a features_t with 32 features and a 640x480 stereo_image_t.
+ * Prints "BENCH <name> <value> <unit>" lines (median over many runs, wall clock). */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "he/validate.h"
+
+static double now_us(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
+}
+
+static int cmp_d(const void *a, const void *b)
+{
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+static double median(double *v, int n)
+{
+  qsort(v, (size_t)n, sizeof *v, cmp_d);
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+#define RUNS_MAX 5000
+static double t[RUNS_MAX];
+
+static int bench_features(void)
+{
+  enum { N = 32 };
+  handeye_feature_t f[N];
+  char names[N][24];
+  memset(f, 0, sizeof f);
+  for (int i = 0; i < N; i++) {
+    snprintf(names[i], sizeof names[i], "obj%d.c%d", i / 4, i % 4);
+    f[i].name = names[i];
+    f[i].kind = (int8_t)(i % 2);
+    for (int c = 0; c < 2; c++) {
+      f[i].u_px[c] = 100 + i;
+      f[i].v_px[c] = 200 - i;
+      f[i].nx[c] = 0.6;
+      f[i].ny[c] = 0.8;
+      f[i].d_px[c] = i;
+      f[i].sigma_px[c] = 0.05;
+    }
+  }
+  handeye_features_t m = {.utime = 1, .seq = 1, .process_us = 100, .nfeatures = N, .features = f};
+  int len = handeye_features_t_encoded_size(&m);
+  void *buf = malloc((size_t)len);
+  handeye_features_t_encode(buf, 0, len, &m);
+  char why[256];
+  int runs = RUNS_MAX;
+  for (int r = 0; r < runs; r++) {
+    handeye_features_t o;
+    double t0 = now_us();
+    if (he_decode_features(buf, (size_t)len, &o, why, sizeof why) != 0) {
+      fprintf(stderr, "bench_common: features decode failed: %s\n", why);
+      return 1;
+    }
+    handeye_features_t_decode_cleanup(&o);
+    t[r] = now_us() - t0;
+  }
+  printf("BENCH common.decode_validate_features32_us_median %.2f us\n", median(t, runs));
+  printf("BENCH common.features32_payload_bytes %d bytes\n", len);
+  free(buf);
+  return 0;
+}
+
+static int bench_stereo(void)
+{
+  enum { W = 640, H = 480 };
+  handeye_stereo_image_t m = {.utime = 1, .seq = 1, .source = "bench"};
+  uint8_t *px[2];
+  for (int i = 0; i < 2; i++) {
+    px[i] = malloc(W * H);
+    for (int k = 0; k < W * H; k++) px[i][k] = (uint8_t)(k * 7 + i);
+    m.images[i] = (handeye_camera_image_t){.camera = (int8_t)i, .width = W, .height = H, .stride = W,
+                                           .pixelformat = HANDEYE_CAMERA_IMAGE_T_FORMAT_GRAY8, .size = W * H,
+                                           .data = px[i]};
+  }
+  int len = handeye_stereo_image_t_encoded_size(&m);
+  void *buf = malloc((size_t)len);
+  handeye_stereo_image_t_encode(buf, 0, len, &m);
+  char why[256];
+  int runs = 1000;
+  for (int r = 0; r < runs; r++) {
+    handeye_stereo_image_t o;
+    double t0 = now_us();
+    if (he_decode_stereo_image(buf, (size_t)len, &o, why, sizeof why) != 0) {
+      fprintf(stderr, "bench_common: stereo decode failed: %s\n", why);
+      return 1;
+    }
+    handeye_stereo_image_t_decode_cleanup(&o);
+    t[r] = now_us() - t0;
+  }
+  printf("BENCH common.decode_validate_stereo640x480_us_median %.1f us\n", median(t, runs));
+  free(buf);
+  free(px[0]);
+  free(px[1]);
+  return 0;
+}
+
+int main(void)
+{
+  if (bench_features() || bench_stereo()) return 1;
+  return 0;
+}
