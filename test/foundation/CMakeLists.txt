@@ -31,3 +31,8 @@ add_executable(bench_common bench_common.c)
 target_compile_options(bench_common PRIVATE ${HANDEYE_WARN})
 target_link_libraries(bench_common PRIVATE hecommon)
 set_target_properties(bench_common PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+
+# The bench runner (tools/handeye bench) against fake benches.
+add_test(NAME bench_runner COMMAND ${CMAKE_SOURCE_DIR}/.venv/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/bench_runner_test.py
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(bench_runner PROPERTIES LABELS unit TIMEOUT 60 ENVIRONMENT "${he_test_env}")

@@ -6,6 +6,7 @@ import sys
 # name -> (module, one-line help). Modules are imported only when their command runs.
 COMMANDS = {
     "spy": ("hetools.spy", "start lcm-spy with the project's types"),
+    "bench": ("hetools.bench", "run build/bench/bench_* and tabulate (also build/bench.json)"),
 }
 
 
