@@ -10,6 +10,25 @@
  * it: 0, or HE_EDECODE (truncated, wrong fingerprint, huge length field: the decoder refused it)
  * or HE_EINVAL (decoded but invalid). On success the caller owns *out and must call
  * handeye_<type>_decode_cleanup(out); on failure nothing is left to free. */
+/* How he_decode_<type>() decides (the LCM 1.3.1 C decoder trusts its input: a huge count makes
+ * it malloc gigabytes, a negative string length crashes it, a cut payload leaks), so each payload
+ * is first walked field by field before that decoder ever sees it:
+ *   HE_EDECODE  payload shorter than its fields, fingerprint of another type, a count or string
+ *               length that is negative or larger than the bytes left, a string without its
+ *               terminating NUL or with an embedded NUL, bytes left over after the message;
+ *   HE_EINVAL   a count above the type's MAX_* or a string above its bound (found before any
+ *               allocation), then everything he_validate_<type>() checks.
+ * Nothing is allocated for a payload that fails the walk; the decoder allocates only what the
+ * payload really holds. Cost: ~6 us for a features_t of 32 features, ~0.2 ms for a 640x480
+ * stereo_image_t (mostly the decoder's copy of the pixels); bench_common measures it.
+ * The reason names the field as "<type>.<field>[index]", e.g. "twist_t.v_mmps[1] is nan",
+ * "features_t.features[3].name is longer than 63 chars". Validation also checks: utime, seq and
+ * counters >= 0; quaternions and line directions unit within 1e-3; names non-empty and unique
+ * within their array; positions within +-HE_COORD_MAX_MM; twist: MODE_STOP has zero v and w,
+ * |v| <= HE_TWIST_MAX_V_MMPS, |w| <= HE_TWIST_MAX_W_RADPS, MODE_STATIC has granularity_s in
+ * (0, 10]; images: camera == index, 1 <= width, height <= HE_IMAGE_MAX_DIM, stride >= width,
+ * size == stride * height, FORMAT_GRAY8; ids > 0 where the .lcm says so. All functions are
+ * reentrant; he_validate_<type>() allocates nothing. */
 #ifndef HE_VALIDATE_H
 #define HE_VALIDATE_H
 #include <stddef.h>
