@@ -108,12 +108,24 @@ static int chk_bool(why_t *w, const char *f, int8_t v)
   return 0;
 }
 
+/* Names (feature, point, line, process, source, role) end up in log lines and lookups: printable
+ * ASCII without spaces. Returns the index of the first bad char, or -1. */
+static int name_bad_char(const char *s, size_t n)
+{
+  for (size_t i = 0; i < n; i++)
+    if (s[i] <= ' ' || s[i] > '~') return (int)i;
+  return -1;
+}
+
 static int chk_str(why_t *w, const char *f, const char *s, size_t max, bool nonempty)
 {
   if (!s) return fail(w, HE_EINVAL, "%s is NULL", f);
   size_t n = strnlen(s, max + 1);
   if (n > max) return fail(w, HE_EINVAL, "%s is longer than %zu chars", f, max);
   if (nonempty && n == 0) return fail(w, HE_EINVAL, "%s is empty", f);
+  int bad = max == HE_NAME_MAX ? name_bad_char(s, n) : -1;
+  if (bad >= 0)
+    return fail(w, HE_EINVAL, "%s has a space or non-printable char (0x%02x) at %d", f, (unsigned char)s[bad], bad);
   return 0;
 }
 
@@ -152,6 +164,10 @@ static int chk_names(why_t *w, const char *f, char *const *names, int n)
     size_t len = strnlen(names[i], HE_NAME_MAX + 1);
     if (len > HE_NAME_MAX) return fail(w, HE_EINVAL, "%s[%d] is longer than %d chars", f, i, HE_NAME_MAX);
     if (len == 0) return fail(w, HE_EINVAL, "%s[%d] is empty", f, i);
+    int bad = name_bad_char(names[i], len);
+    if (bad >= 0)
+      return fail(w, HE_EINVAL, "%s[%d] has a space or non-printable char (0x%02x) at %d", f, i,
+                  (unsigned char)names[i][bad], bad);
     for (int j = 0; j < i; j++)
       if (strcmp(names[i], names[j]) == 0)
         return fail(w, HE_EINVAL, "%s[%d] \"%s\" repeats %s[%d]", f, i, names[i], f, j);
@@ -220,6 +236,10 @@ int he_validate_features(const handeye_features_t *m, char *why, size_t whylen)
     if (len > HE_NAME_MAX)
       return fail(&w, HE_EINVAL, "features_t.features[%d].name is longer than %d chars", i, HE_NAME_MAX);
     if (len == 0) return fail(&w, HE_EINVAL, "features_t.features[%d].name is empty", i);
+    int bad = name_bad_char(ft->name, len);
+    if (bad >= 0)
+      return fail(&w, HE_EINVAL, "features_t.features[%d].name has a space or non-printable char (0x%02x) at %d", i,
+                  (unsigned char)ft->name[bad], bad);
     for (int j = 0; j < i; j++)
       if (strcmp(ft->name, m->features[j].name) == 0)
         return fail(&w, HE_EINVAL, "features_t.features[%d].name \"%s\" repeats features[%d]", i, ft->name, j);

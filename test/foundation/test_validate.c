@@ -1019,6 +1019,11 @@ static void mu_sc_noise(any_t *a)
   a->sim_control.value = -2;
 }
 static void mu_tc_empty(any_t *a) { a->tracker_command.name = empty; }
+static char nl_name[] = "target\ntl", sp_name[] = "tool bl", hi_name[] = "caf\xc3\xa9";
+static void mu_ft_nl(any_t *a) { a->features.features[1].name = nl_name; }
+static void mu_sk_space(any_t *a) { a->skill_request.s = sp_name; }
+static void mu_st_hi(any_t *a) { a->status.line_names[1] = hi_name; }
+static void mu_tc_nl(any_t *a) { a->tracker_command.name = nl_name; }
 static void mu_tc_both(any_t *a) { a->tracker_command.camera = -1; }
 
 static const smut_t smuts[] = {
@@ -1062,6 +1067,10 @@ static const smut_t smuts[] = {
     {T_SIMCTL, mu_sc_noise, "sim_control_t.value = -2 is negative", 1},
     {T_TRKCMD, mu_tc_empty, "tracker_command_t.name is empty", 1},
     {T_TRKCMD, mu_tc_both, "tracker_command_t.camera = -1 (both) is not allowed", 1},
+    {T_FEATURES, mu_ft_nl, "features_t.features[1].name has a space or non-printable char (0x0a) at 6", 1},
+    {T_SKILL, mu_sk_space, "skill_request_t.s has a space or non-printable char (0x20) at 4", 1},
+    {T_STATUS, mu_st_hi, "status_t.line_names[1] has a space or non-printable char (0xc3) at 3", 1},
+    {T_TRKCMD, mu_tc_nl, "tracker_command_t.name has a space or non-printable char (0x0a) at 6", 1},
 };
 #define NSMUTS ((int)(sizeof smuts / sizeof smuts[0]))
 

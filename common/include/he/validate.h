@@ -23,8 +23,8 @@
  * stereo_image_t (mostly the decoder's copy of the pixels); bench_common measures it.
  * The reason names the field as "<type>.<field>[index]", e.g. "twist_t.v_mmps[1] is nan",
  * "features_t.features[3].name is longer than 63 chars". Validation also checks: utime, seq and
- * counters >= 0; quaternions and line directions unit within 1e-3; names non-empty and unique
- * within their array; positions within +-HE_COORD_MAX_MM; twist: MODE_STOP has zero v and w,
+ * counters >= 0; quaternions and line directions unit within 1e-3; names (HE_NAME_MAX fields)
+ * printable ASCII without spaces, and non-empty and unique within their array; positions within +-HE_COORD_MAX_MM; twist: MODE_STOP has zero v and w,
  * |v| <= HE_TWIST_MAX_V_MMPS, |w| <= HE_TWIST_MAX_W_RADPS, MODE_STATIC has granularity_s in
  * (0, 10]; images: camera == index, 1 <= width, height <= HE_IMAGE_MAX_DIM, stride >= width,
  * size == stride * height, FORMAT_GRAY8; ids > 0 where the .lcm says so. All functions are
