@@ -1092,6 +1092,55 @@ START_TEST(test_validate__structure_and_bounds_checked)
 }
 END_TEST
 
+/* ---- random corruption ------------------------------------------------------------------- */
+/* Seeded random corruption of valid payloads (1-4 bytes overwritten, or cut, or both): every
+ * outcome is one of the three codes, nothing crashes or over-reads (ASan), no allocation beyond
+ * 1 MB, and whatever decodes also validates and re-encodes to the same length. */
+static uint32_t rng_next(uint32_t *s)
+{
+  *s ^= *s << 13;
+  *s ^= *s >> 17;
+  *s ^= *s << 5;
+  return *s;
+}
+
+START_TEST(test_validate__random_corruption_is_safe)
+{
+  int t = _i;
+  any_t m, out;
+  char why[256];
+  types[t].make(&m);
+  size_t len;
+  uint8_t *b = encode(t, &m, &len);
+  uint8_t *c = malloc(len);
+  uint32_t seed = 0x9e3779b9u ^ (uint32_t)(t * 7919 + 1);
+  int counts[3] = {0, 0, 0};
+  for (int r = 0; r < 3000; r++) {
+    memcpy(c, b, len);
+    int nflip = 1 + (int)(rng_next(&seed) % 4);
+    for (int k = 0; k < nflip; k++) c[8 + rng_next(&seed) % (len - 8)] = (uint8_t)rng_next(&seed);
+    size_t l = (rng_next(&seed) % 4 == 0) ? rng_next(&seed) % (len + 1) : len;
+    g_max_malloc = 0;
+    int rc = decode_copy(t, c, l, &out, why, sizeof why);
+    ck_assert_msg(rc == HE_OK || rc == HE_EDECODE || rc == HE_EINVAL, "%s: rc %d", types[t].name, rc);
+    ck_assert_msg(g_max_malloc <= (1u << 20), "%s: allocated %zu bytes", types[t].name, g_max_malloc);
+    counts[-rc]++;
+    if (rc == HE_OK) {
+      ck_assert_int_eq(types[t].validate(&out, why, sizeof why), 0);
+      ck_assert_int_eq(types[t].size(&out), (int)l);
+      types[t].cleanup(&out);
+    } else {
+      ck_assert_msg(why[0] != 0, "%s: rejected without a reason", types[t].name);
+    }
+  }
+  /* the corruption really reached both rejection paths */
+  ck_assert_int_gt(counts[1], 0);
+  if (t != T_STEREO) ck_assert_int_gt(counts[2], 0); /* stereo: most bytes are pixels or lengths */
+  free(c);
+  free(b);
+}
+END_TEST
+
 /* ---- API edges --------------------------------------------------------------------------- */
 START_TEST(test_validate__null_arguments_handled)
 {
@@ -1156,6 +1205,9 @@ static Suite *validate_suite(void)
   suite_add_tcase(s, tc);
   tc = tcase_create("structure");
   tcase_add_loop_test(tc, test_validate__structure_and_bounds_checked, 0, NSMUTS);
+  suite_add_tcase(s, tc);
+  tc = tcase_create("random");
+  tcase_add_loop_test(tc, test_validate__random_corruption_is_safe, 0, NTYPES);
   suite_add_tcase(s, tc);
   tc = tcase_create("api");
   tcase_add_test(tc, test_validate__null_arguments_handled);
