@@ -6,6 +6,7 @@ import sys
 # name -> (module, one-line help). Modules are imported only when their command runs.
 COMMANDS = {
     "spy": ("hetools.spy", "start lcm-spy with the project's types"),
+    "init-tracker": ("hetools.init_tracker", "place the tracker's corners from the simulator's truth"),
 }
 
 
