@@ -7,6 +7,7 @@ import sys
 COMMANDS = {
     "spy": ("hetools.spy", "start lcm-spy with the project's types"),
     "bench": ("hetools.bench", "run build/bench/bench_* and tabulate (also build/bench.json)"),
+    "init-tracker": ("hetools.init_tracker", "place the tracker's corners from the simulator's truth"),
 }
 
 
