@@ -6,6 +6,10 @@ import sys
 # name -> (module, one-line help). Modules are imported only when their command runs.
 COMMANDS = {
     "spy": ("hetools.spy", "start lcm-spy with the project's types"),
+    "up": ("hetools.supervisor", "start the system under the supervisor (foreground)"),
+    "down": ("hetools.down", "stop the running supervisor and its processes"),
+    "status": ("hetools.status", "process table of the running supervisor (or heartbeats)"),
+    "proc": ("hetools.proc", "start/stop/restart single processes or groups of the supervisor"),
 }
 
 
