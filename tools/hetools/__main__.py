@@ -10,6 +10,20 @@ COMMANDS = {
     "down": ("hetools.down", "stop the running supervisor and its processes"),
     "status": ("hetools.status", "process table of the running supervisor (or heartbeats)"),
     "proc": ("hetools.proc", "start/stop/restart single processes or groups of the supervisor"),
+    "position": ("hetools.req.position", "skill request: tool point S onto target point P"),
+    "pose": ("hetools.req.pose", "skill request: 6-DOF pose, P, S on line L and T on line M"),
+    "align": ("hetools.req.align", "skill request: points P, S onto line L"),
+    "align-point": ("hetools.req.align_point", "skill request: align + in-image point X"),
+    "gamma": ("hetools.req.gamma", "skill request: the gamma split of eq. 23"),
+    "hold": ("hetools.req.hold", "skill request: hold the current image configuration"),
+    "stop": ("hetools.req.stop", "stop whatever the daemon runs (zero twist)"),
+    "clear": ("hetools.req.clear", "clear the daemon's latched fault"),
+    "run": ("hetools.run", "run a task file and follow it to DONE"),
+    "perturb": ("hetools.perturb", "move/rotate a simulated camera, occlude, noise, freeze"),
+    "record": ("hetools.record", "record the bus to an LCM log (lcm-logger)"),
+    "play": ("hetools.play", "replay an LCM log onto the bus (lcm-logplayer)"),
+    "plot": ("hetools.plot", "PNG plots of a log: tool path, velocities, positions, error"),
+    "demo": ("hetools.demo", "the main job: the simulated system under the supervisor"),
 }
 
 

@@ -1,0 +1,465 @@
+"""tools/handeye demo: the main job (make demo) — the simulated system under the supervisor.
+
+ 1. starts config/system.ini under 'tools/handeye up --headless' (run dir build/run/demo-<time>)
+    and waits until every required process is READY (first HEARTBEAT);
+ 2. records the bus with lcm-logger to build/demo/demo.lcmlog;
+ 3. runs the task (default config/tasks/square.task) as 'tools/handeye run' does, and prints at
+    every station the TRUE positioning error from SIM_TRUTH (the distance between the closest
+    true tool corner and true target corner: at a station of the square task two corners
+    touch) and the time of the move; --bump moves camera 1 by 30 mm and rotates it 3 deg (about
+    world z) when half the stations are done;
+    when there is no task file, or the daemon answers no STATUS (the processes are still the
+    foundation's stubs), the task is not run and the bus is only recorded for --duration s;
+ 4. plots the log (tools/handeye plot) into build/demo/plots/;
+ 5. stops everything ('tools/handeye down') and checks that no process is left;
+ 6. writes build/demo/summary.json:
+      {"completed": bool, "camera_offset": {"translation_mm", "rotation_deg"},
+       "stations": [{"name", "true_error_mm", "move_time_s"}...],
+       "latency_ms": {"p50", "p99"}, ...}
+    "completed" is true only when STATUS said DONE for the task's request id.
+
+Exit 0 when the system came up, was recorded and went down cleanly and the task either
+completed or could not be attempted (daemon without STATUS; --strict makes that an error too);
+1 otherwise.
+"""
+import argparse
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+from hetools import lcmutil, paths, plot, record, req, rundir, sysconfig
+
+TOLERANCE_MM = 1.0      # report §5.2: corners touch within 1 mm at every station
+MOVE_TIME_S = 3.0       # report §5.2: each point-to-point move in <= 3 s
+BUMP_DP_MM = (0.0, 30.0, 0.0)
+BUMP_ROT_DEG = (0.0, 0.0, 3.0)
+
+
+def log(text):
+    print(f"demo: {text}", flush=True)
+
+
+# ---- camera offsets of config/cameras.ini ------------------------------------------------
+
+def _vec(sec, key, default=None):
+    if key not in sec.items:
+        if default is None:
+            raise sysconfig.ConfigError(f"{sec.path}:{sec.line}: [{sec.name}] {key}: missing")
+        return default
+    try:
+        v = [float(x) for x in str(sec.items[key]).replace(",", " ").split()]
+    except ValueError:
+        raise sec.error(key, "not a list of numbers") from None
+    if len(v) != 3:
+        raise sec.error(key, "needs 3 numbers")
+    return v
+
+
+def camera_rotation(c, look_at, up):
+    """Rows x, y, z of R (world -> camera) as cameras.ini builds them (eq. 1)."""
+    import numpy as np
+    z = np.subtract(look_at, c)
+    z = z / np.linalg.norm(z)
+    x = np.cross(z, up)
+    x = x / np.linalg.norm(x)
+    y = np.cross(z, x)
+    return np.array([x, y, z])
+
+
+def rotvec_matrix(rv):
+    import numpy as np
+    th = float(np.linalg.norm(rv))
+    if th < 1e-15:
+        return np.eye(3)
+    k = np.asarray(rv, float) / th
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(th) * K + (1 - math.cos(th)) * K @ K
+
+
+def camera_offsets(path):
+    """Per camera: (translation_mm, rotation_deg) of its true pose from the daemon's nominal
+    calibration, as config/cameras.ini states them."""
+    import numpy as np
+    from hetools import ini
+    secs = ini.load(path)
+    out = []
+    for i in (0, 1):
+        n, t = secs.get(f"nominal.camera{i}"), secs.get(f"true.camera{i}")
+        if n is None or t is None:
+            continue
+        Rn = camera_rotation(_vec(n, "c_mm"), _vec(n, "look_at_mm"), _vec(n, "up"))
+        Rt = camera_rotation(_vec(t, "c_mm"), _vec(t, "look_at_mm"), _vec(t, "up"))
+        bump = rotvec_matrix(np.radians(_vec(t, "bump_rot_deg", [0, 0, 0])))
+        Rt = Rt @ bump.T                           # camera axes rotated by bump in W
+        ct = np.add(_vec(t, "c_mm"), _vec(t, "bump_mm", [0, 0, 0]))
+        dt = float(np.linalg.norm(ct - np.asarray(_vec(n, "c_mm"))))
+        cosang = (np.trace(Rt @ Rn.T) - 1.0) / 2.0
+        out.append((dt, math.degrees(math.acos(max(-1.0, min(1.0, cosang))))))
+    return out
+
+
+def percentile(xs, q):
+    if not xs:
+        return None
+    s = sorted(xs)
+    k = (len(s) - 1) * q / 100.0
+    f = math.floor(k)
+    c = min(f + 1, len(s) - 1)
+    return s[f] + (s[c] - s[f]) * (k - f)
+
+
+# ---- the system --------------------------------------------------------------------------
+
+class System:
+    """The supervisor as a child process ('tools/handeye up --headless')."""
+
+    def __init__(self, cfg_path, port, out_dir):
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        self.run_dir = os.path.join(rundir.RUN_ROOT, f"demo-{stamp}")
+        self.out_path = os.path.join(out_dir, "supervisor.out")
+        argv = [sys.executable, "-m", "hetools", "up", "--headless", "--run-dir", self.run_dir,
+                "--config", cfg_path]
+        if port:
+            argv += ["--port", str(port)]
+        self.out = open(self.out_path, "w")
+        env = dict(os.environ, PYTHONPATH=os.path.join(paths.ROOT, "tools"))
+        self.p = subprocess.Popen(argv, stdout=self.out, stderr=subprocess.STDOUT,
+                                  stdin=subprocess.DEVNULL, env=env)
+        self.pids = {}
+
+    def status(self):
+        return rundir.read_status(self.run_dir)
+
+    def wait_ready(self, timeout):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if self.p.poll() is not None:
+                return False, f"the supervisor exited ({self.p.returncode}); see {self.out_path}"
+            st = self.status()
+            if st:
+                procs = [p for p in st["processes"] if p["enabled"]]
+                for p in procs:
+                    if p["pid"]:
+                        self.pids.setdefault(p["name"], set()).add(p["pid"])
+                if procs and all(p["state"] == "READY" for p in procs if p["required"]):
+                    return True, ", ".join(f"{p['name']} pid {p['pid']}" for p in procs)
+            time.sleep(0.1)
+        return False, f"not all required processes READY within {timeout:g} s"
+
+    def stop(self, timeout=30.0):
+        """'tools/handeye down': SIGTERM to the supervisor, wait. Returns (exit code, leftover
+        pids)."""
+        st = self.status() or {}
+        for p in st.get("processes", []):
+            if p["pid"]:
+                self.pids.setdefault(p["name"], set()).add(p["pid"])
+        if self.p.poll() is None:
+            self.p.send_signal(signal.SIGTERM)
+            try:
+                self.p.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                self.p.wait()
+        self.out.close()
+        left = []
+        for name, pids in self.pids.items():
+            for pid in pids:
+                for check in (lambda: os.kill(pid, 0), lambda: os.killpg(pid, 0)):
+                    try:
+                        check()
+                        left.append(f"{name} pid {pid}")
+                        break
+                    except ProcessLookupError:
+                        pass
+                    except PermissionError:
+                        left.append(f"{name} pid {pid}")
+                        break
+        return self.p.returncode, left
+
+
+# ---- the task ----------------------------------------------------------------------------
+
+class TaskRun:
+    """Runs the task file on the daemon and measures every station on SIM_TRUTH."""
+
+    def __init__(self, lc, prefix, text, timeout_s, ack_timeout_s, bump, bump_camera):
+        self.h = lcmutil.types()
+        self.lc, self.prefix = lc, prefix
+        self.text = text
+        self.timeout_s, self.ack_timeout_s = timeout_s, ack_timeout_s
+        self.bump, self.bump_camera = bump, bump_camera
+        self.truth = None
+        self.stations = []
+        self.done_steps = set()
+        self.t_step = {}
+        self.cur_step = None
+        self.latency = []
+        self.bumped_at = None
+        self.sub = lc.subscribe(prefix + "HANDEYE_SIM_TRUTH", self._on_truth)
+
+    def _on_truth(self, channel, data):
+        try:
+            self.truth = self.h.sim_truth_t.decode(data)
+        except Exception:
+            pass
+
+    def true_error(self):
+        if self.truth is None:
+            return None
+        pts = dict(zip(self.truth.point_names, (tuple(p) for p in self.truth.points_mm)))
+        return plot.closest_corners(pts)
+
+    def station(self, st, k, now):
+        if k in self.done_steps or k < 0:
+            return
+        self.done_steps.add(k)
+        name = st.step_name if (st.step == k and st.step_name) else f"step {k + 1}"
+        err = self.true_error()
+        move = now - self.t_step.get(k, now)
+        self.stations.append({"name": name, "true_error_mm": err, "move_time_s": move})
+        e = f"{err:.2f} mm" if err is not None else "n/a (no SIM_TRUTH corners)"
+        ok = err is not None and err <= TOLERANCE_MM and move <= MOVE_TIME_S
+        print(f"\ndemo: station {len(self.stations)} '{name}': true error {e}, move "
+              f"{move:.2f} s{'' if ok else '  (outside the report targets)'}", flush=True)
+        if (self.bump and self.bumped_at is None and st.nsteps > 0
+                and len(self.stations) >= max(1, st.nsteps // 2)):
+            send_bump(self.lc, self.prefix, self.h, self.bump_camera)
+            self.bumped_at = len(self.stations)
+
+    def on_status(self, st):
+        now = time.monotonic()
+        if st.latency_ms > 0:
+            self.latency.append(st.latency_ms)
+        if self.cur_step is not None and st.step != self.cur_step:
+            self.station(st, self.cur_step, now)      # step ended without CONVERGED
+        if st.step not in self.t_step:
+            self.t_step[st.step] = now
+        self.cur_step = st.step
+        if st.state == self.h.status_t.STATE_CONVERGED:
+            self.station(st, st.step, now)
+
+    def run(self):
+        from hetools import run as runcmd
+        r = runcmd.task_request(self.h, self.text)
+        f = lcmutil.Follower(self.lc, self.prefix, r.id, (self.h.status_t.STATE_DONE,),
+                             self.timeout_s, self.ack_timeout_s, on_status=self.on_status)
+        req.publish(self.lc, self.prefix, r)
+        log(f"task sent as request {r.id}")
+        try:
+            code, msg = f.wait()
+        except KeyboardInterrupt:
+            req.send_stop(self.lc, self.prefix, self.h, "interrupted")
+            raise
+        if code != lcmutil.EXIT_OK and f.last is not None:
+            req.send_stop(self.lc, self.prefix, self.h, "task did not complete")
+        if code == lcmutil.EXIT_OK and f.last is not None and f.last.step >= 0:
+            self.station(f.last, f.last.step, time.monotonic())
+        self.lc.unsubscribe(self.sub)
+        return code, msg, f.last is not None
+
+
+def send_bump(lc, prefix, h, camera):
+    m = h.sim_control_t()
+    m.utime = lcmutil.utime_now()
+    m.id = lcmutil.new_request_id()
+    m.command = h.sim_control_t.CMD_MOVE_CAMERA
+    m.camera = camera
+    m.dp_mm = list(BUMP_DP_MM)
+    m.drot_rad = [math.radians(x) for x in BUMP_ROT_DEG]
+    m.rect_px = [0, 0, 0, 0]
+    m.value = 0.0
+    lc.publish(prefix + "HANDEYE_SIM_CONTROL", m.encode())
+    log(f"bump: camera {camera} moved by {BUMP_DP_MM} mm and rotated by {BUMP_ROT_DEG} deg "
+        "(SIM_CONTROL)")
+
+
+def listen(lc, seconds):
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        lc.handle_timeout(100)
+
+
+def truth_camera_centre(lc, prefix, h, camera, seconds=1.5):
+    """The true centre of camera from SIM_TRUTH (None if none arrives)."""
+    box = {}
+
+    def on(ch, data):
+        try:
+            box["t"] = h.sim_truth_t.decode(data)
+        except Exception:
+            pass
+    sub = lc.subscribe(prefix + "HANDEYE_SIM_TRUTH", on)
+    listen(lc, seconds)
+    lc.unsubscribe(sub)
+    return list(box["t"].cam_c_mm[camera]) if "t" in box else None
+
+
+# ---- main --------------------------------------------------------------------------------
+
+def main(argv):
+    ap = argparse.ArgumentParser(prog="tools/handeye demo", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--config", default=sysconfig.DEFAULT_CONFIG, help="system config")
+    ap.add_argument("--port", type=int, help="LCM port (default: the config's)")
+    ap.add_argument("--task", default=os.path.join(paths.ROOT, "config", "tasks", "square.task"),
+                    help="task file (default config/tasks/square.task)")
+    ap.add_argument("--bump", action="store_true",
+                    help="move camera 1 by 3 cm and rotate it 3 deg mid-run")
+    ap.add_argument("--bump-camera", type=int, choices=(0, 1), default=1)
+    ap.add_argument("--duration", type=float, default=5.0, metavar="S",
+                    help="record this long when no task runs (default %(default)g s)")
+    ap.add_argument("--task-timeout", type=float, default=600.0, metavar="S")
+    ap.add_argument("--ack-timeout", type=float, default=3.0, metavar="S",
+                    help="the daemon must answer the task within S s (default %(default)g)")
+    ap.add_argument("--ready-timeout", type=float, default=30.0, metavar="S")
+    ap.add_argument("--out", default=os.path.join(paths.BUILD, "demo"),
+                    help="output directory (default build/demo)")
+    ap.add_argument("--strict", action="store_true",
+                    help="exit 1 unless the task completed")
+    a = ap.parse_args(argv)
+    if not a.duration > 0:
+        sys.exit("handeye demo: --duration must be > 0")
+    try:
+        cfg = sysconfig.load(a.config, port=a.port)
+        sysconfig.check_executables(cfg)
+    except sysconfig.ConfigError as e:
+        sys.exit(f"handeye demo: {e}")
+    pid = rundir.supervisor_pid(rundir.resolve())
+    if pid:
+        sys.exit(f"handeye demo: a system is already running (supervisor pid {pid}, "
+                 f"{rundir.resolve()}): 'tools/handeye down' first")
+    os.makedirs(a.out, exist_ok=True)
+    for stale in ("summary.json", "demo.lcmlog"):
+        try:
+            os.remove(os.path.join(a.out, stale))
+        except FileNotFoundError:
+            pass
+    shutil.rmtree(os.path.join(a.out, "plots"), ignore_errors=True)
+    log_path = os.path.join(a.out, "demo.lcmlog")
+    notes = []
+    summary = {"completed": False, "camera_offset": {"translation_mm": None, "rotation_deg": None},
+               "stations": [], "latency_ms": {"p50": None, "p99": None}}
+    try:
+        offs = camera_offsets(os.path.join(paths.ROOT, "config", "cameras.ini"))
+        worst = max(offs, key=lambda x: (x[0], x[1]))
+        summary["camera_offset"] = {"translation_mm": round(worst[0], 2),
+                                    "rotation_deg": round(worst[1], 2)}
+        log(f"true cameras vs calibration (config/cameras.ini): " + "; ".join(
+            f"camera {i}: {d:.1f} mm, {r:.2f} deg" for i, (d, r) in enumerate(offs)))
+    except (sysconfig.ConfigError, ValueError, OSError) as e:
+        notes.append(f"camera offset not computed: {e}")
+    if a.bump:
+        summary["bump"] = {"camera": a.bump_camera, "translation_mm": math.hypot(*BUMP_DP_MM),
+                           "rotation_deg": math.hypot(*BUMP_ROT_DEG), "at_station": None}
+
+    t_start = time.monotonic()
+    log(f"starting the system ({cfg.path}, LCM {cfg.lcm_url})")
+    sysm = System(cfg.path, a.port, a.out)
+    logger = None
+    clean = False
+    try:
+        ok, what = sysm.wait_ready(a.ready_timeout)
+        if not ok:
+            notes.append(f"system did not come up: {what}")
+            log(f"system did not come up: {what}")
+            raise RuntimeError(what)
+        log(f"system up in {time.monotonic() - t_start:.1f} s: {what} (run dir {sysm.run_dir})")
+        logger_err = open(os.path.join(a.out, "logger.err"), "w")
+        logger = record.start(log_path, cfg.lcm_url_images, force=True, stderr=logger_err)
+        h = lcmutil.types()
+        lc = lcmutil.connect(cfg.lcm_url_images)
+        prefix = cfg.channel_prefix
+        listen(lc, 0.5)               # the logger joins the bus
+        attempted = acked = False
+        cam0 = truth_camera_centre(lc, prefix, h, a.bump_camera) if a.bump else None
+        if os.path.isfile(a.task):
+            from hetools import run as runcmd
+            text = runcmd.read_task(a.task)
+            tr = TaskRun(lc, prefix, text, a.task_timeout, a.ack_timeout, a.bump, a.bump_camera)
+            log(f"running {a.task}")
+            attempted = True
+            code, msg, acked = tr.run()
+            summary["completed"] = code == lcmutil.EXIT_OK
+            summary["stations"] = tr.stations
+            summary["latency_ms"] = {"p50": percentile(tr.latency, 50),
+                                     "p99": percentile(tr.latency, 99)}
+            if a.bump:
+                summary["bump"]["at_station"] = tr.bumped_at
+            log(f"task: {msg}")
+            if not acked:
+                notes.append(f"task not run: {msg}")
+        else:
+            notes.append(f"task not run: {a.task} does not exist")
+            log(f"no task file {a.task}: recording only")
+        if not acked:
+            log(f"recording {a.duration:g} s of what the processes publish")
+            if a.bump:
+                listen(lc, a.duration / 2)
+                send_bump(lc, prefix, h, a.bump_camera)
+                listen(lc, a.duration / 2)
+            else:
+                listen(lc, a.duration)
+        if a.bump:
+            cam1 = truth_camera_centre(lc, prefix, h, a.bump_camera)
+            if cam0 is None or cam1 is None:
+                notes.append("bump not verified: no SIM_TRUTH camera poses on the bus")
+            else:
+                moved = math.dist(cam0, cam1)
+                summary["bump"]["measured_translation_mm"] = round(moved, 2)
+                log(f"bump: SIM_TRUTH camera {a.bump_camera} centre moved {moved:.1f} mm")
+        st = sysm.status() or {}
+        summary["processes"] = {
+            p["name"]: {"state": p["state"], "restarts": p["restarts"],
+                        "cpu_pct": round(100.0 * p["cpu_s"] / p["up_s"], 2) if p["up_s"] else None}
+            for p in st.get("processes", [])}
+        for n, p in summary["processes"].items():
+            if p["state"] != "READY" or p["restarts"]:
+                notes.append(f"{n} was {p['state']} with {p['restarts']} restarts at the end")
+        clean = not (attempted and acked and not summary["completed"])
+    except RuntimeError:
+        clean = False
+    except KeyboardInterrupt:
+        notes.append("interrupted")
+        clean = False
+    finally:
+        if logger is not None:
+            record.stop(logger)
+            logger_err.close()
+        rc, left = sysm.stop()
+        log(f"system stopped: supervisor exit {rc}"
+            + (f"; LEFT RUNNING: {', '.join(left)}" if left else "; no process left"))
+        if rc != 0:
+            notes.append(f"the supervisor exited {rc} (see {sysm.out_path})")
+            clean = False
+        if left:
+            notes.append(f"processes left running: {', '.join(left)}")
+            clean = False
+    if os.path.exists(log_path):
+        s = plot.plot(log_path, os.path.join(a.out, "plots"), cfg.channel_prefix,
+                      "handeye demo" + (" (camera bumped mid-run)" if a.bump else ""))
+        notes += [f"plot: {n}" for n in s["notes"]]
+        summary["log"] = log_path
+        summary["log_counts"] = s["counts"]
+        summary["plots"] = [os.path.join(s["out"], f) for f in s["figures"]]
+        log(f"log {log_path}: " + ", ".join(f"{k} {v}" for k, v in sorted(s["counts"].items())))
+        log(f"plots in {s['out']}")
+    else:
+        notes.append("no LCM log was written")
+        clean = False
+    if a.strict and not summary["completed"]:
+        clean = False
+    summary["targets"] = {"true_error_mm": TOLERANCE_MM, "move_time_s": MOVE_TIME_S}
+    summary["run_dir"] = sysm.run_dir
+    summary["wall_time_s"] = round(time.monotonic() - t_start, 1)
+    summary["notes"] = notes
+    rundir.write_json(os.path.join(a.out, "summary.json"), summary)
+    for n in notes:
+        log(f"note: {n}")
+    log(f"completed: {str(summary['completed']).lower()} — summary in "
+        f"{os.path.join(a.out, 'summary.json')}")
+    return 0 if clean else 1

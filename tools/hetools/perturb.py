@@ -1,0 +1,135 @@
+"""tools/handeye perturb: change the simulated world while it runs (HANDEYE_SIM_CONTROL).
+
+  perturb move --camera 1 --dp 30 0 0 --rot 0 0 3   move camera 1 by 30 mm along x (world) and
+                                                    rotate it 3 deg about world z (about its centre)
+  perturb reset                                     cameras back to their configured true poses
+  perturb occlude --camera 0 --rect 300 200 80 60 [--grey 0]   paint a rectangle (px)
+  perturb clear [--camera 0|1|-1]                   remove occlusions (default both)
+  perturb noise SIGMA                               image noise, grey levels
+  perturb freeze [SECONDS]                          motors stuck (0 = until unfreeze)
+  perturb unfreeze
+  perturb backlash DEG                              joint backlash, degrees
+  perturb delay FRAMES                              extra image delay, frames
+
+Units at this edge: mm and degrees; the message carries mm and radians (lcmtypes/sim_control_t).
+"""
+import argparse
+import math
+import sys
+
+from hetools import lcmutil, req, rundir
+
+
+def _finite(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text} is not finite")
+    return v
+
+
+def _nonneg(text):
+    v = _finite(text)
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text} must be >= 0")
+    return v
+
+
+def build(h, a):
+    """The sim_control_t for the parsed arguments a."""
+    C = h.sim_control_t
+    m = C()
+    m.utime = lcmutil.utime_now()
+    m.id = a.id or lcmutil.new_request_id()
+    m.camera = -1
+    m.dp_mm = [0.0, 0.0, 0.0]
+    m.drot_rad = [0.0, 0.0, 0.0]
+    m.rect_px = [0, 0, 0, 0]
+    m.value = 0.0
+    if a.what == "move":
+        m.command = C.CMD_MOVE_CAMERA
+        m.camera = a.camera
+        m.dp_mm = list(a.dp)
+        m.drot_rad = [math.radians(x) for x in a.rot]
+    elif a.what == "reset":
+        m.command = C.CMD_RESET_CAMERAS
+    elif a.what == "occlude":
+        m.command = C.CMD_OCCLUDE
+        m.camera = a.camera
+        m.rect_px = list(a.rect)
+        m.value = a.grey
+    elif a.what == "clear":
+        m.command = C.CMD_CLEAR_OCCLUSION
+        m.camera = a.camera
+    elif a.what == "noise":
+        m.command = C.CMD_SET_NOISE
+        m.value = a.sigma
+    elif a.what == "freeze":
+        m.command = C.CMD_FREEZE_ARM
+        m.value = a.seconds
+    elif a.what == "unfreeze":
+        m.command = C.CMD_UNFREEZE_ARM
+    elif a.what == "backlash":
+        m.command = C.CMD_SET_BACKLASH
+        m.value = math.radians(a.deg)
+    elif a.what == "delay":
+        m.command = C.CMD_SET_DELAY
+        m.value = float(a.frames)
+    return m
+
+
+def parser():
+    ap = argparse.ArgumentParser(prog="tools/handeye perturb", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="what", required=True, metavar="WHAT")
+    p = sub.add_parser("move", help="move and/or rotate a camera")
+    p.add_argument("--camera", type=int, choices=(0, 1), required=True)
+    p.add_argument("--dp", type=_finite, nargs=3, default=[0.0, 0.0, 0.0],
+                   metavar=("X", "Y", "Z"), help="translation, world frame, mm")
+    p.add_argument("--rot", type=_finite, nargs=3, default=[0.0, 0.0, 0.0],
+                   metavar=("RX", "RY", "RZ"),
+                   help="rotation vector, world frame, about the camera centre, degrees")
+    sub.add_parser("reset", help="cameras back to their configured true poses")
+    p = sub.add_parser("occlude", help="paint a rectangle into a camera's images")
+    p.add_argument("--camera", type=int, choices=(0, 1), required=True)
+    p.add_argument("--rect", type=int, nargs=4, required=True, metavar=("X", "Y", "W", "H"),
+                   help="rectangle, px")
+    p.add_argument("--grey", type=_nonneg, default=0.0, help="grey value 0..255 (default 0)")
+    p = sub.add_parser("clear", help="remove occlusions")
+    p.add_argument("--camera", type=int, choices=(-1, 0, 1), default=-1,
+                   help="0, 1 or -1 = both (default)")
+    p = sub.add_parser("noise", help="image noise sigma")
+    p.add_argument("sigma", type=_nonneg, help="grey levels")
+    p = sub.add_parser("freeze", help="motors stuck")
+    p.add_argument("seconds", type=_nonneg, nargs="?", default=0.0,
+                   help="how long, s (default 0 = until unfreeze)")
+    sub.add_parser("unfreeze", help="motors free again")
+    p = sub.add_parser("backlash", help="joint backlash")
+    p.add_argument("deg", type=_nonneg, help="degrees")
+    p = sub.add_parser("delay", help="extra image delay")
+    p.add_argument("frames", type=int, help="frames (integer >= 0)")
+    for p in sub.choices.values():
+        p.add_argument("--id", type=req._id, help="request id (default: a fresh one)")
+        req.add_bus_args(p)
+    return ap
+
+
+def main(argv):
+    a = parser().parse_args(argv)
+    if a.what == "occlude" and (a.rect[2] <= 0 or a.rect[3] <= 0 or min(a.rect[:2]) < 0):
+        sys.exit("handeye perturb occlude: --rect needs x, y >= 0 and w, h > 0")
+    if a.what == "occlude" and a.grey > 255:
+        sys.exit("handeye perturb occlude: --grey must be 0..255")
+    if a.what == "delay" and a.frames < 0:
+        sys.exit("handeye perturb delay: FRAMES must be >= 0")
+    h = lcmutil.types()
+    m = build(h, a)
+    url = rundir.lcm_url(a.lcm_url)
+    prefix = a.prefix if a.prefix is not None else rundir.channel_prefix()
+    lc = lcmutil.connect(url)
+    lc.publish(prefix + "HANDEYE_SIM_CONTROL", m.encode())
+    print(f"perturb {a.what}: sim_control_t id {m.id} command {m.command} sent on "
+          f"{prefix}HANDEYE_SIM_CONTROL ({url})")
+    return 0

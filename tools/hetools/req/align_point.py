@@ -1,0 +1,6 @@
+"""tools/handeye align-point: see hetools.req.SKILLS."""
+from hetools.req import skill_main
+
+
+def main(argv):
+    return skill_main("align-point", argv)

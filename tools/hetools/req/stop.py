@@ -1,0 +1,6 @@
+"""tools/handeye stop: see hetools.req.command_main."""
+from hetools.req import command_main
+
+
+def main(argv):
+    return command_main("stop", argv)
