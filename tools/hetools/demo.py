@@ -118,9 +118,9 @@ def percentile(xs, q):
 class System:
     """The supervisor as a child process ('tools/handeye up --headless')."""
 
-    def __init__(self, cfg_path, port, out_dir):
+    def __init__(self, cfg_path, port, out_dir, run_dir=None):
         stamp = time.strftime("%Y%m%d-%H%M%S")
-        self.run_dir = os.path.join(rundir.RUN_ROOT, f"demo-{stamp}")
+        self.run_dir = run_dir or os.path.join(rundir.RUN_ROOT, f"demo-{stamp}")
         self.out_path = os.path.join(out_dir, "supervisor.out")
         argv = [sys.executable, "-m", "hetools", "up", "--headless", "--run-dir", self.run_dir,
                 "--config", cfg_path]
@@ -319,6 +319,8 @@ def main(argv):
     ap.add_argument("--ready-timeout", type=float, default=30.0, metavar="S")
     ap.add_argument("--out", default=os.path.join(paths.BUILD, "demo"),
                     help="output directory (default build/demo)")
+    ap.add_argument("--run-dir", help="the supervisor's run directory (default "
+                                      "build/run/demo-<time>, linked as build/run/latest)")
     ap.add_argument("--strict", action="store_true",
                     help="exit 1 unless the task completed")
     a = ap.parse_args(argv)
@@ -329,7 +331,7 @@ def main(argv):
         sysconfig.check_executables(cfg)
     except sysconfig.ConfigError as e:
         sys.exit(f"handeye demo: {e}")
-    pid = rundir.supervisor_pid(rundir.resolve())
+    pid = None if a.run_dir else rundir.supervisor_pid(rundir.resolve())
     if pid:
         sys.exit(f"handeye demo: a system is already running (supervisor pid {pid}, "
                  f"{rundir.resolve()}): 'tools/handeye down' first")
@@ -359,7 +361,7 @@ def main(argv):
 
     t_start = time.monotonic()
     log(f"starting the system ({cfg.path}, LCM {cfg.lcm_url})")
-    sysm = System(cfg.path, a.port, a.out)
+    sysm = System(cfg.path, a.port, a.out, a.run_dir and os.path.abspath(a.run_dir))
     logger = None
     clean = False
     try:

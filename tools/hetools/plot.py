@@ -53,6 +53,13 @@ def read_log(path, prefix=""):
     counts, bad = {}, {}
     t0 = None
     try:
+        with open(path, "rb") as f:
+            magic = f.read(4)
+    except OSError as e:
+        sys.exit(f"handeye plot: cannot read {path}: {e.strerror}")
+    if magic != bytes.fromhex("EDA1DA01"):
+        sys.exit(f"handeye plot: {path} is not an LCM log (no event sync word at its start)")
+    try:
         log = lcm.EventLog(path, "r")
     except (OSError, ValueError) as e:
         sys.exit(f"handeye plot: cannot open {path} as an LCM log: {e}")

@@ -632,6 +632,20 @@ class Supervisor:
                 except ProcessLookupError:
                     pass
 
+    def reap_orphans(self):
+        """SIGKILL and reap every process re-parented to us (a child's descendant that left its
+        process group and outlived it)."""
+        me = os.getpid()
+        for pid, (ppid, pgid, _t, _r, comm) in proc_table().items():
+            if ppid != me:
+                continue
+            try:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+                self.event(f"killed orphan pid {pid} ({comm}, process group {pgid})", "warn")
+            except (ProcessLookupError, ChildProcessError):
+                pass
+
     def status(self):
         now = time.monotonic()
         procs = []
@@ -758,7 +772,7 @@ class Supervisor:
                     pass
                 self.on_exit(c, c.popen.returncode if c.popen.returncode is not None else -9,
                              time.monotonic())
-        self.sample_procs(time.monotonic())
+        self.reap_orphans()
         if self.shutdown_reason or self.exit_code:
             self.event(f"all processes stopped; exit {self.exit_code}")
         st = self.write_status("failed" if self.exit_code else "stopped")

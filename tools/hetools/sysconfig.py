@@ -323,10 +323,11 @@ def routes(path=ROUTE):
             w = line.split()
             if len(w) < 8:
                 continue
-            # /proc/net/route prints addresses as little-endian hex
+            # /proc/net/route prints the network-order u32 as hex of a little-endian host:
+            # reading those bytes as little-endian gives the address in host order
             dest = struct.unpack("<I", bytes.fromhex(w[1]))[0]
             mask = struct.unpack("<I", bytes.fromhex(w[7]))[0]
-            out.append((w[0], socket.ntohl(dest), socket.ntohl(mask)))
+            out.append((w[0], dest, mask))
     return out
 
 
