@@ -92,7 +92,8 @@ class Config(unittest.TestCase):
         p = write(self.d, "s.ini", "[process.x]\ncommand = /bin/true\n")
         with self.assertRaisesRegex(sysconfig.ConfigError, "expected SECTION.KEY=VALUE"):
             sysconfig.load(p, ["nodot=1"])
-        with self.assertRaisesRegex(sysconfig.ConfigError, r"\[process\.x\] command: /bin/no-such is not an executable file"):
+        with self.assertRaisesRegex(sysconfig.ConfigError,
+                                    r"\[process\.x\] command: /bin/no-such is not an executable"):
             p = write(self.d, "s.ini", "[process.x]\ncommand = /bin/no-such\n")
             sysconfig.check_executables(sysconfig.load(p))
 

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """The multicast-route check of FIELD-NOTES in a fresh network namespace (unshare -n: lo down,
 no route at all): as root the supervisor adds the route and the stub comes up; without root it
-refuses with a message that says what to run when it cannot add it (no CAP_NET_ADMIN). Port 7789 (inside private namespaces)."""
-import os
+refuses with a message that says what to run when it cannot add it (no CAP_NET_ADMIN).
+Port 7789 (inside private namespaces)."""
 import subprocess
 import unittest
 

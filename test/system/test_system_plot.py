@@ -3,7 +3,6 @@
 EventLog), reads the values back right (plots.json), and tolerates missing channels with a
 clear note. No network."""
 import json
-import math
 import os
 import unittest
 
@@ -22,7 +21,8 @@ def write_log(path, with_motion=True):
         t = T0 + k * 50_000
         side, f = divmod(k, 25)
         f /= 25.0
-        y, z = [(-40 + 80 * f, 100), (40, 100 + 60 * f), (40 - 80 * f, 160), (-40, 160 - 60 * f)][side]
+        y, z = [(-40 + 80 * f, 100), (40, 100 + 60 * f), (40 - 80 * f, 160),
+                (-40, 160 - 60 * f)][side]
         hb = heartbeat_t()
         hb.utime, hb.seq, hb.process, hb.pid, hb.detail, hb.ncounters = t, k, "p", 1, "", 0
         log.write_event(t, "HANDEYE_HEARTBEAT", hb.encode())

@@ -52,8 +52,9 @@ class Supervisor(unittest.TestCase):
             # restart a group: a new pid, READY, restarts = 1
             r = H.handeye("proc", "restart", "@vision", "--run-dir", d)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            old = pids["handeye-tracker"]
             st = H.wait_for(lambda: (s := H.status(d)) and
-                            H.proc(s, "handeye-tracker")["pid"] not in (None, pids["handeye-tracker"])
+                            H.proc(s, "handeye-tracker")["pid"] not in (None, old)
                             and H.proc(s, "handeye-tracker")["state"] == "READY" and s,
                             10, "tracker restarted")
             self.assertEqual(H.proc(st, "handeye-tracker")["restarts"], 1)

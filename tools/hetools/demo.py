@@ -4,10 +4,10 @@
     and waits until every required process is READY (first HEARTBEAT);
  2. records the bus with lcm-logger to build/demo/demo.lcmlog;
  3. runs the task (default config/tasks/square.task) as 'tools/handeye run' does, and prints at
-    every station the TRUE positioning error from SIM_TRUTH (the distance between the closest
-    true tool corner and true target corner: at a station of the square task two corners
-    touch) and the time of the move; --bump moves camera 1 by 30 mm and rotates it 3 deg (about
-    world z) when half the stations are done;
+    every station the TRUE positioning error from SIM_TRUTH (see SQUARE_STATIONS: e.g. at
+    touch_right the distance from the true tool.bl to the true target.tr) and the time of the
+    move; --bump moves camera 1 by 30 mm and rotates it 3 deg (about world z) when half the
+    stations are done;
     when there is no task file, or the daemon answers no STATUS (the processes are still the
     foundation's stubs), the task is not run and the bus is only recorded for --duration s;
  4. plots the log (tools/handeye plot) into build/demo/plots/;
@@ -23,9 +23,9 @@ completed or could not be attempted (daemon without STATUS; --strict makes that 
 1 otherwise.
 """
 import argparse
-import json
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -184,8 +184,42 @@ class System:
 
 # ---- the task ----------------------------------------------------------------------------
 
+# What "the true error" means at each station of config/tasks/square.task (the daemon's
+# docs/daemon.md): the tool corner, the target corner, and how far above that target corner the
+# tool corner is to be, in disk lengths (the task's 'up' = half a disk length, |p| = the
+# target's width tl -> tr, along the target's up direction bl -> tl). A step name not listed
+# here (another task) is measured as the distance between the closest tool and target corners.
+SQUARE_STATIONS = {
+    "touch_right": ("tool.bl", "target.tr", 0.0),
+    "above_right": ("tool.bl", "target.tr", 0.5),
+    "above_left": ("tool.br", "target.tl", 0.5),
+    "touch_left": ("tool.br", "target.tl", 0.0),
+}
+
+
+def station_error(points, step_name):
+    """(true error in mm or None, what was measured) for a station, from SIM_TRUTH points."""
+    import numpy as np
+    key = step_name[5:] if step_name.startswith("back_") else step_name
+    if key in SQUARE_STATIONS:
+        tool, target, up = SQUARE_STATIONS[key]
+        need = [tool, target, "target.tl", "target.tr", "target.bl"]
+        if all(n in points for n in need):
+            tl, tr, bl = (np.asarray(points[n]) for n in ("target.tl", "target.tr", "target.bl"))
+            up_hat = (tl - bl) / np.linalg.norm(tl - bl)
+            goal = np.asarray(points[target]) + up * np.linalg.norm(tr - tl) * up_hat
+            what = f"{tool} to {target}" + (f" + {up:g} disk length up" if up else "")
+            return float(np.linalg.norm(np.asarray(points[tool]) - goal)), what
+    d = plot.closest_corners(points)
+    return d, "closest tool and target corners"
+
+
 class TaskRun:
-    """Runs the task file on the daemon and measures every station on SIM_TRUTH."""
+    """Runs the task file on the daemon and measures every station on SIM_TRUTH.
+
+    A station is one visit of a task step (steps repeat with 'repeat'): it is measured when
+    STATUS first says CONVERGED in that visit, or, if the daemon moves on without saying so,
+    when the step changes."""
 
     def __init__(self, lc, prefix, text, timeout_s, ack_timeout_s, bump, bump_camera):
         self.h = lcmutil.types()
@@ -195,11 +229,11 @@ class TaskRun:
         self.bump, self.bump_camera = bump, bump_camera
         self.truth = None
         self.stations = []
-        self.done_steps = set()
-        self.t_step = {}
-        self.cur_step = None
+        self.visit = None          # [step, step name, start time, measured?]
         self.latency = []
         self.bumped_at = None
+        self.total = None
+        self.t_last = None
         self.sub = lc.subscribe(prefix + "HANDEYE_SIM_TRUTH", self._on_truth)
 
     def _on_truth(self, channel, data):
@@ -208,40 +242,45 @@ class TaskRun:
         except Exception:
             pass
 
-    def true_error(self):
-        if self.truth is None:
-            return None
-        pts = dict(zip(self.truth.point_names, (tuple(p) for p in self.truth.points_mm)))
-        return plot.closest_corners(pts)
-
-    def station(self, st, k, now):
-        if k in self.done_steps or k < 0:
+    def measure(self, now):
+        v = self.visit
+        if v is None or v[3]:
             return
-        self.done_steps.add(k)
-        name = st.step_name if (st.step == k and st.step_name) else f"step {k + 1}"
-        err = self.true_error()
-        move = now - self.t_step.get(k, now)
-        self.stations.append({"name": name, "true_error_mm": err, "move_time_s": move})
-        e = f"{err:.2f} mm" if err is not None else "n/a (no SIM_TRUTH corners)"
+        v[3] = True
+        name = v[1] or f"step {v[0] + 1}"
+        err, what = None, "no SIM_TRUTH"
+        if self.truth is not None:
+            pts = dict(zip(self.truth.point_names, (tuple(p) for p in self.truth.points_mm)))
+            err, what = station_error(pts, v[1])
+        move = now - v[2]
+        self.stations.append({"name": name, "true_error_mm": err, "move_time_s": round(move, 3),
+                              "measured": what})
+        e = f"{err:.2f} mm" if err is not None else "n/a"
         ok = err is not None and err <= TOLERANCE_MM and move <= MOVE_TIME_S
-        print(f"\ndemo: station {len(self.stations)} '{name}': true error {e}, move "
+        print(f"\ndemo: station {len(self.stations)} '{name}': true error {e} ({what}), move "
               f"{move:.2f} s{'' if ok else '  (outside the report targets)'}", flush=True)
-        if (self.bump and self.bumped_at is None and st.nsteps > 0
-                and len(self.stations) >= max(1, st.nsteps // 2)):
+        if (self.bump and self.bumped_at is None and self.total
+                and len(self.stations) >= max(1, self.total // 2)):
             send_bump(self.lc, self.prefix, self.h, self.bump_camera)
             self.bumped_at = len(self.stations)
 
     def on_status(self, st):
-        now = time.monotonic()
+        now = st.utime / 1e6           # the daemon's cycle time: not our receive delays
+        self.t_last = now
         if st.latency_ms > 0:
             self.latency.append(st.latency_ms)
-        if self.cur_step is not None and st.step != self.cur_step:
-            self.station(st, self.cur_step, now)      # step ended without CONVERGED
-        if st.step not in self.t_step:
-            self.t_step[st.step] = now
-        self.cur_step = st.step
+        if st.nsteps > 0 and self.total is None:
+            reps = 1
+            # "task 'square' rep 1/2 step 3/7 ..." (docs/daemon.md) gives the repeat count
+            m = re.search(r"rep \d+/(\d+)", st.message)
+            if m:
+                reps = int(m.group(1))
+            self.total = st.nsteps * reps
+        if self.visit is None or st.step != self.visit[0]:
+            self.measure(now)                       # the last visit ended without CONVERGED
+            self.visit = [st.step, st.step_name, now, False]
         if st.state == self.h.status_t.STATE_CONVERGED:
-            self.station(st, st.step, now)
+            self.measure(now)
 
     def run(self):
         from hetools import run as runcmd
@@ -257,8 +296,8 @@ class TaskRun:
             raise
         if code != lcmutil.EXIT_OK and f.last is not None:
             req.send_stop(self.lc, self.prefix, self.h, "task did not complete")
-        if code == lcmutil.EXIT_OK and f.last is not None and f.last.step >= 0:
-            self.station(f.last, f.last.step, time.monotonic())
+        if code == lcmutil.EXIT_OK and self.t_last is not None:
+            self.measure(self.t_last)               # the last station, if DONE came first
         self.lc.unsubscribe(self.sub)
         return code, msg, f.last is not None
 

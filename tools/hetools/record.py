@@ -61,7 +61,8 @@ def main(argv):
     ap.add_argument("-o", "--output", help="log file to write (default: see above)")
     ap.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
     ap.add_argument("--channels", metavar="REGEX",
-                    help="record only channels matching REGEX (anchored, e.g. 'HANDEYE_(ARM|SIM).*')")
+                    help="record only channels matching REGEX (anchored, e.g. "
+                         "'HANDEYE_(ARM|SIM).*')")
     ap.add_argument("--exclude", action="store_true", help="record the channels NOT matching")
     ap.add_argument("--force", action="store_true", help="overwrite an existing file")
     ap.add_argument("--lcm-url", help="LCM URL (default: the system's, with recv_buf_size)")

@@ -7,7 +7,6 @@ started by hand. Exit 0 if a supervisor runs and every enabled required process 
 """
 import argparse
 import json
-import os
 import sys
 import time
 

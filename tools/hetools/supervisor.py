@@ -14,7 +14,6 @@ be kept up. 'tools/handeye down|status|proc' talk to it through its run director
 import argparse
 import collections
 import ctypes
-import errno
 import fcntl
 import json
 import os
@@ -173,8 +172,19 @@ class Supervisor:
         self.slog.write(line + "\n")
         self.events.append(line)
         if not self.tty:
-            print(line, file=self.out, flush=True)
+            self.say(line)
         self.dirty = True
+
+    def say(self, text):
+        """Writes to the console; a closed terminal or pipe (SIGHUP, '| head') is not fatal:
+        everything still goes to the log files."""
+        if self.out is None:
+            return
+        try:
+            self.out.write(text + ("\n" if not text.endswith("\n") else ""))
+            self.out.flush()
+        except (OSError, ValueError):
+            self.out = None
 
     # ---- setup -----------------------------------------------------------------------------
     def setup(self):
@@ -511,7 +521,7 @@ class Supervisor:
                 text = ln.decode("utf-8", errors="replace").rstrip("\r")
                 c.write_line(b[0], text)
                 if self.echo:
-                    print(f"{c.spec.name}[{c.pid}] {b[0]}: {text}", file=self.out, flush=True)
+                    self.say(f"{c.spec.name}[{c.pid}] {b[0]}: {text}")
             if eof:
                 self.close_stream(c, fd)
 
@@ -553,8 +563,9 @@ class Supervisor:
             elif n.startswith("@"):
                 g = [c for c in self.children if c.spec.group == n[1:]]
                 if not g:
+                    groups = sorted({c.spec.group for c in self.children} - {""})
                     raise ValueError(f"no process in group '{n[1:]}' (groups: "
-                                     f"{', '.join(sorted({c.spec.group for c in self.children} - {''}))})")
+                                     f"{', '.join(groups)})")
                 out += g
             else:
                 g = [c for c in self.children if c.spec.name == n]
@@ -686,16 +697,14 @@ class Supervisor:
         if self.tty:
             head = (f"handeye supervisor pid {os.getpid()}  |  {st['state']}  |  LCM "
                     f"{self.cfg.lcm_url}  |  {self.run_dir}   (Ctrl-C stops everything)")
-            text = "\x1b[H\x1b[J" + head + "\n\n" + "\n".join(table) + "\n\n" + \
-                "\n".join(self.events) + "\n"
-            self.out.write(text)
-            self.out.flush()
+            self.say("\x1b[H\x1b[J" + head + "\n\n" + "\n".join(table) + "\n\n" +
+                     "\n".join(self.events) + "\n")
         else:
             line = "; ".join(f"{p['name']} {p['state']} pid {p['pid'] or '-'} "
                              f"restarts {p['restarts']}"
                              + (f" last {p['last_exit']}" if p['last_exit'] else "")
                              for p in st["processes"])
-            print(f"{_stamp()} status: {line}", file=self.out, flush=True)
+            self.say(f"{_stamp()} status: {line}")
 
     def run(self):
         rc = self.setup()
