@@ -24,6 +24,8 @@ COMMANDS = {
     "play": ("hetools.play", "replay an LCM log onto the bus (lcm-logplayer)"),
     "plot": ("hetools.plot", "PNG plots of a log: tool path, velocities, positions, error"),
     "demo": ("hetools.demo", "the main job: the simulated system under the supervisor"),
+    "bench": ("hetools.bench", "run build/bench/bench_* and tabulate (also build/bench.json)"),
+    "init-tracker": ("hetools.init_tracker", "place the tracker's corners from the simulator's truth"),
 }
 
 
