@@ -3,7 +3,8 @@
  1. starts config/system.ini under 'tools/handeye up --headless' (run dir build/run/demo-<time>)
     and waits until every required process is READY (first HEARTBEAT);
  2. records the bus with lcm-logger to build/demo/demo.lcmlog;
- 3. runs the task (default config/tasks/square.task) as 'tools/handeye run' does, and prints at
+ 3. places the tracker's corners from SIM_TRUTH ('tools/handeye init-tracker', the simulated
+    operator), then runs the task (default config/tasks/square.task) as 'tools/handeye run' does, and prints at
     every station the TRUE positioning error from SIM_TRUTH (see SQUARE_STATIONS: e.g. at
     touch_right the distance from the true tool.bl to the true target.tr) and the time of the
     move; --bump moves camera 1 by 30 mm and rotates it 3 deg (about world z) when half the
@@ -317,6 +318,21 @@ def send_bump(lc, prefix, h, camera):
         "(SIM_CONTROL)")
 
 
+def init_tracker(cfg, timeout, notes):
+    """'tools/handeye init-tracker': the simulated operator places the tracker's corners from
+    SIM_TRUTH before the task. Returns True when it did."""
+    argv = [sys.executable, "-m", "hetools", "init-tracker", "--lcm-url", cfg.lcm_url_images,
+            "--prefix", cfg.channel_prefix, "--timeout", f"{timeout:g}"]
+    env = dict(os.environ, PYTHONPATH=os.path.join(paths.ROOT, "tools"))
+    r = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=timeout + 30)
+    out = (r.stdout + r.stderr).strip()
+    log(out or f"init-tracker exit {r.returncode}")
+    if r.returncode != 0:
+        notes.append(f"task not run: init-tracker failed: {out}")
+        return False
+    return True
+
+
 def listen(lc, seconds):
     end = time.monotonic() + seconds
     while time.monotonic() < end:
@@ -356,6 +372,8 @@ def main(argv):
     ap.add_argument("--ack-timeout", type=float, default=3.0, metavar="S",
                     help="the daemon must answer the task within S s (default %(default)g)")
     ap.add_argument("--ready-timeout", type=float, default=30.0, metavar="S")
+    ap.add_argument("--init-timeout", type=float, default=5.0, metavar="S",
+                    help="init-tracker waits this long for SIM_TRUTH (default %(default)g)")
     ap.add_argument("--out", default=os.path.join(paths.BUILD, "demo"),
                     help="output directory (default build/demo)")
     ap.add_argument("--run-dir", help="the supervisor's run directory (default "
@@ -418,7 +436,9 @@ def main(argv):
         listen(lc, 0.5)               # the logger joins the bus
         attempted = acked = False
         cam0 = truth_camera_centre(lc, prefix, h, a.bump_camera) if a.bump else None
-        if os.path.isfile(a.task):
+        if os.path.isfile(a.task) and not init_tracker(cfg, a.init_timeout, notes):
+            log("the tracker's corners could not be placed: the task is not run")
+        elif os.path.isfile(a.task):
             from hetools import run as runcmd
             text = runcmd.read_task(a.task)
             tr = TaskRun(lc, prefix, text, a.task_timeout, a.ack_timeout, a.bump, a.bump_camera)
