@@ -454,6 +454,8 @@ def main(argv):
             log(f"task: {msg}")
             if not acked:
                 notes.append(f"task not run: {msg}")
+            elif not summary["completed"]:
+                notes.append(f"task did not complete: {msg}")
         else:
             notes.append(f"task not run: {a.task} does not exist")
             log(f"no task file {a.task}: recording only")

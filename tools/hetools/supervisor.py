@@ -157,6 +157,7 @@ class Supervisor:
         self.pending_signal = None
         self.events = collections.deque(maxlen=10)
         self.foreign = set()
+        self.our_pids = set()         # every pid we ever started (late heartbeats are ours)
         self.t0 = time.monotonic()
         self.t_status = self.t_display = self.t_proc = 0.0
         self.dirty = True
@@ -269,7 +270,7 @@ class Supervisor:
                 self.event(f"{c.spec.name} pid {c.pid} ready ({c.message})")
             return
         key = (hb.process, hb.pid)
-        if key not in self.foreign:
+        if key not in self.foreign and hb.pid not in self.our_pids:
             self.foreign.add(key)
             if self.order:
                 self.event(f"heartbeat from '{hb.process}' pid {hb.pid}, which is not one of "
@@ -303,6 +304,7 @@ class Supervisor:
             self.failed(c, f"cannot start: {e.strerror}", now)
             return
         c.popen, c.pid = p, p.pid
+        self.our_pids.add(p.pid)
         c.state, c.t_start, c.t_hb, c.stop_intent = STARTING, now, 0.0, None
         c.cpu_ticks_prev, c.cpu_s_cur, c.rss_mb, c.cpu_pct = None, 0.0, None, None
         c.hb_health, c.hb_detail = None, ""
