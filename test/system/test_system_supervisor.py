@@ -71,6 +71,14 @@ class Supervisor(unittest.TestCase):
             self.assertEqual(H.handeye("proc", "start", "handeyed", "--run-dir", d).returncode, 0)
             H.wait_for(lambda: (s := H.status(d)) and H.proc(s, "handeyed")["state"] == "READY",
                        10, "handeyed READY again")
+            # SIGKILL of the daemon (issue 7's fault test): restarted by the policy
+            dpid = H.proc(H.status(d), "handeyed")["pid"]
+            os.kill(dpid, 9)
+            st = H.wait_for(lambda: (s := H.status(d)) and H.proc(s, "handeyed")["pid"]
+                            not in (None, dpid) and H.proc(s, "handeyed")["state"] == "READY"
+                            and s, 10, "handeyed restarted after SIGKILL")
+            self.assertEqual(H.proc(st, "handeyed")["last_exit"], "SIGKILL")
+            self.assertEqual(H.proc(st, "handeyed")["restarts"], 1)
             r = H.handeye("proc", "restart", "nosuch", "--run-dir", d)
             self.assertNotEqual(r.returncode, 0)
             self.assertIn("no process 'nosuch'", r.stdout + r.stderr)
