@@ -4,7 +4,7 @@
     and waits until every required process is READY (first HEARTBEAT);
  2. records the bus with lcm-logger to build/demo/demo.lcmlog;
  3. places the tracker's corners from SIM_TRUTH ('tools/handeye init-tracker', the simulated
-    operator), then runs the task (default config/tasks/square.task) as 'tools/handeye run' does, and prints at
+    operator), waits until FEATURES show every feature tracked, then runs the task (default config/tasks/square.task) as 'tools/handeye run' does, and prints at
     every station the TRUE positioning error from SIM_TRUTH (see SQUARE_STATIONS: e.g. at
     touch_right the distance from the true tool.bl to the true target.tr) and the time of the
     move; --bump moves camera 1 by 30 mm and rotates it 3 deg (about world z) when half the
@@ -333,6 +333,33 @@ def init_tracker(cfg, timeout, notes):
     return True
 
 
+def wait_features(lc, prefix, h, timeout, frames=5):
+    """Waits until `frames` consecutive FEATURES messages have every feature OK (or WEAK) in
+    both cameras: the tracker has locked on after init-tracker. Returns (ok, what)."""
+    box = {"run": 0, "last": None}
+
+    def on(ch, data):
+        try:
+            f = h.features_t.decode(data)
+        except Exception:
+            return
+        lost = [x.name for x in f.features
+                if any(s == h.feature_t.STATUS_LOST for s in x.status)]
+        box["last"] = (f.nfeatures, lost)
+        box["run"] = box["run"] + 1 if (f.nfeatures and not lost) else 0
+    sub = lc.subscribe(prefix + "HANDEYE_FEATURES", on)
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and box["run"] < frames:
+        lc.handle_timeout(100)
+    lc.unsubscribe(sub)
+    if box["run"] >= frames:
+        return True, f"{box['last'][0]} features tracked in {frames} frames in a row"
+    if box["last"] is None:
+        return False, f"no HANDEYE_FEATURES within {timeout:g} s"
+    n, lost = box["last"]
+    return False, f"after {timeout:g} s still lost: {', '.join(lost) or 'no features'}"
+
+
 def listen(lc, seconds):
     end = time.monotonic() + seconds
     while time.monotonic() < end:
@@ -441,6 +468,10 @@ def main(argv):
         elif os.path.isfile(a.task):
             from hetools import run as runcmd
             text = runcmd.read_task(a.task)
+            locked, what = wait_features(lc, prefix, h, a.init_timeout)
+            log(f"tracker: {what}")
+            if not locked:
+                notes.append(f"tracker not locked before the task: {what}")
             tr = TaskRun(lc, prefix, text, a.task_timeout, a.ack_timeout, a.bump, a.bump_camera)
             log(f"running {a.task}")
             attempted = True
