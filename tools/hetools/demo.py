@@ -209,7 +209,10 @@ def station_error(points, step_name):
             tl, tr, bl = (np.asarray(points[n]) for n in ("target.tl", "target.tr", "target.bl"))
             up_hat = (tl - bl) / np.linalg.norm(tl - bl)
             goal = np.asarray(points[target]) + up * np.linalg.norm(tr - tl) * up_hat
-            what = f"{tool} to {target}" + (f" + {up:g} disk length up" if up else "")
+            # an 'above' goal is defined in the images (Figure 6), so this 3-D goal is only
+            # approximate there; the touch stations are exact
+            what = f"{tool} to {target}" + (f" + {up:g} disk length up (approximate)"
+                                            if up else "")
             return float(np.linalg.norm(np.asarray(points[tool]) - goal)), what
     d = plot.closest_corners(points)
     return d, "closest tool and target corners"
@@ -257,9 +260,13 @@ class TaskRun:
         self.stations.append({"name": name, "true_error_mm": err, "move_time_s": round(move, 3),
                               "measured": what})
         e = f"{err:.2f} mm" if err is not None else "n/a"
-        ok = err is not None and err <= TOLERANCE_MM and move <= MOVE_TIME_S
+        judge = ""
+        if err is not None and "approximate" not in what:
+            ok = err <= TOLERANCE_MM and move <= MOVE_TIME_S
+            judge = "" if ok else (f"  (outside the report's targets: {TOLERANCE_MM:g} mm, "
+                                   f"{MOVE_TIME_S:g} s)")
         print(f"\ndemo: station {len(self.stations)} '{name}': true error {e} ({what}), move "
-              f"{move:.2f} s{'' if ok else '  (outside the report targets)'}", flush=True)
+              f"{move:.2f} s{judge}", flush=True)
         if (self.bump and self.bumped_at is None and self.total
                 and len(self.stations) >= max(1, self.total // 2)):
             send_bump(self.lc, self.prefix, self.h, self.bump_camera)
