@@ -49,6 +49,12 @@ class Supervisor(unittest.TestCase):
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
             for n in names:
                 self.assertRegex(r.stdout, rf"{n}\*\s+\S+\s+{pids[n]}\s+READY")
+            # heartbeats heard on the bus, without the supervisor
+            r = H.handeye("status", "--heartbeats", "--seconds", "1.5",
+                          "--lcm-url", H.url(PORT, images=True))
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            for n in names:
+                self.assertRegex(r.stdout, rf"{n}\s+{pids[n]}\s+OK")
             # restart a group: a new pid, READY, restarts = 1
             r = H.handeye("proc", "restart", "@vision", "--run-dir", d)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)

@@ -146,12 +146,19 @@ def channel_prefix():
 
 
 COLUMNS = [("PROCESS", "name", 16), ("GROUP", "group", 8), ("PID", "pid", 7),
-           ("STATE", "state", 9), ("RESTARTS", "restarts", 8), ("LAST EXIT", "last_exit", 14),
+           ("STATE", "state", 12), ("RESTARTS", "restarts", 8), ("LAST EXIT", "last_exit", 14),
            ("HB AGE", "hb_age_s", 6), ("CPU%", "cpu_pct", 5), ("RSS MB", "rss_mb", 6),
            ("MESSAGE", "message", 0)]
 
 
-def _cell(key, v):
+HEALTH = {1: "WARN", 2: "ERROR"}
+
+
+def _cell(key, v, p=None):
+    if key == "state" and p and p.get("state") == "READY" and p.get("health") in HEALTH:
+        return f"READY/{HEALTH[p['health']]}"       # the process says it is degraded
+    if key == "message" and p and p.get("health") in HEALTH and p.get("detail"):
+        return p["detail"]
     if v is None or v == "":
         return "-"
     if key in ("hb_age_s", "cpu_pct", "rss_mb"):
@@ -167,7 +174,7 @@ def render_table(status):
     for p in status.get("processes", []):
         row = []
         for _, k, w in COLUMNS:
-            c = _cell(k, p.get(k))
+            c = _cell(k, p.get(k), p)
             if k == "name" and p.get("required"):
                 c += "*"
             row.append(f"{c:<{w}}" if w else c)
