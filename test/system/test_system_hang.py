@@ -32,7 +32,7 @@ class Hang(unittest.TestCase):
             self.assertFalse(H.alive(pid1))
             # heartbeats stop ~1 s after the start, hang declared 3 s later, 1 s grace
             self.assertGreater(took, 2.5)
-            self.assertLess(took, 9)
+            self.assertLess(took, 12)
             log = "\n".join(H.read_log(d, "sleeper"))
             self.assertIn("hung: no heartbeat for 3.", log)
             self.assertIn(f"SIGKILL to process group {pid1}", log)

@@ -33,12 +33,17 @@ class RecordPlay(unittest.TestCase):
         import lcm
         d = H.tmpdir("recplay")
         log = os.path.join(d, "rt.lcmlog")
-        rec = subprocess.Popen([H.HANDEYE, "record", "-o", log, "--duration", "3",
+        rec = subprocess.Popen([H.HANDEYE, "record", "-o", log, "--duration", "4",
                                 "--lcm-url", H.url(REC, images=True)],
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                env=H.env())
-        time.sleep(1.0)                       # lcm-logger joins the bus
         lc = lcm.LCM(H.url(REC))
+        # lcm-logger has joined the bus once a probe shows up in its file (flushed every 100 ms)
+        end = time.monotonic() + 10
+        while time.monotonic() < end and not (os.path.exists(log) and os.path.getsize(log)):
+            lc.publish("PROBE", b"p")
+            time.sleep(0.1)
+        self.assertGreater(os.path.getsize(log), 0, "lcm-logger wrote nothing")
         sent = [heartbeat(i) for i in range(8)]
         for i, data in enumerate(sent):
             lc.publish("HANDEYE_HEARTBEAT", data)
