@@ -1,0 +1,566 @@
+"""tools/handeye demo: the main job (make demo) — the simulated system under the supervisor.
+
+ 1. starts config/system.ini under 'tools/handeye up --headless' (run dir build/run/demo-<time>)
+    and waits until every required process is READY (first HEARTBEAT);
+ 2. records the bus with lcm-logger to build/demo/demo.lcmlog;
+ 3. places the tracker's corners from SIM_TRUTH ('tools/handeye init-tracker', the simulated
+    operator), waits until FEATURES show every feature tracked, then runs the task (default config/tasks/square.task) as 'tools/handeye run' does, and prints at
+    every station the TRUE positioning error from SIM_TRUTH (see SQUARE_STATIONS: e.g. at
+    touch_right the distance from the true tool.bl to the true target.tr) and the time of the
+    move; --bump moves camera 1 by 30 mm and rotates it 3 deg (about world z) when half the
+    stations are done;
+    when there is no task file, or the daemon answers no STATUS (the processes are still the
+    foundation's stubs), the task is not run and the bus is only recorded for --duration s;
+ 4. plots the log (tools/handeye plot) into build/demo/plots/;
+ 5. stops everything ('tools/handeye down') and checks that no process is left;
+ 6. writes build/demo/summary.json:
+      {"completed": bool, "camera_offset": {"translation_mm", "rotation_deg"},
+       "stations": [{"name", "true_error_mm", "move_time_s"}...],
+       "latency_ms": {"p50", "p99"}, ...}
+    "completed" is true only when STATUS said DONE for the task's request id.
+
+Exit 0 when the system came up, was recorded and went down cleanly and the task either
+completed or could not be attempted (daemon without STATUS; --strict makes that an error too);
+1 otherwise.
+"""
+import argparse
+import math
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+from hetools import lcmutil, paths, plot, record, req, rundir, sysconfig
+
+TOLERANCE_MM = 1.0      # report §5.2: corners touch within 1 mm at every station
+MOVE_TIME_S = 3.0       # report §5.2: each point-to-point move in <= 3 s
+BUMP_DP_MM = (0.0, 30.0, 0.0)
+BUMP_ROT_DEG = (0.0, 0.0, 3.0)
+
+
+def log(text):
+    print(f"demo: {text}", flush=True)
+
+
+# ---- camera offsets of config/cameras.ini ------------------------------------------------
+
+def _vec(sec, key, default=None):
+    if key not in sec.items:
+        if default is None:
+            raise sysconfig.ConfigError(f"{sec.path}:{sec.line}: [{sec.name}] {key}: missing")
+        return default
+    try:
+        v = [float(x) for x in str(sec.items[key]).replace(",", " ").split()]
+    except ValueError:
+        raise sec.error(key, "not a list of numbers") from None
+    if len(v) != 3:
+        raise sec.error(key, "needs 3 numbers")
+    return v
+
+
+def camera_rotation(c, look_at, up):
+    """Rows x, y, z of R (world -> camera) as cameras.ini builds them (eq. 1)."""
+    import numpy as np
+    z = np.subtract(look_at, c)
+    z = z / np.linalg.norm(z)
+    x = np.cross(z, up)
+    x = x / np.linalg.norm(x)
+    y = np.cross(z, x)
+    return np.array([x, y, z])
+
+
+def rotvec_matrix(rv):
+    import numpy as np
+    th = float(np.linalg.norm(rv))
+    if th < 1e-15:
+        return np.eye(3)
+    k = np.asarray(rv, float) / th
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(th) * K + (1 - math.cos(th)) * K @ K
+
+
+def camera_offsets(path):
+    """Per camera: (translation_mm, rotation_deg) of its true pose from the daemon's nominal
+    calibration, as config/cameras.ini states them."""
+    import numpy as np
+    from hetools import ini
+    secs = ini.load(path)
+    out = []
+    for i in (0, 1):
+        n, t = secs.get(f"nominal.camera{i}"), secs.get(f"true.camera{i}")
+        if n is None or t is None:
+            continue
+        Rn = camera_rotation(_vec(n, "c_mm"), _vec(n, "look_at_mm"), _vec(n, "up"))
+        Rt = camera_rotation(_vec(t, "c_mm"), _vec(t, "look_at_mm"), _vec(t, "up"))
+        bump = rotvec_matrix(np.radians(_vec(t, "bump_rot_deg", [0, 0, 0])))
+        Rt = Rt @ bump.T                           # camera axes rotated by bump in W
+        ct = np.add(_vec(t, "c_mm"), _vec(t, "bump_mm", [0, 0, 0]))
+        dt = float(np.linalg.norm(ct - np.asarray(_vec(n, "c_mm"))))
+        cosang = (np.trace(Rt @ Rn.T) - 1.0) / 2.0
+        out.append((dt, math.degrees(math.acos(max(-1.0, min(1.0, cosang))))))
+    return out
+
+
+def percentile(xs, q):
+    if not xs:
+        return None
+    s = sorted(xs)
+    k = (len(s) - 1) * q / 100.0
+    f = math.floor(k)
+    c = min(f + 1, len(s) - 1)
+    return s[f] + (s[c] - s[f]) * (k - f)
+
+
+# ---- the system --------------------------------------------------------------------------
+
+class System:
+    """The supervisor as a child process ('tools/handeye up --headless')."""
+
+    def __init__(self, cfg_path, port, out_dir, run_dir=None):
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        self.run_dir = run_dir or os.path.join(rundir.RUN_ROOT, f"demo-{stamp}")
+        self.out_path = os.path.join(out_dir, "supervisor.out")
+        argv = [sys.executable, "-m", "hetools", "up", "--headless", "--run-dir", self.run_dir,
+                "--config", cfg_path]
+        if port:
+            argv += ["--port", str(port)]
+        self.out = open(self.out_path, "w")
+        env = dict(os.environ, PYTHONPATH=os.path.join(paths.ROOT, "tools"))
+        self.p = subprocess.Popen(argv, stdout=self.out, stderr=subprocess.STDOUT,
+                                  stdin=subprocess.DEVNULL, env=env)
+        self.pids = {}
+
+    def status(self):
+        return rundir.read_status(self.run_dir)
+
+    def wait_ready(self, timeout):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if self.p.poll() is not None:
+                return False, f"the supervisor exited ({self.p.returncode}); see {self.out_path}"
+            st = self.status()
+            if st:
+                procs = [p for p in st["processes"] if p["enabled"]]
+                for p in procs:
+                    if p["pid"]:
+                        self.pids.setdefault(p["name"], set()).add(p["pid"])
+                if procs and all(p["state"] == "READY" for p in procs if p["required"]):
+                    return True, ", ".join(f"{p['name']} pid {p['pid']}" for p in procs)
+            time.sleep(0.1)
+        return False, f"not all required processes READY within {timeout:g} s"
+
+    def stop(self, timeout=30.0):
+        """'tools/handeye down': SIGTERM to the supervisor, wait. Returns (exit code, leftover
+        pids)."""
+        st = self.status() or {}
+        for p in st.get("processes", []):
+            if p["pid"]:
+                self.pids.setdefault(p["name"], set()).add(p["pid"])
+        if self.p.poll() is None:
+            self.p.send_signal(signal.SIGTERM)
+            try:
+                self.p.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                self.p.wait()
+        self.out.close()
+        left = []
+        for name, pids in self.pids.items():
+            for pid in pids:
+                for check in (lambda: os.kill(pid, 0), lambda: os.killpg(pid, 0)):
+                    try:
+                        check()
+                        left.append(f"{name} pid {pid}")
+                        break
+                    except ProcessLookupError:
+                        pass
+                    except PermissionError:
+                        left.append(f"{name} pid {pid}")
+                        break
+        return self.p.returncode, left
+
+
+# ---- the task ----------------------------------------------------------------------------
+
+# What "the true error" means at each station of config/tasks/square.task (the daemon's
+# docs/daemon.md): the tool corner, the target corner, and how far above that target corner the
+# tool corner is to be, in disk lengths (the task's 'up' = half a disk length, |p| = the
+# target's width tl -> tr, along the target's up direction bl -> tl). A step name not listed
+# here (another task) is measured as the distance between the closest tool and target corners.
+SQUARE_STATIONS = {
+    "touch_right": ("tool.bl", "target.tr", 0.0),
+    "above_right": ("tool.bl", "target.tr", 0.5),
+    "above_left": ("tool.br", "target.tl", 0.5),
+    "touch_left": ("tool.br", "target.tl", 0.0),
+}
+
+
+def station_error(points, step_name):
+    """(true error in mm or None, what was measured) for a station, from SIM_TRUTH points."""
+    import numpy as np
+    key = step_name[5:] if step_name.startswith("back_") else step_name
+    if key in SQUARE_STATIONS:
+        tool, target, up = SQUARE_STATIONS[key]
+        need = [tool, target, "target.tl", "target.tr", "target.bl"]
+        if all(n in points for n in need):
+            tl, tr, bl = (np.asarray(points[n]) for n in ("target.tl", "target.tr", "target.bl"))
+            up_hat = (tl - bl) / np.linalg.norm(tl - bl)
+            goal = np.asarray(points[target]) + up * np.linalg.norm(tr - tl) * up_hat
+            # an 'above' goal is defined in the images (Figure 6), so this 3-D goal is only
+            # approximate there; the touch stations are exact
+            what = f"{tool} to {target}" + (f" + {up:g} disk length up (approximate)"
+                                            if up else "")
+            return float(np.linalg.norm(np.asarray(points[tool]) - goal)), what
+    d = plot.closest_corners(points)
+    return d, "closest tool and target corners"
+
+
+class TaskRun:
+    """Runs the task file on the daemon and measures every station on SIM_TRUTH.
+
+    A station is one visit of a task step (steps repeat with 'repeat'): it is measured when
+    STATUS first says CONVERGED in that visit, or, if the daemon moves on without saying so,
+    when the step changes."""
+
+    def __init__(self, lc, prefix, text, timeout_s, ack_timeout_s, bump, bump_camera):
+        self.h = lcmutil.types()
+        self.lc, self.prefix = lc, prefix
+        self.text = text
+        self.timeout_s, self.ack_timeout_s = timeout_s, ack_timeout_s
+        self.bump, self.bump_camera = bump, bump_camera
+        self.truth = None
+        self.stations = []
+        self.visit = None          # [step, step name, start time, measured?]
+        self.latency = []
+        self.bumped_at = None
+        self.total = None
+        self.t_last = None
+        self.sub = lc.subscribe(prefix + "HANDEYE_SIM_TRUTH", self._on_truth)
+
+    def _on_truth(self, channel, data):
+        try:
+            self.truth = self.h.sim_truth_t.decode(data)
+        except Exception:
+            pass
+
+    def measure(self, now):
+        v = self.visit
+        if v is None or v[3]:
+            return
+        v[3] = True
+        name = v[1] or f"step {v[0] + 1}"
+        err, what = None, "no SIM_TRUTH"
+        if self.truth is not None:
+            pts = dict(zip(self.truth.point_names, (tuple(p) for p in self.truth.points_mm)))
+            err, what = station_error(pts, v[1])
+        move = now - v[2]
+        self.stations.append({"name": name, "true_error_mm": err, "move_time_s": round(move, 3),
+                              "measured": what})
+        e = f"{err:.2f} mm" if err is not None else "n/a"
+        judge = ""
+        if err is not None and "approximate" not in what:
+            ok = err <= TOLERANCE_MM and move <= MOVE_TIME_S
+            judge = "" if ok else (f"  (outside the report's targets: {TOLERANCE_MM:g} mm, "
+                                   f"{MOVE_TIME_S:g} s)")
+        print(f"\ndemo: station {len(self.stations)} '{name}': true error {e} ({what}), move "
+              f"{move:.2f} s{judge}", flush=True)
+        if (self.bump and self.bumped_at is None and self.total
+                and len(self.stations) >= max(1, self.total // 2)):
+            send_bump(self.lc, self.prefix, self.h, self.bump_camera)
+            self.bumped_at = len(self.stations)
+
+    def on_status(self, st):
+        now = st.utime / 1e6           # the daemon's cycle time: not our receive delays
+        self.t_last = now
+        if st.latency_ms > 0:
+            self.latency.append(st.latency_ms)
+        if st.nsteps > 0 and self.total is None:
+            reps = 1
+            # "task 'square' rep 1/2 step 3/7 ..." (docs/daemon.md) gives the repeat count
+            m = re.search(r"rep \d+/(\d+)", st.message)
+            if m:
+                reps = int(m.group(1))
+            self.total = st.nsteps * reps
+        if self.visit is None or st.step != self.visit[0]:
+            self.measure(now)                       # the last visit ended without CONVERGED
+            self.visit = [st.step, st.step_name, now, False]
+        if st.state == self.h.status_t.STATE_CONVERGED:
+            self.measure(now)
+
+    def run(self):
+        from hetools import run as runcmd
+        r = runcmd.task_request(self.h, self.text)
+        f = lcmutil.Follower(self.lc, self.prefix, r.id, (self.h.status_t.STATE_DONE,),
+                             self.timeout_s, self.ack_timeout_s, on_status=self.on_status)
+        req.publish(self.lc, self.prefix, r)
+        log(f"task sent as request {r.id}")
+        try:
+            code, msg = f.wait()
+        except KeyboardInterrupt:
+            req.send_stop(self.lc, self.prefix, self.h, "interrupted")
+            raise
+        if code != lcmutil.EXIT_OK and f.last is not None:
+            req.send_stop(self.lc, self.prefix, self.h, "task did not complete")
+        if code == lcmutil.EXIT_OK and self.t_last is not None:
+            self.measure(self.t_last)               # the last station, if DONE came first
+        self.lc.unsubscribe(self.sub)
+        return code, msg, f.last is not None
+
+
+def send_bump(lc, prefix, h, camera):
+    m = h.sim_control_t()
+    m.utime = lcmutil.utime_now()
+    m.id = lcmutil.new_request_id()
+    m.command = h.sim_control_t.CMD_MOVE_CAMERA
+    m.camera = camera
+    m.dp_mm = list(BUMP_DP_MM)
+    m.drot_rad = [math.radians(x) for x in BUMP_ROT_DEG]
+    m.rect_px = [0, 0, 0, 0]
+    m.value = 0.0
+    lc.publish(prefix + "HANDEYE_SIM_CONTROL", m.encode())
+    log(f"bump: camera {camera} moved by {BUMP_DP_MM} mm and rotated by {BUMP_ROT_DEG} deg "
+        "(SIM_CONTROL)")
+
+
+def init_tracker(cfg, timeout, notes):
+    """'tools/handeye init-tracker': the simulated operator places the tracker's corners from
+    SIM_TRUTH before the task. Returns True when it did."""
+    argv = [sys.executable, "-m", "hetools", "init-tracker", "--lcm-url", cfg.lcm_url_images,
+            "--prefix", cfg.channel_prefix, "--timeout", f"{timeout:g}"]
+    env = dict(os.environ, PYTHONPATH=os.path.join(paths.ROOT, "tools"))
+    r = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=timeout + 30)
+    out = (r.stdout + r.stderr).strip()
+    log(out or f"init-tracker exit {r.returncode}")
+    if r.returncode != 0:
+        notes.append(f"task not run: init-tracker failed: {out}")
+        return False
+    return True
+
+
+def wait_features(lc, prefix, h, timeout, frames=5):
+    """Waits until `frames` consecutive FEATURES messages have every feature OK (or WEAK) in
+    both cameras: the tracker has locked on after init-tracker. Returns (ok, what)."""
+    box = {"run": 0, "last": None}
+
+    def on(ch, data):
+        try:
+            f = h.features_t.decode(data)
+        except Exception:
+            return
+        lost = [x.name for x in f.features
+                if any(s == h.feature_t.STATUS_LOST for s in x.status)]
+        box["last"] = (f.nfeatures, lost)
+        box["run"] = box["run"] + 1 if (f.nfeatures and not lost) else 0
+    sub = lc.subscribe(prefix + "HANDEYE_FEATURES", on)
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and box["run"] < frames:
+        lc.handle_timeout(100)
+    lc.unsubscribe(sub)
+    if box["run"] >= frames:
+        return True, f"{box['last'][0]} features tracked in {frames} frames in a row"
+    if box["last"] is None:
+        return False, f"no HANDEYE_FEATURES within {timeout:g} s"
+    n, lost = box["last"]
+    return False, f"after {timeout:g} s still lost: {', '.join(lost) or 'no features'}"
+
+
+def listen(lc, seconds):
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        lc.handle_timeout(100)
+
+
+def truth_camera_centre(lc, prefix, h, camera, seconds=1.5):
+    """The true centre of camera from SIM_TRUTH (None if none arrives)."""
+    box = {}
+
+    def on(ch, data):
+        try:
+            box["t"] = h.sim_truth_t.decode(data)
+        except Exception:
+            pass
+    sub = lc.subscribe(prefix + "HANDEYE_SIM_TRUTH", on)
+    listen(lc, seconds)
+    lc.unsubscribe(sub)
+    return list(box["t"].cam_c_mm[camera]) if "t" in box else None
+
+
+# ---- main --------------------------------------------------------------------------------
+
+def main(argv):
+    ap = argparse.ArgumentParser(prog="tools/handeye demo", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--config", default=sysconfig.DEFAULT_CONFIG, help="system config")
+    ap.add_argument("--port", type=int, help="LCM port (default: the config's)")
+    ap.add_argument("--task", default=os.path.join(paths.ROOT, "config", "tasks", "square.task"),
+                    help="task file (default config/tasks/square.task)")
+    ap.add_argument("--bump", action="store_true",
+                    help="move camera 1 by 3 cm and rotate it 3 deg mid-run")
+    ap.add_argument("--bump-camera", type=int, choices=(0, 1), default=1)
+    ap.add_argument("--duration", type=float, default=5.0, metavar="S",
+                    help="record this long when no task runs (default %(default)g s)")
+    ap.add_argument("--task-timeout", type=float, default=600.0, metavar="S")
+    ap.add_argument("--ack-timeout", type=float, default=3.0, metavar="S",
+                    help="the daemon must answer the task within S s (default %(default)g)")
+    ap.add_argument("--ready-timeout", type=float, default=30.0, metavar="S")
+    ap.add_argument("--init-timeout", type=float, default=5.0, metavar="S",
+                    help="init-tracker waits this long for SIM_TRUTH (default %(default)g)")
+    ap.add_argument("--out", default=os.path.join(paths.BUILD, "demo"),
+                    help="output directory (default build/demo)")
+    ap.add_argument("--run-dir", help="the supervisor's run directory (default "
+                                      "build/run/demo-<time>, linked as build/run/latest)")
+    ap.add_argument("--strict", action="store_true",
+                    help="exit 1 unless the task completed")
+    a = ap.parse_args(argv)
+    if not a.duration > 0:
+        sys.exit("handeye demo: --duration must be > 0")
+    try:
+        cfg = sysconfig.load(a.config, port=a.port)
+        sysconfig.check_executables(cfg)
+    except sysconfig.ConfigError as e:
+        sys.exit(f"handeye demo: {e}")
+    pid = None if a.run_dir else rundir.supervisor_pid(rundir.resolve())
+    if pid:
+        sys.exit(f"handeye demo: a system is already running (supervisor pid {pid}, "
+                 f"{rundir.resolve()}): 'tools/handeye down' first")
+    os.makedirs(a.out, exist_ok=True)
+    for stale in ("summary.json", "demo.lcmlog"):
+        try:
+            os.remove(os.path.join(a.out, stale))
+        except FileNotFoundError:
+            pass
+    shutil.rmtree(os.path.join(a.out, "plots"), ignore_errors=True)
+    log_path = os.path.join(a.out, "demo.lcmlog")
+    notes = []
+    summary = {"completed": False, "camera_offset": {"translation_mm": None, "rotation_deg": None},
+               "stations": [], "latency_ms": {"p50": None, "p99": None}}
+    try:
+        offs = camera_offsets(os.path.join(paths.ROOT, "config", "cameras.ini"))
+        worst = max(offs, key=lambda x: (x[0], x[1]))
+        summary["camera_offset"] = {"translation_mm": round(worst[0], 2),
+                                    "rotation_deg": round(worst[1], 2)}
+        log(f"true cameras vs calibration (config/cameras.ini): " + "; ".join(
+            f"camera {i}: {d:.1f} mm, {r:.2f} deg" for i, (d, r) in enumerate(offs)))
+    except (sysconfig.ConfigError, ValueError, OSError) as e:
+        notes.append(f"camera offset not computed: {e}")
+    if a.bump:
+        summary["bump"] = {"camera": a.bump_camera, "translation_mm": math.hypot(*BUMP_DP_MM),
+                           "rotation_deg": math.hypot(*BUMP_ROT_DEG), "at_station": None}
+
+    t_start = time.monotonic()
+    log(f"starting the system ({cfg.path}, LCM {cfg.lcm_url})")
+    sysm = System(cfg.path, a.port, a.out, a.run_dir and os.path.abspath(a.run_dir))
+    logger = None
+    clean = False
+    try:
+        ok, what = sysm.wait_ready(a.ready_timeout)
+        if not ok:
+            notes.append(f"system did not come up: {what}")
+            log(f"system did not come up: {what}")
+            raise RuntimeError(what)
+        log(f"system up in {time.monotonic() - t_start:.1f} s: {what} (run dir {sysm.run_dir})")
+        logger_err = open(os.path.join(a.out, "logger.err"), "w")
+        logger = record.start(log_path, cfg.lcm_url_images, force=True, stderr=logger_err)
+        h = lcmutil.types()
+        lc = lcmutil.connect(cfg.lcm_url_images)
+        prefix = cfg.channel_prefix
+        listen(lc, 0.5)               # the logger joins the bus
+        attempted = acked = False
+        cam0 = truth_camera_centre(lc, prefix, h, a.bump_camera) if a.bump else None
+        if os.path.isfile(a.task) and not init_tracker(cfg, a.init_timeout, notes):
+            log("the tracker's corners could not be placed: the task is not run")
+        elif os.path.isfile(a.task):
+            from hetools import run as runcmd
+            text = runcmd.read_task(a.task)
+            locked, what = wait_features(lc, prefix, h, a.init_timeout)
+            log(f"tracker: {what}")
+            if not locked:
+                notes.append(f"tracker not locked before the task: {what}")
+            tr = TaskRun(lc, prefix, text, a.task_timeout, a.ack_timeout, a.bump, a.bump_camera)
+            log(f"running {a.task}")
+            attempted = True
+            code, msg, acked = tr.run()
+            summary["completed"] = code == lcmutil.EXIT_OK
+            summary["stations"] = tr.stations
+            summary["latency_ms"] = {"p50": percentile(tr.latency, 50),
+                                     "p99": percentile(tr.latency, 99)}
+            if a.bump:
+                summary["bump"]["at_station"] = tr.bumped_at
+            log(f"task: {msg}")
+            if not acked:
+                notes.append(f"task not run: {msg}")
+            elif not summary["completed"]:
+                notes.append(f"task did not complete: {msg}")
+        else:
+            notes.append(f"task not run: {a.task} does not exist")
+            log(f"no task file {a.task}: recording only")
+        if not acked:
+            log(f"recording {a.duration:g} s of what the processes publish")
+            if a.bump:
+                listen(lc, a.duration / 2)
+                send_bump(lc, prefix, h, a.bump_camera)
+                listen(lc, a.duration / 2)
+            else:
+                listen(lc, a.duration)
+        if a.bump:
+            cam1 = truth_camera_centre(lc, prefix, h, a.bump_camera)
+            if cam0 is None or cam1 is None:
+                notes.append("bump not verified: no SIM_TRUTH camera poses on the bus")
+            else:
+                moved = math.dist(cam0, cam1)
+                summary["bump"]["measured_translation_mm"] = round(moved, 2)
+                log(f"bump: SIM_TRUTH camera {a.bump_camera} centre moved {moved:.1f} mm")
+        st = sysm.status() or {}
+        summary["processes"] = {
+            p["name"]: {"state": p["state"], "restarts": p["restarts"],
+                        "cpu_pct": round(100.0 * p["cpu_s"] / p["up_s"], 2) if p["up_s"] else None}
+            for p in st.get("processes", [])}
+        for n, p in summary["processes"].items():
+            if p["state"] != "READY" or p["restarts"]:
+                notes.append(f"{n} was {p['state']} with {p['restarts']} restarts at the end")
+        clean = not (attempted and acked and not summary["completed"])
+    except RuntimeError:
+        clean = False
+    except KeyboardInterrupt:
+        notes.append("interrupted")
+        clean = False
+    finally:
+        if logger is not None:
+            record.stop(logger)
+            logger_err.close()
+        rc, left = sysm.stop()
+        log(f"system stopped: supervisor exit {rc}"
+            + (f"; LEFT RUNNING: {', '.join(left)}" if left else "; no process left"))
+        if rc != 0:
+            notes.append(f"the supervisor exited {rc} (see {sysm.out_path})")
+            clean = False
+        if left:
+            notes.append(f"processes left running: {', '.join(left)}")
+            clean = False
+    if os.path.exists(log_path):
+        s = plot.plot(log_path, os.path.join(a.out, "plots"), cfg.channel_prefix,
+                      "handeye demo" + (" (camera bumped mid-run)" if a.bump else ""))
+        notes += [f"plot: {n}" for n in s["notes"]]
+        summary["log"] = log_path
+        summary["log_counts"] = s["counts"]
+        summary["plots"] = [os.path.join(s["out"], f) for f in s["figures"]]
+        log(f"log {log_path}: " + ", ".join(f"{k} {v}" for k, v in sorted(s["counts"].items())))
+        log(f"plots in {s['out']}")
+    else:
+        notes.append("no LCM log was written")
+        clean = False
+    if a.strict and not summary["completed"]:
+        clean = False
+    summary["targets"] = {"true_error_mm": TOLERANCE_MM, "move_time_s": MOVE_TIME_S}
+    summary["run_dir"] = sysm.run_dir
+    summary["wall_time_s"] = round(time.monotonic() - t_start, 1)
+    summary["notes"] = notes
+    rundir.write_json(os.path.join(a.out, "summary.json"), summary)
+    for n in notes:
+        log(f"note: {n}")
+    log(f"completed: {str(summary['completed']).lower()} — summary in "
+        f"{os.path.join(a.out, 'summary.json')}")
+    return 0 if clean else 1
