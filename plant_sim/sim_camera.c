@@ -1,0 +1,127 @@
+#include "sim_camera.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hr/render.h"
+
+int sim_camera_load(sim_camera_t *cam, const char *path, int index, const char *const *overrides,
+                    int noverrides, char *err, size_t errlen)
+{
+  memset(cam, 0, sizeof *cam);
+  if (he_camera_cfg_load(&cam->cfg, path, "true", index, overrides, noverrides, err, errlen) != 0)
+    return -1;
+  if (he_camera_cfg_pose(&cam->cfg, cam->c0, cam->R0) != 0) {
+    snprintf(err, errlen, "%s: [true.camera%d]: degenerate pose (look_at = c_mm, or the axis is along up)",
+             path, index);
+    return -1;
+  }
+  sim_camera_reset(cam);
+  return 0;
+}
+
+void sim_camera_reset(sim_camera_t *cam)
+{
+  memcpy(cam->c, cam->c0, sizeof cam->c);
+  memcpy(cam->R, cam->R0, sizeof cam->R);
+}
+
+void sim_camera_move(sim_camera_t *cam, const double dp[3], const double drot[3])
+{
+  /* the camera's axes (rows of R, in W) turn by B: R' = R B^T, as the config's bump */
+  double B[9];
+  sim_rotvec_to_R(drot, B);
+  sim_m3_mul_bt(cam->R, B, cam->R);
+  sim_v3_add(cam->c, dp, cam->c);
+}
+
+int sim_camera_project(const sim_camera_t *cam, const double X[3], double uv[2])
+{
+  double d[3], P[3];
+  sim_v3_sub(X, cam->c, d);
+  sim_m3_mulv(cam->R, d, P);
+  if (!(P[2] > 1e-6)) return -1;
+  double x = P[0] / P[2], y = P[1] / P[2];
+  const he_camera_cfg_t *k = &cam->cfg;
+  if (k->k1 != 0 || k->k2 != 0 || k->p1 != 0 || k->p2 != 0) {
+    double r2 = x * x + y * y, rad = 1 + k->k1 * r2 + k->k2 * r2 * r2;
+    double xd = x * rad + 2 * k->p1 * x * y + k->p2 * (r2 + 2 * x * x);
+    double yd = y * rad + k->p1 * (r2 + 2 * y * y) + 2 * k->p2 * x * y;
+    x = xd;
+    y = yd;
+  }
+  uv[0] = k->fx_px * x + k->cx_px;
+  uv[1] = k->fy_px * y + k->cy_px;
+  return 0;
+}
+
+typedef struct {
+  int obj;
+  double depth;
+} draw_t;
+
+static int by_depth_desc(const void *a, const void *b)
+{
+  double da = ((const draw_t *)a)->depth, db = ((const draw_t *)b)->depth;
+  return da < db ? 1 : (da > db ? -1 : 0);
+}
+
+int sim_camera_render(const sim_camera_t *cam, const sim_scene_t *scene, const sim_tf_t *T_WT,
+                      const sim_render_params_t *rp, float *work, uint8_t *img, uint64_t *rng)
+{
+  int W = cam->cfg.width, H = cam->cfg.height;
+  int rc = hr_f32_fill(work, W, H, W, scene->background);
+  if (rc) return rc;
+  bool distorted = cam->cfg.k1 != 0 || cam->cfg.k2 != 0 || cam->cfg.p1 != 0 || cam->cfg.p2 != 0;
+  int sub = distorted ? (rp->subdiv > 1 ? rp->subdiv : 1) : 1;
+  if (sub > 64) sub = 64;
+
+  /* painter's order: farthest face first */
+  draw_t order[SIM_MAX_OBJECTS];
+  int n = 0;
+  for (int i = 0; i < scene->nobj; i++) {
+    sim_tf_t T;
+    sim_scene_object_pose(scene, i, T_WT, &T);
+    double normal[3] = {T.R[0], T.R[3], T.R[6]}, to_cam[3];
+    sim_v3_sub(cam->c, T.p, to_cam);
+    if (sim_v3_dot(normal, to_cam) <= 0) continue;   /* seen from behind */
+    order[n].obj = i;
+    order[n].depth = sim_v3_norm(to_cam);
+    n++;
+  }
+  qsort(order, (size_t)n, sizeof order[0], by_depth_desc);
+
+  double xy[2 * 4 * 64];
+  for (int k = 0; k < n; k++) {
+    int i = order[k].obj;
+    double c[4][3];
+    sim_scene_corners(scene, i, T_WT, c);
+    int nv = 0;
+    bool ok = true;
+    for (int e = 0; e < 4 && ok; e++)
+      for (int s = 0; s < sub; s++) {
+        double t = (double)s / sub, X[3];
+        for (int d = 0; d < 3; d++) X[d] = c[e][d] + t * (c[(e + 1) % 4][d] - c[e][d]);
+        if (sim_camera_project(cam, X, xy + 2 * nv) != 0) {
+          ok = false;
+          break;
+        }
+        nv++;
+      }
+    if (!ok) continue;
+    double g = scene->background + rp->contrast * (scene->obj[i].grey - scene->background);
+    rc = hr_f32_polygon(work, W, H, W, xy, nv, g);
+    if (rc) return rc;
+  }
+  if (rp->blur_sigma_px > 0 && (rc = hr_f32_blur(work, W, H, W, rp->blur_sigma_px))) return rc;
+  for (int k = 0; k < cam->nocc; k++) {
+    const sim_occlusion_t *o = &cam->occ[k];
+    int x0 = o->x < 0 ? 0 : o->x, y0 = o->y < 0 ? 0 : o->y;
+    int x1 = o->x + o->w > W ? W : o->x + o->w, y1 = o->y + o->h > H ? H : o->y + o->h;
+    for (int y = y0; y < y1; y++)
+      for (int x = x0; x < x1; x++) work[y * W + x] = (float)o->grey;
+  }
+  if (rp->noise_sigma > 0 && (rc = hr_f32_noise(work, W, H, W, rp->noise_sigma, rng))) return rc;
+  return hr_f32_to_gray8(work, W, H, W, img, W);
+}

@@ -1,0 +1,279 @@
+#include "sim_world.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "he/log.h"
+#include "he/time.h"
+#include "he/validate.h"
+
+#define MAX_PTS 64
+
+struct sim_world {
+  sim_config_t cfg;
+  sim_scene_t scene;
+  sim_camera_t cam[2];
+  sim_arm_t *arm;
+  sim_ctrl_t ctrl;
+  int64_t t_us;
+  int64_t start_utime;
+  int64_t freeze_until_us;      /* 0 = frozen until unfreeze (when frozen) */
+  int substeps;
+  float *work;
+  uint64_t rng;
+  /* message storage */
+  double q[SIM_NJ], qd[SIM_NJ];
+  char pnames[MAX_PTS][SIM_FULLNAME_MAX], lnames[MAX_PTS][SIM_FULLNAME_MAX];
+  char *pname_ptr[MAX_PTS], *lname_ptr[MAX_PTS];
+  double pts[MAX_PTS][3], ld[MAX_PTS][3], lv[MAX_PTS][3];
+  double *pts_ptr[MAX_PTS], *ld_ptr[MAX_PTS], *lv_ptr[MAX_PTS];
+};
+
+sim_world_t *sim_world_create(const char *config_path, const char *const *overrides,
+                              int noverrides, char *err, size_t errlen)
+{
+  sim_world_t *w = calloc(1, sizeof *w);
+  if (!w) {
+    snprintf(err, errlen, "out of memory");
+    return NULL;
+  }
+  if (sim_config_load(&w->cfg, config_path, overrides, noverrides, err, errlen) != 0) goto fail;
+  if (sim_scene_load(&w->scene, w->cfg.scene_path, overrides, noverrides, err, errlen) != 0) goto fail;
+  for (int i = 0; i < 2; i++)
+    if (sim_camera_load(&w->cam[i], w->cfg.cameras_path, i, overrides, noverrides, err, errlen) != 0)
+      goto fail;
+  w->arm = sim_arm_create(&w->cfg.arm);
+  if (!w->arm) {
+    snprintf(err, errlen, "%s: [arm]: invalid arm parameters (see the log)", config_path ? config_path : "(defaults)");
+    goto fail;
+  }
+  sim_arm_set_backlash(w->arm, w->cfg.backlash_deg * M_PI / 180);
+  sim_ctrl_init(&w->ctrl, &w->cfg.ctrl, sim_arm_params(w->arm));
+  w->substeps = w->cfg.physics_hz / (int)w->cfg.ctrl.rate_hz;
+  int npx = w->cam[0].cfg.width * w->cam[0].cfg.height, n1 = w->cam[1].cfg.width * w->cam[1].cfg.height;
+  w->work = malloc(sizeof(float) * (size_t)(npx > n1 ? npx : n1));
+  if (!w->work) {
+    snprintf(err, errlen, "out of memory");
+    goto fail;
+  }
+  w->rng = (uint64_t)w->cfg.seed * 0x9E3779B97F4A7C15ull + 1;
+  w->start_utime = he_utime_now();
+  for (int i = 0; i < MAX_PTS; i++) {
+    w->pname_ptr[i] = w->pnames[i];
+    w->lname_ptr[i] = w->lnames[i];
+    w->pts_ptr[i] = w->pts[i];
+    w->ld_ptr[i] = w->ld[i];
+    w->lv_ptr[i] = w->lv[i];
+  }
+  /* the controller takes its reference from the first reading */
+  double m[SIM_NJ], qd[SIM_NJ];
+  sim_arm_motor_q(w->arm, m, NULL);
+  sim_ctrl_update(&w->ctrl, 0, m, false, qd);
+  sim_arm_command(w->arm, qd);
+  return w;
+fail:
+  sim_world_destroy(w);
+  return NULL;
+}
+
+void sim_world_destroy(sim_world_t *w)
+{
+  if (!w) return;
+  sim_arm_destroy(w->arm);
+  free(w->work);
+  free(w);
+}
+
+const sim_config_t *sim_world_config(const sim_world_t *w) { return &w->cfg; }
+sim_config_t *sim_world_config_mut(sim_world_t *w) { return &w->cfg; }
+sim_arm_t *sim_world_arm(sim_world_t *w) { return w->arm; }
+sim_ctrl_t *sim_world_ctrl(sim_world_t *w) { return &w->ctrl; }
+const sim_scene_t *sim_world_scene(const sim_world_t *w) { return &w->scene; }
+sim_camera_t *sim_world_camera(sim_world_t *w, int i) { return &w->cam[i]; }
+int64_t sim_world_time_us(const sim_world_t *w) { return w->t_us; }
+int64_t sim_world_utime(const sim_world_t *w) { return w->start_utime + w->t_us; }
+void sim_world_set_start_utime(sim_world_t *w, int64_t utime) { w->start_utime = utime; }
+int64_t sim_world_control_period_us(const sim_world_t *w) { return (int64_t)(1e6 / w->cfg.ctrl.rate_hz + 0.5); }
+
+void sim_world_advance(sim_world_t *w)
+{
+  if (sim_arm_frozen(w->arm) && w->freeze_until_us > 0 && w->t_us >= w->freeze_until_us) {
+    sim_arm_set_frozen(w->arm, false);
+    he_info("arm unfrozen (freeze time over)");
+  }
+  double m[SIM_NJ], qd[SIM_NJ];
+  sim_arm_motor_q(w->arm, m, NULL);
+  sim_ctrl_update(&w->ctrl, w->t_us, m, sim_arm_frozen(w->arm), qd);
+  sim_arm_command(w->arm, qd);
+  double dt = 1.0 / w->cfg.physics_hz;
+  for (int i = 0; i < w->substeps; i++) sim_arm_step(w->arm, dt);
+  w->t_us += sim_world_control_period_us(w);
+}
+
+int sim_world_twist(sim_world_t *w, const handeye_twist_t *t, char *why, size_t whylen)
+{
+  return sim_ctrl_twist(&w->ctrl, t, w->t_us, why, whylen);
+}
+
+int sim_world_sim_control(sim_world_t *w, const handeye_sim_control_t *m, char *why, size_t whylen)
+{
+  if (he_validate_sim_control(m, why, whylen) != 0) return -1;
+  int cam = m->camera;
+  bool one = cam == 0 || cam == 1, any = one || cam == -1;
+  switch (m->command) {
+  case HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA:
+    if (!one) break;
+    sim_camera_move(&w->cam[cam], m->dp_mm, m->drot_rad);
+    he_info("camera %d moved by (%.1f, %.1f, %.1f) mm, rotation (%.4f, %.4f, %.4f) rad", cam,
+            m->dp_mm[0], m->dp_mm[1], m->dp_mm[2], m->drot_rad[0], m->drot_rad[1], m->drot_rad[2]);
+    return 0;
+  case HANDEYE_SIM_CONTROL_T_CMD_RESET_CAMERAS:
+    for (int i = 0; i < 2; i++) sim_camera_reset(&w->cam[i]);
+    he_info("cameras back at their configured true poses");
+    return 0;
+  case HANDEYE_SIM_CONTROL_T_CMD_OCCLUDE: {
+    if (!any) break;
+    if (m->rect_px[2] <= 0 || m->rect_px[3] <= 0 || !(m->value >= 0 && m->value <= 255)) {
+      snprintf(why, whylen, "occlusion needs width, height > 0 and value (grey) in [0, 255]");
+      return -1;
+    }
+    for (int i = 0; i < 2; i++) {
+      if (cam != -1 && cam != i) continue;
+      if (w->cam[i].nocc >= SIM_MAX_OCCLUSIONS) {
+        snprintf(why, whylen, "camera %d already has %d occlusions", i, SIM_MAX_OCCLUSIONS);
+        return -1;
+      }
+    }
+    for (int i = 0; i < 2; i++) {
+      if (cam != -1 && cam != i) continue;
+      sim_occlusion_t *o = &w->cam[i].occ[w->cam[i].nocc++];
+      o->x = m->rect_px[0]; o->y = m->rect_px[1]; o->w = m->rect_px[2]; o->h = m->rect_px[3];
+      o->grey = m->value;
+    }
+    he_info("occlusion %dx%d at (%d, %d) on camera %d", m->rect_px[2], m->rect_px[3], m->rect_px[0],
+            m->rect_px[1], cam);
+    return 0;
+  }
+  case HANDEYE_SIM_CONTROL_T_CMD_CLEAR_OCCLUSION:
+    if (!any) break;
+    for (int i = 0; i < 2; i++)
+      if (cam == -1 || cam == i) w->cam[i].nocc = 0;
+    he_info("occlusions cleared on camera %d", cam);
+    return 0;
+  case HANDEYE_SIM_CONTROL_T_CMD_SET_NOISE:
+    if (!(m->value >= 0 && m->value <= 100)) {
+      snprintf(why, whylen, "noise sigma %g outside [0, 100] grey levels", m->value);
+      return -1;
+    }
+    w->cfg.render.noise_sigma = m->value;
+    he_info("image noise sigma %.2f", m->value);
+    return 0;
+  case HANDEYE_SIM_CONTROL_T_CMD_FREEZE_ARM:
+    if (!(m->value >= 0 && m->value <= 3600)) {
+      snprintf(why, whylen, "freeze time %g outside [0, 3600] s", m->value);
+      return -1;
+    }
+    sim_arm_set_frozen(w->arm, true);
+    w->freeze_until_us = m->value > 0 ? w->t_us + (int64_t)(m->value * 1e6) : 0;
+    he_warn("arm frozen (%s)", m->value > 0 ? "for a while" : "until unfreeze");
+    return 0;
+  case HANDEYE_SIM_CONTROL_T_CMD_UNFREEZE_ARM:
+    sim_arm_set_frozen(w->arm, false);
+    he_info("arm unfrozen");
+    return 0;
+  case HANDEYE_SIM_CONTROL_T_CMD_SET_BACKLASH:
+    if (!(m->value >= 0 && m->value <= 0.2)) {
+      snprintf(why, whylen, "backlash %g outside [0, 0.2] rad", m->value);
+      return -1;
+    }
+    sim_arm_set_backlash(w->arm, m->value);
+    he_info("joint backlash %.4f rad", m->value);
+    return 0;
+  case HANDEYE_SIM_CONTROL_T_CMD_SET_DELAY:
+    if (!(m->value >= 0 && m->value <= SIM_MAX_DELAY_FRAMES) || m->value != (int)m->value) {
+      snprintf(why, whylen, "delay %g is not an integer in [0, %d] frames", m->value, SIM_MAX_DELAY_FRAMES);
+      return -1;
+    }
+    w->cfg.frame_delay = (int)m->value;
+    he_info("extra image delay %d frames", w->cfg.frame_delay);
+    return 0;
+  default:
+    snprintf(why, whylen, "unknown command %d", m->command);
+    return -1;
+  }
+  snprintf(why, whylen, "command %d: camera %d is not allowed", m->command, cam);
+  return -1;
+}
+
+void sim_world_tool_reported(sim_world_t *w, sim_tf_t *T_WT)
+{
+  double m[SIM_NJ];
+  sim_arm_motor_q(w->arm, m, NULL);
+  sim_arm_fk(sim_arm_params(w->arm), m, T_WT, NULL, NULL);
+}
+
+void sim_world_tool_true(sim_world_t *w, sim_tf_t *T_WT) { sim_arm_true_tool(w->arm, T_WT, NULL, NULL); }
+
+void sim_world_arm_state(sim_world_t *w, handeye_arm_state_t *m, int64_t seq)
+{
+  memset(m, 0, sizeof *m);
+  m->utime = sim_world_utime(w);
+  m->seq = seq;
+  m->njoints = SIM_NJ;
+  sim_arm_motor_q(w->arm, w->q, w->qd);
+  m->q_rad = w->q;
+  m->qd_radps = w->qd;
+  sim_tf_t T;
+  double J[36];
+  sim_arm_fk(sim_arm_params(w->arm), w->q, &T, J, NULL);
+  memcpy(m->tool_p_mm, T.p, sizeof T.p);
+  sim_R_to_quat(T.R, m->tool_q);
+  for (int r = 0; r < 6; r++) {
+    double s = 0;
+    for (int c = 0; c < SIM_NJ; c++) s += J[r * 6 + c] * w->qd[c];
+    if (r < 3) m->tool_v_mmps[r] = s; else m->tool_w_radps[r - 3] = s;
+  }
+  const sim_ctrl_t *c = &w->ctrl;
+  m->mode = c->mode;
+  m->state = c->state;
+  m->move_done = c->move_done;
+  m->last_twist_utime = c->last_twist_utime;
+  m->twists_accepted = c->accepted;
+  m->twists_rejected = c->rejected;
+}
+
+void sim_world_truth(sim_world_t *w, handeye_sim_truth_t *m, int64_t seq, int64_t image_seq)
+{
+  memset(m, 0, sizeof *m);
+  m->utime = sim_world_utime(w);
+  m->seq = seq;
+  m->image_seq = image_seq;
+  sim_tf_t T;
+  sim_arm_true_tool(w->arm, &T, NULL, NULL);
+  memcpy(m->tool_p_mm, T.p, sizeof T.p);
+  sim_R_to_quat(T.R, m->tool_q);
+  m->npoints = sim_scene_points(&w->scene, &T, w->pnames, w->pts, MAX_PTS);
+  m->point_names = w->pname_ptr;
+  m->points_mm = w->pts_ptr;
+  m->nlines = sim_scene_lines(&w->scene, &T, w->lnames, w->ld, w->lv, MAX_PTS);
+  m->line_names = w->lname_ptr;
+  m->line_d_mm = w->ld_ptr;
+  m->line_v = w->lv_ptr;
+  for (int i = 0; i < 2; i++) {
+    const sim_camera_t *c = &w->cam[i];
+    memcpy(m->cam_c_mm[i], c->c, sizeof c->c);
+    sim_R_to_quat(c->R, m->cam_q[i]);
+    m->cam_fx_px[i] = c->cfg.fx_px;
+    m->cam_fy_px[i] = c->cfg.fy_px;
+    m->cam_cx_px[i] = c->cfg.cx_px;
+    m->cam_cy_px[i] = c->cfg.cy_px;
+  }
+}
+
+int sim_world_render(sim_world_t *w, int i, uint8_t *img)
+{
+  sim_tf_t T;
+  sim_arm_true_tool(w->arm, &T, NULL, NULL);
+  return sim_camera_render(&w->cam[i], &w->scene, &T, &w->cfg.render, w->work, img, &w->rng);
+}
