@@ -628,6 +628,35 @@ START_TEST(test_render__moved_camera_moves_image)
 }
 END_TEST
 
+START_TEST(test_render__noise_has_configured_sigma)
+{
+  const char *ov[] = {"camera.noise_sigma=5"};
+  char err[512];
+  sim_world_t *w = sim_world_create(CFG, ov, 1, err, sizeof err);
+  ck_assert_msg(w != NULL, "%s", err);
+  uint8_t *img = malloc(640 * 480);
+  ck_assert_int_eq(sim_world_render(w, 0, img), 0);
+  double s1 = 0, s2 = 0;
+  int n = 0;
+  for (int y = 0; y < 100; y++)   /* the top-left corner is background */
+    for (int x = 0; x < 100; x++) {
+      double v = img[y * 640 + x];
+      s1 += v;
+      s2 += v * v;
+      n++;
+    }
+  double mean = s1 / n, sd = sqrt(s2 / n - mean * mean);
+  ck_assert_msg(fabs(mean - 40) < 0.3 && fabs(sd - 5) < 0.3, "mean %.2f sd %.2f", mean, sd);
+  /* the next frame has different noise */
+  uint8_t *img2 = malloc(640 * 480);
+  ck_assert_int_eq(sim_world_render(w, 0, img2), 0);
+  ck_assert(memcmp(img, img2, 640 * 100) != 0);
+  free(img);
+  free(img2);
+  sim_world_destroy(w);
+}
+END_TEST
+
 START_TEST(test_config__errors_name_the_key)
 {
   char err[512];
@@ -666,6 +695,7 @@ int main(void)
       {"scene", "trajectory_reachable_and_visible", test_scene__trajectory_reachable_and_visible},
       {"render", "corners_match_true_projection", test_render__corners_match_true_projection},
       {"render", "moved_camera_moves_image", test_render__moved_camera_moves_image},
+      {"render", "noise_has_configured_sigma", test_render__noise_has_configured_sigma},
       {"config", "errors_name_the_key", test_config__errors_name_the_key},
   };
   SRunner *sr = srunner_create(NULL);

@@ -1,0 +1,263 @@
+/* Integration tests of handeye-plant over real LCM (udpm, ttl=0, private ports 7721-7724): the
+ * process is started as it is deployed, its messages are checked as a tracker, a daemon and a
+ * supervisor would see them. */
+#include <check.h>
+#include <lcm/lcm.h>
+#include <math.h>
+#include <signal.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "he/time.h"
+#include "he/validate.h"
+#include "lcmtypes/handeye_arm_state_t.h"
+#include "lcmtypes/handeye_heartbeat_t.h"
+#include "lcmtypes/handeye_sim_control_t.h"
+#include "lcmtypes/handeye_sim_truth_t.h"
+#include "lcmtypes/handeye_stereo_image_t.h"
+#include "lcmtypes/handeye_twist_t.h"
+
+#define URL(port) "udpm://239.255.76.67:" #port "?ttl=0"
+#define RECV "&recv_buf_size=4194304"
+
+static pid_t spawn(const char *const *args)
+{
+  const char *build = getenv("HANDEYE_BUILD");
+  char exe[1024];
+  snprintf(exe, sizeof exe, "%s/bin/handeye-plant", build ? build : "build");
+  pid_t pid = fork();
+  ck_assert_int_ge(pid, 0);
+  if (pid == 0) {
+    const char *argv[32] = {exe};
+    int n = 1;
+    for (int i = 0; args[i] && n < 31; i++) argv[n++] = args[i];
+    argv[n] = NULL;
+    execv(exe, (char *const *)argv);
+    _exit(127);
+  }
+  return pid;
+}
+
+/* Sends sig and waits up to 3 s; returns the exit status (or -1 if it did not exit). */
+static int stop(pid_t pid, int sig)
+{
+  kill(pid, sig);
+  for (int k = 0; k < 300; k++) {
+    int st;
+    if (waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    usleep(10000);
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, NULL, 0);
+  return -1;
+}
+
+typedef struct {
+  int images, bad_images, truths, states, heartbeats;
+  int64_t last_img_utime, last_truth_utime, img_lag;
+  bool img_utime_increasing;
+  handeye_arm_state_t last_state;
+  double state_p[3];
+  int8_t states_seen[8];
+  int64_t rejected;
+  double cam1_c[3];
+  int npoints;
+  bool hb_has_frames;
+} seen_t;
+
+static void on_img(const lcm_recv_buf_t *rb, const char *ch, const handeye_stereo_image_t *m, void *u)
+{
+  (void)rb; (void)ch;
+  seen_t *s = u;
+  char why[256];
+  bool ok = he_validate_stereo_image(m, why, sizeof why) == 0;
+  for (int i = 0; i < 2; i++)
+    ok = ok && m->images[i].width == 640 && m->images[i].height == 480 &&
+         m->images[i].pixelformat == HANDEYE_CAMERA_IMAGE_T_FORMAT_GRAY8 && m->images[i].camera == i;
+  ok = ok && !strcmp(m->source, "plant_sim");
+  if (!ok) s->bad_images++;
+  if (s->images && m->utime <= s->last_img_utime) s->img_utime_increasing = false;
+  s->last_img_utime = m->utime;
+  s->img_lag = s->last_truth_utime - m->utime;   /* truth of the previous tick vs this capture */
+  s->images++;
+}
+
+static void on_truth(const lcm_recv_buf_t *rb, const char *ch, const handeye_sim_truth_t *m, void *u)
+{
+  (void)rb; (void)ch;
+  seen_t *s = u;
+  s->truths++;
+  s->last_truth_utime = m->utime;
+  s->npoints = m->npoints;
+  memcpy(s->cam1_c, m->cam_c_mm[1], sizeof s->cam1_c);
+}
+
+static void on_state(const lcm_recv_buf_t *rb, const char *ch, const handeye_arm_state_t *m, void *u)
+{
+  (void)rb; (void)ch;
+  seen_t *s = u;
+  s->states++;
+  memcpy(s->state_p, m->tool_p_mm, sizeof s->state_p);
+  if (m->state >= 0 && m->state < 8) s->states_seen[m->state] = 1;
+  s->rejected = m->twists_rejected;
+}
+
+static void on_hb(const lcm_recv_buf_t *rb, const char *ch, const handeye_heartbeat_t *m, void *u)
+{
+  (void)rb; (void)ch;
+  seen_t *s = u;
+  if (strcmp(m->process, "handeye-plant")) return;
+  s->heartbeats++;
+  for (int i = 0; i < m->ncounters; i++)
+    if (!strcmp(m->counter_names[i], "frames") && m->counter_values[i] > 0) s->hb_has_frames = true;
+}
+
+static void listen_for(lcm_t *lcm, double secs)
+{
+  int64_t end = he_mono_us() + (int64_t)(secs * 1e6);
+  while (he_mono_us() < end) lcm_handle_timeout(lcm, 20);
+}
+
+static lcm_t *join(const char *url, seen_t *s)
+{
+  lcm_t *lcm = lcm_create(url);
+  ck_assert_ptr_nonnull(lcm);
+  handeye_stereo_image_t_subscribe(lcm, "HANDEYE_IMAGES", on_img, s);
+  handeye_sim_truth_t_subscribe(lcm, "HANDEYE_SIM_TRUTH", on_truth, s);
+  handeye_arm_state_t_subscribe(lcm, "HANDEYE_ARM_STATE", on_state, s);
+  handeye_heartbeat_t_subscribe(lcm, "HANDEYE_HEARTBEAT", on_hb, s);
+  s->img_utime_increasing = true;
+  return lcm;
+}
+
+START_TEST(test_lcm__publishes_images_truth_state_heartbeat)
+{
+  seen_t s = {0};
+  lcm_t *lcm = join(URL(7721) RECV, &s);
+  const char *args[] = {"--lcm-url", URL(7721), NULL};
+  pid_t pid = spawn(args);
+  listen_for(lcm, 2.2);
+  /* 20 Hz each, over ~2 s less start-up */
+  ck_assert_msg(s.images >= 25, "%d stereo images", s.images);
+  ck_assert_int_eq(s.bad_images, 0);
+  ck_assert(s.img_utime_increasing);
+  ck_assert_msg(s.truths >= 25 && s.states >= 25, "%d truths, %d states", s.truths, s.states);
+  ck_assert_int_eq(s.npoints, 8);
+  ck_assert_msg(s.heartbeats >= 1 && s.hb_has_frames, "heartbeats %d", s.heartbeats);
+
+  /* SIM_CONTROL: move camera 1 by 10 mm along y; the truth follows */
+  double y0 = s.cam1_c[1];
+  handeye_sim_control_t c;
+  memset(&c, 0, sizeof c);
+  c.command = HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA;
+  c.camera = 1;
+  c.dp_mm[1] = 10;
+  handeye_sim_control_t_publish(lcm, "HANDEYE_SIM_CONTROL", &c);
+  listen_for(lcm, 0.3);
+  ck_assert_double_eq_tol(s.cam1_c[1], y0 + 10, 1e-9);
+
+  /* an extra delay of 2 frames: images arrive stamped 100 ms before the current truth */
+  /* at an image's arrival the latest truth is from the tick before (published after the image) */
+  int64_t lag0 = s.img_lag;
+  ck_assert_msg(lag0 >= -100000 && lag0 <= 0, "lag before %lld us", (long long)lag0);
+  c.command = HANDEYE_SIM_CONTROL_T_CMD_SET_DELAY;
+  c.value = 2;
+  handeye_sim_control_t_publish(lcm, "HANDEYE_SIM_CONTROL", &c);
+  listen_for(lcm, 0.5);
+  int64_t lag = s.img_lag;
+  ck_assert_msg(lag >= 50000 && lag <= 150000, "lag with 2 frames of delay %lld us", (long long)lag);
+
+  ck_assert_int_eq(stop(pid, SIGTERM), 0);
+  lcm_destroy(lcm);
+}
+END_TEST
+
+static void send_twist(lcm_t *lcm, double vy, double bad)
+{
+  handeye_twist_t t;
+  memset(&t, 0, sizeof t);
+  t.utime = he_utime_now();
+  t.mode = HANDEYE_TWIST_T_MODE_DYNAMIC;
+  t.v_mmps[1] = vy;
+  t.v_mmps[2] = bad;
+  handeye_twist_t_publish(lcm, "HANDEYE_TWIST", &t);
+}
+
+START_TEST(test_lcm__twists_move_arm_deadman_and_rejects)
+{
+  seen_t s = {0};
+  lcm_t *lcm = join(URL(7722), &s);
+  const char *args[] = {"--lcm-url", URL(7722), "--set", "sim.headless=true", "--set", "sim.headless_speed=1", NULL};
+  pid_t pid = spawn(args);
+  listen_for(lcm, 0.5);
+  ck_assert_msg(s.states > 3, "no ARM_STATE from a headless plant");
+  ck_assert_int_eq(s.images, 0);   /* headless: no rendering */
+  double p0[3];
+  memcpy(p0, s.state_p, sizeof p0);
+  for (int k = 0; k < 10; k++) {   /* 1 s of 50 mm/s at the daemon's 10 Hz */
+    send_twist(lcm, 50, 0);
+    listen_for(lcm, 0.1);
+  }
+  ck_assert(s.states_seen[HANDEYE_ARM_STATE_T_STATE_MOVING]);
+  listen_for(lcm, 0.6);   /* the dead-man stops it */
+  ck_assert(s.states_seen[HANDEYE_ARM_STATE_T_STATE_DEADMAN]);
+  double moved = s.state_p[1] - p0[1];
+  /* 1 s of commands + up to the dead-man bound, less the start ramp: 50 .. 63 mm */
+  ck_assert_msg(moved > 45 && moved < 66, "moved %.1f mm along y", moved);
+  double p1 = s.state_p[1];
+  listen_for(lcm, 0.3);
+  ck_assert_double_eq_tol(s.state_p[1], p1, 0.05);   /* at rest */
+
+  /* garbage and a NaN twist are rejected and counted */
+  const char junk[7] = "garbage";
+  lcm_publish(lcm, "HANDEYE_TWIST", junk, sizeof junk);
+  send_twist(lcm, 50, NAN);
+  listen_for(lcm, 0.3);
+  ck_assert_msg(s.rejected == 2, "twists_rejected %lld", (long long)s.rejected);
+  ck_assert(s.states_seen[HANDEYE_ARM_STATE_T_STATE_REJECTED]);
+
+  ck_assert_int_eq(stop(pid, SIGINT), 0);
+  lcm_destroy(lcm);
+}
+END_TEST
+
+START_TEST(test_lcm__bad_config_exits_2)
+{
+  const char *args[] = {"--lcm-url", URL(7723), "--set", "camera.noise_sigma=-1", NULL};
+  pid_t pid = spawn(args);
+  int st;
+  waitpid(pid, &st, 0);
+  ck_assert(WIFEXITED(st));
+  ck_assert_int_eq(WEXITSTATUS(st), 2);
+  const char *args2[] = {"--config", "config/does-not-exist.ini", NULL};
+  pid = spawn(args2);
+  waitpid(pid, &st, 0);
+  ck_assert(WIFEXITED(st));
+  ck_assert_int_eq(WEXITSTATUS(st), 2);
+}
+END_TEST
+
+int main(void)
+{
+  Suite *s = suite_create("plant_lcm");
+  struct { const char *name; const TTest *t; } cases[] = {
+      {"publishes_images_truth_state_heartbeat", test_lcm__publishes_images_truth_state_heartbeat},
+      {"twists_move_arm_deadman_and_rejects", test_lcm__twists_move_arm_deadman_and_rejects},
+      {"bad_config_exits_2", test_lcm__bad_config_exits_2},
+  };
+  for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+    TCase *tc = tcase_create(cases[k].name);
+    tcase_set_timeout(tc, 30);
+    tcase_add_test(tc, cases[k].t);
+    suite_add_tcase(s, tc);
+  }
+  SRunner *sr = srunner_create(s);
+  srunner_run_all(sr, CK_ENV);
+  int failed = srunner_ntests_failed(sr);
+  srunner_free(sr);
+  return failed ? 1 : 0;
+}
