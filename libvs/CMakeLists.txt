@@ -1,0 +1,10 @@
+# libvs: the hand-eye skill math (C API in include/vs.h, C++17 + Eigen inside, fixed-size).
+add_library(vs STATIC
+  src/vs_camera.cpp src/vs_estimate.cpp src/vs_skill.cpp src/vs_station.cpp src/vs_stability.cpp)
+target_include_directories(vs PUBLIC include)
+target_compile_features(vs PUBLIC cxx_std_17)
+target_compile_options(vs PRIVATE ${HANDEYE_WARN})
+target_link_libraries(vs PRIVATE Eigen3::Eigen PUBLIC m)
+set_target_properties(vs PROPERTIES POSITION_INDEPENDENT_CODE ON LINKER_LANGUAGE CXX)
+# C users link a C++ static library: pull the C++ runtime in for them.
+target_link_libraries(vs PUBLIC stdc++)
