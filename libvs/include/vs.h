@@ -137,9 +137,11 @@ typedef struct {
 } vs_line_obs_t;
 
 /* Closed-form triangulation (eq. 14-16): P[3] (W, mm) from obs. cond_opt (optional): the
- * condition number of A (eq. 14) scaled by the point's depth (large near the baseline).
+ * condition number of A (eq. 14, 4x3; about 1/sin of the angle between the rays, so it grows
+ * without bound as the point approaches the baseline).
  * Returns 0, VS_E_ARG, VS_E_NONFINITE, VS_E_BASELINE (A^T A singular: the rays are parallel,
- * i.e. the point is on the baseline, or cond > 1e8). */
+ * i.e. the point is on the baseline, or cond(A) > 1e8), VS_E_BEHIND (the solution is behind
+ * a camera). */
 int vs_point_triangulate(double P[3], double *cond_opt, const vs_rig_t *rig,
                          const vs_point_obs_t *obs);
 
@@ -349,10 +351,10 @@ typedef struct {
 int vs_skill_error(double e[VS_MAX_ROWS], double *J_opt, int *rows_opt, vs_skill_kind_t kind,
                    const vs_rig_t *rig, const vs_geometry_t *geo, int xcam);
 
-/* The images of a geometry (unit-focal, as the cameras of rig would see them): fills every
- * field of *obs (features a kind does not use are filled too when defined). For simulators.
+/* The images of a geometry (unit-focal, as the cameras of rig would see them): fills the
+ * fields of *obs that skill kind reads (the others are zeroed). For simulators and tests.
  * Returns 0 or the projection error codes. */
-int vs_observe(vs_obs_t *obs, const vs_rig_t *rig, const vs_geometry_t *geo);
+int vs_observe(vs_obs_t *obs, const vs_rig_t *rig, const vs_geometry_t *geo, vs_skill_kind_t kind);
 
 /* ---------------------------------------------------------------------------------------- */
 /* Appendix B: open-loop stationing                                                          */

@@ -1,16 +1,225 @@
-#include "vs.h"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
+// Estimation (3.2): triangulation (eq. 14-16), sequential points (eq. 17), line direction
+// (eq. 18, 21, 22) with the sign rule, centre of rotation (absolute orientation), tool offset.
+#include "vs_internal.hpp"
+
+using namespace vs;
+
+namespace vs {
+
+namespace {
+using M43 = Eigen::Matrix<double, 4, 3>;
+
+bool obs_finite(const vs_point_obs_t &o) { return finv(&o.x[0][0], 4); }
+bool obs_finite(const vs_line_obs_t &o) { return finv(&o.l[0][0], 6); }
+
+// eq. 14-15: A P = b for the two cameras.
+void build_A(M43 &A, Eigen::Vector4d &b, const vs_rig_t &rig, const vs_point_obs_t &o) {
+  for (int i = 0; i < 2; i++) {
+    M3 R = camR(rig.cam[i]);
+    A.row(2 * i) = R.row(2) * o.x[i][0] - R.row(0);
+    A.row(2 * i + 1) = R.row(2) * o.x[i][1] - R.row(1);
+    b.segment<2>(2 * i) = A.middleRows<2>(2 * i) * camC(rig.cam[i]);
+  }
+}
+
+// A# = (A^T A)^-1 A^T via the SVD, with the baseline test.
+int left_inverse(Eigen::Matrix<double, 3, 4> &Ap, double *cond, const M43 &A) {
+  Eigen::JacobiSVD<M43> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const V3 &s = svd.singularValues();
+  double c = s(2) > 0 ? s(0) / s(2) : 1e300;
+  if (cond) *cond = fin(c) ? c : 1e300;
+  if (!(s(2) > 0) || !(c < 1e8)) return VS_E_BASELINE;
+  Ap = svd.matrixV() * s.cwiseInverse().asDiagonal() * svd.matrixU().leftCols<3>().transpose();
+  return VS_OK;
+}
+}  // namespace
+
+int triangulate(V3 &P, double *cond, const vs_rig_t &rig, const vs_point_obs_t &o) {
+  if (!obs_finite(o)) return VS_E_NONFINITE;
+  M43 A;
+  Eigen::Vector4d b;
+  build_A(A, b, rig, o);
+  Eigen::Matrix<double, 3, 4> Ap;
+  int rc = left_inverse(Ap, cond, A);
+  if (rc) return rc;
+  V3 X = Ap * b;  // eq. 16
+  if (!X.allFinite()) return VS_E_NONFINITE;
+  for (int i = 0; i < 2; i++)
+    if (!(((X - camC(rig.cam[i])).dot(camR(rig.cam[i]).row(2).transpose())) > 1e-9))
+      return VS_E_BEHIND;
+  P = X;
+  return VS_OK;
+}
+
+int line_sign(int &sigma, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld, const V3 &Lv) {
+  // 3.2's sign rule, stated on the normals: h_i(L) . l_i must have the same sign in both
+  // cameras (equivalent to s_1 s_2 > 0 of the report); sigma is that sign.
+  int sg[2];
+  for (int i = 0; i < 2; i++) {
+    V3 h;
+    int rc = project_line(h, nullptr, rig.cam[i], Ld, Lv);
+    if (rc) return rc;
+    double d = h.head<2>().dot(V2(o.l[i][0], o.l[i][1]));
+    sg[i] = d >= 0 ? 1 : -1;
+  }
+  if (sg[0] != sg[1]) return VS_E_SIGN;
+  sigma = sg[0];
+  return VS_OK;
+}
+
+int line_dir_closed(V3 &Lv, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld) {
+  if (!obs_finite(o) || !Ld.allFinite()) return VS_E_NONFINITE;
+  V3 n1 = camR(rig.cam[0]).transpose() * v3(o.l[0]);
+  V3 n2 = camR(rig.cam[1]).transpose() * v3(o.l[1]);
+  V3 v = n1.cross(n2);  // eq. 18
+  if (!(v.norm() > 1e-9 * n1.norm() * n2.norm())) return VS_E_EPIPOLAR;
+  v.normalize();
+  int sigma;
+  int rc = line_sign(sigma, rig, o, Ld, v);
+  if (rc) return rc;
+  Lv = sigma * v;
+  return VS_OK;
+}
+
+}  // namespace vs
+
 extern "C" {
+
 int vs_point_triangulate(double P[3], double *cond_opt, const vs_rig_t *rig,
-                         const vs_point_obs_t *obs) { return VS_E_ARG; }
+                         const vs_point_obs_t *obs) {
+  if (!P || !rig || !obs) return VS_E_ARG;
+  V3 X;
+  int rc = rig_check(*rig);
+  if (!rc) rc = triangulate(X, cond_opt, *rig, *obs);
+  if (rc) {
+    P[0] = P[1] = P[2] = 0;
+    return rc;
+  }
+  put3(P, X);
+  return VS_OK;
+}
+
 int vs_point_update(double P[3], const vs_rig_t *rig, const vs_point_obs_t *obs,
                     const double u_opt[3], const double w_opt[3], const double a_opt[3],
-                    double dt, double k3) { return VS_E_ARG; }
-int vs_line_dir_estimate(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *obs,
-                         const double Ld[3]) { return VS_E_ARG; }
-int vs_line_dir_update(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *obs,
-                       const double Ld[3], const double w_opt[3], double dt, double k4, bool exact) { return VS_E_ARG; }
-int vs_center_estimate(double a[3], double Omega[9], double *rms_opt, const double *P_F,
-                       const double *P_W, int n) { return VS_E_ARG; }
-int vs_tool_offset(double off_F[3], const double a[3], const double Omega[9], const double Ld[3]) { return VS_E_ARG; }
+                    double dt, double k3) {
+  if (!P || !rig || !obs || !(dt >= 0) || !(k3 > 0 && k3 <= 1)) return VS_E_ARG;
+  if (!fin3(P) || !obs_finite(*obs) || !fin(dt) || (u_opt && !fin3(u_opt)) ||
+      (w_opt && !fin3(w_opt)) || (a_opt && !fin3(a_opt)))
+    return VS_E_NONFINITE;
+  V3 X = v3(P);
+  V3 pred = X;
+  if (u_opt) pred += dt * v3(u_opt);
+  if (w_opt) pred += dt * v3(w_opt).cross(X - (a_opt ? v3(a_opt) : V3::Zero()));
+  M43 A;
+  Eigen::Vector4d b;
+  build_A(A, b, *rig, *obs);
+  Eigen::Matrix<double, 3, 4> Ap;
+  int rc = left_inverse(Ap, nullptr, A);
+  if (rc) return rc;
+  V3 Xn = pred - k3 * Ap * (A * pred - b);  // eq. 17
+  if (!Xn.allFinite()) return VS_E_NONFINITE;
+  put3(P, Xn);
+  return VS_OK;
 }
+
+int vs_line_dir_estimate(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *obs,
+                         const double Ld[3]) {
+  if (!Lv || !rig || !obs || !Ld) return VS_E_ARG;
+  V3 v;
+  int rc = rig_check(*rig);
+  if (!rc) rc = line_dir_closed(v, *rig, *obs, v3(Ld));
+  if (rc) {
+    Lv[0] = Lv[1] = Lv[2] = 0;
+    return rc;
+  }
+  put3(Lv, v);
+  return VS_OK;
+}
+
+int vs_line_dir_update(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *obs,
+                       const double Ld[3], const double w_opt[3], double dt, double k4, bool exact) {
+  if (!Lv || !rig || !obs || !Ld || !(dt >= 0) || !(k4 > 0 && k4 <= 1)) return VS_E_ARG;
+  if (!fin3(Lv) || !fin3(Ld) || !finv(&obs->l[0][0], 6) || (w_opt && !fin3(w_opt)) || !fin(dt))
+    return VS_E_NONFINITE;
+  V3 v = v3(Lv);
+  if (!(v.norm() > 0)) return VS_E_ARG;
+  if (w_opt) v += dt * v3(w_opt).cross(v);  // prediction (eq. 21, first term)
+  v.normalize();
+  V3 ld = v3(Ld);
+  int sigma;
+  int rc = line_sign(sigma, *rig, *obs, ld, v);
+  if (rc) return rc;
+  // observations taken in the estimate's orientation (sigma = -1: both are flipped)
+  V3 lh[2], e[2], d[2], n[2], E[2];
+  for (int i = 0; i < 2; i++) {
+    if ((rc = project_line(lh[i], nullptr, rig->cam[i], ld, v))) return rc;
+    V3 l = sigma * v3(obs->l[i]);
+    d[i] = lh[i].cross(l);          // delta_i = h_i(L^) x l_i
+    e[i] = d[i].cross(lh[i]);       // e_i = delta_i x l^_i  (l_i ~ l^_i + e_i)
+    M3 Rt = camR(rig->cam[i]).transpose();
+    n[i] = Rt * lh[i];
+    E[i] = Rt * e[i];
+    d[i] = Rt * d[i];
+  }
+  V3 raw = n[0].cross(n[1]);  // eq. 18 at the estimate: parallel to v
+  if (!(raw.norm() > 1e-9 * n[0].norm() * n[1].norm())) return VS_E_EPIPOLAR;
+  V3 inc;
+  if (exact)  // eq. 21 (the report's R_1^T l^_2 is R_2^T l^_2)
+    inc = n[0].cross(E[1]) + E[0].cross(n[1]) + E[0].cross(E[1]);
+  else  // eq. 22, triple products; the sign of its first term derived (see docs/libvs.md)
+    inc = (d[1] - d[0]) * n[0].dot(n[1]) + (d[0] + d[1]).cross(raw);
+  V3 nv = raw + k4 * inc;
+  if (!(nv.norm() > 0) || !nv.allFinite()) return VS_E_NONFINITE;
+  nv.normalize();
+  if (nv.dot(v) < 0) nv = -nv;  // raw may be antiparallel to v: keep the estimate's sense
+  if (sigma < 0) nv = -nv;      // then make the estimate agree with the observations
+  if ((rc = line_sign(sigma, *rig, *obs, ld, nv))) return rc;
+  if (sigma < 0) return VS_E_SIGN;
+  put3(Lv, nv);
+  return VS_OK;
+}
+
+int vs_center_estimate(double a[3], double Omega[9], double *rms_opt, const double *P_F,
+                       const double *P_W, int n) {
+  if (!a || !Omega || !P_F || !P_W || n < 3) return VS_E_ARG;
+  if (!finv(P_F, 3 * n) || !finv(P_W, 3 * n)) return VS_E_NONFINITE;
+  V3 cf = V3::Zero(), cw = V3::Zero();
+  for (int k = 0; k < n; k++) {
+    cf += v3(P_F + 3 * k);
+    cw += v3(P_W + 3 * k);
+  }
+  cf /= n;
+  cw /= n;
+  M3 H = M3::Zero(), Sf = M3::Zero();
+  for (int k = 0; k < n; k++) {
+    V3 f = v3(P_F + 3 * k) - cf, w = v3(P_W + 3 * k) - cw;
+    H += f * w.transpose();
+    Sf += f * f.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<M3> es(Sf);
+  double scale = es.eigenvalues()(2);
+  if (!(scale > 0) || !(es.eigenvalues()(1) > 1e-12 * scale)) return VS_E_DEGENERATE;
+  Eigen::JacobiSVD<M3> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  M3 U = svd.matrixU(), V = svd.matrixV();
+  M3 D = M3::Identity();
+  D(2, 2) = (V * U.transpose()).determinant() < 0 ? -1 : 1;
+  M3 Om = V * D * U.transpose();
+  V3 t = cw - Om * cf;
+  if (rms_opt) {
+    double s = 0;
+    for (int k = 0; k < n; k++) s += (v3(P_W + 3 * k) - t - Om * v3(P_F + 3 * k)).squaredNorm();
+    *rms_opt = std::sqrt(s / n);
+  }
+  put3(a, t);
+  putm3(Omega, Om);
+  return VS_OK;
+}
+
+int vs_tool_offset(double off_F[3], const double a[3], const double Omega[9], const double Ld[3]) {
+  if (!off_F || !a || !Omega || !Ld) return VS_E_ARG;
+  if (!fin3(a) || !finv(Omega, 9) || !fin3(Ld)) return VS_E_NONFINITE;
+  put3(off_F, m3(Omega).transpose() * (v3(Ld) - v3(a)));
+  return VS_OK;
+}
+
+}  // extern "C"

@@ -1,19 +1,534 @@
-#include "vs.h"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-extern "C" {
-void vs_skill_params_default(vs_skill_params_t *p) {  }
-vs_skill_t * vs_skill_create(vs_skill_kind_t kind, const vs_rig_t *rig,
-                            const vs_skill_params_t *params, int *err_opt) { return nullptr; }
-void vs_skill_destroy(vs_skill_t *s) {  }
-void vs_skill_reset(vs_skill_t *s) {  }
-void vs_skill_reset_integrator(vs_skill_t *s) {  }
-int vs_skill_set_params(vs_skill_t *s, const vs_skill_params_t *params) { return VS_E_ARG; }
-int vs_skill_set_rig(vs_skill_t *s, const vs_rig_t *rig) { return VS_E_ARG; }
-int vs_skill_set_center(vs_skill_t *s, const double a[3]) { return VS_E_ARG; }
-int vs_skill_step(vs_skill_out_t *out, double *J_opt, vs_skill_t *s, const vs_obs_t *obs,
-                  const vs_twist_t *prev_opt, double dt) { return VS_E_ARG; }
-int vs_twist_offset(double dx[3], double drot[3], const vs_twist_t *tw, double granularity_s) { return VS_E_ARG; }
-int vs_skill_error(double e[VS_MAX_ROWS], double *J_opt, int *rows_opt, vs_skill_kind_t kind,
-                   const vs_rig_t *rig, const vs_geometry_t *geo, int xcam) { return VS_E_ARG; }
-int vs_observe(vs_obs_t *obs, const vs_rig_t *rig, const vs_geometry_t *geo) { return VS_E_ARG; }
+// Skills: error terms and analytic Jacobians (eq. 9, 11-13, 23, 3.3), estimators (3.2) and
+// regulators (eq. 8, 10, minimum norm of 3.3) with integrator, derivative term and clamps.
+#include <new>
+
+#include "vs_internal.hpp"
+
+using namespace vs;
+
+struct vs_skill {
+  vs_skill_kind_t kind;
+  vs_rig_t rig;
+  vs_skill_params_t p;
+  V3 a_given;
+  bool init;
+  V3 pt[VS_NPT];
+  V3 dir[2];
+  double z[VS_MAX_ROWS];
+  double eprev[VS_MAX_ROWS];
+  bool have_eprev;
+  bool latched;
+  vs_point_obs_t hold;
+};
+
+namespace {
+
+// What the error function needs, however it was obtained (observations + estimates, or a
+// geometry and its exact images).
+struct EvalIn {
+  V2 tq[3][2];   // images of the W-fixed targets (P, S, T), camera i
+  V2 xq[2];      // image of the tool point (S for POSITION/HOLD, X for ALIGN_POINT)
+  V3 X;          // 3-D tool point (for its Jacobian)
+  V3 l[2][2];    // line k, camera i: the image line used in the error
+  V3 Ld[2], Lv[2];  // 3-D line estimates (for the Jacobian)
+  V3 a;
+};
+
+int nrows(vs_skill_kind_t k) {
+  switch (k) {
+    case VS_SKILL_POSITION:
+    case VS_SKILL_HOLD:
+    case VS_SKILL_ALIGN: return 4;
+    case VS_SKILL_ALIGN_POINT: return 5;
+    default: return 6;
+  }
 }
+bool translation_only(vs_skill_kind_t k) { return k == VS_SKILL_POSITION || k == VS_SKILL_HOLD; }
+bool kind_ok(int k) { return k >= VS_SKILL_POSITION && k <= VS_SKILL_HOLD; }
+
+unsigned diag_of(int rc) {
+  switch (rc) {
+    case VS_E_ARG: return VS_DIAG_ARG;
+    case VS_E_NONFINITE: return VS_DIAG_NONFINITE;
+    case VS_E_BEHIND: return VS_DIAG_BEHIND;
+    case VS_E_LINE_OF_SIGHT: return VS_DIAG_LINE_OF_SIGHT;
+    case VS_E_BASELINE: return VS_DIAG_BASELINE;
+    case VS_E_EPIPOLAR: return VS_DIAG_EPIPOLAR;
+    case VS_E_SIGN: return VS_DIAG_SIGN;
+    case VS_E_SINGULAR: return VS_DIAG_SINGULAR;
+    default: return 0;
+  }
+}
+
+// One beta row: q . l_i (eq. 11) and q^T N(m) dm/dq (eq. 12-13).
+int beta_row(double &e, R6 &J, const vs_camera_t &cam, const V2 &q, const V3 &l, const V3 &Ld,
+             const V3 &Lv, const V3 &a) {
+  V3 qh(q.x(), q.y(), 1.0);
+  e = qh.dot(l);
+  V3 lh, m;
+  int rc = project_line(lh, &m, cam, Ld, Lv);
+  if (rc) return rc;
+  J = qh.transpose() * norm_jac(m) * line_m_jac(cam, Ld, Lv, a);
+  return VS_OK;
+}
+
+int eval(VE &e, MJ &J, vs_skill_kind_t kind, const vs_rig_t &rig, const EvalIn &in, int xcam) {
+  int r = nrows(kind);
+  e.setZero(r);
+  J.setZero(r, 6);
+  int rc;
+  if (translation_only(kind)) {  // alpha = g(S) - g(P) (eq. 9), translation columns only
+    for (int i = 0; i < 2; i++) {
+      V2 s;
+      M23 G;
+      if ((rc = project_point(s, &G, rig.cam[i], in.X))) return rc;
+      e.segment<2>(2 * i) = in.xq[i] - in.tq[0][i];
+      J.block<2, 3>(2 * i, 0) = G;
+    }
+    return VS_OK;
+  }
+  // beta rows: (P on L) cam 0, 1; (S on L) cam 0, 1; (T on M) cam 0, 1
+  int nb = (kind == VS_SKILL_POSE || kind == VS_SKILL_GAMMA) ? 3 : 2;
+  for (int j = 0; j < nb; j++) {
+    int k = j < 2 ? 0 : 1;
+    for (int i = 0; i < 2; i++) {
+      double ej;
+      R6 Jj;
+      if ((rc = beta_row(ej, Jj, rig.cam[i], in.tq[j][i], in.l[k][i], in.Ld[k], in.Lv[k], in.a)))
+        return rc;
+      e(2 * j + i) = ej;
+      J.row(2 * j + i) = Jj;
+    }
+  }
+  if (kind == VS_SKILL_GAMMA) {  // eq. 23
+    e(2) -= e(0);
+    e(3) -= e(1);
+    J.row(2) -= J.row(0);
+    J.row(3) -= J.row(1);
+  }
+  if (kind == VS_SKILL_ALIGN_POINT) {
+    // row 5: signed distance along the image of L from the target P to the tool point X, in
+    // camera xcam: b . (x - p) with b = (l_y, -l_x) the line's image direction theta.
+    const vs_camera_t &cam = rig.cam[xcam];
+    const V3 &l = in.l[0][xcam];
+    V2 b(l.y(), -l.x());
+    V2 dxp = in.xq[xcam] - in.tq[0][xcam];
+    e(4) = b.dot(dxp);
+    V3 lh, m;
+    if ((rc = project_line(lh, &m, cam, in.Ld[0], in.Lv[0]))) return rc;
+    M23 dB;
+    dB << 0, 1, 0, -1, 0, 0;
+    V2 x;
+    M23 G;
+    if ((rc = project_point(x, &G, cam, in.X))) return rc;
+    J.row(4) = dxp.transpose() * dB * norm_jac(m) * line_m_jac(cam, in.Ld[0], in.Lv[0], in.a) +
+               b.transpose() * point_q_jac(G, in.X, in.a);
+  }
+  return VS_OK;
+}
+
+bool params_ok(const vs_skill_params_t &p) {
+  auto pos = [](double x) { return std::isfinite(x) && x > 0; };
+  auto nonneg = [](double x) { return std::isfinite(x) && x >= 0; };
+  return pos(p.k1) && nonneg(p.k2) && nonneg(p.kd) && pos(p.k3) && p.k3 <= 1 && pos(p.k4) &&
+         p.k4 <= 1 && nonneg(p.k1_align) && pos(p.z_max) && pos(p.v_max) && pos(p.w_max) &&
+         std::isfinite(p.cond_max) && p.cond_max > 1 &&
+         (p.center == VS_CENTER_GIVEN || p.center == VS_CENTER_LINE_PT) &&
+         (p.xcam == 0 || p.xcam == 1);
+}
+
+V2 ob(const vs_point_obs_t &o, int i) { return V2(o.x[i][0], o.x[i][1]); }
+
+// Which estimate slots and obs fields a kind uses.
+struct Uses {
+  int ntarget;
+  bool tool;
+  int nline;
+};
+Uses uses(vs_skill_kind_t k) {
+  switch (k) {
+    case VS_SKILL_POSITION: return {1, true, 0};
+    case VS_SKILL_HOLD: return {0, true, 0};
+    case VS_SKILL_POSE:
+    case VS_SKILL_GAMMA: return {3, false, 2};
+    case VS_SKILL_ALIGN: return {2, false, 1};
+    default: return {2, true, 1};
+  }
+}
+
+bool obs_finite(const vs_obs_t &o, vs_skill_kind_t k) {
+  Uses u = uses(k);
+  for (int j = 0; j < u.ntarget; j++)
+    if (!finv(&o.target[j].x[0][0], 4)) return false;
+  if (u.tool && !finv(&o.tool.x[0][0], 4)) return false;
+  for (int j = 0; j < u.nline; j++)
+    if (!finv(&o.line[j].l[0][0], 6) || !finv(&o.line_pt[j].x[0][0], 4)) return false;
+  return true;
+}
+
+// Estimation step (3.2). Tool features get the feed-forward of the previous command.
+int estimate(vs_skill *s, const vs_obs_t &o, const vs_twist_t *prev, double dt) {
+  Uses u = uses(s->kind);
+  const vs_rig_t &rig = s->rig;
+  int rc;
+  V3 pt[VS_NPT];
+  V3 dir[2];
+  for (int k = 0; k < VS_NPT; k++) pt[k] = s->pt[k];
+  dir[0] = s->dir[0];
+  dir[1] = s->dir[1];
+  const double *fu = prev ? prev->u : nullptr, *fw = prev ? prev->w : nullptr,
+               *fa = prev ? prev->a : nullptr;
+  auto point = [&](V3 &X, const vs_point_obs_t &po, bool tool) -> int {
+    if (!s->init) return triangulate(X, nullptr, rig, po);
+    double P[3] = {X.x(), X.y(), X.z()};
+    int r = vs_point_update(P, &rig, &po, tool ? fu : nullptr, tool ? fw : nullptr,
+                            tool ? fa : nullptr, dt, s->p.k3);
+    if (!r) X = v3(P);
+    return r;
+  };
+  for (int j = 0; j < u.ntarget; j++)
+    if ((rc = point(pt[VS_PT_TARGET0 + j], o.target[j], false))) return rc;
+  if (s->kind == VS_SKILL_HOLD) {
+    if (!s->latched) {
+      s->hold = o.tool;
+      if ((rc = triangulate(pt[VS_PT_TARGET0], nullptr, rig, s->hold))) return rc;
+    }
+  }
+  if (u.tool && (rc = point(pt[VS_PT_TOOL], o.tool, true))) return rc;
+  for (int j = 0; j < u.nline; j++) {
+    if ((rc = point(pt[VS_PT_LINE0 + j], o.line_pt[j], true))) return rc;
+    if (!s->init) {
+      if ((rc = line_dir_closed(dir[j], rig, o.line[j], pt[VS_PT_LINE0 + j]))) return rc;
+    } else {
+      double L[3] = {dir[j].x(), dir[j].y(), dir[j].z()}, Ld[3];
+      put3(Ld, pt[VS_PT_LINE0 + j]);
+      if ((rc = vs_line_dir_update(L, &rig, &o.line[j], Ld, fw, dt, s->p.k4, s->p.line_exact)))
+        return rc;
+      dir[j] = v3(L);
+    }
+  }
+  for (int k = 0; k < VS_NPT; k++) s->pt[k] = pt[k];
+  s->dir[0] = dir[0];
+  s->dir[1] = dir[1];
+  s->init = true;
+  if (s->kind == VS_SKILL_HOLD) s->latched = true;
+  return VS_OK;
+}
+
+unsigned pt_mask(vs_skill_kind_t k) {
+  Uses u = uses(k);
+  unsigned m = 0;
+  for (int j = 0; j < u.ntarget; j++) m |= 1u << (VS_PT_TARGET0 + j);
+  if (k == VS_SKILL_HOLD) m |= 1u << VS_PT_TARGET0;
+  if (u.tool) m |= 1u << VS_PT_TOOL;
+  for (int j = 0; j < u.nline; j++) m |= 1u << (VS_PT_LINE0 + j);
+  return m;
+}
+
+void out_clear(vs_skill_out_t *out) {
+  // (memset-free: the struct is POD, value-initialise)
+  *out = vs_skill_out_t{};
+}
+
+}  // namespace
+
+extern "C" {
+
+void vs_skill_params_default(vs_skill_params_t *p) {
+  if (!p) return;
+  p->k1 = 1.0;
+  p->k2 = 0.0;
+  p->kd = 0.0;
+  p->k3 = 1.0;
+  p->k4 = 1.0;
+  p->k1_align = 0.0;
+  p->z_max = 1e3;
+  p->v_max = 50.0;
+  p->w_max = 0.5;
+  p->cond_max = 1e6;
+  p->line_exact = true;
+  p->center = VS_CENTER_LINE_PT;
+  p->xcam = 0;
+}
+
+vs_skill_t *vs_skill_create(vs_skill_kind_t kind, const vs_rig_t *rig,
+                            const vs_skill_params_t *params, int *err_opt) {
+  int rc = VS_OK;
+  vs_skill *s = nullptr;
+  if (!rig || !params || !kind_ok(kind)) rc = VS_E_ARG;
+  if (!rc) rc = rig_check(*rig);
+  if (!rc && !params_ok(*params)) rc = VS_E_ARG;
+  if (!rc) {
+    s = new (std::nothrow) vs_skill;
+    if (!s) rc = VS_E_ARG;
+  }
+  if (err_opt) *err_opt = rc;
+  if (rc) return nullptr;
+  s->kind = kind;
+  s->rig = *rig;
+  s->p = *params;
+  s->a_given = V3::Zero();
+  vs_skill_reset(s);
+  return s;
+}
+
+void vs_skill_destroy(vs_skill_t *s) { delete s; }
+
+void vs_skill_reset(vs_skill_t *s) {
+  if (!s) return;
+  s->init = false;
+  for (int k = 0; k < VS_NPT; k++) s->pt[k] = V3::Zero();
+  s->dir[0] = s->dir[1] = V3::Zero();
+  s->have_eprev = false;
+  s->latched = false;
+  for (int j = 0; j < VS_MAX_ROWS; j++) s->z[j] = s->eprev[j] = 0;
+}
+
+void vs_skill_reset_integrator(vs_skill_t *s) {
+  if (!s) return;
+  for (int j = 0; j < VS_MAX_ROWS; j++) s->z[j] = 0;
+}
+
+int vs_skill_set_params(vs_skill_t *s, const vs_skill_params_t *params) {
+  if (!s || !params || !params_ok(*params)) return VS_E_ARG;
+  s->p = *params;
+  return VS_OK;
+}
+
+int vs_skill_set_rig(vs_skill_t *s, const vs_rig_t *rig) {
+  if (!s || !rig) return VS_E_ARG;
+  int rc = rig_check(*rig);
+  if (rc) return rc;
+  s->rig = *rig;
+  bool latched = s->latched;
+  vs_point_obs_t hold = s->hold;
+  double z[VS_MAX_ROWS];
+  for (int j = 0; j < VS_MAX_ROWS; j++) z[j] = s->z[j];
+  vs_skill_reset(s);
+  s->latched = latched;  // a hold setpoint is an image: it survives a new calibration
+  s->hold = hold;
+  for (int j = 0; j < VS_MAX_ROWS; j++) s->z[j] = z[j];
+  return VS_OK;
+}
+
+int vs_skill_set_center(vs_skill_t *s, const double a[3]) {
+  if (!s || !a) return VS_E_ARG;
+  if (!fin3(a)) return VS_E_NONFINITE;
+  s->a_given = v3(a);
+  return VS_OK;
+}
+
+int vs_skill_step(vs_skill_out_t *out, double *J_opt, vs_skill_t *s, const vs_obs_t *obs,
+                  const vs_twist_t *prev_opt, double dt) {
+  if (!out) return VS_E_ARG;
+  out_clear(out);
+  if (J_opt)
+    for (int j = 0; j < VS_MAX_ROWS * 6; j++) J_opt[j] = 0;
+  int rc = VS_OK;
+  if (!s || !obs || !std::isfinite(dt) || !(dt > 0)) rc = VS_E_ARG;
+  else if (!obs_finite(*obs, s->kind) ||
+           (prev_opt && (!fin3(prev_opt->u) || !fin3(prev_opt->w) || !fin3(prev_opt->a))))
+    rc = VS_E_NONFINITE;
+  if (rc) {
+    out->status = rc;
+    out->diag = diag_of(rc);
+    if (s) out->rows = nrows(s->kind);
+    return rc;
+  }
+  const vs_skill_kind_t kind = s->kind;
+  const int r = nrows(kind);
+  out->rows = r;
+  rc = estimate(s, *obs, prev_opt, dt);
+
+  // a: the point the twist refers to
+  V3 a = s->a_given;
+  if (translation_only(kind)) a = s->pt[VS_PT_TOOL];
+  else if (s->p.center == VS_CENTER_LINE_PT) a = s->pt[VS_PT_LINE0];
+  put3(out->twist.a, a.allFinite() ? a : V3::Zero());
+
+  VE e;
+  MJ J;
+  if (!rc) {
+    EvalIn in;
+    Uses u = uses(kind);
+    for (int j = 0; j < u.ntarget; j++)
+      for (int i = 0; i < 2; i++) in.tq[j][i] = ob(obs->target[j], i);
+    if (kind == VS_SKILL_HOLD)
+      for (int i = 0; i < 2; i++) in.tq[0][i] = ob(s->hold, i);
+    for (int i = 0; i < 2; i++) in.xq[i] = ob(obs->tool, i);
+    in.X = s->pt[VS_PT_TOOL];
+    for (int k = 0; k < u.nline; k++) {
+      for (int i = 0; i < 2; i++) in.l[k][i] = v3(obs->line[k].l[i]);
+      in.Ld[k] = s->pt[VS_PT_LINE0 + k];
+      in.Lv[k] = s->dir[k];
+    }
+    in.a = a;
+    rc = eval(e, J, kind, s->rig, in, s->p.xcam);
+  }
+  // estimates out (even on an error: the last good ones)
+  out->pt_valid = s->init ? pt_mask(kind) : 0;
+  for (int k = 0; k < VS_NPT; k++)
+    if (out->pt_valid & (1u << k)) put3(out->pt[k], s->pt[k]);
+  int nl = uses(kind).nline;
+  out->dir_valid = s->init ? (nl == 2 ? 3u : nl == 1 ? 1u : 0u) : 0u;
+  for (int k = 0; k < nl; k++)
+    if (s->init) put3(out->dir[k], s->dir[k]);
+  for (int j = 0; j < VS_MAX_ROWS; j++) out->z[j] = s->z[j];
+  if (rc) {
+    out->status = rc;
+    out->diag = diag_of(rc);
+    return rc;
+  }
+  if (!e.allFinite() || !J.allFinite()) {
+    out->status = VS_E_NONFINITE;
+    out->diag = VS_DIAG_NONFINITE;
+    return VS_E_NONFINITE;
+  }
+  for (int j = 0; j < r; j++) out->e[j] = e(j);
+  out->e_norm = e.norm();
+  if (J_opt)
+    for (int j = 0; j < r; j++)
+      for (int c = 0; c < 6; c++) J_opt[j * 6 + c] = J(j, c);
+
+  // regulator: q = -J^+ (k1 e + k2 z + kd de/dt) (eq. 8, eq. 10, minimum norm of 3.3)
+  const int nc = translation_only(kind) ? 3 : 6;
+  MJ Jr = J.leftCols(nc);
+  Eigen::JacobiSVD<MJ> svd(Jr, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const auto &sv = svd.singularValues();
+  int ns = (int)sv.size();
+  double smax = sv(0), smin = sv(ns - 1);
+  out->sigma_min = smin;
+  out->cond = smin > 0 ? smax / smin : 1e300;
+  if (!(smin > 1e-12 * smax) || !(out->cond <= s->p.cond_max)) {
+    out->status = VS_E_SINGULAR;
+    out->diag = VS_DIAG_SINGULAR;
+    return VS_E_SINGULAR;
+  }
+  VE ed = VE::Zero(r);
+  if (s->have_eprev && s->p.kd > 0)
+    for (int j = 0; j < r; j++) ed(j) = (e(j) - s->eprev[j]) / dt;
+  VE znew(r), zold(r);
+  for (int j = 0; j < r; j++) {
+    zold(j) = s->z[j];
+    double zj = s->p.k2 > 0 ? s->z[j] + e(j) * dt : s->z[j];
+    znew(j) = std::fmax(-s->p.z_max, std::fmin(s->p.z_max, zj));
+  }
+  VE k1v = VE::Constant(r, s->p.k1);
+  if (kind == VS_SKILL_GAMMA && s->p.k1_align > 0) k1v(2) = k1v(3) = s->p.k1_align;
+  auto solve = [&](const VE &zz) {
+    VE rhs = k1v.cwiseProduct(e) + s->p.k2 * zz + s->p.kd * ed;
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> q = -svd.solve(rhs);
+    return q;
+  };
+  auto q = solve(znew);
+  auto scale_of = [&](const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> &qq) {
+    double sc = 1.0;
+    double nu = qq.head<3>().norm();
+    if (nu > s->p.v_max) sc = std::fmin(sc, s->p.v_max / nu);
+    if (nc == 6) {
+      double nw = qq.tail<3>().norm();
+      if (nw > s->p.w_max) sc = std::fmin(sc, s->p.w_max / nw);
+    }
+    return sc;
+  };
+  double sc = scale_of(q);
+  bool sat = sc < 1.0;
+  if (sat) {  // anti-windup: conditional integration, the integrator holds while saturated
+    znew = zold;
+    q = solve(znew);
+    sc = scale_of(q);
+    out->diag |= VS_DIAG_SATURATED;
+  }
+  q *= sc;
+  if (!q.allFinite()) {
+    out->status = VS_E_NONFINITE;
+    out->diag |= VS_DIAG_NONFINITE;
+    return VS_E_NONFINITE;
+  }
+  for (int j = 0; j < r; j++) {
+    s->z[j] = znew(j);
+    out->z[j] = znew(j);
+    s->eprev[j] = e(j);
+  }
+  s->have_eprev = true;
+  put3(out->twist.u, q.head<3>());
+  if (nc == 6) put3(out->twist.w, q.tail<3>());
+  out->status = VS_OK;
+  return VS_OK;
+}
+
+int vs_twist_offset(double dx[3], double drot[3], const vs_twist_t *tw, double granularity_s) {
+  if (!dx || !drot || !tw || !std::isfinite(granularity_s) || !(granularity_s > 0)) return VS_E_ARG;
+  if (!fin3(tw->u) || !fin3(tw->w)) return VS_E_NONFINITE;
+  for (int i = 0; i < 3; i++) {
+    dx[i] = tw->u[i] * granularity_s;
+    drot[i] = tw->w[i] * granularity_s;
+  }
+  return VS_OK;
+}
+
+int vs_skill_error(double e[VS_MAX_ROWS], double *J_opt, int *rows_opt, vs_skill_kind_t kind,
+                   const vs_rig_t *rig, const vs_geometry_t *geo, int xcam) {
+  if (!e || !rig || !geo || !kind_ok(kind) || (xcam != 0 && xcam != 1)) return VS_E_ARG;
+  for (int j = 0; j < VS_MAX_ROWS; j++) e[j] = 0;
+  if (J_opt)
+    for (int j = 0; j < VS_MAX_ROWS * 6; j++) J_opt[j] = 0;
+  if (rows_opt) *rows_opt = nrows(kind);
+  int rc = rig_check(*rig);
+  if (rc) return rc;
+  if (!finv(&geo->target[0][0], 9) || !fin3(geo->tool) || !finv(&geo->line_d[0][0], 6) ||
+      !finv(&geo->line_v[0][0], 6) || !fin3(geo->a))
+    return VS_E_NONFINITE;
+  EvalIn in;
+  Uses u = uses(kind);
+  int nt = kind == VS_SKILL_HOLD ? 1 : u.ntarget;
+  for (int j = 0; j < nt; j++)
+    for (int i = 0; i < 2; i++)
+      if ((rc = project_point(in.tq[j][i], nullptr, rig->cam[i], v3(geo->target[j])))) return rc;
+  in.X = v3(geo->tool);
+  if (u.tool)
+    for (int i = 0; i < 2; i++)
+      if ((rc = project_point(in.xq[i], nullptr, rig->cam[i], in.X))) return rc;
+  for (int k = 0; k < u.nline; k++) {
+    in.Ld[k] = v3(geo->line_d[k]);
+    in.Lv[k] = v3(geo->line_v[k]);
+    for (int i = 0; i < 2; i++)
+      if ((rc = project_line(in.l[k][i], nullptr, rig->cam[i], in.Ld[k], in.Lv[k]))) return rc;
+  }
+  in.a = v3(geo->a);
+  VE ev;
+  MJ J;
+  if ((rc = eval(ev, J, kind, *rig, in, xcam))) return rc;
+  if (!ev.allFinite() || !J.allFinite()) return VS_E_NONFINITE;
+  for (int j = 0; j < ev.size(); j++) e[j] = ev(j);
+  if (J_opt)
+    for (int j = 0; j < ev.size(); j++)
+      for (int c = 0; c < 6; c++) J_opt[j * 6 + c] = J(j, c);
+  return VS_OK;
+}
+
+int vs_observe(vs_obs_t *obs, const vs_rig_t *rig, const vs_geometry_t *geo, vs_skill_kind_t kind) {
+  if (!obs || !rig || !geo || !kind_ok(kind)) return VS_E_ARG;
+  *obs = vs_obs_t{};
+  Uses u = uses(kind);
+  int rc;
+  auto pt = [&](vs_point_obs_t &o, const double *P) -> int {
+    for (int i = 0; i < 2; i++) {
+      int r = vs_project_point(o.x[i], nullptr, &rig->cam[i], P);
+      if (r) return r;
+    }
+    return VS_OK;
+  };
+  for (int j = 0; j < u.ntarget; j++)
+    if ((rc = pt(obs->target[j], geo->target[j]))) return rc;
+  if (u.tool && (rc = pt(obs->tool, geo->tool))) return rc;
+  for (int k = 0; k < u.nline; k++) {
+    if ((rc = pt(obs->line_pt[k], geo->line_d[k]))) return rc;
+    for (int i = 0; i < 2; i++)
+      if ((rc = vs_project_line(obs->line[k].l[i], &rig->cam[i], geo->line_d[k], geo->line_v[k])))
+        return rc;
+  }
+  return VS_OK;
+}
+
+}  // extern "C"

@@ -1,0 +1,70 @@
+// Internal helpers of libvs (C++17, Eigen, fixed-size only). Not part of the API.
+#pragma once
+// GCC 12 reports false maybe-uninitialized warnings inside Eigen's fixed-size SVD.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+#include <Eigen/Dense>
+#include <cmath>
+#include "vs.h"
+
+namespace vs {
+
+using V2 = Eigen::Vector2d;
+using V3 = Eigen::Vector3d;
+using M3 = Eigen::Matrix3d;
+using RowM3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+using M23 = Eigen::Matrix<double, 2, 3>;
+using R6 = Eigen::Matrix<double, 1, 6>;
+using M36 = Eigen::Matrix<double, 3, 6>;
+// Jacobians of up to VS_MAX_ROWS rows: max-size fixed storage, so never on the heap.
+using MJ = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, VS_MAX_ROWS, 6>;
+using VE = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, VS_MAX_ROWS, 1>;
+
+inline V3 v3(const double *p) { return V3(p[0], p[1], p[2]); }
+inline void put3(double *o, const V3 &v) { o[0] = v.x(); o[1] = v.y(); o[2] = v.z(); }
+inline M3 m3(const double *r) { return Eigen::Map<const RowM3>(r); }
+inline void putm3(double *o, const M3 &m) {
+  Eigen::Map<RowM3> mo(o);
+  mo = m;
+}
+inline bool fin(double x) { return std::isfinite(x); }
+inline bool fin3(const double *p) { return fin(p[0]) && fin(p[1]) && fin(p[2]); }
+inline bool finv(const double *p, int n) {
+  for (int i = 0; i < n; i++)
+    if (!fin(p[i])) return false;
+  return true;
+}
+inline M3 sk(const V3 &v) {
+  M3 s;
+  s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return s;
+}
+inline M3 camR(const vs_camera_t &c) { return m3(c.R); }
+inline V3 camC(const vs_camera_t &c) { return v3(c.c); }
+
+// Rodrigues: rotation by angle |r| about r.
+inline M3 rotvec(const V3 &r) {
+  double th = r.norm();
+  if (th < 1e-300) return M3::Identity();
+  return Eigen::AngleAxisd(th, r / th).toRotationMatrix();
+}
+
+// eq. 1 with its Jacobian d p / d P (2x3).
+int project_point(V2 &p, M23 *J, const vs_camera_t &cam, const V3 &P);
+// eq. 2-3 with the unnormalised m = R (Lv x (Ld - c)).
+int project_line(V3 &l, V3 *m_out, const vs_camera_t &cam, const V3 &Ld, const V3 &Lv);
+// Jacobian of the normalisation l = m / |m_xy| (the report's N(m), corrected).
+M3 norm_jac(const V3 &m);
+// d m / d q for a line (Ld; Lv) on the tool rotating about a (eq. 13), 3x6.
+M36 line_m_jac(const vs_camera_t &cam, const V3 &Ld, const V3 &Lv, const V3 &a);
+// d p / d q for a tool point X rotating about a, 2x6.
+Eigen::Matrix<double, 2, 6> point_q_jac(const M23 &G, const V3 &X, const V3 &a);
+
+int triangulate(V3 &P, double *cond, const vs_rig_t &rig, const vs_point_obs_t &o);
+int line_dir_closed(V3 &Lv, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld);
+int line_sign(int &sigma, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld, const V3 &Lv);
+int camera_check(const vs_camera_t &c);
+int rig_check(const vs_rig_t &r);
+
+}  // namespace vs
