@@ -3,7 +3,7 @@
 add_library(handeye_plant STATIC sim_arm.c sim_ctrl.c sim_scene.c sim_camera.c sim_config.c sim_world.c)
 target_include_directories(handeye_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(handeye_plant PRIVATE ${HANDEYE_WARN})
-target_link_libraries(handeye_plant PUBLIC hecommon handeye_lcmtypes hrender PkgConfig::ODE lcm::lcm m)
+target_link_libraries(handeye_plant PUBLIC hecommon handeye_lcmtypes hrender vs PkgConfig::ODE lcm::lcm m)
 
 add_executable(handeye-plant sim_main.c)
 target_compile_options(handeye-plant PRIVATE ${HANDEYE_WARN})

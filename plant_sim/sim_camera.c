@@ -18,13 +18,27 @@ int sim_camera_load(sim_camera_t *cam, const char *path, int index, const char *
     return -1;
   }
   sim_camera_reset(cam);
+  if (sim_camera_sync(cam) != 0) {
+    snprintf(err, errlen, "%s: [true.camera%d]: the camera model rejects these parameters", path, index);
+    return -1;
+  }
   return 0;
+}
+
+int sim_camera_sync(sim_camera_t *cam)
+{
+  const he_camera_cfg_t *k = &cam->cfg;
+  int rc = vs_camera_init(&cam->vs, k->fx_px, k->fy_px, k->cx_px, k->cy_px, k->k1, k->k2, k->p1, k->p2,
+                          cam->c, cam->R);
+  if (rc == 0) memcpy(cam->R, cam->vs.R, sizeof cam->R);
+  return rc;
 }
 
 void sim_camera_reset(sim_camera_t *cam)
 {
   memcpy(cam->c, cam->c0, sizeof cam->c);
   memcpy(cam->R, cam->R0, sizeof cam->R);
+  sim_camera_sync(cam);
 }
 
 void sim_camera_move(sim_camera_t *cam, const double dp[3], const double drot[3])
@@ -34,25 +48,14 @@ void sim_camera_move(sim_camera_t *cam, const double dp[3], const double drot[3]
   sim_rotvec_to_R(drot, B);
   sim_m3_mul_bt(cam->R, B, cam->R);
   sim_v3_add(cam->c, dp, cam->c);
+  sim_camera_sync(cam);
 }
 
 int sim_camera_project(const sim_camera_t *cam, const double X[3], double uv[2])
 {
-  double d[3], P[3];
-  sim_v3_sub(X, cam->c, d);
-  sim_m3_mulv(cam->R, d, P);
-  if (!(P[2] > 1e-6)) return -1;
-  double x = P[0] / P[2], y = P[1] / P[2];
-  const he_camera_cfg_t *k = &cam->cfg;
-  if (k->k1 != 0 || k->k2 != 0 || k->p1 != 0 || k->p2 != 0) {
-    double r2 = x * x + y * y, rad = 1 + k->k1 * r2 + k->k2 * r2 * r2;
-    double xd = x * rad + 2 * k->p1 * x * y + k->p2 * (r2 + 2 * x * x);
-    double yd = y * rad + k->p1 * (r2 + 2 * y * y) + 2 * k->p2 * x * y;
-    x = xd;
-    y = yd;
-  }
-  uv[0] = k->fx_px * x + k->cx_px;
-  uv[1] = k->fy_px * y + k->cy_px;
+  double p[2];
+  if (vs_project_point(p, NULL, &cam->vs, X) != 0) return -1;
+  if (vs_camera_point_to_pixel(&uv[0], &uv[1], &cam->vs, p) != 0) return -1;
   return 0;
 }
 

@@ -2,8 +2,9 @@
  * [true.cameraN], the model documented there), their current (possibly moved) poses, and the
  * image renderer (hrender's exact-coverage polygons, then blur, noise, occlusions).
  *
- * Projection: P' = R (P - c) (eq. 1), x = P'x/P'z, y = P'y/P'z, OpenCV distortion (k1, k2, p1,
- * p2), u = fx x + cx, v = fy y + cy; pixel origin at the centre of the top-left pixel. */
+ * Projection: libvs's camera model (vs_project_point, vs_camera_point_to_pixel): P' = R (P - c)
+ * (eq. 1), x = P'x/P'z, y = P'y/P'z, OpenCV distortion (k1, k2, p1, p2), u = fx x + cx,
+ * v = fy y + cy; pixel origin at the centre of the top-left pixel. */
 #ifndef SIM_CAMERA_H
 #define SIM_CAMERA_H
 #include <stdbool.h>
@@ -11,6 +12,7 @@
 
 #include "he/camera_cfg.h"
 #include "sim_scene.h"
+#include "vs.h"
 
 #define SIM_MAX_OCCLUSIONS 8
 
@@ -23,6 +25,7 @@ typedef struct {
   he_camera_cfg_t cfg;         /* intrinsics and configured pose */
   double c0[3], R0[9];         /* configured true pose (after the bump) */
   double c[3], R[9];           /* current pose: c in W (mm), R world -> camera, row-major */
+  vs_camera_t vs;              /* the same camera as libvs's model (the one camera model) */
   int nocc;
   sim_occlusion_t occ[SIM_MAX_OCCLUSIONS];
 } sim_camera_t;
@@ -42,6 +45,8 @@ int sim_camera_project(const sim_camera_t *cam, const double X[3], double uv[2])
 /* Moves the camera by dp (W, mm) and turns it by drot (rotation vector, W, rad, about its centre). */
 void sim_camera_move(sim_camera_t *cam, const double dp[3], const double drot[3]);
 void sim_camera_reset(sim_camera_t *cam);
+/* Rebuilds cam->vs from the intrinsics and the current c, R. Returns 0 or a VS_E_* code. */
+int sim_camera_sync(sim_camera_t *cam);
 
 /* Renders the scene with the tool at T_WT into img (width x height bytes, stride = width).
  * work: float scratch of width * height. rng: the noise stream. Returns 0, or a negative hrender
