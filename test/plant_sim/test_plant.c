@@ -63,6 +63,8 @@ static double tool_speed(sim_world_t *w)
 
 /* ---------------- arm ---------------- */
 
+static double worst_body_mm;
+
 static void check_bodies(sim_world_t *w, double tol_mm)
 {
   for (int i = 0; i < SIM_NJ; i++) {
@@ -71,6 +73,7 @@ static void check_bodies(sim_world_t *w, double tol_mm)
     double e[6];
     sim_tf_error(&a, &b, e);
     ck_assert_msg(sim_v3_norm(e) < tol_mm, "body %d: ODE vs FK %.4f mm", i, sim_v3_norm(e));
+    if (sim_v3_norm(e) > worst_body_mm) worst_body_mm = sim_v3_norm(e);
     ck_assert_msg(sim_v3_norm(e + 3) < 1e-4, "body %d: ODE vs FK %.6f rad", i, sim_v3_norm(e + 3));
   }
   /* and the tool (TCP) itself: ODE body vs FK of the link angles */
@@ -98,6 +101,7 @@ START_TEST(test_arm__fk_matches_ode_bodies)
     run(w, 0.1, &t);
     check_bodies(w, 0.1);
   }
+  fprintf(stderr, "FK vs ODE bodies: worst %.5f mm\n", worst_body_mm);
   sim_world_destroy(w);
 }
 END_TEST
@@ -211,6 +215,7 @@ START_TEST(test_ctrl__constant_twist_tracked)
   sim_v3_sub(B.p, A.p, d);
   double err = sqrt(pow(d[0] - 0, 2) + pow(d[1] + 50, 2) + pow(d[2], 2)) / 50;
   ck_assert_msg(err < 0.02, "velocity error %.3f %% (moved %.3f %.3f %.3f mm in 1 s)", err * 100, d[0], d[1], d[2]);
+  fprintf(stderr, "50 mm/s twist: steady-state velocity error %.4f %%\n", err * 100);
   ck_assert_int_eq(sim_world_ctrl(w)->state, HANDEYE_ARM_STATE_T_STATE_MOVING);
 
   /* a rotation about a fixed point a (from rest): a stays put, the rate is tracked */
@@ -273,6 +278,7 @@ START_TEST(test_ctrl__static_offset_reached)
   sim_v3_sub(B.p, A.p, d);
   sim_v3_sub(d, expect, d);
   ck_assert_msg(sim_v3_norm(d) < 0.5, "static offset missed by %.3f mm", sim_v3_norm(d));
+  fprintf(stderr, "static offset (-6, -12, 9) mm: missed by %.4f mm\n", sim_v3_norm(d));
 
   /* a rotation about a named corner: the corner stays, the tool turns by w T */
   sim_world_tool_true(w, &A);
