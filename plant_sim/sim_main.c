@@ -263,7 +263,6 @@ int main(int argc, char **argv)
       he_error("LCM receive failed");
       goto out_lcm;
     }
-    (void)period;
   }
 
   /* shutdown: bring the arm to rest (at most 1 s of simulated braking), report, leave */

@@ -67,6 +67,10 @@ typedef struct {
   double cam1_c[3];
   int npoints;
   bool hb_has_frames;
+  handeye_stereo_image_t_subscription_t *sub_img;
+  handeye_sim_truth_t_subscription_t *sub_truth;
+  handeye_arm_state_t_subscription_t *sub_state;
+  handeye_heartbeat_t_subscription_t *sub_hb;
 } seen_t;
 
 static void on_img(const lcm_recv_buf_t *rb, const char *ch, const handeye_stereo_image_t *m, void *u)
@@ -116,6 +120,15 @@ static void on_hb(const lcm_recv_buf_t *rb, const char *ch, const handeye_heartb
     if (!strcmp(m->counter_names[i], "frames") && m->counter_values[i] > 0) s->hb_has_frames = true;
 }
 
+static void leave(lcm_t *lcm, seen_t *s)
+{
+  handeye_stereo_image_t_unsubscribe(lcm, s->sub_img);
+  handeye_sim_truth_t_unsubscribe(lcm, s->sub_truth);
+  handeye_arm_state_t_unsubscribe(lcm, s->sub_state);
+  handeye_heartbeat_t_unsubscribe(lcm, s->sub_hb);
+  lcm_destroy(lcm);
+}
+
 static void listen_for(lcm_t *lcm, double secs)
 {
   int64_t end = he_mono_us() + (int64_t)(secs * 1e6);
@@ -126,10 +139,10 @@ static lcm_t *join(const char *url, seen_t *s)
 {
   lcm_t *lcm = lcm_create(url);
   ck_assert_ptr_nonnull(lcm);
-  handeye_stereo_image_t_subscribe(lcm, "HANDEYE_IMAGES", on_img, s);
-  handeye_sim_truth_t_subscribe(lcm, "HANDEYE_SIM_TRUTH", on_truth, s);
-  handeye_arm_state_t_subscribe(lcm, "HANDEYE_ARM_STATE", on_state, s);
-  handeye_heartbeat_t_subscribe(lcm, "HANDEYE_HEARTBEAT", on_hb, s);
+  s->sub_img = handeye_stereo_image_t_subscribe(lcm, "HANDEYE_IMAGES", on_img, s);
+  s->sub_truth = handeye_sim_truth_t_subscribe(lcm, "HANDEYE_SIM_TRUTH", on_truth, s);
+  s->sub_state = handeye_arm_state_t_subscribe(lcm, "HANDEYE_ARM_STATE", on_state, s);
+  s->sub_hb = handeye_heartbeat_t_subscribe(lcm, "HANDEYE_HEARTBEAT", on_hb, s);
   s->img_utime_increasing = true;
   return lcm;
 }
@@ -172,7 +185,7 @@ START_TEST(test_lcm__publishes_images_truth_state_heartbeat)
   ck_assert_msg(lag >= 50000 && lag <= 150000, "lag with 2 frames of delay %lld us", (long long)lag);
 
   ck_assert_int_eq(stop(pid, SIGTERM), 0);
-  lcm_destroy(lcm);
+  leave(lcm, &s);
 }
 END_TEST
 
@@ -221,7 +234,7 @@ START_TEST(test_lcm__twists_move_arm_deadman_and_rejects)
   ck_assert(s.states_seen[HANDEYE_ARM_STATE_T_STATE_REJECTED]);
 
   ck_assert_int_eq(stop(pid, SIGINT), 0);
-  lcm_destroy(lcm);
+  leave(lcm, &s);
 }
 END_TEST
 
