@@ -594,6 +594,16 @@ START_TEST(test_render__corners_match_true_projection)
 }
 END_TEST
 
+START_TEST(test_render__blur_keeps_edges)
+{
+  const char *ov[] = {"camera.blur_sigma_px=1"};
+  sim_world_t *w = make_world(ov, 1);
+  double e0 = check_render_corners(w, 0), e1 = check_render_corners(w, 1);
+  fprintf(stderr, "blurred (sigma 1 px) corners vs true projection: worst %.4f px, %.4f px\n", e0, e1);
+  sim_world_destroy(w);
+}
+END_TEST
+
 START_TEST(test_render__moved_camera_moves_image)
 {
   sim_world_t *w = make_world(NULL, 0);
@@ -663,6 +673,31 @@ START_TEST(test_render__noise_has_configured_sigma)
 }
 END_TEST
 
+START_TEST(test_scene__other_scene_as_data)
+{
+  const char *ov[] = {"sim.scene=config/scenes/drive_slot.ini"};
+  sim_world_t *w = make_world(ov, 1);
+  handeye_sim_truth_t m;
+  sim_world_truth(w, &m, 0, -1);
+  ck_assert_int_eq(m.npoints, 12);
+  ck_assert_str_eq(m.point_names[4], "slot.bl");
+  ck_assert_double_eq_tol(m.points_mm[4][1], -48, 1e-9);
+  ck_assert_double_eq_tol(m.points_mm[4][2], 122, 1e-9);
+  /* the slot is drawn over the panel */
+  uint8_t *img = malloc(640 * 480);
+  ck_assert_int_eq(sim_world_render(w, 1, img), 0);
+  double uv[2];
+  double X[3] = {350.5, 0, 125};
+  sim_camera_project(sim_world_camera(w, 1), X, uv);
+  ck_assert_int_eq(img[(int)lround(uv[1]) * 640 + (int)lround(uv[0])], 20);
+  double Y[3] = {350, 60, 110};
+  sim_camera_project(sim_world_camera(w, 1), Y, uv);
+  ck_assert_int_eq(img[(int)lround(uv[1]) * 640 + (int)lround(uv[0])], 150);
+  free(img);
+  sim_world_destroy(w);
+}
+END_TEST
+
 START_TEST(test_config__errors_name_the_key)
 {
   char err[512];
@@ -699,7 +734,9 @@ int main(void)
       {"ctrl", "freeze_and_backlash", test_ctrl__freeze_and_backlash},
       {"scene", "named_points_and_lines", test_scene__named_points_and_lines},
       {"scene", "trajectory_reachable_and_visible", test_scene__trajectory_reachable_and_visible},
+      {"scene", "other_scene_as_data", test_scene__other_scene_as_data},
       {"render", "corners_match_true_projection", test_render__corners_match_true_projection},
+      {"render", "blur_keeps_edges", test_render__blur_keeps_edges},
       {"render", "moved_camera_moves_image", test_render__moved_camera_moves_image},
       {"render", "noise_has_configured_sigma", test_render__noise_has_configured_sigma},
       {"config", "errors_name_the_key", test_config__errors_name_the_key},
