@@ -134,8 +134,10 @@ int sim_world_sim_control(sim_world_t *w, const handeye_sim_control_t *m, char *
     return 0;
   case HANDEYE_SIM_CONTROL_T_CMD_OCCLUDE: {
     if (!any) break;
-    if (m->rect_px[2] <= 0 || m->rect_px[3] <= 0 || !(m->value >= 0 && m->value <= 255)) {
-      snprintf(why, whylen, "occlusion needs width, height > 0 and value (grey) in [0, 255]");
+    bool sane = true;
+    for (int k = 0; k < 4; k++) sane = sane && m->rect_px[k] > -100000 && m->rect_px[k] < 100000;
+    if (!sane || m->rect_px[2] <= 0 || m->rect_px[3] <= 0 || !(m->value >= 0 && m->value <= 255)) {
+      snprintf(why, whylen, "occlusion needs |rect_px| < 100000, width, height > 0 and value (grey) in [0, 255]");
       return -1;
     }
     for (int i = 0; i < 2; i++) {

@@ -640,6 +640,11 @@ START_TEST(test_render__moved_camera_moves_image)
   ck_assert_int_eq(img[30 * 640 + 20], 123);
   ck_assert_int_eq(img[70 * 640 + 50], 40);
   free(img);
+  c.rect_px[0] = 2147483647;   /* would overflow x + w */
+  ck_assert_int_eq(sim_world_sim_control(w, &c, why, sizeof why), -1);
+  c.rect_px[0] = 10;
+  c.value = 300;
+  ck_assert_int_eq(sim_world_sim_control(w, &c, why, sizeof why), -1);
   sim_world_destroy(w);
 }
 END_TEST
