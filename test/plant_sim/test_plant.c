@@ -199,6 +199,39 @@ START_TEST(test_arm__absurd_command_saturates)
 }
 END_TEST
 
+START_TEST(test_arm__torque_limit_is_physical)
+{
+  /* a shoulder motor too weak for the arm's weight (about 15 N m at home) cannot hold it: the
+   * arm sags under gravity, continuously, and the encoders report the sag */
+  const char *ov[] = {"arm.fmax_nm=30,5,25,6,6,3"};
+  sim_world_t *w = make_world(ov, 1);
+  sim_tf_t A, B, R;
+  sim_world_tool_true(w, &A);
+  double zmin_step = 0, zprev = A.p[2];
+  for (int k = 0; k < 50; k++) {
+    run(w, 0.01, NULL);
+    sim_world_tool_true(w, &B);
+    if (B.p[2] - zprev < zmin_step) zmin_step = B.p[2] - zprev;
+    zprev = B.p[2];
+  }
+  ck_assert_msg(A.p[2] - B.p[2] > 10, "the arm held with 5 N m at the shoulder (dropped %.2f mm)", A.p[2] - B.p[2]);
+  ck_assert_msg(zmin_step > -30, "dropped %.1f mm in 10 ms: not physical", -zmin_step);
+  sim_world_tool_reported(w, &R);
+  double d[3];
+  sim_v3_sub(R.p, B.p, d);
+  ck_assert_msg(sim_v3_norm(d) < 3, "encoders do not follow the sag (%.2f mm apart)", sim_v3_norm(d));
+  sim_world_destroy(w);
+  /* with the default motors it holds */
+  w = make_world(NULL, 0);
+  sim_world_tool_true(w, &A);
+  run(w, 0.5, NULL);
+  sim_world_tool_true(w, &B);
+  sim_v3_sub(A.p, B.p, d);
+  ck_assert_msg(sim_v3_norm(d) < 0.01, "default arm drifts %.4f mm at rest", sim_v3_norm(d));
+  sim_world_destroy(w);
+}
+END_TEST
+
 /* ---------------- controller ---------------- */
 
 START_TEST(test_ctrl__constant_twist_tracked)
@@ -732,6 +765,7 @@ int main(void)
       {"arm", "jacobian_matches_finite_differences", test_arm__jacobian_matches_finite_differences},
       {"arm", "joint_limits_hold", test_arm__joint_limits_hold},
       {"arm", "absurd_command_saturates", test_arm__absurd_command_saturates},
+      {"arm", "torque_limit_is_physical", test_arm__torque_limit_is_physical},
       {"ctrl", "constant_twist_tracked", test_ctrl__constant_twist_tracked},
       {"ctrl", "static_offset_reached", test_ctrl__static_offset_reached},
       {"ctrl", "deadman_stops_arm", test_ctrl__deadman_stops_arm},
