@@ -288,8 +288,11 @@ int he_cfg_load(const he_cfg_entry_t *table, size_t n, void *obj, const char *pa
     char buf[MAX_LINE];
     snprintf(buf, sizeof buf, "%s", overrides[i]);
     char *eq = strchr(buf, '=');
-    char *dot = strchr(buf, '.');
-    if (!eq || !dot || dot > eq) {
+    /* section names may hold dots ("true.camera1"), keys do not: split at the last dot */
+    char *dot = NULL;
+    for (char *c = buf; eq && c < eq; c++)
+      if (*c == '.') dot = c;
+    if (!eq || !dot) {
       snprintf(err, errlen, "--set %s: expected SECTION.KEY=VALUE", overrides[i]);
       goto out_free;
     }
