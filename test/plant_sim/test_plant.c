@@ -637,6 +637,52 @@ START_TEST(test_render__blur_keeps_edges)
 }
 END_TEST
 
+/* With lens distortion the edges are curves: the rendered edge follows the distorted
+ * projection of the 3-D edge (checked row by row along target.left and target.right). */
+START_TEST(test_render__distortion_follows_model)
+{
+  const char *ov[] = {"true.camera0.k1=-0.8", "true.camera0.k2=0.5"};
+  sim_world_t *w = make_world(ov, 2);
+  sim_camera_t *cm = sim_world_camera(w, 0);
+  uint8_t *img = malloc(640 * 480);
+  ck_assert_int_eq(sim_world_render(w, 0, img), 0);
+  const sim_scene_t *sc = sim_world_scene(w);
+  sim_tf_t T;
+  sim_world_tool_true(w, &T);
+  double worst = 0, bend = 0;
+  for (int side = 0; side < 4; side++) {
+    int obj = side / 2;   /* left and right edges of the target, then of the tool */
+    double X[4][3];
+    sim_scene_corners(sc, obj, &T, X);
+    const double *a = X[side % 2 ? SIM_BR : SIM_BL], *b = X[side % 2 ? SIM_TR : SIM_TL];
+    double ua[2], ub[2];
+    sim_camera_project(cm, a, ua);
+    sim_camera_project(cm, b, ub);
+    for (int row = (int)ceil(fmin(ua[1], ub[1]) + 8); row <= (int)floor(fmax(ua[1], ub[1]) - 8); row += 7) {
+      /* the point of the 3-D edge that images at this row (bisection along the edge) */
+      double lo = 0, hi = 1, uv[2], P[3];
+      for (int it = 0; it < 60; it++) {
+        double m = (lo + hi) / 2;
+        for (int k = 0; k < 3; k++) P[k] = a[k] + m * (b[k] - a[k]);
+        sim_camera_project(cm, P, uv);
+        if ((uv[1] > row) == (ua[1] > row)) lo = m; else hi = m;
+      }
+      int g = (int)lround(uv[0]);
+      double meas = edge_pos(img, 640, true, row, g - 4, g + 4, sc->background, sc->obj[obj].grey);
+      double e = fabs(meas - uv[0]);
+      worst = e > worst ? e : worst;
+      double f = (row - ua[1]) / (ub[1] - ua[1]), chord = ua[0] + f * (ub[0] - ua[0]);
+      bend = fmax(bend, fabs(uv[0] - chord));
+    }
+  }
+  ck_assert_msg(bend > 0.3, "the distortion hardly bends the edges (%.3f px): the test does not test", bend);
+  ck_assert_msg(worst < 0.05, "rendered edge %.4f px off the distorted projection", worst);
+  fprintf(stderr, "distortion: edges bent by up to %.2f px, rendered within %.4f px\n", bend, worst);
+  free(img);
+  sim_world_destroy(w);
+}
+END_TEST
+
 START_TEST(test_render__moved_camera_moves_image)
 {
   sim_world_t *w = make_world(NULL, 0);
@@ -776,6 +822,7 @@ int main(void)
       {"scene", "other_scene_as_data", test_scene__other_scene_as_data},
       {"render", "corners_match_true_projection", test_render__corners_match_true_projection},
       {"render", "blur_keeps_edges", test_render__blur_keeps_edges},
+      {"render", "distortion_follows_model", test_render__distortion_follows_model},
       {"render", "moved_camera_moves_image", test_render__moved_camera_moves_image},
       {"render", "noise_has_configured_sigma", test_render__noise_has_configured_sigma},
       {"config", "errors_name_the_key", test_config__errors_name_the_key},
