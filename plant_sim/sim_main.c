@@ -259,6 +259,15 @@ int main(int argc, char **argv)
 
     sim_world_advance(w);
     int64_t deadline = speed > 0 ? wall0 + (int64_t)(sim_world_time_us(w) / speed) : 0;
+    if (speed > 0 && he_mono_us() - deadline > 500000) {
+      /* stalled (suspended, overloaded): do not race through the backlog, resume from now */
+      int64_t lag = he_mono_us() - deadline;
+      wall0 += lag;
+      deadline += lag;
+      /* message stamps stay on the wall clock */
+      sim_world_set_start_utime(w, sim_world_utime(w) - sim_world_time_us(w) + lag);
+      he_warn("fell %.0f ms behind real time: resuming from now", lag / 1e3);
+    }
     if (serve_until(lcm, sigfd, deadline) < 0) {
       he_error("LCM receive failed");
       goto out_lcm;
