@@ -1019,6 +1019,11 @@ static void mu_sc_noise(any_t *a)
   a->sim_control.value = -2;
 }
 static void mu_tc_empty(any_t *a) { a->tracker_command.name = empty; }
+static char nl_name[] = "target\ntl", sp_name[] = "tool bl", hi_name[] = "caf\xc3\xa9";
+static void mu_ft_nl(any_t *a) { a->features.features[1].name = nl_name; }
+static void mu_sk_space(any_t *a) { a->skill_request.s = sp_name; }
+static void mu_st_hi(any_t *a) { a->status.line_names[1] = hi_name; }
+static void mu_tc_nl(any_t *a) { a->tracker_command.name = nl_name; }
 static void mu_tc_both(any_t *a) { a->tracker_command.camera = -1; }
 
 static const smut_t smuts[] = {
@@ -1062,6 +1067,10 @@ static const smut_t smuts[] = {
     {T_SIMCTL, mu_sc_noise, "sim_control_t.value = -2 is negative", 1},
     {T_TRKCMD, mu_tc_empty, "tracker_command_t.name is empty", 1},
     {T_TRKCMD, mu_tc_both, "tracker_command_t.camera = -1 (both) is not allowed", 1},
+    {T_FEATURES, mu_ft_nl, "features_t.features[1].name has a space or non-printable char (0x0a) at 6", 1},
+    {T_SKILL, mu_sk_space, "skill_request_t.s has a space or non-printable char (0x20) at 4", 1},
+    {T_STATUS, mu_st_hi, "status_t.line_names[1] has a space or non-printable char (0xc3) at 3", 1},
+    {T_TRKCMD, mu_tc_nl, "tracker_command_t.name has a space or non-printable char (0x0a) at 6", 1},
 };
 #define NSMUTS ((int)(sizeof smuts / sizeof smuts[0]))
 
@@ -1079,6 +1088,55 @@ START_TEST(test_validate__structure_and_bounds_checked)
   uint8_t *b = encode(s->type, &m, &len);
   ck_assert_int_eq(decode_copy(s->type, b, len, &out, why, sizeof why), HE_EINVAL);
   ck_assert_msg(strstr(why, s->want), "decode: reason '%s' lacks '%s'", why, s->want);
+  free(b);
+}
+END_TEST
+
+/* ---- random corruption ------------------------------------------------------------------- */
+/* Seeded random corruption of valid payloads (1-4 bytes overwritten, or cut, or both): every
+ * outcome is one of the three codes, nothing crashes or over-reads (ASan), no allocation beyond
+ * 1 MB, and whatever decodes also validates and re-encodes to the same length. */
+static uint32_t rng_next(uint32_t *s)
+{
+  *s ^= *s << 13;
+  *s ^= *s >> 17;
+  *s ^= *s << 5;
+  return *s;
+}
+
+START_TEST(test_validate__random_corruption_is_safe)
+{
+  int t = _i;
+  any_t m, out;
+  char why[256];
+  types[t].make(&m);
+  size_t len;
+  uint8_t *b = encode(t, &m, &len);
+  uint8_t *c = malloc(len);
+  uint32_t seed = 0x9e3779b9u ^ (uint32_t)(t * 7919 + 1);
+  int counts[3] = {0, 0, 0};
+  for (int r = 0; r < 3000; r++) {
+    memcpy(c, b, len);
+    int nflip = 1 + (int)(rng_next(&seed) % 4);
+    for (int k = 0; k < nflip; k++) c[8 + rng_next(&seed) % (len - 8)] = (uint8_t)rng_next(&seed);
+    size_t l = (rng_next(&seed) % 4 == 0) ? rng_next(&seed) % (len + 1) : len;
+    g_max_malloc = 0;
+    int rc = decode_copy(t, c, l, &out, why, sizeof why);
+    ck_assert_msg(rc == HE_OK || rc == HE_EDECODE || rc == HE_EINVAL, "%s: rc %d", types[t].name, rc);
+    ck_assert_msg(g_max_malloc <= (1u << 20), "%s: allocated %zu bytes", types[t].name, g_max_malloc);
+    counts[-rc]++;
+    if (rc == HE_OK) {
+      ck_assert_int_eq(types[t].validate(&out, why, sizeof why), 0);
+      ck_assert_int_eq(types[t].size(&out), (int)l);
+      types[t].cleanup(&out);
+    } else {
+      ck_assert_msg(why[0] != 0, "%s: rejected without a reason", types[t].name);
+    }
+  }
+  /* the corruption really reached both rejection paths */
+  ck_assert_int_gt(counts[1], 0);
+  if (t != T_STEREO) ck_assert_int_gt(counts[2], 0); /* stereo: most bytes are pixels or lengths */
+  free(c);
   free(b);
 }
 END_TEST
@@ -1147,6 +1205,9 @@ static Suite *validate_suite(void)
   suite_add_tcase(s, tc);
   tc = tcase_create("structure");
   tcase_add_loop_test(tc, test_validate__structure_and_bounds_checked, 0, NSMUTS);
+  suite_add_tcase(s, tc);
+  tc = tcase_create("random");
+  tcase_add_loop_test(tc, test_validate__random_corruption_is_safe, 0, NTYPES);
   suite_add_tcase(s, tc);
   tc = tcase_create("api");
   tcase_add_test(tc, test_validate__null_arguments_handled);
