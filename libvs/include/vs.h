@@ -17,7 +17,8 @@
  *   (u_x, u_y, u_z, w_x, w_y, w_z), entry (i, j) at J[i*6 + j].
  * - Functions that act return int: 0 (VS_OK) or a negative vs_err_t. Outputs come first in
  *   the argument list. Optional outputs may be NULL. No function allocates except
- *   vs_skill_create; no function keeps a pointer it was given; no exception crosses this
+ *   vs_skill_create and the analysis function vs_stability_eigs (never in a control cycle);
+ *   no function keeps a pointer it was given; no exception crosses this
  *   boundary; no output is ever NaN or inf (on an error, outputs are zeroed unless stated).
  * - Thread safety: functions touching different objects may run concurrently; one skill
  *   object must not be used from two threads at once.

@@ -1,0 +1,867 @@
+/* test_libvs: libvs through its C API. Suites: camera, jacobian, estimate, skill (closed
+ * loops), singular, station, stability. Seeded, deterministic. */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "stab2d_check.h"
+#include "tl_util.h"
+#include "vs.h"
+
+static const vs_skill_kind_t KINDS[] = {VS_SKILL_POSITION, VS_SKILL_POSE, VS_SKILL_ALIGN,
+                                        VS_SKILL_ALIGN_POINT, VS_SKILL_GAMMA, VS_SKILL_HOLD};
+static const char *KNAME[] = {"position", "pose", "align", "align_point", "gamma", "hold"};
+#define NKINDS 6
+
+static bool translation_only(vs_skill_kind_t k) { return k == VS_SKILL_POSITION || k == VS_SKILL_HOLD; }
+
+/* ---------------------------------------------------------------------------------------- */
+/* camera                                                                                    */
+
+START_TEST(test_camera__pixel_point_roundtrip_with_distortion) {
+  double c[3] = {0, 0, 0}, R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  vs_camera_t cam;
+  ck_assert_int_eq(vs_camera_init(&cam, 800, 790, 320, 240, -0.2, 0.05, 0.001, -0.002, c, R), 0);
+  tl_rng_t r;
+  tl_seed(&r, 1);
+  for (int k = 0; k < 200; k++) {
+    double p[2] = {tl_uniform(&r, -0.35, 0.35), tl_uniform(&r, -0.28, 0.28)}, q[2], u, v;
+    ck_assert_int_eq(vs_camera_point_to_pixel(&u, &v, &cam, p), 0);
+    ck_assert_int_eq(vs_camera_pixel_to_point(q, &cam, u, v), 0);
+    ck_assert_double_eq_tol(q[0], p[0], 1e-10);
+    ck_assert_double_eq_tol(q[1], p[1], 1e-10);
+  }
+}
+END_TEST
+
+START_TEST(test_camera__pixel_line_keeps_direction_and_zero_on_line) {
+  /* App. A with the sign fix: l = (n, -n.p), p.l = 0 on the line, n at theta + pi/2 */
+  double c[3] = {0, 0, 0}, R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  vs_camera_t cam;
+  ck_assert_int_eq(vs_camera_init(&cam, 1136.4, 1136.4, 319.5, 239.5, 0, 0, 0, 0, c, R), 0);
+  tl_rng_t r;
+  tl_seed(&r, 2);
+  for (int k = 0; k < 100; k++) {
+    double th = tl_uniform(&r, -M_PI, M_PI), u0 = tl_uniform(&r, 100, 500), v0 = tl_uniform(&r, 100, 400);
+    double nx = cos(th + M_PI / 2), ny = sin(th + M_PI / 2), d = nx * u0 + ny * v0, l[3];
+    ck_assert_int_eq(vs_camera_pixel_line_to_line(l, &cam, u0 + 3 * nx, v0 + 3 * ny, nx, ny, d), 0);
+    for (double t = -50; t <= 50; t += 25) {
+      double p[2];
+      ck_assert_int_eq(vs_camera_pixel_to_point(p, &cam, u0 + t * cos(th), v0 + t * sin(th)), 0);
+      ck_assert_double_eq_tol(p[0] * l[0] + p[1] * l[1] + l[2], 0, 1e-12);
+    }
+    ck_assert_double_eq_tol(l[0], nx, 1e-9); /* fx = fy: the normal is unchanged, sign kept */
+    ck_assert_double_eq_tol(l[1], ny, 1e-9);
+  }
+  double l[3];
+  ck_assert_int_eq(vs_camera_pixel_line_to_line(l, &cam, 0, 0, 0.5, 0.5, 0), VS_E_ARG);
+  ck_assert_int_eq(vs_camera_pixel_line_to_line(l, &cam, NAN, 0, 1, 0, 0), VS_E_NONFINITE);
+}
+END_TEST
+
+START_TEST(test_camera__invalid_models_rejected) {
+  double c[3] = {0, 0, 0}, R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, Rbad[9] = {1, 0, 0, 0, 1, 0, 0, 0, -1};
+  vs_camera_t cam;
+  ck_assert_int_eq(vs_camera_init(&cam, -1, 1, 0, 0, 0, 0, 0, 0, c, R), VS_E_CAMERA);
+  ck_assert_int_eq(vs_camera_init(&cam, 1, 1, 0, 0, 0, 0, 0, 0, c, Rbad), VS_E_CAMERA);
+  ck_assert_int_eq(vs_camera_init(&cam, 1, NAN, 0, 0, 0, 0, 0, 0, c, R), VS_E_NONFINITE);
+  ck_assert_int_eq(vs_camera_init(NULL, 1, 1, 0, 0, 0, 0, 0, 0, c, R), VS_E_ARG);
+  ck_assert_int_eq(vs_camera_init_unit(&cam, c, R), 0);
+  double P[3] = {0, 0, -5}, p[2];
+  ck_assert_int_eq(vs_project_point(p, NULL, &cam, P), VS_E_BEHIND);
+  double Ld[3] = {0, 0, 10}, Lv[3] = {0, 0, 1}, l[3];
+  ck_assert_int_eq(vs_project_line(l, &cam, Ld, Lv), VS_E_LINE_OF_SIGHT);
+  ck_assert_str_eq(vs_strerror(VS_E_BASELINE), "point on the camera baseline");
+  ck_assert_str_eq(vs_strerror(12345), "unknown error");
+}
+END_TEST
+
+/* ---------------------------------------------------------------------------------------- */
+/* Jacobians against central differences                                                     */
+
+static void move_tool(vs_geometry_t *g, vs_skill_kind_t k, const vs_twist_t *tw, double h) {
+  (void)k;
+  tl_move_point(g->tool, tw, h);
+  for (int j = 0; j < 2; j++) {
+    tl_move_point(g->line_d[j], tw, h);
+    tl_move_dir(g->line_v[j], tw, h);
+  }
+}
+
+/* ||J_fd - J|| / ||J|| (Frobenius), -1 if the configuration is undefined */
+static double jac_rel_err(vs_skill_kind_t kind, const vs_rig_t *rig, const vs_geometry_t *g, int xcam) {
+  double e[VS_MAX_ROWS], J[VS_MAX_ROWS * 6];
+  int rows;
+  if (vs_skill_error(e, J, &rows, kind, rig, g, xcam)) return -1;
+  int nc = translation_only(kind) ? 3 : 6;
+  double num = 0, den = 0;
+  for (int c = 0; c < nc; c++) {
+    double h = c < 3 ? 1e-4 : 1e-6;
+    vs_twist_t tw;
+    memset(&tw, 0, sizeof tw);
+    memcpy(tw.a, g->a, sizeof tw.a);
+    if (c < 3) tw.u[c] = 1;
+    else tw.w[c - 3] = 1;
+    vs_geometry_t gp = *g, gm = *g;
+    move_tool(&gp, kind, &tw, h);
+    move_tool(&gm, kind, &tw, -h);
+    double ep[VS_MAX_ROWS], em[VS_MAX_ROWS];
+    if (vs_skill_error(ep, NULL, NULL, kind, rig, &gp, xcam) ||
+        vs_skill_error(em, NULL, NULL, kind, rig, &gm, xcam))
+      return -1;
+    for (int j = 0; j < rows; j++) {
+      double d = (ep[j] - em[j]) / (2 * h) - J[j * 6 + c];
+      num += d * d;
+      den += J[j * 6 + c] * J[j * 6 + c];
+    }
+  }
+  if (!translation_only(kind)) { /* nothing else may be set */
+  } else {
+    for (int j = 0; j < rows; j++)
+      for (int c = 3; c < 6; c++) ck_assert(J[j * 6 + c] == 0);
+  }
+  return sqrt(num / (den > 0 ? den : 1e-300));
+}
+
+static void random_geometry(vs_geometry_t *g, tl_rng_t *r) {
+  memset(g, 0, sizeof *g);
+  for (int i = 0; i < 3; i++) {
+    double lo = (i == 0 ? 250 : i == 1 ? -120 : 70), hi = lo + (i == 1 ? 240 : 200);
+    for (int j = 0; j < 3; j++) g->target[j][i] = tl_uniform(r, lo, hi);
+    g->tool[i] = tl_uniform(r, lo, hi);
+    g->line_d[0][i] = tl_uniform(r, lo, hi);
+    g->line_d[1][i] = tl_uniform(r, lo, hi);
+    g->a[i] = tl_uniform(r, lo, hi);
+  }
+  tl_unit(r, g->line_v[0]);
+  tl_unit(r, g->line_v[1]);
+}
+
+START_TEST(test_jacobian__all_skills_random_vs_central_differences) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  for (int ki = 0; ki < NKINDS; ki++) {
+    tl_rng_t r;
+    tl_seed(&r, 100 + ki);
+    int ok = 0;
+    double worst = 0;
+    for (int n = 0; n < 400 && ok < 120; n++) {
+      vs_geometry_t g;
+      random_geometry(&g, &r);
+      for (int xcam = 0; xcam < (KINDS[ki] == VS_SKILL_ALIGN_POINT ? 2 : 1); xcam++) {
+        double err = jac_rel_err(KINDS[ki], &rig, &g, xcam);
+        if (err < 0) continue;
+        ok++;
+        if (err > worst) worst = err;
+        ck_assert_msg(err < 1e-6, "%s: Jacobian rel err %g at sample %d", KNAME[ki], err, n);
+      }
+    }
+    ck_assert_msg(ok >= 100, "%s: only %d defined configurations", KNAME[ki], ok);
+  }
+}
+END_TEST
+
+START_TEST(test_jacobian__hard_cases) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  vs_geometry_t g0;
+  tl_goal_lab(&g0);
+  for (int ki = 0; ki < NKINDS; ki++) {
+    vs_skill_kind_t k = KINDS[ki];
+    /* at the goal with tiny offsets (e ~ 0) */
+    vs_geometry_t g = g0;
+    g.tool[0] += 1e-7;
+    g.line_d[0][1] += 1e-7;
+    double err = jac_rel_err(k, &rig, &g, 0);
+    ck_assert_msg(err >= 0 && err < 1e-6, "%s tiny offsets: %g", KNAME[ki], err);
+    /* a tool point and lines near the baseline (1 mm in front of its midpoint) */
+    g = g0;
+    double nb[3] = {999, 3, 200};
+    memcpy(g.tool, nb, sizeof nb);
+    if (!translation_only(k)) memcpy(g.line_d[0], nb, sizeof nb);
+    err = jac_rel_err(k, &rig, &g, 0);
+    ck_assert_msg(err >= 0 && err < 1e-6, "%s near baseline: %g", KNAME[ki], err);
+    /* lines nearly in an epipolar plane (direction ~ baseline, 1e-4 off) */
+    g = g0;
+    double ev[3] = {1e-4, 1, 1e-4};
+    double n = tl_norm(ev);
+    for (int i = 0; i < 3; i++) g.line_v[0][i] = g.line_v[1][i] = ev[i] / n;
+    g.line_v[1][0] = -g.line_v[1][0];
+    err = jac_rel_err(k, &rig, &g, 0);
+    ck_assert_msg(err >= 0 && err < 1e-6, "%s near epipolar: %g", KNAME[ki], err);
+    /* rotation about a far-away centre, tiny rotations dominate */
+    g = g0;
+    g.a[0] = -5000;
+    g.a[2] = 3000;
+    err = jac_rel_err(k, &rig, &g, 1);
+    ck_assert_msg(err >= 0 && err < 1e-6, "%s far centre: %g", KNAME[ki], err);
+  }
+}
+END_TEST
+
+START_TEST(test_jacobian__printed_normalisation_jacobian_is_wrong) {
+  /* the derived N(m) is the one vs uses (the FD tests above); the report's printed one fails */
+  double m[3] = {0.3, -0.7, 0.4};
+  double r2 = m[0] * m[0] + m[1] * m[1], r3 = r2 * sqrt(r2);
+  double printed[9] = {m[0] * m[0], -m[0] * m[1], 0, -m[0] * m[1], m[1] * m[1], 0,
+                       -m[2] * m[0], -m[2] * m[0], r2};
+  double worst = 0;
+  for (int c = 0; c < 3; c++) {
+    double mp[3], mm[3], h = 1e-6;
+    memcpy(mp, m, sizeof m);
+    memcpy(mm, m, sizeof m);
+    mp[c] += h;
+    mm[c] -= h;
+    double np = hypot(mp[0], mp[1]), nm = hypot(mm[0], mm[1]);
+    for (int j = 0; j < 3; j++) {
+      double fd = (mp[j] / np - mm[j] / nm) / (2 * h);
+      double d = fabs(fd - printed[j * 3 + c] / r3);
+      if (d > worst) worst = d;
+    }
+  }
+  ck_assert(worst > 0.1);
+}
+END_TEST
+
+/* ---------------------------------------------------------------------------------------- */
+/* estimation                                                                                */
+
+START_TEST(test_estimate__noise_free_triangulation_and_lines_exact) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  tl_rng_t r;
+  tl_seed(&r, 7);
+  for (int n = 0; n < 200; n++) {
+    vs_geometry_t g;
+    random_geometry(&g, &r);
+    vs_obs_t o;
+    if (vs_observe(&o, &rig, &g, VS_SKILL_POSE)) continue;
+    double P[3], cond;
+    ck_assert_int_eq(vs_point_triangulate(P, &cond, &rig, &o.target[0]), 0);
+    for (int i = 0; i < 3; i++) ck_assert_double_eq_tol(P[i], g.target[0][i], 1e-9);
+    ck_assert(cond >= 1 && isfinite(cond));
+    double Lv[3];
+    int rc = vs_line_dir_estimate(Lv, &rig, &o.line[0], g.line_d[0]);
+    if (rc == VS_E_EPIPOLAR) continue;
+    ck_assert_int_eq(rc, 0);
+    /* observations are h_i(L) exactly: the sign rule must return +L_v */
+    for (int i = 0; i < 3; i++) ck_assert_double_eq_tol(Lv[i], g.line_v[0][i], 1e-9);
+    /* flipping both observations flips the estimate (the two consistent assignments, 4.2) */
+    vs_line_obs_t f = o.line[0];
+    for (int i = 0; i < 2; i++)
+      for (int j = 0; j < 3; j++) f.l[i][j] = -f.l[i][j];
+    ck_assert_int_eq(vs_line_dir_estimate(Lv, &rig, &f, g.line_d[0]), 0);
+    for (int i = 0; i < 3; i++) ck_assert_double_eq_tol(Lv[i], -g.line_v[0][i], 1e-9);
+    /* flipping one is inconsistent */
+    for (int j = 0; j < 3; j++) f.l[0][j] = -f.l[0][j];
+    ck_assert_int_eq(vs_line_dir_estimate(Lv, &rig, &f, g.line_d[0]), VS_E_SIGN);
+  }
+}
+END_TEST
+
+START_TEST(test_estimate__sequential_estimators_converge_under_noise) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  vs_geometry_t g;
+  tl_goal_lab(&g);
+  tl_rng_t r;
+  tl_seed(&r, 9);
+  /* a moving tool point with feed-forward, k3 = 0.3, sigma = 1e-4 (0.1 px at 1000 px) */
+  double X[3] = {320, 30, 200}, Xh[3] = {340, 10, 180};
+  vs_twist_t tw = {{5, -3, 2}, {0.02, -0.01, 0.03}, {350, 0, 170}};
+  double err_sum = 0;
+  int cnt = 0;
+  for (int n = 0; n < 400; n++) {
+    tl_move_point(X, &tw, 0.1);
+    vs_point_obs_t o;
+    for (int i = 0; i < 2; i++) {
+      vs_project_point(o.x[i], NULL, &rig.cam[i], X);
+      o.x[i][0] += 1e-4 * tl_gauss(&r);
+      o.x[i][1] += 1e-4 * tl_gauss(&r);
+    }
+    ck_assert_int_eq(vs_point_update(Xh, &rig, &o, tw.u, tw.w, tw.a, 0.1, 0.3), 0);
+    if (n >= 100) {
+      double d[3] = {Xh[0] - X[0], Xh[1] - X[1], Xh[2] - X[2]};
+      err_sum += tl_dot(d, d);
+      cnt++;
+    }
+  }
+  double rms = sqrt(err_sum / cnt);
+  ck_assert_msg(rms < 1.0, "point estimator rms %g mm", rms);
+  /* without noise, a translating point is tracked exactly through the feed-forward (k3 < 1) */
+  double Y[3] = {320, 30, 200}, Yh[3] = {330, 35, 190};
+  vs_twist_t tt = {{5, -3, 2}, {0, 0, 0}, {0, 0, 0}};
+  for (int n = 0; n < 80; n++) {
+    tl_move_point(Y, &tt, 0.1);
+    vs_point_obs_t o;
+    for (int i = 0; i < 2; i++) vs_project_point(o.x[i], NULL, &rig.cam[i], Y);
+    ck_assert_int_eq(vs_point_update(Yh, &rig, &o, tt.u, tt.w, tt.a, 0.1, 0.5), 0);
+  }
+  for (int i = 0; i < 3; i++) ck_assert_double_eq_tol(Yh[i], Y[i], 1e-9);
+  /* a rotating one: the first-order prediction leaves at most O((w dt)^2 |X - a|) with k3 = 0.5 */
+  double Z[3] = {320, 30, 200}, Zh[3] = {330, 35, 190};
+  for (int n = 0; n < 80; n++) {
+    tl_move_point(Z, &tw, 0.1);
+    vs_point_obs_t o;
+    for (int i = 0; i < 2; i++) vs_project_point(o.x[i], NULL, &rig.cam[i], Z);
+    ck_assert_int_eq(vs_point_update(Zh, &rig, &o, tw.u, tw.w, tw.a, 0.1, 0.5), 0);
+  }
+  double dz[3] = {Zh[0] - Z[0], Zh[1] - Z[1], Zh[2] - Z[2]};
+  ck_assert_msg(tl_norm(dz) < 1e-3, "rotating point lag %g mm", tl_norm(dz));
+  /* line direction: eq. 21 and eq. 22, rotating line, from a 10 deg wrong start */
+  for (int exact = 0; exact < 2; exact++) {
+    double Ld[3], Lv[3], Lh[3];
+    memcpy(Ld, g.line_d[0], sizeof Ld);
+    memcpy(Lv, g.line_v[0], sizeof Lv);
+    double rv[3] = {0.1, -0.12, 0.05}, Rr[9];
+    tl_rotvec(Rr, rv);
+    tl_matvec(Lh, Rr, Lv);
+    vs_twist_t lw = {{0, 0, 0}, {0.01, 0.02, -0.01}, {350, 0, 170}};
+    double angsum = 0;
+    int acnt = 0;
+    for (int n = 0; n < 300; n++) {
+      tl_move_point(Ld, &lw, 0.1);
+      tl_move_dir(Lv, &lw, 0.1);
+      vs_line_obs_t lo;
+      for (int i = 0; i < 2; i++) vs_project_line(lo.l[i], &rig.cam[i], Ld, Lv);
+      if (n >= 150) {
+        for (int i = 0; i < 2; i++) {
+          double th = 1e-3 * tl_gauss(&r);
+          double nx = lo.l[i][0] * cos(th) - lo.l[i][1] * sin(th);
+          double ny = lo.l[i][0] * sin(th) + lo.l[i][1] * cos(th);
+          lo.l[i][0] = nx;
+          lo.l[i][1] = ny;
+        }
+      }
+      ck_assert_int_eq(vs_line_dir_update(Lh, &rig, &lo, Ld, lw.w, 0.1, 0.5, exact), 0);
+      if (n == 149) /* noise-free phase: converged */
+        ck_assert_msg(acos(fmin(1, tl_dot(Lh, Lv))) < 1e-8, "line (exact=%d) not converged", exact);
+      if (n >= 200) {
+        double c = acos(fmin(1, tl_dot(Lh, Lv)));
+        angsum += c * c;
+        acnt++;
+      }
+    }
+    ck_assert_msg(sqrt(angsum / acnt) < 0.02, "line noise rms %g rad", sqrt(angsum / acnt));
+  }
+}
+END_TEST
+
+START_TEST(test_estimate__centre_of_rotation_and_tool_offset) {
+  tl_rng_t r;
+  tl_seed(&r, 11);
+  for (int n = 0; n < 50; n++) {
+    double rv[3], Om[9], a[3];
+    tl_unit(&r, rv);
+    double th = tl_uniform(&r, 0, 3.0);
+    for (int i = 0; i < 3; i++) {
+      rv[i] *= th;
+      a[i] = tl_uniform(&r, -500, 500);
+    }
+    tl_rotvec(Om, rv);
+    int np = 3 + n % 4;
+    double PF[21], PW[21];
+    for (int k = 0; k < np; k++) {
+      for (int i = 0; i < 3; i++) PF[3 * k + i] = tl_uniform(&r, -60, 60);
+      tl_matvec(PW + 3 * k, Om, PF + 3 * k);
+      for (int i = 0; i < 3; i++) PW[3 * k + i] += a[i];
+    }
+    double ah[3], Oh[9], rms;
+    ck_assert_int_eq(vs_center_estimate(ah, Oh, &rms, PF, PW, np), 0);
+    for (int i = 0; i < 3; i++) ck_assert_double_eq_tol(ah[i], a[i], 1e-8);
+    for (int i = 0; i < 9; i++) ck_assert_double_eq_tol(Oh[i], Om[i], 1e-10);
+    ck_assert(rms < 1e-9);
+    double Ld[3] = {a[0] + 10, a[1] - 20, a[2] + 5}, off[3], back[3];
+    ck_assert_int_eq(vs_tool_offset(off, ah, Oh, Ld), 0);
+    tl_matvec(back, Om, off);
+    for (int i = 0; i < 3; i++) ck_assert_double_eq_tol(back[i] + a[i], Ld[i], 1e-8);
+  }
+  double PF[9] = {0, 0, 0, 1, 1, 1, 2, 2, 2}, a[3], Om[9];
+  ck_assert_int_eq(vs_center_estimate(a, Om, NULL, PF, PF, 3), VS_E_DEGENERATE);
+  ck_assert_int_eq(vs_center_estimate(a, Om, NULL, PF, PF, 2), VS_E_ARG);
+}
+END_TEST
+
+/* ---------------------------------------------------------------------------------------- */
+/* closed loops with an integrator robot                                                     */
+
+typedef struct {
+  vs_geometry_t g; /* the true geometry, moved by the commands */
+} robot_t;
+
+static void robot_apply(robot_t *rb, const vs_twist_t *tw, double dt) {
+  tl_move_point(rb->g.tool, tw, dt);
+  for (int j = 0; j < 2; j++) {
+    tl_move_point(rb->g.line_d[j], tw, dt);
+    tl_move_dir(rb->g.line_v[j], tw, dt);
+  }
+}
+
+static void goal_for(vs_geometry_t *g, vs_skill_kind_t k) {
+  tl_goal_lab(g);
+  if (k == VS_SKILL_ALIGN_POINT) /* L_d elsewhere on L; X must come to P */
+    for (int i = 0; i < 3; i++) g->line_d[0][i] = g->target[0][i] - 30 * g->line_v[0][i];
+}
+
+/* 3-D distance of the true geometry from the goal set of the skill (mm) */
+static double goal_dist(vs_skill_kind_t k, const vs_geometry_t *g, const double hold[3]) {
+  switch (k) {
+    case VS_SKILL_POSITION: {
+      double d[3] = {g->tool[0] - g->target[0][0], g->tool[1] - g->target[0][1], g->tool[2] - g->target[0][2]};
+      return tl_norm(d);
+    }
+    case VS_SKILL_HOLD: {
+      double d[3] = {g->tool[0] - hold[0], g->tool[1] - hold[1], g->tool[2] - hold[2]};
+      return tl_norm(d);
+    }
+    default: {
+      double m = fmax(tl_line_dist(g->target[0], g->line_d[0], g->line_v[0]),
+                      tl_line_dist(g->target[1], g->line_d[0], g->line_v[0]));
+      if (k == VS_SKILL_POSE || k == VS_SKILL_GAMMA)
+        m = fmax(m, tl_line_dist(g->target[2], g->line_d[1], g->line_v[1]));
+      if (k == VS_SKILL_ALIGN_POINT) {
+        double d[3] = {g->tool[0] - g->target[0][0], g->tool[1] - g->target[0][1], g->tool[2] - g->target[0][2]};
+        m = fmax(m, tl_norm(d));
+      }
+      return m;
+    }
+  }
+}
+
+/* Runs a loop; returns the final e_norm (or 1e9 after an error code), *d the goal distance. */
+static double run_loop(vs_skill_kind_t k, const vs_rig_t *rig_true, const vs_rig_t *rig_cal,
+                       robot_t *rb, int steps, double *d, double *e0, double kick_scale) {
+  vs_skill_params_t p;
+  vs_skill_params_default(&p);
+  p.v_max = 200;
+  p.w_max = 2;
+  int err;
+  vs_skill_t *s = vs_skill_create(k, rig_cal, &p, &err);
+  ck_assert_ptr_nonnull(s);
+  double hold[3];
+  memcpy(hold, rb->g.tool, sizeof hold);
+  vs_twist_t prev;
+  bool have = false;
+  double en = 0;
+  int rc = 0;
+  for (int n = 0; n < steps; n++) {
+    vs_obs_t o;
+    if (vs_observe(&o, rig_true, &rb->g, k)) {
+      rc = -100;
+      break;
+    }
+    vs_skill_out_t out;
+    rc = vs_skill_step(&out, NULL, s, &o, have ? &prev : NULL, 0.1);
+    if (k == VS_SKILL_HOLD && n == 0) {
+      /* disturbance after latching: the hold must bring the tool back */
+      double kick[3] = {12, -8, 15};
+      for (int i = 0; i < 3; i++) rb->g.tool[i] += kick_scale * kick[i];
+    }
+    if (rc) break;
+    if (n == 0 && e0) *e0 = out.e_norm;
+    if (n == 1 && e0 && k == VS_SKILL_HOLD) *e0 = out.e_norm;
+    en = out.e_norm;
+    for (int i = 0; i < 3; i++) {
+      ck_assert(isfinite(out.twist.u[i]) && isfinite(out.twist.w[i]));
+    }
+    robot_apply(rb, &out.twist, 0.1);
+    prev = out.twist;
+    have = true;
+  }
+  vs_skill_destroy(s);
+  *d = goal_dist(k, &rb->g, hold);
+  return rc ? 1e9 : en;
+}
+
+START_TEST(test_skill__closed_loop_exact_calibration_converges) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  for (int ki = 0; ki < NKINDS; ki++) {
+    vs_skill_kind_t k = KINDS[ki];
+    tl_rng_t r;
+    tl_seed(&r, 500 + ki);
+    for (int n = 0; n < 50; n++) {
+      robot_t rb;
+      goal_for(&rb.g, k);
+      tl_motion_t m;
+      double tmax = translation_only(k) ? 100 : 25, rmax = translation_only(k) ? 0 : 0.25;
+      tl_motion_random(&m, &r, rb.g.target[0], tmax, rmax);
+      tl_motion_point(rb.g.tool, &m);
+      for (int j = 0; j < 2; j++) {
+        tl_motion_point(rb.g.line_d[j], &m);
+        tl_motion_dir(rb.g.line_v[j], &m);
+      }
+      double d;
+      double en = run_loop(k, &rig, &rig, &rb, 350, &d, NULL, 1.0);
+      ck_assert_msg(en < 1e-9 && d < 1e-5, "%s start %d: e %g, distance %g mm", KNAME[ki], n, en, d);
+    }
+  }
+}
+END_TEST
+
+START_TEST(test_skill__closed_loop_calibration_error_follows_stability_analysis) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  for (int ki = 0; ki < NKINDS; ki++) {
+    vs_skill_kind_t k = KINDS[ki];
+    tl_rng_t r;
+    tl_seed(&r, 900 + ki);
+    int nstable = 0, nunstable = 0;
+    for (int n = 0; n < 60; n++) {
+      /* the TRUE camera 1 is moved/rotated; the calibration stays nominal */
+      double rot[3], sh[3];
+      tl_unit(&r, rot);
+      tl_unit(&r, sh);
+      double ang = tl_uniform(&r, 0, 0.6), dist = tl_uniform(&r, 0, 60);
+      for (int i = 0; i < 3; i++) {
+        rot[i] *= ang;
+        sh[i] *= dist;
+      }
+      vs_rig_t tru;
+      tl_rig_perturb(&tru, &rig, 1, rot, sh);
+      vs_geometry_t goal;
+      goal_for(&goal, k);
+      if (k == VS_SKILL_HOLD) memcpy(goal.target[0], goal.tool, sizeof goal.tool);
+      double re[6], im[6];
+      int ne;
+      if (vs_stability_eigs(re, im, &ne, k, &tru, &rig, &goal, 0)) continue;
+      /* discrete loop e+ = (I - dt k1 M) e: multipliers 1 - 0.1 lambda */
+      double rho = 0;
+      for (int i = 0; i < ne; i++) {
+        if (fabs(re[i]) < 1e-9 && fabs(im[i]) < 1e-9 && !translation_only(k) && k != VS_SKILL_POSE &&
+            k != VS_SKILL_GAMMA)
+          continue; /* the free directions of the under-determined skills */
+        double mr = hypot(1 - 0.1 * re[i], 0.1 * im[i]);
+        if (mr > rho) rho = mr;
+      }
+      robot_t rb;
+      rb.g = goal;
+      tl_motion_t m;
+      tl_motion_random(&m, &r, goal.target[0], 3, translation_only(k) ? 0 : 0.02);
+      tl_motion_point(rb.g.tool, &m);
+      for (int j = 0; j < 2; j++) {
+        tl_motion_point(rb.g.line_d[j], &m);
+        tl_motion_dir(rb.g.line_v[j], &m);
+      }
+      double d, e0 = 0;
+      if (rho < 0.97) {
+        double en = run_loop(k, &tru, &rig, &rb, 600, &d, &e0, 0.15);
+        ck_assert_msg(en < 1e-9 && d < 1e-4, "%s: stable (rho %.4f) but e %g d %g", KNAME[ki], rho, en, d);
+        nstable++;
+      } else if (rho > 1.03) {
+        double en = run_loop(k, &tru, &rig, &rb, 600, &d, &e0, 0.15);
+        ck_assert_msg(en > 1e-6, "%s: unstable (rho %.4f) but e %g -> %g", KNAME[ki], rho, e0, en);
+        nunstable++;
+      }
+    }
+    fprintf(stderr, "calerr %s: %d stable, %d unstable\n", KNAME[ki], nstable, nunstable);
+    ck_assert_msg(nstable >= 15, "%s: only %d stable cases", KNAME[ki], nstable);
+  }
+}
+END_TEST
+
+/* ---------------------------------------------------------------------------------------- */
+/* singular and invalid input                                                                */
+
+static void check_zero(const vs_skill_out_t *o) {
+  for (int i = 0; i < 3; i++) {
+    ck_assert(o->twist.u[i] == 0 && o->twist.w[i] == 0);
+    ck_assert(isfinite(o->twist.a[i]));
+  }
+  for (int j = 0; j < VS_MAX_ROWS; j++) ck_assert(isfinite(o->e[j]));
+  ck_assert(isfinite(o->e_norm) && isfinite(o->cond) && isfinite(o->sigma_min));
+}
+
+START_TEST(test_singular__codes_and_zero_twist) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  vs_skill_params_t p;
+  vs_skill_params_default(&p);
+  vs_skill_out_t out;
+  vs_obs_t o;
+  vs_geometry_t g;
+  /* position: target on the baseline (between the cameras, in front of both) */
+  tl_goal_lab(&g);
+  double bl[3] = {1000, 10, 200};
+  memcpy(g.target[0], bl, sizeof bl);
+  ck_assert_int_eq(vs_observe(&o, &rig, &g, VS_SKILL_POSITION), 0);
+  vs_skill_t *s = vs_skill_create(VS_SKILL_POSITION, &rig, &p, NULL);
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, 0.1), VS_E_BASELINE);
+  ck_assert(out.diag & VS_DIAG_BASELINE);
+  check_zero(&out);
+  /* tool point on the baseline: same */
+  tl_goal_lab(&g);
+  memcpy(g.tool, bl, sizeof bl);
+  vs_observe(&o, &rig, &g, VS_SKILL_POSITION);
+  vs_skill_reset(s);
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, 0.1), VS_E_BASELINE);
+  check_zero(&out);
+  /* NaN input */
+  tl_goal_lab(&g);
+  vs_observe(&o, &rig, &g, VS_SKILL_POSITION);
+  o.tool.x[1][0] = NAN;
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, 0.1), VS_E_NONFINITE);
+  ck_assert(out.diag & VS_DIAG_NONFINITE);
+  check_zero(&out);
+  o.tool.x[1][0] = INFINITY;
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, 0.1), VS_E_NONFINITE);
+  check_zero(&out);
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, -1), VS_E_ARG);
+  check_zero(&out);
+  vs_skill_destroy(s);
+
+  /* pose: line L in the epipolar plane (direction along the baseline through L_d) */
+  s = vs_skill_create(VS_SKILL_POSE, &rig, &p, NULL);
+  tl_goal_lab(&g);
+  double base[3] = {0, 1, 0};
+  memcpy(g.line_v[0], base, sizeof base);
+  ck_assert_int_eq(vs_observe(&o, &rig, &g, VS_SKILL_POSE), 0);
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, 0.1), VS_E_EPIPOLAR);
+  ck_assert(out.diag & VS_DIAG_EPIPOLAR);
+  check_zero(&out);
+  /* pose: inconsistent sign of M's observations */
+  tl_goal_lab(&g);
+  vs_observe(&o, &rig, &g, VS_SKILL_POSE);
+  for (int j = 0; j < 3; j++) o.line[1].l[0][j] = -o.line[1].l[0][j];
+  vs_skill_reset(s);
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, 0.1), VS_E_SIGN);
+  ck_assert(out.diag & VS_DIAG_SIGN);
+  check_zero(&out);
+  /* pose: L parallel to M makes beta's J singular (T on M and S on L rows dependent) */
+  tl_goal_lab(&g);
+  memcpy(g.line_v[1], g.line_v[0], sizeof g.line_v[0]);
+  vs_observe(&o, &rig, &g, VS_SKILL_POSE);
+  vs_skill_reset(s);
+  int rc = vs_skill_step(&out, NULL, s, &o, NULL, 0.1);
+  ck_assert_int_eq(rc, VS_E_SINGULAR);
+  ck_assert(out.diag & VS_DIAG_SINGULAR);
+  ck_assert(out.cond > p.cond_max);
+  check_zero(&out);
+  vs_skill_destroy(s);
+  /* bad params */
+  p.k1 = 0;
+  int err = 0;
+  ck_assert_ptr_null(vs_skill_create(VS_SKILL_POSE, &rig, &p, &err));
+  ck_assert_int_eq(err, VS_E_ARG);
+  vs_skill_destroy(NULL);
+}
+END_TEST
+
+START_TEST(test_singular__clamp_and_anti_windup) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  vs_skill_params_t p;
+  vs_skill_params_default(&p);
+  p.v_max = 5;
+  p.k2 = 0.5;
+  vs_skill_t *s = vs_skill_create(VS_SKILL_POSITION, &rig, &p, NULL);
+  vs_geometry_t g;
+  tl_goal_lab(&g);
+  g.tool[1] += 80;
+  vs_obs_t o;
+  vs_observe(&o, &rig, &g, VS_SKILL_POSITION);
+  vs_skill_out_t out;
+  for (int n = 0; n < 20; n++) {
+    ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, 0.1), 0);
+    ck_assert(tl_norm(out.twist.u) <= 5 + 1e-9);
+    ck_assert(out.diag & VS_DIAG_SATURATED);
+    for (int j = 0; j < 4; j++) ck_assert(out.z[j] == 0); /* no wind-up while saturated */
+  }
+  /* small error: not saturated, the integrator runs, reset clears it */
+  tl_goal_lab(&g);
+  g.tool[1] += 0.5;
+  vs_observe(&o, &rig, &g, VS_SKILL_POSITION);
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, 0.1), 0);
+  ck_assert(!(out.diag & VS_DIAG_SATURATED));
+  ck_assert(fabs(out.z[2]) > 0);
+  vs_skill_reset_integrator(s);
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, 0.1), 0);
+  ck_assert_double_eq_tol(out.z[2], out.e[2] * 0.1, 1e-15);
+  double dx[3], dr[3];
+  ck_assert_int_eq(vs_twist_offset(dx, dr, &out.twist, 0.3), 0);
+  for (int i = 0; i < 3; i++) ck_assert_double_eq_tol(dx[i], out.twist.u[i] * 0.3, 1e-15);
+  ck_assert_int_eq(vs_twist_offset(dx, dr, &out.twist, 0), VS_E_ARG);
+  vs_skill_destroy(s);
+}
+END_TEST
+
+/* ---------------------------------------------------------------------------------------- */
+/* Appendix B                                                                                */
+
+static void station_case(bool intersecting, uint64_t seed) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  tl_rng_t r;
+  tl_seed(&r, seed);
+  int total = 0;
+  for (int n = 0; n < 40; n++) {
+    vs_geometry_t g;
+    tl_goal_lab(&g);
+    if (!intersecting) /* M offset from L by 15 mm along their common normal */
+      for (int i = 0; i < 3; i++) {
+        double c[3];
+        tl_cross(c, g.line_v[0], g.line_v[1]);
+        double nc = tl_norm(c);
+        g.line_d[1][i] += 15 * c[i] / nc;
+        g.target[2][i] += 15 * c[i] / nc;
+      }
+    /* displace the tool */
+    tl_motion_t m;
+    tl_motion_random(&m, &r, g.target[0], 80, 0.8);
+    for (int j = 0; j < 2; j++) {
+      tl_motion_point(g.line_d[j], &m);
+      tl_motion_dir(g.line_v[j], &m);
+    }
+    vs_station_t st[VS_STATION_MAX];
+    int ns = 0;
+    ck_assert_int_eq(vs_station_solve(st, &ns, g.target[0], g.target[1], g.target[2], g.line_d[0],
+                                      g.line_v[0], g.line_d[1], g.line_v[1]), 0);
+    ck_assert_msg(ns >= 2 && ns <= 4, "%d candidates", ns);
+    total += ns;
+    for (int c = 0; c < ns; c++) {
+      vs_geometry_t h = g;
+      for (int j = 0; j < 2; j++)
+        vs_station_apply(h.line_d[j], h.line_v[j], &st[c], g.line_d[0], g.line_d[j], g.line_v[j]);
+      ck_assert(st[c].residual < 1e-6);
+      double dmax = fmax(fmax(tl_line_dist(h.target[0], h.line_d[0], h.line_v[0]),
+                              tl_line_dist(h.target[1], h.line_d[0], h.line_v[0])),
+                         tl_line_dist(h.target[2], h.line_d[1], h.line_v[1]));
+      ck_assert_msg(dmax < 1e-6, "candidate %d leaves %g mm", c, dmax);
+      /* and the image error beta is zero there (where the images are defined) */
+      double e[VS_MAX_ROWS];
+      memcpy(h.a, h.line_d[0], sizeof h.a);
+      if (vs_skill_error(e, NULL, NULL, VS_SKILL_POSE, &rig, &h, 0) == 0)
+        for (int j = 0; j < 6; j++) ck_assert_double_eq_tol(e[j], 0, 1e-9);
+    }
+  }
+  ck_assert(total >= 80);
+}
+
+START_TEST(test_station__intersecting_lines_candidates_zero_error) { station_case(true, 21); }
+END_TEST
+
+START_TEST(test_station__non_intersecting_lines_candidates_zero_error) { station_case(false, 22); }
+END_TEST
+
+START_TEST(test_station__degenerate_input) {
+  double P[3] = {0, 0, 0}, S[3] = {1, 1, 1}, T[3] = {2, 2, 2}, Ld[3] = {0, 0, 0}, Lv[3] = {1, 0, 0},
+         Md[3] = {0, 0, 0}, Mv[3] = {0, 1, 0};
+  vs_station_t st[VS_STATION_MAX];
+  int n;
+  ck_assert_int_eq(vs_station_solve(st, &n, P, S, T, Ld, Lv, Md, Mv), VS_E_DEGENERATE);
+  ck_assert_int_eq(n, 0);
+  double T2[3] = {0, 5, 0};
+  ck_assert_int_eq(vs_station_solve(st, &n, P, S, T2, Ld, Lv, Md, Lv), VS_E_DEGENERATE);
+}
+END_TEST
+
+/* ---------------------------------------------------------------------------------------- */
+/* 2-D stability map vs eq. 27-30                                                            */
+
+START_TEST(test_stability__map_boundary_matches_eq27_30) {
+  /* the edge of the stable region of the 2-D map, and every sign change of det M, lie within
+   * one grid step of the analytic curves (eq. 27-30, 29 corrected; 31-32 for the trace) */
+  const double dths[] = {0.3, -0.3, 0.15, -0.1};
+  for (int i = 0; i < 4; i++) {
+    stab2d_result_t res;
+    ck_assert_int_eq(stab2d_check(&res, dths[i], 0.02), 0);
+    ck_assert_msg(res.n_stab_edges > 100, "dth %g: only %d edge cells", dths[i], res.n_stab_edges);
+    ck_assert_msg(res.max_dist_stab <= res.step, "dth %g: edge %g from the curves (step %g)",
+                  dths[i], res.max_dist_stab, res.step);
+    ck_assert_msg(res.max_dist <= res.step, "dth %g: det M = 0 %g from eq. 27-30 (step %g)",
+                  dths[i], res.max_dist, res.step);
+    if (dths[i] > 0) ck_assert(res.n_boundary > 100);
+  }
+}
+END_TEST
+
+#ifndef __SANITIZE_ADDRESS__
+/* Count heap allocations of this process (interposed malloc: glibc's __libc_malloc). */
+extern void *__libc_malloc(size_t);
+extern void *__libc_calloc(size_t, size_t);
+extern void *__libc_realloc(void *, size_t);
+static volatile int g_count_allocs, g_allocs;
+void *malloc(size_t n) {
+  if (g_count_allocs) g_allocs++;
+  return __libc_malloc(n);
+}
+void *calloc(size_t a, size_t b) {
+  if (g_count_allocs) g_allocs++;
+  return __libc_calloc(a, b);
+}
+void *realloc(void *p, size_t n) {
+  if (g_count_allocs) g_allocs++;
+  return __libc_realloc(p, n);
+}
+START_TEST(test_skill__no_allocation_per_cycle) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  vs_skill_params_t p;
+  vs_skill_params_default(&p);
+  for (int ki = 0; ki < NKINDS; ki++) {
+    vs_skill_t *s = vs_skill_create(KINDS[ki], &rig, &p, NULL);
+    vs_geometry_t g;
+    goal_for(&g, KINDS[ki]);
+    g.tool[0] += 3;
+    g.line_d[0][1] += 2;
+    vs_obs_t o;
+    vs_observe(&o, &rig, &g, KINDS[ki]);
+    vs_skill_out_t out;
+    double J[VS_MAX_ROWS * 6];
+    vs_twist_t tw = {{1, 2, 3}, {0.01, 0, 0}, {350, 0, 170}};
+    g_allocs = 0;
+    g_count_allocs = 1;
+    for (int n = 0; n < 20; n++) vs_skill_step(&out, J, s, &o, n ? &tw : NULL, 0.1);
+    g_count_allocs = 0;
+    ck_assert_msg(g_allocs == 0, "%s: %d allocations", KNAME[ki], g_allocs);
+    vs_skill_destroy(s);
+  }
+}
+END_TEST
+#endif
+
+static Suite *suite(void) {
+  Suite *s = suite_create("libvs");
+  struct {
+    const char *name;
+    const TTest *t;
+  } cases[] = {
+      {"camera_roundtrip", test_camera__pixel_point_roundtrip_with_distortion},
+      {"camera_line", test_camera__pixel_line_keeps_direction_and_zero_on_line},
+      {"camera_invalid", test_camera__invalid_models_rejected},
+      {"jacobian_random", test_jacobian__all_skills_random_vs_central_differences},
+      {"jacobian_hard", test_jacobian__hard_cases},
+      {"jacobian_printed_N", test_jacobian__printed_normalisation_jacobian_is_wrong},
+      {"estimate_exact", test_estimate__noise_free_triangulation_and_lines_exact},
+      {"estimate_noise", test_estimate__sequential_estimators_converge_under_noise},
+      {"estimate_centre", test_estimate__centre_of_rotation_and_tool_offset},
+      {"skill_exact", test_skill__closed_loop_exact_calibration_converges},
+      {"skill_calerr", test_skill__closed_loop_calibration_error_follows_stability_analysis},
+      {"singular_codes", test_singular__codes_and_zero_twist},
+      {"singular_clamp", test_singular__clamp_and_anti_windup},
+      {"station_int", test_station__intersecting_lines_candidates_zero_error},
+      {"station_nonint", test_station__non_intersecting_lines_candidates_zero_error},
+      {"station_degenerate", test_station__degenerate_input},
+      {"stability_2d", test_stability__map_boundary_matches_eq27_30},
+#ifndef __SANITIZE_ADDRESS__
+      {"skill_noalloc", test_skill__no_allocation_per_cycle},
+#endif
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+    TCase *tc = tcase_create(cases[i].name);
+    tcase_set_timeout(tc, 60);
+    tcase_add_test(tc, cases[i].t);
+    suite_add_tcase(s, tc);
+  }
+  return s;
+}
+
+int main(void) {
+  SRunner *sr = srunner_create(suite());
+  srunner_run_all(sr, CK_ENV);
+  int nf = srunner_ntests_failed(sr);
+  srunner_free(sr);
+  return nf ? EXIT_FAILURE : EXIT_SUCCESS;
+}
