@@ -1,0 +1,403 @@
+/* paper-tables: the report's simulation (5.1) on libvs: Table 1 (3-DOF position) and Table 2
+ * (6-DOF position and orientation), ours (mean +- sd over seeds) beside the report's. */
+#include <getopt.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "vs.h"
+
+static const char *HELP =
+    "usage: paper-tables [--seeds N] [--k2 K] [--steps N] [--start-offset MM] [--row-b lc|cl]\n"
+    "                    [--line-sep MM] [--center true|estimate] [--json] [--help]\n"
+    "\n"
+    "Reproduces Tables 1 and 2 of the report's 5.1 with libvs: a simulated stereo pair and an\n"
+    "integrator robot, noise sigma = 0.005 mm on the image plane of an 8 mm lens (6.25e-4\n"
+    "unit-focal, on every image coordinate of every observed point), cameras calibrated parallel,\n"
+    "300 mm apart, looking at targets 800 mm away, dt = 0.1 s, k1 = k3 = k4 = 1, 1000 steps, RMS\n"
+    "over all steps of the TRUE error, mean +- sd over the seeds, and the report's number with the\n"
+    "ratio ours/report. Table 1: position skill (alpha, eq. 9-10), error |S - P|. Table 2: pose\n"
+    "skill (beta, eq. 11-13, a = L_d), error |intersection of L, M - P| and the angles (deg)\n"
+    "between L and PS, M and PT.\n"
+    "\n"
+    "Choices the report leaves open (the sensitivity of the numbers is in docs/libvs.md):\n"
+    "  baseline offset  b mm moves each TRUE camera b/2 outward along the baseline (true baseline\n"
+    "                   300 + b); the calibration stays at 300.\n"
+    "  rotation         r deg turns each TRUE camera about its own y axis, r > 0 TOWARD the other\n"
+    "                   camera (the report's qualitative statements fix this sign: +5 raises the\n"
+    "                   error, as cameras verging more than calibrated do, 4.1).\n"
+    "  start            S (Table 1) and the tool frame (Table 2) start exactly at the goal, so the\n"
+    "                   RMS is the noise-driven steady state (--start-offset adds a transient).\n"
+    "  k2               integral gain, default 0 (a static setpoint, 3: 'possible to set k2 = 0');\n"
+    "                   the report's 'all other constants 1.0' would also allow k2 = 1: --k2 1.\n"
+    "  lines            each tool line is observed as the directed image line through two noisy\n"
+    "                   points: L_d and L_d + line-sep * L_v (default 100 mm); L_d = M_d is observed\n"
+    "                   once as a point.\n"
+    "  centre           Table 2: the robot's tool frame is at the TRUE L_d (App. B: 'the origin of\n"
+    "                   the manipulator tool frame is at L_d'); the regulator uses a = L_d^ (its\n"
+    "                   estimate) in J. --center estimate makes the robot rotate about the\n"
+    "                   commanded a = L_d^ instead (with a miscalibrated rig L_d^ is far off).\n"
+    "  row B            the report prints only S = (100, 100, 800) for configuration B. Default\n"
+    "                   'lc': L as in A (L_v = (1, 1, 0), S = (100, 100, 800)), M as in C\n"
+    "                   (M_v = (-1, 1, -1), T = (-100, 100, 700)); 'cl' is the mirror choice\n"
+    "                   (L_v = (1, 1, 1), S = (100, 100, 900), M as in A) and contradicts the printed S.\n"
+    "\n"
+    "--seeds N       seeds per cell (default 10, >= 1); seed k of every cell is the same stream.\n"
+    "--json          one JSON object: {\"k2\", \"seeds\", \"table1\": [cell...], \"table2\": [cell...]}\n"
+    "                Table 1 cell {baseline_mm, rotation_deg, target: [x, y, z], rms_mm, sd_mm,\n"
+    "                paper_mm}; Table 2 cell {baseline_mm, rotation_deg, config, rms_mm, sd_mm,\n"
+    "                rms_deg: [L, M], paper_mm, paper_deg: [L, M]}.\n";
+
+static const double ROWS[5][2] = {{0, 0}, {10, 0}, {-10, 0}, {0, 5}, {0, -5}};
+static const double T1_TARGET[3][3] = {{0, 0, 800}, {100, 0, 800}, {0, 100, 800}};
+static const double T1_PAPER[5][3] = {{0.628, 0.695, 0.555}, {0.514, 0.407, 0.516},
+                                      {0.7, 0.779, 0.709},   {1.337, 1.265, 1.17},
+                                      {0.337, 0.365, 0.258}};
+static const double T2_PAPER_MM[5][3] = {{1.135, 1.629, 1.823}, {0.931, 1.123, 1.335},
+                                         {1.571, 2.009, 2.202}, {5.604, 7.918, 5.149},
+                                         {0.590, 0.687, 0.819}};
+static const double T2_PAPER_DEG[5][3][2] = {
+    {{0.073, 0.847}, {0.759, 0.815}, {0.555, 0.536}}, {{0.804, 0.782}, {0.906, 0.816}, {0.504, 0.551}},
+    {{0.821, 0.889}, {0.763, 0.893}, {0.515, 0.558}}, {{1.189, 1.187}, {1.249, 1.216}, {0.654, 0.604}},
+    {{0.573, 0.511}, {0.477, 0.659}, {0.472, 0.485}}};
+
+typedef struct {
+  double Lv[3], Mv[3], P[3], S[3], T[3];
+} config_t;
+
+static config_t CONF[3] = {
+    {{1, 1, 0}, {-1, 1, 0}, {0, 0, 800}, {100, 100, 800}, {-100, 100, 800}},
+    {{1, 1, 0}, {-1, 1, -1}, {0, 0, 800}, {100, 100, 800}, {-100, 100, 700}},
+    {{1, 1, 1}, {-1, 1, -1}, {0, 0, 800}, {100, 100, 900}, {-100, 100, 700}}};
+
+static struct {
+  int seeds, steps;
+  double k2, start_offset, line_sep;
+  int json, center_true;
+} opt = {10, 1000, 0.0, 0.0, 100.0, 0, 1};
+
+static const double SIGMA = 0.005 / 8.0, DT = 0.1;
+
+/* splitmix64 + Box-Muller */
+typedef struct {
+  uint64_t s;
+  int has;
+  double spare;
+} rng_t;
+static uint64_t rnext(rng_t *r) {
+  uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+static double runif(rng_t *r) { return ((rnext(r) >> 11) + 0.5) * (1.0 / 9007199254740992.0); }
+static double rgauss(rng_t *r) {
+  if (r->has) {
+    r->has = 0;
+    return r->spare;
+  }
+  double u1 = runif(r), u2 = runif(r), m = sqrt(-2 * log(u1));
+  r->spare = m * sin(2 * M_PI * u2);
+  r->has = 1;
+  return m * cos(2 * M_PI * u2);
+}
+
+static void rig_make(vs_rig_t *rig, double baseline, double rot_rad) {
+  for (int i = 0; i < 2; i++) {
+    double sgn = i == 0 ? -1 : 1; /* camera 0 at -x, camera 1 at +x */
+    double c[3] = {sgn * baseline / 2, 0, 0};
+    double a = -sgn * rot_rad; /* positive: axis turned toward the other camera */
+    /* rows x_i, y_i, z_i: rotation about the camera (= world) y axis */
+    double R[9] = {cos(a), 0, -sin(a), 0, 1, 0, sin(a), 0, cos(a)};
+    if (vs_camera_init_unit(&rig->cam[i], c, R)) {
+      fprintf(stderr, "paper-tables: bad camera\n");
+      exit(1);
+    }
+  }
+}
+
+static void rotvec(double R[9], const double w[3], double dt) {
+  double r[3] = {w[0] * dt, w[1] * dt, w[2] * dt}, th = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+  double k[3] = {0, 0, 1};
+  if (th > 0)
+    for (int i = 0; i < 3; i++) k[i] = r[i] / th;
+  double c = cos(th), s = sin(th), v = 1 - c;
+  R[0] = k[0] * k[0] * v + c;        R[1] = k[0] * k[1] * v - k[2] * s; R[2] = k[0] * k[2] * v + k[1] * s;
+  R[3] = k[1] * k[0] * v + k[2] * s; R[4] = k[1] * k[1] * v + c;        R[5] = k[1] * k[2] * v - k[0] * s;
+  R[6] = k[2] * k[0] * v - k[1] * s; R[7] = k[2] * k[1] * v + k[0] * s; R[8] = k[2] * k[2] * v + c;
+}
+static void move_point(double X[3], const vs_twist_t *tw) {
+  double R[9], d[3];
+  rotvec(R, tw->w, DT);
+  for (int i = 0; i < 3; i++) d[i] = X[i] - tw->a[i];
+  for (int i = 0; i < 3; i++)
+    X[i] = tw->a[i] + R[3 * i] * d[0] + R[3 * i + 1] * d[1] + R[3 * i + 2] * d[2] + DT * tw->u[i];
+}
+static void move_dir(double V[3], const vs_twist_t *tw) {
+  double R[9], d[3] = {V[0], V[1], V[2]};
+  rotvec(R, tw->w, DT);
+  for (int i = 0; i < 3; i++) V[i] = R[3 * i] * d[0] + R[3 * i + 1] * d[1] + R[3 * i + 2] * d[2];
+}
+
+static int observe_pt(vs_point_obs_t *o, const vs_rig_t *rig, const double X[3], rng_t *r) {
+  for (int i = 0; i < 2; i++) {
+    if (vs_project_point(o->x[i], NULL, &rig->cam[i], X)) return -1;
+    o->x[i][0] += SIGMA * rgauss(r);
+    o->x[i][1] += SIGMA * rgauss(r);
+  }
+  return 0;
+}
+static int observe_line(vs_line_obs_t *o, const vs_rig_t *rig, const double Ld[3], const double Lv[3], rng_t *r) {
+  double Y[3] = {Ld[0] + opt.line_sep * Lv[0], Ld[1] + opt.line_sep * Lv[1], Ld[2] + opt.line_sep * Lv[2]};
+  vs_point_obs_t a, b;
+  if (observe_pt(&a, rig, Ld, r) || observe_pt(&b, rig, Y, r)) return -1;
+  for (int i = 0; i < 2; i++)
+    if (vs_line_from_points(o->l[i], a.x[i], b.x[i])) return -1;
+  return 0;
+}
+
+static double params_fail(const char *what) {
+  fprintf(stderr, "paper-tables: %s\n", what);
+  exit(1);
+}
+
+static vs_skill_t *make_skill(vs_skill_kind_t k, const vs_rig_t *cal) {
+  vs_skill_params_t p;
+  vs_skill_params_default(&p);
+  p.k1 = 1;
+  p.k2 = opt.k2;
+  p.k3 = p.k4 = 1;
+  p.v_max = 1e4;
+  p.w_max = 100;
+  p.z_max = 1e6;
+  p.cond_max = 1e12;
+  p.center = VS_CENTER_LINE_PT;
+  int err;
+  vs_skill_t *s = vs_skill_create(k, cal, &p, &err);
+  if (!s) params_fail(vs_strerror(err));
+  return s;
+}
+
+/* Table 1 cell, one seed: RMS of |S - P| over the steps */
+static double run_t1(const vs_rig_t *tru, const vs_rig_t *cal, const double P[3], uint64_t seed, int *fails) {
+  rng_t r = {seed, 0, 0};
+  vs_skill_t *s = make_skill(VS_SKILL_POSITION, cal);
+  double S[3] = {P[0] + opt.start_offset, P[1], P[2]};
+  double sum = 0;
+  vs_twist_t prev;
+  int have = 0;
+  for (int n = 0; n < opt.steps; n++) {
+    vs_obs_t o;
+    memset(&o, 0, sizeof o);
+    observe_pt(&o.target[0], tru, P, &r);
+    observe_pt(&o.tool, tru, S, &r);
+    vs_skill_out_t out;
+    if (vs_skill_step(&out, NULL, s, &o, have ? &prev : NULL, DT)) (*fails)++;
+    move_point(S, &out.twist);
+    prev = out.twist;
+    have = 1;
+    double d[3] = {S[0] - P[0], S[1] - P[1], S[2] - P[2]};
+    sum += d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+  }
+  vs_skill_destroy(s);
+  return sqrt(sum / opt.steps);
+}
+
+static double angle_deg(const double a[3], const double b[3]) {
+  double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+  double sn = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+  double cs = fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2]); /* angle between lines */
+  return atan2(sn, cs) * 180 / M_PI;
+}
+
+static void unit(double v[3]) {
+  double n = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  for (int i = 0; i < 3; i++) v[i] /= n;
+}
+
+/* Table 2 cell, one seed */
+static void run_t2(double res[3], const vs_rig_t *tru, const vs_rig_t *cal, const config_t *cf,
+                   uint64_t seed, int *fails) {
+  rng_t r = {seed, 0, 0};
+  vs_skill_t *s = make_skill(VS_SKILL_POSE, cal);
+  double X[3], Lv[3], Mv[3], PS[3], PT[3];
+  for (int i = 0; i < 3; i++) {
+    X[i] = cf->P[i] + (i == 0 ? opt.start_offset : 0);
+    Lv[i] = cf->Lv[i];
+    Mv[i] = cf->Mv[i];
+    PS[i] = cf->S[i] - cf->P[i];
+    PT[i] = cf->T[i] - cf->P[i];
+  }
+  unit(Lv);
+  unit(Mv);
+  double sum = 0, sa = 0, sb = 0;
+  vs_twist_t prev;
+  int have = 0;
+  for (int n = 0; n < opt.steps; n++) {
+    vs_obs_t o;
+    memset(&o, 0, sizeof o);
+    observe_pt(&o.target[0], tru, cf->P, &r);
+    observe_pt(&o.target[1], tru, cf->S, &r);
+    observe_pt(&o.target[2], tru, cf->T, &r);
+    observe_pt(&o.line_pt[0], tru, X, &r);
+    o.line_pt[1] = o.line_pt[0];
+    observe_line(&o.line[0], tru, X, Lv, &r);
+    observe_line(&o.line[1], tru, X, Mv, &r);
+    vs_skill_out_t out;
+    if (vs_skill_step(&out, NULL, s, &o, have ? &prev : NULL, DT)) (*fails)++;
+    if (opt.center_true) /* the robot's tool frame is at the true L_d (App. B's assumption) */
+      memcpy(out.twist.a, X, sizeof out.twist.a);
+    move_point(X, &out.twist);
+    move_dir(Lv, &out.twist);
+    move_dir(Mv, &out.twist);
+    prev = out.twist;
+    have = 1;
+    double d[3] = {X[0] - cf->P[0], X[1] - cf->P[1], X[2] - cf->P[2]};
+    sum += d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    double a = angle_deg(Lv, PS), b = angle_deg(Mv, PT);
+    sa += a * a;
+    sb += b * b;
+  }
+  vs_skill_destroy(s);
+  res[0] = sqrt(sum / opt.steps);
+  res[1] = sqrt(sa / opt.steps);
+  res[2] = sqrt(sb / opt.steps);
+}
+
+static void mean_sd(double *m, double *sd, const double *v, int n) {
+  double s = 0, q = 0;
+  for (int i = 0; i < n; i++) s += v[i];
+  *m = s / n;
+  for (int i = 0; i < n; i++) q += (v[i] - *m) * (v[i] - *m);
+  *sd = n > 1 ? sqrt(q / (n - 1)) : 0;
+}
+
+int main(int argc, char **argv) {
+  static struct option lo[] = {{"seeds", required_argument, 0, 's'}, {"k2", required_argument, 0, 'k'},
+                               {"steps", required_argument, 0, 'n'}, {"start-offset", required_argument, 0, 'o'},
+                               {"row-b", required_argument, 0, 'b'}, {"line-sep", required_argument, 0, 'l'},
+                               {"json", no_argument, 0, 'j'},        {"help", no_argument, 0, 'h'},
+                               {"center", required_argument, 0, 'c'},
+                               {0, 0, 0, 0}};
+  int c;
+  char *end;
+  while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
+    switch (c) {
+      case 's':
+        opt.seeds = (int)strtol(optarg, &end, 10);
+        if (*end || opt.seeds < 1 || opt.seeds > 10000) params_fail("--seeds: an integer 1..10000");
+        break;
+      case 'n':
+        opt.steps = (int)strtol(optarg, &end, 10);
+        if (*end || opt.steps < 1 || opt.steps > 1000000) params_fail("--steps: an integer 1..1000000");
+        break;
+      case 'k':
+        opt.k2 = strtod(optarg, &end);
+        if (*end || !(opt.k2 >= 0 && opt.k2 <= 10)) params_fail("--k2: a number in [0, 10]");
+        break;
+      case 'o':
+        opt.start_offset = strtod(optarg, &end);
+        if (*end || !(fabs(opt.start_offset) <= 200)) params_fail("--start-offset: mm in [-200, 200]");
+        break;
+      case 'l':
+        opt.line_sep = strtod(optarg, &end);
+        if (*end || !(opt.line_sep >= 5 && opt.line_sep <= 500)) params_fail("--line-sep: mm in [5, 500]");
+        break;
+      case 'b':
+        if (!strcmp(optarg, "lc")) {
+        } else if (!strcmp(optarg, "cl")) {
+          config_t b = {{1, 1, 1}, {-1, 1, 0}, {0, 0, 800}, {100, 100, 900}, {-100, 100, 800}};
+          CONF[1] = b;
+        } else
+          params_fail("--row-b: 'lc' or 'cl'");
+        break;
+      case 'c':
+        if (!strcmp(optarg, "true")) opt.center_true = 1;
+        else if (!strcmp(optarg, "estimate")) opt.center_true = 0;
+        else params_fail("--center: 'true' or 'estimate'");
+        break;
+      case 'j': opt.json = 1; break;
+      case 'h': fputs(HELP, stdout); return 0;
+      default: fputs(HELP, stderr); return 2;
+    }
+  }
+  if (optind < argc) {
+    fprintf(stderr, "paper-tables: unexpected argument '%s'\n", argv[optind]);
+    return 2;
+  }
+  vs_rig_t cal;
+  rig_make(&cal, 300, 0);
+  int fails = 0;
+  double t1[5][3][2], t2[5][3][6];
+  double *v = malloc(sizeof(double) * 3 * (size_t)opt.seeds);
+  if (!v) return 1;
+  for (int row = 0; row < 5; row++) {
+    vs_rig_t tru;
+    rig_make(&tru, 300 + ROWS[row][0], ROWS[row][1] * M_PI / 180);
+    for (int t = 0; t < 3; t++) {
+      for (int k = 0; k < opt.seeds; k++) v[k] = run_t1(&tru, &cal, T1_TARGET[t], 1000 + k, &fails);
+      mean_sd(&t1[row][t][0], &t1[row][t][1], v, opt.seeds);
+    }
+    for (int cfi = 0; cfi < 3; cfi++) {
+      double *va = v + opt.seeds, *vb = v + 2 * opt.seeds;
+      for (int k = 0; k < opt.seeds; k++) {
+        double res[3];
+        run_t2(res, &tru, &cal, &CONF[cfi], 2000 + k, &fails);
+        v[k] = res[0];
+        va[k] = res[1];
+        vb[k] = res[2];
+      }
+      double sd;
+      mean_sd(&t2[row][cfi][0], &t2[row][cfi][1], v, opt.seeds);
+      mean_sd(&t2[row][cfi][2], &sd, va, opt.seeds);
+      t2[row][cfi][4] = sd;
+      mean_sd(&t2[row][cfi][3], &sd, vb, opt.seeds);
+      t2[row][cfi][5] = sd;
+    }
+  }
+  free(v);
+  const char *cn = "ABC";
+  if (opt.json) {
+    printf("{\"k2\": %g, \"seeds\": %d, \"table1\": [", opt.k2, opt.seeds);
+    for (int row = 0, first = 1; row < 5; row++)
+      for (int t = 0; t < 3; t++, first = 0)
+        printf("%s{\"baseline_mm\": %g, \"rotation_deg\": %g, \"target\": [%g, %g, %g], \"rms_mm\": %.4f, "
+               "\"sd_mm\": %.4f, \"paper_mm\": %g}",
+               first ? "" : ", ", ROWS[row][0], ROWS[row][1], T1_TARGET[t][0], T1_TARGET[t][1],
+               T1_TARGET[t][2], t1[row][t][0], t1[row][t][1], T1_PAPER[row][t]);
+    printf("], \"table2\": [");
+    for (int row = 0, first = 1; row < 5; row++)
+      for (int k = 0; k < 3; k++, first = 0)
+        printf("%s{\"baseline_mm\": %g, \"rotation_deg\": %g, \"config\": \"%c\", \"rms_mm\": %.4f, "
+               "\"sd_mm\": %.4f, \"rms_deg\": [%.4f, %.4f], \"paper_mm\": %g, \"paper_deg\": [%g, %g]}",
+               first ? "" : ", ", ROWS[row][0], ROWS[row][1], cn[k], t2[row][k][0], t2[row][k][1],
+               t2[row][k][2], t2[row][k][3], T2_PAPER_MM[row][k], T2_PAPER_DEG[row][k][0],
+               T2_PAPER_DEG[row][k][1]);
+    printf("]}\n");
+  } else {
+    printf("Table 1: RMS 3-D position error, mm (ours mean +- sd over %d seeds | report | ratio), k2 = %g\n",
+           opt.seeds, opt.k2);
+    printf("%8s %8s | %-30s | %-30s | %-30s\n", "baseline", "rotation", "(0, 0, 800)", "(100, 0, 800)", "(0, 100, 800)");
+    for (int row = 0; row < 5; row++) {
+      printf("%8g %8g", ROWS[row][0], ROWS[row][1]);
+      for (int t = 0; t < 3; t++)
+        printf(" | %6.3f +- %5.3f  %6.3f  x%4.2f", t1[row][t][0], t1[row][t][1], T1_PAPER[row][t],
+               t1[row][t][0] / T1_PAPER[row][t]);
+      printf("\n");
+    }
+    printf("\nTable 2: RMS position error, mm, and RMS angle errors L, M, deg (ours | report | ratio)\n");
+    for (int k = 0; k < 3; k++) {
+      printf("config %c\n", cn[k]);
+      for (int row = 0; row < 5; row++)
+        printf("%8g %8g | %6.3f +- %5.3f  %6.3f  x%4.2f | L %5.3f %5.3f x%4.2f | M %5.3f %5.3f x%4.2f\n",
+               ROWS[row][0], ROWS[row][1], t2[row][k][0], t2[row][k][1], T2_PAPER_MM[row][k],
+               t2[row][k][0] / T2_PAPER_MM[row][k], t2[row][k][2], T2_PAPER_DEG[row][k][0],
+               t2[row][k][2] / T2_PAPER_DEG[row][k][0], t2[row][k][3], T2_PAPER_DEG[row][k][1],
+               t2[row][k][3] / T2_PAPER_DEG[row][k][1]);
+    }
+    if (fails) printf("\n%d control cycles returned an error (zero twist)\n", fails);
+  }
+  return 0;
+}
