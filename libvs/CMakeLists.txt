@@ -8,3 +8,9 @@ target_link_libraries(vs PRIVATE Eigen3::Eigen PUBLIC m)
 set_target_properties(vs PROPERTIES POSITION_INDEPENDENT_CODE ON LINKER_LANGUAGE CXX)
 # C users link a C++ static library: pull the C++ runtime in for them.
 target_link_libraries(vs PUBLIC stdc++)
+
+# bench_libvs: per-cycle compute time per skill (make bench).
+add_executable(bench_libvs bench/bench_libvs.c)
+target_compile_options(bench_libvs PRIVATE ${HANDEYE_WARN})
+target_link_libraries(bench_libvs PRIVATE vs m)
+set_target_properties(bench_libvs PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
