@@ -249,7 +249,13 @@ typedef struct {
  * w_max = 0.5 rad/s, cond_max = 1e6, line_exact = true, center = VS_CENTER_LINE_PT, xcam = 0. */
 void vs_skill_params_default(vs_skill_params_t *p);
 
-/* Diagnostic flags (bit set in vs_skill_out_t.diag; more than one may be set). */
+/* Diagnostic flags (bit set in vs_skill_out_t.diag; more than one may be set). BASELINE and
+ * EPIPOLAR are also set as warnings on a successful cycle (status 0) when an estimate is NEAR
+ * the singularity: the two rays to an estimated point meet at an angle whose sine is below
+ * VS_NEAR_BASELINE_SIN, or a line's direction makes an angle whose sine is below
+ * VS_NEAR_EPIPOLAR_SIN with its epipolar plane (the plane through L_d and both centres). */
+#define VS_NEAR_BASELINE_SIN 0.01
+#define VS_NEAR_EPIPOLAR_SIN 0.01
 enum {
   VS_DIAG_SINGULAR = 1 << 0,      /* cond(J) > cond_max or J rank-deficient */
   VS_DIAG_BASELINE = 1 << 1,      /* an estimated point is on/near the baseline */

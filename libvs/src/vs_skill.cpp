@@ -215,8 +215,7 @@ int estimate(vs_skill *s, const vs_obs_t &o, const vs_twist_t *prev, double dt) 
   return VS_OK;
 }
 
-unsigned pt_mask(vs_skill_kind_t k) {
-  Uses u = uses(k);
+unsigned pt_mask_of(const Uses &u, vs_skill_kind_t k) {
   unsigned m = 0;
   for (int j = 0; j < u.ntarget; j++) m |= 1u << (VS_PT_TARGET0 + j);
   if (k == VS_SKILL_HOLD) m |= 1u << VS_PT_TARGET0;
@@ -224,6 +223,29 @@ unsigned pt_mask(vs_skill_kind_t k) {
   for (int j = 0; j < u.nline; j++) m |= 1u << (VS_PT_LINE0 + j);
   return m;
 }
+
+// Warnings (no error): estimated points whose rays meet at a small angle, lines close to their
+// epipolar plane (4.2).
+unsigned near_singular(const vs_skill *s) {
+  Uses u = uses(s->kind);
+  V3 c0 = camC(s->rig.cam[0]), c1 = camC(s->rig.cam[1]);
+  unsigned d = 0;
+  auto ray_sin = [&](const V3 &X) {
+    V3 a = X - c0, b = X - c1;
+    double n = a.norm() * b.norm();
+    return n > 0 ? a.cross(b).norm() / n : 0.0;
+  };
+  for (int k = 0; k < VS_NPT; k++)
+    if ((pt_mask_of(u, s->kind) & (1u << k)) && ray_sin(s->pt[k]) < VS_NEAR_BASELINE_SIN) d |= VS_DIAG_BASELINE;
+  for (int j = 0; j < u.nline; j++) {
+    V3 n = (c1 - c0).cross(s->pt[VS_PT_LINE0 + j] - c0);
+    double nn = n.norm();
+    if (nn > 0 && std::fabs(n.dot(s->dir[j])) / nn < VS_NEAR_EPIPOLAR_SIN) d |= VS_DIAG_EPIPOLAR;
+  }
+  return d;
+}
+
+unsigned pt_mask(vs_skill_kind_t k) { return pt_mask_of(uses(k), k); }
 
 void out_clear(vs_skill_out_t *out) {
   // (memset-free: the struct is POD, value-initialise)
@@ -346,6 +368,7 @@ int vs_skill_step(vs_skill_out_t *out, double *J_opt, vs_skill_t *s, const vs_ob
   else if (s->p.center == VS_CENTER_LINE_PT) a = s->pt[VS_PT_LINE0];
   put3(out->twist.a, a.allFinite() ? a : V3::Zero());
 
+  unsigned warn = rc ? 0u : near_singular(s);
   VE e;
   MJ J;
   if (!rc) {
@@ -374,14 +397,15 @@ int vs_skill_step(vs_skill_out_t *out, double *J_opt, vs_skill_t *s, const vs_ob
   for (int k = 0; k < nl; k++)
     if (s->init) put3(out->dir[k], s->dir[k]);
   for (int j = 0; j < VS_MAX_ROWS; j++) out->z[j] = s->z[j];
+  out->diag = warn;
   if (rc) {
     out->status = rc;
-    out->diag = diag_of(rc);
+    out->diag |= diag_of(rc);
     return rc;
   }
   if (!e.allFinite() || !J.allFinite()) {
     out->status = VS_E_NONFINITE;
-    out->diag = VS_DIAG_NONFINITE;
+    out->diag |= VS_DIAG_NONFINITE;
     return VS_E_NONFINITE;
   }
   for (int j = 0; j < r; j++) out->e[j] = e(j);
@@ -401,7 +425,7 @@ int vs_skill_step(vs_skill_out_t *out, double *J_opt, vs_skill_t *s, const vs_ob
   out->cond = smin > 0 ? smax / smin : 1e300;
   if (!(smin > 1e-12 * smax) || !(out->cond <= s->p.cond_max)) {
     out->status = VS_E_SINGULAR;
-    out->diag = VS_DIAG_SINGULAR;
+    out->diag |= VS_DIAG_SINGULAR;
     return VS_E_SINGULAR;
   }
   VE ed = VE::Zero(r);

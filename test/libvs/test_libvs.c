@@ -598,6 +598,21 @@ START_TEST(test_singular__codes_and_zero_twist) {
   vs_skill_reset(s);
   ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, 0.1), VS_E_BASELINE);
   check_zero(&out);
+  /* near the baseline: a warning flag, whatever the status */
+  tl_goal_lab(&g);
+  double nbl[3] = {999.5, 3, 200};
+  memcpy(g.tool, nbl, sizeof nbl);
+  vs_observe(&o, &rig, &g, VS_SKILL_POSITION);
+  vs_skill_reset(s);
+  int rcn = vs_skill_step(&out, NULL, s, &o, NULL, 0.1);
+  ck_assert(out.diag & VS_DIAG_BASELINE);
+  if (rcn) check_zero(&out);
+  /* far from it: no warning */
+  tl_goal_lab(&g);
+  vs_observe(&o, &rig, &g, VS_SKILL_POSITION);
+  vs_skill_reset(s);
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, 0.1), 0);
+  ck_assert_uint_eq(out.diag, 0);
   /* NaN input */
   tl_goal_lab(&g);
   vs_observe(&o, &rig, &g, VS_SKILL_POSITION);
@@ -621,6 +636,28 @@ START_TEST(test_singular__codes_and_zero_twist) {
   ck_assert_int_eq(vs_skill_step(&out, NULL, s, &o, NULL, 0.1), VS_E_EPIPOLAR);
   ck_assert(out.diag & VS_DIAG_EPIPOLAR);
   check_zero(&out);
+  /* pose: L 0.005 rad out of its epipolar plane: a warning (and a large cond(J)) */
+  tl_goal_lab(&g);
+  {
+    double c0[3], n[3], d[3], b[3] = {0, 250, 0};
+    for (int i = 0; i < 3; i++) {
+      c0[i] = rig.cam[0].c[i];
+      d[i] = g.line_d[0][i] - c0[i];
+    }
+    tl_cross(n, b, d);
+    double nn = tl_norm(n), v[3];
+    tl_cross(v, n, b); /* in the plane, perpendicular to the baseline */
+    double nv = tl_norm(v);
+    for (int i = 0; i < 3; i++) g.line_v[0][i] = v[i] / nv + 0.005 * n[i] / nn;
+    double l = tl_norm(g.line_v[0]);
+    for (int i = 0; i < 3; i++) g.line_v[0][i] /= l;
+  }
+  vs_observe(&o, &rig, &g, VS_SKILL_POSE);
+  vs_skill_reset(s);
+  rcn = vs_skill_step(&out, NULL, s, &o, NULL, 0.1);
+  ck_assert(out.diag & VS_DIAG_EPIPOLAR);
+  ck_assert(out.cond > 100);
+  if (rcn) check_zero(&out);
   /* pose: inconsistent sign of M's observations */
   tl_goal_lab(&g);
   vs_observe(&o, &rig, &g, VS_SKILL_POSE);

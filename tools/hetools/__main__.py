@@ -6,6 +6,8 @@ import sys
 # name -> (module, one-line help). Modules are imported only when their command runs.
 COMMANDS = {
     "spy": ("hetools.spy", "start lcm-spy with the project's types"),
+    "tables": ("hetools.tables", "the report's simulation Tables 1 and 2 (5.1) on libvs"),
+    "stability-map": ("hetools.stability", "stability maps of 4.1 / Figure 5 (CSV + PNG)"),
 }
 
 
