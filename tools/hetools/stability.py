@@ -76,8 +76,9 @@ def main(argv):
                     ax.scatter([p[0] for p in sel], [p[1] for p in sel], s=4, c=colr, marker="s",
                                label=lab, linewidths=0)
             if prob == "2d":
-                for name, xs, zs in curves(d):
-                    ax.plot(xs, zs, lw=1, label=name)
+                styles = ("k-", "b--", "m--", "k:")
+                for (name, xs, zs), st in zip(curves(d), styles):
+                    ax.plot(xs, zs, st, lw=1.5, label=name, zorder=3)
             ax.plot([-1, 1], [0, 0], "k^", ms=8)
             ax.set_xlim(-3, 3)
             ax.set_ylim(0, 6)
@@ -86,8 +87,8 @@ def main(argv):
             ax.set_ylabel("z")
             what = "pointed together" if d > 0 else "pointed apart"
             ax.set_title(f"{'2-D positioning' if prob == '2d' else '6-DOF pose'}: {what} {abs(d):g} rad")
-            if row == 0 and col == 0:
-                ax.legend(fontsize=7, loc="upper right")
+            if row == 0:
+                ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
     fig.tight_layout()
     png = os.path.join(a.out_dir, "stability-map.png")
     fig.savefig(png, dpi=110)

@@ -11,7 +11,7 @@
 
 static const char *HELP =
     "usage: paper-tables [--seeds N] [--k2 K] [--steps N] [--start-offset MM] [--row-b lc|cl]\n"
-    "                    [--line-sep MM] [--center true|estimate] [--json] [--help]\n"
+    "                    [--line-sep MM] [--center true|estimate] [--delay] [--json] [--help]\n"
     "\n"
     "Reproduces Tables 1 and 2 of the report's 5.1 with libvs: a simulated stereo pair and an\n"
     "integrator robot, noise sigma = 0.005 mm on the image plane of an 8 mm lens (6.25e-4\n"
@@ -39,6 +39,8 @@ static const char *HELP =
     "                   the manipulator tool frame is at L_d'); the regulator uses a = L_d^ (its\n"
     "                   estimate) in J. --center estimate makes the robot rotate about the\n"
     "                   commanded a = L_d^ instead (with a miscalibrated rig L_d^ is far off).\n"
+    "  delay            none: the command computed from the images of step n moves the robot during\n"
+    "                   step n (--delay: during step n + 1, the unit delay of 4.1's discrete model).\n"
     "  row B            the report prints only S = (100, 100, 800) for configuration B. Default\n"
     "                   'lc': L as in A (L_v = (1, 1, 0), S = (100, 100, 800)), M as in C\n"
     "                   (M_v = (-1, 1, -1), T = (-100, 100, 700)); 'cl' is the mirror choice\n"
@@ -75,8 +77,8 @@ static config_t CONF[3] = {
 static struct {
   int seeds, steps;
   double k2, start_offset, line_sep;
-  int json, center_true;
-} opt = {10, 1000, 0.0, 0.0, 100.0, 0, 1};
+  int json, center_true, delay;
+} opt = {10, 1000, 0.0, 0.0, 100.0, 0, 1, 0};
 
 static const double SIGMA = 0.005 / 8.0, DT = 0.1;
 
@@ -195,7 +197,11 @@ static double run_t1(const vs_rig_t *tru, const vs_rig_t *cal, const double P[3]
     observe_pt(&o.tool, tru, S, &r);
     vs_skill_out_t out;
     if (vs_skill_step(&out, NULL, s, &o, have ? &prev : NULL, DT)) (*fails)++;
-    move_point(S, &out.twist);
+    vs_twist_t act = out.twist;
+    if (opt.delay) { /* the robot executes the previous command (one-step delay) */
+      act = have ? prev : (vs_twist_t){{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+    }
+    move_point(S, &act);
     prev = out.twist;
     have = 1;
     double d[3] = {S[0] - P[0], S[1] - P[1], S[2] - P[2]};
@@ -247,11 +253,14 @@ static void run_t2(double res[3], const vs_rig_t *tru, const vs_rig_t *cal, cons
     observe_line(&o.line[1], tru, X, Mv, &r);
     vs_skill_out_t out;
     if (vs_skill_step(&out, NULL, s, &o, have ? &prev : NULL, DT)) (*fails)++;
+    vs_twist_t act = out.twist;
+    if (opt.delay) /* the robot executes the previous command (one-step delay) */
+      act = have ? prev : (vs_twist_t){{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
     if (opt.center_true) /* the robot's tool frame is at the true L_d (App. B's assumption) */
-      memcpy(out.twist.a, X, sizeof out.twist.a);
-    move_point(X, &out.twist);
-    move_dir(Lv, &out.twist);
-    move_dir(Mv, &out.twist);
+      memcpy(act.a, X, sizeof act.a);
+    move_point(X, &act);
+    move_dir(Lv, &act);
+    move_dir(Mv, &act);
     prev = out.twist;
     have = 1;
     double d[3] = {X[0] - cf->P[0], X[1] - cf->P[1], X[2] - cf->P[2]};
@@ -279,7 +288,7 @@ int main(int argc, char **argv) {
                                {"steps", required_argument, 0, 'n'}, {"start-offset", required_argument, 0, 'o'},
                                {"row-b", required_argument, 0, 'b'}, {"line-sep", required_argument, 0, 'l'},
                                {"json", no_argument, 0, 'j'},        {"help", no_argument, 0, 'h'},
-                               {"center", required_argument, 0, 'c'},
+                               {"center", required_argument, 0, 'c'}, {"delay", no_argument, 0, 'd'},
                                {0, 0, 0, 0}};
   int c;
   char *end;
@@ -318,6 +327,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(optarg, "estimate")) opt.center_true = 0;
         else params_fail("--center: 'true' or 'estimate'");
         break;
+      case 'd': opt.delay = 1; break;
       case 'j': opt.json = 1; break;
       case 'h': fputs(HELP, stdout); return 0;
       default: fputs(HELP, stderr); return 2;
