@@ -8,6 +8,8 @@ COMMANDS = {
     "spy": ("hetools.spy", "start lcm-spy with the project's types"),
     "bench": ("hetools.bench", "run build/bench/bench_* and tabulate (also build/bench.json)"),
     "init-tracker": ("hetools.init_tracker", "place the tracker's corners from the simulator's truth"),
+    "tables": ("hetools.tables", "the report's simulation Tables 1 and 2 (5.1) on libvs"),
+    "stability-map": ("hetools.stability", "stability maps of 4.1 / Figure 5 (CSV + PNG)"),
 }
 
 
