@@ -9,8 +9,9 @@
  * e^(xi_5 q_5) T_WT(0). Link i is the body between joint i and joint i+1 (the last one carries
  * the gripper and the held object).
  *
- * Joint readings: the link angle q (the ODE hinge) and the motor angle m (the encoder). They
- * agree except inside the backlash band. */
+ * Joint readings: the link angle q (the hinge angle, from the ODE bodies' rotations, unwrapped)
+ * and the motor angle m (the encoder). They agree except inside the backlash band (and by at most
+ * 0.002 rad when a motor saturates). */
 #ifndef SIM_ARM_H
 #define SIM_ARM_H
 #include <stdbool.h>
