@@ -1,0 +1,63 @@
+/* dmn_features.h — the latest features by name (a copy of the last valid FEATURES message) and
+ * their age on the monotonic clock, plus the latest ARM_STATE.
+ *
+ * Caller-owned structs; no allocation: sizes are the message bounds. */
+#ifndef DMN_FEATURES_H
+#define DMN_FEATURES_H
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "dmn_task.h"
+#include "lcmtypes/handeye_arm_state_t.h"
+#include "lcmtypes/handeye_features_t.h"
+
+#define DMN_MAX_FEATURES 64      /* features_t.MAX_FEATURES */
+
+typedef struct {
+  char name[DMN_NAME_MAX];
+  int8_t kind;                   /* feature_t.KIND_* */
+  int8_t status[2];              /* feature_t.STATUS_* per camera */
+  double u_px[2], v_px[2];       /* point position / line reference point, px */
+  double nx[2], ny[2], d_px[2];  /* line: n . x = d, px */
+  double sigma_px[2];
+} dmn_feature_t;
+
+typedef struct {
+  bool valid;                    /* a message has been received */
+  int64_t utime;                 /* capture time of the frame, us since the epoch */
+  int64_t seq;
+  int64_t arrival_mono_us;       /* monotonic arrival time */
+  int64_t transit_us;            /* capture -> arrival at reception (wall clock, >= 0) */
+  int64_t received;              /* valid messages since start */
+  int n;
+  dmn_feature_t f[DMN_MAX_FEATURES];
+} dmn_features_t;
+
+typedef struct {
+  bool valid;
+  int64_t arrival_mono_us;
+  int64_t utime;
+  int64_t received;
+  double tool_p_mm[3];
+  int8_t state;                  /* arm_state_t.STATE_* */
+  bool move_done;
+  int64_t last_twist_utime;
+} dmn_arm_t;
+
+/* Copies a validated message in (names longer than 63 chars are cut; the validator bounds
+ * them). now_mono_us: monotonic arrival time; now_utime: wall clock at arrival. */
+void dmn_features_store(dmn_features_t *fs, const handeye_features_t *m, int64_t now_mono_us,
+                        int64_t now_utime);
+/* The feature called name, or NULL. */
+const dmn_feature_t *dmn_features_find(const dmn_features_t *fs, const char *name);
+/* Age of the stored frame at now_mono_us: monotonic time since arrival plus the capture ->
+ * arrival transit, us (INT64_MAX if none received). */
+int64_t dmn_features_age_us(const dmn_features_t *fs, int64_t now_mono_us);
+/* true if the feature is tracked (not LOST) in both cameras. */
+bool dmn_feature_usable(const dmn_feature_t *f);
+
+void dmn_arm_store(dmn_arm_t *arm, const handeye_arm_state_t *m, int64_t now_mono_us);
+/* Monotonic age, us (INT64_MAX if none received). */
+int64_t dmn_arm_age_us(const dmn_arm_t *arm, int64_t now_mono_us);
+
+#endif

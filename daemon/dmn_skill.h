@@ -1,0 +1,65 @@
+/* dmn_skill.h — the daemon's side of a skill: gathers the features that play the roles of a
+ * step, converts them to unit-focal values with the nominal cameras (Appendix A) and runs the
+ * libvs estimators, error term, Jacobian and regulator. All the math is libvs's (vs.h).
+ *
+ * dmn_skill_t is caller-owned, fixed-size; nothing here allocates after dmn_skill_init. */
+#ifndef DMN_SKILL_H
+#define DMN_SKILL_H
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "dmn_features.h"
+#include "dmn_task.h"
+#include "he/camera_cfg.h"
+
+#define DMN_MAX_ERROR 8
+#define DMN_MAX_POINTS 8
+#define DMN_MAX_LINES 4
+
+typedef struct {
+  int nerror;
+  double error[DMN_MAX_ERROR];       /* unit focal */
+  double error_norm;
+  double error_px;                   /* largest component x focal length of its camera, px */
+  double cond_j, sigma_min;
+  double v_mmps[3], w_radps[3], a_mm[3];   /* regulator output before clamping, W */
+  int npoints;
+  const char *point_names[DMN_MAX_POINTS];
+  double points_mm[DMN_MAX_POINTS][3];
+  int nlines;
+  const char *line_names[DMN_MAX_LINES];
+  double line_dirs[DMN_MAX_LINES][3];
+  int16_t fault;                     /* status_t.FAULT_* or FAULT_NONE */
+  char why[160];                     /* reason when fault != NONE */
+} dmn_skill_out_t;
+
+typedef struct dmn_skill dmn_skill_t;
+
+/* Creates the skill runner for the nominal cameras. Returns NULL on a bad camera model (why
+ * filled). dmn_skill_destroy(NULL) does nothing. */
+dmn_skill_t *dmn_skill_create(const he_camera_cfg_t cam[2], double k3, double k4, double z_max,
+                              char *why, size_t whylen);
+void dmn_skill_destroy(dmn_skill_t *sk);
+
+/* Starts step st on the current features: resolves the role names (unknown name, wrong kind,
+ * lost feature are refused), initialises the estimators (eq. 16, 18), resets the integrator
+ * and checks the Jacobian at the start (singular or cond above cond_max is refused).
+ * k1, k2, kd: effective gains. dt_s: the control period (the static granularity in static
+ * mode). Returns 0, or a status_t.FAULT_* code (> 0) with a reason in why. */
+int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t *fs,
+                    double k1, double k2, double kd, double dt_s, double cond_max,
+                    double sigma_min, char *why, size_t whylen);
+
+/* One control cycle on the current features: estimation update (eq. 17, 21) with the
+ * feed-forward of the last commanded twist, error, Jacobian, diagnostics, regulator.
+ * Fills out; out->fault != 0 means the twist must be zero. */
+void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double last_v_mmps[3],
+                     const double last_w_radps[3], dmn_skill_out_t *out);
+
+/* Appendix B: an open-loop displacement (translation t_mm and rotation vector r_rad about a_mm,
+ * W) that places the tool near the goal of the pose skill started last. Returns 0, or a
+ * FAULT_* code with a reason. */
+int dmn_skill_approach(dmn_skill_t *sk, const dmn_features_t *fs, double t_mm[3],
+                       double r_rad[3], double a_mm[3], char *why, size_t whylen);
+
+#endif
