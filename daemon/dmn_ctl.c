@@ -301,6 +301,12 @@ int dmn_ctl_on_request(dmn_ctl_t *ctl, const handeye_skill_request_t *m, int64_t
   }
 }
 
+void dmn_ctl_refuse(dmn_ctl_t *ctl, const char *why)
+{
+  ctl->rejected_requests++;
+  enter(ctl, ST(REJECTED), FT(BAD_REQUEST), "malformed request refused: %s", why);
+}
+
 static void zero_twist(handeye_twist_t *tw)
 {
   tw->mode = HANDEYE_TWIST_T_MODE_STOP;
@@ -346,13 +352,19 @@ static void fill_status(dmn_ctl_t *ctl, int64_t now_utime, const handeye_twist_t
   s->cond_j = k->cond_j;
   s->sigma_min = k->sigma_min;
   s->npoints = k->npoints;
-  for (int i = 0; i < k->npoints; i++) ctl->point_names[i] = (char *)k->point_names[i];
+  for (int i = 0; i < k->npoints; i++) {
+    ctl->point_names[i] = (char *)k->point_names[i];
+    ctl->point_rows[i] = (double *)k->points_mm[i];
+  }
   s->point_names = ctl->point_names;
-  s->points_mm = (double(*)[3])k->points_mm;
+  s->points_mm = ctl->point_rows;
   s->nlines = k->nlines;
-  for (int i = 0; i < k->nlines; i++) ctl->line_names[i] = (char *)k->line_names[i];
+  for (int i = 0; i < k->nlines; i++) {
+    ctl->line_names[i] = (char *)k->line_names[i];
+    ctl->line_rows[i] = (double *)k->line_dirs[i];
+  }
   s->line_names = ctl->line_names;
-  s->line_dirs = (double(*)[3])k->line_dirs;
+  s->line_dirs = ctl->line_rows;
   memcpy(s->twist_v_mmps, tw->v_mmps, sizeof s->twist_v_mmps);
   memcpy(s->twist_w_radps, tw->w_radps, sizeof s->twist_w_radps);
   s->latency_ms = ctl->latency_ms;

@@ -81,6 +81,8 @@ typedef struct {
   int64_t faults;
   char *point_names[DMN_MAX_POINTS];
   char *line_names[DMN_MAX_LINES];
+  double *point_rows[DMN_MAX_POINTS];   /* status_t's double** rows */
+  double *line_rows[DMN_MAX_LINES];
 } dmn_ctl_t;
 
 /* Initialises ctl with loaded settings (copied). Returns 0, or -1 with a reason in why. */
@@ -94,6 +96,9 @@ void dmn_ctl_on_arm(dmn_ctl_t *ctl, const handeye_arm_state_t *m, int64_t now_mo
 /* Handles a request (skill, task, stop, clear). Returns 0 if accepted, -1 if refused (state
  * REJECTED, the reason in the message; rejected_requests counted). */
 int dmn_ctl_on_request(dmn_ctl_t *ctl, const handeye_skill_request_t *m, int64_t now_mono_us);
+
+/* A request that could not even be decoded: counted, state REJECTED (zero twist). */
+void dmn_ctl_refuse(dmn_ctl_t *ctl, const char *why);
 
 /* One control cycle at now_mono_us / now_utime: safety checks, skill, clamps, state machine.
  * Fills out (twist, status, tracker commands). */

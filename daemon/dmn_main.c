@@ -1,34 +1,108 @@
-/* handeyed — process skeleton: joins LCM, publishes HEARTBEAT at 1 Hz, exits 0 on SIGINT/SIGTERM. */
+/* handeyed — the controller daemon: features in, twists out, safety authority (docs/daemon.md). */
 #include <lcm/lcm.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
+#include "dmn_config.h"
+#include "dmn_daemon.h"
+#include "dmn_task.h"
 #include "he/log.h"
 #include "he/proc.h"
 
 static const char usage[] =
-    "usage: handeyed [--config FILE] [--lcm-url URL] [--set SECTION.KEY=VALUE]... [--help] [--version]\n";
+    "usage: handeyed [--config FILE] [--lcm-url URL] [--set SECTION.KEY=VALUE]...\n"
+    "                [--help-config] [--check-task FILE] [--help] [--version]\n"
+    "  --config FILE       configuration (default config/handeyed.ini)\n"
+    "  --set S.K=V         override one key (also nominal.cameraN.KEY for the camera file)\n"
+    "  --help-config       print every configuration key with its range and default\n"
+    "  --check-task FILE   parse a task file, print its steps, exit 0 if valid\n";
+
+typedef struct {
+  bool help_config;
+  const char *check_task;
+} extra_t;
+
+static int extra_opt(int argc, char **argv, int i, void *user)
+{
+  extra_t *x = user;
+  if (!strcmp(argv[i], "--help-config")) {
+    x->help_config = true;
+    return 1;
+  }
+  if (!strcmp(argv[i], "--check-task")) {
+    if (i + 1 >= argc) return 0;
+    x->check_task = argv[i + 1];
+    return 2;
+  }
+  return 0;
+}
+
+static int check_task(const char *path)
+{
+  static dmn_task_t task;
+  char err[512];
+  if (dmn_task_load(&task, path, err, sizeof err) != 0) {
+    fprintf(stderr, "handeyed: %s\n", err);
+    return 1;
+  }
+  printf("task '%s': %d step%s, repeat %d\n", task.name, task.nsteps,
+         task.nsteps == 1 ? "" : "s", task.repeat);
+  for (int i = 0; i < task.nsteps; i++) {
+    const dmn_step_t *s = &task.step[i];
+    printf("  %2d %-16s %-11s", i + 1, s->name, dmn_skill_name(s->skill));
+    for (int r = 0; r < DMN_NROLES; r++)
+      if (s->role[r][0]) printf(" %s=%s", dmn_role_name((dmn_role_t)r), s->role[r]);
+    for (int k = 0; k < s->nsetpoints; k++)
+      printf(" [%s d1=%g d2=%g]", s->setpoint[k].name, s->setpoint[k].d1, s->setpoint[k].d2);
+    printf("\n");
+  }
+  return 0;
+}
 
 int main(int argc, char **argv)
 {
   he_args_t args;
-  int r = he_args_parse(&args, argc, argv, "handeyed", NULL, usage, NULL, NULL);
+  extra_t x = {0};
+  int r = he_args_parse(&args, argc, argv, "handeyed", "config/handeyed.ini", usage, extra_opt,
+                        &x);
   if (r != 0) return r > 0 ? 0 : 2;
   he_log_init("handeyed", HE_LOG_INFO);
+  if (x.help_config) {
+    dmn_config_print();
+    return 0;
+  }
+  if (x.check_task) return check_task(x.check_task);
 
+  static dmn_settings_t set;
+  static dmn_daemon_t d;
+  char err[768];
+  if (dmn_settings_load(&set, args.config_path, args.overrides, args.noverrides, err,
+                        sizeof err) != 0) {
+    he_error("bad configuration: %s", err);
+    return 2;
+  }
+  int rc = 1;
   int sigfd = he_signals_init();
+  if (sigfd < 0) {
+    he_error("cannot install signal handlers");
+    return 1;
+  }
   lcm_t *lcm = lcm_create(args.lcm_url);
-  if (sigfd < 0 || !lcm) {
+  if (!lcm) {
     he_error("cannot join LCM at %s", args.lcm_url);
     return 1;
   }
-  he_heartbeat_t hb;
-  he_heartbeat_init(&hb, lcm, NULL, "handeyed");
-  he_info("started, LCM %s", args.lcm_url);
-  while (!he_signals_stop_requested()) {
-    he_heartbeat_poll(&hb);
-    if (he_lcm_handle_timeout(lcm, sigfd, 100) < 0) break;
+  if (dmn_daemon_init(&d, &set, lcm, err, sizeof err) != 0) {
+    he_error("cannot start: %s", err);
+    goto out_lcm;
   }
-  he_info("stopping");
+  he_info("started: LCM %s, %s mode, %.1f Hz, cameras %s, prefix '%s'", args.lcm_url,
+          set.c.mode == DMN_MODE_STATIC ? "static" : "dynamic", set.c.rate_hz,
+          set.cameras_path, set.c.channel_prefix);
+  rc = dmn_daemon_run(&d, sigfd) == 0 ? 0 : 1;
+  dmn_daemon_fini(&d);
+out_lcm:
   lcm_destroy(lcm);
-  return 0;
+  return rc;
 }

@@ -1,0 +1,217 @@
+#include "dmn_daemon.h"
+
+#include <errno.h>
+#include <poll.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/timerfd.h>
+#include <unistd.h>
+
+#include "he/log.h"
+#include "he/time.h"
+#include "he/validate.h"
+
+/* Logs the first bad message of a channel and then every 100th: one line per event, not a
+ * flood when a peer goes mad. */
+static void log_reject(const char *channel, int64_t count, const char *why)
+{
+  if (count == 1 || count % 100 == 0)
+    he_warn("rejected message %lld on %s: %s", (long long)count, channel, why);
+}
+
+static void on_features(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+  dmn_daemon_t *d = user;
+  handeye_features_t m;
+  char why[256];
+  if (he_decode_features(rbuf->data, rbuf->data_size, &m, why, sizeof why) != 0) {
+    log_reject(channel, ++d->ctl.rejected_features, why);
+    return;
+  }
+  dmn_ctl_on_features(&d->ctl, &m, he_mono_us(), he_utime_now());
+  handeye_features_t_decode_cleanup(&m);
+}
+
+static void on_arm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+  dmn_daemon_t *d = user;
+  handeye_arm_state_t m;
+  char why[256];
+  if (he_decode_arm_state(rbuf->data, rbuf->data_size, &m, why, sizeof why) != 0) {
+    log_reject(channel, ++d->ctl.rejected_arm, why);
+    return;
+  }
+  dmn_ctl_on_arm(&d->ctl, &m, he_mono_us());
+  handeye_arm_state_t_decode_cleanup(&m);
+}
+
+static void on_skill(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+  dmn_daemon_t *d = user;
+  handeye_skill_request_t m;
+  char why[256];
+  if (he_decode_skill_request(rbuf->data, rbuf->data_size, &m, why, sizeof why) != 0) {
+    log_reject(channel, d->ctl.rejected_requests + 1, why);
+    dmn_ctl_refuse(&d->ctl, why);  /* a malformed request stops the arm (DESIGN.md 5) */
+    return;
+  }
+  dmn_ctl_on_request(&d->ctl, &m, he_mono_us());
+  handeye_skill_request_t_decode_cleanup(&m);
+}
+
+int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char *why,
+                    size_t whylen)
+{
+  memset(d, 0, sizeof *d);
+  d->lcm = lcm;
+  d->timer_fd = -1;
+  const char *pf = set->c.channel_prefix;
+  struct { char *out; const char *base; } ch[] = {
+      {d->ch_features, HE_CHANNEL_FEATURES}, {d->ch_arm, HE_CHANNEL_ARM_STATE},
+      {d->ch_skill, HE_CHANNEL_SKILL},       {d->ch_twist, HE_CHANNEL_TWIST},
+      {d->ch_status, HE_CHANNEL_STATUS},     {d->ch_tracker, HE_CHANNEL_TRACKER_COMMAND}};
+  for (size_t i = 0; i < sizeof ch / sizeof ch[0]; i++)
+    if (he_channel_name(ch[i].out, HE_CHANNEL_NAME_MAX, pf, ch[i].base) != 0) {
+      snprintf(why, whylen, "[daemon] channel_prefix '%s' gives an invalid channel name", pf);
+      return -1;
+    }
+  if (dmn_ctl_init(&d->ctl, set, why, whylen) != 0) return -1;
+  if (he_heartbeat_init(&d->hb, lcm, pf, "handeyed") != 0) {
+    snprintf(why, whylen, "heartbeat channel name invalid");
+    goto fail_ctl;
+  }
+  d->hb_cycles = he_heartbeat_counter(&d->hb, "cycles");
+  d->hb_rejected = he_heartbeat_counter(&d->hb, "rejected_messages");
+  d->hb_faults = he_heartbeat_counter(&d->hb, "faults");
+  d->sub[0] = lcm_subscribe(lcm, d->ch_features, on_features, d);
+  d->sub[1] = lcm_subscribe(lcm, d->ch_arm, on_arm, d);
+  d->sub[2] = lcm_subscribe(lcm, d->ch_skill, on_skill, d);
+  if (!d->sub[0] || !d->sub[1] || !d->sub[2]) {
+    snprintf(why, whylen, "cannot subscribe to the input channels");
+    goto fail_sub;
+  }
+  d->timer_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+  if (d->timer_fd < 0) {
+    snprintf(why, whylen, "timerfd_create: %s", strerror(errno));
+    goto fail_sub;
+  }
+  return 0;
+
+fail_sub:
+  for (int i = 0; i < 3; i++)
+    if (d->sub[i]) lcm_unsubscribe(lcm, d->sub[i]);
+fail_ctl:
+  dmn_ctl_fini(&d->ctl);
+  return -1;
+}
+
+void dmn_daemon_fini(dmn_daemon_t *d)
+{
+  for (int i = 0; i < 3; i++)
+    if (d->sub[i]) lcm_unsubscribe(d->lcm, d->sub[i]);
+  if (d->timer_fd >= 0) close(d->timer_fd);
+  d->timer_fd = -1;
+  dmn_ctl_fini(&d->ctl);
+}
+
+static void publish(dmn_daemon_t *d)
+{
+  dmn_ctl_out_t *o = &d->out;
+  for (int i = 0; i < o->ncmds; i++)
+    if (handeye_tracker_command_t_publish(d->lcm, d->ch_tracker, &o->cmd[i]) != 0)
+      d->publish_errors++;
+  if (o->publish_twist) {
+    if (handeye_twist_t_publish(d->lcm, d->ch_twist, &o->twist) != 0) d->publish_errors++;
+    if (o->twist.image_utime > 0)
+      dmn_ctl_set_latency(&d->ctl, (double)(he_utime_now() - o->twist.image_utime) / 1e3);
+  }
+  o->status.latency_ms = d->ctl.latency_ms;
+  if (handeye_status_t_publish(d->lcm, d->ch_status, &o->status) != 0) d->publish_errors++;
+}
+
+void dmn_daemon_cycle(dmn_daemon_t *d)
+{
+  dmn_ctl_cycle(&d->ctl, he_mono_us(), he_utime_now(), &d->out);
+  publish(d);
+  d->cycles++;
+}
+
+int dmn_daemon_drain(dmn_daemon_t *d)
+{
+  int n = 0;
+  struct pollfd p = {.fd = lcm_get_fileno(d->lcm), .events = POLLIN};
+  while (poll(&p, 1, 0) > 0 && (p.revents & POLLIN)) {
+    if (lcm_handle(d->lcm) != 0) return -1;
+    n++;
+  }
+  return n;
+}
+
+void dmn_daemon_shutdown(dmn_daemon_t *d)
+{
+  dmn_ctl_shutdown(&d->ctl, he_mono_us(), he_utime_now(), &d->out);
+  publish(d);
+}
+
+static void heartbeat(dmn_daemon_t *d)
+{
+  const dmn_ctl_t *c = &d->ctl;
+  d->hb.counter_values[d->hb_cycles] = d->cycles;
+  d->hb.counter_values[d->hb_rejected] =
+      c->rejected_features + c->rejected_arm + c->rejected_requests;
+  d->hb.counter_values[d->hb_faults] = c->faults;
+  d->hb.health = c->state == HANDEYE_STATUS_T_STATE_FAULT ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
+                                                          : HANDEYE_HEARTBEAT_T_HEALTH_OK;
+  snprintf(d->hb.detail, sizeof d->hb.detail, "%s %s: %.200s", dmn_state_name(c->state),
+           dmn_fault_name(c->fault), c->message);
+  he_heartbeat_poll(&d->hb);
+}
+
+int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
+{
+  int64_t period_ns = (int64_t)(1e9 / d->ctl.set.c.rate_hz);
+  struct itimerspec its = {
+      .it_interval = {period_ns / 1000000000, period_ns % 1000000000},
+      .it_value = {period_ns / 1000000000, period_ns % 1000000000}};
+  if (timerfd_settime(d->timer_fd, 0, &its, NULL) != 0) {
+    he_error("timerfd_settime: %s", strerror(errno));
+    dmn_daemon_shutdown(d);
+    return -1;
+  }
+  int rc = 0;
+  struct pollfd fds[3] = {{.fd = lcm_get_fileno(d->lcm), .events = POLLIN},
+                          {.fd = d->timer_fd, .events = POLLIN},
+                          {.fd = sigfd, .events = POLLIN}};
+  while (!he_signals_stop_requested()) {
+    int r = poll(fds, sigfd >= 0 ? 3 : 2, 1000);
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      he_error("poll: %s", strerror(errno));
+      rc = -1;
+      break;
+    }
+    if (sigfd >= 0 && (fds[2].revents & POLLIN)) {
+      he_signals_drain();
+      break;
+    }
+    if (fds[0].revents & POLLIN) {
+      if (lcm_handle(d->lcm) != 0) {
+        he_error("lcm_handle failed");
+        rc = -1;
+        break;
+      }
+    }
+    if (fds[1].revents & POLLIN) {
+      uint64_t expirations;
+      if (read(d->timer_fd, &expirations, sizeof expirations) == (ssize_t)sizeof expirations) {
+        if (expirations > 1) he_debug("control timer overran by %llu periods",
+                                      (unsigned long long)(expirations - 1));
+        dmn_daemon_cycle(d);
+        heartbeat(d);
+      }
+    }
+  }
+  dmn_daemon_shutdown(d);
+  he_info("stopped after %lld cycles", (long long)d->cycles);
+  return rc;
+}

@@ -1,0 +1,53 @@
+/* dmn_daemon.h — handeyed's process around the controller: LCM subscriptions with decoding
+ * and validation (he_decode_*), publication of TWIST, STATUS, TRACKER_COMMAND and HEARTBEAT,
+ * and the poll() loop over the LCM fd, a timerfd at the control rate and the signal pipe.
+ *
+ * dmn_daemon_t is caller-owned (large: static or heap); lcm is not owned. */
+#ifndef DMN_DAEMON_H
+#define DMN_DAEMON_H
+#include <lcm/lcm.h>
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "dmn_ctl.h"
+#include "he/channels.h"
+#include "he/proc.h"
+
+typedef struct {
+  lcm_t *lcm;                    /* not owned */
+  dmn_ctl_t ctl;
+  dmn_ctl_out_t out;
+  he_heartbeat_t hb;
+  int hb_rejected, hb_cycles, hb_faults;
+  char ch_features[HE_CHANNEL_NAME_MAX], ch_arm[HE_CHANNEL_NAME_MAX],
+      ch_skill[HE_CHANNEL_NAME_MAX], ch_twist[HE_CHANNEL_NAME_MAX],
+      ch_status[HE_CHANNEL_NAME_MAX], ch_tracker[HE_CHANNEL_NAME_MAX];
+  lcm_subscription_t *sub[3];
+  int timer_fd;
+  int64_t cycles;
+  int64_t publish_errors;
+} dmn_daemon_t;
+
+/* Subscribes, creates the timerfd (not armed until dmn_daemon_run). Returns 0, or -1 with a
+ * reason in why. */
+int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char *why,
+                    size_t whylen);
+void dmn_daemon_fini(dmn_daemon_t *d);
+
+/* One control cycle now: dmn_ctl_cycle, then TRACKER_COMMANDs, TWIST, STATUS (in this order;
+ * STATUS carries the twist's measured latency). */
+void dmn_daemon_cycle(dmn_daemon_t *d);
+
+/* Handles every LCM message already waiting, without blocking. Returns the number handled or
+ * -1 on an LCM error. */
+int dmn_daemon_drain(dmn_daemon_t *d);
+
+/* The loop: poll() over LCM, the timer and sigfd until a signal arrives or LCM fails; then
+ * publishes a zero twist and a FAULT_SHUTDOWN STATUS. Returns 0 after a signal, -1 on an
+ * LCM error (the zero twist is still sent). */
+int dmn_daemon_run(dmn_daemon_t *d, int sigfd);
+
+/* Publishes the zero twist and the shutdown STATUS (used by dmn_daemon_run). */
+void dmn_daemon_shutdown(dmn_daemon_t *d);
+
+#endif

@@ -1,0 +1,438 @@
+#include "dmn_skill.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "lcmtypes/handeye_skill_request_t.h"
+#include "lcmtypes/handeye_status_t.h"
+#include "vs.h"
+
+#define FT(x) HANDEYE_STATUS_T_FAULT_##x
+#define NKINDS 6
+
+struct dmn_skill {
+  vs_rig_t rig;
+  vs_skill_t *vs[NKINDS];        /* one per kind, created once: nothing allocates later */
+  vs_skill_params_t prm;
+  double fx[2];                  /* focal lengths of the nominal cameras, px */
+  int kind;                      /* vs_skill_kind_t of the running skill, -1 none */
+  double dt_s;
+  double cond_max, sigma_min;
+  /* role features of the running step, resolved by name each cycle */
+  char p[DMN_NAME_MAX], s[DMN_NAME_MAX], t[DMN_NAME_MAX], x[DMN_NAME_MAX];
+  char l[DMN_NAME_MAX], m[DMN_NAME_MAX];
+  char lpt[DMN_NAME_MAX], mpt[DMN_NAME_MAX];   /* explicit "line@point" points, "" = none */
+  vs_twist_t prev;
+  bool have_prev;
+};
+
+static int kind_of(int8_t skill)
+{
+  switch (skill) {
+  case HANDEYE_SKILL_REQUEST_T_SKILL_POSITION: return VS_SKILL_POSITION;
+  case HANDEYE_SKILL_REQUEST_T_SKILL_POSE: return VS_SKILL_POSE;
+  case HANDEYE_SKILL_REQUEST_T_SKILL_ALIGN: return VS_SKILL_ALIGN;
+  case HANDEYE_SKILL_REQUEST_T_SKILL_ALIGN_POINT: return VS_SKILL_ALIGN_POINT;
+  case HANDEYE_SKILL_REQUEST_T_SKILL_GAMMA: return VS_SKILL_GAMMA;
+  case HANDEYE_SKILL_REQUEST_T_SKILL_HOLD: return VS_SKILL_HOLD;
+  default: return -1;
+  }
+}
+
+/* The fault a libvs code stands for. */
+static int16_t fault_of(int code, double sigma_min, double sigma_bound)
+{
+  switch (code) {
+  case VS_E_NONFINITE: return FT(NONFINITE);
+  case VS_E_SIGN: return FT(LINE_SIGN);
+  case VS_E_SINGULAR: return sigma_min <= sigma_bound ? FT(SINGULAR) : FT(ILL_CONDITIONED);
+  case VS_E_BASELINE:
+  case VS_E_EPIPOLAR:
+  case VS_E_LINE_OF_SIGHT:
+  case VS_E_BEHIND:
+  case VS_E_DEGENERATE: return FT(SINGULAR);
+  case VS_E_ARG:
+  default: return FT(BAD_REQUEST);
+  }
+}
+
+dmn_skill_t *dmn_skill_create(const he_camera_cfg_t cam[2], double k3, double k4, double z_max,
+                              char *why, size_t whylen)
+{
+  static dmn_skill_t one;        /* the daemon runs one skill runner: no heap for it */
+  dmn_skill_t *sk = &one;
+  memset(sk, 0, sizeof *sk);
+  for (int i = 0; i < 2; i++) {
+    double c[3], R[9];
+    if (he_camera_cfg_pose(&cam[i], c, R) != 0) {
+      snprintf(why, whylen, "nominal camera %d: degenerate pose", i);
+      return NULL;
+    }
+    int rc = vs_camera_init(&sk->rig.cam[i], cam[i].fx_px, cam[i].fy_px, cam[i].cx_px,
+                            cam[i].cy_px, cam[i].k1, cam[i].k2, cam[i].p1, cam[i].p2, c, R);
+    if (rc != 0) {
+      snprintf(why, whylen, "nominal camera %d: %s", i, vs_strerror(rc));
+      return NULL;
+    }
+    sk->fx[i] = cam[i].fx_px > cam[i].fy_px ? cam[i].fx_px : cam[i].fy_px;
+  }
+  vs_skill_params_default(&sk->prm);
+  sk->prm.k3 = k3;
+  sk->prm.k4 = k4;
+  if (z_max > 0) sk->prm.z_max = z_max;
+  for (int k = 0; k < NKINDS; k++) {
+    int err = 0;
+    sk->vs[k] = vs_skill_create((vs_skill_kind_t)k, &sk->rig, &sk->prm, &err);
+    if (!sk->vs[k]) {
+      snprintf(why, whylen, "libvs skill %d: %s", k, vs_strerror(err));
+      dmn_skill_destroy(sk);
+      return NULL;
+    }
+  }
+  sk->kind = -1;
+  return sk;
+}
+
+void dmn_skill_destroy(dmn_skill_t *sk)
+{
+  if (!sk) return;
+  for (int k = 0; k < NKINDS; k++) {
+    vs_skill_destroy(sk->vs[k]);
+    sk->vs[k] = NULL;
+  }
+}
+
+/* "line@point": the line feature and an explicit point on it (Ld). */
+static void split_line(const char *role, char line[DMN_NAME_MAX], char pt[DMN_NAME_MAX])
+{
+  const char *at = strchr(role, '@');
+  if (!at) {
+    snprintf(line, DMN_NAME_MAX, "%s", role);
+    pt[0] = '\0';
+  } else {
+    snprintf(line, DMN_NAME_MAX, "%.*s", (int)(at - role), role);
+    snprintf(pt, DMN_NAME_MAX, "%s", at + 1);
+  }
+}
+
+static int point_obs(vs_point_obs_t *o, const dmn_skill_t *sk, const dmn_features_t *fs,
+                     const char *name, char *why, size_t whylen)
+{
+  const dmn_feature_t *f = dmn_features_find(fs, name);
+  if (!dmn_feature_usable(f)) {
+    snprintf(why, whylen, "feature '%s' is %s", name, f ? "lost" : "missing");
+    return FT(LOST_FEATURE);
+  }
+  if (f->kind != HANDEYE_FEATURE_T_KIND_POINT) {
+    snprintf(why, whylen, "feature '%s' is not a point", name);
+    return FT(BAD_REQUEST);
+  }
+  for (int c = 0; c < 2; c++) {
+    int rc = vs_camera_pixel_to_point(o->x[c], &sk->rig.cam[c], f->u_px[c], f->v_px[c]);
+    if (rc != 0) {
+      snprintf(why, whylen, "feature '%s' camera %d: %s", name, c, vs_strerror(rc));
+      return rc == VS_E_NONFINITE ? FT(NONFINITE) : FT(BAD_REQUEST);
+    }
+  }
+  return 0;
+}
+
+/* A line observation and the images of a point on it: the named point if given, else the
+ * image intersection with the other line (other may be NULL), else the line's own reference
+ * point projected onto it. */
+static int line_obs(vs_line_obs_t *o, vs_point_obs_t *pt, const dmn_skill_t *sk,
+                    const dmn_features_t *fs, const char *name, const char *ptname,
+                    const vs_line_obs_t *other, char *why, size_t whylen)
+{
+  const dmn_feature_t *f = dmn_features_find(fs, name);
+  if (!dmn_feature_usable(f)) {
+    snprintf(why, whylen, "feature '%s' is %s", name, f ? "lost" : "missing");
+    return FT(LOST_FEATURE);
+  }
+  if (f->kind != HANDEYE_FEATURE_T_KIND_LINE) {
+    snprintf(why, whylen, "feature '%s' is not a line", name);
+    return FT(BAD_REQUEST);
+  }
+  for (int c = 0; c < 2; c++) {
+    int rc = vs_camera_pixel_line_to_line(o->l[c], &sk->rig.cam[c], f->u_px[c], f->v_px[c],
+                                          f->nx[c], f->ny[c], f->d_px[c]);
+    if (rc != 0) {
+      snprintf(why, whylen, "feature '%s' camera %d: %s", name, c, vs_strerror(rc));
+      return rc == VS_E_NONFINITE ? FT(NONFINITE) : FT(BAD_REQUEST);
+    }
+  }
+  if (!pt) return 0;
+  if (ptname && ptname[0]) return point_obs(pt, sk, fs, ptname, why, whylen);
+  for (int c = 0; c < 2; c++) {
+    const double *l = o->l[c];
+    if (other) {
+      /* homogeneous intersection l x m */
+      const double *m = other->l[c];
+      double h[3] = {l[1] * m[2] - l[2] * m[1], l[2] * m[0] - l[0] * m[2],
+                     l[0] * m[1] - l[1] * m[0]};
+      if (fabs(h[2]) > 1e-9) {
+        pt->x[c][0] = h[0] / h[2];
+        pt->x[c][1] = h[1] / h[2];
+        continue;
+      }
+    }
+    double p[2];
+    int rc = vs_camera_pixel_to_point(p, &sk->rig.cam[c], f->u_px[c], f->v_px[c]);
+    if (rc != 0) {
+      snprintf(why, whylen, "feature '%s' camera %d reference point: %s", name, c,
+               vs_strerror(rc));
+      return FT(BAD_REQUEST);
+    }
+    double dist = p[0] * l[0] + p[1] * l[1] + l[2];
+    pt->x[c][0] = p[0] - dist * l[0];
+    pt->x[c][1] = p[1] - dist * l[1];
+  }
+  return 0;
+}
+
+static int gather(vs_obs_t *obs, const dmn_skill_t *sk, const dmn_features_t *fs, char *why,
+                  size_t whylen)
+{
+  int rc = 0;
+  memset(obs, 0, sizeof *obs);
+  switch (sk->kind) {
+  case VS_SKILL_POSITION:
+    if ((rc = point_obs(&obs->target[0], sk, fs, sk->p, why, whylen))) return rc;
+    return point_obs(&obs->tool, sk, fs, sk->s, why, whylen);
+  case VS_SKILL_HOLD:
+    return point_obs(&obs->tool, sk, fs, sk->s, why, whylen);
+  case VS_SKILL_POSE:
+  case VS_SKILL_GAMMA:
+    if ((rc = point_obs(&obs->target[0], sk, fs, sk->p, why, whylen))) return rc;
+    if ((rc = point_obs(&obs->target[1], sk, fs, sk->s, why, whylen))) return rc;
+    if ((rc = point_obs(&obs->target[2], sk, fs, sk->t, why, whylen))) return rc;
+    if ((rc = line_obs(&obs->line[0], NULL, sk, fs, sk->l, NULL, NULL, why, whylen))) return rc;
+    if ((rc = line_obs(&obs->line[1], NULL, sk, fs, sk->m, NULL, NULL, why, whylen))) return rc;
+    if ((rc = line_obs(&obs->line[0], &obs->line_pt[0], sk, fs, sk->l, sk->lpt, &obs->line[1],
+                       why, whylen)))
+      return rc;
+    return line_obs(&obs->line[1], &obs->line_pt[1], sk, fs, sk->m, sk->mpt, &obs->line[0], why,
+                    whylen);
+  case VS_SKILL_ALIGN:
+  case VS_SKILL_ALIGN_POINT:
+    if ((rc = point_obs(&obs->target[0], sk, fs, sk->p, why, whylen))) return rc;
+    if ((rc = point_obs(&obs->target[1], sk, fs, sk->s, why, whylen))) return rc;
+    if ((rc = line_obs(&obs->line[0], &obs->line_pt[0], sk, fs, sk->l, sk->lpt, NULL, why,
+                       whylen)))
+      return rc;
+    if (sk->kind == VS_SKILL_ALIGN_POINT) return point_obs(&obs->tool, sk, fs, sk->x, why, whylen);
+    return 0;
+  default:
+    snprintf(why, whylen, "no skill running");
+    return FT(BAD_REQUEST);
+  }
+}
+
+/* Camera of each error row (for the pixel size of the error). */
+static int row_camera(const dmn_skill_t *sk, int row)
+{
+  if (sk->kind == VS_SKILL_POSITION || sk->kind == VS_SKILL_HOLD) return row < 2 ? 0 : 1;
+  if (sk->kind == VS_SKILL_ALIGN_POINT && row == 4) return sk->prm.xcam;
+  return row & 1;
+}
+
+static const char *names_pt[VS_NPT] = {"", "", "", "", "", ""};
+
+static void fill_out(dmn_skill_out_t *out, const dmn_skill_t *sk, const vs_skill_out_t *vo)
+{
+  out->nerror = vo->rows > DMN_MAX_ERROR ? DMN_MAX_ERROR : vo->rows;
+  double px = 0;
+  for (int i = 0; i < out->nerror; i++) {
+    out->error[i] = vo->e[i];
+    double e = fabs(vo->e[i]) * sk->fx[row_camera(sk, i)];
+    if (e > px) px = e;
+  }
+  out->error_norm = vo->e_norm;
+  out->error_px = px;
+  out->cond_j = vo->cond > 1e300 ? 1e300 : vo->cond;
+  out->sigma_min = vo->sigma_min;
+  memcpy(out->v_mmps, vo->twist.u, sizeof out->v_mmps);
+  memcpy(out->w_radps, vo->twist.w, sizeof out->w_radps);
+  memcpy(out->a_mm, vo->twist.a, sizeof out->a_mm);
+  /* estimated points and lines, with the feature names they belong to */
+  const char *slot_name[VS_NPT] = {names_pt[0], names_pt[1], names_pt[2], names_pt[3],
+                                   names_pt[4], names_pt[5]};
+  slot_name[VS_PT_TARGET0] = sk->p;
+  slot_name[VS_PT_TARGET1] = sk->s;
+  slot_name[VS_PT_TARGET2] = sk->t;
+  slot_name[VS_PT_TOOL] = sk->kind == VS_SKILL_ALIGN_POINT ? sk->x : sk->s;
+  slot_name[VS_PT_LINE0] = sk->lpt[0] ? sk->lpt : sk->l;
+  slot_name[VS_PT_LINE1] = sk->mpt[0] ? sk->mpt : sk->m;
+  out->npoints = 0;
+  for (int k = 0; k < VS_NPT && out->npoints < DMN_MAX_POINTS; k++) {
+    if (!(vo->pt_valid & (1u << k))) continue;
+    out->point_names[out->npoints] = slot_name[k];
+    memcpy(out->points_mm[out->npoints], vo->pt[k], sizeof out->points_mm[0]);
+    out->npoints++;
+  }
+  out->nlines = 0;
+  const char *line_name[2] = {sk->l, sk->m};
+  for (int k = 0; k < 2; k++) {
+    if (!(vo->dir_valid & (1u << k))) continue;
+    out->line_names[out->nlines] = line_name[k];
+    memcpy(out->line_dirs[out->nlines], vo->dir[k], sizeof out->line_dirs[0]);
+    out->nlines++;
+  }
+}
+
+static int16_t check_conditioning(const dmn_skill_t *sk, const vs_skill_out_t *vo, char *why,
+                                  size_t whylen)
+{
+  if (vo->sigma_min <= sk->sigma_min) {
+    snprintf(why, whylen, "J is singular (sigma_min %.3g <= %.3g)", vo->sigma_min, sk->sigma_min);
+    return FT(SINGULAR);
+  }
+  if (vo->cond > sk->cond_max) {
+    snprintf(why, whylen, "cond(J) %.3g is above the bound %.3g", vo->cond, sk->cond_max);
+    return FT(ILL_CONDITIONED);
+  }
+  return FT(NONE);
+}
+
+int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t *fs,
+                    double k1, double k2, double kd, double dt_s, double cond_max,
+                    double sigma_min, char *why, size_t whylen)
+{
+  int kind = kind_of(st->skill);
+  if (kind < 0) {
+    snprintf(why, whylen, "unknown skill %d", st->skill);
+    return FT(BAD_REQUEST);
+  }
+  sk->kind = kind;
+  sk->dt_s = dt_s;
+  sk->cond_max = cond_max;
+  sk->sigma_min = sigma_min;
+  snprintf(sk->p, sizeof sk->p, "%s", st->role[DMN_ROLE_P]);
+  snprintf(sk->s, sizeof sk->s, "%s", st->role[DMN_ROLE_S]);
+  snprintf(sk->t, sizeof sk->t, "%s", st->role[DMN_ROLE_T]);
+  snprintf(sk->x, sizeof sk->x, "%s", st->role[DMN_ROLE_X]);
+  split_line(st->role[DMN_ROLE_L], sk->l, sk->lpt);
+  split_line(st->role[DMN_ROLE_M], sk->m, sk->mpt);
+
+  vs_skill_params_t prm = sk->prm;
+  prm.k1 = k1;
+  prm.k2 = k2;
+  prm.kd = kd;
+  /* the daemon clamps speed and acceleration itself; libvs's own clamp is kept wide so
+   * that its anti-windup sees the same saturation */
+  prm.v_max = 1e4;
+  prm.w_max = 1e2;
+  prm.cond_max = cond_max > 1 ? cond_max : 1.000001;
+  int rc = vs_skill_set_params(sk->vs[kind], &prm);
+  if (rc != 0) {
+    snprintf(why, whylen, "gains refused by libvs: %s", vs_strerror(rc));
+    return FT(BAD_REQUEST);
+  }
+  vs_skill_reset(sk->vs[kind]);
+
+  vs_obs_t obs;
+  int f = gather(&obs, sk, fs, why, whylen);
+  if (f) return f;
+  /* a trial cycle checks that the configuration is not singular at the start */
+  vs_skill_out_t vo;
+  rc = vs_skill_step(&vo, NULL, sk->vs[kind], &obs, NULL, dt_s);
+  vs_skill_reset(sk->vs[kind]);
+  if (rc != 0) {
+    snprintf(why, whylen, "at start: %s (cond(J) %.3g)", vs_strerror(rc), vo.cond);
+    return fault_of(rc, vo.sigma_min, sigma_min);
+  }
+  int16_t c = check_conditioning(sk, &vo, why, whylen);
+  if (c) return c;
+  memset(&sk->prev, 0, sizeof sk->prev);
+  sk->have_prev = false;
+  return 0;
+}
+
+void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double last_v_mmps[3],
+                     const double last_w_radps[3], dmn_skill_out_t *out)
+{
+  memset(out, 0, sizeof *out);
+  if (sk->kind < 0) {
+    out->fault = FT(BAD_REQUEST);
+    snprintf(out->why, sizeof out->why, "no skill running");
+    return;
+  }
+  vs_obs_t obs;
+  int16_t f = (int16_t)gather(&obs, sk, fs, out->why, sizeof out->why);
+  if (f) {
+    out->fault = f;
+    return;
+  }
+  /* feed-forward of what was really commanded (after the daemon's clamps) */
+  vs_twist_t prev = sk->prev;
+  memcpy(prev.u, last_v_mmps, sizeof prev.u);
+  memcpy(prev.w, last_w_radps, sizeof prev.w);
+  vs_skill_out_t vo;
+  int rc = vs_skill_step(&vo, NULL, sk->vs[sk->kind], &obs, sk->have_prev ? &prev : NULL,
+                         sk->dt_s);
+  fill_out(out, sk, &vo);
+  if (rc != 0) {
+    out->fault = fault_of(rc, vo.sigma_min, sk->sigma_min);
+    snprintf(out->why, sizeof out->why, "%s (cond(J) %.3g)", vs_strerror(rc), vo.cond);
+    memset(out->v_mmps, 0, sizeof out->v_mmps);
+    memset(out->w_radps, 0, sizeof out->w_radps);
+    return;
+  }
+  out->fault = check_conditioning(sk, &vo, out->why, sizeof out->why);
+  if (out->fault) {
+    memset(out->v_mmps, 0, sizeof out->v_mmps);
+    memset(out->w_radps, 0, sizeof out->w_radps);
+    return;
+  }
+  sk->prev = vo.twist;
+  sk->have_prev = true;
+}
+
+int dmn_skill_approach(dmn_skill_t *sk, const dmn_features_t *fs, double t_mm[3],
+                       double r_rad[3], double a_mm[3], char *why, size_t whylen)
+{
+  if (sk->kind != VS_SKILL_POSE) {
+    snprintf(why, whylen, "approach is only for the pose skill");
+    return FT(BAD_REQUEST);
+  }
+  vs_obs_t obs;
+  int f = gather(&obs, sk, fs, why, whylen);
+  if (f) return f;
+  double P[3], S[3], T[3], Ld[3], Md[3], Lv[3], Mv[3];
+  double *pts[5] = {P, S, T, Ld, Md};
+  const vs_point_obs_t *po[5] = {&obs.target[0], &obs.target[1], &obs.target[2],
+                                 &obs.line_pt[0], &obs.line_pt[1]};
+  for (int i = 0; i < 5; i++) {
+    int rc = vs_point_triangulate(pts[i], NULL, &sk->rig, po[i]);
+    if (rc != 0) {
+      snprintf(why, whylen, "approach: triangulation: %s", vs_strerror(rc));
+      return fault_of(rc, 0, 0);
+    }
+  }
+  int rc = vs_line_dir_estimate(Lv, &sk->rig, &obs.line[0], Ld);
+  if (rc == 0) rc = vs_line_dir_estimate(Mv, &sk->rig, &obs.line[1], Md);
+  if (rc != 0) {
+    snprintf(why, whylen, "approach: line direction: %s", vs_strerror(rc));
+    return fault_of(rc, 0, 0);
+  }
+  vs_station_t cand[VS_STATION_MAX];
+  int n = 0;
+  rc = vs_station_solve(cand, &n, P, S, T, Ld, Lv, Md, Mv);
+  if (rc != 0 || n < 1) {
+    snprintf(why, whylen, "approach: %s", rc ? vs_strerror(rc) : "no candidate");
+    return FT(SINGULAR);
+  }
+  /* the smallest rotation (candidates come sorted by angle) as a rotation vector about Ld */
+  const double *R = cand[0].Rm;
+  double tr = R[0] + R[4] + R[8];
+  double ang = acos(fmax(-1.0, fmin(1.0, (tr - 1) / 2)));
+  double ax[3] = {R[7] - R[5], R[2] - R[6], R[3] - R[1]};
+  double s = sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
+  for (int k = 0; k < 3; k++) {
+    r_rad[k] = s > 1e-12 ? ax[k] / s * ang : 0.0;
+    t_mm[k] = cand[0].t[k];
+    a_mm[k] = Ld[k];
+  }
+  return 0;
+}
