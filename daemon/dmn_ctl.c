@@ -204,6 +204,7 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, char *w
   ctl->within_since_mono = 0;
   ctl->ramp_start_mono = now;
   ctl->ramp_end_mono = now + (ramp ? (int64_t)(eff.ramp_s * 1e6) : 0);
+  ctl->ramping = ramp;
   ctl->settle_utime = eff.nsetpoints > 0 ? he_utime_now() : 0;
   ctl->static_waiting = false;
   return 0;
@@ -530,8 +531,13 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, int64_t now, int64_t now_utime, dmn_ctl_out_t
       run = false;
       out->publish_twist = false;
     }
+    if (run && ctl->ramping && now >= ctl->ramp_end_mono) {
+      ctl->ramping = false;
+      dmn_skill_reset_integrator(ctl->skill);
+    }
     if (run) {
-      dmn_skill_cycle(ctl->skill, &ctl->feat, ctl->v_mmps, ctl->w_radps, &ctl->sk);
+      dmn_skill_cycle(ctl->skill, &ctl->feat, ctl->v_mmps, ctl->w_radps, c->cond_max, c->sigma_min,
+                      &ctl->sk);
       if (ctl->sk.fault != FT(NONE)) {
         enter(ctl, ST(FAULT), ctl->sk.fault, "%s", ctl->sk.why);
       } else {

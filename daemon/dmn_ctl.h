@@ -61,6 +61,7 @@ typedef struct {
   int64_t within_since_mono;     /* 0 = not within tolerance */
   int64_t settle_utime;          /* features must be captured after this (setpoint change) */
   int64_t ramp_start_mono, ramp_end_mono;
+  bool ramping;                  /* setpoints are moving (integrator reset when they stop) */
   int nsp;
   dmn_sp_state_t sp[DMN_MAX_SETPOINT_NAMES];
   int32_t cmd_id;

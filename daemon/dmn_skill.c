@@ -350,8 +350,11 @@ int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t 
 }
 
 void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double last_v_mmps[3],
-                     const double last_w_radps[3], dmn_skill_out_t *out)
+                     const double last_w_radps[3], double cond_max, double sigma_min,
+                     dmn_skill_out_t *out)
 {
+  sk->cond_max = cond_max;
+  sk->sigma_min = sigma_min;
   memset(out, 0, sizeof *out);
   if (sk->kind < 0) {
     out->fault = FT(BAD_REQUEST);
@@ -387,6 +390,11 @@ void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double las
   }
   sk->prev = vo.twist;
   sk->have_prev = true;
+}
+
+void dmn_skill_reset_integrator(dmn_skill_t *sk)
+{
+  if (sk->kind >= 0) vs_skill_reset_integrator(sk->vs[sk->kind]);
 }
 
 int dmn_skill_approach(dmn_skill_t *sk, const dmn_features_t *fs, double t_mm[3],

@@ -52,9 +52,15 @@ int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t 
 
 /* One control cycle on the current features: estimation update (eq. 17, 21) with the
  * feed-forward of the last commanded twist, error, Jacobian, diagnostics, regulator.
- * Fills out; out->fault != 0 means the twist must be zero. */
+ * cond_max, sigma_min: the bounds in force (config). Fills out; out->fault != 0 means the
+ * twist must be zero. */
 void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double last_v_mmps[3],
-                     const double last_w_radps[3], dmn_skill_out_t *out);
+                     const double last_w_radps[3], double cond_max, double sigma_min,
+                     dmn_skill_out_t *out);
+
+/* Clears the integrator of the running skill (at the end of a setpoint ramp, so that what it
+ * wound up while tracking the moving setpoint does not overshoot the station). */
+void dmn_skill_reset_integrator(dmn_skill_t *sk);
 
 /* Appendix B: an open-loop displacement (translation t_mm and rotation vector r_rad about a_mm,
  * W) that places the tool near the goal of the pose skill started last. Returns 0, or a

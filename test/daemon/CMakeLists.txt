@@ -1,0 +1,5 @@
+add_library(dmn_scene STATIC dmn_scene.c)
+target_compile_options(dmn_scene PRIVATE ${HANDEYE_WARN})
+target_link_libraries(dmn_scene PUBLIC hecommon vs m)
+
+handeye_check_test(NAME test_daemon SOURCES test_daemon.c LIBS dmn dmn_scene TIMEOUT 120)

@@ -1,0 +1,207 @@
+#include "dmn_scene.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "he/camera_cfg.h"
+
+static void rotvec(const double r[3], double R[9])
+{
+  double th = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+  double k[3] = {0, 0, 1};
+  if (th > 0) for (int i = 0; i < 3; i++) k[i] = r[i] / th;
+  double c = cos(th), s = sin(th), v = 1 - c;
+  R[0] = c + k[0] * k[0] * v;        R[1] = k[0] * k[1] * v - k[2] * s; R[2] = k[0] * k[2] * v + k[1] * s;
+  R[3] = k[1] * k[0] * v + k[2] * s; R[4] = c + k[1] * k[1] * v;        R[5] = k[1] * k[2] * v - k[0] * s;
+  R[6] = k[2] * k[0] * v - k[1] * s; R[7] = k[2] * k[1] * v + k[0] * s; R[8] = c + k[2] * k[2] * v;
+}
+
+static void matvec(const double R[9], const double x[3], double y[3])
+{
+  for (int i = 0; i < 3; i++) y[i] = R[3 * i] * x[0] + R[3 * i + 1] * x[1] + R[3 * i + 2] * x[2];
+}
+
+int sc_rig_load(vs_rig_t *rig, const char *path, double shift_mm, double rot_deg)
+{
+  char err[512];
+  for (int i = 0; i < 2; i++) {
+    he_camera_cfg_t cfg;
+    double c[3], R[9];
+    if (he_camera_cfg_load(&cfg, path, "nominal", i, NULL, 0, err, sizeof err) != 0 ||
+        he_camera_cfg_pose(&cfg, c, R) != 0) {
+      fprintf(stderr, "sc_rig_load: %s\n", err);
+      return -1;
+    }
+    if (i == 1 && (shift_mm != 0 || rot_deg != 0)) {
+      double d = shift_mm / sqrt(3.0);
+      c[0] += d; c[1] += d; c[2] -= d;
+      /* camera rotated about the vertical: R_new = R Rz^T (rows are camera axes in W) */
+      double Rz[9], Rn[9];
+      double r[3] = {0, 0, rot_deg * M_PI / 180.0};
+      rotvec(r, Rz);
+      for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) {
+          Rn[3 * a + b] = 0;
+          for (int k = 0; k < 3; k++) Rn[3 * a + b] += R[3 * a + k] * Rz[3 * b + k];
+        }
+      memcpy(R, Rn, sizeof R);
+    }
+    if (vs_camera_init(&rig->cam[i], cfg.fx_px, cfg.fy_px, cfg.cx_px, cfg.cy_px, cfg.k1, cfg.k2,
+                       cfg.p1, cfg.p2, c, R) != 0)
+      return -1;
+  }
+  return 0;
+}
+
+static int add(sc_scene_t *s, const char *name, int8_t kind, bool tool, int a, int b)
+{
+  if (s->nf == SC_MAX_FEATURES) return -1;
+  sc_feature_t *f = &s->f[s->nf++];
+  snprintf(f->name, sizeof f->name, "%s", name);
+  f->kind = kind;
+  f->tool = tool;
+  f->a = a;
+  f->b = b;
+  f->status = HANDEYE_FEATURE_T_STATUS_OK;
+  return s->nf - 1;
+}
+
+int sc_add_point(sc_scene_t *s, const char *name, bool tool, int idx)
+{
+  return add(s, name, HANDEYE_FEATURE_T_KIND_POINT, tool, idx, idx);
+}
+
+int sc_add_setpoint(sc_scene_t *s, const char *name, bool tool, int a, int b, double d1, double d2)
+{
+  int i = add(s, name, HANDEYE_FEATURE_T_KIND_POINT, tool, a, b);
+  if (i < 0) return -1;
+  s->f[i].setpoint = true;
+  s->f[i].d1 = d1;
+  s->f[i].d2 = d2;
+  return i;
+}
+
+int sc_set_setpoint(sc_scene_t *s, const char *name, double d1, double d2)
+{
+  for (int i = 0; i < s->nf; i++)
+    if (s->f[i].setpoint && !strcmp(s->f[i].name, name)) {
+      s->f[i].d1 = d1;
+      s->f[i].d2 = d2;
+      return 0;
+    }
+  return -1;
+}
+
+int sc_add_line(sc_scene_t *s, const char *name, bool tool, int a, int b)
+{
+  return add(s, name, HANDEYE_FEATURE_T_KIND_LINE, tool, a, b);
+}
+
+static int pixel(const vs_camera_t *cam, const double X[3], double *u, double *v)
+{
+  double p[2];
+  if (vs_project_point(p, NULL, cam, X) != 0) return -1;
+  return vs_camera_point_to_pixel(u, v, cam, p) == 0 ? 0 : -1;
+}
+
+int sc_features(sc_scene_t *s, handeye_features_t *m, int64_t utime, int64_t seq)
+{
+  memset(m, 0, sizeof *m);
+  m->utime = utime;
+  m->seq = seq;
+  m->nfeatures = s->nf;
+  m->features = s->msgf;
+  for (int i = 0; i < s->nf; i++) {
+    const sc_feature_t *f = &s->f[i];
+    handeye_feature_t *o = &s->msgf[i];
+    memset(o, 0, sizeof *o);
+    s->names[i] = (char *)f->name;
+    o->name = s->names[i];
+    o->kind = f->kind;
+    const double (*pts)[3] = f->tool ? (const double (*)[3])s->tool : (const double (*)[3])s->target;
+    for (int c = 0; c < 2; c++) {
+      o->status[c] = f->status;
+      o->sigma_px[c] = 0.05;
+      double ua, va;
+      if (pixel(&s->rig.cam[c], pts[f->a], &ua, &va) != 0) return -1;
+      o->u_px[c] = ua;
+      o->v_px[c] = va;
+      if (f->setpoint) {
+        double ub, vb;
+        if (pixel(&s->rig.cam[c], pts[f->b], &ub, &vb) != 0) return -1;
+        double du = ub - ua, dv = vb - va;
+        o->u_px[c] = ua + f->d2 * du + f->d1 * -dv;
+        o->v_px[c] = va + f->d2 * dv + f->d1 * du;
+        continue;
+      }
+      if (f->kind == HANDEYE_FEATURE_T_KIND_LINE) {
+        double ub, vb;
+        if (pixel(&s->rig.cam[c], pts[f->b], &ub, &vb) != 0) return -1;
+        double th = atan2(vb - va, ub - ua);    /* direction a -> b in the image */
+        o->nx[c] = cos(th + M_PI / 2);
+        o->ny[c] = sin(th + M_PI / 2);
+        o->d_px[c] = o->nx[c] * ua + o->ny[c] * va;
+      }
+    }
+  }
+  return 0;
+}
+
+void sc_tool_move(sc_scene_t *s, const double r[3], const double c[3], const double t[3])
+{
+  double R[9];
+  rotvec(r, R);
+  for (int i = 0; i < s->ntool; i++) {
+    double d[3] = {s->tool[i][0] - c[0], s->tool[i][1] - c[1], s->tool[i][2] - c[2]}, y[3];
+    matvec(R, d, y);
+    for (int k = 0; k < 3; k++) s->tool[i][k] = c[k] + y[k] + t[k];
+  }
+}
+
+void sc_robot_step(sc_scene_t *s, const double v[3], const double w[3], const double a[3],
+                   double dt)
+{
+  double r[3] = {w[0] * dt, w[1] * dt, w[2] * dt};
+  double t[3] = {v[0] * dt, v[1] * dt, v[2] * dt};
+  sc_tool_move(s, r, a, t);
+}
+
+void sc_arm_state(const sc_scene_t *s, handeye_arm_state_t *m, int64_t utime, int64_t seq,
+                  bool move_done, int64_t last_twist_utime)
+{
+  memset(m, 0, sizeof *m);
+  m->utime = utime;
+  m->seq = seq;
+  m->njoints = 0;
+  memcpy(m->tool_p_mm, s->tool[0], sizeof m->tool_p_mm);
+  m->tool_q[0] = 1;
+  m->mode = HANDEYE_TWIST_T_MODE_DYNAMIC;
+  m->state = HANDEYE_ARM_STATE_T_STATE_MOVING;
+  m->move_done = move_done;
+  m->last_twist_utime = last_twist_utime;
+}
+
+double sc_dist(const double a[3], const double b[3])
+{
+  return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+              (a[2] - b[2]) * (a[2] - b[2]));
+}
+
+double sc_point_line_dist(const double X[3], const double A[3], const double B[3])
+{
+  double d[3] = {B[0] - A[0], B[1] - A[1], B[2] - A[2]};
+  double x[3] = {X[0] - A[0], X[1] - A[1], X[2] - A[2]};
+  double c[3] = {x[1] * d[2] - x[2] * d[1], x[2] * d[0] - x[0] * d[2], x[0] * d[1] - x[1] * d[0]};
+  return sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]) / sc_dist(A, B);
+}
+
+double sc_angle_deg(const double A[3], const double B[3], const double C[3], const double D[3])
+{
+  double u[3] = {B[0] - A[0], B[1] - A[1], B[2] - A[2]};
+  double v[3] = {D[0] - C[0], D[1] - C[1], D[2] - C[2]};
+  double dot = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+  double cr[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  double ang = atan2(sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]), fabs(dot));
+  return ang * 180.0 / M_PI;
+}

@@ -1,0 +1,73 @@
+/* dmn_scene.h — test scaffolding for handeyed: true cameras (possibly off the daemon's
+ * calibration), known 3-D points projected to pixel features (no images), and a small
+ * integrator robot that moves its tool points by the commanded twist. */
+#ifndef DMN_SCENE_H
+#define DMN_SCENE_H
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "lcmtypes/handeye_arm_state_t.h"
+#include "lcmtypes/handeye_features_t.h"
+#include "lcmtypes/handeye_twist_t.h"
+#include "vs.h"
+
+#define SC_MAX_FEATURES 16
+
+typedef struct {
+  char name[64];
+  int8_t kind;                   /* feature_t.KIND_* */
+  int a, b;                      /* point index (KIND_POINT: a); line: directed a -> b */
+  bool tool;                     /* indices into the tool points (else the target points) */
+  int8_t status;                 /* feature_t.STATUS_* to report in both cameras */
+  bool setpoint;                 /* a Figure 6 setpoint: s = c1 + d2 (c2 - c1) + d1 p in each image,
+                                    c1 = point a, c2 = point b, p = (c2 - c1) rotated +90 deg
+                                    (v down): p = (-(dv), du) */
+  double d1, d2;
+} sc_feature_t;
+
+typedef struct {
+  vs_rig_t rig;                  /* TRUE cameras (what the images come from) */
+  int ntool, ntarget;
+  double tool[8][3];             /* tool points, W, mm (moved by the robot) */
+  double target[8][3];           /* W-fixed points, mm */
+  int nf;
+  sc_feature_t f[SC_MAX_FEATURES];
+  /* message storage */
+  handeye_feature_t msgf[SC_MAX_FEATURES];
+  char *names[SC_MAX_FEATURES];
+} sc_scene_t;
+
+/* The nominal cameras of config/cameras.ini (path) as a rig, then, if shift_mm or rot_deg is
+ * non-zero, camera 1 moved by shift_mm along (1, 1, -1)/sqrt(3) and rotated by rot_deg about
+ * the vertical through its centre. Returns 0 or -1. */
+int sc_rig_load(vs_rig_t *rig, const char *cameras_path, double shift_mm, double rot_deg);
+
+int sc_add_point(sc_scene_t *s, const char *name, bool tool, int idx);
+int sc_add_line(sc_scene_t *s, const char *name, bool tool, int a, int b);
+/* A setpoint feature (as the tracker's) from points c1 = a and c2 = b. */
+int sc_add_setpoint(sc_scene_t *s, const char *name, bool tool, int a, int b, double d1, double d2);
+/* Applies a CMD_SET_SETPOINT (as the tracker would): returns 0, -1 if no such setpoint. */
+int sc_set_setpoint(sc_scene_t *s, const char *name, double d1, double d2);
+
+/* Fills m with the scene's features seen by the true cameras (pixels); m's arrays point into
+ * s. Returns 0, or -1 if a projection failed (point behind a camera). */
+int sc_features(sc_scene_t *s, handeye_features_t *m, int64_t utime, int64_t seq);
+
+/* Moves the tool points by the twist for dt seconds (exact rigid motion about a). */
+void sc_robot_step(sc_scene_t *s, const double v_mmps[3], const double w_radps[3],
+                   const double a_mm[3], double dt);
+
+/* Rotates the tool points by the rotation vector r (rad) about c, then translates by t. */
+void sc_tool_move(sc_scene_t *s, const double r[3], const double c[3], const double t[3]);
+
+/* An arm state with the tool origin at tool point 0. */
+void sc_arm_state(const sc_scene_t *s, handeye_arm_state_t *m, int64_t utime, int64_t seq,
+                  bool move_done, int64_t last_twist_utime);
+
+double sc_dist(const double a[3], const double b[3]);
+/* Distance of X from the line through A and B. */
+double sc_point_line_dist(const double X[3], const double A[3], const double B[3]);
+/* Angle between directions (B - A) and (D - C), degrees, sign-insensitive. */
+double sc_angle_deg(const double A[3], const double B[3], const double C[3], const double D[3]);
+
+#endif

@@ -1,0 +1,748 @@
+/* test_daemon — handeyed's modules in-process: task files, config, request validation, the
+ * state machine, every safety trigger (zero twist in the same cycle), the clamps, static
+ * mode, and the LCM handlers over memq://. Time is simulated: every cycle gets its own
+ * monotonic and wall-clock instant. */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "dmn_config.h"
+#include "dmn_ctl.h"
+#include "dmn_daemon.h"
+#include "dmn_scene.h"
+#include "dmn_task.h"
+#include "he/time.h"
+
+#define ST(x) HANDEYE_STATUS_T_STATE_##x
+#define FT(x) HANDEYE_STATUS_T_FAULT_##x
+#define RQ(x) HANDEYE_SKILL_REQUEST_T_##x
+
+/* ---- task files ------------------------------------------------------------------------ */
+
+static dmn_task_t task;
+
+START_TEST(test_task__parses_shipped_files)
+{
+  char err[512];
+  ck_assert_msg(dmn_task_load(&task, "config/tasks/square.task", err, sizeof err) == 0, "%s", err);
+  ck_assert_str_eq(task.name, "square");
+  ck_assert_int_eq(task.nsteps, 7);
+  ck_assert_int_ge(task.repeat, 1);
+  /* station 2: P half a disk length above target.tr, S = tool.bl */
+  const dmn_step_t *st = &task.step[1];
+  ck_assert_int_eq(st->skill, RQ(SKILL_POSITION));
+  ck_assert_str_eq(st->role[DMN_ROLE_S], "tool.sp");
+  ck_assert_str_eq(st->role[DMN_ROLE_P], "target.sp");
+  ck_assert_int_eq(st->nsetpoints, 2);
+  ck_assert_str_eq(st->setpoint[1].name, "target.sp");
+  ck_assert_double_eq(st->setpoint[1].d1, -0.5);
+  ck_assert_double_eq(st->setpoint[1].d2, 1.0);
+  ck_assert_double_eq(st->k2, 0.02);   /* defaults reach every step */
+  ck_assert_double_gt(task.step[2].ramp_s, 0);
+  /* reversed: the last station is the first */
+  ck_assert_double_eq(task.step[6].setpoint[1].d2, task.step[0].setpoint[1].d2);
+  ck_assert_double_eq(task.step[6].setpoint[1].d1, task.step[0].setpoint[1].d1);
+  ck_assert_msg(dmn_task_load(&task, "config/tasks/point.task", err, sizeof err) == 0, "%s", err);
+  ck_assert_int_eq(task.nsteps, 1);
+}
+END_TEST
+
+static const struct {
+  const char *text;
+  const char *expect;   /* substring of the error, incl. the line number */
+} bad_tasks[] = {
+    {"step a\n  skill position\n  s x\n", "task:1: step 'a': skill position needs feature role P"},
+    {"step a\n  skill position\n  p x\n  s y\n  bogus 3\n", "task:5: unknown keyword 'bogus'"},
+    {"step a\n  skill flying\n", "task:2: unknown skill 'flying'"},
+    {"step a\n skill position\n p x\n s y\n k1 abc\n", "task:5: k1: 'abc' is not a number"},
+    {"step a\n skill position\n p x\n s y\n setpoint x $nope 1\n", "task:5: setpoint d1: unknown variable"},
+    {"setpoint x 0 0\nstep a\n", "task:1: 'setpoint' belongs inside a step"},
+    {"# nothing\n\n", "task:2: no steps"},
+    {"step a\n skill position\n p x\n s y\nrepeat 2\n", "task:5: 'repeat' must come once, before the steps"},
+    {"repeat 0\nstep a\n", "task:1: repeat: 0 is outside"},
+    {"step a\n skill position\n p x\n s y\n dwell -1\n", "task:5: dwell: -1 is outside"},
+    {"step a\n skill position\n p x\n s y\n approach on\n", "task:1: step 'a': approach is only for the pose skill"},
+    {"step a\n skill position\n p x\n s y\nstep b\n skill pose\n p x\n", "task:5: step 'b': skill pose needs"},
+    {"step a b\n", "task:1: 'step' takes 1 argument, got 2"},
+    {"step a\n skill position\n p bad\"name\n", "task:3: bad feature name"},
+};
+
+START_TEST(test_task__rejects_malformed_with_line_numbers)
+{
+  char err[512];
+  for (size_t i = 0; i < sizeof bad_tasks / sizeof bad_tasks[0]; i++) {
+    ck_assert_int_eq(dmn_task_parse(&task, bad_tasks[i].text, "task", err, sizeof err), -1);
+    ck_assert_msg(strstr(err, bad_tasks[i].expect), "case %zu: got '%s', expected '%s'", i, err,
+                  bad_tasks[i].expect);
+  }
+}
+END_TEST
+
+START_TEST(test_task__variables_and_flipped_sign)
+{
+  char err[256];
+  const char *t = "let up = 0.5\nstep a\n skill position\n p x\n s y\n setpoint x -$up $up\n";
+  ck_assert_msg(dmn_task_parse(&task, t, "t", err, sizeof err) == 0, "%s", err);
+  ck_assert_double_eq(task.step[0].setpoint[0].d1, -0.5);
+  ck_assert_double_eq(task.step[0].setpoint[0].d2, 0.5);
+  ck_assert_double_eq(task.step[0].dwell_s, -1.0);   /* -1 = daemon default */
+}
+END_TEST
+
+/* ---- config -------------------------------------------------------------------------- */
+
+static dmn_settings_t set;
+
+START_TEST(test_config__loads_shipped_file_and_cameras)
+{
+  char err[768];
+  ck_assert_msg(dmn_settings_load(&set, "config/handeyed.ini", NULL, 0, err, sizeof err) == 0,
+                "%s", err);
+  ck_assert_double_eq(set.c.rate_hz, 10);
+  ck_assert_int_eq(set.c.feature_stale_frames, 3);
+  ck_assert_str_eq(set.cameras_path, "config/cameras.ini");
+  ck_assert_double_eq_tol(set.cam[0].fx_px, 1136.4, 1e-9);
+  ck_assert_double_eq_tol(set.cam[1].fx_px, 727.3, 1e-9);
+  const char *ov[] = {"control.mode=static", "limits.v_max_mmps=20"};
+  ck_assert_msg(dmn_settings_load(&set, "config/handeyed.ini", ov, 2, err, sizeof err) == 0, "%s",
+                err);
+  ck_assert_int_eq(set.c.mode, DMN_MODE_STATIC);
+  ck_assert_double_eq(set.c.v_max_mmps, 20);
+}
+END_TEST
+
+START_TEST(test_config__bad_values_name_file_line_key)
+{
+  char err[768], path[64];
+  snprintf(path, sizeof path, "/tmp/dmn_cfg_%d.ini", (int)getpid());
+  FILE *f = fopen(path, "w");
+  ck_assert_ptr_nonnull(f);
+  fputs("[daemon]\ncameras = /work/none.ini\n[control]\nrate_hz = 400\n", f);
+  fclose(f);
+  ck_assert_int_eq(dmn_settings_load(&set, path, NULL, 0, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, ":4: [control] rate_hz") != NULL, "%s", err);
+  const char *ov[] = {"control.rate_hz=30"};   /* above feature_rate_hz 20 */
+  ck_assert_int_eq(dmn_settings_load(&set, "config/handeyed.ini", ov, 1, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "rate_hz") && strstr(err, "feature_rate_hz"), "%s", err);
+  const char *ov2[] = {"daemon.cameras=missing.ini"};
+  ck_assert_int_eq(dmn_settings_load(&set, "config/handeyed.ini", ov2, 1, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "missing.ini"), "%s", err);
+  const char *ov3[] = {"limits.workspace_min_mm=0,0,0", "limits.workspace_max_mm=0,1,1"};
+  ck_assert_int_eq(dmn_settings_load(&set, "config/handeyed.ini", ov3, 2, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "workspace_min_mm"), "%s", err);
+  unlink(path);
+}
+END_TEST
+
+/* ---- controller: a scene with one tool point and one target point ---------------------- */
+
+static dmn_ctl_t ctl;
+static dmn_ctl_out_t out;
+static sc_scene_t sc;
+static int64_t T, U0;   /* simulated monotonic time and the wall clock at T = 0, us */
+static int64_t fseq;
+
+static void ctl_setup_with(const char *const *ov, int nov)
+{
+  char err[768];
+  const char *base[16] = {"control.rate_hz=20", "control.feature_rate_hz=20"};
+  int n = 2;
+  for (int i = 0; i < nov && n < 16; i++) base[n++] = ov[i];
+  ck_assert_msg(dmn_settings_load(&set, "config/handeyed.ini", base, n, err, sizeof err) == 0,
+                "%s", err);
+  ck_assert_msg(dmn_ctl_init(&ctl, &set, err, sizeof err) == 0, "%s", err);
+  memset(&sc, 0, sizeof sc);
+  ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", 0, 0), 0);
+  sc.ntool = 3;
+  double tool[3][3] = {{350, 40, 200}, {350, 130, 200}, {350, 40, 290}};
+  memcpy(sc.tool, tool, sizeof tool);
+  sc.ntarget = 3;
+  double tgt[3][3] = {{350, -45, 144}, {350, 45, 144}, {350, -45, 50}};
+  memcpy(sc.target, tgt, sizeof tgt);
+  sc_add_point(&sc, "tool.bl", true, 0);
+  sc_add_point(&sc, "target.tr", false, 1);
+  sc_add_line(&sc, "tool.bottom", true, 0, 1);
+  sc_add_setpoint(&sc, "tool.sp", true, 0, 1, 0, 0);
+  sc_add_setpoint(&sc, "target.sp", false, 0, 1, 0, 1);
+  T = 1000000;
+  U0 = he_utime_now();
+  fseq = 0;
+}
+
+static void ctl_setup(void) { ctl_setup_with(NULL, 0); }
+static void ctl_teardown(void) { dmn_ctl_fini(&ctl); }
+
+static void feed_features(void)
+{
+  handeye_features_t m;
+  ck_assert_int_eq(sc_features(&sc, &m, U0 + T, fseq++), 0);
+  dmn_ctl_on_features(&ctl, &m, T, U0 + T);
+}
+
+static void feed_arm(void)
+{
+  handeye_arm_state_t a;
+  sc_arm_state(&sc, &a, U0 + T, 0, true, 0);
+  dmn_ctl_on_arm(&ctl, &a, T);
+}
+
+static void feed(void)
+{
+  feed_features();
+  feed_arm();
+}
+
+static void cycle(void) { dmn_ctl_cycle(&ctl, T, U0 + T, &out); }
+
+static bool twist_zero(const handeye_twist_t *tw)
+{
+  return tw->mode == HANDEYE_TWIST_T_MODE_STOP && tw->v_mmps[0] == 0 && tw->v_mmps[1] == 0 &&
+         tw->v_mmps[2] == 0 && tw->w_radps[0] == 0 && tw->w_radps[1] == 0 && tw->w_radps[2] == 0;
+}
+
+static bool twist_moving(const handeye_twist_t *tw)
+{
+  return tw->mode != HANDEYE_TWIST_T_MODE_STOP &&
+         fabs(tw->v_mmps[0]) + fabs(tw->v_mmps[1]) + fabs(tw->v_mmps[2]) > 1e-6;
+}
+
+static handeye_skill_request_t position_request(int id, const char *s, const char *p)
+{
+  handeye_skill_request_t r;
+  memset(&r, 0, sizeof r);
+  r.id = id;
+  r.command = RQ(CMD_SKILL);
+  r.skill = RQ(SKILL_POSITION);
+  r.p = (char *)p;
+  r.s = (char *)s;
+  r.t = r.l = r.m = r.x = r.task_text = "";
+  return r;
+}
+
+/* One 50 ms step of the world: features and arm state in, a control cycle, the robot moves. */
+static void tick(void)
+{
+  feed();
+  cycle();
+  if (out.publish_twist && out.twist.mode == HANDEYE_TWIST_T_MODE_DYNAMIC)
+    sc_robot_step(&sc, out.twist.v_mmps, out.twist.w_radps, out.twist.a_mm, 0.05);
+  for (int i = 0; i < out.ncmds; i++)
+    sc_set_setpoint(&sc, out.cmd[i].name, out.cmd[i].d1, out.cmd[i].d2);
+  T += 50000;
+}
+
+static void start_position(void)
+{
+  feed();
+  handeye_skill_request_t r = position_request(7, "tool.bl", "target.tr");
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  tick();
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  ck_assert(twist_moving(&out.twist));
+}
+
+START_TEST(test_request__refused_with_reason)
+{
+  feed();
+  struct { handeye_skill_request_t r; const char *why; } cases[6];
+  cases[0].r = position_request(0, "tool.bl", "target.tr");
+  cases[0].why = "id 0 is not > 0";
+  cases[1].r = position_request(1, "tool.bl", "target.nowhere");
+  cases[1].why = "unknown feature 'target.nowhere' for role P";
+  cases[2].r = position_request(2, "tool.bottom", "target.tr");
+  cases[2].why = "feature 'tool.bottom' for role S is a line";
+  cases[3].r = position_request(3, "tool.bl", "");
+  cases[3].why = "needs a feature for role P";
+  cases[4].r = position_request(4, "tool.bl", "target.tr");
+  cases[4].r.k1 = 9;
+  cases[4].why = "k1 9 is above the limit";
+  cases[5].r = position_request(5, "tool.bl", "target.tr");
+  cases[5].r.approach = 1;
+  cases[5].why = "approach is only for the pose skill";
+  for (int i = 0; i < 6; i++) {
+    ck_assert_int_eq(dmn_ctl_on_request(&ctl, &cases[i].r, T), -1);
+    cycle();
+    ck_assert_int_eq(out.status.state, ST(REJECTED));
+    ck_assert_int_eq(out.status.fault, FT(BAD_REQUEST));
+    ck_assert_msg(strstr(out.status.message, cases[i].why), "case %d: '%s'", i, out.status.message);
+    ck_assert(twist_zero(&out.twist));
+    ck_assert_int_eq(out.status.rejected_requests, i + 1);
+  }
+}
+END_TEST
+
+START_TEST(test_request__refused_lost_stale_singular_and_bad_task)
+{
+  handeye_skill_request_t r = position_request(1, "tool.bl", "target.tr");
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);          /* nothing received yet */
+  ck_assert_msg(strstr(ctl.message, "no features received"), "%s", ctl.message);
+  sc.f[0].status = HANDEYE_FEATURE_T_STATUS_LOST;
+  feed();
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
+  ck_assert_msg(strstr(ctl.message, "'tool.bl' for role S is lost"), "%s", ctl.message);
+  sc.f[0].status = HANDEYE_FEATURE_T_STATUS_OK;
+  feed();
+  ctl.set.c.sigma_min = 1e6;                                       /* everything is singular */
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
+  ck_assert_msg(strstr(ctl.message, "singular"), "%s", ctl.message);
+  ctl.set.c.sigma_min = 1e-9;
+  handeye_skill_request_t t = position_request(2, "", "");
+  t.command = RQ(CMD_TASK);
+  t.task_text = "step a\n skill position\n p target.tr\n s tool.bl\n k1 x\n";
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &t, T), -1);
+  ck_assert_msg(strstr(ctl.message, "task:5: k1"), "%s", ctl.message);
+  T += 400000;                                                      /* features now stale */
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
+  ck_assert_msg(strstr(ctl.message, "stale"), "%s", ctl.message);
+  cycle();
+  ck_assert(twist_zero(&out.twist));
+}
+END_TEST
+
+START_TEST(test_state__idle_running_converged_stop)
+{
+  feed();
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(IDLE));
+  ck_assert(out.publish_twist && twist_zero(&out.twist));
+  start_position();
+  ck_assert_int_eq(out.status.request_id, 7);
+  ck_assert_int_eq(out.status.skill, RQ(SKILL_POSITION));
+  ck_assert_int_eq(out.status.nerror, 4);
+  ck_assert_int_eq(out.twist.image_utime, U0 + T - 50000);
+  int i;
+  for (i = 0; i < 400 && out.status.state != ST(CONVERGED); i++) tick();
+  ck_assert_int_eq(out.status.state, ST(CONVERGED));
+  ck_assert_double_lt(sc_dist(sc.tool[0], sc.target[1]), 0.5);
+  handeye_skill_request_t stop = position_request(8, "", "");
+  stop.command = RQ(CMD_STOP);
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &stop, T), 0);
+  tick();
+  ck_assert_int_eq(out.status.state, ST(IDLE));
+  ck_assert(twist_zero(&out.twist));
+}
+END_TEST
+
+START_TEST(test_state__fault_latches_until_request_or_clear)
+{
+  start_position();
+  T += 400000;                 /* features stale */
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(FAULT));
+  ck_assert_int_eq(out.status.fault, FT(STALE_FEATURES));
+  for (int i = 0; i < 5; i++) tick();      /* inputs recover: still latched */
+  ck_assert_int_eq(out.status.state, ST(FAULT));
+  ck_assert(twist_zero(&out.twist));
+  handeye_skill_request_t clr = position_request(9, "", "");
+  clr.command = RQ(CMD_CLEAR);
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &clr, T), 0);
+  tick();
+  ck_assert_int_eq(out.status.state, ST(IDLE));
+  ck_assert_int_eq(out.status.fault, FT(NONE));
+  /* a new request also leaves the fault */
+  T += 400000;
+  ctl.state = ST(FAULT);
+  start_position();
+}
+END_TEST
+
+START_TEST(test_state__timeout_fails)
+{
+  feed();
+  handeye_skill_request_t r = position_request(3, "tool.bl", "target.tr");
+  r.timeout_s = 0.5;
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), 0);
+  int i;
+  for (i = 0; i < 20 && out.status.state != ST(FAILED); i++) tick();
+  ck_assert_int_eq(out.status.state, ST(FAILED));
+  ck_assert_int_eq(out.status.fault, FT(TIMEOUT));
+  ck_assert(twist_zero(&out.twist));
+  ck_assert_int_ge(i, 9);
+  ck_assert_int_le(i, 12);
+}
+END_TEST
+
+/* Safety triggers: each one gives a zero twist in the very cycle it is seen. */
+static void expect_fault_now(int16_t fault, const char *why)
+{
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(FAULT));
+  ck_assert_msg(out.status.fault == fault, "fault %d (%s), expected %d", out.status.fault,
+                out.status.message, fault);
+  ck_assert(out.publish_twist);
+  ck_assert(twist_zero(&out.twist));
+  ck_assert_msg(strstr(out.status.message, why), "'%s' lacks '%s'", out.status.message, why);
+}
+
+START_TEST(test_safety__stale_features)
+{
+  start_position();
+  T += 150000 - 50000;     /* bound 3 frames = 150 ms: the last features are 150 ms old */
+  feed_arm();
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  T += 1000;
+  feed_arm();
+  expect_fault_now(FT(STALE_FEATURES), "ms old");
+}
+END_TEST
+
+START_TEST(test_safety__lost_feature)
+{
+  start_position();
+  sc.f[1].status = HANDEYE_FEATURE_T_STATUS_LOST;
+  feed();
+  expect_fault_now(FT(LOST_FEATURE), "'target.tr' (role P) is lost");
+}
+END_TEST
+
+START_TEST(test_safety__missing_feature)
+{
+  start_position();
+  sc.nf = 1;                       /* target.tr no longer in the frame */
+  feed();
+  expect_fault_now(FT(LOST_FEATURE), "missing");
+}
+END_TEST
+
+START_TEST(test_safety__stale_arm)
+{
+  start_position();
+  T += 260000;
+  feed_features();
+  expect_fault_now(FT(STALE_ARM), "arm state");
+}
+END_TEST
+
+START_TEST(test_safety__workspace)
+{
+  start_position();
+  sc.tool[0][2] = 800;             /* above workspace_max_mm z = 700 */
+  feed();
+  expect_fault_now(FT(WORKSPACE), "outside the workspace");
+}
+END_TEST
+
+START_TEST(test_safety__singular)
+{
+  start_position();
+  ctl.set.c.sigma_min = 1e6;
+  feed();
+  expect_fault_now(FT(SINGULAR), "singular");
+}
+END_TEST
+
+START_TEST(test_safety__ill_conditioned)
+{
+  start_position();
+  ctl.set.c.cond_max = 1.0001;
+  feed();
+  expect_fault_now(FT(ILL_CONDITIONED), "cond(J)");
+}
+END_TEST
+
+START_TEST(test_safety__nonfinite)
+{
+  start_position();
+  handeye_features_t m;
+  ck_assert_int_eq(sc_features(&sc, &m, U0 + T, fseq++), 0);
+  m.features[0].u_px[1] = NAN;     /* past the validator: the controller must still stop */
+  dmn_ctl_on_features(&ctl, &m, T, U0 + T);
+  feed_arm();
+  expect_fault_now(FT(NONFINITE), "");
+}
+END_TEST
+
+START_TEST(test_safety__shutdown)
+{
+  start_position();
+  dmn_ctl_shutdown(&ctl, T, U0 + T, &out);
+  ck_assert_int_eq(out.status.state, ST(FAULT));
+  ck_assert_int_eq(out.status.fault, FT(SHUTDOWN));
+  ck_assert(twist_zero(&out.twist));
+}
+END_TEST
+
+START_TEST(test_safety__malformed_request_stops)
+{
+  start_position();
+  dmn_ctl_refuse(&ctl, "decode failed");
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(REJECTED));
+  ck_assert(twist_zero(&out.twist));
+}
+END_TEST
+
+START_TEST(test_clamp__velocity_and_acceleration)
+{
+  /* far away, high gain: the regulator asks for far more than the limits */
+  sc.tool[0][1] = 200;
+  feed();
+  handeye_skill_request_t r = position_request(3, "tool.bl", "target.tr");
+  r.k1 = 2.5;
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), 0);
+  double prev[3] = {0, 0, 0}, vmax = 0;
+  for (int i = 0; i < 40; i++) {
+    tick();
+    double d[3] = {out.twist.v_mmps[0] - prev[0], out.twist.v_mmps[1] - prev[1],
+                   out.twist.v_mmps[2] - prev[2]};
+    double dn = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    ck_assert_double_le(dn, set.c.a_max_mmps2 * 0.05 * (1 + 1e-9));
+    double n = sqrt(out.twist.v_mmps[0] * out.twist.v_mmps[0] +
+                    out.twist.v_mmps[1] * out.twist.v_mmps[1] +
+                    out.twist.v_mmps[2] * out.twist.v_mmps[2]);
+    ck_assert_double_le(n, set.c.v_max_mmps * (1 + 1e-9));
+    if (n > vmax) vmax = n;
+    memcpy(prev, out.twist.v_mmps, sizeof prev);
+  }
+  ck_assert_double_gt(vmax, 0.99 * set.c.v_max_mmps);   /* the clamp was reached */
+}
+END_TEST
+
+START_TEST(test_static__waits_for_move_done)
+{
+  dmn_ctl_fini(&ctl);
+  const char *ov[] = {"control.mode=static"};
+  ctl_setup_with(ov, 1);
+  feed();
+  handeye_skill_request_t r = position_request(3, "tool.bl", "target.tr");
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), 0);
+  T += 50000;
+  feed();
+  cycle();
+  ck_assert(out.publish_twist);
+  ck_assert_int_eq(out.twist.mode, HANDEYE_TWIST_T_MODE_STATIC);
+  ck_assert_double_eq(out.twist.granularity_s, 0.3);
+  int64_t sent = out.twist.utime;
+  handeye_twist_t first = out.twist;
+  for (int i = 0; i < 4; i++) {    /* the move is under way: no new command */
+    T += 50000;
+    feed_features();
+    handeye_arm_state_t a;
+    sc_arm_state(&sc, &a, U0 + T, 0, false, sent);
+    dmn_ctl_on_arm(&ctl, &a, T);
+    cycle();
+    ck_assert(!out.publish_twist);
+    ck_assert_int_eq(out.status.state, ST(RUNNING));
+  }
+  /* the arm moves by v x granularity and reports move_done */
+  sc_robot_step(&sc, first.v_mmps, first.w_radps, first.a_mm, first.granularity_s);
+  T += 50000;
+  handeye_arm_state_t a;
+  sc_arm_state(&sc, &a, U0 + T, 0, true, sent);
+  dmn_ctl_on_arm(&ctl, &a, T);
+  cycle();
+  ck_assert(!out.publish_twist);   /* needs a frame taken after the move */
+  T += 50000;
+  feed_features();
+  sc_arm_state(&sc, &a, U0 + T, 0, true, sent);
+  dmn_ctl_on_arm(&ctl, &a, T);
+  cycle();
+  ck_assert(out.publish_twist);
+  ck_assert_int_eq(out.twist.mode, HANDEYE_TWIST_T_MODE_STATIC);
+  ck_assert_int_gt(out.twist.utime, sent);
+  /* no move_done in time: fault */
+  T += (int64_t)(set.c.static_wait_s * 1e6) + 100000;
+  feed_features();
+  sc_arm_state(&sc, &a, U0 + T, 0, false, sent);
+  dmn_ctl_on_arm(&ctl, &a, T);
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(FAULT));
+  ck_assert(twist_zero(&out.twist));
+}
+END_TEST
+
+START_TEST(test_task__square_runs_to_done)
+{
+  char err[512];
+  static char text[65536];
+  FILE *f = fopen("config/tasks/square.task", "r");
+  ck_assert_ptr_nonnull(f);
+  size_t n = fread(text, 1, sizeof text - 1, f);
+  fclose(f);
+  text[n] = '\0';
+  (void)err;
+  /* the tool at the right of the target, its bottom edge 90 mm long like the target's top */
+  feed();
+  handeye_skill_request_t r = position_request(11, "", "");
+  r.command = RQ(CMD_TASK);
+  r.task_text = text;
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  int last_step = -1, steps_seen = 0;
+  double above_z = 0;
+  int i;
+  for (i = 0; i < 20000 && out.status.state != ST(DONE); i++) {
+    tick();
+    ck_assert_msg(out.status.state == ST(RUNNING) || out.status.state == ST(DONE),
+                  "state %d: %s", out.status.state, out.status.message);
+    if (out.status.step != last_step) {
+      steps_seen++;
+      last_step = out.status.step;
+    }
+    if (out.status.step == 1 && sc.tool[0][2] > above_z) above_z = sc.tool[0][2];
+  }
+  ck_assert_int_eq(out.status.state, ST(DONE));
+  ck_assert_int_ge(steps_seen, 14);          /* 7 stations x 2 repetitions */
+  ck_assert(twist_zero(&out.twist));
+  /* back at the first station: tool.bl on target.tr */
+  ck_assert_double_lt(sc_dist(sc.tool[0], sc.target[1]), 1.0);
+  /* station 2 was above the corner by about half the disk width (90 mm): the sign is right */
+  ck_assert_double_gt(above_z, sc.target[1][2] + 30);
+}
+END_TEST
+
+/* ---- the LCM side over memq:// --------------------------------------------------------- */
+
+static dmn_daemon_t dd;
+static lcm_t *mq;
+static int n_twist, n_status;
+static handeye_status_t last_status;
+static handeye_twist_t last_twist;
+static char last_msg[256];
+
+static void on_twist(const lcm_recv_buf_t *rb, const char *ch, const handeye_twist_t *m, void *u)
+{
+  (void)rb; (void)ch; (void)u;
+  n_twist++;
+  last_twist = *m;
+}
+
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const handeye_status_t *m, void *u)
+{
+  (void)rb; (void)ch; (void)u;
+  n_status++;
+  last_status = *m;   /* scalars only are used after the callback */
+  snprintf(last_msg, sizeof last_msg, "%s", m->message);
+}
+
+static void mq_setup(void)
+{
+  char err[768];
+  const char *ov[] = {"control.rate_hz=20", "control.feature_rate_hz=20"};
+  ck_assert_int_eq(dmn_settings_load(&set, "config/handeyed.ini", ov, 2, err, sizeof err), 0);
+  mq = lcm_create("memq://");
+  ck_assert_ptr_nonnull(mq);
+  ck_assert_msg(dmn_daemon_init(&dd, &set, mq, err, sizeof err) == 0, "%s", err);
+  handeye_twist_t_subscribe(mq, "HANDEYE_TWIST", on_twist, NULL);
+  handeye_status_t_subscribe(mq, "HANDEYE_STATUS", on_status, NULL);
+  memset(&sc, 0, sizeof sc);
+  ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", 0, 0), 0);
+  sc.ntool = 1;
+  sc.tool[0][0] = 350; sc.tool[0][1] = 40; sc.tool[0][2] = 200;
+  sc.ntarget = 1;
+  sc.target[0][0] = 350; sc.target[0][1] = 0; sc.target[0][2] = 150;
+  sc_add_point(&sc, "tool.bl", true, 0);
+  sc_add_point(&sc, "target.tr", false, 0);
+  n_twist = n_status = 0;
+}
+
+static void mq_teardown(void)
+{
+  dmn_daemon_fini(&dd);
+  lcm_destroy(mq);
+}
+
+static void mq_round(void)
+{
+  ck_assert_int_ge(dmn_daemon_drain(&dd), 0);
+  dmn_daemon_cycle(&dd);
+  ck_assert_int_ge(dmn_daemon_drain(&dd), 0);
+}
+
+START_TEST(test_lcm__request_runs_and_twist_carries_image_utime)
+{
+  handeye_features_t m;
+  int64_t u = he_utime_now();
+  ck_assert_int_eq(sc_features(&sc, &m, u, 1), 0);
+  handeye_features_t_publish(mq, "HANDEYE_FEATURES", &m);
+  handeye_arm_state_t a;
+  sc_arm_state(&sc, &a, u, 1, true, 0);
+  handeye_arm_state_t_publish(mq, "HANDEYE_ARM_STATE", &a);
+  handeye_skill_request_t r = position_request(5, "tool.bl", "target.tr");
+  handeye_skill_request_t_publish(mq, "HANDEYE_SKILL", &r);
+  mq_round();
+  ck_assert_int_eq(n_twist, 1);
+  ck_assert_int_eq(n_status, 1);
+  ck_assert_msg(last_status.state == ST(RUNNING), "%s", last_msg);
+  ck_assert_int_eq(last_twist.image_utime, u);
+  ck_assert_int_eq(last_twist.mode, HANDEYE_TWIST_T_MODE_DYNAMIC);
+  ck_assert_double_gt(last_status.latency_ms, 0);
+  ck_assert_double_gt(last_status.compute_us, 0);
+}
+END_TEST
+
+START_TEST(test_lcm__garbage_counted_on_every_channel)
+{
+  unsigned char junk[64];
+  for (size_t i = 0; i < sizeof junk; i++) junk[i] = (unsigned char)(i * 37 + 11);
+  lcm_publish(mq, "HANDEYE_FEATURES", junk, sizeof junk);
+  lcm_publish(mq, "HANDEYE_ARM_STATE", junk, 3);
+  lcm_publish(mq, "HANDEYE_SKILL", junk, sizeof junk);
+  lcm_publish(mq, "HANDEYE_FEATURES", junk, 0);
+  mq_round();
+  ck_assert_int_eq(last_status.rejected_features, 2);
+  ck_assert_int_eq(last_status.rejected_arm, 1);
+  ck_assert_int_eq(last_status.rejected_requests, 1);
+  ck_assert_int_eq(last_status.state, ST(REJECTED));
+  ck_assert_int_eq(last_twist.mode, HANDEYE_TWIST_T_MODE_STOP);
+  /* a valid message with a bad value (non-finite) is refused by validation too */
+  handeye_features_t m;
+  ck_assert_int_eq(sc_features(&sc, &m, he_utime_now(), 2), 0);
+  m.features[0].u_px[0] = INFINITY;
+  handeye_features_t_publish(mq, "HANDEYE_FEATURES", &m);
+  mq_round();
+  ck_assert_int_eq(last_status.rejected_features, 3);
+  ck_assert(!dd.ctl.feat.valid);
+}
+END_TEST
+
+static Suite *suite(void)
+{
+  Suite *s = suite_create("daemon");
+  TCase *tc;
+#define ADD(name, fn, setup, teardown)                                \
+  tc = tcase_create(name);                                            \
+  tcase_add_checked_fixture(tc, setup, teardown);                     \
+  tcase_set_timeout(tc, 30);                                          \
+  tcase_add_test(tc, fn);                                             \
+  suite_add_tcase(s, tc)
+  ADD("task_files", test_task__parses_shipped_files, NULL, NULL);
+  ADD("task_malformed", test_task__rejects_malformed_with_line_numbers, NULL, NULL);
+  ADD("task_variables", test_task__variables_and_flipped_sign, NULL, NULL);
+  ADD("config_shipped", test_config__loads_shipped_file_and_cameras, NULL, NULL);
+  ADD("config_bad", test_config__bad_values_name_file_line_key, NULL, NULL);
+  ADD("request_refused", test_request__refused_with_reason, ctl_setup, ctl_teardown);
+  ADD("request_refused_inputs", test_request__refused_lost_stale_singular_and_bad_task, ctl_setup, ctl_teardown);
+  ADD("state_basic", test_state__idle_running_converged_stop, ctl_setup, ctl_teardown);
+  ADD("state_latch", test_state__fault_latches_until_request_or_clear, ctl_setup, ctl_teardown);
+  ADD("state_timeout", test_state__timeout_fails, ctl_setup, ctl_teardown);
+  ADD("safety_stale_features", test_safety__stale_features, ctl_setup, ctl_teardown);
+  ADD("safety_lost", test_safety__lost_feature, ctl_setup, ctl_teardown);
+  ADD("safety_missing", test_safety__missing_feature, ctl_setup, ctl_teardown);
+  ADD("safety_stale_arm", test_safety__stale_arm, ctl_setup, ctl_teardown);
+  ADD("safety_workspace", test_safety__workspace, ctl_setup, ctl_teardown);
+  ADD("safety_singular", test_safety__singular, ctl_setup, ctl_teardown);
+  ADD("safety_ill_conditioned", test_safety__ill_conditioned, ctl_setup, ctl_teardown);
+  ADD("safety_nonfinite", test_safety__nonfinite, ctl_setup, ctl_teardown);
+  ADD("safety_shutdown", test_safety__shutdown, ctl_setup, ctl_teardown);
+  ADD("safety_malformed_request", test_safety__malformed_request_stops, ctl_setup, ctl_teardown);
+  ADD("clamp", test_clamp__velocity_and_acceleration, ctl_setup, ctl_teardown);
+  ADD("static_mode", test_static__waits_for_move_done, ctl_setup, ctl_teardown);
+  ADD("task_square", test_task__square_runs_to_done, ctl_setup, ctl_teardown);
+  ADD("lcm_request", test_lcm__request_runs_and_twist_carries_image_utime, mq_setup, mq_teardown);
+  ADD("lcm_garbage", test_lcm__garbage_counted_on_every_channel, mq_setup, mq_teardown);
+#undef ADD
+  return s;
+}
+
+int main(void)
+{
+  SRunner *sr = srunner_create(suite());
+  srunner_run_all(sr, CK_ENV);
+  int failed = srunner_ntests_failed(sr);
+  srunner_free(sr);
+  return failed ? 1 : 0;
+}
