@@ -1,0 +1,447 @@
+/* test_daemon_lcm — the real build/bin/handeyed over real LCM (udpm, ttl=0, ports 7761-7769),
+ * with scripted feature and arm-state publishers and a small integrator robot in the test:
+ * staleness and loss stop the arm in time, SIGTERM leaves a zero twist last, garbage is
+ * counted, and the closed loop converges (exact and wrong calibration). */
+#include <check.h>
+#include <errno.h>
+#include <lcm/lcm.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "dmn_scene.h"
+#include "he/proc.h"
+#include "he/time.h"
+#include "lcmtypes/handeye_skill_request_t.h"
+#include "lcmtypes/handeye_status_t.h"
+
+#define ST(x) HANDEYE_STATUS_T_STATE_##x
+#define FT(x) HANDEYE_STATUS_T_FAULT_##x
+#define RQ(x) HANDEYE_SKILL_REQUEST_T_##x
+
+static lcm_t *lcm;
+static pid_t daemon_pid;
+static char url[128];
+static sc_scene_t sc;
+
+typedef struct {
+  int64_t rx_utime;              /* wall clock at reception, us */
+  handeye_twist_t tw;
+} twist_rx_t;
+
+static twist_rx_t twists[20000];
+static int ntwists;
+static handeye_status_t status;  /* last one (scalars only) */
+static char status_msg[256];
+static int nstatus;
+
+static void on_twist(const lcm_recv_buf_t *rb, const char *ch, const handeye_twist_t *m, void *u)
+{
+  (void)rb; (void)ch; (void)u;
+  if (ntwists < (int)(sizeof twists / sizeof twists[0])) {
+    twists[ntwists].rx_utime = he_utime_now();
+    twists[ntwists].tw = *m;
+    ntwists++;
+  }
+}
+
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const handeye_status_t *m, void *u)
+{
+  (void)rb; (void)ch; (void)u;
+  status = *m;
+  snprintf(status_msg, sizeof status_msg, "%s", m->message);
+  status.message = status_msg;
+  status.error = NULL;
+  status.point_names = status.line_names = NULL;
+  status.points_mm = status.line_dirs = NULL;
+  nstatus++;
+}
+
+static void start_daemon(int port, const char *const *extra, int nextra)
+{
+  snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
+  lcm = lcm_create(url);
+  ck_assert_ptr_nonnull(lcm);
+  handeye_twist_t_subscribe(lcm, "HANDEYE_TWIST", on_twist, NULL);
+  handeye_status_t_subscribe(lcm, "HANDEYE_STATUS", on_status, NULL);
+  ntwists = nstatus = 0;
+  const char *build = getenv("HANDEYE_BUILD");
+  char exe[512];
+  snprintf(exe, sizeof exe, "%s/bin/handeyed", build ? build : "build");
+  const char *argv[40] = {exe, "--config", "config/handeyed.ini", "--lcm-url", url};
+  int n = 5;
+  for (int i = 0; i < nextra && n < 38; i++) {
+    argv[n++] = "--set";
+    argv[n++] = extra[i];
+  }
+  argv[n] = NULL;
+  daemon_pid = fork();
+  ck_assert_int_ge(daemon_pid, 0);
+  if (daemon_pid == 0) {
+    execv(exe, (char *const *)argv);
+    fprintf(stderr, "exec %s: %s\n", exe, strerror(errno));
+    _exit(127);
+  }
+  /* until it publishes STATUS it is not listening yet */
+  int64_t t_end = he_mono_us() + 3000000;
+  while (nstatus == 0 && he_mono_us() < t_end) he_lcm_handle_timeout(lcm, -1, 50);
+  ck_assert_msg(nstatus > 0, "handeyed did not start");
+}
+
+static int stop_daemon(void)
+{
+  int st = -1;
+  if (daemon_pid > 0) {
+    kill(daemon_pid, SIGTERM);
+    for (int i = 0; i < 100; i++) {
+      if (waitpid(daemon_pid, &st, WNOHANG) == daemon_pid) break;
+      he_lcm_handle_timeout(lcm, -1, 20);
+    }
+    daemon_pid = 0;
+  }
+  return st;
+}
+
+static void teardown(void)
+{
+  if (daemon_pid > 0) {
+    kill(daemon_pid, SIGKILL);
+    waitpid(daemon_pid, NULL, 0);
+  }
+  daemon_pid = 0;
+  if (lcm) lcm_destroy(lcm);
+  lcm = NULL;
+}
+
+/* The world for period_us: publishes features (if feats) and the arm state at the start,
+ * handles what arrives, moves the robot by the newest twist for the time that passed. */
+static int64_t fseq, aseq, last_feature_utime;
+static int64_t world_last_mono;
+
+static void world_tick(int64_t period_us, bool feats)
+{
+  int64_t now = he_utime_now();
+  if (feats) {
+    handeye_features_t m;
+    ck_assert_int_eq(sc_features(&sc, &m, now, fseq++), 0);
+    handeye_features_t_publish(lcm, "HANDEYE_FEATURES", &m);
+    last_feature_utime = now;
+  }
+  handeye_arm_state_t a;
+  sc_arm_state(&sc, &a, now, aseq++, true, 0);
+  handeye_arm_state_t_publish(lcm, "HANDEYE_ARM_STATE", &a);
+  int64_t end = he_mono_us() + period_us;
+  for (;;) {
+    int64_t left = end - he_mono_us();
+    if (left <= 0) break;
+    he_lcm_handle_timeout(lcm, -1, (int)(left / 1000) + 1);
+  }
+  int64_t t = he_mono_us();
+  double dt = world_last_mono ? (t - world_last_mono) / 1e6 : period_us / 1e6;
+  world_last_mono = t;
+  if (ntwists > 0 && twists[ntwists - 1].tw.mode == HANDEYE_TWIST_T_MODE_DYNAMIC) {
+    const handeye_twist_t *tw = &twists[ntwists - 1].tw;
+    sc_robot_step(&sc, tw->v_mmps, tw->w_radps, tw->a_mm, dt);
+  }
+}
+
+static void request(handeye_skill_request_t *r)
+{
+  r->utime = he_utime_now();
+  handeye_skill_request_t_publish(lcm, "HANDEYE_SKILL", r);
+}
+
+static handeye_skill_request_t skill(int id, int8_t kind)
+{
+  handeye_skill_request_t r;
+  memset(&r, 0, sizeof r);
+  r.id = id;
+  r.command = RQ(CMD_SKILL);
+  r.skill = kind;
+  r.p = r.s = r.t = r.l = r.m = r.x = r.task_text = "";
+  return r;
+}
+
+static bool zero(const handeye_twist_t *tw)
+{
+  return tw->mode == HANDEYE_TWIST_T_MODE_STOP && !tw->v_mmps[0] && !tw->v_mmps[1] &&
+         !tw->v_mmps[2] && !tw->w_radps[0] && !tw->w_radps[1] && !tw->w_radps[2];
+}
+
+static void position_scene(double shift_mm, double rot_deg)
+{
+  memset(&sc, 0, sizeof sc);
+  ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", shift_mm, rot_deg), 0);
+  sc.ntool = 1;
+  sc.tool[0][0] = 360; sc.tool[0][1] = 25; sc.tool[0][2] = 175;
+  sc.ntarget = 1;
+  sc.target[0][0] = 350; sc.target[0][1] = 5; sc.target[0][2] = 150;
+  sc_add_point(&sc, "tool.bl", true, 0);
+  sc_add_point(&sc, "target.tr", false, 0);
+  fseq = aseq = 0;
+  world_last_mono = 0;
+}
+
+/* Runs a position skill and waits until it moves. */
+static void run_position(void)
+{
+  for (int i = 0; i < 3; i++) world_tick(50000, true);
+  handeye_skill_request_t r = skill(1, RQ(SKILL_POSITION));
+  r.p = "target.tr";
+  r.s = "tool.bl";
+  request(&r);
+  for (int i = 0; i < 6; i++) world_tick(50000, true);
+  ck_assert_msg(status.state == ST(RUNNING), "state %d: %s", status.state, status.message);
+  ck_assert(!zero(&twists[ntwists - 1].tw));
+}
+
+static const char *ov20[] = {"control.rate_hz=20", "control.feature_rate_hz=20"};
+
+START_TEST(test_lcm__stale_features_stop_within_one_period)
+{
+  position_scene(0, 0);
+  start_daemon(7761, ov20, 2);
+  run_position();
+  int first = ntwists;
+  int64_t last = last_feature_utime;
+  for (int i = 0; i < 10; i++) world_tick(50000, false);   /* the tracker went silent */
+  int z = -1;
+  for (int i = first; i < ntwists; i++)
+    if (zero(&twists[i].tw)) { z = i; break; }
+  ck_assert_int_ge(z, 0);
+  double after_ms = (twists[z].rx_utime - last) / 1e3;
+  /* bound 3 frames = 150 ms, control period 50 ms (+ 20 ms for scheduling and transit) */
+  ck_assert_msg(after_ms <= 150 + 50 + 20, "zero twist %.1f ms after the last frame", after_ms);
+  ck_assert_msg(after_ms >= 150 - 20, "zero twist already %.1f ms after the last frame", after_ms);
+  for (int i = z; i < ntwists; i++) ck_assert(zero(&twists[i].tw));
+  ck_assert_int_eq(status.state, ST(FAULT));
+  ck_assert_int_eq(status.fault, FT(STALE_FEATURES));
+  ck_assert_int_eq(WEXITSTATUS(stop_daemon()), 0);
+}
+END_TEST
+
+START_TEST(test_lcm__lost_feature_stops)
+{
+  position_scene(0, 0);
+  start_daemon(7762, ov20, 2);
+  run_position();
+  sc.f[1].status = HANDEYE_FEATURE_T_STATUS_LOST;
+  int first = ntwists;
+  world_tick(50000, true);
+  world_tick(50000, true);
+  world_tick(50000, true);
+  ck_assert_int_gt(ntwists, first);
+  /* by the second twist after the frame that lost it, zero (it may already be the first) */
+  ck_assert(zero(&twists[first + 1].tw));
+  ck_assert(zero(&twists[ntwists - 1].tw));
+  ck_assert_int_eq(status.fault, FT(LOST_FEATURE));
+  ck_assert_msg(strstr(status.message, "target.tr"), "%s", status.message);
+  ck_assert_int_eq(WEXITSTATUS(stop_daemon()), 0);
+}
+END_TEST
+
+START_TEST(test_lcm__sigterm_leaves_zero_twist_last)
+{
+  position_scene(0, 0);
+  start_daemon(7763, ov20, 2);
+  run_position();
+  ck_assert(!zero(&twists[ntwists - 1].tw));
+  kill(daemon_pid, SIGTERM);
+  int st = -1;
+  for (int i = 0; i < 100; i++) {
+    world_tick(50000, true);
+    if (waitpid(daemon_pid, &st, WNOHANG) == daemon_pid) break;
+  }
+  daemon_pid = 0;
+  for (int i = 0; i < 5; i++) world_tick(50000, true);   /* anything still in flight */
+  ck_assert(WIFEXITED(st));
+  ck_assert_int_eq(WEXITSTATUS(st), 0);
+  ck_assert(zero(&twists[ntwists - 1].tw));
+  ck_assert_int_eq(status.fault, FT(SHUTDOWN));
+}
+END_TEST
+
+START_TEST(test_lcm__garbage_on_every_channel_counted)
+{
+  position_scene(0, 0);
+  start_daemon(7764, ov20, 2);
+  unsigned char junk[200];
+  for (size_t i = 0; i < sizeof junk; i++) junk[i] = (unsigned char)(i * 131 + 7);
+  const char *chans[] = {"HANDEYE_FEATURES", "HANDEYE_ARM_STATE", "HANDEYE_SKILL"};
+  for (int k = 0; k < 3; k++)
+    for (int n = 0; n < 3; n++) lcm_publish(lcm, chans[k], junk, sizeof junk - (size_t)n * 60);
+  /* a well-formed feature message with a non-finite value */
+  handeye_features_t m;
+  ck_assert_int_eq(sc_features(&sc, &m, he_utime_now(), 1), 0);
+  m.features[0].v_px[1] = NAN;
+  handeye_features_t_publish(lcm, "HANDEYE_FEATURES", &m);
+  int before = nstatus;
+  for (int i = 0; i < 6; i++) world_tick(50000, false);
+  ck_assert_int_gt(nstatus, before + 2);                  /* still cycling */
+  ck_assert_int_eq(status.rejected_features, 4);
+  ck_assert_int_eq(status.rejected_arm, 3);
+  ck_assert_int_eq(status.rejected_requests, 3);
+  ck_assert_int_eq(kill(daemon_pid, 0), 0);
+  ck_assert(zero(&twists[ntwists - 1].tw));
+  /* and it still works */
+  run_position();
+  ck_assert_int_eq(WEXITSTATUS(stop_daemon()), 0);
+}
+END_TEST
+
+/* ---- closed loop ----------------------------------------------------------------------- */
+
+/* the convergence runs are not about staleness: a wider bound keeps a loaded machine's
+ * scheduling jitter from stopping them */
+static const char *ovloop[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
+                               "safety.feature_stale_frames=6"};
+
+static double converge_position(int port, double shift_mm, double rot_deg)
+{
+  position_scene(shift_mm, rot_deg);
+  start_daemon(port, ovloop, 3);
+  for (int i = 0; i < 3; i++) world_tick(50000, true);
+  handeye_skill_request_t r = skill(2, RQ(SKILL_POSITION));
+  r.p = "target.tr";
+  r.s = "tool.bl";
+  r.k1 = 2.5;
+  r.tolerance_px = 0.02;
+  r.dwell_s = 0.3;
+  request(&r);
+  int i;
+  for (i = 0; i < 200 && status.state != ST(CONVERGED); i++) world_tick(50000, true);
+  ck_assert_msg(status.state == ST(CONVERGED), "state %d after %d ticks: %s (error %.3f px)",
+                status.state, i, status.message, status.error_px);
+  double d = sc_dist(sc.tool[0], sc.target[0]);
+  fprintf(stderr, "position (camera 1 off by %.0f mm, %.0f deg): %.4f mm after %.2f s\n",
+          shift_mm, rot_deg, d, i * 0.05);
+  ck_assert_int_eq(WEXITSTATUS(stop_daemon()), 0);
+  return d;
+}
+
+START_TEST(test_loop__position_converges_exact_calibration)
+{
+  ck_assert_double_lt(converge_position(7765, 0, 0), 0.1);
+}
+END_TEST
+
+START_TEST(test_loop__position_converges_cameras_off)
+{
+  ck_assert_double_lt(converge_position(7766, 20, 3), 0.1);
+}
+END_TEST
+
+static const double dL[3] = {0, 0.6, 0.8}, dM[3] = {0, -0.8, 0.6};
+static const double A0[3] = {350, -20, 160};
+
+static void pose_scene(double shift_mm, double rot_deg)
+{
+  memset(&sc, 0, sizeof sc);
+  ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", shift_mm, rot_deg), 0);
+  sc.ntool = 3;
+  for (int k = 0; k < 3; k++) {
+    sc.tool[0][k] = A0[k];
+    sc.tool[1][k] = A0[k] + 60 * dL[k];
+    sc.tool[2][k] = A0[k] + 60 * dM[k];
+    sc.target[0][k] = A0[k] + 15 * dL[k];    /* P, S on L, T on M at the goal */
+    sc.target[1][k] = A0[k] + 45 * dL[k];
+    sc.target[2][k] = A0[k] + 30 * dM[k];
+  }
+  sc.ntarget = 3;
+  double r[3] = {0.05, -0.04, 0.06}, t[3] = {4, -6, 5};
+  sc_tool_move(&sc, r, A0, t);             /* the start: ~5 deg and ~9 mm off */
+  sc_add_line(&sc, "tool.l", true, 0, 1);
+  sc_add_line(&sc, "tool.m", true, 0, 2);
+  sc_add_point(&sc, "target.p", false, 0);
+  sc_add_point(&sc, "target.s", false, 1);
+  sc_add_point(&sc, "target.t", false, 2);
+  fseq = aseq = 0;
+  world_last_mono = 0;
+}
+
+static void converge_pose(int port, double shift_mm, double rot_deg, double *pos_mm,
+                          double *ang_deg)
+{
+  pose_scene(shift_mm, rot_deg);
+  start_daemon(port, ovloop, 3);
+  for (int i = 0; i < 3; i++) world_tick(50000, true);
+  handeye_skill_request_t r = skill(3, RQ(SKILL_POSE));
+  r.p = "target.p";
+  r.s = "target.s";
+  r.t = "target.t";
+  r.l = "tool.l";
+  r.m = "tool.m";
+  r.k1 = 2.5;
+  r.tolerance_px = 0.02;
+  r.dwell_s = 0.3;
+  request(&r);
+  int i;
+  for (i = 0; i < 300 && status.state != ST(CONVERGED); i++) world_tick(50000, true);
+  ck_assert_msg(status.state == ST(CONVERGED), "state %d after %d ticks: %s (error %.3f px)",
+                status.state, i, status.message, status.error_px);
+  double B0[3], C0[3];
+  for (int k = 0; k < 3; k++) {
+    B0[k] = A0[k] + dL[k];
+    C0[k] = A0[k] + dM[k];
+  }
+  *pos_mm = sc_dist(sc.tool[0], A0);
+  double a1 = sc_angle_deg(sc.tool[0], sc.tool[1], A0, B0);
+  double a2 = sc_angle_deg(sc.tool[0], sc.tool[2], A0, C0);
+  *ang_deg = a1 > a2 ? a1 : a2;
+  fprintf(stderr, "pose (camera 1 off by %.0f mm, %.0f deg): %.4f mm, %.4f deg after %.2f s\n",
+          shift_mm, rot_deg, *pos_mm, *ang_deg, i * 0.05);
+  ck_assert_int_eq(WEXITSTATUS(stop_daemon()), 0);
+}
+
+START_TEST(test_loop__pose_converges_exact_calibration)
+{
+  double p, a;
+  converge_pose(7767, 0, 0, &p, &a);
+  ck_assert_double_lt(p, 0.1);
+  ck_assert_double_lt(a, 0.05);
+}
+END_TEST
+
+START_TEST(test_loop__pose_converges_cameras_off)
+{
+  double p, a;
+  converge_pose(7768, 20, 3, &p, &a);
+  ck_assert_double_lt(p, 0.1);
+  ck_assert_double_lt(a, 0.05);
+}
+END_TEST
+
+static Suite *suite(void)
+{
+  Suite *s = suite_create("daemon_lcm");
+  TCase *tc;
+#define ADD(name, fn)                                     \
+  tc = tcase_create(name);                                \
+  tcase_add_checked_fixture(tc, NULL, teardown);          \
+  tcase_set_timeout(tc, 60);                              \
+  tcase_add_test(tc, fn);                                 \
+  suite_add_tcase(s, tc)
+  ADD("stale", test_lcm__stale_features_stop_within_one_period);
+  ADD("lost", test_lcm__lost_feature_stops);
+  ADD("sigterm", test_lcm__sigterm_leaves_zero_twist_last);
+  ADD("garbage", test_lcm__garbage_on_every_channel_counted);
+  ADD("loop_position_exact", test_loop__position_converges_exact_calibration);
+  ADD("loop_position_off", test_loop__position_converges_cameras_off);
+  ADD("loop_pose_exact", test_loop__pose_converges_exact_calibration);
+  ADD("loop_pose_off", test_loop__pose_converges_cameras_off);
+#undef ADD
+  return s;
+}
+
+int main(void)
+{
+  SRunner *sr = srunner_create(suite());
+  srunner_run_all(sr, CK_ENV);
+  int failed = srunner_ntests_failed(sr);
+  srunner_free(sr);
+  return failed ? 1 : 0;
+}
