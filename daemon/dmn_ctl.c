@@ -4,6 +4,7 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
+#include <time.h>
 
 #include "he/log.h"
 #include "he/time.h"
@@ -491,10 +492,18 @@ static void step_done(dmn_ctl_t *ctl, int64_t now)
            ctl->eff.name, dmn_skill_name(ctl->eff.skill));
 }
 
+/* Nanosecond monotonic clock for the compute time (he_mono_us is too coarse for it). */
+static double mono_ns(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
 void dmn_ctl_cycle(dmn_ctl_t *ctl, int64_t now, int64_t now_utime, dmn_ctl_out_t *out)
 {
   const dmn_config_t *c = &ctl->set.c;
-  int64_t t0 = he_mono_us();
+  double t0 = mono_ns();
   handeye_twist_t *tw = &out->twist;
   memset(tw, 0, sizeof *tw);
   out->ncmds = 0;
@@ -594,7 +603,7 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, int64_t now, int64_t now_utime, dmn_ctl_out_t
     memset(ctl->w_radps, 0, sizeof ctl->w_radps);
   }
   if (out->publish_twist) tw->seq = ctl->twist_seq++;
-  ctl->compute_us = (double)(he_mono_us() - t0);
+  ctl->compute_us = (mono_ns() - t0) / 1e3;
   fill_status(ctl, now_utime, tw, &out->status);
 }
 

@@ -6,3 +6,9 @@ handeye_check_test(NAME test_daemon SOURCES test_daemon.c LIBS dmn dmn_scene TIM
 handeye_check_test(NAME test_daemon_lcm SOURCES test_daemon_lcm.c LIBS dmn_scene
   LABELS integration TIMEOUT 300)
 add_dependencies(test_daemon_lcm handeyed)
+
+add_executable(bench_daemon bench_daemon.c)
+target_compile_options(bench_daemon PRIVATE ${HANDEYE_WARN})
+target_link_libraries(bench_daemon PRIVATE dmn dmn_scene)
+set_target_properties(bench_daemon PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+add_dependencies(bench_daemon handeyed)
