@@ -84,6 +84,8 @@ __attribute__((format(printf, 4, 5))) static void enter(dmn_ctl_t *ctl, int8_t s
   }
 }
 
+static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
 static double period_s(const dmn_ctl_t *ctl) { return 1.0 / ctl->set.c.rate_hz; }
 
 static int64_t feature_bound_us(const dmn_ctl_t *ctl)
@@ -199,6 +201,21 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, char *w
     s->to_d2 = eff.setpoint[i].d2;
     s->known = true;
     s->resend = 3;
+  }
+  ctl->approach_pending = false;
+  if (eff.approach) {
+    double t[3], r[3], a[3];
+    rc = dmn_skill_approach(ctl->skill, &ctl->feat, t, r, a, why, whylen);
+    if (rc != 0) return rc;
+    /* the offset move as one static twist, slow enough for both speed limits */
+    double g = fmax(1.0, fmax(norm3(t) / c->v_max_mmps, norm3(r) / c->w_max_radps));
+    for (int k = 0; k < 3; k++) {
+      ctl->approach_v[k] = t[k] / g;
+      ctl->approach_w[k] = r[k] / g;
+      ctl->approach_a[k] = a[k];
+    }
+    ctl->approach_g = g;
+    ctl->approach_pending = true;
   }
   ctl->eff = eff;
   ctl->step_start_mono = now;
@@ -317,7 +334,6 @@ static void zero_twist(handeye_twist_t *tw)
   tw->granularity_s = 0;
 }
 
-static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
 /* Clamps the magnitude of v to vmax and its change from prev to dmax. */
 static void clamp3(double v[3], const double prev[3], double vmax, double dmax)
@@ -527,13 +543,29 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, int64_t now, int64_t now_utime, dmn_ctl_out_t
           ctl->arm.utime > ctl->static_sent_utime) {
         ctl->static_waiting = false;
         if (ctl->settle_utime < ctl->arm.utime) ctl->settle_utime = ctl->arm.utime;
-      } else if ((double)(now - ctl->static_sent_mono) > c->static_wait_s * 1e6) {
-        enter(ctl, ST(FAULT), FT(STALE_ARM), "static move not done within %.1f s",
-              c->static_wait_s);
+      } else if (now > ctl->static_deadline_mono) {
+        enter(ctl, ST(FAULT), FT(STALE_ARM), "offset move not done in time (static_wait_s %.1f s "
+              "after its duration)", c->static_wait_s);
       }
       out->publish_twist = ctl->static_waiting ? false : true;
     }
     bool run = (ctl->state == ST(RUNNING) || ctl->state == ST(CONVERGED)) && !ctl->static_waiting;
+    if (run && ctl->approach_pending) {
+      /* Appendix B: the open-loop move first, then the closed loop from near the goal */
+      ctl->approach_pending = false;
+      tw->mode = HANDEYE_TWIST_T_MODE_STATIC;
+      tw->granularity_s = ctl->approach_g;
+      memcpy(tw->v_mmps, ctl->approach_v, sizeof tw->v_mmps);
+      memcpy(tw->w_radps, ctl->approach_w, sizeof tw->w_radps);
+      memcpy(tw->a_mm, ctl->approach_a, sizeof tw->a_mm);
+      ctl->static_waiting = true;
+      ctl->static_sent_utime = now_utime;
+      ctl->static_deadline_mono = now + (int64_t)((ctl->approach_g + c->static_wait_s) * 1e6);
+      run = false;
+      he_info("request %d: open-loop approach move (%.1f mm, %.2f deg) over %.2f s",
+              ctl->request_id, norm3(ctl->approach_v) * ctl->approach_g,
+              norm3(ctl->approach_w) * ctl->approach_g * 180 / M_PI, ctl->approach_g);
+    }
     /* static mode computes the next move only on a frame captured after the last one ended */
     if (run && c->mode == DMN_MODE_STATIC && ctl->feat.utime <= ctl->settle_utime &&
         ctl->settle_utime > 0 && now >= ctl->ramp_end_mono) {
@@ -568,7 +600,7 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, int64_t now, int64_t now_utime, dmn_ctl_out_t
             tw->granularity_s = c->granularity_s;
             ctl->static_waiting = true;
             ctl->static_sent_utime = now_utime;
-            ctl->static_sent_mono = now;
+            ctl->static_deadline_mono = now + (int64_t)((c->granularity_s + c->static_wait_s) * 1e6);
           } else {
             double dt = period_s(ctl);
             clamp3(v, ctl->v_mmps, c->v_max_mmps, c->a_max_mmps2 * dt);

@@ -66,9 +66,13 @@ typedef struct {
   dmn_sp_state_t sp[DMN_MAX_SETPOINT_NAMES];
   int32_t cmd_id;
 
-  /* static mode */
+  /* Appendix B approach: one open-loop offset move before the closed loop */
+  bool approach_pending;
+  double approach_v[3], approach_w[3], approach_a[3], approach_g;
+
+  /* static mode (and the approach move) */
   bool static_waiting;
-  int64_t static_sent_utime, static_sent_mono;
+  int64_t static_sent_utime, static_deadline_mono;
 
   /* last commanded twist (for the acceleration clamp and the estimator feed-forward) */
   double v_mmps[3], w_radps[3];

@@ -545,7 +545,7 @@ START_TEST(test_static__waits_for_move_done)
   ck_assert_int_eq(out.twist.mode, HANDEYE_TWIST_T_MODE_STATIC);
   ck_assert_int_gt(out.twist.utime, sent);
   /* no move_done in time: fault */
-  T += (int64_t)(set.c.static_wait_s * 1e6) + 100000;
+  T += (int64_t)((set.c.static_wait_s + set.c.granularity_s) * 1e6) + 100000;
   feed_features();
   sc_arm_state(&sc, &a, U0 + T, 0, false, sent);
   dmn_ctl_on_arm(&ctl, &a, T);
