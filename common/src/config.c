@@ -288,8 +288,10 @@ int he_cfg_load(const he_cfg_entry_t *table, size_t n, void *obj, const char *pa
     char buf[MAX_LINE];
     snprintf(buf, sizeof buf, "%s", overrides[i]);
     char *eq = strchr(buf, '=');
-    char *dot = strchr(buf, '.');
-    if (!eq || !dot || dot > eq) {
+    char *dot = NULL; /* the last dot before '=': section names may contain dots */
+    for (char *c = buf; eq && c < eq; c++)
+      if (*c == '.') dot = c;
+    if (!eq || !dot) {
       snprintf(err, errlen, "--set %s: expected SECTION.KEY=VALUE", overrides[i]);
       goto out_free;
     }
