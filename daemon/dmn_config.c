@@ -78,6 +78,11 @@ int dmn_settings_load(dmn_settings_t *out, const char *path, const char *const *
   memset(out, 0, sizeof *out);
   for (int i = 0; i < noverrides; i++) {
     if (!strncmp(overrides[i], "nominal.", 8)) {
+      if (strncmp(overrides[i], "nominal.camera0.", 16) && strncmp(overrides[i], "nominal.camera1.", 16)) {
+        snprintf(err, errlen, "--set %s: unknown section (cameras are nominal.camera0 and "
+                 "nominal.camera1)", overrides[i]);
+        return -1;
+      }
       if (ncams < 64) cams[ncams++] = overrides[i];
     } else if (nmine < 64) {
       mine[nmine++] = overrides[i];

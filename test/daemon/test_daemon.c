@@ -130,6 +130,16 @@ START_TEST(test_config__bad_values_name_file_line_key)
   const char *ov2[] = {"daemon.cameras=missing.ini"};
   ck_assert_int_eq(dmn_settings_load(&set, "config/handeyed.ini", ov2, 1, err, sizeof err), -1);
   ck_assert_msg(strstr(err, "missing.ini"), "%s", err);
+  const char *ov4[] = {"nominal.camera1.fx_px=700"};
+  ck_assert_msg(dmn_settings_load(&set, "config/handeyed.ini", ov4, 1, err, sizeof err) == 0,
+                "%s", err);
+  ck_assert_double_eq(set.cam[1].fx_px, 700);
+  const char *ov5[] = {"nominal.camera7.fx_px=700"};
+  ck_assert_int_eq(dmn_settings_load(&set, "config/handeyed.ini", ov5, 1, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "nominal.camera7"), "%s", err);
+  const char *ov6[] = {"nominal.camera0.fx_px=-3"};
+  ck_assert_int_eq(dmn_settings_load(&set, "config/handeyed.ini", ov6, 1, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "fx_px"), "%s", err);
   const char *ov3[] = {"limits.workspace_min_mm=0,0,0", "limits.workspace_max_mm=0,1,1"};
   ck_assert_int_eq(dmn_settings_load(&set, "config/handeyed.ini", ov3, 2, err, sizeof err), -1);
   ck_assert_msg(strstr(err, "workspace_min_mm"), "%s", err);
