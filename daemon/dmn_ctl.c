@@ -156,23 +156,34 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, char *w
   }
   for (int r = 0; r < DMN_NROLES; r++) {
     if (!(need & (1u << r))) continue;
-    const dmn_feature_t *f = dmn_features_find(&ctl->feat, eff.role[r]);
-    if (!f) {
-      snprintf(why, whylen, "unknown feature '%s' for role %s", eff.role[r],
+    char names[2][DMN_NAME_MAX];
+    dmn_role_split(eff.role[r], names[0], names[1]);
+    if (strchr(eff.role[r], '@') && !dmn_role_is_line((dmn_role_t)r)) {
+      snprintf(why, whylen, "role %s: LINE@POINT is for the line roles L and M only",
                dmn_role_name((dmn_role_t)r));
       return FT(BAD_REQUEST);
     }
-    bool line = f->kind == HANDEYE_FEATURE_T_KIND_LINE;
-    if (line != dmn_role_is_line((dmn_role_t)r)) {
-      snprintf(why, whylen, "feature '%s' for role %s is a %s, the role needs a %s",
-               eff.role[r], dmn_role_name((dmn_role_t)r), line ? "line" : "point",
-               line ? "point" : "line");
-      return FT(BAD_REQUEST);
-    }
-    if (!dmn_feature_usable(f)) {
-      snprintf(why, whylen, "feature '%s' for role %s is lost", eff.role[r],
-               dmn_role_name((dmn_role_t)r));
-      return FT(LOST_FEATURE);
+    for (int k = 0; k < 2; k++) {
+      if (!names[k][0]) continue;
+      const dmn_feature_t *f = dmn_features_find(&ctl->feat, names[k]);
+      if (!f) {
+        snprintf(why, whylen, "unknown feature '%s' for role %s", names[k],
+                 dmn_role_name((dmn_role_t)r));
+        return FT(BAD_REQUEST);
+      }
+      bool line = f->kind == HANDEYE_FEATURE_T_KIND_LINE;
+      bool want_line = k == 0 && dmn_role_is_line((dmn_role_t)r);
+      if (line != want_line) {
+        snprintf(why, whylen, "feature '%s' for role %s is a %s, the role needs a %s",
+                 names[k], dmn_role_name((dmn_role_t)r), line ? "line" : "point",
+                 line ? "point" : "line");
+        return FT(BAD_REQUEST);
+      }
+      if (!dmn_feature_usable(f)) {
+        snprintf(why, whylen, "feature '%s' for role %s is lost", names[k],
+                 dmn_role_name((dmn_role_t)r));
+        return FT(LOST_FEATURE);
+      }
     }
   }
   for (int i = 0; i < eff.nsetpoints; i++) {
@@ -445,11 +456,16 @@ static int16_t check_inputs(dmn_ctl_t *ctl, int64_t now, char *why, size_t whyle
   unsigned need = dmn_skill_roles(ctl->eff.skill);
   for (int r = 0; r < DMN_NROLES; r++) {
     if (!(need & (1u << r))) continue;
-    const dmn_feature_t *f = dmn_features_find(&ctl->feat, ctl->eff.role[r]);
-    if (!dmn_feature_usable(f)) {
-      snprintf(why, whylen, "feature '%s' (role %s) is %s", ctl->eff.role[r],
-               dmn_role_name((dmn_role_t)r), f ? "lost" : "missing from the frame");
-      return FT(LOST_FEATURE);
+    char names[2][DMN_NAME_MAX];
+    dmn_role_split(ctl->eff.role[r], names[0], names[1]);
+    for (int k = 0; k < 2; k++) {
+      if (!names[k][0]) continue;
+      const dmn_feature_t *f = dmn_features_find(&ctl->feat, names[k]);
+      if (!dmn_feature_usable(f)) {
+        snprintf(why, whylen, "feature '%s' (role %s) is %s", names[k],
+                 dmn_role_name((dmn_role_t)r), f ? "lost" : "missing from the frame");
+        return FT(LOST_FEATURE);
+      }
     }
   }
   if (c->require_arm) {

@@ -103,19 +103,6 @@ void dmn_skill_destroy(dmn_skill_t *sk)
   }
 }
 
-/* "line@point": the line feature and an explicit point on it (Ld). */
-static void split_line(const char *role, char line[DMN_NAME_MAX], char pt[DMN_NAME_MAX])
-{
-  const char *at = strchr(role, '@');
-  if (!at) {
-    snprintf(line, DMN_NAME_MAX, "%s", role);
-    pt[0] = '\0';
-  } else {
-    snprintf(line, DMN_NAME_MAX, "%.*s", (int)(at - role), role);
-    snprintf(pt, DMN_NAME_MAX, "%s", at + 1);
-  }
-}
-
 static int point_obs(vs_point_obs_t *o, const dmn_skill_t *sk, const dmn_features_t *fs,
                      const char *name, char *why, size_t whylen)
 {
@@ -312,8 +299,8 @@ int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t 
   snprintf(sk->s, sizeof sk->s, "%s", st->role[DMN_ROLE_S]);
   snprintf(sk->t, sizeof sk->t, "%s", st->role[DMN_ROLE_T]);
   snprintf(sk->x, sizeof sk->x, "%s", st->role[DMN_ROLE_X]);
-  split_line(st->role[DMN_ROLE_L], sk->l, sk->lpt);
-  split_line(st->role[DMN_ROLE_M], sk->m, sk->mpt);
+  dmn_role_split(st->role[DMN_ROLE_L], sk->l, sk->lpt);
+  dmn_role_split(st->role[DMN_ROLE_M], sk->m, sk->mpt);
 
   vs_skill_params_t prm = sk->prm;
   prm.k1 = k1;

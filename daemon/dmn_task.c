@@ -58,6 +58,18 @@ int dmn_skill_parse(const char *word)
 
 const char *dmn_role_name(dmn_role_t r) { return (unsigned)r < DMN_NROLES ? role_names[r] : "?"; }
 
+void dmn_role_split(const char *role, char name[DMN_NAME_MAX], char point[DMN_NAME_MAX])
+{
+  const char *at = strchr(role, '@');
+  if (!at) {
+    snprintf(name, DMN_NAME_MAX, "%s", role);
+    point[0] = '\0';
+  } else {
+    snprintf(name, DMN_NAME_MAX, "%.*s", (int)(at - role), role);
+    snprintf(point, DMN_NAME_MAX, "%s", at + 1);
+  }
+}
+
 /* ---- parser --------------------------------------------------------------------------- */
 
 typedef struct {
@@ -231,8 +243,13 @@ int dmn_task_parse(dmn_task_t *out, const char *text, const char *origin, char *
       cur->skill = (int8_t)s;
     } else if (strlen(kw) == 1 && strchr("pstlmx", kw[0])) {
       NARGS(1);
-      if (!valid_name(w[1])) return fail(&ps, "bad feature name '%s'", w[1]);
       int r = (int)(strchr("pstlmx", kw[0]) - "pstlmx");
+      char nm[DMN_NAME_MAX], pt[DMN_NAME_MAX];
+      dmn_role_split(w[1], nm, pt);
+      bool line_role = dmn_role_is_line((dmn_role_t)r);
+      if (!valid_name(nm) || (strchr(w[1], '@') && (!line_role || !valid_name(pt))))
+        return fail(&ps, "bad feature name '%s'%s", w[1],
+                    strchr(w[1], '@') && !line_role ? " (LINE@POINT is for l and m only)" : "");
       snprintf(cur->role[r], DMN_NAME_MAX, "%s", w[1]);
     } else if (!strcmp(kw, "setpoint")) {
       NARGS(3);

@@ -55,6 +55,10 @@ int dmn_skill_parse(const char *word);
 /* Returns "P", "S", ... */
 const char *dmn_role_name(dmn_role_t r);
 
+/* A role value "line@point" (L, M: the line feature and a point feature on it, L_d) split in
+ * two; without '@' point is "". */
+void dmn_role_split(const char *role, char name[DMN_NAME_MAX], char point[DMN_NAME_MAX]);
+
 /* Parses task text (the file format of docs/daemon.md). origin names the text in messages
  * ("config/tasks/square.task" or "request"). Every step is checked: known skill, the roles
  * it needs given, names <= 63 chars, numbers finite and in range. Returns 0, or -1 with

@@ -604,6 +604,97 @@ START_TEST(test_task__square_runs_to_done)
 }
 END_TEST
 
+/* Every skill kind through the daemon's role mapping, in-process closed loop. Tool: corner A
+ * with lines L (A -> B) and M (A -> C); target points P, S on the goal L, T on the goal M. */
+static const double kL[3] = {0, 0.6, 0.8}, kM[3] = {0, -0.8, 0.6}, kA[3] = {350, -20, 160};
+
+static void skills_scene(void)
+{
+  memset(&sc, 0, sizeof sc);
+  ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", 0, 0), 0);
+  sc.ntool = 3;
+  sc.ntarget = 3;
+  for (int k = 0; k < 3; k++) {
+    sc.tool[0][k] = kA[k];
+    sc.tool[1][k] = kA[k] + 60 * kL[k];
+    sc.tool[2][k] = kA[k] + 60 * kM[k];
+    sc.target[0][k] = kA[k] + 15 * kL[k];
+    sc.target[1][k] = kA[k] + 45 * kL[k];
+    sc.target[2][k] = kA[k] + 30 * kM[k];
+  }
+  double r[3] = {0.03, -0.02, 0.04}, t[3] = {3, -4, 3};
+  sc_tool_move(&sc, r, kA, t);
+  sc_add_line(&sc, "tool.l", true, 0, 1);
+  sc_add_line(&sc, "tool.m", true, 0, 2);
+  sc_add_point(&sc, "tool.a", true, 0);
+  sc_add_point(&sc, "target.p", false, 0);
+  sc_add_point(&sc, "target.s", false, 1);
+  sc_add_point(&sc, "target.t", false, 2);
+}
+
+static void run_kind(int8_t kind)
+{
+  skills_scene();
+  feed();
+  handeye_skill_request_t r = position_request(21, "", "");
+  r.skill = kind;
+  r.p = "target.p";
+  r.s = kind == RQ(SKILL_HOLD) ? "tool.a" : "target.s";
+  r.t = "target.t";
+  r.l = kind == RQ(SKILL_ALIGN) ? "tool.l@tool.a" : "tool.l";   /* explicit L_d once */
+  r.m = "tool.m";
+  r.x = "tool.a";
+  r.k1 = 2.0;
+  r.tolerance_px = 0.05;
+  r.dwell_s = 0.2;
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s: %s", dmn_skill_name(kind), ctl.message);
+  double held[3];
+  memcpy(held, sc.tool[0], sizeof held);
+  if (kind == RQ(SKILL_HOLD)) {          /* a push: hold must bring the tool back */
+    tick();
+    double push[3] = {0, 4, -3}, z[3] = {0, 0, 0};
+    sc_tool_move(&sc, z, kA, push);
+  }
+  int i;
+  for (i = 0; i < 600 && out.status.state != ST(CONVERGED); i++) {
+    tick();
+    ck_assert_msg(out.status.state == ST(RUNNING) || out.status.state == ST(CONVERGED),
+                  "%s: %s", dmn_skill_name(kind), out.status.message);
+  }
+  ck_assert_msg(out.status.state == ST(CONVERGED), "%s: not converged, %.3f px",
+                dmn_skill_name(kind), out.status.error_px);
+  double dP = sc_point_line_dist(sc.target[0], sc.tool[0], sc.tool[1]);
+  double dS = sc_point_line_dist(sc.target[1], sc.tool[0], sc.tool[1]);
+  double dT = sc_point_line_dist(sc.target[2], sc.tool[0], sc.tool[2]);
+  switch (kind) {
+  case RQ(SKILL_POSE):
+  case RQ(SKILL_GAMMA):
+    ck_assert_double_lt(dT, 0.1);
+    /* fall through */
+  case RQ(SKILL_ALIGN):
+    ck_assert_double_lt(dP, 0.1);
+    ck_assert_double_lt(dS, 0.1);
+    break;
+  case RQ(SKILL_ALIGN_POINT):
+    ck_assert_double_lt(dP, 0.1);
+    ck_assert_double_lt(dS, 0.1);
+    ck_assert_double_lt(sc_dist(sc.tool[0], sc.target[0]), 0.2);   /* X = A put at P */
+    break;
+  case RQ(SKILL_HOLD):
+    ck_assert_double_lt(sc_dist(sc.tool[0], held), 0.1);
+    break;
+  }
+  ck_assert_int_gt(out.status.npoints, 0);
+}
+
+START_TEST(test_skills__every_kind_converges)
+{
+  const int8_t kinds[] = {RQ(SKILL_POSE), RQ(SKILL_ALIGN), RQ(SKILL_ALIGN_POINT),
+                          RQ(SKILL_GAMMA), RQ(SKILL_HOLD)};
+  run_kind(kinds[_i]);
+}
+END_TEST
+
 /* ---- the LCM side over memq:// --------------------------------------------------------- */
 
 static dmn_daemon_t dd;
@@ -742,6 +833,10 @@ static Suite *suite(void)
   ADD("clamp", test_clamp__velocity_and_acceleration, ctl_setup, ctl_teardown);
   ADD("static_mode", test_static__waits_for_move_done, ctl_setup, ctl_teardown);
   ADD("task_square", test_task__square_runs_to_done, ctl_setup, ctl_teardown);
+  tc = tcase_create("skills");
+  tcase_add_checked_fixture(tc, ctl_setup, ctl_teardown);
+  tcase_add_loop_test(tc, test_skills__every_kind_converges, 0, 5);
+  suite_add_tcase(s, tc);
   ADD("lcm_request", test_lcm__request_runs_and_twist_carries_image_utime, mq_setup, mq_teardown);
   ADD("lcm_garbage", test_lcm__garbage_counted_on_every_channel, mq_setup, mq_teardown);
 #undef ADD

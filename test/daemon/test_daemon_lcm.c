@@ -16,6 +16,7 @@
 #include "dmn_scene.h"
 #include "he/proc.h"
 #include "he/time.h"
+#include "lcmtypes/handeye_heartbeat_t.h"
 #include "lcmtypes/handeye_skill_request_t.h"
 #include "lcmtypes/handeye_status_t.h"
 
@@ -61,6 +62,16 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const handeye_st
   nstatus++;
 }
 
+static int nheartbeats;
+static char hb_process[32];
+static void on_heartbeat(const lcm_recv_buf_t *rb, const char *ch, const handeye_heartbeat_t *m,
+                         void *u)
+{
+  (void)rb; (void)ch; (void)u;
+  nheartbeats++;
+  snprintf(hb_process, sizeof hb_process, "%s", m->process);
+}
+
 static void start_daemon(int port, const char *const *extra, int nextra)
 {
   snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
@@ -68,7 +79,8 @@ static void start_daemon(int port, const char *const *extra, int nextra)
   ck_assert_ptr_nonnull(lcm);
   handeye_twist_t_subscribe(lcm, "HANDEYE_TWIST", on_twist, NULL);
   handeye_status_t_subscribe(lcm, "HANDEYE_STATUS", on_status, NULL);
-  ntwists = nstatus = 0;
+  handeye_heartbeat_t_subscribe(lcm, "HANDEYE_HEARTBEAT", on_heartbeat, NULL);
+  ntwists = nstatus = nheartbeats = 0;
   const char *build = getenv("HANDEYE_BUILD");
   char exe[512];
   snprintf(exe, sizeof exe, "%s/bin/handeyed", build ? build : "build");
@@ -262,6 +274,8 @@ START_TEST(test_lcm__sigterm_leaves_zero_twist_last)
   ck_assert_int_eq(WEXITSTATUS(st), 0);
   ck_assert(zero(&twists[ntwists - 1].tw));
   ck_assert_int_eq(status.fault, FT(SHUTDOWN));
+  ck_assert_int_ge(nheartbeats, 1);
+  ck_assert_str_eq(hb_process, "handeyed");
 }
 END_TEST
 
