@@ -144,7 +144,7 @@ static int bench_process(void)
   const char *url = "udpm://239.255.76.67:7779?ttl=0";
   lcm_t *lcm = lcm_create(url);
   if (!lcm) return -1;
-  handeye_twist_t_subscribe(lcm, "HANDEYE_TWIST", on_twist, NULL);
+  handeye_twist_t_subscription_t *sub = handeye_twist_t_subscribe(lcm, "HANDEYE_TWIST", on_twist, NULL);
   const char *build = getenv("HANDEYE_BUILD");
   char exe[512];
   snprintf(exe, sizeof exe, "%s/bin/handeyed", build ? build : "build");
@@ -197,6 +197,7 @@ static int bench_process(void)
   double wall = (he_mono_us() - t0) / 1e6;
   kill(pid, SIGTERM);
   waitpid(pid, NULL, 0);
+  handeye_twist_t_unsubscribe(lcm, sub);
   lcm_destroy(lcm);
   if (nlat < 10 || cpu0 < 0 || cpu1 < 0) {
     fprintf(stderr, "bench_daemon: no twists from %s\n", exe);

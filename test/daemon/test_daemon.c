@@ -703,6 +703,8 @@ static int n_twist, n_status;
 static handeye_status_t last_status;
 static handeye_twist_t last_twist;
 static char last_msg[256];
+static handeye_twist_t_subscription_t *sub_twist;
+static handeye_status_t_subscription_t *sub_status;
 
 static void on_twist(const lcm_recv_buf_t *rb, const char *ch, const handeye_twist_t *m, void *u)
 {
@@ -727,8 +729,8 @@ static void mq_setup(void)
   mq = lcm_create("memq://");
   ck_assert_ptr_nonnull(mq);
   ck_assert_msg(dmn_daemon_init(&dd, &set, mq, err, sizeof err) == 0, "%s", err);
-  handeye_twist_t_subscribe(mq, "HANDEYE_TWIST", on_twist, NULL);
-  handeye_status_t_subscribe(mq, "HANDEYE_STATUS", on_status, NULL);
+  sub_twist = handeye_twist_t_subscribe(mq, "HANDEYE_TWIST", on_twist, NULL);
+  sub_status = handeye_status_t_subscribe(mq, "HANDEYE_STATUS", on_status, NULL);
   memset(&sc, 0, sizeof sc);
   ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", 0, 0), 0);
   sc.ntool = 1;
@@ -742,6 +744,8 @@ static void mq_setup(void)
 
 static void mq_teardown(void)
 {
+  handeye_twist_t_unsubscribe(mq, sub_twist);
+  handeye_status_t_unsubscribe(mq, sub_status);
   dmn_daemon_fini(&dd);
   lcm_destroy(mq);
 }

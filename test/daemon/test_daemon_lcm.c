@@ -72,14 +72,18 @@ static void on_heartbeat(const lcm_recv_buf_t *rb, const char *ch, const handeye
   snprintf(hb_process, sizeof hb_process, "%s", m->process);
 }
 
+static handeye_twist_t_subscription_t *sub_twist;
+static handeye_status_t_subscription_t *sub_status;
+static handeye_heartbeat_t_subscription_t *sub_hb;
+
 static void start_daemon(int port, const char *const *extra, int nextra)
 {
   snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
   lcm = lcm_create(url);
   ck_assert_ptr_nonnull(lcm);
-  handeye_twist_t_subscribe(lcm, "HANDEYE_TWIST", on_twist, NULL);
-  handeye_status_t_subscribe(lcm, "HANDEYE_STATUS", on_status, NULL);
-  handeye_heartbeat_t_subscribe(lcm, "HANDEYE_HEARTBEAT", on_heartbeat, NULL);
+  sub_twist = handeye_twist_t_subscribe(lcm, "HANDEYE_TWIST", on_twist, NULL);
+  sub_status = handeye_status_t_subscribe(lcm, "HANDEYE_STATUS", on_status, NULL);
+  sub_hb = handeye_heartbeat_t_subscribe(lcm, "HANDEYE_HEARTBEAT", on_heartbeat, NULL);
   ntwists = nstatus = nheartbeats = 0;
   const char *build = getenv("HANDEYE_BUILD");
   char exe[512];
@@ -125,7 +129,12 @@ static void teardown(void)
     waitpid(daemon_pid, NULL, 0);
   }
   daemon_pid = 0;
-  if (lcm) lcm_destroy(lcm);
+  if (lcm) {
+    handeye_twist_t_unsubscribe(lcm, sub_twist);
+    handeye_status_t_unsubscribe(lcm, sub_status);
+    handeye_heartbeat_t_unsubscribe(lcm, sub_hb);
+    lcm_destroy(lcm);
+  }
   lcm = NULL;
 }
 
