@@ -145,9 +145,13 @@ static int bench_process(void)
   lcm_t *lcm = lcm_create(url);
   if (!lcm) return -1;
   handeye_twist_t_subscription_t *sub = handeye_twist_t_subscribe(lcm, "HANDEYE_TWIST", on_twist, NULL);
-  const char *build = getenv("HANDEYE_BUILD");
-  char exe[512];
-  snprintf(exe, sizeof exe, "%s/bin/handeyed", build ? build : "build");
+  /* handeyed of the same build tree: <build>/bench/bench_daemon -> <build>/bin/handeyed */
+  char self[400] = "", exe[512];
+  ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+  if (len > 0) self[len] = '\0';
+  char *slash = strrchr(self, '/');
+  if (slash) *slash = '\0';
+  snprintf(exe, sizeof exe, "%s/../bin/handeyed", len > 0 ? self : "build/bench");
   pid_t pid = fork();
   if (pid == 0) {
     execl(exe, exe, "--config", "config/handeyed.ini", "--lcm-url", url, "--set",
