@@ -494,13 +494,13 @@ static void step_done(dmn_ctl_t *ctl, int64_t now)
 {
   if (!ctl->is_task) {
     if (ctl->state != ST(CONVERGED))
-      enter(ctl, ST(CONVERGED), FT(NONE), "request %d: converged, error %.3f px",
-            ctl->request_id, ctl->sk.error_px);
+      enter(ctl, ST(CONVERGED), FT(NONE), "request %d: converged, error %.3f px (stereo "
+            "residual %.3f px)", ctl->request_id, ctl->sk.error_px, ctl->sk.residual_px);
     return;
   }
-  he_info("task '%s' rep %d/%d step %d/%d '%s' converged (error %.3f px)", ctl->task.name,
-          ctl->rep + 1, ctl->task.repeat, ctl->step + 1, ctl->task.nsteps, ctl->eff.name,
-          ctl->sk.error_px);
+  he_info("task '%s' rep %d/%d step %d/%d '%s' converged (error %.3f px, stereo residual "
+          "%.3f px)", ctl->task.name, ctl->rep + 1, ctl->task.repeat, ctl->step + 1,
+          ctl->task.nsteps, ctl->eff.name, ctl->sk.error_px, ctl->sk.residual_px);
   int next = ctl->step + 1;
   if (next == ctl->task.nsteps) {
     next = 0;

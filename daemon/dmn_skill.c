@@ -226,15 +226,54 @@ static int row_camera(const dmn_skill_t *sk, int row)
 
 static const char *names_pt[VS_NPT] = {"", "", "", "", "", ""};
 
-static void fill_out(dmn_skill_out_t *out, const dmn_skill_t *sk, const vs_skill_out_t *vo)
+/* The part of e the regulator can act on, J J+ e. Only the overdetermined skills (position,
+ * hold: 4 rows, 3 translations, eq. 10) have a remainder: stereo images that are not views of
+ * one point (e.g. setpoints built in each image, Figure 6) leave a residual no motion can
+ * remove, so convergence is judged on the consistent part. For the square and minimum-norm
+ * skills J J+ = I. (libvs does not return this; computed here from its J.) */
+static void consistent_error(double ec[VS_MAX_ROWS], const dmn_skill_t *sk,
+                             const vs_skill_out_t *vo, const double *J)
+{
+  int n = vo->rows;
+  memcpy(ec, vo->e, sizeof(double) * (size_t)n);
+  if (sk->kind != VS_SKILL_POSITION && sk->kind != VS_SKILL_HOLD) return;
+  double A[3][3] = {{0}}, b[3] = {0};
+  for (int r = 0; r < n; r++)
+    for (int i = 0; i < 3; i++) {
+      b[i] += J[r * 6 + i] * vo->e[r];
+      for (int j = 0; j < 3; j++) A[i][j] += J[r * 6 + i] * J[r * 6 + j];
+    }
+  double det = A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) -
+               A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0]) +
+               A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0]);
+  if (!(fabs(det) > 1e-300)) return;   /* singular: judged on the raw error */
+  double x[3];
+  for (int c = 0; c < 3; c++) {        /* Cramer's rule */
+    double M[3][3];
+    memcpy(M, A, sizeof M);
+    for (int r = 0; r < 3; r++) M[r][c] = b[r];
+    x[c] = (M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) -
+            M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0]) +
+            M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0])) / det;
+  }
+  for (int r = 0; r < n; r++) ec[r] = J[r * 6] * x[0] + J[r * 6 + 1] * x[1] + J[r * 6 + 2] * x[2];
+}
+
+static void fill_out(dmn_skill_out_t *out, const dmn_skill_t *sk, const vs_skill_out_t *vo,
+                     const double *J)
 {
   out->nerror = vo->rows > DMN_MAX_ERROR ? DMN_MAX_ERROR : vo->rows;
-  double px = 0;
+  double ec[VS_MAX_ROWS];
+  consistent_error(ec, sk, vo, J);
+  double px = 0, rpx = 0;
   for (int i = 0; i < out->nerror; i++) {
     out->error[i] = vo->e[i];
-    double e = fabs(vo->e[i]) * sk->fx[row_camera(sk, i)];
+    double e = fabs(ec[i]) * sk->fx[row_camera(sk, i)];
+    double r = fabs(vo->e[i] - ec[i]) * sk->fx[row_camera(sk, i)];
     if (e > px) px = e;
+    if (r > rpx) rpx = r;
   }
+  out->residual_px = rpx;
   out->error_norm = vo->e_norm;
   out->error_px = px;
   out->cond_j = vo->cond > 1e300 ? 1e300 : vo->cond;
@@ -359,9 +398,10 @@ void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double las
   memcpy(prev.u, last_v_mmps, sizeof prev.u);
   memcpy(prev.w, last_w_radps, sizeof prev.w);
   vs_skill_out_t vo;
-  int rc = vs_skill_step(&vo, NULL, sk->vs[sk->kind], &obs, sk->have_prev ? &prev : NULL,
+  double J[VS_MAX_ROWS * 6] = {0};
+  int rc = vs_skill_step(&vo, J, sk->vs[sk->kind], &obs, sk->have_prev ? &prev : NULL,
                          sk->dt_s);
-  fill_out(out, sk, &vo);
+  fill_out(out, sk, &vo, J);
   if (rc != 0) {
     out->fault = fault_of(rc, vo.sigma_min, sk->sigma_min);
     snprintf(out->why, sizeof out->why, "%s (cond(J) %.3g)", vs_strerror(rc), vo.cond);

@@ -20,7 +20,11 @@ typedef struct {
   int nerror;
   double error[DMN_MAX_ERROR];       /* unit focal */
   double error_norm;
-  double error_px;                   /* largest component x focal length of its camera, px */
+  double error_px;                   /* largest component of the consistent error J J+ e,
+                                        x the focal length of its camera, px: what
+                                        convergence is judged on */
+  double residual_px;                /* largest component of e - J J+ e, px (position, hold:
+                                        the part of the stereo error no motion removes) */
   double cond_j, sigma_min;
   double v_mmps[3], w_radps[3], a_mm[3];   /* regulator output before clamping, W */
   int npoints;

@@ -19,6 +19,7 @@
 #include "lcmtypes/handeye_heartbeat_t.h"
 #include "lcmtypes/handeye_skill_request_t.h"
 #include "lcmtypes/handeye_status_t.h"
+#include "lcmtypes/handeye_tracker_command_t.h"
 
 #define ST(x) HANDEYE_STATUS_T_STATE_##x
 #define FT(x) HANDEYE_STATUS_T_FAULT_##x
@@ -321,12 +322,12 @@ END_TEST
 /* the convergence runs are not about staleness: a wider bound keeps a loaded machine's
  * scheduling jitter from stopping them */
 static const char *ovloop[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
-                               "safety.feature_stale_frames=6"};
+                               "safety.feature_stale_frames=6", "safety.arm_stale_ms=1000"};
 
 static double converge_position(int port, double shift_mm, double rot_deg)
 {
   position_scene(shift_mm, rot_deg);
-  start_daemon(port, ovloop, 3);
+  start_daemon(port, ovloop, 4);
   for (int i = 0; i < 3; i++) world_tick(50000, true);
   handeye_skill_request_t r = skill(2, RQ(SKILL_POSITION));
   r.p = "target.tr";
@@ -390,7 +391,7 @@ static void converge_pose(int port, double shift_mm, double rot_deg, double *pos
                           double *ang_deg)
 {
   pose_scene(shift_mm, rot_deg);
-  start_daemon(port, ovloop, 3);
+  start_daemon(port, ovloop, 4);
   for (int i = 0; i < 3; i++) world_tick(50000, true);
   handeye_skill_request_t r = skill(3, RQ(SKILL_POSE));
   r.p = "target.p";
@@ -438,6 +439,69 @@ START_TEST(test_loop__pose_converges_cameras_off)
 }
 END_TEST
 
+/* The shipped point.task through the real daemon: its setpoint change arrives as a
+ * TRACKER_COMMAND, which the test's "tracker" applies to its setpoint features. */
+static int ncmds;
+static void on_tracker(const lcm_recv_buf_t *rb, const char *ch,
+                       const handeye_tracker_command_t *m, void *u)
+{
+  (void)rb; (void)ch; (void)u;
+  if (m->command == HANDEYE_TRACKER_COMMAND_T_CMD_SET_SETPOINT && m->camera == -1 &&
+      sc_set_setpoint(&sc, m->name, m->d1, m->d2) == 0)
+    ncmds++;
+}
+
+START_TEST(test_lcm__point_task_with_setpoint_commands)
+{
+  memset(&sc, 0, sizeof sc);
+  ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", 0, 0), 0);
+  sc.ntool = 2;
+  double tool[2][3] = {{352, 60, 175}, {352, 150, 175}};   /* bl, br: 90 mm bottom edge */
+  memcpy(sc.tool, tool, sizeof tool);
+  sc.ntarget = 2;
+  double tgt[2][3] = {{350, -45, 144}, {350, 45, 144}};     /* tl, tr */
+  memcpy(sc.target, tgt, sizeof tgt);
+  sc_add_setpoint(&sc, "tool.sp", true, 0, 1, 0.3, 0.7);     /* wherever it was left */
+  sc_add_setpoint(&sc, "target.sp", false, 0, 1, 0.0, 0.5);
+  fseq = aseq = 0;
+  world_last_mono = 0;
+  start_daemon(7769, ovloop, 4);
+  handeye_tracker_command_t_subscription_t *sub =
+      handeye_tracker_command_t_subscribe(lcm, "HANDEYE_TRACKER_COMMAND", on_tracker, NULL);
+  ncmds = 0;
+  static char text[8192];
+  FILE *f = fopen("config/tasks/point.task", "r");
+  ck_assert_ptr_nonnull(f);
+  text[fread(text, 1, sizeof text - 1, f)] = '\0';
+  fclose(f);
+  for (int i = 0; i < 3; i++) world_tick(50000, true);
+  handeye_skill_request_t r = skill(4, 0);
+  r.command = RQ(CMD_TASK);
+  r.task_text = text;
+  request(&r);
+  int i;
+  for (i = 0; i < 400 && status.state != ST(DONE); i++) {
+    world_tick(50000, true);
+    ck_assert_msg(status.state == ST(RUNNING) || status.state == ST(DONE) || i < 2,
+                  "state %d: %s", status.state, status.message);
+  }
+  handeye_tracker_command_t_unsubscribe(lcm, sub);
+  ck_assert_msg(status.state == ST(DONE), "%s", status.message);
+  ck_assert_int_ge(ncmds, 2);
+  /* tool.bl about half a disk width (45 mm) above target.tr: the station is defined in each
+   * image (Figure 6), not in 3-D, so it is near, not at, target.tr + 45 mm z */
+  double *bl = sc.tool[0], *tr = sc.target[1];
+  fprintf(stderr, "point.task: tool.bl - target.tr = (%.2f, %.2f, %.2f) mm after %.2f s\n",
+          bl[0] - tr[0], bl[1] - tr[1], bl[2] - tr[2], i * 0.05);
+  ck_assert_double_lt(fabs(bl[1] - tr[1]), 2.0);
+  ck_assert_double_gt(bl[2] - tr[2], 40.0);
+  ck_assert_double_lt(bl[2] - tr[2], 50.0);
+  ck_assert_double_lt(fabs(bl[0] - tr[0]), 8.0);
+  ck_assert(zero(&twists[ntwists - 1].tw));
+  ck_assert_int_eq(WEXITSTATUS(stop_daemon()), 0);
+}
+END_TEST
+
 static Suite *suite(void)
 {
   Suite *s = suite_create("daemon_lcm");
@@ -456,6 +520,7 @@ static Suite *suite(void)
   ADD("loop_position_off", test_loop__position_converges_cameras_off);
   ADD("loop_pose_exact", test_loop__pose_converges_exact_calibration);
   ADD("loop_pose_off", test_loop__pose_converges_cameras_off);
+  ADD("point_task", test_lcm__point_task_with_setpoint_commands);
 #undef ADD
   return s;
 }
