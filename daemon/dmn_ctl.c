@@ -512,6 +512,7 @@ static void step_done(dmn_ctl_t *ctl, int64_t now)
     }
   }
   char why[200];
+  double done_px = ctl->sk.error_px, done_s = (double)(now - ctl->step_start_mono) / 1e6;
   ctl->step = next;
   int rc = step_begin(ctl, &ctl->task.step[next], now, why, sizeof why);
   if (rc != 0) {
@@ -519,9 +520,10 @@ static void step_done(dmn_ctl_t *ctl, int64_t now)
           ctl->task.step[next].name, why);
     return;
   }
-  snprintf(ctl->message, sizeof ctl->message, "task '%s' rep %d/%d step %d/%d '%s' (%s)",
-           ctl->task.name, ctl->rep + 1, ctl->task.repeat, next + 1, ctl->task.nsteps,
-           ctl->eff.name, dmn_skill_name(ctl->eff.skill));
+  snprintf(ctl->message, sizeof ctl->message, "task '%s' rep %d/%d step %d/%d '%s' (%s); "
+           "previous step done: %.2f px in %.1f s", ctl->task.name, ctl->rep + 1,
+           ctl->task.repeat, next + 1, ctl->task.nsteps, ctl->eff.name,
+           dmn_skill_name(ctl->eff.skill), done_px, done_s);
 }
 
 /* Nanosecond monotonic clock for the compute time (he_mono_us is too coarse for it). */

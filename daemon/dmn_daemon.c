@@ -162,8 +162,14 @@ static void heartbeat(dmn_daemon_t *d)
   d->hb.counter_values[d->hb_faults] = c->faults;
   d->hb.health = c->state == HANDEYE_STATUS_T_STATE_FAULT ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
                                                           : HANDEYE_HEARTBEAT_T_HEALTH_OK;
-  snprintf(d->hb.detail, sizeof d->hb.detail, "%s %s: %.200s", dmn_state_name(c->state),
-           dmn_fault_name(c->fault), c->message);
+  int64_t age = dmn_features_age_us(&c->feat, he_mono_us());
+  if (age == INT64_MAX)
+    snprintf(d->hb.detail, sizeof d->hb.detail, "%s %s, no features: %.180s",
+             dmn_state_name(c->state), dmn_fault_name(c->fault), c->message);
+  else
+    snprintf(d->hb.detail, sizeof d->hb.detail, "%s %s, features %.0f ms (%.1f frames) old: "
+             "%.160s", dmn_state_name(c->state), dmn_fault_name(c->fault), age / 1e3,
+             age / 1e6 * c->set.c.feature_rate_hz, c->message);
   he_heartbeat_poll(&d->hb);
 }
 

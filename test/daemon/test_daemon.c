@@ -591,6 +591,9 @@ START_TEST(test_task__square_runs_to_done)
     if (out.status.step != last_step) {
       steps_seen++;
       last_step = out.status.step;
+      if (steps_seen > 1 && out.status.state == ST(RUNNING))   /* progress and the result */
+        ck_assert_msg(strstr(out.status.message, "previous step done:") &&
+                      strstr(out.status.message, out.status.step_name), "%s", out.status.message);
     }
     if (out.status.step == 1 && sc.tool[0][2] > above_z) above_z = sc.tool[0][2];
   }

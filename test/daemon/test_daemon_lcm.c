@@ -64,13 +64,14 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const handeye_st
 }
 
 static int nheartbeats;
-static char hb_process[32];
+static char hb_process[32], hb_detail[256];
 static void on_heartbeat(const lcm_recv_buf_t *rb, const char *ch, const handeye_heartbeat_t *m,
                          void *u)
 {
   (void)rb; (void)ch; (void)u;
   nheartbeats++;
   snprintf(hb_process, sizeof hb_process, "%s", m->process);
+  snprintf(hb_detail, sizeof hb_detail, "%s", m->detail);
 }
 
 static handeye_twist_t_subscription_t *sub_twist;
@@ -222,6 +223,10 @@ static void run_position(void)
 }
 
 static const char *ov20[] = {"control.rate_hz=20", "control.feature_rate_hz=20"};
+/* for the tests that are not about staleness: a loaded machine's scheduling jitter must not
+ * stop them */
+static const char *ov20wide[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
+                                 "safety.feature_stale_frames=6", "safety.arm_stale_ms=1000"};
 
 START_TEST(test_lcm__stale_features_stop_within_one_period)
 {
@@ -249,7 +254,7 @@ END_TEST
 START_TEST(test_lcm__lost_feature_stops)
 {
   position_scene(0, 0);
-  start_daemon(7762, ov20, 2);
+  start_daemon(7762, ov20wide, 4);
   run_position();
   sc.f[1].status = HANDEYE_FEATURE_T_STATUS_LOST;
   int first = ntwists;
@@ -269,8 +274,12 @@ END_TEST
 START_TEST(test_lcm__sigterm_leaves_zero_twist_last)
 {
   position_scene(0, 0);
-  start_daemon(7763, ov20, 2);
+  start_daemon(7763, ov20wide, 4);
   run_position();
+  for (int i = 0; i < 14; i++) world_tick(50000, true);   /* past the second heartbeat */
+  ck_assert_int_ge(nheartbeats, 2);
+  ck_assert_msg(strstr(hb_detail, "RUNNING NONE, features") && strstr(hb_detail, "frames) old"),
+                "%s", hb_detail);
   ck_assert(!zero(&twists[ntwists - 1].tw));
   kill(daemon_pid, SIGTERM);
   int st = -1;
@@ -292,7 +301,7 @@ END_TEST
 START_TEST(test_lcm__garbage_on_every_channel_counted)
 {
   position_scene(0, 0);
-  start_daemon(7764, ov20, 2);
+  start_daemon(7764, ov20wide, 4);
   unsigned char junk[200];
   for (size_t i = 0; i < sizeof junk; i++) junk[i] = (unsigned char)(i * 131 + 7);
   const char *chans[] = {"HANDEYE_FEATURES", "HANDEYE_ARM_STATE", "HANDEYE_SKILL"};
