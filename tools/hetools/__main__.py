@@ -7,6 +7,8 @@ import sys
 COMMANDS = {
     "spy": ("hetools.spy", "start lcm-spy with the project's types"),
     "bench": ("hetools.bench", "run build/bench/bench_* and tabulate (also build/bench.json)"),
+    "tables": ("hetools.tables", "the report's simulation Tables 1 and 2 (5.1) on libvs"),
+    "stability-map": ("hetools.stability", "stability maps of 4.1 / Figure 5 (CSV + PNG)"),
 }
 
 
