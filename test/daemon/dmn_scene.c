@@ -148,8 +148,9 @@ int sc_features(sc_scene_t *s, handeye_features_t *m, int64_t utime, int64_t seq
   return 0;
 }
 
-void sc_tool_move(sc_scene_t *s, const double r[3], const double c[3], const double t[3])
+void sc_tool_move(sc_scene_t *s, const double r[3], const double c_in[3], const double t[3])
 {
+  const double c[3] = {c_in[0], c_in[1], c_in[2]};   /* c_in may be one of the tool points */
   double R[9];
   rotvec(r, R);
   for (int i = 0; i < s->ntool; i++) {

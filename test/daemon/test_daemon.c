@@ -698,6 +698,62 @@ START_TEST(test_skills__every_kind_converges)
 }
 END_TEST
 
+START_TEST(test_skills__pose_with_appendix_b_approach)
+{
+  skills_scene();
+  double r[3] = {0.15, -0.2, 0.25}, t[3] = {20, -15, 10};   /* ~19 deg and ~27 mm further */
+  sc_tool_move(&sc, r, sc.tool[0], t);
+  feed();
+  handeye_skill_request_t q = position_request(31, "", "");
+  q.skill = RQ(SKILL_POSE);
+  q.p = "target.p";
+  q.s = "target.s";
+  q.t = "target.t";
+  q.l = "tool.l";
+  q.m = "tool.m";
+  q.approach = 1;
+  q.tolerance_px = 0.05;
+  q.dwell_s = 0.2;
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &q, T) == 0, "%s", ctl.message);
+  T += 50000;
+  feed();
+  cycle();
+  ck_assert(out.publish_twist);
+  ck_assert_int_eq(out.twist.mode, HANDEYE_TWIST_T_MODE_STATIC);   /* the open-loop move */
+  ck_assert_double_ge(out.twist.granularity_s, 1.0);
+  /* speed limits hold for the move */
+  double v = sqrt(out.twist.v_mmps[0] * out.twist.v_mmps[0] + out.twist.v_mmps[1] * out.twist.v_mmps[1] +
+                  out.twist.v_mmps[2] * out.twist.v_mmps[2]);
+  ck_assert_double_le(v, set.c.v_max_mmps * (1 + 1e-9));
+  sc_robot_step(&sc, out.twist.v_mmps, out.twist.w_radps, out.twist.a_mm, out.twist.granularity_s);
+  int64_t sent = out.twist.utime;
+  double B0[3], C0[3];
+  for (int k = 0; k < 3; k++) {
+    B0[k] = kA[k] + kL[k];
+    C0[k] = kA[k] + kM[k];
+  }
+  double pos = sc_dist(sc.tool[0], kA);
+  double ang = fmax(sc_angle_deg(sc.tool[0], sc.tool[1], kA, B0),
+                    sc_angle_deg(sc.tool[0], sc.tool[2], kA, C0));
+  ck_assert_msg(pos < 0.5 && ang < 0.1, "after the approach: %.3f mm, %.3f deg", pos, ang);
+  /* move done: the closed loop takes over */
+  for (int i = 0; i < 200 && out.status.state != ST(CONVERGED); i++) {
+    T += 50000;
+    feed_features();
+    handeye_arm_state_t a;
+    sc_arm_state(&sc, &a, U0 + T, 0, true, sent);
+    dmn_ctl_on_arm(&ctl, &a, T);
+    cycle();
+    ck_assert_msg(out.status.state == ST(RUNNING) || out.status.state == ST(CONVERGED), "%s",
+                  out.status.message);
+    if (out.publish_twist && out.twist.mode == HANDEYE_TWIST_T_MODE_DYNAMIC)
+      sc_robot_step(&sc, out.twist.v_mmps, out.twist.w_radps, out.twist.a_mm, 0.05);
+  }
+  ck_assert_int_eq(out.status.state, ST(CONVERGED));
+  ck_assert_double_lt(sc_dist(sc.tool[0], kA), 0.1);
+}
+END_TEST
+
 /* ---- the LCM side over memq:// --------------------------------------------------------- */
 
 static dmn_daemon_t dd;
@@ -843,6 +899,7 @@ static Suite *suite(void)
   tc = tcase_create("skills");
   tcase_add_checked_fixture(tc, ctl_setup, ctl_teardown);
   tcase_add_loop_test(tc, test_skills__every_kind_converges, 0, 5);
+  tcase_add_test(tc, test_skills__pose_with_appendix_b_approach);
   suite_add_tcase(s, tc);
   ADD("lcm_request", test_lcm__request_runs_and_twist_carries_image_utime, mq_setup, mq_teardown);
   ADD("lcm_garbage", test_lcm__garbage_counted_on_every_channel, mq_setup, mq_teardown);
