@@ -565,6 +565,44 @@ START_TEST(test_static__waits_for_move_done)
 }
 END_TEST
 
+/* Static (look-and-move) closed loop: every offset move finishes before the next is computed
+ * (report 5.3: 0.3 s granularity, 10 Hz). */
+START_TEST(test_static__closed_loop_converges)
+{
+  dmn_ctl_fini(&ctl);
+  const char *ov[] = {"control.mode=static", "control.rate_hz=10"};
+  ctl_setup_with(ov, 2);
+  feed();
+  handeye_skill_request_t r = position_request(3, "tool.bl", "target.tr");
+  r.tolerance_px = 0.05;
+  r.dwell_s = 0.3;
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), 0);
+  int64_t last_sent = 0;
+  int moves = 0, i;
+  for (i = 0; i < 600 && out.status.state != ST(CONVERGED); i++) {
+    T += 100000;
+    feed_features();
+    handeye_arm_state_t a;
+    sc_arm_state(&sc, &a, U0 + T, 0, true, last_sent);
+    dmn_ctl_on_arm(&ctl, &a, T);
+    cycle();
+    ck_assert_msg(out.status.state == ST(RUNNING) || out.status.state == ST(CONVERGED), "%s",
+                  out.status.message);
+    if (out.publish_twist && out.twist.mode == HANDEYE_TWIST_T_MODE_STATIC) {
+      /* the arm moves by velocity x granularity, done before the next frame */
+      sc_robot_step(&sc, out.twist.v_mmps, out.twist.w_radps, out.twist.a_mm,
+                    out.twist.granularity_s);
+      last_sent = out.twist.utime;
+      moves++;
+    }
+  }
+  ck_assert_int_eq(out.status.state, ST(CONVERGED));
+  ck_assert_double_lt(sc_dist(sc.tool[0], sc.target[1]), 0.1);
+  ck_assert_int_lt(moves, i);   /* it waited between moves */
+  ck_assert_int_gt(moves, 5);
+}
+END_TEST
+
 START_TEST(test_task__square_runs_to_done)
 {
   char err[512];
@@ -895,6 +933,7 @@ static Suite *suite(void)
   ADD("safety_malformed_request", test_safety__malformed_request_stops, ctl_setup, ctl_teardown);
   ADD("clamp", test_clamp__velocity_and_acceleration, ctl_setup, ctl_teardown);
   ADD("static_mode", test_static__waits_for_move_done, ctl_setup, ctl_teardown);
+  ADD("static_loop", test_static__closed_loop_converges, ctl_setup, ctl_teardown);
   ADD("task_square", test_task__square_runs_to_done, ctl_setup, ctl_teardown);
   tc = tcase_create("skills");
   tcase_add_checked_fixture(tc, ctl_setup, ctl_teardown);
