@@ -9,6 +9,7 @@ COMMANDS = {
     "bench": ("hetools.bench", "run build/bench/bench_* and tabulate (also build/bench.json)"),
     "tables": ("hetools.tables", "the report's simulation Tables 1 and 2 (5.1) on libvs"),
     "stability-map": ("hetools.stability", "stability maps of 4.1 / Figure 5 (CSV + PNG)"),
+    "init-tracker": ("hetools.init_tracker", "place the tracker's corners from the simulator's truth"),
 }
 
 
