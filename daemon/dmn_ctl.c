@@ -220,6 +220,11 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, char *w
     if (rc != 0) return rc;
     /* the offset move as one static twist, slow enough for both speed limits */
     double g = fmax(1.0, fmax(norm3(t) / c->v_max_mmps, norm3(r) / c->w_max_radps));
+    if (g > 10.0) {   /* twist_t validation: a static move lasts at most 10 s */
+      snprintf(why, whylen, "approach move of %.0f mm and %.0f deg would take %.1f s (> 10 s at "
+               "the speed limits)", norm3(t), norm3(r) * 180 / M_PI, g);
+      return FT(BAD_REQUEST);
+    }
     for (int k = 0; k < 3; k++) {
       ctl->approach_v[k] = t[k] / g;
       ctl->approach_w[k] = r[k] / g;

@@ -16,6 +16,7 @@
 #include "dmn_scene.h"
 #include "he/proc.h"
 #include "he/time.h"
+#include "he/validate.h"
 #include "lcmtypes/handeye_heartbeat_t.h"
 #include "lcmtypes/handeye_skill_request_t.h"
 #include "lcmtypes/handeye_status_t.h"
@@ -41,9 +42,13 @@ static handeye_status_t status;  /* last one (scalars only) */
 static char status_msg[256];
 static int nstatus;
 
+static int ninvalid;
+static char invalid_why[256];
+
 static void on_twist(const lcm_recv_buf_t *rb, const char *ch, const handeye_twist_t *m, void *u)
 {
   (void)rb; (void)ch; (void)u;
+  if (he_validate_twist(m, invalid_why, sizeof invalid_why) != 0) ninvalid++;
   if (ntwists < (int)(sizeof twists / sizeof twists[0])) {
     twists[ntwists].rx_utime = he_utime_now();
     twists[ntwists].tw = *m;
@@ -54,6 +59,7 @@ static void on_twist(const lcm_recv_buf_t *rb, const char *ch, const handeye_twi
 static void on_status(const lcm_recv_buf_t *rb, const char *ch, const handeye_status_t *m, void *u)
 {
   (void)rb; (void)ch; (void)u;
+  if (he_validate_status(m, invalid_why, sizeof invalid_why) != 0) ninvalid++;
   status = *m;
   snprintf(status_msg, sizeof status_msg, "%s", m->message);
   status.message = status_msg;
@@ -86,7 +92,7 @@ static void start_daemon(int port, const char *const *extra, int nextra)
   sub_twist = handeye_twist_t_subscribe(lcm, "HANDEYE_TWIST", on_twist, NULL);
   sub_status = handeye_status_t_subscribe(lcm, "HANDEYE_STATUS", on_status, NULL);
   sub_hb = handeye_heartbeat_t_subscribe(lcm, "HANDEYE_HEARTBEAT", on_heartbeat, NULL);
-  ntwists = nstatus = nheartbeats = 0;
+  ntwists = nstatus = nheartbeats = ninvalid = 0;
   const char *build = getenv("HANDEYE_BUILD");
   char exe[512];
   snprintf(exe, sizeof exe, "%s/bin/handeyed", build ? build : "build");
@@ -113,6 +119,8 @@ static void start_daemon(int port, const char *const *extra, int nextra)
 static int stop_daemon(void)
 {
   int st = -1;
+  ck_assert_msg(ninvalid == 0, "%d published messages fail validation: %s", ninvalid,
+                invalid_why);
   if (daemon_pid > 0) {
     kill(daemon_pid, SIGTERM);
     for (int i = 0; i < 100; i++) {
@@ -226,7 +234,7 @@ static const char *ov20[] = {"control.rate_hz=20", "control.feature_rate_hz=20"}
 /* for the tests that are not about staleness: a loaded machine's scheduling jitter must not
  * stop them */
 static const char *ov20wide[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
-                                 "safety.feature_stale_frames=6", "safety.arm_stale_ms=1000"};
+                                 "safety.feature_stale_frames=20", "safety.arm_stale_ms=1000"};
 
 START_TEST(test_lcm__stale_features_stop_within_one_period)
 {
@@ -293,6 +301,8 @@ START_TEST(test_lcm__sigterm_leaves_zero_twist_last)
   ck_assert_int_eq(WEXITSTATUS(st), 0);
   ck_assert(zero(&twists[ntwists - 1].tw));
   ck_assert_int_eq(status.fault, FT(SHUTDOWN));
+  ck_assert_msg(ninvalid == 0, "%d published messages fail validation: %s", ninvalid,
+                invalid_why);
   ck_assert_int_ge(nheartbeats, 1);
   ck_assert_str_eq(hb_process, "handeyed");
 }
@@ -331,7 +341,7 @@ END_TEST
 /* the convergence runs are not about staleness: a wider bound keeps a loaded machine's
  * scheduling jitter from stopping them */
 static const char *ovloop[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
-                               "safety.feature_stale_frames=6", "safety.arm_stale_ms=1000"};
+                               "safety.feature_stale_frames=20", "safety.arm_stale_ms=1000"};
 
 static double converge_position(int port, double shift_mm, double rot_deg)
 {
