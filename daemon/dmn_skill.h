@@ -39,8 +39,9 @@ typedef struct {
 
 typedef struct dmn_skill dmn_skill_t;
 
-/* Creates the skill runner for the nominal cameras. Returns NULL on a bad camera model (why
- * filled). dmn_skill_destroy(NULL) does nothing. */
+/* Creates the skill runner for the nominal cameras (the six libvs skill objects are the only
+ * allocation; the runner itself is static storage: one per process). Returns NULL on a bad
+ * camera model (why filled). dmn_skill_destroy frees the libvs objects; NULL does nothing. */
 dmn_skill_t *dmn_skill_create(const he_camera_cfg_t cam[2], double k3, double k4, double z_max,
                               char *why, size_t whylen);
 void dmn_skill_destroy(dmn_skill_t *sk);
