@@ -397,19 +397,25 @@ int vs_station_apply(double Xo[3], double Vo_opt[3], const vs_station_t *st, con
 /* Stability analysis (4.1, eq. 26)                                                          */
 /* ---------------------------------------------------------------------------------------- */
 
-/* Local stability of a skill at a goal geometry under calibration error: M = J(S, C*) J^+(S^, C)
- * where C* = rig_true, C = rig_cal, S^ the point estimates the calibrated model computes from
- * the true images (eq. 24). The closed loop e' = -k1 M e is locally stable iff every
- * eigenvalue of the reduced M (J^+(C) J(C*), n x n, n = DOF of the skill) has positive real
- * part. eig_re/eig_im: 6 doubles each (first n used), n_opt: n.
+/* Local stability of a skill at a goal geometry under calibration error (eq. 26 generalised):
+ * C* = rig_true, C = rig_cal; J(C) is what the skill computes on its first cycle from the true
+ * images (estimates from the calibrated model, eq. 24), J(C*) the true Jacobian, both about the
+ * commanded centre a (the calibrated estimate of L_d for the line skills; the robot rotates
+ * about what it is told). The loop e' = -k1 M e is locally stable iff every eigenvalue of
+ * M = J^+(C) J(C*) (n x n, n = 3 for POSITION/HOLD, 6 for POSE/GAMMA) or, for the
+ * under-determined ALIGN (4) and ALIGN_POINT (5), of J(C*) J^+(C) (rows x rows) has a positive
+ * real part; the discrete loop with period dt needs |1 - dt k1 lambda| < 1.
+ * eig_re/eig_im: 6 doubles each (first n used), n_opt: n. Allocates (analysis only).
  * Returns 0 (stable or not: inspect the eigenvalues), VS_E_* of estimation/projection. */
 int vs_stability_eigs(double eig_re[6], double eig_im[6], int *n_opt, vs_skill_kind_t kind,
                       const vs_rig_t *rig_true, const vs_rig_t *rig_cal,
                       const vs_geometry_t *goal, int xcam);
 
-/* The report's 2-D positioning problem (4.1): cameras in the x-z plane at (-l/2, 0) and
- * (l/2, 0), optical axes rotated by th1, th2 (rad) from +z (positive = toward +x... see
- * docs/libvs.md for the exact sign), 1-D images u = x'/z'. For the point (Px, Pz) computes the
+/* The report's 2-D positioning problem (4.1): camera 1 at (-l/2, 0), camera 2 at (l/2, 0) in
+ * the x-z plane, optical axis of camera i (sin th_i, cos th_i) (th > 0 turns it toward +x, so
+ * th1 > 0 / th2 < 0 turn the cameras toward each other), image axis (cos th_i, -sin th_i),
+ * 1-D images u = x'/z'. The true point must be in front of both TRUE cameras; the calibrated
+ * estimate only off the calibrated image planes. For the point (Px, Pz) computes the
  * 2x2 M = -J(P, C*) J^-1(P^, C) (eq. 26, M[4] row-major) and returns
  * 1 if locally stable (Det M > 0 and Tr M < 0, i.e. both eigenvalues of M with negative real
  * part), 0 if not, or a negative VS_E_* (point behind a camera, on the baseline). */
