@@ -4,6 +4,8 @@ add_library(vs STATIC
 target_include_directories(vs PUBLIC include)
 target_compile_features(vs PUBLIC cxx_std_17)
 target_compile_options(vs PRIVATE ${HANDEYE_WARN})
+# Eigen unoptimised is ~50x slower: keep -O2 in Debug (and the sanitizer build), asserts stay on.
+target_compile_options(vs PRIVATE $<$<CONFIG:Debug>:-O2>)
 target_link_libraries(vs PRIVATE Eigen3::Eigen PUBLIC m)
 set_target_properties(vs PROPERTIES POSITION_INDEPENDENT_CODE ON LINKER_LANGUAGE CXX)
 # C users link a C++ static library: pull the C++ runtime in for them.
