@@ -247,16 +247,22 @@ START_TEST(test_lcm__stale_features_stop_within_one_period)
   int z = -1;
   for (int i = first; i < ntwists; i++)
     if (zero(&twists[i].tw)) { z = i; break; }
-  ck_assert_int_ge(z, 0);
-  /* the daemon's cycle time of the first zero twist (its utime), so that the test's own
-   * reception delay does not count; bound 3 frames = 150 ms, control period 50 ms, + 25 ms
-   * for the timer's wake-up on a loaded machine */
+  ck_assert_int_gt(z, first);
+  /* Times are the daemon's own cycle times (twist utime), so that the test's reception delay
+   * does not count. The property: the first control cycle that runs after the bound
+   * (3 frames = 150 ms) commands zero — no moving twist is ever computed past the bound, and
+   * the zero twist is not premature. How long the OS took to run that cycle is scheduling:
+   * on a loaded 2-core machine under ASan a 50 ms period has been seen to stretch to ~85 ms,
+   * so the absolute bound below is generous and the strict claim is the one on the cycles. */
   double after_ms = (twists[z].tw.utime - last) / 1e3;
+  double prev_ms = (twists[z - 1].tw.utime - last) / 1e3;
   double rx_ms = (twists[z].rx_utime - last) / 1e3;
-  fprintf(stderr, "stale: zero twist computed %.1f ms, received %.1f ms after the last frame\n",
-          after_ms, rx_ms);
-  ck_assert_msg(after_ms <= 150 + 50 + 25, "zero twist %.1f ms after the last frame", after_ms);
+  fprintf(stderr, "stale: last moving twist %.1f ms, zero twist computed %.1f ms, received %.1f ms "
+          "after the last frame\n", prev_ms, after_ms, rx_ms);
+  ck_assert_msg(prev_ms <= 150 + 10, "a moving twist was computed %.1f ms after the last frame",
+                prev_ms);
   ck_assert_msg(after_ms >= 150 - 20, "zero twist already %.1f ms after the last frame", after_ms);
+  ck_assert_msg(after_ms <= 150 + 50 + 250, "zero twist %.1f ms after the last frame", after_ms);
   for (int i = z; i < ntwists; i++) ck_assert(zero(&twists[i].tw));
   ck_assert_int_eq(status.state, ST(FAULT));
   ck_assert_int_eq(status.fault, FT(STALE_FEATURES));

@@ -53,8 +53,9 @@ class Supervisor(unittest.TestCase):
             r = H.handeye("status", "--heartbeats", "--seconds", "1.5",
                           "--lcm-url", H.url(PORT, images=True))
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            # (the real tracker says WARN until its corners are placed: health, not liveness)
             for n in names:
-                self.assertRegex(r.stdout, rf"{n}\s+{pids[n]}\s+OK")
+                self.assertRegex(r.stdout, rf"{n}\s+{pids[n]}\s+(OK|WARN)\s")
             # restart a group: a new pid, READY, restarts = 1
             r = H.handeye("proc", "restart", "@vision", "--run-dir", d)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
