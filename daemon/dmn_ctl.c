@@ -452,7 +452,9 @@ static bool outside_workspace(const dmn_ctl_t *ctl)
 static int16_t check_inputs(dmn_ctl_t *ctl, int64_t now, char *why, size_t whylen)
 {
   const dmn_config_t *c = &ctl->set.c;
+  int64_t late = ctl->late_us > 0 ? ctl->late_us : 0;
   int64_t age = dmn_features_age_us(&ctl->feat, now);
+  if (age != INT64_MAX) age -= late < feature_bound_us(ctl) ? late : feature_bound_us(ctl);
   if (age > feature_bound_us(ctl)) {
     snprintf(why, whylen, "features are %.0f ms old (bound %d frames = %.0f ms)", age / 1e3,
              c->feature_stale_frames, feature_bound_us(ctl) / 1e3);
@@ -475,7 +477,9 @@ static int16_t check_inputs(dmn_ctl_t *ctl, int64_t now, char *why, size_t whyle
   }
   if (c->require_arm) {
     int64_t aage = dmn_arm_age_us(&ctl->arm, now);
-    if (aage > (int64_t)(c->arm_stale_ms * 1e3)) {
+    int64_t abound = (int64_t)(c->arm_stale_ms * 1e3);
+    if (aage != INT64_MAX) aage -= late < abound ? late : abound;
+    if (aage > abound) {
       snprintf(why, whylen, "arm state is %.0f ms old (bound %.0f ms)",
                aage == INT64_MAX ? INFINITY : aage / 1e3, c->arm_stale_ms);
       return FT(STALE_ARM);

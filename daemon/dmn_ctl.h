@@ -78,6 +78,12 @@ typedef struct {
   double v_mmps[3], w_radps[3];
   int64_t twist_seq, status_seq;
   int64_t last_cycle_mono;
+  /* how late this cycle started after its timer expiry, us (set by the caller before
+   * dmn_ctl_cycle; 0 in-process). The staleness checks judge the inputs' age at the cycle's
+   * scheduled time, crediting at most one bound: a host that froze every process for a moment
+   * (measured: 100-150 ms every ~3.5 s on the 2-core CI VM, a plain sleeper included) froze the
+   * sources too, and is not a stale tracker or arm. */
+  int64_t late_us;
 
   dmn_skill_out_t sk;            /* last skill output */
   double compute_us;

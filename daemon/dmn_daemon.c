@@ -185,6 +185,8 @@ int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
     return -1;
   }
   int rc = 0;
+  int64_t period_us = period_ns / 1000;
+  int64_t due = he_mono_us() + period_us;   /* the timer's next expiry, monotonic us */
   struct pollfd fds[3] = {{.fd = lcm_get_fileno(d->lcm), .events = POLLIN},
                           {.fd = d->timer_fd, .events = POLLIN},
                           {.fd = sigfd, .events = POLLIN}};
@@ -210,8 +212,21 @@ int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
     if (fds[1].revents & POLLIN) {
       uint64_t expirations;
       if (read(d->timer_fd, &expirations, sizeof expirations) == (ssize_t)sizeof expirations) {
+        /* everything that arrived before the cycle counts: when the daemon was scheduled late,
+         * the newest FEATURES / ARM_STATE may be queued behind others (poll handles one message
+         * per wake-up), and judging staleness on the older ones would fault for nothing */
+        if (dmn_daemon_drain(d) < 0) {
+          he_error("lcm_handle failed");
+          rc = -1;
+          break;
+        }
         if (expirations > 1) he_debug("control timer overran by %llu periods",
                                       (unsigned long long)(expirations - 1));
+        /* late = since the first expiry not served on time: the cycle that should have run */
+        int64_t now = he_mono_us();
+        d->ctl.late_us = now > due ? now - due : 0;
+        due += (int64_t)expirations * period_us;
+        if (due < now - 10 * period_us) due = now;        /* resynchronise after a long stop */
         dmn_daemon_cycle(d);
         heartbeat(d);
       }
