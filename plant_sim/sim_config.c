@@ -26,6 +26,8 @@ static const he_cfg_entry_t table[] = {
      "camera file ([true.cameraN] used)"},
     {"sim", "scene", HE_CFG_STRING, 0, 0, "config/scene.ini", O(scene_path), 256, NULL, "scene file"},
     {"sim", "source", HE_CFG_STRING, 0, 0, "plant_sim", O(source), 64, NULL, "stereo_image_t.source"},
+    {"sim", "images_lcm_url", HE_CFG_STRING, 0, 0, "", O(images_lcm_url), 256, NULL,
+     "LCM URL HANDEYE_IMAGES are published on (\"\" = the bus of --lcm-url)"},
     {"sim", "seed", HE_CFG_INT, 0, 2147483647, "1", O(seed), 0, NULL, "image noise seed"},
 
     {"arm", "axes", HE_CFG_VEC, -1, 1, "0,0,1, 0,1,0, 0,1,0, 1,0,0, 0,1,0, 0,0,1", O(axis), 18, NULL,

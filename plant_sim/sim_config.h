@@ -23,6 +23,7 @@ typedef struct {
   char cameras_path[256];
   char scene_path[256];
   char source[64];
+  char images_lcm_url[256];    /* HANDEYE_IMAGES on this LCM URL; "" = the bus (--lcm-url) */
   int seed;
   /* [arm] (converted to rad / mm in arm) */
   double axis[SIM_NJ * 3], point_mm[SIM_NJ * 3], tool0_mm[3];

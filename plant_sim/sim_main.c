@@ -109,6 +109,11 @@ static int serve_until(lcm_t *lcm, int sigfd, int64_t deadline_us)
   return 0;
 }
 
+/* behind real time by more than this: the world paused, resume from now (not by racing). Two
+ * frame periods at 20 Hz; measured on the shared 2-core CI VM: stalls of 100-250 ms of single
+ * processes every few seconds, even at low load. */
+#define SIM_RESYNC_US 100000
+
 typedef struct {
   int64_t utime;
   uint8_t *img[2];
@@ -131,7 +136,7 @@ int main(int argc, char **argv)
   app_t app = {0};
   frame_t ring[SIM_MAX_DELAY_FRAMES + 1];
   memset(ring, 0, sizeof ring);
-  lcm_t *lcm = NULL;
+  lcm_t *lcm = NULL, *lcm_img = NULL;
   app.w = sim_world_create(args.config_path, args.overrides, args.noverrides, err, sizeof err);
   if (!app.w) {
     he_error("configuration: %s", err);
@@ -157,6 +162,15 @@ int main(int argc, char **argv)
   if (sigfd < 0 || !lcm) {
     he_error("cannot join LCM at %s", args.lcm_url);
     goto out_world;
+  }
+  /* images on a bus of their own: only their receivers (the tracker) get 600 KB a frame;
+   * publish-only, so this instance never opens a receive socket */
+  if (cfg->images_lcm_url[0]) {
+    lcm_img = lcm_create(cfg->images_lcm_url);
+    if (!lcm_img) {
+      he_error("cannot join the images LCM URL %s ([sim] images_lcm_url)", cfg->images_lcm_url);
+      goto out_lcm;
+    }
   }
   lcm_subscribe(lcm, ch_twist, on_twist, &app);
   lcm_subscribe(lcm, ch_ctl, on_sim_control, &app);
@@ -186,8 +200,8 @@ int main(int argc, char **argv)
   int c_simms = he_heartbeat_counter(&hb, "sim_time_ms");
 
   double speed = cfg->headless ? cfg->headless_speed : cfg->speed;
-  he_info("started: LCM %s, %s, speed %s%g, control %g Hz, physics %d Hz", args.lcm_url,
-          render ? "rendering" : "headless", speed > 0 ? "" : "max ", speed, cfg->ctrl.rate_hz,
+  he_info("started: LCM %s, images on %s, %s, speed %s%g, control %g Hz, physics %d Hz", args.lcm_url,
+          lcm_img ? cfg->images_lcm_url : "the same bus", render ? "rendering" : "headless", speed > 0 ? "" : "max ", speed, cfg->ctrl.rate_hz,
           cfg->physics_hz);
 
   const int64_t period = sim_world_control_period_us(w);
@@ -232,7 +246,7 @@ int main(int argc, char **argv)
           ci->size = cam->cfg.width * cam->cfg.height;
           ci->data = pub->img[i];
         }
-        handeye_stereo_image_t_publish(lcm, ch_img, &si);
+        handeye_stereo_image_t_publish(lcm_img ? lcm_img : lcm, ch_img, &si);
         last_img_seq = img_seq++;
       }
       next_img += 1000000 / cfg->image_hz;
@@ -259,8 +273,10 @@ int main(int argc, char **argv)
 
     sim_world_advance(w);
     int64_t deadline = speed > 0 ? wall0 + (int64_t)(sim_world_time_us(w) / speed) : 0;
-    if (speed > 0 && he_mono_us() - deadline > 500000) {
-      /* stalled (suspended, overloaded): do not race through the backlog, resume from now */
+    if (speed > 0 && he_mono_us() - deadline > SIM_RESYNC_US) {
+      /* stalled (suspended, overloaded, a VM whose vCPU was descheduled): do not race through
+       * the backlog, resume from now. Racing would publish frames stamped in the past (the
+       * daemon sees them as stale) and apply the twists of the gap all at once. */
       int64_t lag = he_mono_us() - deadline;
       wall0 += lag;
       deadline += lag;
@@ -300,6 +316,7 @@ out_lcm:
     free(ring[k].img[0]);
     free(ring[k].img[1]);
   }
+  if (lcm_img) lcm_destroy(lcm_img);
   lcm_destroy(lcm);
 out_world:
   sim_world_destroy(w);
