@@ -20,6 +20,8 @@ const he_cfg_entry_t kTable[] = {
      "image source: HANDEYE_IMAGES, two video files / image folders, or two live cameras"},
     {"tracker", "channel_prefix", HE_CFG_STRING, 0, 0, "", F(channel_prefix), 33, nullptr,
      "prefix of every LCM channel name"},
+    {"tracker", "images_lcm_url", HE_CFG_STRING, 0, 0, "", F(images_lcm_url), 256, nullptr,
+     "source = lcm: LCM URL HANDEYE_IMAGES arrive on (\"\" = the bus of --lcm-url)"},
     {"tracker", "video0", HE_CFG_STRING, 0, 0, "", F(video0), 256, nullptr,
      "source = video: camera 0's video file or folder of images (sorted by name)"},
     {"tracker", "video1", HE_CFG_STRING, 0, 0, "", F(video1), 256, nullptr,

@@ -14,6 +14,7 @@ struct Config {
   // [tracker]
   int source = SRC_LCM;
   char channel_prefix[33] = "";
+  char images_lcm_url[256] = "";             // HANDEYE_IMAGES from this LCM URL ("" = the bus)
   char video0[256] = "", video1[256] = "";  // video files or folders of images, per camera
   int camera0 = 0, camera1 = 1;             // device indices for source = camera
   double rate_hz = 20.0;                    // video/camera sources: frames per second (0 = fast)

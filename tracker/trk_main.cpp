@@ -3,6 +3,9 @@
 // pixels, per-camera status and sigma), placement and setpoints by HANDEYE_TRACKER_COMMAND,
 // HEARTBEAT at 1 Hz with counters frames, dropped, features_lost. See docs/tracker.md.
 #include <lcm/lcm.h>
+#include <poll.h>
+
+#include <cerrno>
 
 #include <algorithm>
 #include <cstdio>
@@ -31,6 +34,7 @@ const char usage[] =
 
 struct App {
   lcm_t *lcm = nullptr;
+  lcm_t *lcm_img = nullptr;   // images on a bus of their own ([tracker] images_lcm_url), or null
   trk::Config cfg;
   trk::Tracker tracker;
   trk::FrameCheck fc;
@@ -146,6 +150,21 @@ std::string image_url(const char *url)
   return u;
 }
 
+// he_lcm_handle_timeout over the bus and, when images have a bus of their own, that one too:
+// every message that is ready is handled (the bus first: commands before the next frame).
+int handle_timeout(lcm_t *lcm, lcm_t *img, int sigfd, int timeout_ms)
+{
+  if (!img) return he_lcm_handle_timeout(lcm, sigfd, timeout_ms);
+  struct pollfd fds[3] = {{lcm_get_fileno(lcm), POLLIN, 0}, {lcm_get_fileno(img), POLLIN, 0},
+                          {sigfd, POLLIN, 0}};
+  int r = poll(fds, sigfd >= 0 ? 3 : 2, timeout_ms);
+  if (r < 0) return errno == EINTR ? 0 : -1;
+  if (sigfd >= 0 && (fds[2].revents & POLLIN)) he_signals_drain();
+  if ((fds[0].revents & POLLIN) && lcm_handle(lcm) != 0) return -1;
+  if ((fds[1].revents & POLLIN) && lcm_handle(img) != 0) return -1;
+  return r > 0 ? 1 : 0;
+}
+
 }  // namespace
 
 int main(int argc, char **argv)
@@ -197,17 +216,27 @@ int main(int argc, char **argv)
     he_error("cannot join LCM at %s", url.c_str());
     return 1;
   }
+  std::string img_url;
+  if (from_lcm && a.cfg.images_lcm_url[0]) {
+    img_url = image_url(a.cfg.images_lcm_url);
+    a.lcm_img = lcm_create(img_url.c_str());
+    if (!a.lcm_img) {
+      he_error("cannot join the images LCM URL %s ([tracker] images_lcm_url)", img_url.c_str());
+      lcm_destroy(a.lcm);
+      return 1;
+    }
+  }
   he_heartbeat_init(&a.hb, a.lcm, pre, "handeye-tracker");
   a.c_frames = he_heartbeat_counter(&a.hb, "frames");
   a.c_dropped = he_heartbeat_counter(&a.hb, "dropped");
   a.c_lost = he_heartbeat_counter(&a.hb, "features_lost");
   a.c_badcmd = he_heartbeat_counter(&a.hb, "bad_commands");
   a.c_missed = he_heartbeat_counter(&a.hb, "seq_gaps");
-  if (from_lcm) lcm_subscribe(a.lcm, a.ch_images.c_str(), on_images, &a);
+  if (from_lcm) lcm_subscribe(a.lcm_img ? a.lcm_img : a.lcm, a.ch_images.c_str(), on_images, &a);
   lcm_subscribe(a.lcm, a.ch_command.c_str(), on_command, &a);
-  he_info("started: %d features, source %s, LCM %s", a.tracker.count(),
+  he_info("started: %d features, source %s%s%s, LCM %s", a.tracker.count(),
           from_lcm ? a.ch_images.c_str() : (a.cfg.source == trk::SRC_VIDEO ? "video" : "camera"),
-          url.c_str());
+          a.lcm_img ? " on " : "", a.lcm_img ? img_url.c_str() : "", url.c_str());
 
   int64_t period = a.cfg.rate_hz > 0 ? (int64_t)(1e6 / a.cfg.rate_hz) : 0;
   int64_t next_frame = he_mono_us();
@@ -219,7 +248,7 @@ int main(int argc, char **argv)
       int64_t wait = next_frame - he_mono_us();
       timeout_ms = wait <= 0 ? 0 : (int)std::min<int64_t>(wait / 1000 + 1, 100);
     }
-    if (he_lcm_handle_timeout(a.lcm, sigfd, timeout_ms) < 0) {
+    if (handle_timeout(a.lcm, a.lcm_img, sigfd, timeout_ms) < 0) {
       he_error("LCM receive failed");
       rc = 1;
       break;
@@ -242,6 +271,7 @@ int main(int argc, char **argv)
   he_heartbeat_publish(&a.hb);
   he_info("stopping: %lld frames, %lld dropped", (long long)a.hb.counter_values[a.c_frames],
           (long long)a.hb.counter_values[a.c_dropped]);
+  if (a.lcm_img) lcm_destroy(a.lcm_img);
   lcm_destroy(a.lcm);
   return rc;
 }
