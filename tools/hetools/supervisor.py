@@ -233,7 +233,7 @@ class Supervisor:
         with open(os.path.join(self.run_dir, rundir.PID_FILE), "w") as f:
             f.write(f"{os.getpid()}\n")
         self.event(f"supervisor pid {os.getpid()}, run dir {self.run_dir}, LCM {cfg.lcm_url} "
-                   f"(image receivers: {cfg.lcm_url_images})")
+                   f"(image receivers: {cfg.lcm_url_images}; HANDEYE_IMAGES on {cfg.images_url})")
         return None
 
     def check_foreign(self, seconds):
@@ -680,6 +680,7 @@ class Supervisor:
                 "state": "stopping" if self.shutting_down else "running",
                 "headless": self.headless, "config": self.cfg.path,
                 "lcm_url": self.cfg.lcm_url, "lcm_url_images": self.cfg.lcm_url_images,
+                "images_url": self.cfg.images_url,
                 "channel_prefix": self.cfg.channel_prefix,
                 "started_utime": int((time.time() - (now - self.t0)) * 1e6),
                 "updated_utime": int(time.time() * 1e6),

@@ -17,7 +17,7 @@ DEFAULT_CONFIG = os.path.join(paths.ROOT, "config", "system.ini")
 POLICIES = ("always", "on-failure", "never")
 NAME_RE = re.compile(r"^[A-Za-z0-9_.-]{1,40}$")
 
-LCM_KEYS = {"address", "port", "ttl", "recv_buf_size", "channel_prefix"}
+LCM_KEYS = {"address", "port", "ttl", "recv_buf_size", "channel_prefix", "images_port"}
 SUPERVISOR_KEYS = {"ready_timeout_s", "hang_timeout_s", "stop_grace_s", "restart", "crash_limit",
                    "crash_window_s", "backoff_initial_s", "backoff_max_s", "backoff_reset_s",
                    "status_period_s", "foreign_check_s"}
@@ -105,6 +105,7 @@ class SystemConfig:
         self.port = 7667
         self.ttl = 0
         self.recv_buf_size = 4194304
+        self.images_port = 0       # HANDEYE_IMAGES on a port of their own (0 = on the bus)
         self.channel_prefix = ""
         self.status_period_s = 5.0
         self.foreign_check_s = 1.5
@@ -121,6 +122,14 @@ class SystemConfig:
         """The URL of image receivers (and of the tools' listeners, which share the socket
         traffic of the whole port): with recv_buf_size."""
         return lcm_url(self.address, self.port, self.ttl, self.recv_buf_size)
+
+    @property
+    def images_url(self):
+        """The URL HANDEYE_IMAGES travel on: a port of their own ([lcm] images_port), so that
+        only their receivers get 600 KB a frame, or the bus (images_port = 0)."""
+        if not self.images_port or self.images_port == self.port:
+            return self.lcm_url_images
+        return lcm_url(self.address, self.images_port, self.ttl, self.recv_buf_size)
 
     def channel(self, base):
         return self.channel_prefix + base
@@ -183,12 +192,23 @@ def _build(path, secs, port, run_dir):
         cfg.port = ini.get_int(s, "port", cfg.port, 1024, 65535)
         cfg.ttl = ini.get_int(s, "ttl", cfg.ttl, 0, 255)
         cfg.recv_buf_size = ini.get_int(s, "recv_buf_size", cfg.recv_buf_size, 0, 1 << 30)
+        cfg.images_port = ini.get_int(s, "images_port", 0, 0, 65535)
+        if cfg.images_port and cfg.images_port < 1024:
+            raise s.error("images_port", f"{cfg.images_port}: must be 0 (the bus) or in 1024..65535")
         cfg.channel_prefix = ini.get_str(s, "channel_prefix", "")
         if not re.match(r"^[A-Za-z0-9_]{0,32}$", cfg.channel_prefix):
             raise s.error("channel_prefix", "must be at most 32 characters of [A-Za-z0-9_]")
     if port is not None:
         if not 1024 <= port <= 65535:
             raise ConfigError(f"--port {port}: must be in 1024..65535")
+        if cfg.images_port and cfg.images_port != cfg.port:
+            # the images port keeps its offset from the bus port: two systems on two ports
+            # never share an images port by accident
+            moved = cfg.images_port - cfg.port + port
+            if not 1024 <= moved <= 65535:
+                raise ConfigError(f"--port {port}: the images port ({cfg.images_port} - "
+                                  f"{cfg.port} + {port}) would be outside 1024..65535")
+            cfg.images_port = moved
         cfg.port = port
     if "supervisor" in secs:
         s = secs["supervisor"]
@@ -229,7 +249,7 @@ def _process(cfg, name, s, idx, subst):
     p.policy = cfg.policy.copy()
     p.policy.read(s, PER_PROCESS)
     p.lcm_url = cfg.lcm_url_images if p.images else cfg.lcm_url
-    sub = dict(subst, lcm_url=p.lcm_url, name=name)
+    sub = dict(subst, lcm_url=p.lcm_url, images_url=cfg.images_url, name=name)
 
     def expand(key, text):
         try:
