@@ -218,17 +218,49 @@ def station_error(points, step_name):
     return d, "closest tool and target corners"
 
 
+def task_dwells(text):
+    """{step name: dwell s} of a task text (docs/daemon.md: keys before the first step are
+    defaults; `let` variables). A step without a dwell in the text gets 0: its move time is
+    then the time to CONVERGED, never shorter than the truth."""
+    vars_, default, out, step = {}, 0.0, {}, None
+
+    def num(w):
+        neg = w.startswith("-")
+        w = w[1:] if neg else w
+        v = vars_.get(w[1:]) if w.startswith("$") else float(w)
+        return -v if neg else v
+    for line in text.splitlines():
+        words = line.split("#", 1)[0].replace("=", " ").split()
+        try:
+            if len(words) >= 3 and words[0] == "let":
+                vars_[words[1]] = num(words[2])
+            elif len(words) >= 2 and words[0] == "step":
+                step = words[1]
+                out[step] = default
+            elif len(words) >= 2 and words[0] == "dwell":
+                if step is None:
+                    default = num(words[1])
+                else:
+                    out[step] = num(words[1])
+        except (TypeError, ValueError):
+            continue
+    return out
+
+
 class TaskRun:
     """Runs the task file on the daemon and measures every station on SIM_TRUTH.
 
     A station is one visit of a task step (steps repeat with 'repeat'): it is measured when
     STATUS first says CONVERGED in that visit, or, if the daemon moves on without saying so,
-    when the step changes."""
+    when the step changes. The move time is the time from the step's start until the tool
+    arrived: CONVERGED minus the step's dwell (the daemon says CONVERGED once the error has
+    stayed within tolerance for the dwell); `converged_s` is the time to CONVERGED."""
 
     def __init__(self, lc, prefix, text, timeout_s, ack_timeout_s, bump, bump_camera):
         self.h = lcmutil.types()
         self.lc, self.prefix = lc, prefix
         self.text = text
+        self.dwell = task_dwells(text)
         self.timeout_s, self.ack_timeout_s = timeout_s, ack_timeout_s
         self.bump, self.bump_camera = bump, bump_camera
         self.truth = None
@@ -246,7 +278,7 @@ class TaskRun:
         except Exception:
             pass
 
-    def measure(self, now):
+    def measure(self, now, converged=False):
         v = self.visit
         if v is None or v[3]:
             return
@@ -256,9 +288,10 @@ class TaskRun:
         if self.truth is not None:
             pts = dict(zip(self.truth.point_names, (tuple(p) for p in self.truth.points_mm)))
             err, what = station_error(pts, v[1])
-        move = now - v[2]
+        conv = now - v[2]
+        move = max(0.0, conv - self.dwell.get(v[1], 0.0)) if converged else conv
         self.stations.append({"name": name, "true_error_mm": err, "move_time_s": round(move, 3),
-                              "measured": what})
+                              "converged_s": round(conv, 3), "measured": what})
         e = f"{err:.2f} mm" if err is not None else "n/a"
         judge = ""
         if err is not None and "approximate" not in what:
@@ -278,17 +311,16 @@ class TaskRun:
         if st.latency_ms > 0:
             self.latency.append(st.latency_ms)
         if st.nsteps > 0 and self.total is None:
-            reps = 1
-            # "task 'square' rep 1/2 step 3/7 ..." (docs/daemon.md) gives the repeat count
-            m = re.search(r"rep \d+/(\d+)", st.message)
-            if m:
-                reps = int(m.group(1))
-            self.total = st.nsteps * reps
+            # the repeat count: the task's 'repeat N' line, else "task 'square' rep 1/2 step
+            # 3/7 ..." (docs/daemon.md; the first STATUS of a task may not say it yet)
+            m = (re.search(r"^\s*repeat\s+(\d+)", self.text, re.M)
+                 or re.search(r"rep \d+/(\d+)", st.message))
+            self.total = st.nsteps * (int(m.group(1)) if m else 1)
         if self.visit is None or st.step != self.visit[0]:
-            self.measure(now)                       # the last visit ended without CONVERGED
+            self.measure(now, converged=True)  # a task steps on once converged
             self.visit = [st.step, st.step_name, now, False]
         if st.state == self.h.status_t.STATE_CONVERGED:
-            self.measure(now)
+            self.measure(now, converged=True)
 
     def run(self):
         from hetools import run as runcmd
@@ -305,7 +337,7 @@ class TaskRun:
         if code != lcmutil.EXIT_OK and f.last is not None:
             req.send_stop(self.lc, self.prefix, self.h, "task did not complete")
         if code == lcmutil.EXIT_OK and self.t_last is not None:
-            self.measure(self.t_last)               # the last station, if DONE came first
+            self.measure(self.t_last, converged=True)  # the last station, if DONE came first
         self.lc.unsubscribe(self.sub)
         return code, msg, f.last is not None
 
