@@ -21,3 +21,8 @@ handeye_py_test(test_system_requests  "integration;system" 120)
 handeye_py_test(test_system_stations  "integration;system" 120)
 handeye_py_test(test_system_netns     "integration;system" 120)
 handeye_py_test(test_system_demo      "integration;system" 180)
+# the real system under the supervisor (issue 7): skills to < 1 mm / 1 deg TRUE error, a camera
+# bumped mid-run (ports 7792-7797, images on the next port of each)
+handeye_py_test(test_system_position  "integration;system" 150)
+handeye_py_test(test_system_pose      "integration;system" 150)
+handeye_py_test(test_system_bump      "integration;system" 170)

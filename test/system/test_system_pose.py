@@ -1,0 +1,79 @@
+#!/usr/bin/env python3
+"""Pose skill (beta, eq. 11-13) on the real system (issue 7): plant_sim with
+config/scenes/pose.ini (three marker plates and the tool disk), the tracker with
+config/scenes/pose-tracker.ini (marker corners; the tool's bottom and left edges as line2
+features), handeyed, under the supervisor on port 7794 (images 7795); the TRUE camera 1 off
+the calibration by 21.2 mm / 2.5 deg. Goal: P = mark_p.br and S = mark_s.bl on L = tool.bottom,
+T = mark_t.tl on M = tool.left (a 60 mm / 20 mm move and a 5 deg turn from home). The TRUE
+error from SIM_TRUTH must be < 1 mm (P, S, T from the true tool edge lines) and < 1 deg
+(the true bottom edge vs the line through the true P and S; the true disk plane vs the plane
+of the true P, S, T)."""
+import math
+import unittest
+
+import numpy as np
+
+import helpers as H
+import realsys
+
+PORT = 7794
+TASK = """task pose
+skill pose
+p mark_p.br
+s mark_s.bl
+t mark_t.tl
+l tool.bottom
+m tool.left
+k1 1.5
+tolerance_px 0.5
+dwell 0.5
+timeout 40
+step pose
+"""
+
+
+def dist_to_line(x, d, v):
+    x, d, v = (np.asarray(a, float) for a in (x, d, v))
+    v = v / np.linalg.norm(v)
+    r = x - d
+    return float(np.linalg.norm(r - r.dot(v) * v))
+
+
+def angle_deg(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    c = abs(a.dot(b)) / (np.linalg.norm(a) * np.linalg.norm(b))
+    return math.degrees(math.acos(min(1.0, c)))
+
+
+class Pose(unittest.TestCase):
+    def test_system__pose_skill_true_error_below_1mm_1deg(self):
+        d = H.tmpdir("pose")
+        cfg = realsys.write_config(d, PORT, plant_args="--set sim.scene=config/scenes/pose.ini",
+                                   tracker_args="--config config/scenes/pose-tracker.ini")
+        r, s = realsys.demo(d, cfg, TASK)
+        self.assertEqual(r.returncode, 0, r.stdout[-3000:] + r.stderr[-2000:])
+        self.assertIs(s["completed"], True, s["notes"])
+        t = realsys.last_truth(s["log"])
+        pts = {n: np.asarray(p) for n, p in zip(t.point_names, t.points_mm)}
+        lines = {n: (d_, v) for n, d_, v in zip(t.line_names, t.line_d_mm, t.line_v)}
+        P, S, T = pts["mark_p.br"], pts["mark_s.bl"], pts["mark_t.tl"]
+        bottom, left = lines["tool.bottom"], lines["tool.left"]
+        err = {"P": dist_to_line(P, *bottom), "S": dist_to_line(S, *bottom),
+               "T": dist_to_line(T, *left)}
+        normal = np.cross(bottom[1], left[1])
+        ang = {"bottom vs PS": angle_deg(bottom[1], S - P),
+               "plane": angle_deg(normal, np.cross(S - P, T - P))}
+        print(f"pose: true errors {err} mm, {ang} deg", flush=True)
+        for k, e in err.items():
+            self.assertLess(e, 1.0, (k, err))
+        for k, a in ang.items():
+            self.assertLess(a, 1.0, (k, ang))
+        # it really moved and turned: the goal is 63 mm and 5 deg from home
+        home_bottom = np.array([0.0, 1.0, 0.0])
+        self.assertGreater(angle_deg(bottom[1], home_bottom), 4.0)
+        for n, p in s["processes"].items():
+            self.assertEqual((p["state"], p["restarts"]), ("READY", 0), n)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
