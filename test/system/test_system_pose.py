@@ -3,8 +3,8 @@
 config/scenes/pose.ini (three marker plates and the tool disk), the tracker with
 config/scenes/pose-tracker.ini (marker corners; the tool's bottom and left edges as line2
 features), handeyed, under the supervisor on port 7794 (images 7795); the TRUE camera 1 off
-the calibration by 21.2 mm / 2.5 deg. Goal: P = mark_p.br and S = mark_s.bl on L = tool.bottom,
-T = mark_t.tl on M = tool.left (a 60 mm / 20 mm move and a 5 deg turn from home). The TRUE
+the calibration by 21.2 mm / 2.5 deg. Goal: P = mark_p.tr and S = mark_s.tl on L = tool.bottom,
+T = mark_t.br on M = tool.left (20 mm down and a 5 deg turn from home). The TRUE
 error from SIM_TRUTH must be < 1 mm (P, S, T from the true tool edge lines) and < 1 deg
 (the true bottom edge vs the line through the true P and S; the true disk plane vs the plane
 of the true P, S, T)."""
@@ -19,9 +19,9 @@ import realsys
 PORT = 7794
 TASK = """task pose
 skill pose
-p mark_p.br
-s mark_s.bl
-t mark_t.tl
+p mark_p.tr
+s mark_s.tl
+t mark_t.br
 l tool.bottom
 m tool.left
 k1 1.5
@@ -50,13 +50,13 @@ class Pose(unittest.TestCase):
         d = H.tmpdir("pose")
         cfg = realsys.write_config(d, PORT, plant_args="--set sim.scene=config/scenes/pose.ini",
                                    tracker_args="--config config/scenes/pose-tracker.ini")
-        r, s = realsys.demo(d, cfg, TASK)
+        r, s = realsys.demo(d, cfg, TASK, "--init-objects", "tool,mark_p,mark_s,mark_t")
         self.assertEqual(r.returncode, 0, r.stdout[-3000:] + r.stderr[-2000:])
         self.assertIs(s["completed"], True, s["notes"])
         t = realsys.last_truth(s["log"])
         pts = {n: np.asarray(p) for n, p in zip(t.point_names, t.points_mm)}
         lines = {n: (d_, v) for n, d_, v in zip(t.line_names, t.line_d_mm, t.line_v)}
-        P, S, T = pts["mark_p.br"], pts["mark_s.bl"], pts["mark_t.tl"]
+        P, S, T = pts["mark_p.tr"], pts["mark_s.tl"], pts["mark_t.br"]
         bottom, left = lines["tool.bottom"], lines["tool.left"]
         err = {"P": dist_to_line(P, *bottom), "S": dist_to_line(S, *bottom),
                "T": dist_to_line(T, *left)}
@@ -68,8 +68,8 @@ class Pose(unittest.TestCase):
             self.assertLess(e, 1.0, (k, err))
         for k, a in ang.items():
             self.assertLess(a, 1.0, (k, ang))
-        # it really moved and turned: the goal is 63 mm and 5 deg from home
-        home_bottom = np.array([0.0, 1.0, 0.0])
+        # it really turned: the bottom edge is held at 40 deg at home, 45 deg at the goal
+        home_bottom = np.array([0.0, math.cos(math.radians(40)), math.sin(math.radians(40))])
         self.assertGreater(angle_deg(bottom[1], home_bottom), 4.0)
         for n, p in s["processes"].items():
             self.assertEqual((p["state"], p["restarts"]), ("READY", 0), n)

@@ -357,11 +357,11 @@ def send_bump(lc, prefix, h, camera):
         "(SIM_CONTROL)")
 
 
-def init_tracker(cfg, timeout, notes):
+def init_tracker(cfg, timeout, notes, objects="tool,target"):
     """'tools/handeye init-tracker': the simulated operator places the tracker's corners from
     SIM_TRUTH before the task. Returns True when it did."""
     argv = [sys.executable, "-m", "hetools", "init-tracker", "--lcm-url", cfg.lcm_url_images,
-            "--prefix", cfg.channel_prefix, "--timeout", f"{timeout:g}"]
+            "--prefix", cfg.channel_prefix, "--timeout", f"{timeout:g}", "--objects", objects]
     env = dict(os.environ, PYTHONPATH=os.path.join(paths.ROOT, "tools"))
     r = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=timeout + 30)
     out = (r.stdout + r.stderr).strip()
@@ -444,6 +444,8 @@ def main(argv):
                     help="output directory (default build/demo)")
     ap.add_argument("--run-dir", help="the supervisor's run directory (default "
                                       "build/run/demo-<time>, linked as build/run/latest)")
+    ap.add_argument("--init-objects", default="tool,target", metavar="LIST",
+                    help="objects whose corners init-tracker places (default %(default)s)")
     ap.add_argument("--strict", action="store_true",
                     help="exit 1 unless the task completed")
     a = ap.parse_args(argv)
@@ -502,7 +504,8 @@ def main(argv):
         listen(lc, 0.5)               # the logger joins the bus
         attempted = acked = False
         cam0 = truth_camera_centre(lc, prefix, h, a.bump_camera) if a.bump else None
-        if os.path.isfile(a.task) and not init_tracker(cfg, a.init_timeout, notes):
+        if os.path.isfile(a.task) and not init_tracker(cfg, a.init_timeout, notes,
+                                                     a.init_objects):
             log("the tracker's corners could not be placed: the task is not run")
         elif os.path.isfile(a.task):
             from hetools import run as runcmd
