@@ -30,12 +30,35 @@ class Config(unittest.TestCase):
         self.assertEqual([p.name for p in cfg.processes],
                          ["handeye-plant", "handeye-tracker", "handeyed"])
         self.assertEqual(cfg.lcm_url, "udpm://239.255.76.67:7667?ttl=0")
+        # images on a port of their own: only the tracker receives them
+        self.assertEqual(cfg.images_url, "udpm://239.255.76.67:7668?ttl=0&recv_buf_size=4194304")
+        extra = {"handeye-plant": ["--set", "sim.images_lcm_url=" + cfg.images_url],
+                 "handeye-tracker": ["--set", "tracker.images_lcm_url=" + cfg.images_url],
+                 "handeyed": ["--set", "safety.feature_stale_frames=6",
+                              "--set", "safety.arm_stale_ms=350"]}
         for p in cfg.processes:
             self.assertEqual(p.argv[0], os.path.join(sysconfig.paths.BIN, p.name))
-            self.assertEqual(p.argv[1:], ["--lcm-url", cfg.lcm_url_images])
+            url = cfg.lcm_url_images if p.name == "handeye-tracker" else cfg.lcm_url
+            self.assertEqual(p.argv[1:], ["--lcm-url", url] + extra[p.name])
             self.assertTrue(p.required)
             self.assertEqual(p.policy.restart, "always")
             self.assertEqual(p.policy.hang_timeout_s, 3.0)
+
+    def test_system__images_port_follows_the_bus_port(self):
+        cfg = sysconfig.load(port=7792)
+        self.assertEqual(cfg.lcm_url, "udpm://239.255.76.67:7792?ttl=0")
+        self.assertEqual(cfg.images_url, "udpm://239.255.76.67:7793?ttl=0&recv_buf_size=4194304")
+        path = os.path.join(self.d, "one.ini")
+        with open(path, "w") as f:
+            f.write("[lcm]\nport = 7700\n\n[process.x]\ncommand = /bin/true\n"
+                    "args = {images_url}\n")
+        cfg = sysconfig.load(path)          # no images_port: images on the bus
+        self.assertEqual(cfg.images_url, cfg.lcm_url_images)
+        self.assertEqual(cfg.processes[0].argv[1:], [cfg.lcm_url_images])
+        with open(path, "w") as f:
+            f.write("[lcm]\nport = 7700\nimages_port = 80\n\n[process.x]\ncommand = /bin/true\n")
+        with self.assertRaisesRegex(sysconfig.ConfigError, r"one\.ini:3: \[lcm\] images_port"):
+            sysconfig.load(path)
 
     def test_system__config_values_overrides_and_placeholders(self):
         p = write(self.d, "s.ini", "[lcm]\nport = 7790   # inline comment\nttl = 0\n"
