@@ -43,7 +43,7 @@ test-asan: asan
 	cd $(ASAN_BUILD) && ctest --output-on-failure -j $(JOBS) -L asan --timeout 900
 
 demo: all
-	tools/handeye demo
+	tools/handeye demo --strict
 
 bench: all
 	tools/handeye bench
