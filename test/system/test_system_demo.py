@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 """tools/handeye demo with the processes that exist: the system comes up under the supervisor,
 is recorded, plotted, and shut down with nothing left; summary.json has the issue's schema and
-says completed = false unless a task really ran. Port 7790."""
+says completed = false unless a task really ran. Port 7798 (images 7799)."""
 import json
 import os
 import unittest
 
 import helpers as H
 
-PORT = 7790
+PORT = 7798  # images on 7799 (config/system.ini: images_port = port + 1)
 
 
 class Demo(unittest.TestCase):
