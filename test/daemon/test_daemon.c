@@ -40,8 +40,9 @@ START_TEST(test_task__parses_shipped_files)
   ck_assert_str_eq(st->setpoint[1].name, "target.sp");
   ck_assert_double_eq(st->setpoint[1].d1, -0.5);
   ck_assert_double_eq(st->setpoint[1].d2, 1.0);
-  ck_assert_double_eq(st->k2, 0.02);   /* defaults reach every step */
-  ck_assert_double_gt(task.step[2].ramp_s, 0);
+  ck_assert_double_eq(st->k1, 2.0);    /* defaults reach every step */
+  ck_assert_double_eq(st->k2, 0.0);
+  ck_assert_double_eq(task.step[2].ramp_s, 0);   /* point-to-point: the setpoints jump */
   /* reversed: the last station is the first */
   ck_assert_double_eq(task.step[6].setpoint[1].d2, task.step[0].setpoint[1].d2);
   ck_assert_double_eq(task.step[6].setpoint[1].d1, task.step[0].setpoint[1].d1);

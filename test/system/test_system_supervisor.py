@@ -54,7 +54,10 @@ class Supervisor(unittest.TestCase):
                           "--lcm-url", H.url(PORT, images=True))
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
             for n in names:
-                self.assertRegex(r.stdout, rf"{n}\s+{pids[n]}\s+OK")
+                # the real tracker says WARN while its corners are not placed (no init-tracker
+                # here: every feature lost), once it has seen a frame
+                health = "(OK|WARN)" if n == "handeye-tracker" else "OK"
+                self.assertRegex(r.stdout, rf"{n}\s+{pids[n]}\s+{health}")
             # restart a group: a new pid, READY, restarts = 1
             r = H.handeye("proc", "restart", "@vision", "--run-dir", d)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)

@@ -38,10 +38,15 @@ _CLK_TCK = os.sysconf("SC_CLK_TCK")
 _PAGE = os.sysconf("SC_PAGE_SIZE")
 
 
-def _child_setup():
+def _child_setup(nice=0):
     # runs in the child between fork and exec: die with the supervisor (SIGTERM, so the daemon
     # still gets to command zero velocity)
     _libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    if nice:
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, nice)
+        except OSError:
+            pass            # not permitted (not root): the default priority (noted at start)
 
 
 def _stamp(t=None):
@@ -296,7 +301,8 @@ class Supervisor:
         try:
             p = subprocess.Popen(spec.argv, cwd=spec.cwd, env=env, stdin=subprocess.DEVNULL,
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                 process_group=0, preexec_fn=_child_setup, close_fds=True)
+                                 process_group=0, close_fds=True,
+                                 preexec_fn=lambda n=spec.nice: _child_setup(n))
         except OSError as e:
             c.last_exit = "cannot start"
             c.write_line("supervisor", f"cannot start {spec.argv[0]}: {e}")
@@ -305,6 +311,14 @@ class Supervisor:
             return
         c.popen, c.pid = p, p.pid
         self.our_pids.add(p.pid)
+        if spec.nice:
+            try:
+                got = os.getpriority(os.PRIO_PROCESS, p.pid)
+            except OSError:
+                got = None
+            if got is not None and got != spec.nice:
+                self.event(f"{spec.name}: nice {spec.nice} not permitted (runs at {got}; needs "
+                           "root or CAP_SYS_NICE)", "warn")
         c.state, c.t_start, c.t_hb, c.stop_intent = STARTING, now, 0.0, None
         c.cpu_ticks_prev, c.cpu_s_cur, c.rss_mb, c.cpu_pct = None, 0.0, None, None
         c.hb_health, c.hb_detail = None, ""

@@ -25,7 +25,7 @@ SUPERVISOR_KEYS = {"ready_timeout_s", "hang_timeout_s", "stop_grace_s", "restart
 PER_PROCESS = {"ready_timeout_s", "hang_timeout_s", "stop_grace_s", "restart", "crash_limit",
                "crash_window_s", "backoff_initial_s", "backoff_max_s", "backoff_reset_s"}
 PROCESS_KEYS = {"command", "args", "env", "cwd", "order", "group", "images", "required",
-                "heartbeat", "enabled", "wait_ready"} | PER_PROCESS
+                "heartbeat", "enabled", "wait_ready", "nice"} | PER_PROCESS
 
 
 class ConfigError(Exception):
@@ -94,6 +94,7 @@ class ProcessSpec:
         self.heartbeat = name     # HEARTBEAT.process it publishes; None = it does not
         self.enabled = True       # started by 'up' (else only by 'proc start')
         self.wait_ready = True    # the next process starts only once this one is ready
+        self.nice = 0             # scheduling priority (nice value; < 0 needs root)
         self.lcm_url = ""
         self.policy = Policy()
 
@@ -244,6 +245,7 @@ def _process(cfg, name, s, idx, subst):
     p.required = ini.get_bool(s, "required", True)
     p.enabled = ini.get_bool(s, "enabled", True)
     p.wait_ready = ini.get_bool(s, "wait_ready", True)
+    p.nice = ini.get_int(s, "nice", 0, -20, 19)
     hb = ini.get_str(s, "heartbeat", name)
     p.heartbeat = None if hb.lower() == "none" else hb
     p.policy = cfg.policy.copy()
