@@ -93,6 +93,16 @@ static int64_t feature_bound_us(const dmn_ctl_t *ctl)
   return (int64_t)(ctl->set.c.feature_stale_frames * 1e6 / ctl->set.c.feature_rate_hz);
 }
 
+/* The features' age at the cycle's scheduled time: the daemon's own lateness (late_us) is
+ * credited, at most one bound (dmn_ctl.h). */
+static int64_t feature_age_us(const dmn_ctl_t *ctl, int64_t now)
+{
+  int64_t age = dmn_features_age_us(&ctl->feat, now);
+  int64_t late = ctl->late_us > 0 ? ctl->late_us : 0, bound = feature_bound_us(ctl);
+  if (age != INT64_MAX) age -= late < bound ? late : bound;
+  return age;
+}
+
 /* The step with the daemon's defaults filled in. */
 static void effective_step(const dmn_ctl_t *ctl, const dmn_step_t *st, dmn_step_t *eff)
 {
@@ -148,10 +158,10 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, char *w
       return FT(BAD_REQUEST);
     }
   }
-  if (dmn_features_age_us(&ctl->feat, now) > feature_bound_us(ctl)) {
+  if (feature_age_us(ctl, now) > feature_bound_us(ctl)) {
     snprintf(why, whylen, ctl->feat.valid ? "features are stale (%.0f ms old)"
                                           : "no features received yet",
-             (double)dmn_features_age_us(&ctl->feat, now) / 1e3);
+             (double)feature_age_us(ctl, now) / 1e3);
     return FT(STALE_FEATURES);
   }
   for (int r = 0; r < DMN_NROLES; r++) {
@@ -453,8 +463,7 @@ static int16_t check_inputs(dmn_ctl_t *ctl, int64_t now, char *why, size_t whyle
 {
   const dmn_config_t *c = &ctl->set.c;
   int64_t late = ctl->late_us > 0 ? ctl->late_us : 0;
-  int64_t age = dmn_features_age_us(&ctl->feat, now);
-  if (age != INT64_MAX) age -= late < feature_bound_us(ctl) ? late : feature_bound_us(ctl);
+  int64_t age = feature_age_us(ctl, now);
   if (age > feature_bound_us(ctl)) {
     snprintf(why, whylen, "features are %.0f ms old (bound %d frames = %.0f ms)", age / 1e3,
              c->feature_stale_frames, feature_bound_us(ctl) / 1e3);

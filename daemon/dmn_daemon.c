@@ -228,6 +228,7 @@ int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
         due += (int64_t)expirations * period_us;
         if (due < now - 10 * period_us) due = now;        /* resynchronise after a long stop */
         dmn_daemon_cycle(d);
+        d->ctl.late_us = 0;     /* requests handled between cycles are judged at their time */
         heartbeat(d);
       }
     }
