@@ -1,0 +1,15 @@
+# Fault and deployment tests (issue 7): tracker / daemon killed mid-task, three machines in
+# network namespaces, log playback. Python scripts in the tools' venv; real processes under the
+# supervisor, udpm ttl=0 on ports 7800-7819 (one per script) or private network namespaces.
+set(HE_VENV_PY ${CMAKE_SOURCE_DIR}/.venv/bin/python)
+
+function(handeye_fault_test name timeout)
+  add_test(NAME ${name} COMMAND ${HE_VENV_PY} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.py
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout} LABELS "integration;faults"
+    ENVIRONMENT "HANDEYE_ROOT=${CMAKE_SOURCE_DIR};HANDEYE_BUILD=${CMAKE_BINARY_DIR};PYTHONPATH=${CMAKE_SOURCE_DIR}/tools;PYTHONDONTWRITEBYTECODE=1")
+endfunction()
+
+handeye_fault_test(test_faults_tracker_kill 120)
+handeye_fault_test(test_faults_daemon_kill  120)
+handeye_fault_test(test_faults_netns       120)

@@ -1,0 +1,191 @@
+"""Shared by the fault tests (test/faults/): the real system under the supervisor on a
+test-private port, a background LCM listener that keeps ARM_STATE / SIM_TRUTH / STATUS /
+FEATURES with their times, and the true error of a station from SIM_TRUTH.
+
+Ports 7800-7819 (each test its own), udpm ttl=0."""
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "system"))
+import helpers as H  # noqa: E402  (paths, env, up, status, wait_for, ...)
+
+from hetools import paths  # noqa: E402
+
+paths.use_types()
+import lcm  # noqa: E402
+from handeye import (arm_state_t, features_t, feature_t, sim_truth_t,  # noqa: E402
+                     status_t)
+
+# at rest: tool speed below this, every joint rate below that
+REST_V_MMPS = 0.5
+REST_QD_RADPS = 1e-3
+
+
+def system_config(d, port, sup=None, procs=None, stale_frames=None):
+    """The three real processes as config/system.ini has them, on port `port`, with the
+    test's supervisor policy (short backoff, 0.5 s foreign check). stale_frames: the daemon's
+    safety.feature_stale_frames (default 3 = 150 ms; a test not about staleness widens it so
+    that a frame delayed by a loaded 2-core CI machine does not fault its skill)."""
+    if procs is None:
+        procs = H.stubs()
+        if stale_frames is not None:
+            procs[2][1]["args"] += f" --set safety.feature_stale_frames={stale_frames}"
+    s = {"foreign_check_s": 0.5, "backoff_initial_s": 0.3, "stop_grace_s": 2,
+         "ready_timeout_s": 15, "status_period_s": 1}
+    s.update(sup or {})
+    return H.write_config(d, port, procs, s)
+
+
+class Bus:
+    """A background thread handling one LCM instance; keeps what the tests look at."""
+
+    def __init__(self, url):
+        self.lc = lcm.LCM(url)
+        self.lock = threading.Lock()
+        self.arm = []          # (receive wall time s, arm_state_t)
+        self.truth = None
+        self.status = []       # status_t
+        self.features = None   # last features_t
+        self.nfeatures_msgs = 0
+        self.lc.subscribe("HANDEYE_ARM_STATE", self._arm)
+        self.lc.subscribe("HANDEYE_SIM_TRUTH", self._truth)
+        self.lc.subscribe("HANDEYE_STATUS", self._status)
+        self.lc.subscribe("HANDEYE_FEATURES", self._features)
+        self.run = True
+        self.t = threading.Thread(target=self._loop, daemon=True)
+        self.t.start()
+
+    def _loop(self):
+        while self.run:
+            self.lc.handle_timeout(50)
+
+    def close(self):
+        self.run = False
+        self.t.join(2)
+
+    def _arm(self, ch, data):
+        m = arm_state_t.decode(data)
+        with self.lock:
+            self.arm.append((time.time(), m))
+
+    def _truth(self, ch, data):
+        self.truth = sim_truth_t.decode(data)
+
+    def _status(self, ch, data):
+        m = status_t.decode(data)
+        with self.lock:
+            self.status.append(m)
+            if len(self.status) > 2000:
+                del self.status[:1000]
+
+    def _features(self, ch, data):
+        self.features = features_t.decode(data)
+        self.nfeatures_msgs += 1
+
+    def publish(self, ch, msg):
+        self.lc.publish(ch, msg.encode())
+
+    def arm_since(self, t):
+        with self.lock:
+            return [m for (_, m) in self.arm if m.utime / 1e6 >= t]
+
+    def last_arm(self):
+        with self.lock:
+            return self.arm[-1][1] if self.arm else None
+
+    def all_tracked(self, frames=5):
+        """Waits until `frames` FEATURES messages in a row have nothing LOST."""
+        run, seen = 0, self.nfeatures_msgs
+        end = time.monotonic() + 15
+        while time.monotonic() < end and run < frames:
+            if self.nfeatures_msgs != seen:
+                seen = self.nfeatures_msgs
+                f = self.features
+                lost = [x.name for x in f.features
+                        if any(s == feature_t.STATUS_LOST for s in x.status)]
+                run = run + 1 if f.nfeatures and not lost else 0
+            time.sleep(0.01)
+        return run >= frames
+
+
+def speed(m):
+    return math.sqrt(sum(v * v for v in m.tool_v_mmps))
+
+
+def at_rest(m):
+    return speed(m) < REST_V_MMPS and all(abs(q) < REST_QD_RADPS for q in m.qd_radps)
+
+
+def rest_time(msgs, t0):
+    """Seconds from t0 (wall, s) to the first ARM_STATE after which the arm stays at rest in
+    every message of msgs (which must extend past it); None if it never does."""
+    last_moving = None
+    for m in msgs:
+        if not at_rest(m):
+            last_moving = m
+    after = [m for m in msgs if last_moving is None or m.utime > last_moving.utime]
+    if not after:
+        return None
+    return after[0].utime / 1e6 - t0
+
+
+def touch_error(truth, tool="tool.bl", target="target.tr"):
+    pts = dict(zip(truth.point_names, (tuple(p) for p in truth.points_mm)))
+    return math.dist(pts[tool], pts[target])
+
+
+def pid_of(run_dir, name):
+    st = H.status(run_dir)
+    p = H.proc(st, name)
+    return p["pid"] if p["state"] == "READY" else None
+
+
+def wait_ready(run_dir, sup, timeout=40):
+    def ready():
+        if sup.poll() is not None:
+            raise AssertionError(f"supervisor exited {sup.returncode}: "
+                                 + tail(os.path.join(run_dir, "up.out")))
+        st = H.status(run_dir)
+        return st and all(p["state"] == "READY" for p in st["processes"] if p["enabled"])
+    H.wait_for(ready, timeout, "every process READY")
+
+
+def init_tracker(url):
+    r = H.handeye("init-tracker", "--lcm-url", url, "--timeout", "10", timeout=40)
+    if r.returncode != 0:
+        raise AssertionError(f"init-tracker exit {r.returncode}: {r.stdout}{r.stderr}")
+    return r.stdout.strip()
+
+
+def position(url, p, s, wait=False, timeout=60, tol_px=None):
+    args = ["position", "--lcm-url", url, "--p", p, "--s", s]
+    if tol_px is not None:
+        args += ["--tol-px", str(tol_px)]
+    if wait:
+        args += ["--wait", "--wait-timeout", str(timeout)]
+    return H.handeye(*args, timeout=timeout + 30)
+
+
+def kill_and_reap(sup, run_dir):
+    """Stops the supervisor (SIGTERM, then SIGKILL of its group on a hang); returns its code."""
+    try:
+        return H.stop(sup, timeout=30)
+    except AssertionError:
+        return None
+
+
+def signal_name(sig):
+    return signal.Signals(sig).name
+
+
+def tail(path, n=3000):
+    try:
+        with open(path) as f:
+            return f.read()[-n:]
+    except OSError as e:
+        return str(e)

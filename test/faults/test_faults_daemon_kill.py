@@ -1,0 +1,81 @@
+#!/usr/bin/env python3
+"""Daemon killed with SIGKILL (issue 7): the real system under 'tools/handeye up --headless' on
+port 7801; a position skill moving tool.bl onto target.tr; SIGKILL of handeyed while the arm
+moves (its last TWIST is not zero). Asserts, on ARM_STATE: plant_sim's dead-man trips (state
+DEADMAN) and the arm is at rest (tool speed < 0.5 mm/s, every joint rate < 1e-3 rad/s) within
+DEADMAN_BOUND_S of the kill (dead-man 250 ms + deceleration ~60 ms + ARM_STATE period 50 ms,
+doubled for a loaded machine) and stays there; the supervisor restarted the daemon (new pid,
+READY, last exit SIGKILL); a new request then converges with the TRUE corner distance from
+SIM_TRUTH < 1 mm."""
+import os
+import signal
+import time
+import unittest
+
+import fhelpers as F
+from fhelpers import H
+
+PORT = 7801
+DEADMAN_BOUND_S = 0.75
+TRUE_TOL_MM = 1.0
+
+
+class DaemonKill(unittest.TestCase):
+    def test_faults__daemon_sigkilled_deadman_stops_arm_then_new_request_succeeds(self):
+        d = H.tmpdir("faults-daemon")
+        cfg = F.system_config(d, PORT, stale_frames=6)
+        url = H.url(PORT, images=True)
+        sup = H.up(cfg, d, "--headless")
+        bus = None
+        try:
+            F.wait_ready(d, sup)
+            bus = F.Bus(url)
+            print(F.init_tracker(url))
+            self.assertTrue(bus.all_tracked(), "tracker locked on after init-tracker")
+            r = F.position(url, "target.tr", "tool.bl")
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            H.wait_for(lambda: (bus.last_arm() and F.speed(bus.last_arm()) > 30.0), 10,
+                       "the arm moving faster than 30 mm/s")
+            v_kill = F.speed(bus.last_arm())
+            pid = F.pid_of(d, "handeyed")
+            t_kill = time.time()
+            os.kill(pid, signal.SIGKILL)
+            time.sleep(1.5)
+            msgs = bus.arm_since(t_kill)
+            self.assertGreater(len(msgs), 20, "ARM_STATE kept coming after the kill")
+            dead = [m for m in msgs if m.state == F.arm_state_t.STATE_DEADMAN]
+            self.assertTrue(dead, "plant_sim's dead-man tripped")
+            t_trip = dead[0].utime / 1e6 - t_kill
+            t_rest = F.rest_time(msgs, t_kill)
+            print(f"MEASURED daemon_kill.speed_at_kill_mmps {v_kill:.1f}")
+            print(f"MEASURED daemon_kill.deadman_seen_after_kill_s {t_trip:.3f}")
+            print(f"MEASURED daemon_kill.rest_after_kill_s "
+                  f"{t_rest if t_rest is None else round(t_rest, 3)}")
+            self.assertIsNotNone(t_rest, "the arm came to rest")
+            self.assertLessEqual(t_rest, DEADMAN_BOUND_S)
+
+            def restarted():
+                p = H.proc(H.status(d), "handeyed")
+                return p if (p["state"] == "READY" and p["pid"] != pid) else None
+            p = H.wait_for(restarted, 20, "handeyed restarted and READY")
+            print(f"MEASURED daemon_kill.restart_ready_s {time.time() - t_kill:.2f}")
+            self.assertGreaterEqual(p["restarts"], 1)
+            self.assertIn("SIGKILL", p["last_exit"])
+            self.assertIsNotNone(F.rest_time(bus.arm_since(t_kill), t_kill),
+                                 "the arm stayed at rest without a daemon")
+
+            r = F.position(url, "target.tr", "tool.bl", wait=True, timeout=60)
+            self.assertEqual(r.returncode, 0, r.stdout[-2000:] + r.stderr)
+            time.sleep(0.3)
+            err = F.touch_error(bus.truth)
+            print(f"MEASURED daemon_kill.new_request_true_error_mm {err:.3f}")
+            self.assertLess(err, TRUE_TOL_MM)
+        finally:
+            if bus:
+                bus.close()
+            code = H.stop(sup)
+            self.assertEqual(code, 0, F.tail(os.path.join(d, "up.out")))
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)

@@ -1,0 +1,92 @@
+#!/usr/bin/env python3
+"""Tracker killed mid-task (issue 7): the real system under 'tools/handeye up --headless' on
+port 7800; the corners placed (init-tracker); a position skill moving the tool corner tool.bl
+onto target.tr; SIGKILL of the tracker while the arm moves (> 30 mm/s). The daemon's staleness
+bound is 4 frames (200 ms) instead of the default 3 so that a frame delayed by a loaded CI
+machine does not fault the re-run; the stop bound then still holds with 140 ms to spare
+(staleness 200 ms + one 100 ms cycle + the plant's deceleration ~60 ms). Asserts, on ARM_STATE (plant
+stamps, the same wall clock as the kill time): the arm at rest (tool speed < 0.5 mm/s, every
+joint rate < 1e-3 rad/s) within 0.5 s of the kill, and staying there; the daemon latched
+STALE_FEATURES; the supervisor restarted the tracker (new pid, READY, last exit SIGKILL);
+after re-placing the corners, the re-run skill converges with the TRUE corner distance from
+SIM_TRUTH < 1 mm."""
+import os
+import signal
+import time
+import unittest
+
+import fhelpers as F
+from fhelpers import H
+
+PORT = 7800
+STOP_BOUND_S = 0.5
+TRUE_TOL_MM = 1.0
+
+
+class TrackerKill(unittest.TestCase):
+    def test_faults__tracker_killed_mid_task_arm_stops_then_rerun_succeeds(self):
+        d = H.tmpdir("faults-tracker")
+        cfg = F.system_config(d, PORT, stale_frames=4)
+        url = H.url(PORT, images=True)
+        sup = H.up(cfg, d, "--headless")
+        bus = None
+        try:
+            F.wait_ready(d, sup)
+            bus = F.Bus(url)
+            print(F.init_tracker(url))
+            self.assertTrue(bus.all_tracked(), "tracker locked on after init-tracker")
+            r = F.position(url, "target.tr", "tool.bl")
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            H.wait_for(lambda: (bus.last_arm() and F.speed(bus.last_arm()) > 30.0), 10,
+                       "the arm moving faster than 30 mm/s")
+            v_kill = F.speed(bus.last_arm())
+            pid = F.pid_of(d, "handeye-tracker")
+            t_kill = time.time()
+            os.kill(pid, signal.SIGKILL)
+            time.sleep(1.5)
+            msgs = bus.arm_since(t_kill)
+            self.assertGreater(len(msgs), 20, "ARM_STATE kept coming after the kill")
+            t_rest = F.rest_time(msgs, t_kill)
+            print(f"MEASURED tracker_kill.speed_at_kill_mmps {v_kill:.1f}")
+            print(f"MEASURED tracker_kill.rest_after_kill_s "
+                  f"{t_rest if t_rest is None else round(t_rest, 3)}")
+            self.assertIsNotNone(t_rest, "the arm came to rest")
+            self.assertLessEqual(t_rest, STOP_BOUND_S, "at rest within 0.5 s of the kill")
+            faults = [s for s in list(bus.status) if s.utime / 1e6 > t_kill
+                      and s.state == F.status_t.STATE_FAULT]
+            self.assertTrue(faults, "the daemon latched a FAULT after the kill")
+            self.assertEqual(faults[0].fault, F.status_t.FAULT_STALE_FEATURES,
+                             faults[0].message)
+
+            # the supervisor restarts the tracker
+            def restarted():
+                st = H.status(d)
+                p = H.proc(st, "handeye-tracker")
+                return p if (p["state"] == "READY" and p["pid"] != pid) else None
+            p = H.wait_for(restarted, 20, "the tracker restarted and READY")
+            t_ready = time.time() - t_kill
+            print(f"MEASURED tracker_kill.restart_ready_s {t_ready:.2f}")
+            self.assertGreaterEqual(p["restarts"], 1)
+            self.assertIn("SIGKILL", p["last_exit"])
+
+            # the arm stayed at rest while the tracker was away
+            self.assertIsNotNone(F.rest_time(bus.arm_since(t_kill), t_kill))
+
+            # re-place the corners; the re-run converges on the truth
+            print(F.init_tracker(url))
+            self.assertTrue(bus.all_tracked(), "the new tracker locked on")
+            r = F.position(url, "target.tr", "tool.bl", wait=True, timeout=60)
+            self.assertEqual(r.returncode, 0, r.stdout[-2000:] + r.stderr)
+            time.sleep(0.3)
+            err = F.touch_error(bus.truth)
+            print(f"MEASURED tracker_kill.rerun_true_error_mm {err:.3f}")
+            self.assertLess(err, TRUE_TOL_MM)
+        finally:
+            if bus:
+                bus.close()
+            code = H.stop(sup)
+            self.assertEqual(code, 0, F.tail(os.path.join(d, "up.out")))
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
