@@ -239,7 +239,8 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, char *w
   ctl->ramp_start_mono = now;
   ctl->ramp_end_mono = now + (ramp ? (int64_t)(eff.ramp_s * 1e6) : 0);
   ctl->ramping = ramp;
-  ctl->settle_utime = eff.nsetpoints > 0 ? he_utime_now() : 0;
+  ctl->settle_utime =
+      eff.nsetpoints > 0 ? (ctl->clock_utime ? ctl->clock_utime : he_utime_now()) : 0;
   ctl->static_waiting = false;
   return 0;
 }

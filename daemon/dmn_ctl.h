@@ -84,6 +84,9 @@ typedef struct {
   double latency_ms;
   int64_t rejected_features, rejected_arm, rejected_requests;
   int64_t faults;
+  int64_t clock_utime;           /* replay (dmn_daemon_replay): the log's clock, us since the
+                                  * epoch, read where the controller needs "now" outside a
+                                  * cycle; 0 = the wall clock (he_utime_now) */
   char *point_names[DMN_MAX_POINTS];
   char *line_names[DMN_MAX_LINES];
   double *point_rows[DMN_MAX_POINTS];   /* status_t's double** rows */

@@ -3,9 +3,12 @@
 #include <errno.h>
 #include <poll.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/timerfd.h>
 #include <unistd.h>
+
+#include <lcm/eventlog.h>
 
 #include "he/log.h"
 #include "he/time.h"
@@ -19,6 +22,18 @@ static void log_reject(const char *channel, int64_t count, const char *why)
     he_warn("rejected message %lld on %s: %s", (long long)count, channel, why);
 }
 
+/* An input read ahead in replay, applied once the log clock reaches it. */
+struct dmn_replay_msg {
+  int kind;                      /* 0 features, 1 arm state, 2 request */
+  int64_t t;                     /* recorded arrival, us since the epoch */
+  void *data;
+  uint32_t size;
+};
+
+/* The daemon's clocks: the system's, or in replay the log's (one clock for both). */
+static int64_t clock_mono(const dmn_daemon_t *d) { return d->replay ? d->replay_now : he_mono_us(); }
+static int64_t clock_utime(const dmn_daemon_t *d) { return d->replay ? d->replay_now : he_utime_now(); }
+
 static void on_features(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
   dmn_daemon_t *d = user;
@@ -28,7 +43,7 @@ static void on_features(const lcm_recv_buf_t *rbuf, const char *channel, void *u
     log_reject(channel, ++d->ctl.rejected_features, why);
     return;
   }
-  dmn_ctl_on_features(&d->ctl, &m, he_mono_us(), he_utime_now());
+  dmn_ctl_on_features(&d->ctl, &m, clock_mono(d), clock_utime(d));
   handeye_features_t_decode_cleanup(&m);
 }
 
@@ -41,7 +56,7 @@ static void on_arm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     log_reject(channel, ++d->ctl.rejected_arm, why);
     return;
   }
-  dmn_ctl_on_arm(&d->ctl, &m, he_mono_us());
+  dmn_ctl_on_arm(&d->ctl, &m, clock_mono(d));
   handeye_arm_state_t_decode_cleanup(&m);
 }
 
@@ -55,7 +70,7 @@ static void on_skill(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     dmn_ctl_refuse(&d->ctl, why);  /* a malformed request stops the arm (DESIGN.md 5) */
     return;
   }
-  dmn_ctl_on_request(&d->ctl, &m, he_mono_us());
+  dmn_ctl_on_request(&d->ctl, &m, clock_mono(d));
   handeye_skill_request_t_decode_cleanup(&m);
 }
 
@@ -109,6 +124,10 @@ void dmn_daemon_fini(dmn_daemon_t *d)
 {
   for (int i = 0; i < 3; i++)
     if (d->sub[i]) lcm_unsubscribe(d->lcm, d->sub[i]);
+  for (int i = 0; i < d->rq_n; i++) free(d->rq[i].data);
+  free(d->rq);
+  d->rq = NULL;
+  d->rq_n = d->rq_cap = 0;
   if (d->timer_fd >= 0) close(d->timer_fd);
   d->timer_fd = -1;
   dmn_ctl_fini(&d->ctl);
@@ -123,7 +142,7 @@ static void publish(dmn_daemon_t *d)
   if (o->publish_twist) {
     if (handeye_twist_t_publish(d->lcm, d->ch_twist, &o->twist) != 0) d->publish_errors++;
     if (o->twist.image_utime > 0)
-      dmn_ctl_set_latency(&d->ctl, (double)(he_utime_now() - o->twist.image_utime) / 1e3);
+      dmn_ctl_set_latency(&d->ctl, (double)(clock_utime(d) - o->twist.image_utime) / 1e3);
   }
   o->status.latency_ms = d->ctl.latency_ms;
   if (handeye_status_t_publish(d->lcm, d->ch_status, &o->status) != 0) d->publish_errors++;
@@ -131,7 +150,7 @@ static void publish(dmn_daemon_t *d)
 
 void dmn_daemon_cycle(dmn_daemon_t *d)
 {
-  dmn_ctl_cycle(&d->ctl, he_mono_us(), he_utime_now(), &d->out);
+  dmn_ctl_cycle(&d->ctl, clock_mono(d), clock_utime(d), &d->out);
   publish(d);
   d->cycles++;
 }
@@ -220,4 +239,98 @@ int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
   dmn_daemon_shutdown(d);
   he_info("stopped after %lld cycles", (long long)d->cycles);
   return rc;
+}
+
+/* ---- replay --------------------------------------------------------------------------- */
+
+static void replay_apply(dmn_daemon_t *d, const struct dmn_replay_msg *q)
+{
+  static void (*const handler[3])(const lcm_recv_buf_t *, const char *, void *) = {
+      on_features, on_arm, on_skill};
+  const char *ch[3] = {d->ch_features, d->ch_arm, d->ch_skill};
+  lcm_recv_buf_t rb = {.data = q->data, .data_size = q->size, .recv_utime = q->t, .lcm = d->lcm};
+  d->replay_now = q->t;
+  d->ctl.clock_utime = q->t;
+  handler[q->kind](&rb, ch[q->kind], d);
+}
+
+/* Applies the queued inputs that arrived at or before t (all of them: t = INT64_MAX). */
+static void replay_flush(dmn_daemon_t *d, int64_t t)
+{
+  int k = 0;
+  while (k < d->rq_n && d->rq[k].t <= t) {
+    replay_apply(d, &d->rq[k]);
+    free(d->rq[k].data);
+    k++;
+  }
+  memmove(d->rq, d->rq + k, (size_t)(d->rq_n - k) * sizeof d->rq[0]);
+  d->rq_n -= k;
+}
+
+static int replay_queue(dmn_daemon_t *d, int kind, const lcm_eventlog_event_t *e)
+{
+  if (d->rq_n == d->rq_cap) {
+    int cap = d->rq_cap ? 2 * d->rq_cap : 64;
+    struct dmn_replay_msg *q = realloc(d->rq, (size_t)cap * sizeof *q);
+    if (!q) return -1;
+    d->rq = q;
+    d->rq_cap = cap;
+  }
+  struct dmn_replay_msg *q = &d->rq[d->rq_n];
+  q->data = malloc(e->datalen ? (size_t)e->datalen : 1);
+  if (!q->data) return -1;
+  memcpy(q->data, e->data, (size_t)e->datalen);
+  q->size = (uint32_t)e->datalen;
+  q->kind = kind;
+  q->t = e->timestamp;
+  d->rq_n++;
+  return 0;
+}
+
+/* A recorded STATUS: the recorded daemon ran a cycle at its utime. */
+static void replay_cycle(dmn_daemon_t *d, const lcm_eventlog_event_t *e)
+{
+  handeye_status_t m;
+  char why[256];
+  if (he_decode_status(e->data, (size_t)e->datalen, &m, why, sizeof why) != 0) {
+    he_warn("replay: bad recorded %s ignored: %s", e->channel, why);
+    return;
+  }
+  int64_t t = m.utime;
+  handeye_status_t_decode_cleanup(&m);
+  replay_flush(d, t);
+  d->replay_now = t;
+  d->ctl.clock_utime = t;
+  dmn_daemon_cycle(d);
+}
+
+int64_t dmn_daemon_replay(dmn_daemon_t *d, const char *path, char *why, size_t whylen)
+{
+  lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
+  if (!log) {
+    snprintf(why, whylen, "cannot read the log %s: %s", path, strerror(errno));
+    return -1;
+  }
+  d->replay = true;
+  int64_t n = 0, rc = 0;
+  lcm_eventlog_event_t *e;
+  while (!he_signals_stop_requested() && (e = lcm_eventlog_read_next_event(log)) != NULL) {
+    int kind = !strcmp(e->channel, d->ch_features) ? 0
+               : !strcmp(e->channel, d->ch_arm)    ? 1
+               : !strcmp(e->channel, d->ch_skill)  ? 2
+                                                   : -1;
+    n++;
+    if (kind >= 0 && replay_queue(d, kind, e) != 0) {
+      snprintf(why, whylen, "out of memory at event %lld", (long long)n);
+      rc = -1;
+    } else if (kind < 0 && !strcmp(e->channel, d->ch_status)) {
+      replay_cycle(d, e);
+    }
+    lcm_eventlog_free_event(e);
+    if (rc) break;
+  }
+  lcm_eventlog_destroy(log);
+  if (rc) return rc;
+  replay_flush(d, INT64_MAX);
+  return d->cycles;
 }

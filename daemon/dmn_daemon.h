@@ -26,6 +26,12 @@ typedef struct {
   int timer_fd;
   int64_t cycles;
   int64_t publish_errors;
+
+  /* replay (dmn_daemon_replay): the clock is the log's */
+  bool replay;
+  int64_t replay_now;            /* the log clock, us since the epoch */
+  struct dmn_replay_msg *rq;     /* inputs read ahead of the next recorded cycle */
+  int rq_n, rq_cap;
 } dmn_daemon_t;
 
 /* Subscribes, creates the timerfd (not armed until dmn_daemon_run). Returns 0, or -1 with a
@@ -46,6 +52,16 @@ int dmn_daemon_drain(dmn_daemon_t *d);
  * publishes a zero twist and a FAULT_SHUTDOWN STATUS. Returns 0 after a signal, -1 on an
  * LCM error (the zero twist is still sent). */
 int dmn_daemon_run(dmn_daemon_t *d, int sigfd);
+
+/* Deterministic replay of the recorded LCM log at path (docs/daemon.md "Replay"), read with
+ * lcm_eventlog (the file:// provider stamps messages with the wall clock, not the log's); the
+ * outputs are published on d's lcm (e.g. lcm_create("file:///OUT?mode=w")). The clock is the
+ * log's: an input takes effect at its recorded arrival time (the logger's stamp), and one
+ * control cycle is run at the cycle time (status_t.utime) of every HANDEYE_STATUS the
+ * recorded daemon published, after exactly the inputs that arrived before that time; no
+ * timerfd, no heartbeat, no shutdown message. Returns the number of cycles run at the end of
+ * the log, or -1 with a reason in why. */
+int64_t dmn_daemon_replay(dmn_daemon_t *d, const char *path, char *why, size_t whylen);
 
 /* Publishes the zero twist and the shutdown STATUS (used by dmn_daemon_run). */
 void dmn_daemon_shutdown(dmn_daemon_t *d);

@@ -12,15 +12,20 @@
 
 static const char usage[] =
     "usage: handeyed [--config FILE] [--lcm-url URL] [--set SECTION.KEY=VALUE]...\n"
-    "                [--help-config] [--check-task FILE] [--help] [--version]\n"
+    "                [--help-config] [--check-task FILE] [--replay IN OUT] [--help] [--version]\n"
     "  --config FILE       configuration (default config/handeyed.ini)\n"
     "  --set S.K=V         override one key (also nominal.cameraN.KEY for the camera file)\n"
     "  --help-config       print every configuration key with its range and default\n"
-    "  --check-task FILE   parse a task file, print its steps, exit 0 if valid\n";
+    "  --check-task FILE   parse a task file, print its steps, exit 0 if valid\n"
+    "  --replay IN OUT     deterministic replay: the inputs of the LCM log IN (FEATURES,\n"
+    "                      ARM_STATE, SKILL) at their recorded times, one cycle at each\n"
+    "                      recorded STATUS's cycle time; outputs written to the log OUT;\n"
+    "                      exits 0 at IN's end (--lcm-url is not used; docs/daemon.md)\n";
 
 typedef struct {
   bool help_config;
   const char *check_task;
+  const char *replay_in, *replay_out;
 } extra_t;
 
 static int extra_opt(int argc, char **argv, int i, void *user)
@@ -34,6 +39,12 @@ static int extra_opt(int argc, char **argv, int i, void *user)
     if (i + 1 >= argc) return 0;
     x->check_task = argv[i + 1];
     return 2;
+  }
+  if (!strcmp(argv[i], "--replay")) {
+    if (i + 2 >= argc) return 0;
+    x->replay_in = argv[i + 1];
+    x->replay_out = argv[i + 2];
+    return 3;
   }
   return 0;
 }
@@ -88,19 +99,33 @@ int main(int argc, char **argv)
     he_error("cannot install signal handlers");
     return 1;
   }
-  lcm_t *lcm = lcm_create(args.lcm_url);
+  char url[4200];
+  if (x.replay_in)   /* the outputs: a log; the inputs are read by dmn_daemon_replay */
+    snprintf(url, sizeof url, "file://%s?mode=w", x.replay_out);
+  else
+    snprintf(url, sizeof url, "%s", args.lcm_url);
+  lcm_t *lcm = lcm_create(url);
   if (!lcm) {
-    he_error("cannot join LCM at %s", args.lcm_url);
+    if (x.replay_in) he_error("replay: cannot write the log %s", x.replay_out);
+    else he_error("cannot join LCM at %s", url);
     return 1;
   }
   if (dmn_daemon_init(&d, &set, lcm, err, sizeof err) != 0) {
     he_error("cannot start: %s", err);
     goto out_lcm;
   }
-  he_info("started: LCM %s, %s mode, %.1f Hz, cameras %s, prefix '%s'", args.lcm_url,
+  he_info("started: LCM %s, %s mode, %.1f Hz, cameras %s, prefix '%s'", url,
           set.c.mode == DMN_MODE_STATIC ? "static" : "dynamic", set.c.rate_hz,
           set.cameras_path, set.c.channel_prefix);
-  rc = dmn_daemon_run(&d, sigfd) == 0 ? 0 : 1;
+  if (x.replay_in) {
+    int64_t n = dmn_daemon_replay(&d, x.replay_in, err, sizeof err);
+    if (n < 0) he_error("replay: %s", err);
+    else he_info("replay: %lld cycles from %s written to %s", (long long)n, x.replay_in,
+                 x.replay_out);
+    rc = n < 0 || d.publish_errors ? 1 : 0;
+  } else {
+    rc = dmn_daemon_run(&d, sigfd) == 0 ? 0 : 1;
+  }
   dmn_daemon_fini(&d);
 out_lcm:
   lcm_destroy(lcm);
