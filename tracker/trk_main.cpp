@@ -24,13 +24,18 @@ namespace {
 
 const char usage[] =
     "usage: handeye-tracker [--config FILE] [--lcm-url URL] [--set SECTION.KEY=VALUE]...\n"
-    "                       [--print-config] [--help] [--version]\n"
+    "                       [--print-config] [--replay IN OUT] [--help] [--version]\n"
     "  Tracks the features of FILE (default config/tracker.ini) in stereo frames and publishes\n"
     "  HANDEYE_FEATURES. --print-config lists every [tracker]/[edge]/[corner]/[line]/[track]\n"
-    "  key. Feature sections: [feature NAME] type = corner|line|setpoint|line2 (docs/tracker.md).\n";
+    "  key. Feature sections: [feature NAME] type = corner|line|setpoint|line2 (docs/tracker.md).\n"
+    "  --replay IN OUT: deterministic replay: every HANDEYE_IMAGES and HANDEYE_TRACKER_COMMAND of\n"
+    "  the LCM log IN in its order, the FEATURES written to the log OUT (one per frame; the\n"
+    "  frame's utime and seq), exit 0 at IN's end; --lcm-url is not used, no heartbeat.\n";
 
 struct App {
   lcm_t *lcm = nullptr;
+  lcm_t *out = nullptr;           // where FEATURES go (= lcm; --replay: the output log)
+  int64_t out_errors = 0;
   trk::Config cfg;
   trk::Tracker tracker;
   trk::FrameCheck fc;
@@ -69,7 +74,7 @@ struct App {
     msg.utime = utime;
     msg.seq = seq;
     msg.process_us = he_mono_us() - t0;
-    handeye_features_t_publish(lcm, ch_features.c_str(), &msg);
+    if (handeye_features_t_publish(out, ch_features.c_str(), &msg) != 0) out_errors++;
     count(c_frames);
     hb.counter_values[c_lost] = lost;
     hb.health = lost ? HANDEYE_HEARTBEAT_T_HEALTH_WARN : HANDEYE_HEARTBEAT_T_HEALTH_OK;
@@ -128,11 +133,23 @@ void on_command(const lcm_recv_buf_t *rbuf, const char *, void *user)
   handeye_tracker_command_t_decode_cleanup(&m);
 }
 
-int extra_opt(int, char **argv, int i, void *user)
+struct Extra {
+  bool print_config = false;
+  const char *replay_in = nullptr, *replay_out = nullptr;
+};
+
+int extra_opt(int argc, char **argv, int i, void *user)
 {
+  Extra *x = static_cast<Extra *>(user);
   if (!strcmp(argv[i], "--print-config")) {
-    *static_cast<bool *>(user) = true;
+    x->print_config = true;
     return 1;
+  }
+  if (!strcmp(argv[i], "--replay")) {
+    if (i + 2 >= argc) return 0;
+    x->replay_in = argv[i + 1];
+    x->replay_out = argv[i + 2];
+    return 3;
   }
   return 0;
 }
@@ -151,11 +168,11 @@ std::string image_url(const char *url)
 int main(int argc, char **argv)
 {
   he_args_t args;
-  bool print_config = false;
+  Extra x;
   int r = he_args_parse(&args, argc, argv, "handeye-tracker", "config/tracker.ini", usage,
-                        extra_opt, &print_config);
+                        extra_opt, &x);
   if (r != 0) return r > 0 ? 0 : 2;
-  if (print_config) {
+  if (x.print_config) {
     trk::config_print();
     return 0;
   }
@@ -184,18 +201,30 @@ int main(int argc, char **argv)
   a.ch_command = ch;
 
   trk::VideoSource video;
-  bool from_lcm = a.cfg.source == trk::SRC_LCM;
+  bool from_lcm = a.cfg.source == trk::SRC_LCM || x.replay_in;
   if (!from_lcm && video.open(a.cfg, &err) != 0) {
     he_error("source: %s", err.c_str());
     return 1;
   }
 
   int sigfd = he_signals_init();
-  std::string url = image_url(args.lcm_url);
+  std::string url = x.replay_in ? std::string("file://") + x.replay_in + "?speed=0"
+                                : image_url(args.lcm_url);
   a.lcm = lcm_create(url.c_str());
   if (sigfd < 0 || !a.lcm) {
-    he_error("cannot join LCM at %s", url.c_str());
+    he_error("cannot %s %s", x.replay_in ? "read the log" : "join LCM at",
+             x.replay_in ? x.replay_in : url.c_str());
     return 1;
+  }
+  a.out = a.lcm;
+  if (x.replay_in) {
+    std::string out_url = std::string("file://") + x.replay_out + "?mode=w";
+    a.out = lcm_create(out_url.c_str());
+    if (!a.out) {
+      he_error("replay: cannot write the log %s", x.replay_out);
+      lcm_destroy(a.lcm);
+      return 1;
+    }
   }
   he_heartbeat_init(&a.hb, a.lcm, pre, "handeye-tracker");
   a.c_frames = he_heartbeat_counter(&a.hb, "frames");
@@ -208,6 +237,18 @@ int main(int argc, char **argv)
   he_info("started: %d features, source %s, LCM %s", a.tracker.count(),
           from_lcm ? a.ch_images.c_str() : (a.cfg.source == trk::SRC_VIDEO ? "video" : "camera"),
           url.c_str());
+
+  if (x.replay_in) {
+    // every message of the log in its order, as fast as it can be read: deterministic
+    while (!he_signals_stop_requested() && lcm_handle(a.lcm) == 0) {
+    }
+    he_info("replay: %lld frames from %s, %lld dropped, features written to %s",
+            (long long)a.hb.counter_values[a.c_frames], x.replay_in,
+            (long long)a.hb.counter_values[a.c_dropped], x.replay_out);
+    lcm_destroy(a.out);
+    lcm_destroy(a.lcm);
+    return a.out_errors ? 1 : 0;
+  }
 
   int64_t period = a.cfg.rate_hz > 0 ? (int64_t)(1e6 / a.cfg.rate_hz) : 0;
   int64_t next_frame = he_mono_us();
