@@ -26,6 +26,7 @@ COMMANDS = {
     "demo": ("hetools.demo", "the main job: the simulated system under the supervisor"),
     "bench": ("hetools.bench", "run build/bench/bench_* and tabulate (also build/bench.json)"),
     "init-tracker": ("hetools.init_tracker", "place the tracker's corners from the simulator's truth"),
+    "record-testdata": ("hetools.testdata", "re-record the playback logs of test/data/ from this system"),
     "tables": ("hetools.tables", "the report's simulation Tables 1 and 2 (5.1) on libvs"),
     "stability-map": ("hetools.stability", "stability maps of 4.1 / Figure 5 (CSV + PNG)"),
 }
