@@ -120,6 +120,9 @@ def main(argv):
     dargs = "--lcm-url {lcm_url}" + "".join(f" --set {x}" for x in DAEMON_SET)
     sup = subprocess.Popen([sys.executable, "-m", "hetools", "up", "--headless", "--port",
                             str(a.port), "--run-dir", run_dir,
+                            # images on the bus, so that one logger sees them in order with
+                            # the commands and FEATURES
+                            "--set", "lcm.images_port=0",
                             "--set", f"process.handeyed.args={dargs}"], stdout=out,
                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env)
     rc = 1
