@@ -674,3 +674,10 @@ void dmn_ctl_shutdown(dmn_ctl_t *ctl, int64_t now_mono_us, int64_t now_utime,
   dmn_ctl_cycle(ctl, now_mono_us, now_utime, out);
   out->ncmds = 0;
 }
+
+int64_t dmn_ctl_stale_deadline(const dmn_ctl_t *ctl)
+{
+  if ((ctl->state != ST(RUNNING) && ctl->state != ST(CONVERGED)) || !ctl->feat.valid)
+    return INT64_MAX;
+  return ctl->feat.arrival_mono_us - ctl->feat.transit_us + feature_bound_us(ctl) + 1;
+}

@@ -122,6 +122,12 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, int64_t now_mono_us, int64_t now_utime, dmn_c
 void dmn_ctl_shutdown(dmn_ctl_t *ctl, int64_t now_mono_us, int64_t now_utime,
                       dmn_ctl_out_t *out);
 
+/* The monotonic time (us) at which the newest features become stale (age > the bound, no late
+ * credit) while a skill runs (RUNNING, CONVERGED); INT64_MAX when nothing moves or there are
+ * no features. The loop runs a cycle then instead of at the next tick (DESIGN.md 5: a dead
+ * tracker stops the arm within the bound, not the bound + a control period). */
+int64_t dmn_ctl_stale_deadline(const dmn_ctl_t *ctl);
+
 /* Sets the measured latency (image capture -> twist publish) of the last twist, ms. */
 void dmn_ctl_set_latency(dmn_ctl_t *ctl, double latency_ms);
 

@@ -192,6 +192,13 @@ static void heartbeat(dmn_daemon_t *d)
   he_heartbeat_poll(&d->hb);
 }
 
+/* dmn_ctl_stale_deadline, once per features message (INT64_MAX after its early cycle). */
+static int64_t dmn_daemon_stale_deadline(const dmn_daemon_t *d, int64_t early_for)
+{
+  if (d->ctl.feat.received == early_for) return INT64_MAX;
+  return dmn_ctl_stale_deadline(&d->ctl);
+}
+
 int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
 {
   int64_t period_ns = (int64_t)(1e9 / d->ctl.set.c.rate_hz);
@@ -209,8 +216,16 @@ int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
   struct pollfd fds[3] = {{.fd = lcm_get_fileno(d->lcm), .events = POLLIN},
                           {.fd = d->timer_fd, .events = POLLIN},
                           {.fd = sigfd, .events = POLLIN}};
+  int64_t early_for = -1;   /* the features (received count) an early stale cycle was run for */
   while (!he_signals_stop_requested()) {
-    int r = poll(fds, sigfd >= 0 ? 3 : 2, 1000);
+    /* wake up when the newest features go stale, not only at the next tick */
+    int64_t dl = dmn_daemon_stale_deadline(d, early_for);
+    int timeout_ms = 1000;
+    if (dl != INT64_MAX) {
+      int64_t w = dl - he_mono_us();
+      timeout_ms = w <= 0 ? 0 : w >= 1000000 ? 1000 : (int)((w + 999) / 1000);
+    }
+    int r = poll(fds, sigfd >= 0 ? 3 : 2, timeout_ms);
     if (r < 0) {
       if (errno == EINTR) continue;
       he_error("poll: %s", strerror(errno));
@@ -248,6 +263,19 @@ int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
         if (due < now - 10 * period_us) due = now;        /* resynchronise after a long stop */
         dmn_daemon_cycle(d);
         heartbeat(d);
+      }
+    } else if (dl != INT64_MAX && he_mono_us() >= dl) {
+      /* the features went stale between ticks: whatever arrived first counts, then one
+       * cycle now (it faults STALE_FEATURES: zero twist) */
+      if (dmn_daemon_drain(d) < 0) {
+        he_error("lcm_handle failed");
+        rc = -1;
+        break;
+      }
+      if (dmn_daemon_stale_deadline(d, early_for) <= he_mono_us()) {
+        early_for = d->ctl.feat.received;
+        d->ctl.late_us = 0;
+        dmn_daemon_cycle(d);
       }
     }
   }
