@@ -26,19 +26,30 @@ REST_V_MMPS = 0.5
 REST_QD_RADPS = 1e-3
 
 
-def system_config(d, port, sup=None, procs=None, stale_frames=None):
-    """The three real processes as config/system.ini has them, on port `port`, with the
-    test's supervisor policy (short backoff, 0.5 s foreign check). stale_frames: the daemon's
-    safety.feature_stale_frames (default 3 = 150 ms; a test not about staleness widens it so
-    that a frame delayed by a loaded 2-core CI machine does not fault its skill)."""
-    if procs is None:
-        procs = H.stubs()
-        if stale_frames is not None:
-            procs[2][1]["args"] += f" --set safety.feature_stale_frames={stale_frames}"
-    s = {"foreign_check_s": 0.5, "backoff_initial_s": 0.3, "stop_grace_s": 2,
-         "ready_timeout_s": 15, "status_period_s": 1}
-    s.update(sup or {})
-    return H.write_config(d, port, procs, s)
+SYSTEM_INI = os.path.join(H.ROOT, "config", "system.ini")
+
+
+def up_args(port, ttl=0):
+    """'tools/handeye up' arguments for the shipped system (config/system.ini: its processes,
+    their arguments and staleness bounds, the images on a port of their own = port + 1) on the
+    test's port, with the test's supervisor policy (short backoff, 0.5 s foreign check)."""
+    a = ["--config", SYSTEM_INI, "--port", str(port), "--headless"]
+    for k, v in (("foreign_check_s", 0.5), ("backoff_initial_s", 0.3), ("stop_grace_s", 2),
+                 ("ready_timeout_s", 15), ("status_period_s", 1)):
+        a += ["--set", f"supervisor.{k}={v}"]
+    if ttl:
+        a += ["--set", f"lcm.ttl={ttl}"]
+    return a
+
+
+def up(run_dir, port, *extra, ttl=0):
+    """The shipped system under 'tools/handeye up --headless' (see up_args)."""
+    argv = [H.HANDEYE, "up", "--run-dir", run_dir] + up_args(port, ttl) + list(extra)
+    out = open(os.path.join(run_dir, "up.out"), "w")
+    p = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                         env=H.env(), start_new_session=True)
+    out.close()
+    return p
 
 
 class Bus:

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""Daemon killed with SIGKILL (issue 7): the real system under 'tools/handeye up --headless' on
-port 7801; a position skill moving tool.bl onto target.tr; SIGKILL of handeyed while the arm
-moves (its last TWIST is not zero). Asserts, on ARM_STATE: plant_sim's dead-man trips (state
+"""Daemon killed with SIGKILL (issue 7): the shipped system (config/system.ini) under
+'tools/handeye up --headless' on port 7802 (images 7803); a position skill moving tool.bl
+onto target.tr; SIGKILL of handeyed while the arm moves (its last TWIST is not zero). Asserts, on ARM_STATE: plant_sim's dead-man trips (state
 DEADMAN) and the arm is at rest (tool speed < 0.5 mm/s, every joint rate < 1e-3 rad/s) within
 DEADMAN_BOUND_S of the kill (dead-man 250 ms + deceleration ~60 ms + ARM_STATE period 50 ms,
 doubled for a loaded machine) and stays there; the supervisor restarted the daemon (new pid,
@@ -15,7 +15,7 @@ import unittest
 import fhelpers as F
 from fhelpers import H
 
-PORT = 7801
+PORT = 7802                  # images on 7803
 DEADMAN_BOUND_S = 0.75
 TRUE_TOL_MM = 1.0
 
@@ -23,9 +23,8 @@ TRUE_TOL_MM = 1.0
 class DaemonKill(unittest.TestCase):
     def test_faults__daemon_sigkilled_deadman_stops_arm_then_new_request_succeeds(self):
         d = H.tmpdir("faults-daemon")
-        cfg = F.system_config(d, PORT, stale_frames=6)
         url = H.url(PORT, images=True)
-        sup = H.up(cfg, d, "--headless")
+        sup = F.up(d, PORT)
         bus = None
         try:
             F.wait_ready(d, sup)

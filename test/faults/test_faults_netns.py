@@ -3,10 +3,10 @@
 the operator's tools: init-tracker, the skill request, this test's listener) and arm PC
 (plant_sim) each in a network namespace of its own, joined by veth pairs to a bridge that
 lives in a fourth namespace (nothing is added to the host's network): 10.231.7.0/24, multicast
-route 224.0.0.0/4 on each machine's eth0, LCM udpm://239.255.76.67:7802?ttl=1 (ttl=1: the
+route 224.0.0.0/4 on each machine's eth0, LCM udpm://239.255.76.67:7804?ttl=1 (images 7805) (ttl=1: the
 traffic crosses the private bridge, it never reaches the host). One supervisor per machine
-('tools/handeye up --headless --only NAME --force': each sees the others' heartbeats, which
-is expected here). Asserts: every process READY on its own machine, its heartbeats heard on
+('tools/handeye up --headless --only NAME --force' of the shipped config/system.ini with
+lcm.ttl=1: each sees the others' heartbeats, which is expected here). Asserts: every process READY on its own machine, its heartbeats heard on
 the workstation; the position skill tool.bl onto target.tr converges with the TRUE corner
 distance from SIM_TRUTH < 1 mm, as on one host. Everything (supervisors, namespaces, bridge,
 veths) is removed also on failure. Recipe: docs/system.md "Three machines"."""
@@ -20,7 +20,7 @@ import unittest
 import fhelpers as F
 from fhelpers import H
 
-PORT = 7802
+PORT = 7804                  # images on 7805
 TAG = f"he7f{os.getpid() % 100000}"
 BR = f"{TAG}br"                     # the bridge's namespace (the "switch")
 MACHINES = [("arm", "handeye-plant", "10.231.7.3"),
@@ -89,18 +89,14 @@ class ThreeMachines(unittest.TestCase):
         try:
             remove_network()
             make_network()
-            cfg = F.system_config(d, PORT, sup={"foreign_check_s": 0}, stale_frames=6)
-            with open(cfg) as f:
-                text = f.read()
-            with open(cfg, "w") as f:
-                f.write(text.replace("ttl = 0", "ttl = 1"))
             enter(TAG + "ws")              # the test is the operator at the workstation
             for short, name, _ in MACHINES:
                 rd = os.path.join(d, short)
                 os.makedirs(rd)
                 out = open(os.path.join(rd, "up.out"), "w")
-                argv = ["ip", "netns", "exec", TAG + short, H.HANDEYE, "up", "--config", cfg,
-                        "--run-dir", rd, "--headless", "--only", name, "--force"]
+                argv = (["ip", "netns", "exec", TAG + short, H.HANDEYE, "up", "--run-dir", rd]
+                        + F.up_args(PORT, ttl=1) + ["--only", name, "--force",
+                                                     "--set", "supervisor.foreign_check_s=0"])
                 sups.append((short, name, rd, subprocess.Popen(
                     argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                     env=H.env(), start_new_session=True)))

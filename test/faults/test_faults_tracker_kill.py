@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
-"""Tracker killed mid-task (issue 7): the real system under 'tools/handeye up --headless' on
-port 7800; the corners placed (init-tracker); a position skill moving the tool corner tool.bl
-onto target.tr; SIGKILL of the tracker while the arm moves (> 30 mm/s). The daemon's staleness
-bound is 4 frames (200 ms) instead of the default 3 so that a frame delayed by a loaded CI
-machine does not fault the re-run; the stop bound then still holds with 140 ms to spare
-(staleness 200 ms + one 100 ms cycle + the plant's deceleration ~60 ms). Asserts, on ARM_STATE (plant
+"""Tracker killed mid-task (issue 7): the shipped system (config/system.ini: its processes and
+the daemon's staleness bounds) under 'tools/handeye up --headless' on port 7800 (images 7801); the corners placed (init-tracker); a position skill moving the tool corner tool.bl
+onto target.tr; SIGKILL of the tracker while the arm moves (> 30 mm/s). The stop time is the
+daemon's staleness bound of that config (6 frames = 300 ms, counted from the last frame's
+capture, up to one frame before the kill) + up to one 100 ms cycle + the plant's deceleration
+(~50 ms from 50 mm/s) + one 50 ms ARM_STATE period. Asserts, on ARM_STATE (plant
 stamps, the same wall clock as the kill time): the arm at rest (tool speed < 0.5 mm/s, every
 joint rate < 1e-3 rad/s) within 0.5 s of the kill, and staying there; the daemon latched
 STALE_FEATURES; the supervisor restarted the tracker (new pid, READY, last exit SIGKILL);
@@ -18,7 +18,7 @@ import unittest
 import fhelpers as F
 from fhelpers import H
 
-PORT = 7800
+PORT = 7800                  # images on 7801
 STOP_BOUND_S = 0.5
 TRUE_TOL_MM = 1.0
 
@@ -26,9 +26,8 @@ TRUE_TOL_MM = 1.0
 class TrackerKill(unittest.TestCase):
     def test_faults__tracker_killed_mid_task_arm_stops_then_rerun_succeeds(self):
         d = H.tmpdir("faults-tracker")
-        cfg = F.system_config(d, PORT, stale_frames=4)
         url = H.url(PORT, images=True)
-        sup = H.up(cfg, d, "--headless")
+        sup = F.up(d, PORT)
         bus = None
         try:
             F.wait_ready(d, sup)
