@@ -400,6 +400,25 @@ START_TEST(test_safety__stale_features)
 }
 END_TEST
 
+/* The loop's wake-up time (dmn_ctl_stale_deadline): the first instant a cycle faults stale,
+ * only while a skill runs. */
+START_TEST(test_safety__stale_deadline)
+{
+  ck_assert(dmn_ctl_stale_deadline(&ctl) == INT64_MAX);          /* IDLE: nothing moves */
+  start_position();
+  int64_t dl = dmn_ctl_stale_deadline(&ctl);
+  ck_assert(dl != INT64_MAX && dl > T);
+  T = dl - 1;
+  feed_arm();
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  T = dl;
+  feed_arm();
+  expect_fault_now(FT(STALE_FEATURES), "ms old");
+  ck_assert(dmn_ctl_stale_deadline(&ctl) == INT64_MAX);          /* FAULT: zero twist */
+}
+END_TEST
+
 START_TEST(test_safety__lost_feature)
 {
   start_position();
@@ -922,6 +941,7 @@ static Suite *suite(void)
   ADD("state_latch", test_state__fault_latches_until_request_or_clear, ctl_setup, ctl_teardown);
   ADD("state_timeout", test_state__timeout_fails, ctl_setup, ctl_teardown);
   ADD("safety_stale_features", test_safety__stale_features, ctl_setup, ctl_teardown);
+  ADD("safety_stale_deadline", test_safety__stale_deadline, ctl_setup, ctl_teardown);
   ADD("safety_lost", test_safety__lost_feature, ctl_setup, ctl_teardown);
   ADD("safety_missing", test_safety__missing_feature, ctl_setup, ctl_teardown);
   ADD("safety_stale_arm", test_safety__stale_arm, ctl_setup, ctl_teardown);
