@@ -4,13 +4,18 @@
 set(HE_VENV_PY ${CMAKE_SOURCE_DIR}/.venv/bin/python)
 
 function(handeye_fault_test name timeout)
+  set(labels "integration;faults")
+  if(ARGN)
+    list(APPEND labels ${ARGN})
+  endif()
   add_test(NAME ${name} COMMAND ${HE_VENV_PY} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.py
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-  set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout} LABELS "integration;faults"
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout} LABELS "${labels}"
     ENVIRONMENT "HANDEYE_ROOT=${CMAKE_SOURCE_DIR};HANDEYE_BUILD=${CMAKE_BINARY_DIR};PYTHONPATH=${CMAKE_SOURCE_DIR}/tools;PYTHONDONTWRITEBYTECODE=1")
 endfunction()
 
 handeye_fault_test(test_faults_tracker_kill 120)
 handeye_fault_test(test_faults_daemon_kill  120)
 handeye_fault_test(test_faults_netns       120)
-handeye_fault_test(test_faults_playback    60)
+# the replays are quick: also run by the sanitizer build (label asan) on its binaries
+handeye_fault_test(test_faults_playback    60 asan)
