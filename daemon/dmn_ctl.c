@@ -249,7 +249,8 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, char *w
   ctl->ramp_start_mono = now;
   ctl->ramp_end_mono = now + (ramp ? (int64_t)(eff.ramp_s * 1e6) : 0);
   ctl->ramping = ramp;
-  ctl->settle_utime = eff.nsetpoints > 0 ? he_utime_now() : 0;
+  ctl->settle_utime =
+      eff.nsetpoints > 0 ? (ctl->clock_utime ? ctl->clock_utime : he_utime_now()) : 0;
   ctl->static_waiting = false;
   return 0;
 }
@@ -681,4 +682,11 @@ void dmn_ctl_shutdown(dmn_ctl_t *ctl, int64_t now_mono_us, int64_t now_utime,
   enter(ctl, ST(FAULT), FT(SHUTDOWN), "shutting down: zero twist");
   dmn_ctl_cycle(ctl, now_mono_us, now_utime, out);
   out->ncmds = 0;
+}
+
+int64_t dmn_ctl_stale_deadline(const dmn_ctl_t *ctl)
+{
+  if ((ctl->state != ST(RUNNING) && ctl->state != ST(CONVERGED)) || !ctl->feat.valid)
+    return INT64_MAX;
+  return ctl->feat.arrival_mono_us - ctl->feat.transit_us + feature_bound_us(ctl) + 1;
 }

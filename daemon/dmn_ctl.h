@@ -90,6 +90,9 @@ typedef struct {
   double latency_ms;
   int64_t rejected_features, rejected_arm, rejected_requests;
   int64_t faults;
+  int64_t clock_utime;           /* replay (dmn_daemon_replay): the log's clock, us since the
+                                  * epoch, read where the controller needs "now" outside a
+                                  * cycle; 0 = the wall clock (he_utime_now) */
   char *point_names[DMN_MAX_POINTS];
   char *line_names[DMN_MAX_LINES];
   double *point_rows[DMN_MAX_POINTS];   /* status_t's double** rows */
@@ -118,6 +121,12 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, int64_t now_mono_us, int64_t now_utime, dmn_c
 /* Shutdown: latches FAULT_SHUTDOWN and fills out with a zero twist and the last status. */
 void dmn_ctl_shutdown(dmn_ctl_t *ctl, int64_t now_mono_us, int64_t now_utime,
                       dmn_ctl_out_t *out);
+
+/* The monotonic time (us) at which the newest features become stale (age > the bound, no late
+ * credit) while a skill runs (RUNNING, CONVERGED); INT64_MAX when nothing moves or there are
+ * no features. The loop runs a cycle then instead of at the next tick (DESIGN.md 5: a dead
+ * tracker stops the arm within the bound, not the bound + a control period). */
+int64_t dmn_ctl_stale_deadline(const dmn_ctl_t *ctl);
 
 /* Sets the measured latency (image capture -> twist publish) of the last twist, ms. */
 void dmn_ctl_set_latency(dmn_ctl_t *ctl, double latency_ms);
