@@ -182,6 +182,28 @@ def position(url, p, s, wait=False, timeout=60, tol_px=None):
     return H.handeye(*args, timeout=timeout + 30)
 
 
+def move_then_sigkill(tc, run_dir, sup, url, bus, name, settle_s=1.5):
+    """The common start of the kill tests: every process READY, the corners placed, a position
+    skill moving tool.bl onto target.tr at > 30 mm/s; then SIGKILL of process `name`, and
+    settle_s of ARM_STATE collected after it. Returns (speed at the kill in mm/s, the killed
+    pid, the kill time in s since the epoch, the ARM_STATE messages since the kill)."""
+    wait_ready(run_dir, sup)
+    print(init_tracker(url))
+    tc.assertTrue(bus.all_tracked(), "tracker locked on after init-tracker")
+    r = position(url, "target.tr", "tool.bl")
+    tc.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+    H.wait_for(lambda: (bus.last_arm() and speed(bus.last_arm()) > 30.0), 10,
+               "the arm moving faster than 30 mm/s")
+    v_kill = speed(bus.last_arm())
+    pid = pid_of(run_dir, name)
+    t_kill = time.time()
+    os.kill(pid, signal.SIGKILL)
+    time.sleep(settle_s)
+    msgs = bus.arm_since(t_kill)
+    tc.assertGreater(len(msgs), 20, "ARM_STATE kept coming after the kill")
+    return v_kill, pid, t_kill, msgs
+
+
 def kill_and_reap(sup, run_dir):
     """Stops the supervisor (SIGTERM, then SIGKILL of its group on a hang); returns its code."""
     try:

@@ -8,7 +8,6 @@ doubled for a loaded machine) and stays there; the supervisor restarted the daem
 READY, last exit SIGKILL); a new request then converges with the TRUE corner distance from
 SIM_TRUTH < 1 mm."""
 import os
-import signal
 import time
 import unittest
 
@@ -27,21 +26,8 @@ class DaemonKill(unittest.TestCase):
         sup = F.up(d, PORT)
         bus = None
         try:
-            F.wait_ready(d, sup)
             bus = F.Bus(url)
-            print(F.init_tracker(url))
-            self.assertTrue(bus.all_tracked(), "tracker locked on after init-tracker")
-            r = F.position(url, "target.tr", "tool.bl")
-            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-            H.wait_for(lambda: (bus.last_arm() and F.speed(bus.last_arm()) > 30.0), 10,
-                       "the arm moving faster than 30 mm/s")
-            v_kill = F.speed(bus.last_arm())
-            pid = F.pid_of(d, "handeyed")
-            t_kill = time.time()
-            os.kill(pid, signal.SIGKILL)
-            time.sleep(1.5)
-            msgs = bus.arm_since(t_kill)
-            self.assertGreater(len(msgs), 20, "ARM_STATE kept coming after the kill")
+            v_kill, pid, t_kill, msgs = F.move_then_sigkill(self, d, sup, url, bus, "handeyed")
             dead = [m for m in msgs if m.state == F.arm_state_t.STATE_DEADMAN]
             self.assertTrue(dead, "plant_sim's dead-man tripped")
             t_trip = dead[0].utime / 1e6 - t_kill

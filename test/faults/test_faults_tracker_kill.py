@@ -11,7 +11,6 @@ STALE_FEATURES; the supervisor restarted the tracker (new pid, READY, last exit 
 after re-placing the corners, the re-run skill converges with the TRUE corner distance from
 SIM_TRUTH < 1 mm."""
 import os
-import signal
 import time
 import unittest
 
@@ -30,21 +29,8 @@ class TrackerKill(unittest.TestCase):
         sup = F.up(d, PORT)
         bus = None
         try:
-            F.wait_ready(d, sup)
             bus = F.Bus(url)
-            print(F.init_tracker(url))
-            self.assertTrue(bus.all_tracked(), "tracker locked on after init-tracker")
-            r = F.position(url, "target.tr", "tool.bl")
-            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-            H.wait_for(lambda: (bus.last_arm() and F.speed(bus.last_arm()) > 30.0), 10,
-                       "the arm moving faster than 30 mm/s")
-            v_kill = F.speed(bus.last_arm())
-            pid = F.pid_of(d, "handeye-tracker")
-            t_kill = time.time()
-            os.kill(pid, signal.SIGKILL)
-            time.sleep(1.5)
-            msgs = bus.arm_since(t_kill)
-            self.assertGreater(len(msgs), 20, "ARM_STATE kept coming after the kill")
+            v_kill, pid, t_kill, msgs = F.move_then_sigkill(self, d, sup, url, bus, "handeye-tracker")
             t_rest = F.rest_time(msgs, t_kill)
             print(f"MEASURED tracker_kill.speed_at_kill_mmps {v_kill:.1f}")
             print(f"MEASURED tracker_kill.rest_after_kill_s "
