@@ -211,7 +211,9 @@ START_TEST(test_lcm__twists_move_arm_deadman_and_rejects)
   ck_assert_int_eq(s.images, 0);   /* headless: no rendering */
   double p0[3];
   memcpy(p0, s.state_p, sizeof p0);
+  int64_t t_first = he_mono_us(), t_last = t_first;
   for (int k = 0; k < 10; k++) {   /* 1 s of 50 mm/s at the daemon's 10 Hz */
+    t_last = he_mono_us();
     send_twist(lcm, 50, 0);
     listen_for(lcm, 0.1);
   }
@@ -219,8 +221,15 @@ START_TEST(test_lcm__twists_move_arm_deadman_and_rejects)
   listen_for(lcm, 0.6);   /* the dead-man stops it */
   ck_assert(s.states_seen[HANDEYE_ARM_STATE_T_STATE_DEADMAN]);
   double moved = s.state_p[1] - p0[1];
-  /* 1 s of commands + up to the dead-man bound, less the start ramp: 50 .. 63 mm */
-  ck_assert_msg(moved > 45 && moved < 66, "moved %.1f mm along y", moved);
+  /* commanded for the time between the first and the last twist as this test really sent
+   * them (a loaded machine may stretch the nominal 0.9 s), then on until the dead-man bound
+   * (250 ms) and the deceleration; less the start ramp: nominally 50 .. 63 mm. The low end is
+   * wide: after a stall of its own (a VM freeze) plant_sim resumes from the present and loses
+   * that motion. The exact velocity tracking is test_plant's (in-process, simulated time). */
+  double span_s = (t_last - t_first) / 1e6;
+  double lo = 0.75 * 50.0 * span_s, hi = 50.0 * (span_s + 0.25) + 6.0;
+  ck_assert_msg(moved > lo && moved < hi, "moved %.1f mm along y, expected %.1f .. %.1f for "
+                "twists sent over %.3f s", moved, lo, hi, span_s);
   double p1 = s.state_p[1];
   listen_for(lcm, 0.3);
   ck_assert_double_eq_tol(s.state_p[1], p1, 0.05);   /* at rest */
