@@ -16,4 +16,15 @@ function(handeye_check_test)
   endif()
   set_tests_properties(${T_NAME} PROPERTIES TIMEOUT ${T_TIMEOUT} LABELS "${labels}"
     ENVIRONMENT "CK_VERBOSITY=normal;HANDEYE_ROOT=${CMAKE_SOURCE_DIR};HANDEYE_BUILD=${CMAKE_BINARY_DIR}")
+  handeye_serial_if_realtime(${T_NAME} "${labels}")
+endfunction()
+
+# Integration tests run real processes against the wall clock (20/10 Hz, dead-man bounds): on a
+# machine of two cores, a CPU-heavy unit test beside them (test_libvs under ASan) stretched their
+# cycles until a timing bound failed. CTest runs each of them alone (RUN_SERIAL); unit tests
+# still run in parallel with each other.
+function(handeye_serial_if_realtime name labels)
+  if("integration" IN_LIST labels)
+    set_tests_properties(${name} PROPERTIES RUN_SERIAL TRUE)
+  endif()
 endfunction()

@@ -12,6 +12,7 @@ function(handeye_fault_test name timeout)
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
   set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout} LABELS "${labels}"
     ENVIRONMENT "HANDEYE_ROOT=${CMAKE_SOURCE_DIR};HANDEYE_BUILD=${CMAKE_BINARY_DIR};PYTHONPATH=${CMAKE_SOURCE_DIR}/tools;PYTHONDONTWRITEBYTECODE=1")
+  handeye_serial_if_realtime(${name} "${labels}")
 endfunction()
 
 handeye_fault_test(test_faults_tracker_kill 120)

@@ -18,12 +18,14 @@ if(HANDEYE_ASAN)
   list(APPEND netns_labels asan)   # recv_validate runs with the sanitizers there
 endif()
 set_tests_properties(netns_lcm PROPERTIES LABELS "${netns_labels}" TIMEOUT 60 ENVIRONMENT "${he_test_env}")
+handeye_serial_if_realtime(netns_lcm "${netns_labels}")
 
 # lcm-spy headless under Xvfb: finds every type, decodes every channel (needs the Java jar).
 if(HANDEYE_JAVA)
   add_test(NAME spy_headless COMMAND ${CMAKE_SOURCE_DIR}/.venv/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/spy_headless.py
     WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
   set_tests_properties(spy_headless PROPERTIES LABELS integration TIMEOUT 60 ENVIRONMENT "${he_test_env}")
+  handeye_serial_if_realtime(spy_headless integration)
 endif()
 
 # Benchmark of decode + validate (run by 'make bench' / tools/handeye bench).

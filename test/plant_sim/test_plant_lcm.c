@@ -59,6 +59,8 @@ static int stop(pid_t pid, int sig)
 typedef struct {
   int images, bad_images, truths, states, heartbeats;
   int64_t last_img_utime, last_truth_utime, img_lag;
+  int64_t lags[256];   /* img_lag of each image since the last reset (nlags of them) */
+  int nlags;
   bool img_utime_increasing;
   handeye_arm_state_t last_state;
   double state_p[3];
@@ -87,6 +89,7 @@ static void on_img(const lcm_recv_buf_t *rb, const char *ch, const handeye_stere
   if (s->images && m->utime <= s->last_img_utime) s->img_utime_increasing = false;
   s->last_img_utime = m->utime;
   s->img_lag = s->last_truth_utime - m->utime;   /* truth of the previous tick vs this capture */
+  if (s->last_truth_utime && s->nlags < (int)(sizeof s->lags / sizeof s->lags[0])) s->lags[s->nlags++] = s->img_lag;
   s->images++;
 }
 
@@ -127,6 +130,23 @@ static void leave(lcm_t *lcm, seen_t *s)
   handeye_arm_state_t_unsubscribe(lcm, s->sub_state);
   handeye_heartbeat_t_unsubscribe(lcm, s->sub_hb);
   lcm_destroy(lcm);
+}
+
+static int cmp_i64(const void *a, const void *b)
+{
+  int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+  return (x > y) - (x < y);
+}
+
+/* The median image lag since the last reset: one image held back by a stall of the plant (a VM
+ * freeze, "fell behind real time") must not decide what the delay is. */
+static int64_t median_lag(seen_t *s)
+{
+  ck_assert_msg(s->nlags >= 3, "only %d images to measure the lag on", s->nlags);
+  int64_t v[256];
+  memcpy(v, s->lags, (size_t)s->nlags * sizeof v[0]);
+  qsort(v, (size_t)s->nlags, sizeof v[0], cmp_i64);
+  return v[s->nlags / 2];
 }
 
 static void listen_for(lcm_t *lcm, double secs)
@@ -175,14 +195,17 @@ START_TEST(test_lcm__publishes_images_truth_state_heartbeat)
 
   /* an extra delay of 2 frames: images arrive stamped 100 ms before the current truth */
   /* at an image's arrival the latest truth is from the tick before (published after the image) */
-  int64_t lag0 = s.img_lag;
-  ck_assert_msg(lag0 >= -100000 && lag0 <= 0, "lag before %lld us", (long long)lag0);
+  int64_t lag0 = median_lag(&s);
+  ck_assert_msg(lag0 >= -100000 && lag0 <= 0, "median lag before %lld us", (long long)lag0);
   c.command = HANDEYE_SIM_CONTROL_T_CMD_SET_DELAY;
   c.value = 2;
   handeye_sim_control_t_publish(lcm, "HANDEYE_SIM_CONTROL", &c);
-  listen_for(lcm, 0.5);
-  int64_t lag = s.img_lag;
-  ck_assert_msg(lag >= 50000 && lag <= 150000, "lag with 2 frames of delay %lld us", (long long)lag);
+  listen_for(lcm, 0.3);   /* the delay takes effect */
+  s.nlags = 0;
+  listen_for(lcm, 0.6);
+  int64_t lag = median_lag(&s);
+  ck_assert_msg(lag >= 50000 && lag <= 150000, "median lag with 2 frames of delay %lld us over %d images",
+                (long long)lag, s.nlags);
 
   ck_assert_int_eq(stop(pid, SIGTERM), 0);
   leave(lcm, &s);
