@@ -23,8 +23,11 @@ endfunction()
 # machine of two cores, a CPU-heavy unit test beside them (test_libvs under ASan) stretched their
 # cycles until a timing bound failed. CTest runs each of them alone (RUN_SERIAL); unit tests
 # still run in parallel with each other.
+# -DHANDEYE_SERIAL_REALTIME=OFF lets them run in parallel (each has a port of its own) on a
+# machine with the cores to spare.
+option(HANDEYE_SERIAL_REALTIME "run the integration tests one at a time" ON)
 function(handeye_serial_if_realtime name labels)
-  if("integration" IN_LIST labels)
+  if(HANDEYE_SERIAL_REALTIME AND "integration" IN_LIST labels)
     set_tests_properties(${name} PROPERTIES RUN_SERIAL TRUE)
   endif()
 endfunction()
