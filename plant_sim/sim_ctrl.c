@@ -62,6 +62,7 @@ static void go_to_rest(sim_ctrl_t *c, int8_t state)
   c->state = state;
   c->deadman_armed = false;
   c->static_active = false;
+  c->stopping = true;
   memset(c->V_des, 0, sizeof c->V_des);
 }
 
@@ -118,6 +119,7 @@ int sim_ctrl_twist(sim_ctrl_t *c, const handeye_twist_t *t, int64_t now_us, char
   if (vn > c->p.max_v_mmps) sim_v3_scale(c->p.max_v_mmps / vn, u, u);
   if (wn > c->p.max_w_radps) sim_v3_scale(c->p.max_w_radps / wn, w, w);
   c->state = HANDEYE_ARM_STATE_T_STATE_MOVING;
+  c->stopping = false;
   if (t->mode == HANDEYE_TWIST_T_MODE_DYNAMIC) {
     double axw[3];
     sim_v3_cross(t->a_mm, w, axw);
@@ -159,14 +161,15 @@ int sim_ctrl_twist(sim_ctrl_t *c, const handeye_twist_t *t, int64_t now_us, char
 }
 
 /* Scales dV (spatial) so that the TCP's velocity change and the rotation-rate change stay
- * within the acceleration limits over dt. */
+ * within the acceleration limits over dt (the stop limits while stopping). */
 static void limit_step(const sim_ctrl_t *c, const double p_tcp[3], double dV[6], double dt)
 {
   double wxp[3], dv[3];
   sim_v3_cross(dV + 3, p_tcp, wxp);
   sim_v3_add(dV, wxp, dv);
   double s = 1, a = sim_v3_norm(dv), b = sim_v3_norm(dV + 3);
-  double amax = c->p.acc_v_mmps2 * dt, bmax = c->p.acc_w_radps2 * dt;
+  double amax = (c->stopping ? c->p.stop_acc_v_mmps2 : c->p.acc_v_mmps2) * dt;
+  double bmax = (c->stopping ? c->p.stop_acc_w_radps2 : c->p.acc_w_radps2) * dt;
   if (a > amax) s = amax / a;
   if (b > bmax && bmax / b < s) s = bmax / b;
   for (int i = 0; i < 6; i++) dV[i] *= s;

@@ -36,6 +36,8 @@ typedef struct {
   double max_w_radps;           /* commanded rotation rate clamp, rad/s */
   double acc_v_mmps2;           /* Cartesian acceleration limits of the command */
   double acc_w_radps2;
+  double stop_acc_v_mmps2;      /* the same when stopping (STOP, dead-man, rejected twist): a */
+  double stop_acc_w_radps2;     /* real arm's quick stop brakes harder than it accelerates */
   double static_max_v_mmps;     /* peak speeds of a static move */
   double static_max_w_radps;
   double max_granularity_s;     /* larger granularities are rejected, s */
@@ -55,6 +57,7 @@ typedef struct {
   int8_t mode;                   /* twist_t MODE_* of the command being executed */
   bool move_done;
   bool deadman_armed;            /* a dynamic twist is being tracked */
+  bool stopping;                 /* braking to rest at the stop deceleration */
   int64_t last_twist_us;         /* receipt time of the last accepted twist (caller clock) */
   int64_t last_twist_utime;      /* its utime field */
   double V_des[6];               /* commanded spatial twist (u0 = u + a x w, w), W, mm/s, rad/s */

@@ -19,7 +19,7 @@ from hetools import paths  # noqa: E402
 paths.use_types()
 import lcm  # noqa: E402
 from handeye import (arm_state_t, features_t, feature_t, sim_truth_t,  # noqa: E402
-                     status_t)
+                     status_t, twist_t)
 
 # at rest: tool speed below this, every joint rate below that
 REST_V_MMPS = 0.5
@@ -63,10 +63,13 @@ class Bus:
         self.status = []       # status_t
         self.features = None   # last features_t
         self.nfeatures_msgs = 0
+        self.feature_times = []   # (receive wall time s, image capture utime) of each FEATURES
+        self.twists = []          # (receive wall time s, twist_t)
         self.lc.subscribe("HANDEYE_ARM_STATE", self._arm)
         self.lc.subscribe("HANDEYE_SIM_TRUTH", self._truth)
         self.lc.subscribe("HANDEYE_STATUS", self._status)
         self.lc.subscribe("HANDEYE_FEATURES", self._features)
+        self.lc.subscribe("HANDEYE_TWIST", self._twist)
         self.run = True
         self.t = threading.Thread(target=self._loop, daemon=True)
         self.t.start()
@@ -97,6 +100,44 @@ class Bus:
     def _features(self, ch, data):
         self.features = features_t.decode(data)
         self.nfeatures_msgs += 1
+        with self.lock:
+            self.feature_times.append((time.time(), self.features.utime))
+            if len(self.feature_times) > 2000:
+                del self.feature_times[:1000]
+
+    def _twist(self, ch, data):
+        m = twist_t.decode(data)
+        with self.lock:
+            self.twists.append((time.time(), m))
+            if len(self.twists) > 2000:
+                del self.twists[:1000]
+
+    def stop_timeline(self, t_kill):
+        """What happened around a kill at t_kill (wall s), each time in ms from the kill:
+        the capture and the arrival of the last FEATURES before it, the daemon's first zero
+        twist after it (computed, received), the first DEADMAN ARM_STATE. A line for the log:
+        when a stop is slow, it says which link of the chain was."""
+        with self.lock:
+            feats = [f for f in self.feature_times if f[0] <= t_kill]
+            tw = [(rx, m) for (rx, m) in self.twists if m.utime / 1e6 >= t_kill
+                  and not any(m.v_mmps) and not any(m.w_radps)]
+            dm = [m for (_, m) in self.arm if m.utime / 1e6 >= t_kill
+                  and m.state == arm_state_t.STATE_DEADMAN]
+
+        def ms(t):
+            return "-" if t is None else f"{(t - t_kill) * 1e3:.0f}"
+        cap = feats[-1][1] / 1e6 if feats else None
+        arr = feats[-1][0] if feats else None
+        zc = tw[0][1].utime / 1e6 if tw else None
+        zr = tw[0][0] if tw else None
+        d = dm[0].utime / 1e6 if dm else None
+        with self.lock:
+            after = [m for (_, m) in self.arm if zc is not None and m.utime / 1e6 >= zc - 0.06]
+        trace = " ".join(f"{ms(m.utime / 1e6)}:{speed(m):.2f}/{max(abs(q) for q in m.qd_radps):.4f}"
+                         for m in after[:6])
+        return (f"last frame captured {ms(cap)} ms, received {ms(arr)} ms; zero twist computed "
+                f"{ms(zc)} ms, received {ms(zr)} ms; first DEADMAN state {ms(d)} ms; "
+                f"ARM_STATE ms:mm/s/max rad/s {trace}")
 
     def publish(self, ch, msg):
         self.lc.publish(ch, msg.encode())

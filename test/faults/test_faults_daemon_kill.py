@@ -3,7 +3,7 @@
 'tools/handeye up --headless' on port 7802 (images 7803); a position skill moving tool.bl
 onto target.tr; SIGKILL of handeyed while the arm moves (its last TWIST is not zero). Asserts, on ARM_STATE: plant_sim's dead-man trips (state
 DEADMAN) and the arm is at rest (tool speed < 0.5 mm/s, every joint rate < 1e-3 rad/s) within
-DEADMAN_BOUND_S of the kill (dead-man 250 ms + deceleration ~60 ms + ARM_STATE period 50 ms,
+DEADMAN_BOUND_S of the kill (dead-man 250 ms + the quick stop ~30 ms + ARM_STATE period 50 ms,
 doubled for a loaded machine) and stays there; the supervisor restarted the daemon (new pid,
 READY, last exit SIGKILL); a new request then converges with the TRUE corner distance from
 SIM_TRUTH < 1 mm."""

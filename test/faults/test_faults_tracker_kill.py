@@ -3,8 +3,10 @@
 the daemon's staleness bounds) under 'tools/handeye up --headless' on port 7800 (images 7801); the corners placed (init-tracker); a position skill moving the tool corner tool.bl
 onto target.tr; SIGKILL of the tracker while the arm moves (> 30 mm/s). The stop time is the
 daemon's staleness bound of that config (6 frames = 300 ms, counted from the last frame's
-capture, up to one frame before the kill) + up to one 100 ms cycle + the plant's deceleration
-(~50 ms from 50 mm/s) + one 50 ms ARM_STATE period. Asserts, on ARM_STATE (plant
+capture, up to one frame before the kill; the daemon wakes at that deadline, not at its next
+cycle) + the plant's quick stop on the daemon's STOP twist (~30 ms from 50 mm/s at
+stop_acc_v_mmps2) + one 50 ms ARM_STATE period: 0.30-0.34 s measured. A line 'timeline from the
+kill' shows each link of that chain (last frame, zero twist, ARM_STATE speeds). Asserts, on ARM_STATE (plant
 stamps, the same wall clock as the kill time): the arm at rest (tool speed < 0.5 mm/s, every
 joint rate < 1e-3 rad/s) within 0.5 s of the kill, and staying there; the daemon latched
 STALE_FEATURES; the supervisor restarted the tracker (new pid, READY, last exit SIGKILL);
@@ -35,6 +37,7 @@ class TrackerKill(unittest.TestCase):
             print(f"MEASURED tracker_kill.speed_at_kill_mmps {v_kill:.1f}")
             print(f"MEASURED tracker_kill.rest_after_kill_s "
                   f"{t_rest if t_rest is None else round(t_rest, 3)}")
+            print("timeline from the kill:", bus.stop_timeline(t_kill))
             self.assertIsNotNone(t_rest, "the arm came to rest")
             self.assertLessEqual(t_rest, STOP_BOUND_S, "at rest within 0.5 s of the kill")
             faults = [s for s in list(bus.status) if s.utime / 1e6 > t_kill

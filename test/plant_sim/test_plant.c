@@ -339,6 +339,44 @@ START_TEST(test_ctrl__static_offset_reached)
 }
 END_TEST
 
+/* Time from a command at 50 mm/s until the tool is below 0.5 mm/s, us of simulated time. */
+static int64_t time_to_rest(sim_world_t *w, const handeye_twist_t *cmd)
+{
+  char why[256];
+  ck_assert_int_eq(sim_world_twist(w, cmd, why, sizeof why), SIM_TWIST_ACCEPTED);
+  int64_t t0 = sim_world_time_us(w);
+  while (tool_speed(w) >= 0.5 && sim_world_time_us(w) < t0 + 1000000) sim_world_advance(w);
+  return sim_world_time_us(w) - t0;
+}
+
+START_TEST(test_ctrl__stop_brakes_at_the_quick_stop_limit)
+{
+  sim_world_t *w = make_world(NULL, 0);
+  const sim_config_t *cfg = sim_world_config(w);
+  ck_assert(cfg->ctrl.stop_acc_v_mmps2 > 2 * cfg->ctrl.acc_v_mmps2);   /* else nothing to tell */
+  double v[3] = {0, 50, 0}, zero[3] = {0, 0, 0};
+  handeye_twist_t go = twist(HANDEYE_TWIST_T_MODE_DYNAMIC, v, NULL, NULL, 0);
+  handeye_twist_t stop = twist(HANDEYE_TWIST_T_MODE_STOP, NULL, NULL, NULL, 0);
+  handeye_twist_t hold = twist(HANDEYE_TWIST_T_MODE_DYNAMIC, zero, NULL, NULL, 0);
+  run(w, 1.0, &go);
+  ck_assert(tool_speed(w) > 45);
+  int64_t t_stop = time_to_rest(w, &stop);
+  ck_assert_int_eq(sim_world_ctrl(w)->state, HANDEYE_ARM_STATE_T_STATE_IDLE);
+  run(w, 1.0, &go);   /* moving again: the quick stop is over */
+  ck_assert(tool_speed(w) > 45);
+  int64_t t_hold = time_to_rest(w, &hold);
+  /* the braking time of each ramp from 50 mm/s, plus up to 30 ms of the arm's settling */
+  double brake_stop = 50 / cfg->ctrl.stop_acc_v_mmps2 * 1e6, brake_hold = 50 / cfg->ctrl.acc_v_mmps2 * 1e6;
+  fprintf(stderr, "from 50 mm/s to < 0.5 mm/s: STOP %.1f ms, zero DYNAMIC twist %.1f ms\n",
+          t_stop / 1e3, t_hold / 1e3);
+  ck_assert_msg(t_stop >= 0.9 * brake_stop && t_stop <= brake_stop + 30000, "STOP: at rest in %lld us",
+                (long long)t_stop);
+  ck_assert_msg(t_hold >= 0.9 * brake_hold && t_hold <= brake_hold + 30000,
+                "zero DYNAMIC twist: at rest in %lld us", (long long)t_hold);
+  sim_world_destroy(w);
+}
+END_TEST
+
 START_TEST(test_ctrl__deadman_stops_arm)
 {
   sim_world_t *w = make_world(NULL, 0);
@@ -360,8 +398,8 @@ START_TEST(test_ctrl__deadman_stops_arm)
   ck_assert_msg(tripped >= 0 && tripped - last <= bound + period, "dead-man after %lld us",
                 (long long)(tripped - last));
   ck_assert_msg(tripped - last >= bound, "dead-man too early");
-  /* braking from 50 mm/s at the command's deceleration limit, plus the arm's settling */
-  double brake_us = 50 / cfg->ctrl.acc_v_mmps2 * 1e6 + 60000;
+  /* braking from 50 mm/s at the stop deceleration limit, plus the arm's settling */
+  double brake_us = 50 / cfg->ctrl.stop_acc_v_mmps2 * 1e6 + 60000;
   ck_assert_msg(rest >= 0 && rest - last <= bound + period + brake_us, "at rest %lld us after the last twist",
                 (long long)(rest - last));
   ck_assert_int_eq(sim_world_ctrl(w)->deadman_trips, 1);
@@ -814,6 +852,7 @@ int main(void)
       {"arm", "torque_limit_is_physical", test_arm__torque_limit_is_physical},
       {"ctrl", "constant_twist_tracked", test_ctrl__constant_twist_tracked},
       {"ctrl", "static_offset_reached", test_ctrl__static_offset_reached},
+      {"ctrl", "stop_brakes_at_the_quick_stop_limit", test_ctrl__stop_brakes_at_the_quick_stop_limit},
       {"ctrl", "deadman_stops_arm", test_ctrl__deadman_stops_arm},
       {"ctrl", "malformed_twist_stops_arm", test_ctrl__malformed_twist_stops_arm},
       {"ctrl", "freeze_and_backlash", test_ctrl__freeze_and_backlash},
