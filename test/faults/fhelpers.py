@@ -121,8 +121,8 @@ class Bus:
             feats = [f for f in self.feature_times if f[0] <= t_kill]
             tw = [(rx, m) for (rx, m) in self.twists if m.utime / 1e6 >= t_kill
                   and not any(m.v_mmps) and not any(m.w_radps)]
-            dm = [m for (_, m) in self.arm if m.utime / 1e6 >= t_kill
-                  and m.state == arm_state_t.STATE_DEADMAN]
+            arm = [m for (_, m) in self.arm if m.utime / 1e6 >= t_kill]
+        dm = [m for m in arm if m.state == arm_state_t.STATE_DEADMAN]
 
         def ms(t):
             return "-" if t is None else f"{(t - t_kill) * 1e3:.0f}"
@@ -131,8 +131,9 @@ class Bus:
         zc = tw[0][1].utime / 1e6 if tw else None
         zr = tw[0][0] if tw else None
         d = dm[0].utime / 1e6 if dm else None
-        with self.lock:
-            after = [m for (_, m) in self.arm if zc is not None and m.utime / 1e6 >= zc - 0.06]
+        stops = [t for t in (zc, d) if t is not None]   # the daemon's zero twist, the dead-man
+        t_stop = min(stops) if stops else None
+        after = [m for m in arm if t_stop is not None and m.utime / 1e6 >= t_stop - 0.06]
         trace = " ".join(f"{ms(m.utime / 1e6)}:{speed(m):.2f}/{max(abs(q) for q in m.qd_radps):.4f}"
                          for m in after[:6])
         return (f"last frame captured {ms(cap)} ms, received {ms(arr)} ms; zero twist computed "

@@ -36,6 +36,7 @@ class DaemonKill(unittest.TestCase):
             print(f"MEASURED daemon_kill.deadman_seen_after_kill_s {t_trip:.3f}")
             print(f"MEASURED daemon_kill.rest_after_kill_s "
                   f"{t_rest if t_rest is None else round(t_rest, 3)}")
+            print("timeline from the kill:", bus.stop_timeline(t_kill))
             self.assertIsNotNone(t_rest, "the arm came to rest")
             self.assertLessEqual(t_rest, DEADMAN_BOUND_S)
 
