@@ -257,10 +257,18 @@ START_TEST(test_lcm__stale_features_stop_within_one_period)
   double after_ms = (twists[z].tw.utime - last) / 1e3;
   double prev_ms = (twists[z - 1].tw.utime - last) / 1e3;
   double rx_ms = (twists[z].rx_utime - last) / 1e3;
-  fprintf(stderr, "stale: last moving twist %.1f ms, zero twist computed %.1f ms, received %.1f ms "
-          "after the last frame\n", prev_ms, after_ms, rx_ms);
-  ck_assert_msg(prev_ms <= 150 + 10, "a moving twist was computed %.1f ms after the last frame",
-                prev_ms);
+  /* A cycle the OS ran late is judged at its scheduled time (the daemon's lateness credit) but
+   * stamped when it ran. Its lateness is at least its gap to the cycle before, less one period
+   * (both are timer cycles: the early cycle at the deadline commands zero), so that much of a
+   * late stamp is the OS's, not the daemon's. */
+  ck_assert_int_gt(z - 1, first);
+  double late_ms = (twists[z - 1].tw.utime - twists[z - 2].tw.utime) / 1e3 - 50;
+  if (late_ms < 0) late_ms = 0;
+  fprintf(stderr, "stale: last moving twist %.1f ms (ran >= %.1f ms late), zero twist computed %.1f ms, "
+          "received %.1f ms after the last frame\n", prev_ms, late_ms, after_ms, rx_ms);
+  ck_assert_msg(prev_ms - late_ms <= 150 + 10,
+                "a moving twist was computed %.1f ms after the last frame (%.1f ms of it late)",
+                prev_ms, late_ms);
   ck_assert_msg(after_ms >= 150 - 20, "zero twist already %.1f ms after the last frame", after_ms);
   ck_assert_msg(after_ms <= 150 + 50 + 250, "zero twist %.1f ms after the last frame", after_ms);
   for (int i = z; i < ntwists; i++) ck_assert(zero(&twists[i].tw));
