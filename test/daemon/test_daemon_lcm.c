@@ -152,6 +152,7 @@ static void teardown(void)
  * handles what arrives, moves the robot by the newest twist for the time that passed. */
 static int64_t fseq, aseq, last_feature_utime;
 static int64_t world_last_mono;
+static int64_t last_pub_mono, max_pub_gap_us;   /* the test's own feature publishing gaps */
 
 static void world_tick(int64_t period_us, bool feats)
 {
@@ -161,6 +162,9 @@ static void world_tick(int64_t period_us, bool feats)
     ck_assert_int_eq(sc_features(&sc, &m, now, fseq++), 0);
     handeye_features_t_publish(lcm, "HANDEYE_FEATURES", &m);
     last_feature_utime = now;
+    int64_t mono = he_mono_us();
+    if (last_pub_mono && mono - last_pub_mono > max_pub_gap_us) max_pub_gap_us = mono - last_pub_mono;
+    last_pub_mono = mono;
   }
   handeye_arm_state_t a;
   sc_arm_state(&sc, &a, now, aseq++, true, 0);
@@ -215,10 +219,11 @@ static void position_scene(double shift_mm, double rot_deg)
   sc_add_point(&sc, "target.tr", false, 0);
   fseq = aseq = 0;
   world_last_mono = 0;
+  last_pub_mono = max_pub_gap_us = 0;
 }
 
-/* Runs a position skill and waits until it moves. */
-static void run_position(void)
+/* Starts a position skill and lets it move for 6 periods; false if it is not running. */
+static bool try_position(void)
 {
   for (int i = 0; i < 3; i++) world_tick(50000, true);
   handeye_skill_request_t r = skill(1, RQ(SKILL_POSITION));
@@ -226,21 +231,50 @@ static void run_position(void)
   r.s = "tool.bl";
   request(&r);
   for (int i = 0; i < 6; i++) world_tick(50000, true);
-  ck_assert_msg(status.state == ST(RUNNING), "state %d: %s", status.state, status.message);
-  ck_assert(!zero(&twists[ntwists - 1].tw));
+  return status.state == ST(RUNNING) && ntwists > 0 && !zero(&twists[ntwists - 1].tw);
 }
 
-static const char *ov20[] = {"control.rate_hz=20", "control.feature_rate_hz=20"};
+/* Runs a position skill and waits until it moves. */
+static void run_position(void)
+{
+  bool ok = try_position();
+  ck_assert_msg(ok, "state %d: %s", status.state, status.message);
+}
+
 /* for the tests that are not about staleness: a loaded machine's scheduling jitter must not
  * stop them */
 static const char *ov20wide[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
                                  "safety.feature_stale_frames=20", "safety.arm_stale_ms=1000"};
 
+/* the staleness test keeps the 3-frame feature bound; the arm bound is wide so that only the
+ * features can go stale */
+static const char *ovstale[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
+                                "safety.arm_stale_ms=1000"};
+
 START_TEST(test_lcm__stale_features_stop_within_one_period)
 {
-  position_scene(0, 0);
-  start_daemon(7761, ov20, 2);
-  run_position();
+  /* With a 150 ms bound, a stall of this test's own publisher before the silence faults the
+   * daemon, rightly (CI saw "features are 212 ms old" once, under ASan). That is a failure of
+   * the set-up, not of the daemon: it is retried, but only when the test's own gap between
+   * two frames did exceed the bound and the fault is STALE_FEATURES. Any other failure to get
+   * the skill moving fails the test. */
+  bool ok = false;
+  for (int attempt = 1; attempt <= 4 && !ok; attempt++) {
+    position_scene(0, 0);
+    start_daemon(7761, ovstale, 3);
+    ok = try_position();
+    if (ok) break;
+    bool justified = status.state == ST(FAULT) && status.fault == FT(STALE_FEATURES) &&
+                     max_pub_gap_us > 150000 - 5000;
+    ck_assert_msg(justified, "attempt %d: state %d fault %d: %s (the test's largest gap "
+                  "between frames %.1f ms)", attempt, status.state, status.fault, status.message,
+                  max_pub_gap_us / 1e3);
+    fprintf(stderr, "stale: attempt %d faulted before the silence, rightly: this test's own "
+            "frames were %.1f ms apart (%s); again\n", attempt, max_pub_gap_us / 1e3,
+            status.message);
+    teardown();
+  }
+  ck_assert_msg(ok, "the set-up stalled in 4 attempts");
   int first = ntwists;
   int64_t last = last_feature_utime;
   for (int i = 0; i < 10; i++) world_tick(50000, false);   /* the tracker went silent */
@@ -423,6 +457,7 @@ static void pose_scene(double shift_mm, double rot_deg)
   sc_add_point(&sc, "target.t", false, 2);
   fseq = aseq = 0;
   world_last_mono = 0;
+  last_pub_mono = max_pub_gap_us = 0;
 }
 
 static void converge_pose(int port, double shift_mm, double rot_deg, double *pos_mm,
