@@ -52,6 +52,9 @@ static const he_cfg_entry_t table[] = {
      "features older than this many frame periods are stale"},
     {"safety", "arm_stale_ms", HE_CFG_DOUBLE, 1, 10000, "250", O(arm_stale_ms), 0, NULL,
      "arm state older than this is stale, ms"},
+    {"safety", "stale_hold_ms", HE_CFG_DOUBLE, 0, 10000, "0", O(stale_hold_ms), 0, NULL,
+     "stale features or arm state: zero twist at the bound, then wait this long for fresh "
+     "inputs before the fault latches, ms (0 = latch at the bound)"},
     {"safety", "require_arm", HE_CFG_BOOL, 0, 0, "true", O(require_arm), 0, NULL,
      "skills need a fresh ARM_STATE (workspace check, static move_done)"},
     {"safety", "cond_max", HE_CFG_DOUBLE, 1, 1e12, "1e6", O(cond_max), 0, NULL,

@@ -39,6 +39,8 @@ typedef struct {
   /* [safety] */
   int feature_stale_frames;    /* features older than this many frame periods are stale */
   double arm_stale_ms;         /* arm state older than this is stale, ms */
+  double stale_hold_ms;        /* stale inputs: zero twist at the bound, FAULT only after
+                                * this much longer without fresh ones, ms (0 = at once) */
   bool require_arm;            /* a skill needs a fresh ARM_STATE to run */
   double cond_max;             /* cond(J) above this is a fault */
   double sigma_min;            /* smallest singular value of J below this is singular */

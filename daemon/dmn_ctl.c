@@ -70,6 +70,7 @@ __attribute__((format(printf, 4, 5))) static void enter(dmn_ctl_t *ctl, int8_t s
   bool changed = state != ctl->state || fault != ctl->fault;
   ctl->state = state;
   ctl->fault = fault;
+  ctl->holding = false;
   if (fault != FT(NONE)) ctl->faults++;
   if (changed) {
     if (fault != FT(NONE))
@@ -570,7 +571,42 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, int64_t now, int64_t now_utime, dmn_ctl_out_t
     char why[200];
     setpoint_cmds(ctl, now, now_utime, out);
     int16_t fault = check_inputs(ctl, now, why, sizeof why);
-    if (fault == FT(TIMEOUT)) {
+    bool stale = fault == FT(STALE_FEATURES) || fault == FT(STALE_ARM);
+    if (stale && c->stale_hold_ms > 0) {
+      /* zero twist now; the fault latches only if no fresh input comes within the hold */
+      int64_t hold_us = (int64_t)(c->stale_hold_ms * 1e3);
+      if (!ctl->holding) {
+        ctl->holding = true;
+        ctl->hold_since_mono = now;
+        ctl->hold_fault = fault;
+        ctl->holds++;
+        ctl->static_waiting = false;
+        he_warn("HOLD %s: %s; zero twist, FAULT after %.0f ms without fresh inputs",
+                dmn_fault_name(fault), why, c->stale_hold_ms);
+      }
+      if (now - ctl->hold_since_mono > hold_us) {
+        enter(ctl, ST(FAULT), fault, "%s (no fresh inputs within the %.0f ms hold)", why,
+              c->stale_hold_ms);
+      } else {
+        snprintf(ctl->message, sizeof ctl->message, "request %d: holding (zero twist): %.150s; "
+                 "FAULT in %.0f ms without fresh inputs", ctl->request_id, why,
+                 (double)(hold_us - (now - ctl->hold_since_mono)) / 1e3);
+      }
+      fault = FT(NONE);
+    } else if (ctl->holding) {
+      ctl->holding = false;        /* another fault is handled below; none: the skill resumes */
+      ctl->within_since_mono = 0;
+      if (fault == FT(NONE)) {
+        double held_ms = (double)(now - ctl->hold_since_mono) / 1e3;
+        he_info("request %d: fresh inputs after a %.0f ms hold (%s): resumed", ctl->request_id,
+                held_ms, dmn_fault_name(ctl->hold_fault));
+        snprintf(ctl->message, sizeof ctl->message, "request %d: resumed after a %.0f ms hold "
+                 "(%s)", ctl->request_id, held_ms, dmn_fault_name(ctl->hold_fault));
+      }
+    }
+    if (ctl->holding) {
+      /* nothing to do but wait (the branch above has set the message) */
+    } else if (fault == FT(TIMEOUT)) {
       enter(ctl, ST(FAILED), fault, "%s", why);
     } else if (fault != FT(NONE)) {
       enter(ctl, ST(FAULT), fault, "%s", why);
@@ -586,7 +622,8 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, int64_t now, int64_t now_utime, dmn_ctl_out_t
       }
       out->publish_twist = ctl->static_waiting ? false : true;
     }
-    bool run = (ctl->state == ST(RUNNING) || ctl->state == ST(CONVERGED)) && !ctl->static_waiting;
+    bool run = (ctl->state == ST(RUNNING) || ctl->state == ST(CONVERGED)) &&
+               !ctl->static_waiting && !ctl->holding;
     if (run && ctl->approach_pending) {
       /* Appendix B: the open-loop move first, then the closed loop from near the goal */
       ctl->approach_pending = false;
@@ -665,7 +702,7 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, int64_t now, int64_t now_utime, dmn_ctl_out_t
       }
     }
   }
-  if (ctl->state != ST(RUNNING) && ctl->state != ST(CONVERGED)) {
+  if ((ctl->state != ST(RUNNING) && ctl->state != ST(CONVERGED)) || ctl->holding) {
     zero_twist(tw);
     out->publish_twist = true;
     memset(ctl->v_mmps, 0, sizeof ctl->v_mmps);

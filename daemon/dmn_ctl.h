@@ -85,6 +85,13 @@ typedef struct {
    * sources too, and is not a stale tracker or arm. */
   int64_t late_us;
 
+  /* stale hold (safety.stale_hold_ms > 0): the inputs went stale at hold_since_mono; zero
+   * twist until they are fresh again (the skill resumes) or the hold runs out (FAULT) */
+  bool holding;
+  int64_t hold_since_mono;
+  int16_t hold_fault;
+  int64_t holds;                 /* holds begun since the start */
+
   dmn_skill_out_t sk;            /* last skill output */
   double compute_us;
   double latency_ms;

@@ -98,6 +98,7 @@ int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char
   d->hb_cycles = he_heartbeat_counter(&d->hb, "cycles");
   d->hb_rejected = he_heartbeat_counter(&d->hb, "rejected_messages");
   d->hb_faults = he_heartbeat_counter(&d->hb, "faults");
+  d->hb_holds = he_heartbeat_counter(&d->hb, "stale_holds");
   d->sub[0] = lcm_subscribe(lcm, d->ch_features, on_features, d);
   d->sub[1] = lcm_subscribe(lcm, d->ch_arm, on_arm, d);
   d->sub[2] = lcm_subscribe(lcm, d->ch_skill, on_skill, d);
@@ -179,6 +180,7 @@ static void heartbeat(dmn_daemon_t *d)
   d->hb.counter_values[d->hb_rejected] =
       c->rejected_features + c->rejected_arm + c->rejected_requests;
   d->hb.counter_values[d->hb_faults] = c->faults;
+  d->hb.counter_values[d->hb_holds] = c->holds;
   d->hb.health = c->state == HANDEYE_STATUS_T_STATE_FAULT ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
                                                           : HANDEYE_HEARTBEAT_T_HEALTH_OK;
   int64_t age = dmn_features_age_us(&c->feat, he_mono_us());

@@ -141,6 +141,9 @@ START_TEST(test_config__bad_values_name_file_line_key)
   const char *ov6[] = {"nominal.camera0.fx_px=-3"};
   ck_assert_int_eq(dmn_settings_load(&set, "config/handeyed.ini", ov6, 1, err, sizeof err), -1);
   ck_assert_msg(strstr(err, "fx_px"), "%s", err);
+  const char *ov7[] = {"safety.stale_hold_ms=-5"};
+  ck_assert_int_eq(dmn_settings_load(&set, "config/handeyed.ini", ov7, 1, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "stale_hold_ms"), "%s", err);
   const char *ov3[] = {"limits.workspace_min_mm=0,0,0", "limits.workspace_max_mm=0,1,1"};
   ck_assert_int_eq(dmn_settings_load(&set, "config/handeyed.ini", ov3, 2, err, sizeof err), -1);
   ck_assert_msg(strstr(err, "workspace_min_mm"), "%s", err);
@@ -444,6 +447,98 @@ START_TEST(test_safety__stale_arm)
   T += 260000;
   feed_features();
   expect_fault_now(FT(STALE_ARM), "arm state");
+}
+END_TEST
+
+/* safety.stale_hold_ms: stale features command zero at the bound, as without the hold; fresh
+ * ones within the hold resume the skill (from zero speed, under the acceleration clamp) and it
+ * still converges; the hold is counted. */
+static const char *hold200[] = {"safety.stale_hold_ms=200"};
+
+START_TEST(test_safety__stale_hold_resumes_on_fresh_features)
+{
+  ctl_setup_with(hold200, 1);
+  start_position();
+  int64_t last = T - 50000;               /* capture time of the last features fed */
+  T = last + 150000 + 1000;               /* just past the bound (3 frames = 150 ms) */
+  feed_arm();
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  ck_assert_int_eq(out.status.fault, FT(NONE));
+  ck_assert(out.publish_twist && twist_zero(&out.twist));
+  ck_assert_msg(strstr(out.status.message, "holding") && strstr(out.status.message, "ms old"),
+                "%s", out.status.message);
+  ck_assert_int_eq(ctl.holds, 1);
+  T = last + 150000 + 190000;             /* 190 ms into the 200 ms hold: still holding */
+  feed_arm();
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  ck_assert(twist_zero(&out.twist));
+  tick();                                 /* fresh features: the skill resumes */
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  ck_assert_msg(strstr(out.status.message, "resumed after a"), "%s", out.status.message);
+  ck_assert(twist_moving(&out.twist));
+  double v = sqrt(out.twist.v_mmps[0] * out.twist.v_mmps[0] +
+                  out.twist.v_mmps[1] * out.twist.v_mmps[1] +
+                  out.twist.v_mmps[2] * out.twist.v_mmps[2]);
+  ck_assert_msg(v <= set.c.a_max_mmps2 * 0.05 + 1e-9, "resumed at %.2f mm/s, not from rest", v);
+  ck_assert_int_eq(ctl.holds, 1);
+  int i;
+  for (i = 0; i < 400 && out.status.state != ST(CONVERGED); i++) tick();
+  ck_assert_int_eq(out.status.state, ST(CONVERGED));
+  ck_assert_double_lt(sc_dist(sc.tool[0], sc.target[1]), 0.5);
+}
+END_TEST
+
+/* No fresh features within the hold: the fault latches at bound + hold, and stays. */
+START_TEST(test_safety__stale_hold_runs_out_and_latches)
+{
+  ctl_setup_with(hold200, 1);
+  start_position();
+  int64_t last = T - 50000;
+  int64_t fault_at = -1;
+  for (T = last + 100000; T <= last + 600000; T += 50000) {
+    feed_arm();
+    cycle();
+    if (T - last > 150000) ck_assert(twist_zero(&out.twist));
+    if (out.status.state == ST(FAULT) && fault_at < 0) fault_at = T - last;
+    if (T - last <= 150000 + 200000) ck_assert_int_eq(out.status.state, ST(RUNNING));
+  }
+  /* the hold began at the first stale cycle (200 ms: the 150 ms one is not past the bound) and
+   * runs out at the first cycle more than 200 ms after it */
+  ck_assert_int_eq(fault_at, 450000);
+  ck_assert_int_eq(out.status.fault, FT(STALE_FEATURES));
+  ck_assert_msg(strstr(out.status.message, "200 ms hold"), "%s", out.status.message);
+  tick();                                 /* fresh features do not clear a latched fault */
+  ck_assert_int_eq(out.status.state, ST(FAULT));
+  ck_assert(twist_zero(&out.twist));
+}
+END_TEST
+
+/* The hold covers the arm state too; another fault during a hold is not swallowed by it. */
+START_TEST(test_safety__stale_hold_arm_then_lost_feature)
+{
+  ctl_setup_with(hold200, 1);
+  start_position();
+  T += 260000;                            /* arm state 260 ms old (bound 250 ms) */
+  feed_features();
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  ck_assert(twist_zero(&out.twist));
+  ck_assert_msg(strstr(out.status.message, "holding") && strstr(out.status.message, "arm state"),
+                "%s", out.status.message);
+  T += 50000;
+  tick();                                 /* the arm state is back: resumed */
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  ck_assert(twist_moving(&out.twist));
+  T += 200000;                            /* stale features again: a second hold */
+  feed_arm();
+  cycle();
+  ck_assert_msg(strstr(out.status.message, "holding"), "%s", out.status.message);
+  ck_assert_int_eq(ctl.holds, 2);
+  sc.f[1].status = HANDEYE_FEATURE_T_STATUS_LOST;
+  feed();                                 /* fresh, but the feature it uses is lost */
+  expect_fault_now(FT(LOST_FEATURE), "'target.tr' (role P) is lost");
 }
 END_TEST
 
@@ -946,6 +1041,9 @@ static Suite *suite(void)
   ADD("safety_lost", test_safety__lost_feature, ctl_setup, ctl_teardown);
   ADD("safety_missing", test_safety__missing_feature, ctl_setup, ctl_teardown);
   ADD("safety_stale_arm", test_safety__stale_arm, ctl_setup, ctl_teardown);
+  ADD("safety_hold_resumes", test_safety__stale_hold_resumes_on_fresh_features, NULL, ctl_teardown);
+  ADD("safety_hold_runs_out", test_safety__stale_hold_runs_out_and_latches, NULL, ctl_teardown);
+  ADD("safety_hold_arm_lost", test_safety__stale_hold_arm_then_lost_feature, NULL, ctl_teardown);
   ADD("safety_workspace", test_safety__workspace, ctl_setup, ctl_teardown);
   ADD("safety_singular", test_safety__singular, ctl_setup, ctl_teardown);
   ADD("safety_ill_conditioned", test_safety__ill_conditioned, ctl_setup, ctl_teardown);

@@ -1,4 +1,4 @@
-/* test_daemon_lcm — the real build/bin/handeyed over real LCM (udpm, ttl=0, ports 7761-7769),
+/* test_daemon_lcm — the real build/bin/handeyed over real LCM (udpm, ttl=0, ports 7761-7770),
  * with scripted feature and arm-state publishers and a small integrator robot in the test:
  * staleness and loss stop the arm in time, SIGTERM leaves a zero twist last, garbage is
  * counted, and the closed loop converges (exact and wrong calibration). */
@@ -389,6 +389,45 @@ START_TEST(test_lcm__garbage_on_every_channel_counted)
 }
 END_TEST
 
+/* safety.stale_hold_ms in the real process: the tracker silent for 300 ms (past the 150 ms
+ * bound, within bound + hold): zero twist while RUNNING ("holding"), then its frames resume the
+ * skill, which converges; no FAULT on the way. */
+static const char *ovhold[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
+                               "safety.arm_stale_ms=1000", "safety.stale_hold_ms=600"};
+
+START_TEST(test_lcm__stale_hold_then_fresh_frames_resume)
+{
+  position_scene(0, 0);
+  start_daemon(7770, ovhold, 4);
+  run_position();
+  int first = ntwists;
+  for (int i = 0; i < 6; i++) world_tick(50000, false);     /* the tracker pauses 300 ms */
+  ck_assert_msg(status.state == ST(RUNNING) && strstr(status.message, "holding"),
+                "state %d: %s", status.state, status.message);
+  int z = -1;
+  for (int i = first; i < ntwists; i++)
+    if (zero(&twists[i].tw)) { z = i; break; }
+  ck_assert_msg(z >= first, "no zero twist while the features were stale");
+  double after_ms = (twists[z].tw.utime - last_feature_utime) / 1e3;
+  fprintf(stderr, "hold: zero twist %.1f ms after the last frame\n", after_ms);
+  ck_assert_msg(after_ms >= 150 - 20, "zero twist already %.1f ms after the last frame", after_ms);
+  int resumed = ntwists, i;
+  for (i = 0; i < 200 && status.state != ST(CONVERGED); i++) {
+    world_tick(50000, true);
+    ck_assert_msg(status.state == ST(RUNNING) || status.state == ST(CONVERGED), "state %d: %s",
+                  status.state, status.message);
+  }
+  ck_assert_msg(status.state == ST(CONVERGED), "state %d: %s", status.state, status.message);
+  int moving = 0;
+  for (int k = resumed; k < ntwists; k++) moving += !zero(&twists[k].tw);
+  ck_assert_int_gt(moving, 3);
+  double d = sc_dist(sc.tool[0], sc.target[0]);
+  fprintf(stderr, "hold: resumed and converged, %.4f mm after %.2f s\n", d, i * 0.05);
+  ck_assert_double_lt(d, 0.5);
+  ck_assert_int_eq(WEXITSTATUS(stop_daemon()), 0);
+}
+END_TEST
+
 /* ---- closed loop ----------------------------------------------------------------------- */
 
 /* the convergence runs are not about staleness: a wider bound keeps a loaded machine's
@@ -589,6 +628,7 @@ static Suite *suite(void)
   ADD("lost", test_lcm__lost_feature_stops);
   ADD("sigterm", test_lcm__sigterm_leaves_zero_twist_last);
   ADD("garbage", test_lcm__garbage_on_every_channel_counted);
+  ADD("stale_hold", test_lcm__stale_hold_then_fresh_frames_resume);
   ADD("loop_position_exact", test_loop__position_converges_exact_calibration);
   ADD("loop_position_off", test_loop__position_converges_cameras_off);
   ADD("loop_pose_exact", test_loop__pose_converges_exact_calibration);

@@ -5,7 +5,8 @@ onto target.tr; SIGKILL of the tracker while the arm moves (> 30 mm/s). The stop
 daemon's staleness bound of that config (6 frames = 300 ms, counted from the last frame's
 capture, up to one frame before the kill; the daemon wakes at that deadline, not at its next
 cycle) + the plant's quick stop on the daemon's STOP twist (~30 ms from 50 mm/s at
-stop_acc_v_mmps2) + one 50 ms ARM_STATE period: 0.30-0.34 s measured. A line 'timeline from the
+stop_acc_v_mmps2) + one 50 ms ARM_STATE period: 0.30-0.34 s measured. The daemon holds
+(RUNNING, zero twist) for system.ini's stale_hold_ms = 250, then latches STALE_FEATURES. A line 'timeline from the
 kill' shows each link of that chain (last frame, zero twist, ARM_STATE speeds). Asserts, on ARM_STATE (plant
 stamps, the same wall clock as the kill time): the arm at rest (tool speed < 0.5 mm/s, every
 joint rate < 1e-3 rad/s) within 0.5 s of the kill, and staying there; the daemon latched
@@ -40,11 +41,26 @@ class TrackerKill(unittest.TestCase):
             print("timeline from the kill:", bus.stop_timeline(t_kill))
             self.assertIsNotNone(t_rest, "the arm came to rest")
             self.assertLessEqual(t_rest, STOP_BOUND_S, "at rest within 0.5 s of the kill")
-            faults = [s for s in list(bus.status) if s.utime / 1e6 > t_kill
-                      and s.state == F.status_t.STATE_FAULT]
+            after = [s for s in list(bus.status) if s.utime / 1e6 > t_kill]
+            faults = [s for s in after if s.state == F.status_t.STATE_FAULT]
             self.assertTrue(faults, "the daemon latched a FAULT after the kill")
-            self.assertEqual(faults[0].fault, F.status_t.FAULT_STALE_FEATURES,
-                             faults[0].message)
+            # system.ini's stale hold: zero twist at the bound while RUNNING ("holding"), then
+            # the fault latches STALE_FEATURES. Only if the restarted tracker's first frames
+            # (its features not placed yet) came within the hold may the fault be theirs.
+            holds = [s for s in after if s.state == F.status_t.STATE_RUNNING
+                     and "holding" in s.message]
+            self.assertTrue(holds, "the daemon held (zero twist) before the fault")
+            self.assertIn("features are", holds[0].message)
+            self.assertLess(holds[0].utime, faults[0].utime)
+            print(f"MEASURED tracker_kill.hold_s {(holds[0].utime - t_kill * 1e6) / 1e6:.3f} "
+                  f"fault_s {(faults[0].utime - t_kill * 1e6) / 1e6:.3f}: {faults[0].message}")
+            if faults[0].fault != F.status_t.FAULT_STALE_FEATURES:
+                new_frames = [c for (rx, c) in list(bus.feature_times)
+                              if rx > t_kill + 0.1 and c < faults[0].utime]
+                self.assertTrue(new_frames and faults[0].fault == F.status_t.FAULT_LOST_FEATURE,
+                                f"fault {faults[0].fault}: {faults[0].message}")
+            else:
+                self.assertIn("hold", faults[0].message)
 
             # the supervisor restarts the tracker
             def restarted():
