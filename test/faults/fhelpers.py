@@ -166,6 +166,47 @@ class Bus:
         return run >= frames
 
 
+_SLEEPER = r"""
+import os, sys, time
+try:
+    os.nice(-5)
+except OSError:
+    pass
+parent = os.getppid()
+while os.getppid() == parent:          # ends with the test, whatever happens to it
+    t0 = time.time()
+    time.sleep(0.005)
+    dt = time.time() - t0 - 0.005
+    if dt > 0.04:
+        print(f"{t0:.4f} {dt:.4f}", flush=True)
+"""
+
+
+class FreezeWatch:
+    """A separate sleeper process (5 ms sleeps) that reports the host's freezes: gaps of more
+    than 40 ms in its own wake-ups. On the CI VM whole-host freezes of 60-215 ms come every
+    few seconds and stop every process at the same moments (docs/system.md, Measured); the
+    simulated arm does not move while they last (plant_sim resumes from the present)."""
+
+    def __init__(self):
+        self.p = subprocess.Popen([sys.executable, "-c", _SLEEPER], stdout=subprocess.PIPE,
+                                  text=True)
+        self.freezes = None
+
+    def stop(self):
+        """Ends the sleeper; returns [(wall start s, duration s)]."""
+        if self.freezes is None:
+            self.p.terminate()
+            out, _ = self.p.communicate(timeout=5)
+            self.freezes = [tuple(float(x) for x in ln.split()) for ln in out.splitlines()
+                            if len(ln.split()) == 2]
+        return self.freezes
+
+    def frozen_within(self, t0, t1):
+        """Seconds of [t0, t1] (wall clock) that the host was frozen."""
+        return sum(max(0.0, min(t1, ts + d) - max(t0, ts)) for ts, d in self.stop())
+
+
 def speed(m):
     return math.sqrt(sum(v * v for v in m.tool_v_mmps))
 

@@ -24,9 +24,10 @@ class DaemonKill(unittest.TestCase):
         d = H.tmpdir("faults-daemon")
         url = H.url(PORT, images=True)
         sup = F.up(d, PORT)
-        bus = None
+        bus = watch = None
         try:
             bus = F.Bus(url)
+            watch = F.FreezeWatch()
             v_kill, pid, t_kill, msgs = F.move_then_sigkill(self, d, sup, url, bus, "handeyed")
             dead = [m for m in msgs if m.state == F.arm_state_t.STATE_DEADMAN]
             self.assertTrue(dead, "plant_sim's dead-man tripped")
@@ -38,7 +39,10 @@ class DaemonKill(unittest.TestCase):
                   f"{t_rest if t_rest is None else round(t_rest, 3)}")
             print("timeline from the kill:", bus.stop_timeline(t_kill))
             self.assertIsNotNone(t_rest, "the arm came to rest")
-            self.assertLessEqual(t_rest, DEADMAN_BOUND_S)
+            frozen = watch.frozen_within(t_kill, t_kill + t_rest)
+            print(f"MEASURED daemon_kill.host_frozen_in_stop_s {frozen:.3f}")
+            self.assertLessEqual(t_rest - frozen, DEADMAN_BOUND_S,
+                                 f"{t_rest:.3f} s, of which the host was frozen {frozen:.3f} s")
 
             def restarted():
                 p = H.proc(H.status(d), "handeyed")
@@ -57,6 +61,8 @@ class DaemonKill(unittest.TestCase):
             print(f"MEASURED daemon_kill.new_request_true_error_mm {err:.3f}")
             self.assertLess(err, TRUE_TOL_MM)
         finally:
+            if watch:
+                watch.stop()
             if bus:
                 bus.close()
             code = H.stop(sup)

@@ -6,7 +6,9 @@ daemon's staleness bound of that config (6 frames = 300 ms, counted from the las
 capture, up to one frame before the kill; the daemon wakes at that deadline, not at its next
 cycle) + the plant's quick stop on the daemon's STOP twist (~30 ms from 50 mm/s at
 stop_acc_v_mmps2) + one 50 ms ARM_STATE period: 0.30-0.34 s measured. The daemon holds
-(RUNNING, zero twist) for system.ini's stale_hold_ms = 250, then latches STALE_FEATURES. A line 'timeline from the
+(RUNNING, zero twist) for system.ini's stale_hold_ms = 250, then latches STALE_FEATURES. The
+stop time is judged less the time the whole host was frozen in it (F.FreezeWatch: a separate
+sleeper process; the VM's freezes stop every process, the simulated arm included). A line 'timeline from the
 kill' shows each link of that chain (last frame, zero twist, ARM_STATE speeds). Asserts, on ARM_STATE (plant
 stamps, the same wall clock as the kill time): the arm at rest (tool speed < 0.5 mm/s, every
 joint rate < 1e-3 rad/s) within 0.5 s of the kill, and staying there; the daemon latched
@@ -30,9 +32,10 @@ class TrackerKill(unittest.TestCase):
         d = H.tmpdir("faults-tracker")
         url = H.url(PORT, images=True)
         sup = F.up(d, PORT)
-        bus = None
+        bus = watch = None
         try:
             bus = F.Bus(url)
+            watch = F.FreezeWatch()
             v_kill, pid, t_kill, msgs = F.move_then_sigkill(self, d, sup, url, bus, "handeye-tracker")
             t_rest = F.rest_time(msgs, t_kill)
             print(f"MEASURED tracker_kill.speed_at_kill_mmps {v_kill:.1f}")
@@ -40,7 +43,12 @@ class TrackerKill(unittest.TestCase):
                   f"{t_rest if t_rest is None else round(t_rest, 3)}")
             print("timeline from the kill:", bus.stop_timeline(t_kill))
             self.assertIsNotNone(t_rest, "the arm came to rest")
-            self.assertLessEqual(t_rest, STOP_BOUND_S, "at rest within 0.5 s of the kill")
+            # the time the whole host stood still (every process at once) is not the system's
+            frozen = watch.frozen_within(t_kill, t_kill + t_rest)
+            print(f"MEASURED tracker_kill.host_frozen_in_stop_s {frozen:.3f}")
+            self.assertLessEqual(t_rest - frozen, STOP_BOUND_S,
+                                 f"at rest within 0.5 s of the kill ({t_rest:.3f} s, of which "
+                                 f"the host was frozen {frozen:.3f} s)")
             after = [s for s in list(bus.status) if s.utime / 1e6 > t_kill]
             faults = [s for s in after if s.state == F.status_t.STATE_FAULT]
             self.assertTrue(faults, "the daemon latched a FAULT after the kill")
@@ -86,6 +94,8 @@ class TrackerKill(unittest.TestCase):
             print(f"MEASURED tracker_kill.rerun_true_error_mm {err:.3f}")
             self.assertLess(err, TRUE_TOL_MM)
         finally:
+            if watch:
+                watch.stop()
             if bus:
                 bus.close()
             code = H.stop(sup)

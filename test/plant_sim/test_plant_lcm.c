@@ -66,6 +66,7 @@ typedef struct {
   double state_p[3];
   int8_t states_seen[8];
   int64_t rejected;
+  int64_t last_state_utime, max_state_gap_us;   /* plant_sim's own ARM_STATE stamps */
   double cam1_c[3];
   int npoints;
   bool hb_has_frames;
@@ -108,6 +109,9 @@ static void on_state(const lcm_recv_buf_t *rb, const char *ch, const handeye_arm
   (void)rb; (void)ch;
   seen_t *s = u;
   s->states++;
+  if (s->last_state_utime && m->utime - s->last_state_utime > s->max_state_gap_us)
+    s->max_state_gap_us = m->utime - s->last_state_utime;
+  s->last_state_utime = m->utime;
   memcpy(s->state_p, m->tool_p_mm, sizeof s->state_p);
   if (m->state >= 0 && m->state < 8) s->states_seen[m->state] = 1;
   s->rejected = m->twists_rejected;
@@ -232,27 +236,53 @@ START_TEST(test_lcm__twists_move_arm_deadman_and_rejects)
   listen_for(lcm, 0.5);
   ck_assert_msg(s.states > 3, "no ARM_STATE from a headless plant");
   ck_assert_int_eq(s.images, 0);   /* headless: no rendering */
-  double p0[3];
-  memcpy(p0, s.state_p, sizeof p0);
-  int64_t t_first = he_mono_us(), t_last = t_first;
-  for (int k = 0; k < 10; k++) {   /* 1 s of 50 mm/s at the daemon's 10 Hz */
-    t_last = he_mono_us();
-    send_twist(lcm, 50, 0);
-    listen_for(lcm, 0.1);
+  /* 1 s of 50 mm/s at the daemon's 10 Hz, then the dead-man stops it. Commanded for the time
+   * between the first and the last twist as this test really sent them (a loaded machine may
+   * stretch the nominal 0.9 s), then on until the dead-man bound (250 ms) and the
+   * deceleration; less the start ramp: nominally 50 .. 63 mm. The low end is wide: after a
+   * stall of its own (a VM freeze) plant_sim resumes from the present and loses that motion.
+   * A stall of more than 150 ms of this test between two twists, or of plant_sim between two
+   * ARM_STATEs, changes the motion itself (the dead-man may cut in): only then is the run
+   * repeated, at most 3 times. The exact velocity tracking is test_plant's (in-process,
+   * simulated time). */
+  double moved = 0, lo = 0, hi = 0, span_s = 0;
+  bool ok = false;
+  for (int attempt = 1; attempt <= 3 && !ok; attempt++) {
+    double p0[3];
+    memcpy(p0, s.state_p, sizeof p0);
+    memset(s.states_seen, 0, sizeof s.states_seen);
+    s.max_state_gap_us = 0;
+    int64_t t_first = he_mono_us(), t_last = t_first, max_twist_gap = 0;
+    for (int k = 0; k < 10; k++) {
+      int64_t t = he_mono_us();
+      if (k > 0 && t - t_last > max_twist_gap) max_twist_gap = t - t_last;
+      t_last = t;
+      send_twist(lcm, 50, 0);
+      listen_for(lcm, 0.1);
+    }
+    bool moving_seen = s.states_seen[HANDEYE_ARM_STATE_T_STATE_MOVING];
+    int64_t state_gap = s.max_state_gap_us;
+    listen_for(lcm, 0.6);   /* the dead-man stops it */
+    ck_assert(s.states_seen[HANDEYE_ARM_STATE_T_STATE_DEADMAN]);
+    moved = s.state_p[1] - p0[1];
+    span_s = (t_last - t_first) / 1e6;
+    lo = 0.75 * 50.0 * span_s;
+    hi = 50.0 * (span_s + 0.25) + 6.0;
+    ok = moving_seen && moved > lo && moved < hi;
+    if (!ok) {
+      bool stalled = max_twist_gap > 150000 || state_gap > 150000;
+      ck_assert_msg(stalled, "moved %.1f mm along y (MOVING seen %d), expected %.1f .. %.1f for "
+                    "twists sent over %.3f s; no stall (twists %.0f ms, ARM_STATE %.0f ms apart "
+                    "at most)", moved, moving_seen, lo, hi, span_s, max_twist_gap / 1e3,
+                    state_gap / 1e3);
+      fprintf(stderr, "deadman: attempt %d moved %.1f mm (expected %.1f .. %.1f) after a stall "
+              "(twists %.0f ms, ARM_STATE %.0f ms apart): again\n", attempt, moved, lo, hi,
+              max_twist_gap / 1e3, state_gap / 1e3);
+      listen_for(lcm, 0.3);
+    }
   }
-  ck_assert(s.states_seen[HANDEYE_ARM_STATE_T_STATE_MOVING]);
-  listen_for(lcm, 0.6);   /* the dead-man stops it */
-  ck_assert(s.states_seen[HANDEYE_ARM_STATE_T_STATE_DEADMAN]);
-  double moved = s.state_p[1] - p0[1];
-  /* commanded for the time between the first and the last twist as this test really sent
-   * them (a loaded machine may stretch the nominal 0.9 s), then on until the dead-man bound
-   * (250 ms) and the deceleration; less the start ramp: nominally 50 .. 63 mm. The low end is
-   * wide: after a stall of its own (a VM freeze) plant_sim resumes from the present and loses
-   * that motion. The exact velocity tracking is test_plant's (in-process, simulated time). */
-  double span_s = (t_last - t_first) / 1e6;
-  double lo = 0.75 * 50.0 * span_s, hi = 50.0 * (span_s + 0.25) + 6.0;
-  ck_assert_msg(moved > lo && moved < hi, "moved %.1f mm along y, expected %.1f .. %.1f for "
-                "twists sent over %.3f s", moved, lo, hi, span_s);
+  ck_assert_msg(ok, "moved %.1f mm along y, expected %.1f .. %.1f for twists sent over %.3f s "
+                "(stalled in 3 attempts)", moved, lo, hi, span_s);
   double p1 = s.state_p[1];
   listen_for(lcm, 0.3);
   ck_assert_double_eq_tol(s.state_p[1], p1, 0.05);   /* at rest */
