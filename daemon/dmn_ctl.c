@@ -509,6 +509,49 @@ static int16_t check_inputs(dmn_ctl_t *ctl, int64_t now, char *why, size_t whyle
   return FT(NONE);
 }
 
+/* safety.stale_hold_ms: a stale input (features or arm) starts a hold instead of a fault:
+ * NONE is returned while it lasts (the cycle commands zero: ctl->holding), the stale fault once
+ * it ran out (why says so). Any other fault, or none, ends a hold; none resumes the skill. */
+static int16_t stale_hold(dmn_ctl_t *ctl, int64_t now, int16_t fault, char *why, size_t whylen)
+{
+  const dmn_config_t *c = &ctl->set.c;
+  bool stale = fault == FT(STALE_FEATURES) || fault == FT(STALE_ARM);
+  if (stale && c->stale_hold_ms > 0) {
+    int64_t hold_us = (int64_t)(c->stale_hold_ms * 1e3);
+    if (!ctl->holding) {
+      ctl->holding = true;
+      ctl->hold_since_mono = now;
+      ctl->hold_fault = fault;
+      ctl->holds++;
+      ctl->static_waiting = false;
+      he_warn("HOLD %s: %s; zero twist, FAULT after %.0f ms without fresh inputs",
+              dmn_fault_name(fault), why, c->stale_hold_ms);
+    }
+    if (now - ctl->hold_since_mono > hold_us) {
+      size_t n = strlen(why);
+      snprintf(why + n, whylen - n, " (no fresh inputs within the %.0f ms hold)",
+               c->stale_hold_ms);
+      return fault;
+    }
+    snprintf(ctl->message, sizeof ctl->message, "request %d: holding (zero twist): %.150s; "
+             "FAULT in %.0f ms without fresh inputs", ctl->request_id, why,
+             (double)(hold_us - (now - ctl->hold_since_mono)) / 1e3);
+    return FT(NONE);
+  }
+  if (ctl->holding) {
+    ctl->holding = false;
+    ctl->within_since_mono = 0;
+    if (fault == FT(NONE)) {
+      double held_ms = (double)(now - ctl->hold_since_mono) / 1e3;
+      he_info("request %d: fresh inputs after a %.0f ms hold (%s): resumed", ctl->request_id,
+              held_ms, dmn_fault_name(ctl->hold_fault));
+      snprintf(ctl->message, sizeof ctl->message, "request %d: resumed after a %.0f ms hold "
+               "(%s)", ctl->request_id, held_ms, dmn_fault_name(ctl->hold_fault));
+    }
+  }
+  return fault;
+}
+
 /* A step converged: next step, next repetition, or done. */
 static void step_done(dmn_ctl_t *ctl, int64_t now)
 {
@@ -571,42 +614,8 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, int64_t now, int64_t now_utime, dmn_ctl_out_t
     char why[200];
     setpoint_cmds(ctl, now, now_utime, out);
     int16_t fault = check_inputs(ctl, now, why, sizeof why);
-    bool stale = fault == FT(STALE_FEATURES) || fault == FT(STALE_ARM);
-    if (stale && c->stale_hold_ms > 0) {
-      /* zero twist now; the fault latches only if no fresh input comes within the hold */
-      int64_t hold_us = (int64_t)(c->stale_hold_ms * 1e3);
-      if (!ctl->holding) {
-        ctl->holding = true;
-        ctl->hold_since_mono = now;
-        ctl->hold_fault = fault;
-        ctl->holds++;
-        ctl->static_waiting = false;
-        he_warn("HOLD %s: %s; zero twist, FAULT after %.0f ms without fresh inputs",
-                dmn_fault_name(fault), why, c->stale_hold_ms);
-      }
-      if (now - ctl->hold_since_mono > hold_us) {
-        enter(ctl, ST(FAULT), fault, "%s (no fresh inputs within the %.0f ms hold)", why,
-              c->stale_hold_ms);
-      } else {
-        snprintf(ctl->message, sizeof ctl->message, "request %d: holding (zero twist): %.150s; "
-                 "FAULT in %.0f ms without fresh inputs", ctl->request_id, why,
-                 (double)(hold_us - (now - ctl->hold_since_mono)) / 1e3);
-      }
-      fault = FT(NONE);
-    } else if (ctl->holding) {
-      ctl->holding = false;        /* another fault is handled below; none: the skill resumes */
-      ctl->within_since_mono = 0;
-      if (fault == FT(NONE)) {
-        double held_ms = (double)(now - ctl->hold_since_mono) / 1e3;
-        he_info("request %d: fresh inputs after a %.0f ms hold (%s): resumed", ctl->request_id,
-                held_ms, dmn_fault_name(ctl->hold_fault));
-        snprintf(ctl->message, sizeof ctl->message, "request %d: resumed after a %.0f ms hold "
-                 "(%s)", ctl->request_id, held_ms, dmn_fault_name(ctl->hold_fault));
-      }
-    }
-    if (ctl->holding) {
-      /* nothing to do but wait (the branch above has set the message) */
-    } else if (fault == FT(TIMEOUT)) {
+    fault = stale_hold(ctl, now, fault, why, sizeof why);
+    if (fault == FT(TIMEOUT)) {
       enter(ctl, ST(FAILED), fault, "%s", why);
     } else if (fault != FT(NONE)) {
       enter(ctl, ST(FAULT), fault, "%s", why);
