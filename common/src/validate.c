@@ -175,6 +175,17 @@ static int chk_names(why_t *w, const char *f, char *const *names, int n)
   return 0;
 }
 
+/* Command delivery (ack_t.lcm): a non-empty sender id and a positive sequence number. */
+static int chk_sender_seq(why_t *w, const char *type, const char *sender, int64_t seq)
+{
+  char f[64];
+  snprintf(f, sizeof f, "%s.sender", type);
+  int rc = chk_str(w, f, sender, HE_NAME_MAX, true);
+  if (rc) return rc;
+  if (seq <= 0) return fail(w, HE_EINVAL, "%s.seq = %lld must be > 0", type, (long long)seq);
+  return 0;
+}
+
 #define TRY(expr)        \
   do {                   \
     int rc_ = (expr);    \
@@ -271,6 +282,12 @@ int he_validate_features(const handeye_features_t *m, char *why, size_t whylen)
       }
     }
   }
+  TRY(chk_count(&w, "features_t.nacks", m->nacks, HANDEYE_FEATURES_T_MAX_ACKS, m->ack_sender));
+  TRY(chk_count(&w, "features_t.nacks", m->nacks, HANDEYE_FEATURES_T_MAX_ACKS, m->ack_seq));
+  TRY(chk_names(&w, "features_t.ack_sender", m->ack_sender, m->nacks));
+  for (int i = 0; i < m->nacks; i++)
+    if (m->ack_seq[i] <= 0)
+      return fail(&w, HE_EINVAL, "features_t.ack_seq[%d] = %lld must be > 0", i, (long long)m->ack_seq[i]);
   return 0;
 }
 
@@ -330,9 +347,10 @@ int he_validate_skill_request(const handeye_skill_request_t *m, char *why, size_
   why_t w = {why, whylen};
   TRY(chk_null(&w, "skill_request_t", m));
   TRY(chk_nonneg(&w, "skill_request_t.utime", m->utime));
+  TRY(chk_sender_seq(&w, "skill_request_t", m->sender, m->seq));
   if (m->id <= 0) return fail(&w, HE_EINVAL, "skill_request_t.id = %d must be > 0", (int)m->id);
   TRY(chk_range(&w, "skill_request_t.command", m->command, HANDEYE_SKILL_REQUEST_T_CMD_SKILL,
-                HANDEYE_SKILL_REQUEST_T_CMD_CLEAR));
+                HANDEYE_SKILL_REQUEST_T_CMD_MOVE));
   TRY(chk_range(&w, "skill_request_t.skill", m->skill, HANDEYE_SKILL_REQUEST_T_SKILL_NONE,
                 HANDEYE_SKILL_REQUEST_T_SKILL_HOLD));
   TRY(chk_str(&w, "skill_request_t.p", m->p, HE_NAME_MAX, false));
@@ -356,6 +374,10 @@ int he_validate_skill_request(const handeye_skill_request_t *m, char *why, size_
   }
   TRY(chk_bool(&w, "skill_request_t.approach", m->approach));
   TRY(chk_str(&w, "skill_request_t.task_text", m->task_text, HE_TASK_MAX, false));
+  TRY(chk_finite_arr(&w, "skill_request_t.move_mm", m->move_mm, 3));
+  TRY(chk_finite_arr(&w, "skill_request_t.move_rot_rad", m->move_rot_rad, 3));
+  TRY(chk_abs_max(&w, "skill_request_t.move_mm", m->move_mm, 3, HE_COORD_MAX_MM, "mm"));
+  TRY(chk_abs_max(&w, "skill_request_t.move_rot_rad", m->move_rot_rad, 3, 2 * M_PI, "rad"));
   return 0;
 }
 
@@ -397,6 +419,7 @@ int he_validate_status(const handeye_status_t *m, char *why, size_t whylen)
   TRY(chk_nonneg(&w, "status_t.rejected_features", m->rejected_features));
   TRY(chk_nonneg(&w, "status_t.rejected_arm", m->rejected_arm));
   TRY(chk_nonneg(&w, "status_t.rejected_requests", m->rejected_requests));
+  TRY(chk_str(&w, "status_t.missing", m->missing, HE_TEXT_MAX, false));
   TRY(chk_str(&w, "status_t.message", m->message, HE_TEXT_MAX, false));
   return 0;
 }
@@ -469,6 +492,7 @@ int he_validate_sim_control(const handeye_sim_control_t *m, char *why, size_t wh
   why_t w = {why, whylen};
   TRY(chk_null(&w, "sim_control_t", m));
   TRY(chk_nonneg(&w, "sim_control_t.utime", m->utime));
+  TRY(chk_sender_seq(&w, "sim_control_t", m->sender, m->seq));
   TRY(chk_range(&w, "sim_control_t.command", m->command, HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA,
                 HANDEYE_SIM_CONTROL_T_CMD_SET_DELAY));
   TRY(chk_range(&w, "sim_control_t.camera", m->camera, -1, 1));
@@ -506,6 +530,7 @@ int he_validate_tracker_command(const handeye_tracker_command_t *m, char *why, s
   why_t w = {why, whylen};
   TRY(chk_null(&w, "tracker_command_t", m));
   TRY(chk_nonneg(&w, "tracker_command_t.utime", m->utime));
+  TRY(chk_sender_seq(&w, "tracker_command_t", m->sender, m->seq));
   TRY(chk_range(&w, "tracker_command_t.command", m->command, HANDEYE_TRACKER_COMMAND_T_CMD_INIT_CORNER,
                 HANDEYE_TRACKER_COMMAND_T_CMD_REMOVE));
   TRY(chk_str(&w, "tracker_command_t.name", m->name, HE_NAME_MAX, true));
@@ -518,6 +543,19 @@ int he_validate_tracker_command(const handeye_tracker_command_t *m, char *why, s
   TRY(chk_finite_arr(&w, "tracker_command_t.angle_rad", m->angle_rad, 2));
   TRY(chk_finite(&w, "tracker_command_t.d1", m->d1));
   TRY(chk_finite(&w, "tracker_command_t.d2", m->d2));
+  return 0;
+}
+
+int he_validate_ack(const handeye_ack_t *m, char *why, size_t whylen)
+{
+  why_t w = {why, whylen};
+  TRY(chk_null(&w, "ack_t", m));
+  TRY(chk_nonneg(&w, "ack_t.utime", m->utime));
+  TRY(chk_str(&w, "ack_t.process", m->process, HE_NAME_MAX, true));
+  TRY(chk_str(&w, "ack_t.channel", m->channel, HE_NAME_MAX, true));
+  TRY(chk_sender_seq(&w, "ack_t", m->sender, m->seq));
+  TRY(chk_range(&w, "ack_t.result", m->result, HANDEYE_ACK_T_RESULT_APPLIED, HANDEYE_ACK_T_RESULT_REFUSED));
+  TRY(chk_str(&w, "ack_t.message", m->message, HE_TEXT_MAX, false));
   return 0;
 }
 
@@ -664,6 +702,9 @@ static void scan_features(wire_t *c)
     w_string_i(c, "features[%d].name", (int)i, HE_NAME_MAX);
     w_skip_i(c, fixed, "features[%d].kind..sigma_px", (int)i);
   }
+  int32_t na = w_count(c, "nacks", HANDEYE_FEATURES_T_MAX_ACKS, STRMIN + I64);
+  w_strings(c, "ack_sender[%d]", na, HE_NAME_MAX);
+  w_skip(c, (size_t)na * I64, "ack_seq");
 }
 
 static void scan_twist(wire_t *c)
@@ -684,11 +725,14 @@ static void scan_arm_state(wire_t *c)
 static void scan_skill_request(wire_t *c)
 {
   w_hash(c, __handeye_skill_request_t_get_hash());
-  w_skip(c, I64 + I32 + 2 * I8, "utime/id/command/skill");
+  w_skip(c, I64, "utime");
+  w_string(c, "sender", HE_NAME_MAX);
+  w_skip(c, I64 + I32 + 2 * I8, "seq/id/command/skill");
   static const char *roles[] = {"p", "s", "t", "l", "m", "x"};
   for (int i = 0; i < 6; i++) w_string(c, roles[i], HE_NAME_MAX);
   w_skip(c, 6 * F64 + I8, "k1..approach");
   w_string(c, "task_text", HE_TASK_MAX);
+  w_skip(c, 6 * F64, "move_mm/move_rot_rad");
 }
 
 static void scan_status(wire_t *c)
@@ -706,6 +750,7 @@ static void scan_status(wire_t *c)
   w_strings(c, "line_names[%d]", nl, HE_NAME_MAX);
   w_skip(c, (size_t)nl * 3 * F64, "line_dirs");
   w_skip(c, 8 * F64 + 3 * I64, "twist_v_mmps..rejected_requests");
+  w_string(c, "missing", HE_TEXT_MAX);
   w_string(c, "message", HE_TEXT_MAX);
 }
 
@@ -737,15 +782,30 @@ static void scan_sim_truth(wire_t *c)
 static void scan_sim_control(wire_t *c)
 {
   w_hash(c, __handeye_sim_control_t_get_hash());
+  w_skip(c, I64, "utime");
+  w_string(c, "sender", HE_NAME_MAX);
   w_skip(c, I64 + I32 + 2 * I8 + 6 * F64 + 4 * I32 + F64, "sim_control fields");
 }
 
 static void scan_tracker_command(wire_t *c)
 {
   w_hash(c, __handeye_tracker_command_t_get_hash());
-  w_skip(c, I64 + I32 + I8, "utime/id/command");
+  w_skip(c, I64, "utime");
+  w_string(c, "sender", HE_NAME_MAX);
+  w_skip(c, I64 + I32 + I8, "seq/id/command");
   w_string(c, "name", HE_NAME_MAX);
   w_skip(c, I8 + 8 * F64, "camera..d2");
+}
+
+static void scan_ack(wire_t *c)
+{
+  w_hash(c, __handeye_ack_t_get_hash());
+  w_skip(c, I64, "utime");
+  w_string(c, "process", HE_NAME_MAX);
+  w_string(c, "channel", HE_NAME_MAX);
+  w_string(c, "sender", HE_NAME_MAX);
+  w_skip(c, I64 + I8, "seq/result");
+  w_string(c, "message", HE_TEXT_MAX);
 }
 
 /* Pre-scan, decode (which then cannot fail), validate; on any failure nothing is left to free. */
@@ -785,3 +845,4 @@ HE_DEFINE_DECODE(heartbeat, heartbeat_t)
 HE_DEFINE_DECODE(sim_truth, sim_truth_t)
 HE_DEFINE_DECODE(sim_control, sim_control_t)
 HE_DEFINE_DECODE(tracker_command, tracker_command_t)
+HE_DEFINE_DECODE(ack, ack_t)

@@ -20,6 +20,7 @@ extern "C" {
 #define HE_CHANNEL_SIM_TRUTH       "HANDEYE_SIM_TRUTH"       /* handeye_sim_truth_t */
 #define HE_CHANNEL_SIM_CONTROL     "HANDEYE_SIM_CONTROL"     /* handeye_sim_control_t */
 #define HE_CHANNEL_TRACKER_COMMAND "HANDEYE_TRACKER_COMMAND" /* handeye_tracker_command_t */
+#define HE_CHANNEL_ACK             "HANDEYE_ACK"             /* handeye_ack_t */
 
 #define HE_CHANNEL_PREFIX_MAX 32
 #define HE_CHANNEL_NAME_MAX   64
