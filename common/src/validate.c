@@ -281,13 +281,16 @@ int he_validate_features(const handeye_features_t *m, char *why, size_t whylen)
                       c, n);
       }
     }
+    if (!ft->cmd_sender) return fail(&w, HE_EINVAL, "features_t.features[%d].cmd_sender is NULL", i);
+    size_t sl = strnlen(ft->cmd_sender, HE_NAME_MAX + 1);
+    if (sl > HE_NAME_MAX)
+      return fail(&w, HE_EINVAL, "features_t.features[%d].cmd_sender is longer than %d chars", i, HE_NAME_MAX);
+    if (sl > 0 && name_bad_char(ft->cmd_sender, sl) >= 0)
+      return fail(&w, HE_EINVAL, "features_t.features[%d].cmd_sender has a space or non-printable char", i);
+    if (ft->cmd_seq < 0 || (sl == 0) != (ft->cmd_seq == 0))
+      return fail(&w, HE_EINVAL, "features_t.features[%d].cmd_seq = %lld with cmd_sender \"%s\" (both or neither)",
+                  i, (long long)ft->cmd_seq, ft->cmd_sender);
   }
-  TRY(chk_count(&w, "features_t.nacks", m->nacks, HANDEYE_FEATURES_T_MAX_ACKS, m->ack_sender));
-  TRY(chk_count(&w, "features_t.nacks", m->nacks, HANDEYE_FEATURES_T_MAX_ACKS, m->ack_seq));
-  TRY(chk_names(&w, "features_t.ack_sender", m->ack_sender, m->nacks));
-  for (int i = 0; i < m->nacks; i++)
-    if (m->ack_seq[i] <= 0)
-      return fail(&w, HE_EINVAL, "features_t.ack_seq[%d] = %lld must be > 0", i, (long long)m->ack_seq[i]);
   return 0;
 }
 
@@ -697,14 +700,13 @@ static void scan_features(wire_t *c)
   w_hash(c, __handeye_features_t_get_hash());
   w_skip(c, 3 * I64, "utime/seq/process_us");
   const size_t fixed = I8 + 2 * I8 + 6 * 2 * F64;
-  int32_t n = w_count(c, "nfeatures", HANDEYE_FEATURES_T_MAX_FEATURES, STRMIN + fixed);
+  int32_t n = w_count(c, "nfeatures", HANDEYE_FEATURES_T_MAX_FEATURES, STRMIN + fixed + STRMIN + I64);
   for (int32_t i = 0; i < n && w_ok(c); i++) {
     w_string_i(c, "features[%d].name", (int)i, HE_NAME_MAX);
     w_skip_i(c, fixed, "features[%d].kind..sigma_px", (int)i);
+    w_string_i(c, "features[%d].cmd_sender", (int)i, HE_NAME_MAX);
+    w_skip_i(c, I64, "features[%d].cmd_seq", (int)i);
   }
-  int32_t na = w_count(c, "nacks", HANDEYE_FEATURES_T_MAX_ACKS, STRMIN + I64);
-  w_strings(c, "ack_sender[%d]", na, HE_NAME_MAX);
-  w_skip(c, (size_t)na * I64, "ack_seq");
 }
 
 static void scan_twist(wire_t *c)
