@@ -14,6 +14,8 @@
  * the hand pointing down. */
 static const he_cfg_entry_t table[] = {
     {"sim", "headless", HE_CFG_BOOL, 0, 0, "false", O(headless), 0, NULL, "no rendering, run at headless_speed"},
+    {"sim", "publish_truth", HE_CFG_BOOL, 0, 0, "true", O(publish_truth), 0, NULL,
+     "publish HANDEYE_SIM_TRUTH (ground truth, for scoring only)"},
     {"sim", "speed", HE_CFG_DOUBLE, 0.01, 100, "1", O(speed), 0, NULL, "real-time factor when rendering"},
     {"sim", "headless_speed", HE_CFG_DOUBLE, 0, 1000, "0", O(headless_speed), 0, NULL,
      "real-time factor when headless, 0 = as fast as possible"},

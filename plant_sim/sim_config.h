@@ -15,6 +15,7 @@
 typedef struct {
   /* [sim] */
   bool headless;               /* no rendering, run at headless_speed */
+  bool publish_truth;          /* HANDEYE_SIM_TRUTH on (scoring only; nothing controls with it) */
   double speed;                /* real-time factor when rendering (1 = real time) */
   double headless_speed;       /* real-time factor when headless (0 = as fast as possible) */
   int physics_hz;

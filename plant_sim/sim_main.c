@@ -17,6 +17,7 @@
 #include "he/log.h"
 #include "he/proc.h"
 #include "he/time.h"
+#include "he/cmdseq.h"
 #include "he/validate.h"
 #include "lcmtypes/handeye_stereo_image_t.h"
 #include "sim_world.h"
@@ -33,6 +34,9 @@ typedef struct {
   sim_world_t *w;
   int64_t log_every;
   int64_t decode_errors, sim_controls, sim_controls_rejected;
+  lcm_t *lcm;
+  char ch_ack[HE_CHANNEL_NAME_MAX];
+  he_cmdseq_t cmds;            /* SIM_CONTROL applied at most once, in order per sender */
 } app_t;
 
 static int extra_opt(int argc, char **argv, int i, void *user)
@@ -77,10 +81,21 @@ static void on_sim_control(const lcm_recv_buf_t *rb, const char *ch, void *user)
     he_warn("SIM_CONTROL rejected: %s", why);
     return;
   }
-  if (sim_world_sim_control(app->w, &m, why, sizeof why) != 0) {
+  /* one target: a sender's commands apply in its order (a late copy of an older one never
+   * runs after a newer one; a camera move is relative, so never twice) */
+  he_cmd_verdict_t v = he_cmdseq_accept(&app->cmds, m.sender, m.seq, NULL, 0);
+  int8_t result = he_cmd_verdict_result(v);
+  snprintf(why, sizeof why, "%s", he_cmd_verdict_name(v));
+  if (v == HE_CMD_APPLY && sim_world_sim_control(app->w, &m, why, sizeof why) != 0) {
     app->sim_controls_rejected++;
-    he_warn("SIM_CONTROL id %d command %d rejected: %s", m.id, m.command, why);
+    result = HANDEYE_ACK_T_RESULT_REFUSED;
+    he_warn("SIM_CONTROL %s/%lld command %d rejected: %s", m.sender, (long long)m.seq,
+            m.command, why);
+  } else if (v == HE_CMD_APPLY) {
+    snprintf(why, sizeof why, "applied command %d", m.command);
   }
+  he_cmd_ack(app->lcm, app->ch_ack, "handeye-plant", HE_CHANNEL_SIM_CONTROL, m.sender, m.seq,
+             result, why);
   handeye_sim_control_t_decode_cleanup(&m);
 }
 
@@ -133,7 +148,7 @@ int main(int argc, char **argv)
 
   int rc = 1;
   char err[512];
-  app_t app = {0};
+  static app_t app;
   frame_t ring[SIM_MAX_DELAY_FRAMES + 1];
   memset(ring, 0, sizeof ring);
   lcm_t *lcm = NULL, *lcm_img = NULL;
@@ -152,7 +167,8 @@ int main(int argc, char **argv)
       he_channel_name(ch_ctl, sizeof ch_ctl, pf, HE_CHANNEL_SIM_CONTROL) ||
       he_channel_name(ch_state, sizeof ch_state, pf, HE_CHANNEL_ARM_STATE) ||
       he_channel_name(ch_truth, sizeof ch_truth, pf, HE_CHANNEL_SIM_TRUTH) ||
-      he_channel_name(ch_img, sizeof ch_img, pf, HE_CHANNEL_IMAGES)) {
+      he_channel_name(ch_img, sizeof ch_img, pf, HE_CHANNEL_IMAGES) ||
+      he_channel_name(app.ch_ack, sizeof app.ch_ack, pf, HE_CHANNEL_ACK)) {
     he_error("configuration: [sim] channel_prefix '%s' is invalid (<= %d of [A-Za-z0-9_])", pf,
              HE_CHANNEL_PREFIX_MAX);
     goto out_world;
@@ -172,6 +188,8 @@ int main(int argc, char **argv)
       goto out_lcm;
     }
   }
+  app.lcm = lcm;
+  he_cmdseq_init(&app.cmds);
   lcm_subscribe(lcm, ch_twist, on_twist, &app);
   lcm_subscribe(lcm, ch_ctl, on_sim_control, &app);
 
@@ -251,7 +269,7 @@ int main(int argc, char **argv)
       }
       next_img += 1000000 / cfg->image_hz;
     }
-    if (t >= next_truth) {
+    if (t >= next_truth && cfg->publish_truth) {
       handeye_sim_truth_t m;
       sim_world_truth(w, &m, truth_seq++, last_img_seq);
       handeye_sim_truth_t_publish(lcm, ch_truth, &m);

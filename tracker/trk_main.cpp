@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "he/channels.h"
+#include "he/cmdseq.h"
 #include "he/log.h"
 #include "he/proc.h"
 #include "he/time.h"
@@ -46,7 +47,8 @@ struct App {
   he_heartbeat_t hb;
   int c_frames = -1, c_dropped = -1, c_lost = -1, c_badcmd = -1, c_missed = -1;
   int64_t last_seq = -1;
-  std::string ch_features, ch_images, ch_command;
+  std::string ch_features, ch_images, ch_command, ch_ack;
+  he_cmdseq_t cmds;               // at-most-once, never-backwards commands (he/cmdseq.h)
   handeye_feature_t storage[trk::kMaxFeatures];
   std::vector<int> prev_status;   // 2 per feature, for logging transitions
   std::string last_drop_reason;
@@ -127,13 +129,36 @@ void on_command(const lcm_recv_buf_t *rbuf, const char *, void *user)
     he_warn("bad HANDEYE_TRACKER_COMMAND rejected: %s", why);
     return;
   }
+  // the targets of a command: the feature in its camera (a setpoint: in both; camera -1: both)
+  std::string tg[2];
+  int ntg = 0;
+  bool per_camera = m.command == HANDEYE_TRACKER_COMMAND_T_CMD_INIT_CORNER ||
+                    m.command == HANDEYE_TRACKER_COMMAND_T_CMD_INIT_LINE ||
+                    m.command == HANDEYE_TRACKER_COMMAND_T_CMD_REMOVE;
+  for (int k = 0; k < 2; k++)
+    if (!per_camera || m.camera < 0 || m.camera == k)
+      tg[ntg++] = std::string(m.name) + (per_camera ? "@" + std::to_string(k) : "");
+  if (!per_camera) ntg = 1;
+  const char *tgp[2] = {tg[0].c_str(), tg[1].c_str()};
+  he_cmd_verdict_t v = he_cmdseq_accept(&a->cmds, m.sender, m.seq, tgp, ntg);
+  int8_t result = he_cmd_verdict_result(v);
   std::string what, err;
-  if (trk::apply_command(&a->tracker, m, &what, &err) == 0) {
-    he_info("command %d: %s", m.id, what.c_str());
+  if (v != HE_CMD_APPLY) {
+    what = he_cmd_verdict_name(v);
+    he_debug("command %s/%lld (%s): %s, not applied", m.sender, (long long)m.seq, m.name,
+             what.c_str());
+  } else if (trk::apply_command(&a->tracker, m, &what, &err) == 0) {
+    he_info("command %s/%lld: %s", m.sender, (long long)m.seq, what.c_str());
   } else {
     a->count(a->c_badcmd);
-    he_warn("command %d rejected: %s", m.id, err.c_str());
+    he_warn("command %s/%lld rejected: %s", m.sender, (long long)m.seq, err.c_str());
+    result = HANDEYE_ACK_T_RESULT_REFUSED;
+    what = err;
   }
+  if (a->out == a->lcm &&
+      he_cmd_ack(a->lcm, a->ch_ack.c_str(), "handeye-tracker", HE_CHANNEL_TRACKER_COMMAND,
+                 m.sender, m.seq, result, what.c_str()) != 0)
+    a->out_errors++;
   handeye_tracker_command_t_decode_cleanup(&m);
 }
 
@@ -218,6 +243,9 @@ int main(int argc, char **argv)
   a.ch_images = ch;
   he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_TRACKER_COMMAND);
   a.ch_command = ch;
+  he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_ACK);
+  a.ch_ack = ch;
+  he_cmdseq_init(&a.cmds);
 
   trk::VideoSource video;
   bool from_lcm = a.cfg.source == trk::SRC_LCM || x.replay_in;

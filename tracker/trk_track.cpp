@@ -391,6 +391,8 @@ int Tracker::fill(handeye_features_t *msg, handeye_feature_t *storage) const
     handeye_feature_t &o = storage[n++];
     std::memset(&o, 0, sizeof o);
     o.name = const_cast<char *>(f.name.c_str());
+    o.cmd_sender = const_cast<char *>(f.cmd_sender.c_str());
+    o.cmd_seq = f.cmd_seq;
     bool line = f.kind == KIND_LINE || f.kind == KIND_LINE2;
     o.kind = line ? HANDEYE_FEATURE_T_KIND_LINE : HANDEYE_FEATURE_T_KIND_POINT;
     for (int k = 0; k < 2; k++) {
@@ -450,6 +452,11 @@ int apply_command(Tracker *t, const handeye_tracker_command_t &cmd, std::string 
   default:
     *err = "unknown command " + std::to_string(cmd.command);
     return -1;
+  }
+  int i = t->find(name);
+  if (i >= 0) {
+    t->get(i)->cmd_sender = cmd.sender ? cmd.sender : "";
+    t->get(i)->cmd_seq = cmd.seq;
   }
   *what = buf;
   return 0;

@@ -19,6 +19,7 @@
 // a window widened to reacquire_search_px around its last good position every frame.
 #ifndef TRK_TRACK_H
 #define TRK_TRACK_H
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -71,6 +72,8 @@ struct Feature {
   std::string ref[2];    // setpoint c1, c2; line2 p1, p2
   int iref[2] = {-1, -1};
   double d1 = 0, d2 = 0; // setpoint coefficients
+  std::string cmd_sender;// the last command applied to it (feature_t.cmd_sender, cmd_seq)
+  int64_t cmd_seq = 0;
 };
 
 class Tracker {
@@ -115,8 +118,9 @@ class Tracker {
 };
 
 // Applies a validated HANDEYE_TRACKER_COMMAND (CMD_INIT_CORNER, CMD_INIT_LINE,
-// CMD_SET_SETPOINT, CMD_REMOVE). Returns 0, or -1 with a reason in *err. On success *what
-// says what was done, for the log.
+// CMD_SET_SETPOINT, CMD_REMOVE) and records its (sender, seq) on the feature. Returns 0, or -1
+// with a reason in *err. On success *what says what was done, for the log. At-most-once
+// delivery is the caller's (he/cmdseq.h, command_targets()).
 int apply_command(Tracker *t, const handeye_tracker_command_t &cmd, std::string *what,
                   std::string *err);
 
