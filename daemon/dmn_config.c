@@ -36,6 +36,8 @@ static const he_cfg_entry_t table[] = {
      "default skill timeout, s"},
     {"control", "z_max", HE_CFG_DOUBLE, 0, 1e3, "1.0", O(z_max), 0, NULL,
      "integrator anti-windup bound per component, unit focal x s"},
+    {"control", "lost_gain", HE_CFG_DOUBLE, 0.01, 1, "0.5", O(lost_gain), 0, NULL,
+     "gain scale while a skill runs on part of its rows (a feature lost in one camera)"},
     {"limits", "v_max_mmps", HE_CFG_DOUBLE, 0.1, 500, "50", O(v_max_mmps), 0, NULL,
      "translational speed clamp, mm/s (report: 5 cm/s)"},
     {"limits", "w_max_radps", HE_CFG_DOUBLE, 0.001, 5, "0.35", O(w_max_radps), 0, NULL,
@@ -48,6 +50,10 @@ static const he_cfg_entry_t table[] = {
      NULL, "lower corner of the box the tool must stay in, W, mm"},
     {"limits", "workspace_max_mm", HE_CFG_VEC, -1e4, 1e4, "800, 500, 700", O(workspace_max_mm), 3,
      NULL, "upper corner of the box the tool must stay in, W, mm"},
+    {"limits", "move_max_mm", HE_CFG_DOUBLE, 0, 1000, "200", O(move_max_mm), 0, NULL,
+     "longest open-loop move (CMD_MOVE, task 'move'), mm"},
+    {"limits", "move_max_deg", HE_CFG_DOUBLE, 0, 180, "45", O(move_max_deg), 0, NULL,
+     "largest open-loop rotation (CMD_MOVE, task 'rotate'), degrees"},
     {"safety", "feature_stale_frames", HE_CFG_INT, 1, 100, "3", O(feature_stale_frames), 0, NULL,
      "features older than this many frame periods are stale"},
     {"safety", "arm_stale_ms", HE_CFG_DOUBLE, 1, 10000, "250", O(arm_stale_ms), 0, NULL,
@@ -55,6 +61,12 @@ static const he_cfg_entry_t table[] = {
     {"safety", "stale_hold_ms", HE_CFG_DOUBLE, 0, 10000, "0", O(stale_hold_ms), 0, NULL,
      "stale features or arm state: zero twist at the bound, then wait this long for fresh "
      "inputs before the fault latches, ms (0 = latch at the bound)"},
+    {"safety", "feature_lost_wait_s", HE_CFG_DOUBLE, 0, 600, "3", O(feature_lost_wait_s), 0, NULL,
+     "a feature the skill needs lost in every camera that could serve: zero twist, and wait "
+     "this long for the tracker to re-acquire it before FAULT_LOST_FEATURE, s"},
+    {"safety", "setpoint_ack_s", HE_CFG_DOUBLE, 0.1, 60, "2", O(setpoint_ack_s), 0, NULL,
+     "a step's setpoint command must show in FEATURES (applied by the tracker) within this, "
+     "resent every cycle until then, s"},
     {"safety", "require_arm", HE_CFG_BOOL, 0, 0, "true", O(require_arm), 0, NULL,
      "skills need a fresh ARM_STATE (workspace check, static move_done)"},
     {"safety", "cond_max", HE_CFG_DOUBLE, 1, 1e12, "1e6", O(cond_max), 0, NULL,

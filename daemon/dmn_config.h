@@ -29,6 +29,7 @@ typedef struct {
   double dwell_s;              /* default dwell, s */
   double timeout_s;            /* default skill timeout, s */
   double z_max;                /* integrator anti-windup bound, unit focal x s */
+  double lost_gain;            /* gain scale while rows are missing (vs_skill_params_t) */
   /* [limits] */
   double v_max_mmps;           /* |u| clamp, mm/s */
   double w_max_radps;          /* |omega| clamp, rad/s */
@@ -36,11 +37,15 @@ typedef struct {
   double alpha_max_radps2;     /* |domega/dt| clamp, rad/s^2 */
   double workspace_min_mm[3];  /* box in W the tool must stay in, mm */
   double workspace_max_mm[3];
+  double move_max_mm;          /* open-loop move bounds, mm and degrees */
+  double move_max_deg;
   /* [safety] */
   int feature_stale_frames;    /* features older than this many frame periods are stale */
   double arm_stale_ms;         /* arm state older than this is stale, ms */
   double stale_hold_ms;        /* stale inputs: zero twist at the bound, FAULT only after
                                 * this much longer without fresh ones, ms (0 = at once) */
+  double feature_lost_wait_s;  /* lost in every camera that could serve: wait this long, s */
+  double setpoint_ack_s;       /* the tracker must apply a setpoint within this, s */
   bool require_arm;            /* a skill needs a fresh ARM_STATE to run */
   double cond_max;             /* cond(J) above this is a fault */
   double sigma_min;            /* smallest singular value of J below this is singular */

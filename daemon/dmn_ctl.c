@@ -7,7 +7,6 @@
 #include <time.h>
 
 #include "he/log.h"
-#include "he/time.h"
 
 #define ST(x) HANDEYE_STATUS_T_STATE_##x
 #define FT(x) HANDEYE_STATUS_T_FAULT_##x
@@ -17,7 +16,8 @@ static const char *state_names[] = {"IDLE", "RUNNING", "CONVERGED", "DONE", "FAU
                                     "FAILED"};
 static const char *fault_names[] = {"NONE", "STALE_FEATURES", "LOST_FEATURE", "STALE_ARM",
                                     "SINGULAR", "ILL_CONDITIONED", "NONFINITE", "SHUTDOWN",
-                                    "BAD_REQUEST", "TIMEOUT", "WORKSPACE", "LINE_SIGN"};
+                                    "BAD_REQUEST", "TIMEOUT", "WORKSPACE", "LINE_SIGN",
+                                    "TRACKER_COMMAND"};
 
 const char *dmn_state_name(int8_t s)
 {
@@ -29,14 +29,16 @@ const char *dmn_fault_name(int16_t f)
   return f >= 0 && (size_t)f < sizeof fault_names / sizeof *fault_names ? fault_names[f] : "?";
 }
 
-int dmn_ctl_init(dmn_ctl_t *ctl, const dmn_settings_t *set, char *why, size_t whylen)
+int dmn_ctl_init(dmn_ctl_t *ctl, const dmn_settings_t *set, const char *sender, char *why,
+                 size_t whylen)
 {
   memset(ctl, 0, sizeof *ctl);
   ctl->set = *set;
+  snprintf(ctl->sender, sizeof ctl->sender, "%s", sender && sender[0] ? sender : "handeyed");
   ctl->skill = dmn_skill_create(set->cam, set->c.k3, set->c.k4, set->c.z_max, why, whylen);
   if (!ctl->skill) return -1;
   ctl->state = ST(IDLE);
-  ctl->step = -1;
+  ctl->job.step = -1;
   snprintf(ctl->message, sizeof ctl->message, "idle");
   return 0;
 }
@@ -50,15 +52,20 @@ void dmn_ctl_fini(dmn_ctl_t *ctl)
 void dmn_ctl_on_features(dmn_ctl_t *ctl, const handeye_features_t *m, int64_t now_mono_us,
                          int64_t now_utime)
 {
-  dmn_features_store(&ctl->feat, m, now_mono_us, now_utime);
+  dmn_features_store(&ctl->m.feat, m, now_mono_us, now_utime);
 }
 
 void dmn_ctl_on_arm(dmn_ctl_t *ctl, const handeye_arm_state_t *m, int64_t now_mono_us)
 {
-  dmn_arm_store(&ctl->arm, m, now_mono_us);
+  dmn_arm_store(&ctl->m.arm, m, now_mono_us);
 }
 
-void dmn_ctl_set_latency(dmn_ctl_t *ctl, double latency_ms) { ctl->latency_ms = latency_ms; }
+void dmn_ctl_set_latency(dmn_ctl_t *ctl, double latency_ms) { ctl->m.latency_ms = latency_ms; }
+
+static bool active(const dmn_ctl_t *ctl)
+{
+  return ctl->state == ST(RUNNING) || ctl->state == ST(CONVERGED);
+}
 
 __attribute__((format(printf, 4, 5))) static void enter(dmn_ctl_t *ctl, int8_t state,
                                                         int16_t fault, const char *fmt, ...)
@@ -70,7 +77,7 @@ __attribute__((format(printf, 4, 5))) static void enter(dmn_ctl_t *ctl, int8_t s
   bool changed = state != ctl->state || fault != ctl->fault;
   ctl->state = state;
   ctl->fault = fault;
-  ctl->holding = false;
+  ctl->wait.holding = false;
   if (fault != FT(NONE)) ctl->faults++;
   if (changed) {
     if (fault != FT(NONE))
@@ -78,8 +85,8 @@ __attribute__((format(printf, 4, 5))) static void enter(dmn_ctl_t *ctl, int8_t s
     else
       he_info("%s: %s", dmn_state_name(state), ctl->message);
   }
-  if (state != ST(RUNNING) && state != ST(CONVERGED)) {
-    ctl->static_waiting = false;
+  if (!active(ctl)) {
+    ctl->off.pending = ctl->off.waiting = false;
     memset(ctl->v_mmps, 0, sizeof ctl->v_mmps);
     memset(ctl->w_radps, 0, sizeof ctl->w_radps);
   }
@@ -94,15 +101,15 @@ static int64_t feature_bound_us(const dmn_ctl_t *ctl)
   return (int64_t)(ctl->set.c.feature_stale_frames * 1e6 / ctl->set.c.feature_rate_hz);
 }
 
-/* The features' age at the cycle's scheduled time: the daemon's own lateness (late_us) is
- * credited, at most one bound (dmn_ctl.h). */
-static int64_t feature_age_us(const dmn_ctl_t *ctl, int64_t now)
+/* An input's age at the cycle's due time: the loop's lateness is credited, at most one bound. */
+static int64_t age_at_due(int64_t age, int64_t late_us, int64_t bound)
 {
-  int64_t age = dmn_features_age_us(&ctl->feat, now);
-  int64_t late = ctl->late_us > 0 ? ctl->late_us : 0, bound = feature_bound_us(ctl);
-  if (age != INT64_MAX) age -= late < bound ? late : bound;
-  return age;
+  if (age == INT64_MAX) return age;
+  int64_t late = late_us > 0 ? late_us : 0;
+  return age - (late < bound ? late : bound);
 }
+
+static bool is_move(const dmn_step_t *st) { return st->skill == RQ(SKILL_MOVE); }
 
 /* The step with the daemon's defaults filled in. */
 static void effective_step(const dmn_ctl_t *ctl, const dmn_step_t *st, dmn_step_t *eff)
@@ -126,57 +133,57 @@ static dmn_sp_state_t *sp_find(dmn_ctl_t *ctl, const char *name, bool create)
   return s;
 }
 
-/* Checks a step against the current inputs and starts it. Returns 0, or a FAULT_* code with
- * the reason in why. */
-static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, char *why,
-                      size_t whylen)
+/* ---- step set-up ---------------------------------------------------------------------- */
+
+/* Gains, the approach flag and the roles a step needs. Returns 0 or FAULT_BAD_REQUEST. */
+static int check_step_request(const dmn_ctl_t *ctl, const dmn_step_t *eff, char *why,
+                              size_t whylen)
 {
   const dmn_config_t *c = &ctl->set.c;
-  dmn_step_t eff;
-  effective_step(ctl, st, &eff);
-  if (eff.k1 > c->request_max_k1) {
-    snprintf(why, whylen, "k1 %g is above the limit %g", eff.k1, c->request_max_k1);
+  if (eff->k1 > c->request_max_k1) {
+    snprintf(why, whylen, "k1 %g is above the limit %g", eff->k1, c->request_max_k1);
     return FT(BAD_REQUEST);
   }
-  if (eff.k2 > c->request_max_k2) {
-    snprintf(why, whylen, "k2 %g is above the limit %g", eff.k2, c->request_max_k2);
+  if (eff->k2 > c->request_max_k2) {
+    snprintf(why, whylen, "k2 %g is above the limit %g", eff->k2, c->request_max_k2);
     return FT(BAD_REQUEST);
   }
-  if (eff.approach && eff.skill != RQ(SKILL_POSE)) {
+  if (eff->approach && eff->skill != RQ(SKILL_POSE)) {
     snprintf(why, whylen, "approach is only for the pose skill");
     return FT(BAD_REQUEST);
   }
-  unsigned need = dmn_skill_roles(eff.skill);
-  if (!need) {
-    snprintf(why, whylen, "unknown skill %d", eff.skill);
+  if (!dmn_skill_known(eff->skill)) {
+    snprintf(why, whylen, "unknown skill %d", eff->skill);
     return FT(BAD_REQUEST);
   }
-  for (int r = 0; r < DMN_NROLES; r++) {
-    if (!(need & (1u << r))) continue;
-    if (!eff.role[r][0]) {
-      snprintf(why, whylen, "skill %s needs a feature for role %s", dmn_skill_name(eff.skill),
+  unsigned need = dmn_skill_roles(eff->skill);
+  for (int r = 0; r < DMN_NROLES; r++)
+    if ((need & (1u << r)) && !eff->role[r][0]) {
+      snprintf(why, whylen, "skill %s needs a feature for role %s", dmn_skill_name(eff->skill),
                dmn_role_name((dmn_role_t)r));
       return FT(BAD_REQUEST);
     }
-  }
-  if (feature_age_us(ctl, now) > feature_bound_us(ctl)) {
-    snprintf(why, whylen, ctl->feat.valid ? "features are stale (%.0f ms old)"
-                                          : "no features received yet",
-             (double)feature_age_us(ctl, now) / 1e3);
-    return FT(STALE_FEATURES);
-  }
+  return 0;
+}
+
+/* The role features against the newest frame: they exist and have the right kind; lost in
+ * both cameras is refused only when refuse_lost (a new request), else left to the start. */
+static int check_roles(const dmn_ctl_t *ctl, const dmn_step_t *eff, bool refuse_lost, char *why,
+                       size_t whylen)
+{
+  unsigned need = dmn_skill_roles(eff->skill);
   for (int r = 0; r < DMN_NROLES; r++) {
     if (!(need & (1u << r))) continue;
     char names[2][DMN_NAME_MAX];
-    dmn_role_split(eff.role[r], names[0], names[1]);
-    if (strchr(eff.role[r], '@') && !dmn_role_is_line((dmn_role_t)r)) {
+    dmn_role_split(eff->role[r], names[0], names[1]);
+    if (strchr(eff->role[r], '@') && !dmn_role_is_line((dmn_role_t)r)) {
       snprintf(why, whylen, "role %s: LINE@POINT is for the line roles L and M only",
                dmn_role_name((dmn_role_t)r));
       return FT(BAD_REQUEST);
     }
     for (int k = 0; k < 2; k++) {
       if (!names[k][0]) continue;
-      const dmn_feature_t *f = dmn_features_find(&ctl->feat, names[k]);
+      const dmn_feature_t *f = dmn_features_find(&ctl->m.feat, names[k]);
       if (!f) {
         snprintf(why, whylen, "unknown feature '%s' for role %s", names[k],
                  dmn_role_name((dmn_role_t)r));
@@ -190,31 +197,145 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, char *w
                  line ? "point" : "line");
         return FT(BAD_REQUEST);
       }
-      if (!dmn_feature_usable(f)) {
+      if (refuse_lost && !dmn_feature_seen(f, 0) && !dmn_feature_seen(f, 1)) {
         snprintf(why, whylen, "feature '%s' for role %s is lost", names[k],
                  dmn_role_name((dmn_role_t)r));
         return FT(LOST_FEATURE);
       }
     }
   }
-  for (int i = 0; i < eff.nsetpoints; i++) {
-    dmn_sp_state_t *s = sp_find(ctl, eff.setpoint[i].name, true);
-    if (!s) {
+  return 0;
+}
+
+/* A move step: one STATIC twist of the TCP by move_mm / rotate_rad about it, within the limits,
+ * the workspace and the speed limits. Returns 0 or a FAULT_*. */
+static int move_prepare(dmn_ctl_t *ctl, const dmn_step_t *eff, int64_t now, char *why,
+                        size_t whylen)
+{
+  const dmn_config_t *c = &ctl->set.c;
+  if (dmn_arm_age_us(&ctl->m.arm, now) > (int64_t)(c->arm_stale_ms * 1e3)) {
+    snprintf(why, whylen, ctl->m.arm.valid ? "move: arm state is stale"
+                                           : "move: no arm state received yet");
+    return FT(STALE_ARM);
+  }
+  double t = norm3(eff->move_mm), r = norm3(eff->rotate_rad);
+  if (t > c->move_max_mm || r > c->move_max_deg * M_PI / 180) {
+    snprintf(why, whylen, "move of %.1f mm and %.1f deg exceeds limits.move_max_mm %.0f / "
+             "move_max_deg %.0f", t, r * 180 / M_PI, c->move_max_mm, c->move_max_deg);
+    return FT(BAD_REQUEST);
+  }
+  double goal[3];
+  for (int k = 0; k < 3; k++) {
+    goal[k] = ctl->m.arm.tool_p_mm[k] + eff->move_mm[k];
+    if (goal[k] < c->workspace_min_mm[k] || goal[k] > c->workspace_max_mm[k]) {
+      snprintf(why, whylen, "move would take the tool to (%.1f, %.1f, %.1f) mm, outside the "
+               "workspace", ctl->m.arm.tool_p_mm[0] + eff->move_mm[0],
+               ctl->m.arm.tool_p_mm[1] + eff->move_mm[1], ctl->m.arm.tool_p_mm[2] + eff->move_mm[2]);
+      return FT(WORKSPACE);
+    }
+  }
+  double g = fmax(0.3, fmax(t / c->v_max_mmps, r / c->w_max_radps));
+  if (g > 10.0) {   /* twist_t validation: a static move lasts at most 10 s */
+    snprintf(why, whylen, "move would take %.1f s (> 10 s at the speed limits)", g);
+    return FT(BAD_REQUEST);
+  }
+  handeye_twist_t *tw = &ctl->off.twist;
+  memset(tw, 0, sizeof *tw);
+  tw->mode = HANDEYE_TWIST_T_MODE_STATIC;
+  tw->granularity_s = g;
+  for (int k = 0; k < 3; k++) {
+    tw->v_mmps[k] = eff->move_mm[k] / g;
+    tw->w_radps[k] = eff->rotate_rad[k] / g;
+    tw->a_mm[k] = ctl->m.arm.tool_p_mm[k];
+  }
+  ctl->off.pending = true;
+  ctl->off.waiting = false;
+  return 0;
+}
+
+/* The skill's estimators on the current features, then the Appendix B approach if asked. */
+static int skill_start(dmn_ctl_t *ctl, char *why, size_t whylen)
+{
+  const dmn_config_t *c = &ctl->set.c;
+  const dmn_step_t *eff = &ctl->job.eff;
+  double dt = c->mode == DMN_MODE_STATIC ? c->granularity_s : period_s(ctl);
+  int rc = dmn_skill_start(ctl->skill, eff, &ctl->m.feat, eff->k1, eff->k2, eff->kd,
+                           c->lost_gain, dt, c->cond_max, c->sigma_min, why, whylen);
+  if (rc != 0) return rc;
+  ctl->run.skill_started = true;
+  if (!eff->approach) return 0;
+  double t[3], r[3], a[3];
+  rc = dmn_skill_approach(ctl->skill, &ctl->m.feat, t, r, a, why, whylen);
+  if (rc != 0) return rc;
+  /* the offset move as one static twist, slow enough for both speed limits */
+  double g = fmax(1.0, fmax(norm3(t) / c->v_max_mmps, norm3(r) / c->w_max_radps));
+  if (g > 10.0) {
+    snprintf(why, whylen, "approach move of %.0f mm and %.0f deg would take %.1f s (> 10 s at "
+             "the speed limits)", norm3(t), norm3(r) * 180 / M_PI, g);
+    return FT(BAD_REQUEST);
+  }
+  handeye_twist_t *tw = &ctl->off.twist;
+  memset(tw, 0, sizeof *tw);
+  tw->mode = HANDEYE_TWIST_T_MODE_STATIC;
+  tw->granularity_s = g;
+  for (int k = 0; k < 3; k++) {
+    tw->v_mmps[k] = t[k] / g;
+    tw->w_radps[k] = r[k] / g;
+    tw->a_mm[k] = a[k];
+  }
+  ctl->off.pending = true;
+  he_info("request %d: open-loop approach move (%.1f mm, %.2f deg) over %.2f s", ctl->job.id,
+          norm3(t), norm3(r) * 180 / M_PI, g);
+  return 0;
+}
+
+/* Jump steps wait for the tracker to apply their setpoints before the skill starts; ramps
+ * start from the value in force, so the skill runs while they move. */
+static bool waits_for_setpoints(const dmn_step_t *eff)
+{
+  return eff->nsetpoints > 0 && !(eff->ramp_s > 0);
+}
+
+/* Checks a step against the current inputs and begins it at now. refuse_lost: a new request
+ * (a role feature lost in both cameras is refused; a single skill without setpoints starts at
+ * once, so that a singular start is refused too). Returns 0, or a FAULT_* with why. */
+static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, bool refuse_lost,
+                      char *why, size_t whylen)
+{
+  dmn_step_t eff;
+  effective_step(ctl, st, &eff);
+  int rc = check_step_request(ctl, &eff, why, whylen);
+  if (rc) return rc;
+  memset(&ctl->run, 0, sizeof ctl->run);
+  memset(&ctl->sk, 0, sizeof ctl->sk);
+  ctl->off.pending = ctl->off.waiting = false;
+  ctl->wait.lost_since_mono = 0;
+  ctl->run.start_mono = now;
+  ctl->run.ramp_start_mono = now;
+  ctl->run.ramp_end_mono = now + (eff.ramp_s > 0 ? (int64_t)(eff.ramp_s * 1e6) : 0);
+  ctl->run.ramping = eff.ramp_s > 0;
+  if (is_move(&eff)) {
+    ctl->job.eff = eff;
+    return move_prepare(ctl, &eff, now, why, whylen);
+  }
+  int64_t age = dmn_features_age_us(&ctl->m.feat, now);
+  if (age > feature_bound_us(ctl)) {
+    snprintf(why, whylen, ctl->m.feat.valid ? "features are stale (%.0f ms old)"
+                                            : "no features received yet", (double)age / 1e3);
+    return FT(STALE_FEATURES);
+  }
+  if ((rc = check_roles(ctl, &eff, refuse_lost, why, whylen))) return rc;
+  for (int i = 0; i < eff.nsetpoints; i++)
+    if (!sp_find(ctl, eff.setpoint[i].name, true)) {
       snprintf(why, whylen, "more than %d setpoint features", DMN_MAX_SETPOINT_NAMES);
       return FT(BAD_REQUEST);
     }
-  }
-  if (c->require_arm && dmn_arm_age_us(&ctl->arm, now) > (int64_t)(c->arm_stale_ms * 1e3)) {
-    snprintf(why, whylen, ctl->arm.valid ? "arm state is stale" : "no arm state received yet");
+  const dmn_config_t *c = &ctl->set.c;
+  if (c->require_arm && dmn_arm_age_us(&ctl->m.arm, now) > (int64_t)(c->arm_stale_ms * 1e3)) {
+    snprintf(why, whylen, ctl->m.arm.valid ? "arm state is stale" : "no arm state received yet");
     return FT(STALE_ARM);
   }
-  double dt = c->mode == DMN_MODE_STATIC ? c->granularity_s : period_s(ctl);
-  int rc = dmn_skill_start(ctl->skill, &eff, &ctl->feat, eff.k1, eff.k2, eff.kd, dt,
-                           c->cond_max, c->sigma_min, why, whylen);
-  if (rc != 0) return rc;
-
   /* setpoint changes: ramp from the value in force (a jump the first time) */
-  bool ramp = eff.ramp_s > 0;
   for (int i = 0; i < eff.nsetpoints; i++) {
     dmn_sp_state_t *s = sp_find(ctl, eff.setpoint[i].name, false);
     s->from_d1 = s->known ? s->d1 : eff.setpoint[i].d1;
@@ -222,126 +343,131 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, char *w
     s->to_d1 = eff.setpoint[i].d1;
     s->to_d2 = eff.setpoint[i].d2;
     s->known = true;
-    s->resend = 3;
+    s->final_seq = 0;
+    s->copies = 0;
   }
-  ctl->approach_pending = false;
-  if (eff.approach) {
-    double t[3], r[3], a[3];
-    rc = dmn_skill_approach(ctl->skill, &ctl->feat, t, r, a, why, whylen);
-    if (rc != 0) return rc;
-    /* the offset move as one static twist, slow enough for both speed limits */
-    double g = fmax(1.0, fmax(norm3(t) / c->v_max_mmps, norm3(r) / c->w_max_radps));
-    if (g > 10.0) {   /* twist_t validation: a static move lasts at most 10 s */
-      snprintf(why, whylen, "approach move of %.0f mm and %.0f deg would take %.1f s (> 10 s at "
-               "the speed limits)", norm3(t), norm3(r) * 180 / M_PI, g);
-      return FT(BAD_REQUEST);
-    }
-    for (int k = 0; k < 3; k++) {
-      ctl->approach_v[k] = t[k] / g;
-      ctl->approach_w[k] = r[k] / g;
-      ctl->approach_a[k] = a[k];
-    }
-    ctl->approach_g = g;
-    ctl->approach_pending = true;
+  ctl->job.eff = eff;
+  if (!waits_for_setpoints(&eff) && refuse_lost) {
+    /* a new request starts at once (a singular start is refused); a feature seen in one
+     * camera only is waited for in the cycle */
+    rc = skill_start(ctl, why, whylen);
+    return rc == FT(LOST_FEATURE) ? 0 : rc;
   }
-  ctl->eff = eff;
-  ctl->step_start_mono = now;
-  ctl->within_since_mono = 0;
-  ctl->ramp_start_mono = now;
-  ctl->ramp_end_mono = now + (ramp ? (int64_t)(eff.ramp_s * 1e6) : 0);
-  ctl->ramping = ramp;
-  ctl->settle_utime =
-      eff.nsetpoints > 0 ? (ctl->clock_utime ? ctl->clock_utime : he_utime_now()) : 0;
-  ctl->static_waiting = false;
   return 0;
 }
 
-/* Starts ctl->task from step 0. Returns 0 or -1 (state REJECTED). */
+/* Starts ctl->job.task from step 0. Returns 0 or -1 (state REJECTED). */
 static int task_start(dmn_ctl_t *ctl, int32_t id, int64_t now)
 {
   char why[200];
-  ctl->request_id = id;
-  ctl->rep = 0;
-  ctl->step = 0;
-  int rc = step_begin(ctl, &ctl->task.step[0], now, why, sizeof why);
+  ctl->job.id = id;
+  ctl->job.rep = 0;
+  ctl->job.step = 0;
+  int rc = step_begin(ctl, &ctl->job.task.step[0], now, true, why, sizeof why);
   if (rc != 0) {
-    ctl->rejected_requests++;
+    ctl->m.rejected_requests++;
     enter(ctl, ST(REJECTED), FT(BAD_REQUEST), "request %d refused: %s", id, why);
     return -1;
   }
-  if (ctl->is_task)
+  const dmn_step_t *e = &ctl->job.eff;
+  if (ctl->job.is_task)
     enter(ctl, ST(RUNNING), FT(NONE), "request %d: task '%s' step 1/%d '%s' (%s)", id,
-          ctl->task.name, ctl->task.nsteps, ctl->eff.name, dmn_skill_name(ctl->eff.skill));
+          ctl->job.task.name, ctl->job.task.nsteps, e->name, dmn_skill_name(e->skill));
+  else if (is_move(e))
+    enter(ctl, ST(RUNNING), FT(NONE), "request %d: move (%.1f, %.1f, %.1f) mm, rotation "
+          "(%.2f, %.2f, %.2f) deg", id, e->move_mm[0], e->move_mm[1], e->move_mm[2],
+          e->rotate_rad[0] * 180 / M_PI, e->rotate_rad[1] * 180 / M_PI,
+          e->rotate_rad[2] * 180 / M_PI);
   else
-    enter(ctl, ST(RUNNING), FT(NONE), "request %d: skill %s", id, dmn_skill_name(ctl->eff.skill));
+    enter(ctl, ST(RUNNING), FT(NONE), "request %d: skill %s", id, dmn_skill_name(e->skill));
   return 0;
+}
+
+/* ---- requests --------------------------------------------------------------------------- */
+
+static int refuse(dmn_ctl_t *ctl, const char *fmt, const char *a, int id)
+{
+  char why[200];
+  snprintf(why, sizeof why, fmt, a);
+  ctl->m.rejected_requests++;
+  enter(ctl, ST(REJECTED), FT(BAD_REQUEST), "request %d refused: %s", id, why);
+  return -1;
+}
+
+/* A CMD_SKILL or CMD_MOVE request as a one-step task. */
+static int one_step_request(dmn_ctl_t *ctl, const handeye_skill_request_t *m, int64_t now)
+{
+  dmn_step_t *st = &ctl->job.task.step[0];
+  memset(&ctl->job.task, 0, sizeof ctl->job.task);
+  ctl->job.task.repeat = 1;
+  ctl->job.task.nsteps = 1;
+  snprintf(ctl->job.task.name, sizeof ctl->job.task.name, "%s",
+           m->command == RQ(CMD_MOVE) ? "move" : "skill");
+  if (m->command == RQ(CMD_MOVE)) {
+    st->skill = RQ(SKILL_MOVE);
+    memcpy(st->move_mm, m->move_mm, sizeof st->move_mm);
+    memcpy(st->rotate_rad, m->move_rot_rad, sizeof st->rotate_rad);
+    st->dwell_s = -1.0;
+    st->timeout_s = m->timeout_s;
+    ctl->job.is_task = false;
+    return task_start(ctl, m->id, now);
+  }
+  if (m->skill == RQ(SKILL_MOVE)) return refuse(ctl, "%s", "a move is CMD_MOVE, not a skill", m->id);
+  st->skill = m->skill;
+  const char *names[DMN_NROLES] = {m->p, m->s, m->t, m->l, m->m, m->x};
+  for (int r = 0; r < DMN_NROLES; r++) {
+    const char *nm = names[r] ? names[r] : "";
+    if (strlen(nm) >= DMN_NAME_MAX)
+      return refuse(ctl, "name for role %s is too long", dmn_role_name((dmn_role_t)r), m->id);
+    snprintf(st->role[r], DMN_NAME_MAX, "%s", nm);
+  }
+  if (!(m->k1 >= 0 && m->k2 >= 0 && m->kd >= 0 && m->tolerance_px >= 0 && m->dwell_s >= 0 &&
+        m->timeout_s >= 0))
+    return refuse(ctl, "%s", "negative or non-finite gain, tolerance, dwell or timeout", m->id);
+  st->k1 = m->k1;
+  st->k2 = m->k2;
+  st->kd = m->kd;
+  st->tolerance_px = m->tolerance_px;
+  st->dwell_s = m->dwell_s > 0 ? m->dwell_s : -1.0;
+  st->timeout_s = m->timeout_s;
+  st->approach = m->approach;
+  ctl->job.is_task = false;
+  return task_start(ctl, m->id, now);
 }
 
 int dmn_ctl_on_request(dmn_ctl_t *ctl, const handeye_skill_request_t *m, int64_t now_mono_us)
 {
   char err[320];
   if (m->id <= 0) {
-    ctl->rejected_requests++;
+    ctl->m.rejected_requests++;
     enter(ctl, ST(REJECTED), FT(BAD_REQUEST), "request refused: id %d is not > 0", m->id);
     return -1;
   }
   switch (m->command) {
   case RQ(CMD_STOP):
-    ctl->request_id = m->id;
+    ctl->job.id = m->id;
     enter(ctl, ST(IDLE), FT(NONE), "stopped by request %d", m->id);
     return 0;
   case RQ(CMD_CLEAR):
     if (ctl->state == ST(FAULT) || ctl->state == ST(FAILED) || ctl->state == ST(REJECTED) ||
         ctl->state == ST(DONE)) {
-      ctl->request_id = m->id;
+      ctl->job.id = m->id;
       enter(ctl, ST(IDLE), FT(NONE), "cleared by request %d", m->id);
     }
     return 0;
-  case RQ(CMD_SKILL): {
-    dmn_step_t *st = &ctl->task.step[0];
-    memset(&ctl->task, 0, sizeof ctl->task);
-    ctl->task.repeat = 1;
-    ctl->task.nsteps = 1;
-    snprintf(ctl->task.name, sizeof ctl->task.name, "skill");
-    st->skill = m->skill;
-    const char *names[DMN_NROLES] = {m->p, m->s, m->t, m->l, m->m, m->x};
-    for (int r = 0; r < DMN_NROLES; r++) {
-      const char *nm = names[r] ? names[r] : "";
-      if (strlen(nm) >= DMN_NAME_MAX) {
-        ctl->rejected_requests++;
-        enter(ctl, ST(REJECTED), FT(BAD_REQUEST), "request %d refused: name for role %s longer "
-              "than %d chars", m->id, dmn_role_name((dmn_role_t)r), DMN_NAME_MAX - 1);
-        return -1;
-      }
-      snprintf(st->role[r], DMN_NAME_MAX, "%s", nm);
-    }
-    if (!(m->k1 >= 0 && m->k2 >= 0 && m->kd >= 0 && m->tolerance_px >= 0 && m->dwell_s >= 0 &&
-          m->timeout_s >= 0)) {
-      ctl->rejected_requests++;
-      enter(ctl, ST(REJECTED), FT(BAD_REQUEST), "request %d refused: negative or non-finite "
-            "gain, tolerance, dwell or timeout", m->id);
-      return -1;
-    }
-    st->k1 = m->k1;
-    st->k2 = m->k2;
-    st->kd = m->kd;
-    st->tolerance_px = m->tolerance_px;
-    st->dwell_s = m->dwell_s > 0 ? m->dwell_s : -1.0;
-    st->timeout_s = m->timeout_s;
-    st->approach = m->approach;
-    ctl->is_task = false;
-    return task_start(ctl, m->id, now_mono_us);
-  }
+  case RQ(CMD_SKILL):
+  case RQ(CMD_MOVE):
+    return one_step_request(ctl, m, now_mono_us);
   case RQ(CMD_TASK):
-    if (dmn_task_parse(&ctl->task, m->task_text, "task", err, sizeof err) != 0) {
-      ctl->rejected_requests++;
+    if (dmn_task_parse(&ctl->job.task, m->task_text, "task", err, sizeof err) != 0) {
+      ctl->m.rejected_requests++;
       enter(ctl, ST(REJECTED), FT(BAD_REQUEST), "request %d refused: %s", m->id, err);
       return -1;
     }
-    ctl->is_task = true;
+    ctl->job.is_task = true;
     return task_start(ctl, m->id, now_mono_us);
   default:
-    ctl->rejected_requests++;
+    ctl->m.rejected_requests++;
     enter(ctl, ST(REJECTED), FT(BAD_REQUEST), "request %d refused: unknown command %d", m->id,
           m->command);
     return -1;
@@ -350,47 +476,429 @@ int dmn_ctl_on_request(dmn_ctl_t *ctl, const handeye_skill_request_t *m, int64_t
 
 void dmn_ctl_refuse(dmn_ctl_t *ctl, const char *why)
 {
-  ctl->rejected_requests++;
+  ctl->m.rejected_requests++;
   enter(ctl, ST(REJECTED), FT(BAD_REQUEST), "malformed request refused: %s", why);
 }
 
-static void zero_twist(handeye_twist_t *tw)
+/* ---- phase: setpoints ------------------------------------------------------------------- */
+
+static handeye_tracker_command_t *sp_command(dmn_ctl_t *ctl, dmn_ctl_out_t *out,
+                                            const dmn_sp_state_t *s, int64_t seq, int64_t utime)
 {
-  tw->mode = HANDEYE_TWIST_T_MODE_STOP;
-  memset(tw->v_mmps, 0, sizeof tw->v_mmps);
-  memset(tw->w_radps, 0, sizeof tw->w_radps);
-  tw->granularity_s = 0;
+  if (out->ncmds >= DMN_STEP_MAX_SETPOINTS) return NULL;
+  handeye_tracker_command_t *c = &out->cmd[out->ncmds++];
+  memset(c, 0, sizeof *c);
+  c->utime = utime;
+  c->sender = ctl->sender;
+  c->seq = seq;
+  c->id = (int32_t)(seq & 0x7fffffff);
+  c->command = HANDEYE_TRACKER_COMMAND_T_CMD_SET_SETPOINT;
+  c->name = (char *)s->name;
+  c->camera = -1;
+  c->d1 = s->d1;
+  c->d2 = s->d2;
+  return c;
 }
 
-
-/* Clamps the magnitude of v to vmax and its change from prev to dmax. */
-static void clamp3(double v[3], const double prev[3], double vmax, double dmax)
+static bool sp_applied(const dmn_ctl_t *ctl, const dmn_sp_state_t *s)
 {
-  double n = norm3(v);
-  if (n > vmax) for (int k = 0; k < 3; k++) v[k] *= vmax / n;
-  if (dmax > 0) {
-    double d[3] = {v[0] - prev[0], v[1] - prev[1], v[2] - prev[2]};
-    double nd = norm3(d);
-    if (nd > dmax) for (int k = 0; k < 3; k++) v[k] = prev[k] + d[k] * dmax / nd;
+  return s->final_seq > 0 &&
+         dmn_feature_applied(dmn_features_find(&ctl->m.feat, s->name), ctl->sender, s->final_seq);
+}
+
+/* Every setpoint of the step applied by the tracker (FEATURES show its command). */
+static bool setpoints_applied(dmn_ctl_t *ctl)
+{
+  for (int i = 0; i < ctl->job.eff.nsetpoints; i++) {
+    const dmn_sp_state_t *s = sp_find(ctl, ctl->job.eff.setpoint[i].name, false);
+    if (s && !sp_applied(ctl, s)) return false;
+  }
+  return true;
+}
+
+/* The setpoint commands of this cycle: a ramp's current value (a new command each cycle),
+ * then the step's value, resent (same seq) every cycle until the tracker shows it applied.
+ * Returns FAULT_TRACKER_COMMAND (why filled) when that takes longer than setpoint_ack_s. */
+static int16_t phase_setpoints(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out,
+                               char *why, size_t whylen)
+{
+  const int64_t now = tk->mono_us;
+  for (int i = 0; i < ctl->job.eff.nsetpoints; i++) {
+    dmn_sp_state_t *s = sp_find(ctl, ctl->job.eff.setpoint[i].name, false);
+    if (!s) continue;
+    if (now < ctl->run.ramp_end_mono) {
+      double f = (double)(now - ctl->run.ramp_start_mono) /
+                 (double)(ctl->run.ramp_end_mono - ctl->run.ramp_start_mono);
+      s->d1 = s->from_d1 + f * (s->to_d1 - s->from_d1);
+      s->d2 = s->from_d2 + f * (s->to_d2 - s->from_d2);
+      sp_command(ctl, out, s, ++ctl->cmd_seq, tk->utime);
+      continue;
+    }
+    s->d1 = s->to_d1;
+    s->d2 = s->to_d2;
+    if (s->final_seq == 0) {
+      s->final_seq = ++ctl->cmd_seq;
+      s->final_sent_mono = now;
+    } else if (sp_applied(ctl, s)) {
+      continue;
+    } else if ((double)(now - s->final_sent_mono) > ctl->set.c.setpoint_ack_s * 1e6) {
+      snprintf(why, whylen, "the tracker did not apply setpoint '%s' (d1 %g, d2 %g) within "
+               "%.1f s (%d copies sent)", s->name, s->d1, s->d2, ctl->set.c.setpoint_ack_s,
+               s->copies);
+      return FT(TRACKER_COMMAND);
+    }
+    if (sp_command(ctl, out, s, s->final_seq, tk->utime)) s->copies++;
+  }
+  return FT(NONE);
+}
+
+/* ---- phase: check ----------------------------------------------------------------------- */
+
+static bool outside_workspace(const dmn_ctl_t *ctl)
+{
+  if (!ctl->m.arm.valid) return false;
+  for (int k = 0; k < 3; k++)
+    if (ctl->m.arm.tool_p_mm[k] < ctl->set.c.workspace_min_mm[k] ||
+        ctl->m.arm.tool_p_mm[k] > ctl->set.c.workspace_max_mm[k])
+      return true;
+  return false;
+}
+
+/* Safety triggers checked before the step runs. Returns FAULT_* or NONE with why. */
+static int16_t phase_check(dmn_ctl_t *ctl, const dmn_tick_t *tk, char *why, size_t whylen)
+{
+  const dmn_config_t *c = &ctl->set.c;
+  const int64_t now = tk->mono_us;
+  if (!is_move(&ctl->job.eff)) {
+    int64_t bound = feature_bound_us(ctl);
+    int64_t age = age_at_due(dmn_features_age_us(&ctl->m.feat, now), tk->late_us, bound);
+    if (age > bound) {
+      snprintf(why, whylen, "features are %.0f ms old (bound %d frames = %.0f ms)", age / 1e3,
+               c->feature_stale_frames, bound / 1e3);
+      return FT(STALE_FEATURES);
+    }
+  }
+  if (c->require_arm || is_move(&ctl->job.eff)) {
+    int64_t abound = (int64_t)(c->arm_stale_ms * 1e3);
+    int64_t aage = age_at_due(dmn_arm_age_us(&ctl->m.arm, now), tk->late_us, abound);
+    if (aage > abound) {
+      snprintf(why, whylen, "arm state is %.0f ms old (bound %.0f ms)",
+               aage == INT64_MAX ? INFINITY : aage / 1e3, c->arm_stale_ms);
+      return FT(STALE_ARM);
+    }
+  }
+  if (outside_workspace(ctl)) {
+    snprintf(why, whylen, "tool at (%.1f, %.1f, %.1f) mm is outside the workspace",
+             ctl->m.arm.tool_p_mm[0], ctl->m.arm.tool_p_mm[1], ctl->m.arm.tool_p_mm[2]);
+    return FT(WORKSPACE);
+  }
+  if ((double)(now - ctl->run.start_mono) > ctl->job.eff.timeout_s * 1e6) {
+    snprintf(why, whylen, "step did not converge within %.1f s (error %.2f px, tolerance "
+             "%.2f px)", ctl->job.eff.timeout_s, ctl->sk.error_px, ctl->job.eff.tolerance_px);
+    return FT(TIMEOUT);
+  }
+  return FT(NONE);
+}
+
+/* ---- phase: hold ------------------------------------------------------------------------ */
+
+/* safety.stale_hold_ms: a stale input (features or arm) starts a hold instead of a fault:
+ * NONE is returned while it lasts (the cycle commands zero: wait.holding), the stale fault once
+ * it ran out (why says so). Any other fault, or none, ends a hold; none resumes the step. */
+static int16_t phase_hold(dmn_ctl_t *ctl, int64_t now, int16_t fault, char *why, size_t whylen)
+{
+  const dmn_config_t *c = &ctl->set.c;
+  dmn_wait_t *w = &ctl->wait;
+  bool stale = fault == FT(STALE_FEATURES) || fault == FT(STALE_ARM);
+  if (stale && c->stale_hold_ms > 0) {
+    int64_t hold_us = (int64_t)(c->stale_hold_ms * 1e3);
+    if (!w->holding) {
+      w->holding = true;
+      w->hold_since_mono = now;
+      w->hold_fault = fault;
+      w->holds++;
+      he_warn("HOLD %s: %s; zero twist, FAULT after %.0f ms without fresh inputs",
+              dmn_fault_name(fault), why, c->stale_hold_ms);
+    }
+    if (now - w->hold_since_mono > hold_us) {
+      size_t n = strlen(why);
+      snprintf(why + n, whylen - n, " (no fresh inputs within the %.0f ms hold)",
+               c->stale_hold_ms);
+      return fault;
+    }
+    snprintf(ctl->message, sizeof ctl->message, "request %d: holding (zero twist): %.150s; "
+             "FAULT in %.0f ms without fresh inputs", ctl->job.id, why,
+             (double)(hold_us - (now - w->hold_since_mono)) / 1e3);
+    return FT(NONE);
+  }
+  if (w->holding) {
+    w->holding = false;
+    ctl->run.within_since_mono = 0;
+    if (fault == FT(NONE)) {
+      double held_ms = (double)(now - w->hold_since_mono) / 1e3;
+      he_info("request %d: fresh inputs after a %.0f ms hold (%s): resumed", ctl->job.id,
+              held_ms, dmn_fault_name(w->hold_fault));
+      snprintf(ctl->message, sizeof ctl->message, "request %d: resumed after a %.0f ms hold "
+               "(%s)", ctl->job.id, held_ms, dmn_fault_name(w->hold_fault));
+    }
+  }
+  return fault;
+}
+
+/* ---- phase: step ------------------------------------------------------------------------ */
+
+/* A step converged: next step, next repetition, or done. */
+static void step_done(dmn_ctl_t *ctl, int64_t now)
+{
+  dmn_job_t *j = &ctl->job;
+  if (!j->is_task) {
+    if (is_move(&j->eff))
+      enter(ctl, ST(DONE), FT(NONE), "request %d: move done", j->id);
+    else if (ctl->state != ST(CONVERGED))
+      enter(ctl, ST(CONVERGED), FT(NONE), "request %d: converged, error %.3f px (stereo "
+            "residual %.3f px)", j->id, ctl->sk.error_px, ctl->sk.residual_px);
+    return;
+  }
+  he_info("task '%s' rep %d/%d step %d/%d '%s' converged (error %.3f px, stereo residual "
+          "%.3f px)", j->task.name, j->rep + 1, j->task.repeat, j->step + 1, j->task.nsteps,
+          j->eff.name, ctl->sk.error_px, ctl->sk.residual_px);
+  int next = j->step + 1;
+  if (next == j->task.nsteps) {
+    next = 0;
+    if (++j->rep == j->task.repeat) {
+      enter(ctl, ST(DONE), FT(NONE), "request %d: task '%s' done (%d step%s x %d)", j->id,
+            j->task.name, j->task.nsteps, j->task.nsteps == 1 ? "" : "s", j->task.repeat);
+      return;
+    }
+  }
+  char why[200];
+  double done_px = ctl->sk.error_px, done_s = (double)(now - ctl->run.start_mono) / 1e6;
+  j->step = next;
+  int rc = step_begin(ctl, &j->task.step[next], now, false, why, sizeof why);
+  if (rc != 0) {
+    enter(ctl, ST(FAULT), (int16_t)rc, "task '%s' step %d '%s': %s", j->task.name, next + 1,
+          j->task.step[next].name, why);
+    return;
+  }
+  snprintf(ctl->message, sizeof ctl->message, "task '%s' rep %d/%d step %d/%d '%s' (%s); "
+           "previous step done: %.2f px in %.1f s", j->task.name, j->rep + 1, j->task.repeat,
+           next + 1, j->task.nsteps, j->eff.name, dmn_skill_name(j->eff.skill), done_px, done_s);
+}
+
+/* The offset move (move step, approach, static mode): send it, resend the same twist until an
+ * ARM_STATE shows it taken, then wait for move_done. Returns true while the move owns the
+ * cycle (out->publish_twist says whether to publish), false once it is done or there is none;
+ * *fault is set when it took too long. */
+static bool phase_offset(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out,
+                         int16_t *fault, char *why, size_t whylen)
+{
+  dmn_offset_t *o = &ctl->off;
+  const dmn_arm_t *arm = &ctl->m.arm;
+  const dmn_config_t *c = &ctl->set.c;
+  *fault = FT(NONE);
+  if (o->pending) {
+    o->pending = false;
+    o->waiting = true;
+    o->twist.utime = tk->utime;
+    o->twist.seq = ctl->twist_seq++;
+    o->twist.image_utime = ctl->m.feat.valid ? ctl->m.feat.utime : 0;
+    o->deadline_mono = tk->mono_us + (int64_t)((o->twist.granularity_s + c->static_wait_s) * 1e6);
+    o->copies = 1;
+    o->arm_seen = arm->received;
+    out->twist = o->twist;
+    out->publish_twist = true;
+    return true;
+  }
+  if (!o->waiting) return false;
+  out->publish_twist = false;
+  bool taken = arm->last_twist_utime == o->twist.utime;
+  if (taken && arm->move_done && arm->received > o->arm_seen) {
+    o->waiting = false;
+    if (ctl->run.settle_utime < arm->utime) ctl->run.settle_utime = arm->utime;
+    return false;
+  }
+  if (tk->mono_us > o->deadline_mono) {
+    snprintf(why, whylen, "offset move not done in time (static_wait_s %.1f s after its %.2f s; "
+             "%d copies sent, %s)", c->static_wait_s, o->twist.granularity_s, o->copies,
+             taken ? "taken by the arm" : "never taken by the arm");
+    *fault = FT(STALE_ARM);
+    return true;
+  }
+  /* an arm state since the last copy that does not show it: the copy was lost */
+  if (!taken && arm->received > o->arm_seen) {
+    o->arm_seen = arm->received;
+    o->copies++;
+    out->twist = o->twist;
+    out->publish_twist = true;
+  }
+  return true;
+}
+
+/* Speed and acceleration clamps on the skill's twist (static: speed only). */
+static void phase_limit(dmn_ctl_t *ctl, double v[3], double w[3])
+{
+  const dmn_config_t *c = &ctl->set.c;
+  static const double zero[3];
+  bool stat = c->mode == DMN_MODE_STATIC;
+  double dt = period_s(ctl);
+  double dv = stat ? 0 : c->a_max_mmps2 * dt, dw = stat ? 0 : c->alpha_max_radps2 * dt;
+  struct { double *x; const double *prev; double max, dmax; } q[2] = {
+      {v, stat ? zero : ctl->v_mmps, c->v_max_mmps, dv},
+      {w, stat ? zero : ctl->w_radps, c->w_max_radps, dw}};
+  for (int k = 0; k < 2; k++) {
+    double n = norm3(q[k].x);
+    if (n > q[k].max)
+      for (int i = 0; i < 3; i++) q[k].x[i] *= q[k].max / n;
+    if (q[k].dmax > 0) {
+      double d[3] = {q[k].x[0] - q[k].prev[0], q[k].x[1] - q[k].prev[1], q[k].x[2] - q[k].prev[2]};
+      double nd = norm3(d);
+      if (nd > q[k].dmax)
+        for (int i = 0; i < 3; i++) q[k].x[i] = q[k].prev[i] + d[i] * q[k].dmax / nd;
+    }
   }
 }
+
+/* Convergence on frames taken after the setpoints settled, with every row observed. */
+static void phase_converge(dmn_ctl_t *ctl, int64_t now)
+{
+  bool settled = now >= ctl->run.ramp_end_mono && setpoints_applied(ctl) && !ctl->sk.degraded;
+  if (settled && ctl->sk.error_px <= ctl->job.eff.tolerance_px) {
+    if (!ctl->run.within_since_mono) ctl->run.within_since_mono = now;
+    if ((double)(now - ctl->run.within_since_mono) >= ctl->job.eff.dwell_s * 1e6)
+      step_done(ctl, now);
+    return;
+  }
+  ctl->run.within_since_mono = 0;
+  if (ctl->state == ST(CONVERGED))
+    enter(ctl, ST(RUNNING), FT(NONE), "request %d: error %.3f px left the tolerance",
+          ctl->job.id, ctl->sk.error_px);
+}
+
+/* A needed feature unobserved: zero twist, and FAULT_LOST_FEATURE after the wait. */
+static void lost_wait(dmn_ctl_t *ctl, int64_t now, const char *why)
+{
+  const dmn_config_t *c = &ctl->set.c;
+  if (!ctl->wait.lost_since_mono) {
+    ctl->wait.lost_since_mono = now;
+    he_warn("request %d: waiting up to %.1f s for the tracker: %s", ctl->job.id,
+            c->feature_lost_wait_s, why);
+  }
+  double waited = (double)(now - ctl->wait.lost_since_mono) / 1e6;
+  if (waited > c->feature_lost_wait_s) {
+    enter(ctl, ST(FAULT), FT(LOST_FEATURE), "%s (not re-acquired within %.1f s)", why,
+          c->feature_lost_wait_s);
+    return;
+  }
+  snprintf(ctl->message, sizeof ctl->message, "request %d: waiting for the tracker (zero "
+           "twist, %.1f s left): %.180s", ctl->job.id, c->feature_lost_wait_s - waited, why);
+}
+
+/* The skill's cycle, its clamps and the convergence test. Fills tw when it moves. */
+static void phase_skill(dmn_ctl_t *ctl, const dmn_tick_t *tk, handeye_twist_t *tw)
+{
+  const dmn_config_t *c = &ctl->set.c;
+  const int64_t now = tk->mono_us;
+  char why[200];
+  if (!ctl->run.skill_started) {
+    if (waits_for_setpoints(&ctl->job.eff) && !setpoints_applied(ctl)) {
+      snprintf(ctl->message, sizeof ctl->message, "request %d: step '%s': waiting for the "
+               "tracker to apply its setpoints", ctl->job.id, ctl->job.eff.name);
+      return;
+    }
+    int rc = skill_start(ctl, why, sizeof why);
+    if (rc == FT(LOST_FEATURE)) {
+      lost_wait(ctl, now, why);
+      return;
+    }
+    if (rc != 0) {
+      enter(ctl, ST(FAULT), (int16_t)rc, "step '%s' cannot start: %s", ctl->job.eff.name, why);
+      return;
+    }
+    ctl->wait.lost_since_mono = 0;
+    const dmn_job_t *j = &ctl->job;
+    snprintf(ctl->message, sizeof ctl->message, "request %d: rep %d/%d step %d/%d '%.40s' (%s) "
+             "started", j->id, j->rep + 1, j->task.repeat, j->step + 1, j->task.nsteps,
+             j->eff.name, dmn_skill_name(j->eff.skill));
+    if (ctl->off.pending) return;      /* the approach move goes first, next cycle */
+  }
+  /* static mode computes the next move only on a frame captured after the last one ended */
+  if (c->mode == DMN_MODE_STATIC && ctl->run.settle_utime > 0 &&
+      ctl->m.feat.utime <= ctl->run.settle_utime)
+    return;
+  if (ctl->run.ramping && now >= ctl->run.ramp_end_mono) {
+    ctl->run.ramping = false;
+    dmn_skill_reset_integrator(ctl->skill);
+  }
+  dmn_skill_cycle(ctl->skill, &ctl->m.feat, ctl->v_mmps, ctl->w_radps, c->cond_max,
+                  c->sigma_min, &ctl->sk);
+  if (ctl->sk.fault == FT(LOST_FEATURE)) {
+    lost_wait(ctl, now, ctl->sk.why);
+    return;
+  }
+  if (ctl->sk.fault != FT(NONE)) {
+    enter(ctl, ST(FAULT), ctl->sk.fault, "%s", ctl->sk.why);
+    return;
+  }
+  if (ctl->wait.lost_since_mono) {
+    he_info("request %d: servoing again after %.2f s (%s)", ctl->job.id,
+            (double)(now - ctl->wait.lost_since_mono) / 1e6,
+            ctl->sk.degraded ? "some rows still missing" : "every row observed");
+    ctl->wait.lost_since_mono = 0;
+  }
+  double v[3], w[3];
+  memcpy(v, ctl->sk.v_mmps, sizeof v);
+  memcpy(w, ctl->sk.w_radps, sizeof w);
+  bool finite = true;
+  for (int k = 0; k < 3; k++)
+    finite = finite && isfinite(v[k]) && isfinite(w[k]) && isfinite(ctl->sk.a_mm[k]);
+  if (!finite) {
+    enter(ctl, ST(FAULT), FT(NONFINITE), "non-finite twist from skill %s",
+          dmn_skill_name(ctl->job.eff.skill));
+    return;
+  }
+  phase_limit(ctl, v, w);
+  if (c->mode == DMN_MODE_STATIC) {
+    handeye_twist_t *o = &ctl->off.twist;
+    memset(o, 0, sizeof *o);
+    o->mode = HANDEYE_TWIST_T_MODE_STATIC;
+    o->granularity_s = c->granularity_s;
+    memcpy(o->v_mmps, v, sizeof v);
+    memcpy(o->w_radps, w, sizeof w);
+    memcpy(o->a_mm, ctl->sk.a_mm, sizeof o->a_mm);
+    ctl->off.pending = true;
+  } else {
+    tw->mode = HANDEYE_TWIST_T_MODE_DYNAMIC;
+    memcpy(tw->v_mmps, v, sizeof v);
+    memcpy(tw->w_radps, w, sizeof w);
+    memcpy(tw->a_mm, ctl->sk.a_mm, sizeof tw->a_mm);
+  }
+  memcpy(ctl->v_mmps, v, sizeof v);
+  memcpy(ctl->w_radps, w, sizeof w);
+  if (ctl->sk.degraded)
+    snprintf(ctl->message, sizeof ctl->message, "request %d: step '%.40s': servoing on the rows "
+             "observed; missing %.150s", ctl->job.id, ctl->job.eff.name, ctl->sk.missing);
+  phase_converge(ctl, now);
+}
+
+/* ---- phase: publish --------------------------------------------------------------------- */
 
 static void fill_status(dmn_ctl_t *ctl, int64_t now_utime, const handeye_twist_t *tw,
                         handeye_status_t *s)
 {
   const dmn_skill_out_t *k = &ctl->sk;
+  const dmn_job_t *j = &ctl->job;
   memset(s, 0, sizeof *s);
   s->utime = now_utime;
   s->seq = ctl->status_seq++;
-  s->image_utime = ctl->feat.valid ? ctl->feat.utime : 0;
-  s->request_id = ctl->request_id;
+  s->image_utime = ctl->m.feat.valid ? ctl->m.feat.utime : 0;
+  s->request_id = j->id;
   s->state = ctl->state;
   s->fault = ctl->fault;
-  bool active = ctl->request_id > 0 && ctl->task.nsteps > 0 && ctl->step >= 0;
-  s->skill = active ? ctl->eff.skill : RQ(SKILL_NONE);
-  s->step = active && ctl->is_task ? ctl->step : -1;
-  s->nsteps = active && ctl->is_task ? ctl->task.nsteps : 0;
-  s->step_name = active && ctl->is_task ? ctl->eff.name : "";
+  bool on = j->id > 0 && j->task.nsteps > 0 && j->step >= 0;
+  s->skill = on ? j->eff.skill : RQ(SKILL_NONE);
+  s->step = on && j->is_task ? j->step : -1;
+  s->nsteps = on && j->is_task ? j->task.nsteps : 0;
+  s->step_name = on && j->is_task ? (char *)j->eff.name : "";
   s->nerror = k->nerror;
   s->error = (double *)k->error;
   s->error_norm = k->error_norm;
@@ -413,180 +921,41 @@ static void fill_status(dmn_ctl_t *ctl, int64_t now_utime, const handeye_twist_t
   s->line_dirs = ctl->line_rows;
   memcpy(s->twist_v_mmps, tw->v_mmps, sizeof s->twist_v_mmps);
   memcpy(s->twist_w_radps, tw->w_radps, sizeof s->twist_w_radps);
-  s->latency_ms = ctl->latency_ms;
-  s->compute_us = ctl->compute_us;
-  s->rejected_features = ctl->rejected_features;
-  s->rejected_arm = ctl->rejected_arm;
-  s->rejected_requests = ctl->rejected_requests;
+  s->latency_ms = ctl->m.latency_ms;
+  s->compute_us = ctl->m.compute_us;
+  s->rejected_features = ctl->m.rejected_features;
+  s->rejected_arm = ctl->m.rejected_arm;
+  s->rejected_requests = ctl->m.rejected_requests;
+  s->missing = active(ctl) ? (char *)k->missing : "";
   s->message = ctl->message;
 }
 
-/* Setpoint commands for this cycle: the ramp's current value, then the final value a few
- * times (UDP may drop one). */
-static void setpoint_cmds(dmn_ctl_t *ctl, int64_t now, int64_t now_utime, dmn_ctl_out_t *out)
+/* The twist of the cycle: an offset move's (phase_offset chose whether to publish), the
+ * skill's, or zero: always when nothing runs or a hold is on; while a step waits (setpoints,
+ * a lost feature) zero in dynamic mode, nothing in static mode between its moves. */
+static void phase_publish(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out,
+                          bool offset_cycle)
 {
-  for (int i = 0; i < ctl->eff.nsetpoints && out->ncmds < DMN_STEP_MAX_SETPOINTS; i++) {
-    dmn_sp_state_t *s = sp_find(ctl, ctl->eff.setpoint[i].name, false);
-    if (!s) continue;
-    double f = 1.0;
-    if (now < ctl->ramp_end_mono)
-      f = (double)(now - ctl->ramp_start_mono) / (double)(ctl->ramp_end_mono - ctl->ramp_start_mono);
-    else if (s->resend <= 0)
-      continue;
-    else
-      s->resend--;
-    s->d1 = s->from_d1 + f * (s->to_d1 - s->from_d1);
-    s->d2 = s->from_d2 + f * (s->to_d2 - s->from_d2);
-    handeye_tracker_command_t *c = &out->cmd[out->ncmds++];
-    memset(c, 0, sizeof *c);
-    c->utime = now_utime;
-    c->id = ++ctl->cmd_id;
-    c->command = HANDEYE_TRACKER_COMMAND_T_CMD_SET_SETPOINT;
-    c->name = s->name;
-    c->camera = -1;
-    c->d1 = s->d1;
-    c->d2 = s->d2;
-    ctl->settle_utime = now_utime;
-  }
-}
-
-static bool outside_workspace(const dmn_ctl_t *ctl)
-{
-  if (!ctl->arm.valid) return false;
-  for (int k = 0; k < 3; k++)
-    if (ctl->arm.tool_p_mm[k] < ctl->set.c.workspace_min_mm[k] ||
-        ctl->arm.tool_p_mm[k] > ctl->set.c.workspace_max_mm[k])
-      return true;
-  return false;
-}
-
-/* Safety triggers checked before the skill runs. Returns FAULT_* or NONE with why. */
-static int16_t check_inputs(dmn_ctl_t *ctl, int64_t now, char *why, size_t whylen)
-{
-  const dmn_config_t *c = &ctl->set.c;
-  int64_t late = ctl->late_us > 0 ? ctl->late_us : 0;
-  int64_t age = feature_age_us(ctl, now);
-  if (age > feature_bound_us(ctl)) {
-    snprintf(why, whylen, "features are %.0f ms old (bound %d frames = %.0f ms)", age / 1e3,
-             c->feature_stale_frames, feature_bound_us(ctl) / 1e3);
-    return FT(STALE_FEATURES);
-  }
-  unsigned need = dmn_skill_roles(ctl->eff.skill);
-  for (int r = 0; r < DMN_NROLES; r++) {
-    if (!(need & (1u << r))) continue;
-    char names[2][DMN_NAME_MAX];
-    dmn_role_split(ctl->eff.role[r], names[0], names[1]);
-    for (int k = 0; k < 2; k++) {
-      if (!names[k][0]) continue;
-      const dmn_feature_t *f = dmn_features_find(&ctl->feat, names[k]);
-      if (!dmn_feature_usable(f)) {
-        snprintf(why, whylen, "feature '%s' (role %s) is %s", names[k],
-                 dmn_role_name((dmn_role_t)r), f ? "lost" : "missing from the frame");
-        return FT(LOST_FEATURE);
-      }
+  handeye_twist_t *tw = &out->twist;
+  bool moving = active(ctl) && !ctl->wait.holding;
+  if (!moving || offset_cycle) {
+    if (!moving) {
+      int64_t iu = tw->image_utime;
+      memset(tw, 0, sizeof *tw);
+      tw->utime = tk->utime;
+      tw->image_utime = iu;
+      tw->mode = HANDEYE_TWIST_T_MODE_STOP;
+      out->publish_twist = true;
+      memset(ctl->v_mmps, 0, sizeof ctl->v_mmps);
+      memset(ctl->w_radps, 0, sizeof ctl->w_radps);
     }
+  } else if (tw->mode == HANDEYE_TWIST_T_MODE_STOP) {
+    out->publish_twist = ctl->set.c.mode != DMN_MODE_STATIC;
+    memset(ctl->v_mmps, 0, sizeof ctl->v_mmps);
+    memset(ctl->w_radps, 0, sizeof ctl->w_radps);
   }
-  if (c->require_arm) {
-    int64_t aage = dmn_arm_age_us(&ctl->arm, now);
-    int64_t abound = (int64_t)(c->arm_stale_ms * 1e3);
-    if (aage != INT64_MAX) aage -= late < abound ? late : abound;
-    if (aage > abound) {
-      snprintf(why, whylen, "arm state is %.0f ms old (bound %.0f ms)",
-               aage == INT64_MAX ? INFINITY : aage / 1e3, c->arm_stale_ms);
-      return FT(STALE_ARM);
-    }
-  }
-  if (outside_workspace(ctl)) {
-    snprintf(why, whylen, "tool at (%.1f, %.1f, %.1f) mm is outside the workspace",
-             ctl->arm.tool_p_mm[0], ctl->arm.tool_p_mm[1], ctl->arm.tool_p_mm[2]);
-    return FT(WORKSPACE);
-  }
-  if ((double)(now - ctl->step_start_mono) > ctl->eff.timeout_s * 1e6) {
-    snprintf(why, whylen, "step did not converge within %.1f s (error %.2f px, tolerance "
-             "%.2f px)", ctl->eff.timeout_s, ctl->sk.error_px, ctl->eff.tolerance_px);
-    return FT(TIMEOUT);
-  }
-  return FT(NONE);
-}
-
-/* safety.stale_hold_ms: a stale input (features or arm) starts a hold instead of a fault:
- * NONE is returned while it lasts (the cycle commands zero: ctl->holding), the stale fault once
- * it ran out (why says so). Any other fault, or none, ends a hold; none resumes the skill. */
-static int16_t stale_hold(dmn_ctl_t *ctl, int64_t now, int16_t fault, char *why, size_t whylen)
-{
-  const dmn_config_t *c = &ctl->set.c;
-  bool stale = fault == FT(STALE_FEATURES) || fault == FT(STALE_ARM);
-  if (stale && c->stale_hold_ms > 0) {
-    int64_t hold_us = (int64_t)(c->stale_hold_ms * 1e3);
-    if (!ctl->holding) {
-      ctl->holding = true;
-      ctl->hold_since_mono = now;
-      ctl->hold_fault = fault;
-      ctl->holds++;
-      ctl->static_waiting = false;
-      he_warn("HOLD %s: %s; zero twist, FAULT after %.0f ms without fresh inputs",
-              dmn_fault_name(fault), why, c->stale_hold_ms);
-    }
-    if (now - ctl->hold_since_mono > hold_us) {
-      size_t n = strlen(why);
-      snprintf(why + n, whylen - n, " (no fresh inputs within the %.0f ms hold)",
-               c->stale_hold_ms);
-      return fault;
-    }
-    snprintf(ctl->message, sizeof ctl->message, "request %d: holding (zero twist): %.150s; "
-             "FAULT in %.0f ms without fresh inputs", ctl->request_id, why,
-             (double)(hold_us - (now - ctl->hold_since_mono)) / 1e3);
-    return FT(NONE);
-  }
-  if (ctl->holding) {
-    ctl->holding = false;
-    ctl->within_since_mono = 0;
-    if (fault == FT(NONE)) {
-      double held_ms = (double)(now - ctl->hold_since_mono) / 1e3;
-      he_info("request %d: fresh inputs after a %.0f ms hold (%s): resumed", ctl->request_id,
-              held_ms, dmn_fault_name(ctl->hold_fault));
-      snprintf(ctl->message, sizeof ctl->message, "request %d: resumed after a %.0f ms hold "
-               "(%s)", ctl->request_id, held_ms, dmn_fault_name(ctl->hold_fault));
-    }
-  }
-  return fault;
-}
-
-/* A step converged: next step, next repetition, or done. */
-static void step_done(dmn_ctl_t *ctl, int64_t now)
-{
-  if (!ctl->is_task) {
-    if (ctl->state != ST(CONVERGED))
-      enter(ctl, ST(CONVERGED), FT(NONE), "request %d: converged, error %.3f px (stereo "
-            "residual %.3f px)", ctl->request_id, ctl->sk.error_px, ctl->sk.residual_px);
-    return;
-  }
-  he_info("task '%s' rep %d/%d step %d/%d '%s' converged (error %.3f px, stereo residual "
-          "%.3f px)", ctl->task.name, ctl->rep + 1, ctl->task.repeat, ctl->step + 1,
-          ctl->task.nsteps, ctl->eff.name, ctl->sk.error_px, ctl->sk.residual_px);
-  int next = ctl->step + 1;
-  if (next == ctl->task.nsteps) {
-    next = 0;
-    if (++ctl->rep == ctl->task.repeat) {
-      enter(ctl, ST(DONE), FT(NONE), "request %d: task '%s' done (%d step%s x %d)",
-            ctl->request_id, ctl->task.name, ctl->task.nsteps, ctl->task.nsteps == 1 ? "" : "s",
-            ctl->task.repeat);
-      return;
-    }
-  }
-  char why[200];
-  double done_px = ctl->sk.error_px, done_s = (double)(now - ctl->step_start_mono) / 1e6;
-  ctl->step = next;
-  int rc = step_begin(ctl, &ctl->task.step[next], now, why, sizeof why);
-  if (rc != 0) {
-    enter(ctl, ST(FAULT), (int16_t)rc, "task '%s' step %d '%s': %s", ctl->task.name, next + 1,
-          ctl->task.step[next].name, why);
-    return;
-  }
-  snprintf(ctl->message, sizeof ctl->message, "task '%s' rep %d/%d step %d/%d '%s' (%s); "
-           "previous step done: %.2f px in %.1f s", ctl->task.name, ctl->rep + 1,
-           ctl->task.repeat, next + 1, ctl->task.nsteps, ctl->eff.name,
-           dmn_skill_name(ctl->eff.skill), done_px, done_s);
+  if (out->publish_twist && !(moving && offset_cycle)) tw->seq = ctl->twist_seq++;
+  fill_status(ctl, tk->utime, tw, &out->status);
 }
 
 /* Nanosecond monotonic clock for the compute time (he_mono_us is too coarse for it). */
@@ -597,142 +966,53 @@ static double mono_ns(void)
   return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
 }
 
-void dmn_ctl_cycle(dmn_ctl_t *ctl, int64_t now, int64_t now_utime, dmn_ctl_out_t *out)
+void dmn_ctl_cycle(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
 {
-  const dmn_config_t *c = &ctl->set.c;
   double t0 = mono_ns();
   handeye_twist_t *tw = &out->twist;
   memset(tw, 0, sizeof *tw);
   out->ncmds = 0;
   out->publish_twist = true;
-  tw->utime = now_utime;
-  tw->image_utime = ctl->feat.valid ? ctl->feat.utime : 0;
-  zero_twist(tw);
-  ctl->last_cycle_mono = now;
-
-  if (ctl->state == ST(RUNNING) || ctl->state == ST(CONVERGED)) {
-    char why[200];
-    setpoint_cmds(ctl, now, now_utime, out);
-    int16_t fault = check_inputs(ctl, now, why, sizeof why);
-    fault = stale_hold(ctl, now, fault, why, sizeof why);
+  tw->utime = tk->utime;
+  tw->image_utime = ctl->m.feat.valid ? ctl->m.feat.utime : 0;
+  tw->mode = HANDEYE_TWIST_T_MODE_STOP;
+  bool offset_cycle = false;
+  if (active(ctl)) {
+    char why[256];
+    int16_t fault = phase_setpoints(ctl, tk, out, why, sizeof why);
+    if (fault == FT(NONE)) fault = phase_check(ctl, tk, why, sizeof why);
+    fault = phase_hold(ctl, tk->mono_us, fault, why, sizeof why);
     if (fault == FT(TIMEOUT)) {
       enter(ctl, ST(FAILED), fault, "%s", why);
     } else if (fault != FT(NONE)) {
       enter(ctl, ST(FAULT), fault, "%s", why);
-    } else if (ctl->static_waiting) {
-      /* static mode: the offset move must finish before the next one is computed */
-      if (ctl->arm.move_done && ctl->arm.last_twist_utime >= ctl->static_sent_utime &&
-          ctl->arm.utime > ctl->static_sent_utime) {
-        ctl->static_waiting = false;
-        if (ctl->settle_utime < ctl->arm.utime) ctl->settle_utime = ctl->arm.utime;
-      } else if (now > ctl->static_deadline_mono) {
-        enter(ctl, ST(FAULT), FT(STALE_ARM), "offset move not done in time (static_wait_s %.1f s "
-              "after its duration)", c->static_wait_s);
-      }
-      out->publish_twist = ctl->static_waiting ? false : true;
-    }
-    bool run = (ctl->state == ST(RUNNING) || ctl->state == ST(CONVERGED)) &&
-               !ctl->static_waiting && !ctl->holding;
-    if (run && ctl->approach_pending) {
-      /* Appendix B: the open-loop move first, then the closed loop from near the goal */
-      ctl->approach_pending = false;
-      tw->mode = HANDEYE_TWIST_T_MODE_STATIC;
-      tw->granularity_s = ctl->approach_g;
-      memcpy(tw->v_mmps, ctl->approach_v, sizeof tw->v_mmps);
-      memcpy(tw->w_radps, ctl->approach_w, sizeof tw->w_radps);
-      memcpy(tw->a_mm, ctl->approach_a, sizeof tw->a_mm);
-      ctl->static_waiting = true;
-      ctl->static_sent_utime = now_utime;
-      ctl->static_deadline_mono = now + (int64_t)((ctl->approach_g + c->static_wait_s) * 1e6);
-      run = false;
-      he_info("request %d: open-loop approach move (%.1f mm, %.2f deg) over %.2f s",
-              ctl->request_id, norm3(ctl->approach_v) * ctl->approach_g,
-              norm3(ctl->approach_w) * ctl->approach_g * 180 / M_PI, ctl->approach_g);
-    }
-    /* static mode computes the next move only on a frame captured after the last one ended */
-    if (run && c->mode == DMN_MODE_STATIC && ctl->feat.utime <= ctl->settle_utime &&
-        ctl->settle_utime > 0 && now >= ctl->ramp_end_mono) {
-      run = false;
-      out->publish_twist = false;
-    }
-    if (run && ctl->ramping && now >= ctl->ramp_end_mono) {
-      ctl->ramping = false;
-      dmn_skill_reset_integrator(ctl->skill);
-    }
-    if (run) {
-      dmn_skill_cycle(ctl->skill, &ctl->feat, ctl->v_mmps, ctl->w_radps, c->cond_max, c->sigma_min,
-                      &ctl->sk);
-      if (ctl->sk.fault != FT(NONE)) {
-        enter(ctl, ST(FAULT), ctl->sk.fault, "%s", ctl->sk.why);
-      } else {
-        double v[3], w[3];
-        memcpy(v, ctl->sk.v_mmps, sizeof v);
-        memcpy(w, ctl->sk.w_radps, sizeof w);
-        bool finite = true;
-        for (int k = 0; k < 3; k++)
-          finite = finite && isfinite(v[k]) && isfinite(w[k]) && isfinite(ctl->sk.a_mm[k]);
-        if (!finite) {
-          enter(ctl, ST(FAULT), FT(NONFINITE), "non-finite twist from skill %s",
-                dmn_skill_name(ctl->eff.skill));
-        } else {
-          if (c->mode == DMN_MODE_STATIC) {
-            static const double zero[3];
-            clamp3(v, zero, c->v_max_mmps, 0);
-            clamp3(w, zero, c->w_max_radps, 0);
-            tw->mode = HANDEYE_TWIST_T_MODE_STATIC;
-            tw->granularity_s = c->granularity_s;
-            ctl->static_waiting = true;
-            ctl->static_sent_utime = now_utime;
-            ctl->static_deadline_mono = now + (int64_t)((c->granularity_s + c->static_wait_s) * 1e6);
-          } else {
-            double dt = period_s(ctl);
-            clamp3(v, ctl->v_mmps, c->v_max_mmps, c->a_max_mmps2 * dt);
-            clamp3(w, ctl->w_radps, c->w_max_radps, c->alpha_max_radps2 * dt);
-            tw->mode = HANDEYE_TWIST_T_MODE_DYNAMIC;
-          }
-          memcpy(tw->v_mmps, v, sizeof v);
-          memcpy(tw->w_radps, w, sizeof w);
-          memcpy(tw->a_mm, ctl->sk.a_mm, sizeof tw->a_mm);
-          memcpy(ctl->v_mmps, v, sizeof v);
-          memcpy(ctl->w_radps, w, sizeof w);
-          /* convergence counts only on frames taken after the setpoints stopped moving */
-          bool settled = now >= ctl->ramp_end_mono && ctl->feat.utime > ctl->settle_utime;
-          if (settled && ctl->sk.error_px <= ctl->eff.tolerance_px) {
-            if (!ctl->within_since_mono) ctl->within_since_mono = now;
-            if ((double)(now - ctl->within_since_mono) >= ctl->eff.dwell_s * 1e6)
-              step_done(ctl, now);
-          } else {
-            ctl->within_since_mono = 0;
-            if (ctl->state == ST(CONVERGED))
-              enter(ctl, ST(RUNNING), FT(NONE), "request %d: error %.3f px left the tolerance",
-                    ctl->request_id, ctl->sk.error_px);
-          }
-        }
+    } else if (!ctl->wait.holding) {
+      int16_t of;
+      offset_cycle = phase_offset(ctl, tk, out, &of, why, sizeof why);
+      if (of != FT(NONE)) {
+        enter(ctl, ST(FAULT), of, "%s", why);
+      } else if (!offset_cycle && is_move(&ctl->job.eff)) {
+        step_done(ctl, tk->mono_us);
+      } else if (!offset_cycle) {
+        phase_skill(ctl, tk, tw);
+        if (ctl->off.pending && active(ctl))   /* static mode: this cycle's move */
+          offset_cycle = phase_offset(ctl, tk, out, &of, why, sizeof why);
       }
     }
   }
-  if ((ctl->state != ST(RUNNING) && ctl->state != ST(CONVERGED)) || ctl->holding) {
-    zero_twist(tw);
-    out->publish_twist = true;
-    memset(ctl->v_mmps, 0, sizeof ctl->v_mmps);
-    memset(ctl->w_radps, 0, sizeof ctl->w_radps);
-  }
-  if (out->publish_twist) tw->seq = ctl->twist_seq++;
-  ctl->compute_us = (mono_ns() - t0) / 1e3;
-  fill_status(ctl, now_utime, tw, &out->status);
+  ctl->m.compute_us = (mono_ns() - t0) / 1e3;
+  phase_publish(ctl, tk, out, offset_cycle);
 }
 
-void dmn_ctl_shutdown(dmn_ctl_t *ctl, int64_t now_mono_us, int64_t now_utime,
-                      dmn_ctl_out_t *out)
+void dmn_ctl_shutdown(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
 {
   enter(ctl, ST(FAULT), FT(SHUTDOWN), "shutting down: zero twist");
-  dmn_ctl_cycle(ctl, now_mono_us, now_utime, out);
+  dmn_ctl_cycle(ctl, tk, out);
   out->ncmds = 0;
 }
 
 int64_t dmn_ctl_stale_deadline(const dmn_ctl_t *ctl)
 {
-  if ((ctl->state != ST(RUNNING) && ctl->state != ST(CONVERGED)) || !ctl->feat.valid)
-    return INT64_MAX;
-  return ctl->feat.arrival_mono_us - ctl->feat.transit_us + feature_bound_us(ctl) + 1;
+  if (!active(ctl) || !ctl->m.feat.valid || is_move(&ctl->job.eff)) return INT64_MAX;
+  return ctl->m.feat.arrival_mono_us - ctl->m.feat.transit_us + feature_bound_us(ctl) + 1;
 }

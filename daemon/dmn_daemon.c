@@ -10,6 +10,7 @@
 
 #include <lcm/eventlog.h>
 
+#include "he/cmdseq.h"
 #include "he/log.h"
 #include "he/time.h"
 #include "he/validate.h"
@@ -40,7 +41,7 @@ static void on_features(const lcm_recv_buf_t *rbuf, const char *channel, void *u
   handeye_features_t m;
   char why[256];
   if (he_decode_features(rbuf->data, rbuf->data_size, &m, why, sizeof why) != 0) {
-    log_reject(channel, ++d->ctl.rejected_features, why);
+    log_reject(channel, ++d->ctl.m.rejected_features, why);
     return;
   }
   dmn_ctl_on_features(&d->ctl, &m, clock_mono(d), clock_utime(d));
@@ -53,7 +54,7 @@ static void on_arm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
   handeye_arm_state_t m;
   char why[256];
   if (he_decode_arm_state(rbuf->data, rbuf->data_size, &m, why, sizeof why) != 0) {
-    log_reject(channel, ++d->ctl.rejected_arm, why);
+    log_reject(channel, ++d->ctl.m.rejected_arm, why);
     return;
   }
   dmn_ctl_on_arm(&d->ctl, &m, clock_mono(d));
@@ -66,11 +67,22 @@ static void on_skill(const lcm_recv_buf_t *rbuf, const char *channel, void *user
   handeye_skill_request_t m;
   char why[256];
   if (he_decode_skill_request(rbuf->data, rbuf->data_size, &m, why, sizeof why) != 0) {
-    log_reject(channel, d->ctl.rejected_requests + 1, why);
+    log_reject(channel, d->ctl.m.rejected_requests + 1, why);
     dmn_ctl_refuse(&d->ctl, why);  /* a malformed request stops the arm (DESIGN.md 5) */
     return;
   }
-  dmn_ctl_on_request(&d->ctl, &m, clock_mono(d));
+  /* one target: a sender's requests apply in its order, each at most once (a late copy of
+   * a skill request must never restart what a newer STOP stopped) */
+  he_cmd_verdict_t v = he_cmdseq_accept(&d->cmds, m.sender, m.seq, NULL, 0);
+  int8_t result = he_cmd_verdict_result(v);
+  const char *what = he_cmd_verdict_name(v);
+  if (v == HE_CMD_APPLY) {
+    if (dmn_ctl_on_request(&d->ctl, &m, clock_mono(d)) != 0) result = HANDEYE_ACK_T_RESULT_REFUSED;
+    what = d->ctl.message;
+  }
+  if (!d->replay &&
+      he_cmd_ack(d->lcm, d->ch_ack, "handeyed", HE_CHANNEL_SKILL, m.sender, m.seq, result, what))
+    d->publish_errors++;
   handeye_skill_request_t_decode_cleanup(&m);
 }
 
@@ -84,13 +96,17 @@ int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char
   struct { char *out; const char *base; } ch[] = {
       {d->ch_features, HE_CHANNEL_FEATURES}, {d->ch_arm, HE_CHANNEL_ARM_STATE},
       {d->ch_skill, HE_CHANNEL_SKILL},       {d->ch_twist, HE_CHANNEL_TWIST},
-      {d->ch_status, HE_CHANNEL_STATUS},     {d->ch_tracker, HE_CHANNEL_TRACKER_COMMAND}};
+      {d->ch_status, HE_CHANNEL_STATUS},     {d->ch_tracker, HE_CHANNEL_TRACKER_COMMAND},
+      {d->ch_ack, HE_CHANNEL_ACK}};
   for (size_t i = 0; i < sizeof ch / sizeof ch[0]; i++)
     if (he_channel_name(ch[i].out, HE_CHANNEL_NAME_MAX, pf, ch[i].base) != 0) {
       snprintf(why, whylen, "[daemon] channel_prefix '%s' gives an invalid channel name", pf);
       return -1;
     }
-  if (dmn_ctl_init(&d->ctl, set, why, whylen) != 0) return -1;
+  char sender[DMN_NAME_MAX];
+  snprintf(sender, sizeof sender, "handeyed:%d", (int)getpid());
+  he_cmdseq_init(&d->cmds);
+  if (dmn_ctl_init(&d->ctl, set, sender, why, whylen) != 0) return -1;
   if (he_heartbeat_init(&d->hb, lcm, pf, "handeyed") != 0) {
     snprintf(why, whylen, "heartbeat channel name invalid");
     goto fail_ctl;
@@ -145,13 +161,14 @@ static void publish(dmn_daemon_t *d)
     if (o->twist.image_utime > 0)
       dmn_ctl_set_latency(&d->ctl, (double)(clock_utime(d) - o->twist.image_utime) / 1e3);
   }
-  o->status.latency_ms = d->ctl.latency_ms;
+  o->status.latency_ms = d->ctl.m.latency_ms;
   if (handeye_status_t_publish(d->lcm, d->ch_status, &o->status) != 0) d->publish_errors++;
 }
 
 void dmn_daemon_cycle(dmn_daemon_t *d)
 {
-  dmn_ctl_cycle(&d->ctl, clock_mono(d), clock_utime(d), &d->out);
+  dmn_tick_t tk = {.mono_us = clock_mono(d), .utime = clock_utime(d), .late_us = d->late_us};
+  dmn_ctl_cycle(&d->ctl, &tk, &d->out);
   publish(d);
   d->cycles++;
 }
@@ -169,7 +186,8 @@ int dmn_daemon_drain(dmn_daemon_t *d)
 
 void dmn_daemon_shutdown(dmn_daemon_t *d)
 {
-  dmn_ctl_shutdown(&d->ctl, he_mono_us(), he_utime_now(), &d->out);
+  dmn_tick_t tk = {.mono_us = he_mono_us(), .utime = he_utime_now(), .late_us = 0};
+  dmn_ctl_shutdown(&d->ctl, &tk, &d->out);
   publish(d);
 }
 
@@ -178,12 +196,12 @@ static void heartbeat(dmn_daemon_t *d)
   const dmn_ctl_t *c = &d->ctl;
   d->hb.counter_values[d->hb_cycles] = d->cycles;
   d->hb.counter_values[d->hb_rejected] =
-      c->rejected_features + c->rejected_arm + c->rejected_requests;
+      c->m.rejected_features + c->m.rejected_arm + c->m.rejected_requests;
   d->hb.counter_values[d->hb_faults] = c->faults;
-  d->hb.counter_values[d->hb_holds] = c->holds;
+  d->hb.counter_values[d->hb_holds] = c->wait.holds;
   d->hb.health = c->state == HANDEYE_STATUS_T_STATE_FAULT ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
                                                           : HANDEYE_HEARTBEAT_T_HEALTH_OK;
-  int64_t age = dmn_features_age_us(&c->feat, he_mono_us());
+  int64_t age = dmn_features_age_us(&c->m.feat, he_mono_us());
   if (age == INT64_MAX)
     snprintf(d->hb.detail, sizeof d->hb.detail, "%s %s, no features: %.180s",
              dmn_state_name(c->state), dmn_fault_name(c->fault), c->message);
@@ -197,7 +215,7 @@ static void heartbeat(dmn_daemon_t *d)
 /* dmn_ctl_stale_deadline, once per features message (INT64_MAX after its early cycle). */
 static int64_t dmn_daemon_stale_deadline(const dmn_daemon_t *d, int64_t early_for)
 {
-  if (d->ctl.feat.received == early_for) return INT64_MAX;
+  if (d->ctl.m.feat.received == early_for) return INT64_MAX;
   return dmn_ctl_stale_deadline(&d->ctl);
 }
 
@@ -260,11 +278,11 @@ int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
                                       (unsigned long long)(expirations - 1));
         /* late = since the first expiry not served on time: the cycle that should have run */
         int64_t now = he_mono_us();
-        d->ctl.late_us = now > due ? now - due : 0;
+        d->late_us = now > due ? now - due : 0;
         due += (int64_t)expirations * period_us;
         if (due < now - 10 * period_us) due = now;        /* resynchronise after a long stop */
         dmn_daemon_cycle(d);
-        d->ctl.late_us = 0;     /* requests handled between cycles are judged at their time */
+        d->late_us = 0;         /* requests handled between cycles are judged at their time */
         heartbeat(d);
       }
     } else if (dl != INT64_MAX && he_mono_us() >= dl) {
@@ -276,8 +294,8 @@ int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
         break;
       }
       if (dmn_daemon_stale_deadline(d, early_for) <= he_mono_us()) {
-        early_for = d->ctl.feat.received;
-        d->ctl.late_us = 0;
+        early_for = d->ctl.m.feat.received;
+        d->late_us = 0;
         dmn_daemon_cycle(d);
       }
     }
@@ -296,7 +314,6 @@ static void replay_apply(dmn_daemon_t *d, const struct dmn_replay_msg *q)
   const char *ch[3] = {d->ch_features, d->ch_arm, d->ch_skill};
   lcm_recv_buf_t rb = {.data = q->data, .data_size = q->size, .recv_utime = q->t, .lcm = d->lcm};
   d->replay_now = q->t;
-  d->ctl.clock_utime = q->t;
   handler[q->kind](&rb, ch[q->kind], d);
 }
 
@@ -346,12 +363,38 @@ static void replay_cycle(dmn_daemon_t *d, const lcm_eventlog_event_t *e)
   handeye_status_t_decode_cleanup(&m);
   replay_flush(d, t);
   d->replay_now = t;
-  d->ctl.clock_utime = t;
   dmn_daemon_cycle(d);
+}
+
+/* The recorded daemon's command identity: its sender id and the seq before its first
+ * TRACKER_COMMAND in the log, so that the replay's setpoint commands are the recorded ones and
+ * the FEATURES' cmd_sender / cmd_seq (which name them) mean the same to the replay. */
+static void replay_adopt_sender(dmn_daemon_t *d, const char *path)
+{
+  lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
+  if (!log) return;
+  lcm_eventlog_event_t *e;
+  while ((e = lcm_eventlog_read_next_event(log)) != NULL) {
+    handeye_tracker_command_t m;
+    char why[256];
+    bool found = !strcmp(e->channel, d->ch_tracker) &&
+                 he_decode_tracker_command(e->data, (size_t)e->datalen, &m, why, sizeof why) == 0;
+    if (found) {
+      snprintf(d->ctl.sender, sizeof d->ctl.sender, "%s", m.sender);
+      d->ctl.cmd_seq = m.seq - 1;
+      he_info("replay: tracker commands as the recorded daemon's (%s, from seq %lld)",
+              d->ctl.sender, (long long)m.seq);
+      handeye_tracker_command_t_decode_cleanup(&m);
+    }
+    lcm_eventlog_free_event(e);
+    if (found) break;
+  }
+  lcm_eventlog_destroy(log);
 }
 
 int64_t dmn_daemon_replay(dmn_daemon_t *d, const char *path, char *why, size_t whylen)
 {
+  replay_adopt_sender(d, path);
   lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
   if (!log) {
     snprintf(why, whylen, "cannot read the log %s: %s", path, strerror(errno));

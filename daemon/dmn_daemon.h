@@ -11,6 +11,7 @@
 
 #include "dmn_ctl.h"
 #include "he/channels.h"
+#include "he/cmdseq.h"
 #include "he/proc.h"
 
 typedef struct {
@@ -21,7 +22,10 @@ typedef struct {
   int hb_rejected, hb_cycles, hb_faults, hb_holds;
   char ch_features[HE_CHANNEL_NAME_MAX], ch_arm[HE_CHANNEL_NAME_MAX],
       ch_skill[HE_CHANNEL_NAME_MAX], ch_twist[HE_CHANNEL_NAME_MAX],
-      ch_status[HE_CHANNEL_NAME_MAX], ch_tracker[HE_CHANNEL_NAME_MAX];
+      ch_status[HE_CHANNEL_NAME_MAX], ch_tracker[HE_CHANNEL_NAME_MAX],
+      ch_ack[HE_CHANNEL_NAME_MAX];
+  he_cmdseq_t cmds;              /* requests applied at most once, in order per sender */
+  int64_t late_us;               /* the loop's lateness for the next cycle (dmn_tick_t) */
   lcm_subscription_t *sub[3];
   int timer_fd;
   int64_t cycles;

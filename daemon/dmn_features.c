@@ -29,6 +29,8 @@ void dmn_features_store(dmn_features_t *fs, const handeye_features_t *m, int64_t
       d->d_px[c] = s->d_px[c];
       d->sigma_px[c] = s->sigma_px[c];
     }
+    snprintf(d->cmd_sender, sizeof d->cmd_sender, "%s", s->cmd_sender ? s->cmd_sender : "");
+    d->cmd_seq = s->cmd_seq;
   }
 }
 
@@ -50,6 +52,16 @@ bool dmn_feature_usable(const dmn_feature_t *f)
 {
   return f && f->status[0] != HANDEYE_FEATURE_T_STATUS_LOST &&
          f->status[1] != HANDEYE_FEATURE_T_STATUS_LOST;
+}
+
+bool dmn_feature_seen(const dmn_feature_t *f, int cam)
+{
+  return f && f->status[cam] != HANDEYE_FEATURE_T_STATUS_LOST;
+}
+
+bool dmn_feature_applied(const dmn_feature_t *f, const char *sender, int64_t seq)
+{
+  return f && !strcmp(f->cmd_sender, sender) && f->cmd_seq >= seq;
 }
 
 void dmn_arm_store(dmn_arm_t *arm, const handeye_arm_state_t *m, int64_t now_mono_us)

@@ -20,6 +20,8 @@ typedef struct {
   double u_px[2], v_px[2];       /* point position / line reference point, px */
   double nx[2], ny[2], d_px[2];  /* line: n . x = d, px */
   double sigma_px[2];
+  char cmd_sender[DMN_NAME_MAX]; /* the last TRACKER_COMMAND applied to it ("", 0 = none) */
+  int64_t cmd_seq;
 } dmn_feature_t;
 
 typedef struct {
@@ -55,6 +57,11 @@ const dmn_feature_t *dmn_features_find(const dmn_features_t *fs, const char *nam
 int64_t dmn_features_age_us(const dmn_features_t *fs, int64_t now_mono_us);
 /* true if the feature is tracked (not LOST) in both cameras. */
 bool dmn_feature_usable(const dmn_feature_t *f);
+/* true if the feature is tracked (not LOST) in camera cam (0 or 1); false for NULL. */
+bool dmn_feature_seen(const dmn_feature_t *f, int cam);
+/* true if the tracker applied command (sender, seq) or a newer one of that sender to the
+ * feature before this frame. */
+bool dmn_feature_applied(const dmn_feature_t *f, const char *sender, int64_t seq);
 
 void dmn_arm_store(dmn_arm_t *arm, const handeye_arm_state_t *m, int64_t now_mono_us);
 /* Monotonic age, us (INT64_MAX if none received). */

@@ -52,6 +52,7 @@ static int16_t fault_of(int code, double sigma_min, double sigma_bound)
   case VS_E_LINE_OF_SIGHT:
   case VS_E_BEHIND:
   case VS_E_DEGENERATE: return FT(SINGULAR);
+  case VS_E_UNOBSERVED: return FT(LOST_FEATURE);
   case VS_E_ARG:
   default: return FT(BAD_REQUEST);
   }
@@ -103,19 +104,34 @@ void dmn_skill_destroy(dmn_skill_t *sk)
   }
 }
 
+/* Adds "NAME@camK" to the list of missing role features (once). */
+static void note_missing(char *list, size_t n, const char *name, int cam)
+{
+  char item[DMN_NAME_MAX + 8];
+  snprintf(item, sizeof item, "%s@cam%d", name, cam);
+  size_t len = strlen(list), il = strlen(item);
+  for (const char *p = strstr(list, item); p; p = strstr(p + 1, item))
+    if ((p == list || p[-1] == ' ') && (p[il] == ' ' || p[il] == '\0')) return;
+  if (len + il + 2 > n) return;
+  snprintf(list + len, n - len, "%s%s", len ? " " : "", item);
+}
+
+/* A point observation: converted where the tracker sees it, lost[] where it does not (a
+ * feature missing from the frame is lost in both cameras). */
 static int point_obs(vs_point_obs_t *o, const dmn_skill_t *sk, const dmn_features_t *fs,
-                     const char *name, char *why, size_t whylen)
+                     const char *name, char *missing, char *why, size_t whylen)
 {
   const dmn_feature_t *f = dmn_features_find(fs, name);
-  if (!dmn_feature_usable(f)) {
-    snprintf(why, whylen, "feature '%s' is %s", name, f ? "lost" : "missing");
-    return FT(LOST_FEATURE);
-  }
-  if (f->kind != HANDEYE_FEATURE_T_KIND_POINT) {
+  if (f && f->kind != HANDEYE_FEATURE_T_KIND_POINT) {
     snprintf(why, whylen, "feature '%s' is not a point", name);
     return FT(BAD_REQUEST);
   }
   for (int c = 0; c < 2; c++) {
+    if (!dmn_feature_seen(f, c)) {
+      o->lost[c] = 1;
+      note_missing(missing, sizeof ((dmn_skill_out_t *)0)->missing, name, c);
+      continue;
+    }
     int rc = vs_camera_pixel_to_point(o->x[c], &sk->rig.cam[c], f->u_px[c], f->v_px[c]);
     if (rc != 0) {
       snprintf(why, whylen, "feature '%s' camera %d: %s", name, c, vs_strerror(rc));
@@ -130,18 +146,19 @@ static int point_obs(vs_point_obs_t *o, const dmn_skill_t *sk, const dmn_feature
  * point projected onto it. */
 static int line_obs(vs_line_obs_t *o, vs_point_obs_t *pt, const dmn_skill_t *sk,
                     const dmn_features_t *fs, const char *name, const char *ptname,
-                    const vs_line_obs_t *other, char *why, size_t whylen)
+                    const vs_line_obs_t *other, char *missing, char *why, size_t whylen)
 {
   const dmn_feature_t *f = dmn_features_find(fs, name);
-  if (!dmn_feature_usable(f)) {
-    snprintf(why, whylen, "feature '%s' is %s", name, f ? "lost" : "missing");
-    return FT(LOST_FEATURE);
-  }
-  if (f->kind != HANDEYE_FEATURE_T_KIND_LINE) {
+  if (f && f->kind != HANDEYE_FEATURE_T_KIND_LINE) {
     snprintf(why, whylen, "feature '%s' is not a line", name);
     return FT(BAD_REQUEST);
   }
   for (int c = 0; c < 2; c++) {
+    if (!dmn_feature_seen(f, c)) {
+      o->lost[c] = 1;
+      note_missing(missing, sizeof ((dmn_skill_out_t *)0)->missing, name, c);
+      continue;
+    }
     int rc = vs_camera_pixel_line_to_line(o->l[c], &sk->rig.cam[c], f->u_px[c], f->v_px[c],
                                           f->nx[c], f->ny[c], f->d_px[c]);
     if (rc != 0) {
@@ -150,10 +167,12 @@ static int line_obs(vs_line_obs_t *o, vs_point_obs_t *pt, const dmn_skill_t *sk,
     }
   }
   if (!pt) return 0;
-  if (ptname && ptname[0]) return point_obs(pt, sk, fs, ptname, why, whylen);
+  if (ptname && ptname[0]) return point_obs(pt, sk, fs, ptname, missing, why, whylen);
   for (int c = 0; c < 2; c++) {
     const double *l = o->l[c];
-    if (other) {
+    pt->lost[c] = o->lost[c] || (other && other->lost[c]);
+    if (o->lost[c]) continue;
+    if (other && !other->lost[c]) {
       /* homogeneous intersection l x m */
       const double *m = other->l[c];
       double h[3] = {l[1] * m[2] - l[2] * m[1], l[2] * m[0] - l[0] * m[2],
@@ -178,37 +197,44 @@ static int line_obs(vs_line_obs_t *o, vs_point_obs_t *pt, const dmn_skill_t *sk,
   return 0;
 }
 
-static int gather(vs_obs_t *obs, const dmn_skill_t *sk, const dmn_features_t *fs, char *why,
-                  size_t whylen)
+/* The observations of the running skill; missing (size of dmn_skill_out_t.missing) lists
+ * the role features not seen, per camera. */
+static int gather(vs_obs_t *obs, const dmn_skill_t *sk, const dmn_features_t *fs, char *missing,
+                  char *why, size_t whylen)
 {
   int rc = 0;
+  char *ms = missing;
   memset(obs, 0, sizeof *obs);
+  missing[0] = '\0';
   switch (sk->kind) {
   case VS_SKILL_POSITION:
-    if ((rc = point_obs(&obs->target[0], sk, fs, sk->p, why, whylen))) return rc;
-    return point_obs(&obs->tool, sk, fs, sk->s, why, whylen);
+    if ((rc = point_obs(&obs->target[0], sk, fs, sk->p, ms, why, whylen))) return rc;
+    return point_obs(&obs->tool, sk, fs, sk->s, ms, why, whylen);
   case VS_SKILL_HOLD:
-    return point_obs(&obs->tool, sk, fs, sk->s, why, whylen);
+    return point_obs(&obs->tool, sk, fs, sk->s, ms, why, whylen);
   case VS_SKILL_POSE:
   case VS_SKILL_GAMMA:
-    if ((rc = point_obs(&obs->target[0], sk, fs, sk->p, why, whylen))) return rc;
-    if ((rc = point_obs(&obs->target[1], sk, fs, sk->s, why, whylen))) return rc;
-    if ((rc = point_obs(&obs->target[2], sk, fs, sk->t, why, whylen))) return rc;
-    if ((rc = line_obs(&obs->line[0], NULL, sk, fs, sk->l, NULL, NULL, why, whylen))) return rc;
-    if ((rc = line_obs(&obs->line[1], NULL, sk, fs, sk->m, NULL, NULL, why, whylen))) return rc;
-    if ((rc = line_obs(&obs->line[0], &obs->line_pt[0], sk, fs, sk->l, sk->lpt, &obs->line[1],
-                       why, whylen)))
+    if ((rc = point_obs(&obs->target[0], sk, fs, sk->p, ms, why, whylen))) return rc;
+    if ((rc = point_obs(&obs->target[1], sk, fs, sk->s, ms, why, whylen))) return rc;
+    if ((rc = point_obs(&obs->target[2], sk, fs, sk->t, ms, why, whylen))) return rc;
+    if ((rc = line_obs(&obs->line[0], NULL, sk, fs, sk->l, NULL, NULL, ms, why, whylen)))
       return rc;
-    return line_obs(&obs->line[1], &obs->line_pt[1], sk, fs, sk->m, sk->mpt, &obs->line[0], why,
-                    whylen);
+    if ((rc = line_obs(&obs->line[1], NULL, sk, fs, sk->m, NULL, NULL, ms, why, whylen)))
+      return rc;
+    if ((rc = line_obs(&obs->line[0], &obs->line_pt[0], sk, fs, sk->l, sk->lpt, &obs->line[1],
+                       ms, why, whylen)))
+      return rc;
+    return line_obs(&obs->line[1], &obs->line_pt[1], sk, fs, sk->m, sk->mpt, &obs->line[0], ms,
+                    why, whylen);
   case VS_SKILL_ALIGN:
   case VS_SKILL_ALIGN_POINT:
-    if ((rc = point_obs(&obs->target[0], sk, fs, sk->p, why, whylen))) return rc;
-    if ((rc = point_obs(&obs->target[1], sk, fs, sk->s, why, whylen))) return rc;
-    if ((rc = line_obs(&obs->line[0], &obs->line_pt[0], sk, fs, sk->l, sk->lpt, NULL, why,
+    if ((rc = point_obs(&obs->target[0], sk, fs, sk->p, ms, why, whylen))) return rc;
+    if ((rc = point_obs(&obs->target[1], sk, fs, sk->s, ms, why, whylen))) return rc;
+    if ((rc = line_obs(&obs->line[0], &obs->line_pt[0], sk, fs, sk->l, sk->lpt, NULL, ms, why,
                        whylen)))
       return rc;
-    if (sk->kind == VS_SKILL_ALIGN_POINT) return point_obs(&obs->tool, sk, fs, sk->x, why, whylen);
+    if (sk->kind == VS_SKILL_ALIGN_POINT)
+      return point_obs(&obs->tool, sk, fs, sk->x, ms, why, whylen);
     return 0;
   default:
     snprintf(why, whylen, "no skill running");
@@ -237,6 +263,7 @@ static void consistent_error(double ec[VS_MAX_ROWS], const dmn_skill_t *sk,
   int n = vo->rows;
   memcpy(ec, vo->e, sizeof(double) * (size_t)n);
   if (sk->kind != VS_SKILL_POSITION && sk->kind != VS_SKILL_HOLD) return;
+  if (vo->rows_valid != (1u << n) - 1) return;   /* rows missing: not judged for convergence */
   double A[3][3] = {{0}}, b[3] = {0};
   for (int r = 0; r < n; r++)
     for (int i = 0; i < 3; i++) {
@@ -263,6 +290,9 @@ static void fill_out(dmn_skill_out_t *out, const dmn_skill_t *sk, const vs_skill
                      const double *J)
 {
   out->nerror = vo->rows > DMN_MAX_ERROR ? DMN_MAX_ERROR : vo->rows;
+  out->rows = vo->rows;
+  out->rows_valid = vo->rows_valid;
+  out->degraded = vo->rows_valid != (1u << vo->rows) - 1;
   double ec[VS_MAX_ROWS];
   consistent_error(ec, sk, vo, J);
   double px = 0, rpx = 0;
@@ -322,8 +352,8 @@ static int16_t check_conditioning(const dmn_skill_t *sk, const vs_skill_out_t *v
 }
 
 int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t *fs,
-                    double k1, double k2, double kd, double dt_s, double cond_max,
-                    double sigma_min, char *why, size_t whylen)
+                    double k1, double k2, double kd, double lost_gain, double dt_s,
+                    double cond_max, double sigma_min, char *why, size_t whylen)
 {
   int kind = kind_of(st->skill);
   if (kind < 0) {
@@ -345,6 +375,7 @@ int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t 
   prm.k1 = k1;
   prm.k2 = k2;
   prm.kd = kd;
+  prm.lost_gain = lost_gain;
   /* the daemon clamps speed and acceleration itself; libvs's own clamp is kept wide so
    * that its anti-windup sees the same saturation */
   prm.v_max = 1e4;
@@ -358,8 +389,13 @@ int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t 
   vs_skill_reset(sk->vs[kind]);
 
   vs_obs_t obs;
-  int f = gather(&obs, sk, fs, why, whylen);
+  char missing[sizeof ((dmn_skill_out_t *)0)->missing];
+  int f = gather(&obs, sk, fs, missing, why, whylen);
   if (f) return f;
+  if (missing[0]) {
+    snprintf(why, whylen, "not seen in both cameras: %s", missing);
+    return FT(LOST_FEATURE);
+  }
   /* a trial cycle checks that the configuration is not singular at the start */
   vs_skill_out_t vo;
   rc = vs_skill_step(&vo, NULL, sk->vs[kind], &obs, NULL, dt_s);
@@ -388,11 +424,13 @@ void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double las
     return;
   }
   vs_obs_t obs;
-  int16_t f = (int16_t)gather(&obs, sk, fs, out->why, sizeof out->why);
+  int16_t f = (int16_t)gather(&obs, sk, fs, out->missing, out->why, sizeof out->why);
   if (f) {
     out->fault = f;
     return;
   }
+  char missing[sizeof out->missing];
+  memcpy(missing, out->missing, sizeof missing);
   /* feed-forward of what was really commanded (after the daemon's clamps) */
   vs_twist_t prev = sk->prev;
   memcpy(prev.u, last_v_mmps, sizeof prev.u);
@@ -402,9 +440,13 @@ void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double las
   int rc = vs_skill_step(&vo, J, sk->vs[sk->kind], &obs, sk->have_prev ? &prev : NULL,
                          sk->dt_s);
   fill_out(out, sk, &vo, J);
+  memcpy(out->missing, missing, sizeof out->missing);
   if (rc != 0) {
     out->fault = fault_of(rc, vo.sigma_min, sk->sigma_min);
-    snprintf(out->why, sizeof out->why, "%s (cond(J) %.3g)", vs_strerror(rc), vo.cond);
+    if (rc == VS_E_UNOBSERVED)
+      snprintf(out->why, sizeof out->why, "no error row observed: %s", missing);
+    else
+      snprintf(out->why, sizeof out->why, "%s (cond(J) %.3g)", vs_strerror(rc), vo.cond);
     memset(out->v_mmps, 0, sizeof out->v_mmps);
     memset(out->w_radps, 0, sizeof out->w_radps);
     return;
@@ -432,7 +474,8 @@ int dmn_skill_approach(dmn_skill_t *sk, const dmn_features_t *fs, double t_mm[3]
     return FT(BAD_REQUEST);
   }
   vs_obs_t obs;
-  int f = gather(&obs, sk, fs, why, whylen);
+  char missing[sizeof ((dmn_skill_out_t *)0)->missing];
+  int f = gather(&obs, sk, fs, missing, why, whylen);
   if (f) return f;
   double P[3], S[3], T[3], Ld[3], Md[3], Lv[3], Mv[3];
   double *pts[5] = {P, S, T, Ld, Md};

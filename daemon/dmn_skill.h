@@ -33,7 +33,13 @@ typedef struct {
   int nlines;
   const char *line_names[DMN_MAX_LINES];
   double line_dirs[DMN_MAX_LINES][3];
-  int16_t fault;                     /* status_t.FAULT_* or FAULT_NONE */
+  int rows;                          /* error rows of the skill */
+  unsigned rows_valid;               /* bit j: row j observed and used (vs_skill_out_t) */
+  bool degraded;                     /* some rows missing: the skill runs on the others */
+  char missing[200];                 /* role features lost, "NAME@camK" blank-separated */
+  int16_t fault;                     /* status_t.FAULT_* or FAULT_NONE; LOST_FEATURE: no row
+                                        can be observed (or, at start, a feature is not seen
+                                        in both cameras): wait for the tracker */
   char why[160];                     /* reason when fault != NONE */
 } dmn_skill_out_t;
 
@@ -46,17 +52,21 @@ dmn_skill_t *dmn_skill_create(const he_camera_cfg_t cam[2], double k3, double k4
                               char *why, size_t whylen);
 void dmn_skill_destroy(dmn_skill_t *sk);
 
-/* Starts step st on the current features: resolves the role names (unknown name, wrong kind,
- * lost feature are refused), initialises the estimators (eq. 16, 18), resets the integrator
- * and checks the Jacobian at the start (singular or cond above cond_max is refused).
- * k1, k2, kd: effective gains. dt_s: the control period (the static granularity in static
- * mode). Returns 0, or a status_t.FAULT_* code (> 0) with a reason in why. */
+/* Starts step st on the current features: resolves the role names (unknown name, wrong kind
+ * are refused), initialises the estimators (eq. 16, 18: every role feature must be seen in
+ * both cameras, else FAULT_LOST_FEATURE: the caller waits), resets the integrator and checks
+ * the Jacobian at the start (singular or cond above cond_max is refused).
+ * k1, k2, kd: effective gains; lost_gain: their scale while rows are missing. dt_s: the
+ * control period (the static granularity in static mode). Returns 0, or a status_t.FAULT_*
+ * code (> 0) with a reason in why. */
 int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t *fs,
-                    double k1, double k2, double kd, double dt_s, double cond_max,
-                    double sigma_min, char *why, size_t whylen);
+                    double k1, double k2, double kd, double lost_gain, double dt_s,
+                    double cond_max, double sigma_min, char *why, size_t whylen);
 
 /* One control cycle on the current features: estimation update (eq. 17, 21) with the
- * feed-forward of the last commanded twist, error, Jacobian, diagnostics, regulator.
+ * feed-forward of the last commanded twist, error, Jacobian, diagnostics, regulator. A role
+ * feature lost in one camera takes its rows out (out->degraded, out->missing): the skill
+ * runs on the rows left; none left is FAULT_LOST_FEATURE.
  * cond_max, sigma_min: the bounds in force (config). Fills out; out->fault != 0 means the
  * twist must be zero. */
 void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double last_v_mmps[3],

@@ -28,6 +28,7 @@ static const struct {
     {HANDEYE_SKILL_REQUEST_T_SKILL_ALIGN_POINT, "align_point", P_ | S_ | L_ | X_},
     {HANDEYE_SKILL_REQUEST_T_SKILL_GAMMA, "gamma", P_ | S_ | T_ | L_ | M_},
     {HANDEYE_SKILL_REQUEST_T_SKILL_HOLD, "hold", S_},
+    {HANDEYE_SKILL_REQUEST_T_SKILL_MOVE, "move", 0},
 };
 #define NSKILLS (sizeof skills / sizeof skills[0])
 
@@ -38,6 +39,13 @@ unsigned dmn_skill_roles(int8_t skill)
   for (size_t i = 0; i < NSKILLS; i++)
     if (skills[i].skill == skill) return skills[i].roles;
   return 0;
+}
+
+bool dmn_skill_known(int8_t skill)
+{
+  for (size_t i = 0; i < NSKILLS; i++)
+    if (skills[i].skill == skill) return true;
+  return false;
 }
 
 bool dmn_role_is_line(dmn_role_t r) { return r == DMN_ROLE_L || r == DMN_ROLE_M; }
@@ -140,6 +148,13 @@ static int check_step(parser_t *ps, const dmn_step_t *st)
   }
   if (st->approach && st->skill != HANDEYE_SKILL_REQUEST_T_SKILL_POSE)
     return fail(ps, "step '%s': approach is only for the pose skill", st->name);
+  bool moves = false;
+  for (int k = 0; k < 3; k++) moves = moves || st->move_mm[k] != 0 || st->rotate_rad[k] != 0;
+  if (st->skill == HANDEYE_SKILL_REQUEST_T_SKILL_MOVE && !moves)
+    return fail(ps, "step '%s': skill move needs 'move DX DY DZ' (mm) or 'rotate RX RY RZ' "
+                "(degrees)", st->name);
+  if (st->skill != HANDEYE_SKILL_REQUEST_T_SKILL_MOVE && moves)
+    return fail(ps, "step '%s': 'move' and 'rotate' are for the move skill", st->name);
   return 0;
 }
 
@@ -238,8 +253,8 @@ int dmn_task_parse(dmn_task_t *out, const char *text, const char *origin, char *
       NARGS(1);
       int s = dmn_skill_parse(w[1]);
       if (s < 0)
-        return fail(&ps, "unknown skill '%s' (position, pose, align, align_point, gamma, hold)",
-                    w[1]);
+        return fail(&ps, "unknown skill '%s' (position, pose, align, align_point, gamma, hold, "
+                    "move)", w[1]);
       cur->skill = (int8_t)s;
     } else if (strlen(kw) == 1 && strchr("pstlmx", kw[0])) {
       NARGS(1);
@@ -288,6 +303,16 @@ int dmn_task_parse(dmn_task_t *out, const char *text, const char *origin, char *
     } else if (!strcmp(kw, "ramp")) {
       NARGS(1);
       if (number(&ps, w[1], "ramp", 0, 3600, &cur->ramp_s) != 0) return -1;
+    } else if (!strcmp(kw, "move") || !strcmp(kw, "rotate")) {
+      NARGS(3);
+      if (cur == &defaults) return fail(&ps, "'%s' belongs inside a step", kw);
+      bool mv = kw[0] == 'm';
+      for (int k = 0; k < 3; k++) {
+        double v;
+        if (number(&ps, w[1 + k], kw, mv ? -1000 : -180, mv ? 1000 : 180, &v) != 0) return -1;
+        if (mv) cur->move_mm[k] = v;
+        else cur->rotate_rad[k] = v * M_PI / 180.0;
+      }
     } else if (!strcmp(kw, "approach")) {
       NARGS(1);
       if (!strcmp(w[1], "on")) cur->approach = true;

@@ -34,6 +34,8 @@ typedef struct {
   double timeout_s;              /* 0 = default */
   double ramp_s;                 /* time over which the setpoints move to their new d1, d2 */
   bool approach;                 /* Appendix B open-loop approach first (pose only) */
+  double move_mm[3];             /* skill move: TCP translation, W, mm */
+  double rotate_rad[3];          /*   and rotation vector about the TCP, W, rad */
   int nsetpoints;
   dmn_setpoint_t setpoint[DMN_STEP_MAX_SETPOINTS];
 } dmn_step_t;
@@ -45,8 +47,10 @@ typedef struct {
   dmn_step_t step[DMN_TASK_MAX_STEPS];
 } dmn_task_t;
 
-/* The roles a skill needs (bit i = dmn_role_t i) and whether role i must be a line feature. */
+/* The roles a skill needs (bit i = dmn_role_t i; 0 for move) and whether role i must be a line
+ * feature. dmn_skill_known: skill is one of the SKILL_* a step can run (move included). */
 unsigned dmn_skill_roles(int8_t skill);
+bool dmn_skill_known(int8_t skill);
 bool dmn_role_is_line(dmn_role_t r);
 /* "position", "pose", ... for SKILL_*; "?" if unknown. */
 const char *dmn_skill_name(int8_t skill);

@@ -98,6 +98,12 @@ int sim_ctrl_twist(sim_ctrl_t *c, const handeye_twist_t *t, int64_t now_us, char
     sim_ctrl_reject(c);
     return SIM_TWIST_REJECTED;
   }
+  if (t->mode == HANDEYE_TWIST_T_MODE_STATIC && c->accepted > 0 &&
+      t->utime == c->last_twist_utime && t->seq == c->last_twist_seq) {
+    c->duplicates++;
+    if (why) snprintf(why, whylen, "copy of the static twist already accepted");
+    return SIM_TWIST_DUPLICATE;
+  }
   if (c->static_active && t->mode != HANDEYE_TWIST_T_MODE_STOP) {
     c->busy++;
     if (why) snprintf(why, whylen, "static move still running");
@@ -106,6 +112,7 @@ int sim_ctrl_twist(sim_ctrl_t *c, const handeye_twist_t *t, int64_t now_us, char
   c->accepted++;
   c->last_twist_us = now_us;
   c->last_twist_utime = t->utime;
+  c->last_twist_seq = t->seq;
   c->mode = t->mode;
   if (t->mode == HANDEYE_TWIST_T_MODE_STOP) {
     go_to_rest(c, HANDEYE_ARM_STATE_T_STATE_IDLE);

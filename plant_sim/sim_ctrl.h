@@ -48,7 +48,7 @@ typedef struct {
   double err_clamp_rad;
 } sim_ctrl_params_t;
 
-enum { SIM_TWIST_ACCEPTED = 0, SIM_TWIST_BUSY = 1, SIM_TWIST_REJECTED = -1 };
+enum { SIM_TWIST_ACCEPTED = 0, SIM_TWIST_BUSY = 1, SIM_TWIST_DUPLICATE = 2, SIM_TWIST_REJECTED = -1 };
 
 typedef struct {
   sim_ctrl_params_t p;
@@ -60,6 +60,7 @@ typedef struct {
   bool stopping;                 /* braking to rest at the stop deceleration */
   int64_t last_twist_us;         /* receipt time of the last accepted twist (caller clock) */
   int64_t last_twist_utime;      /* its utime field */
+  int64_t last_twist_seq;        /* its seq field */
   double V_des[6];               /* commanded spatial twist (u0 = u + a x w, w), W, mm/s, rad/s */
   double V_cmd[6];               /* acceleration-limited spatial twist being executed */
   sim_tf_t ref;                  /* reference TCP pose */
@@ -71,13 +72,15 @@ typedef struct {
   double s_dur, s_t;
   double qd_prev[SIM_NJ];
   double e_last[6];              /* last pose error (ref - actual) */
-  int64_t accepted, rejected, busy, deadman_trips;
+  int64_t accepted, rejected, busy, duplicates, deadman_trips;
 } sim_ctrl_t;
 
 void sim_ctrl_init(sim_ctrl_t *c, const sim_ctrl_params_t *p, const sim_arm_params_t *arm);
 
 /* Offers a decoded twist received at now_us. Validates it (he_validate_twist plus the mode
- * rules above); returns SIM_TWIST_ACCEPTED, SIM_TWIST_BUSY (valid but a static move is running)
+ * rules above); returns SIM_TWIST_ACCEPTED, SIM_TWIST_BUSY (valid but a static move is running),
+ * SIM_TWIST_DUPLICATE (a copy of the last accepted STATIC twist, same utime and seq: a sender
+ * resends an offset move until ARM_STATE shows it, and a late copy must not move the arm twice)
  * or SIM_TWIST_REJECTED with a reason in why. */
 int sim_ctrl_twist(sim_ctrl_t *c, const handeye_twist_t *t, int64_t now_us, char *why, size_t whylen);
 /* A twist that could not even be decoded: counts as rejected and stops the arm. */

@@ -355,7 +355,7 @@ int he_validate_skill_request(const handeye_skill_request_t *m, char *why, size_
   TRY(chk_range(&w, "skill_request_t.command", m->command, HANDEYE_SKILL_REQUEST_T_CMD_SKILL,
                 HANDEYE_SKILL_REQUEST_T_CMD_MOVE));
   TRY(chk_range(&w, "skill_request_t.skill", m->skill, HANDEYE_SKILL_REQUEST_T_SKILL_NONE,
-                HANDEYE_SKILL_REQUEST_T_SKILL_HOLD));
+                HANDEYE_SKILL_REQUEST_T_SKILL_MOVE));
   TRY(chk_str(&w, "skill_request_t.p", m->p, HE_NAME_MAX, false));
   TRY(chk_str(&w, "skill_request_t.s", m->s, HE_NAME_MAX, false));
   TRY(chk_str(&w, "skill_request_t.t", m->t, HE_NAME_MAX, false));
@@ -393,8 +393,8 @@ int he_validate_status(const handeye_status_t *m, char *why, size_t whylen)
   TRY(chk_nonneg(&w, "status_t.image_utime", m->image_utime));
   TRY(chk_nonneg(&w, "status_t.request_id", m->request_id));
   TRY(chk_range(&w, "status_t.state", m->state, HANDEYE_STATUS_T_STATE_IDLE, HANDEYE_STATUS_T_STATE_FAILED));
-  TRY(chk_range(&w, "status_t.fault", m->fault, HANDEYE_STATUS_T_FAULT_NONE, HANDEYE_STATUS_T_FAULT_LINE_SIGN));
-  TRY(chk_range(&w, "status_t.skill", m->skill, HANDEYE_SKILL_REQUEST_T_SKILL_NONE, HANDEYE_SKILL_REQUEST_T_SKILL_HOLD));
+  TRY(chk_range(&w, "status_t.fault", m->fault, HANDEYE_STATUS_T_FAULT_NONE, HANDEYE_STATUS_T_FAULT_TRACKER_COMMAND));
+  TRY(chk_range(&w, "status_t.skill", m->skill, HANDEYE_SKILL_REQUEST_T_SKILL_NONE, HANDEYE_SKILL_REQUEST_T_SKILL_MOVE));
   TRY(chk_range(&w, "status_t.step", m->step, -1, INT32_MAX));
   TRY(chk_nonneg(&w, "status_t.nsteps", m->nsteps));
   TRY(chk_str(&w, "status_t.step_name", m->step_name, HE_TEXT_MAX, false));

@@ -49,7 +49,8 @@ typedef enum {
   VS_E_CAMERA = -9,       /* camera model invalid (R not a rotation, focal <= 0, ...) */
   VS_E_DEGENERATE = -10,  /* geometric input degenerate (collinear points, parallel lines, ...) */
   VS_E_NO_SOLUTION = -11, /* Appendix B: no real stationing solution */
-  VS_E_UNDISTORT = -12    /* pixel undistortion did not converge */
+  VS_E_UNDISTORT = -12,   /* pixel undistortion did not converge */
+  VS_E_UNOBSERVED = -13   /* a feature needed is not observed in enough cameras (lost[]) */
 } vs_err_t;
 
 /* A static, human-readable name of a code ("ok", "point on baseline", ...). Never NULL; an
@@ -127,17 +128,23 @@ int vs_project_line(double l[3], const vs_camera_t *cam, const double Ld[3], con
 /* Estimation (3.2)                                                                          */
 /* ---------------------------------------------------------------------------------------- */
 
-/* Observation of one point in both cameras: x[i] = unit-focal (u, v) in camera i. */
+/* Observation of one point in both cameras: x[i] = unit-focal (u, v) in camera i.
+ * lost[i] != 0: not observed in camera i (occluded, outside the image, not tracked); x[i] is
+ * then ignored. Zero-initialised means observed in both. */
 typedef struct {
   double x[2][2];
+  unsigned char lost[2];
 } vs_point_obs_t;
 
-/* Observation of one line in both cameras: l[i] = unit-focal (nx, ny, d) in camera i. */
+/* Observation of one line in both cameras: l[i] = unit-focal (nx, ny, d) in camera i; lost[i]
+ * as for points. */
 typedef struct {
   double l[2][3];
+  unsigned char lost[2];
 } vs_line_obs_t;
 
-/* Closed-form triangulation (eq. 14-16): P[3] (W, mm) from obs. cond_opt (optional): the
+/* Closed-form triangulation (eq. 14-16): P[3] (W, mm) from obs (VS_E_UNOBSERVED if it is lost
+ * in a camera). cond_opt (optional): the
  * condition number of A (eq. 14, 4x3; about 1/sin of the angle between the rays, so it grows
  * without bound as the point approaches the baseline).
  * Returns 0, VS_E_ARG, VS_E_NONFINITE, VS_E_BASELINE (A^T A singular: the rays are parallel,
@@ -149,13 +156,17 @@ int vs_point_triangulate(double P[3], double *cond_opt, const vs_rig_t *rig,
 /* One step of the sequential point estimator (eq. 17): with A, b from obs,
  *   P <- P + dt (u + w x (P - a)) - k3 A# (A P_pred - b)
  * (feed-forward of the commanded twist (u, w about a) applied during dt; pass u = w = NULL
- * for a point fixed in W). P is in/out (W, mm). 0 < k3 <= 1 (k3 = 1: deadbeat). On any error
- * P is left unchanged. Returns 0, VS_E_ARG, VS_E_NONFINITE, VS_E_BASELINE. */
+ * for a point fixed in W). P is in/out (W, mm). 0 < k3 <= 1 (k3 = 1: deadbeat). A camera in
+ * which obs is lost contributes no rows: with one camera left, A is 2x3 and A# its minimum-
+ * norm inverse (the correction acts only across that camera's ray; along it the prediction
+ * stands); with none, P is the prediction. On any error P is left unchanged.
+ * Returns 0, VS_E_ARG, VS_E_NONFINITE, VS_E_BASELINE. */
 int vs_point_update(double P[3], const vs_rig_t *rig, const vs_point_obs_t *obs,
                     const double u_opt[3], const double w_opt[3], const double a_opt[3],
                     double dt, double k3);
 
-/* Line direction from its two images (eq. 18) with the sign rule of 3.2:
+/* Line direction from its two images (eq. 18) with the sign rule of 3.2 (VS_E_UNOBSERVED if the
+ * line is lost in a camera):
  * Lv = unit(R_1^T l_1 x R_2^T l_2), then its sign is chosen so that h_i((Ld; Lv)) . l_i > 0 in
  * both cameras (the predicted image normal agrees with the observed one). Ld (W, mm) is the
  * estimated point on the line (needed for the sign test).
@@ -168,7 +179,8 @@ int vs_line_dir_estimate(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t 
 /* One step of the sequential line-direction estimator: prediction Lv <- Lv + dt w x Lv
  * (w NULL: line fixed in W), then the correction of eq. 21 (exact = true) or of the
  * approximate eq. 22 (exact = false) with gain k4, the sign rule, and normalisation to unit
- * length. Lv in/out (W, unit). On any error Lv is left unchanged.
+ * length. Lv in/out (W, unit). The correction needs both images: with the line lost in a
+ * camera only the prediction is applied (return 0). On any error Lv is left unchanged.
  * Returns the codes of vs_line_dir_estimate. */
 int vs_line_dir_update(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *obs,
                        const double Ld[3], const double w_opt[3], double dt, double k4, bool exact);
@@ -243,10 +255,12 @@ typedef struct {
   bool line_exact;        /* true: line update eq. 21, false: eq. 22 */
   vs_center_mode_t center;/* how a is chosen (POSE, ALIGN*, GAMMA; POSITION/HOLD need none) */
   int xcam;               /* ALIGN_POINT: camera (0 or 1) of the extra row */
+  double lost_gain;       /* (0, 1]: k1, k2, kd are scaled by this while rows are missing */
 } vs_skill_params_t;
 
 /* Defaults: k1 = 1, k2 = 0, kd = 0, k3 = k4 = 1, k1_align = 0, z_max = 1e3, v_max = 50 mm/s,
- * w_max = 0.5 rad/s, cond_max = 1e6, line_exact = true, center = VS_CENTER_LINE_PT, xcam = 0. */
+ * w_max = 0.5 rad/s, cond_max = 1e6, line_exact = true, center = VS_CENTER_LINE_PT, xcam = 0,
+ * lost_gain = 0.5. */
 void vs_skill_params_default(vs_skill_params_t *p);
 
 /* Diagnostic flags (bit set in vs_skill_out_t.diag; more than one may be set). BASELINE and
@@ -285,6 +299,9 @@ typedef struct {
   double dir[2][3];       /* estimated unit line directions L_v, M_v (W); unused zero */
   unsigned dir_valid;     /* bit k set: dir[k] is estimated */
   double z[VS_MAX_ROWS];  /* integrator state */
+  unsigned rows_valid;    /* bit j set: row j was observed and used; a row needs every
+                           * feature it is built from in its camera (lost[]); missing rows are
+                           * zero in e, left out of e_norm, J, cond and the regulator */
   vs_twist_t twist;       /* command, clamped; all zero (a kept) on any error */
 } vs_skill_out_t;
 
@@ -320,19 +337,25 @@ int vs_skill_set_rig(vs_skill_t *s, const vs_rig_t *rig);
 int vs_skill_set_center(vs_skill_t *s, const double a[3]);
 
 /* One control cycle, no allocation:
- *   1. estimation: closed-form on the first cycle (or after reset), then eq. 17 / 21-22 with
- *      feed-forward of prev_opt (the twist commanded in the previous cycle, applied for dt;
- *      NULL = none) for tool features; W-fixed targets are updated without feed-forward;
+ *   1. estimation: closed-form on the first cycle (or after reset; every feature must then be
+ *      observed in both cameras, else VS_E_UNOBSERVED), then eq. 17 / 21-22 with feed-forward
+ *      of prev_opt (the twist commanded in the previous cycle, applied for dt; NULL = none)
+ *      for tool features; W-fixed targets are updated without feed-forward; a feature lost in
+ *      a camera is estimated from what is left (vs_point_update, vs_line_dir_update);
  *   2. error e and analytic Jacobian J at the estimates (J_opt, optional, VS_MAX_ROWS*6
  *      doubles row-major, first out->rows rows written);
  *   3. regulator: q = -J^+ (k1 e + k2 z + kd de/dt), J^+ = J^-1 (square), (J^T J)^-1 J^T
  *      (POSITION/HOLD, eq. 10) or J^T (J J^T)^-1 (ALIGN*, 3.3); clamped to v_max/w_max by a
- *      common scale; z += e dt unless the output saturated, then |z_j| <= z_max;
+ *      common scale; z += e dt unless the output saturated, then |z_j| <= z_max. With rows
+ *      missing (rows_valid) the observed rows alone are used, through the minimum-norm
+ *      inverse (the twist moves only in directions they observe), the gains are scaled by
+ *      lost_gain, and missing rows neither integrate nor differentiate; no observed row at
+ *      all is VS_E_UNOBSERVED;
  *   4. diagnostics.
  * dt in s (> 0). On an error the twist is zero (with a), e/J are filled when they could be
  * computed, the integrator is not advanced, and out->status = the return code.
  * Returns 0, VS_E_ARG, VS_E_NONFINITE, VS_E_BASELINE, VS_E_EPIPOLAR, VS_E_SIGN,
- * VS_E_LINE_OF_SIGHT, VS_E_BEHIND, VS_E_SINGULAR. */
+ * VS_E_LINE_OF_SIGHT, VS_E_BEHIND, VS_E_SINGULAR, VS_E_UNOBSERVED. */
 int vs_skill_step(vs_skill_out_t *out, double *J_opt, vs_skill_t *s, const vs_obs_t *obs,
                   const vs_twist_t *prev_opt, double dt);
 

@@ -131,6 +131,7 @@ const char *vs_strerror(int code) {
     case VS_E_DEGENERATE: return "degenerate geometry";
     case VS_E_NO_SOLUTION: return "no real solution";
     case VS_E_UNDISTORT: return "undistortion did not converge";
+    case VS_E_UNOBSERVED: return "feature not observed in enough cameras";
     default: return "unknown error";
   }
 }

@@ -9,8 +9,15 @@ namespace vs {
 namespace {
 using M43 = Eigen::Matrix<double, 4, 3>;
 
-bool obs_finite(const vs_point_obs_t &o) { return finv(&o.x[0][0], 4); }
-bool obs_finite(const vs_line_obs_t &o) { return finv(&o.l[0][0], 6); }
+// Only what is observed must be finite (a lost camera's values are ignored).
+bool obs_finite(const vs_point_obs_t &o) {
+  return (o.lost[0] || finv(o.x[0], 2)) && (o.lost[1] || finv(o.x[1], 2));
+}
+bool obs_finite(const vs_line_obs_t &o) {
+  return (o.lost[0] || finv(o.l[0], 3)) && (o.lost[1] || finv(o.l[1], 3));
+}
+bool both(const vs_point_obs_t &o) { return !o.lost[0] && !o.lost[1]; }
+bool both(const vs_line_obs_t &o) { return !o.lost[0] && !o.lost[1]; }
 
 // eq. 14-15: A P = b for the two cameras.
 void build_A(M43 &A, Eigen::Vector4d &b, const vs_rig_t &rig, const vs_point_obs_t &o) {
@@ -35,6 +42,7 @@ int left_inverse(Eigen::Matrix<double, 3, 4> &Ap, double *cond, const M43 &A) {
 }  // namespace
 
 int triangulate(V3 &P, double *cond, const vs_rig_t &rig, const vs_point_obs_t &o) {
+  if (!both(o)) return VS_E_UNOBSERVED;
   if (!obs_finite(o)) return VS_E_NONFINITE;
   M43 A;
   Eigen::Vector4d b;
@@ -68,6 +76,7 @@ int line_sign(int &sigma, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 
 }
 
 int line_dir_closed(V3 &Lv, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld) {
+  if (!both(o)) return VS_E_UNOBSERVED;
   if (!obs_finite(o) || !Ld.allFinite()) return VS_E_NONFINITE;
   V3 n1 = camR(rig.cam[0]).transpose() * v3(o.l[0]);
   V3 n2 = camR(rig.cam[1]).transpose() * v3(o.l[1]);
@@ -113,10 +122,20 @@ int vs_point_update(double P[3], const vs_rig_t *rig, const vs_point_obs_t *obs,
   M43 A;
   Eigen::Vector4d b;
   build_A(A, b, *rig, *obs);
-  Eigen::Matrix<double, 3, 4> Ap;
-  int rc = left_inverse(Ap, nullptr, A);
-  if (rc) return rc;
-  V3 Xn = pred - k3 * Ap * (A * pred - b);  // eq. 17
+  V3 Xn = pred;
+  if (both(*obs)) {
+    Eigen::Matrix<double, 3, 4> Ap;
+    int rc = left_inverse(Ap, nullptr, A);
+    if (rc) return rc;
+    Xn = pred - k3 * Ap * (A * pred - b);  // eq. 17
+  } else if (!obs->lost[0] || !obs->lost[1]) {
+    // one camera: its two rows, the minimum-norm correction (across its ray only)
+    int i = obs->lost[0] ? 1 : 0;
+    M23 Ai = A.middleRows<2>(2 * i);
+    Eigen::Matrix2d AAt = Ai * Ai.transpose();
+    if (!(std::fabs(AAt.determinant()) > 1e-300)) return VS_E_BASELINE;
+    Xn = pred - k3 * Ai.transpose() * AAt.inverse() * (Ai * pred - b.segment<2>(2 * i));
+  }
   if (!Xn.allFinite()) return VS_E_NONFINITE;
   put3(P, Xn);
   return VS_OK;
@@ -139,12 +158,16 @@ int vs_line_dir_estimate(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t 
 int vs_line_dir_update(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *obs,
                        const double Ld[3], const double w_opt[3], double dt, double k4, bool exact) {
   if (!Lv || !rig || !obs || !Ld || !(dt >= 0) || !(k4 > 0 && k4 <= 1)) return VS_E_ARG;
-  if (!fin3(Lv) || !fin3(Ld) || !finv(&obs->l[0][0], 6) || (w_opt && !fin3(w_opt)) || !fin(dt))
+  if (!fin3(Lv) || !fin3(Ld) || !obs_finite(*obs) || (w_opt && !fin3(w_opt)) || !fin(dt))
     return VS_E_NONFINITE;
   V3 v = v3(Lv);
   if (!(v.norm() > 0)) return VS_E_ARG;
   if (w_opt) v += dt * v3(w_opt).cross(v);  // prediction (eq. 21, first term)
   v.normalize();
+  if (!both(*obs)) {  // the correction needs both images: the prediction alone
+    put3(Lv, v);
+    return VS_OK;
+  }
   V3 ld = v3(Ld);
   int sigma;
   int rc = line_sign(sigma, *rig, *obs, ld, v);

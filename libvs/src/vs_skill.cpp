@@ -16,6 +16,7 @@ struct vs_skill {
   V3 dir[2];
   double z[VS_MAX_ROWS];
   double eprev[VS_MAX_ROWS];
+  unsigned eprev_valid;  // rows of eprev that were observed
   bool have_eprev;
   bool latched;
   vs_point_obs_t hold;
@@ -72,13 +73,16 @@ int beta_row(double &e, R6 &J, const vs_camera_t &cam, const V2 &q, const V3 &l,
   return VS_OK;
 }
 
-int eval(VE &e, MJ &J, vs_skill_kind_t kind, const vs_rig_t &rig, const EvalIn &in, int xcam) {
+// Rows whose inputs are not observed (valid bit clear) are left zero.
+int eval(VE &e, MJ &J, vs_skill_kind_t kind, const vs_rig_t &rig, const EvalIn &in, int xcam,
+         unsigned valid) {
   int r = nrows(kind);
   e.setZero(r);
   J.setZero(r, 6);
   int rc;
   if (translation_only(kind)) {  // alpha = g(S) - g(P) (eq. 9), translation columns only
     for (int i = 0; i < 2; i++) {
+      if (!(valid & (1u << (2 * i)))) continue;
       V2 s;
       M23 G;
       if ((rc = project_point(s, &G, rig.cam[i], in.X))) return rc;
@@ -92,6 +96,10 @@ int eval(VE &e, MJ &J, vs_skill_kind_t kind, const vs_rig_t &rig, const EvalIn &
   for (int j = 0; j < nb; j++) {
     int k = j < 2 ? 0 : 1;
     for (int i = 0; i < 2; i++) {
+      // (gamma rows 2-3 are built from beta rows 0-3: their own validity covers both)
+      if (!(valid & (1u << (2 * j + i))) && !(kind == VS_SKILL_GAMMA && j == 0 &&
+                                               (valid & (1u << (2 + i)))))
+        continue;
       double ej;
       R6 Jj;
       if ((rc = beta_row(ej, Jj, rig.cam[i], in.tq[j][i], in.l[k][i], in.Ld[k], in.Lv[k], in.a)))
@@ -106,7 +114,7 @@ int eval(VE &e, MJ &J, vs_skill_kind_t kind, const vs_rig_t &rig, const EvalIn &
     J.row(2) -= J.row(0);
     J.row(3) -= J.row(1);
   }
-  if (kind == VS_SKILL_ALIGN_POINT) {
+  if (kind == VS_SKILL_ALIGN_POINT && (valid & (1u << 4))) {
     // row 5: signed distance along the image of L from the target P to the tool point X, in
     // camera xcam: b . (x - p) with b = (l_y, -l_x) the line's image direction theta.
     const vs_camera_t &cam = rig.cam[xcam];
@@ -131,6 +139,7 @@ bool params_ok(const vs_skill_params_t &p) {
   auto pos = [](double x) { return std::isfinite(x) && x > 0; };
   auto nonneg = [](double x) { return std::isfinite(x) && x >= 0; };
   return pos(p.k1) && nonneg(p.k2) && nonneg(p.kd) && pos(p.k3) && p.k3 <= 1 && pos(p.k4) &&
+         pos(p.lost_gain) && p.lost_gain <= 1 &&
          p.k4 <= 1 && nonneg(p.k1_align) && pos(p.z_max) && pos(p.v_max) && pos(p.w_max) &&
          std::isfinite(p.cond_max) && p.cond_max > 1 &&
          (p.center == VS_CENTER_GIVEN || p.center == VS_CENTER_LINE_PT) &&
@@ -156,14 +165,42 @@ Uses uses(vs_skill_kind_t k) {
   }
 }
 
+// Only what is observed must be finite (lost cameras' values are ignored).
+bool pfin(const vs_point_obs_t &o) {
+  return (o.lost[0] || finv(o.x[0], 2)) && (o.lost[1] || finv(o.x[1], 2));
+}
+bool lfin(const vs_line_obs_t &o) {
+  return (o.lost[0] || finv(o.l[0], 3)) && (o.lost[1] || finv(o.l[1], 3));
+}
 bool obs_finite(const vs_obs_t &o, vs_skill_kind_t k) {
   Uses u = uses(k);
   for (int j = 0; j < u.ntarget; j++)
-    if (!finv(&o.target[j].x[0][0], 4)) return false;
-  if (u.tool && !finv(&o.tool.x[0][0], 4)) return false;
+    if (!pfin(o.target[j])) return false;
+  if (u.tool && !pfin(o.tool)) return false;
   for (int j = 0; j < u.nline; j++)
-    if (!finv(&o.line[j].l[0][0], 6) || !finv(&o.line_pt[j].x[0][0], 4)) return false;
+    if (!lfin(o.line[j]) || !pfin(o.line_pt[j])) return false;
   return true;
+}
+
+// The observed rows (bit j = row j): a row needs every feature it is built from in its camera.
+unsigned rows_observed(const vs_obs_t &o, vs_skill_kind_t kind, int xcam) {
+  unsigned m = 0;
+  if (translation_only(kind)) {
+    for (int i = 0; i < 2; i++)
+      if (!o.tool.lost[i] && (kind == VS_SKILL_HOLD || !o.target[0].lost[i])) m |= 3u << (2 * i);
+    return m;
+  }
+  int nb = (kind == VS_SKILL_POSE || kind == VS_SKILL_GAMMA) ? 3 : 2;
+  for (int j = 0; j < nb; j++)
+    for (int i = 0; i < 2; i++)
+      if (!o.target[j].lost[i] && !o.line[j < 2 ? 0 : 1].lost[i]) m |= 1u << (2 * j + i);
+  if (kind == VS_SKILL_GAMMA)  // rows 2-3 are beta rows 2-3 minus 0-1
+    for (int i = 0; i < 2; i++)
+      if (!(m & (1u << i))) m &= ~(1u << (2 + i));
+  if (kind == VS_SKILL_ALIGN_POINT && !o.tool.lost[xcam] && !o.target[0].lost[xcam] &&
+      !o.line[0].lost[xcam])
+    m |= 1u << 4;
+  return m;
 }
 
 // Estimation step (3.2). Tool features get the feed-forward of the previous command.
@@ -271,6 +308,7 @@ void vs_skill_params_default(vs_skill_params_t *p) {
   p->line_exact = true;
   p->center = VS_CENTER_LINE_PT;
   p->xcam = 0;
+  p->lost_gain = 0.5;
 }
 
 vs_skill_t *vs_skill_create(vs_skill_kind_t kind, const vs_rig_t *rig,
@@ -360,7 +398,11 @@ int vs_skill_step(vs_skill_out_t *out, double *J_opt, vs_skill_t *s, const vs_ob
   const vs_skill_kind_t kind = s->kind;
   const int r = nrows(kind);
   out->rows = r;
+  const unsigned all = (1u << r) - 1;
+  const unsigned valid = rows_observed(*obs, kind, s->p.xcam);
+  out->rows_valid = valid;
   rc = estimate(s, *obs, prev_opt, dt);
+  if (!rc && !valid) rc = VS_E_UNOBSERVED;
 
   // a: the point the twist refers to
   V3 a = s->a_given;
@@ -386,7 +428,7 @@ int vs_skill_step(vs_skill_out_t *out, double *J_opt, vs_skill_t *s, const vs_ob
       in.Lv[k] = s->dir[k];
     }
     in.a = a;
-    rc = eval(e, J, kind, s->rig, in, s->p.xcam);
+    rc = eval(e, J, kind, s->rig, in, s->p.xcam, valid);
   }
   // estimates out (even on an error: the last good ones)
   out->pt_valid = s->init ? pt_mask(kind) : 0;
@@ -414,9 +456,19 @@ int vs_skill_step(vs_skill_out_t *out, double *J_opt, vs_skill_t *s, const vs_ob
     for (int j = 0; j < r; j++)
       for (int c = 0; c < 6; c++) J_opt[j * 6 + c] = J(j, c);
 
-  // regulator: q = -J^+ (k1 e + k2 z + kd de/dt) (eq. 8, eq. 10, minimum norm of 3.3)
+  // regulator: q = -J^+ (k1 e + k2 z + kd de/dt) (eq. 8, eq. 10, minimum norm of 3.3), on the
+  // observed rows only (all of them, normally)
   const int nc = translation_only(kind) ? 3 : 6;
-  MJ Jr = J.leftCols(nc);
+  int idx[VS_MAX_ROWS], nv = 0;
+  for (int j = 0; j < r; j++)
+    if (valid & (1u << j)) idx[nv++] = j;
+  MJ Jr(nv, nc);
+  VE ev(nv);
+  for (int k = 0; k < nv; k++) {
+    Jr.row(k) = J.row(idx[k]).head(nc);
+    ev(k) = e(idx[k]);
+  }
+  const double g = valid == all ? 1.0 : s->p.lost_gain;
   Eigen::JacobiSVD<MJ> svd(Jr, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const auto &sv = svd.singularValues();
   int ns = (int)sv.size();
@@ -428,19 +480,25 @@ int vs_skill_step(vs_skill_out_t *out, double *J_opt, vs_skill_t *s, const vs_ob
     out->diag |= VS_DIAG_SINGULAR;
     return VS_E_SINGULAR;
   }
-  VE ed = VE::Zero(r);
-  if (s->have_eprev && s->p.kd > 0)
-    for (int j = 0; j < r; j++) ed(j) = (e(j) - s->eprev[j]) / dt;
-  VE znew(r), zold(r);
-  for (int j = 0; j < r; j++) {
-    zold(j) = s->z[j];
+  // derivative and integrator per observed row (a row seen again starts its derivative anew)
+  VE ed = VE::Zero(nv);
+  if (s->p.kd > 0)
+    for (int k = 0; k < nv; k++)
+      if (s->have_eprev && (s->eprev_valid & (1u << idx[k])))
+        ed(k) = (ev(k) - s->eprev[idx[k]]) / dt;
+  VE znew(nv), zold(nv);
+  for (int k = 0; k < nv; k++) {
+    int j = idx[k];
+    zold(k) = s->z[j];
     double zj = s->p.k2 > 0 ? s->z[j] + e(j) * dt : s->z[j];
-    znew(j) = std::fmax(-s->p.z_max, std::fmin(s->p.z_max, zj));
+    znew(k) = std::fmax(-s->p.z_max, std::fmin(s->p.z_max, zj));
   }
-  VE k1v = VE::Constant(r, s->p.k1);
-  if (kind == VS_SKILL_GAMMA && s->p.k1_align > 0) k1v(2) = k1v(3) = s->p.k1_align;
+  VE k1v = VE::Constant(nv, s->p.k1);
+  if (kind == VS_SKILL_GAMMA && s->p.k1_align > 0)
+    for (int k = 0; k < nv; k++)
+      if (idx[k] == 2 || idx[k] == 3) k1v(k) = s->p.k1_align;
   auto solve = [&](const VE &zz) {
-    VE rhs = k1v.cwiseProduct(e) + s->p.k2 * zz + s->p.kd * ed;
+    VE rhs = g * (k1v.cwiseProduct(ev) + s->p.k2 * zz + s->p.kd * ed);
     Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> q = -svd.solve(rhs);
     return q;
   };
@@ -469,11 +527,13 @@ int vs_skill_step(vs_skill_out_t *out, double *J_opt, vs_skill_t *s, const vs_ob
     out->diag |= VS_DIAG_NONFINITE;
     return VS_E_NONFINITE;
   }
-  for (int j = 0; j < r; j++) {
-    s->z[j] = znew(j);
-    out->z[j] = znew(j);
+  for (int k = 0; k < nv; k++) {
+    int j = idx[k];
+    s->z[j] = znew(k);
+    out->z[j] = znew(k);
     s->eprev[j] = e(j);
   }
+  s->eprev_valid = valid;
   s->have_eprev = true;
   put3(out->twist.u, q.head<3>());
   if (nc == 6) put3(out->twist.w, q.tail<3>());
@@ -522,7 +582,7 @@ int vs_skill_error(double e[VS_MAX_ROWS], double *J_opt, int *rows_opt, vs_skill
   in.a = v3(geo->a);
   VE ev;
   MJ J;
-  if ((rc = eval(ev, J, kind, *rig, in, xcam))) return rc;
+  if ((rc = eval(ev, J, kind, *rig, in, xcam, (1u << nrows(kind)) - 1))) return rc;
   if (!ev.allFinite() || !J.allFinite()) return VS_E_NONFINITE;
   for (int j = 0; j < ev.size(); j++) e[j] = ev(j);
   if (J_opt)

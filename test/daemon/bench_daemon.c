@@ -41,7 +41,7 @@ static int bench_cycles(const char *name, bool pose)
   const char *ov[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
                       "control.timeout_s=3600"};
   if (dmn_settings_load(&set, "config/handeyed.ini", ov, 3, err, sizeof err) != 0 ||
-      dmn_ctl_init(&ctl, &set, err, sizeof err) != 0) {
+      dmn_ctl_init(&ctl, &set, "handeyed:bench", err, sizeof err) != 0) {
     fprintf(stderr, "bench_daemon: %s\n", err);
     return -1;
   }
@@ -77,6 +77,8 @@ static int bench_cycles(const char *name, bool pose)
   q.l = pose ? "tool.l" : "";
   q.m = pose ? "tool.m" : "";
   q.x = q.task_text = "";
+  q.sender = "bench";
+  q.seq = 1;
   q.tolerance_px = 1e-9;   /* never converges: every cycle runs the whole skill */
   int64_t T = 1000000, U0 = he_utime_now();
   handeye_features_t m;
@@ -96,7 +98,8 @@ static int bench_cycles(const char *name, bool pose)
     dmn_ctl_on_features(&ctl, &m, T, U0 + T);
     sc_arm_state(&sc, &a, U0 + T, i, true, 0);
     dmn_ctl_on_arm(&ctl, &a, T);
-    dmn_ctl_cycle(&ctl, T, U0 + T, &out);
+    dmn_tick_t tk = {.mono_us = T, .utime = U0 + T, .late_us = 0};
+    dmn_ctl_cycle(&ctl, &tk, &out);
     samples[i] = out.status.compute_us;
     if (out.status.state != HANDEYE_STATUS_T_STATE_RUNNING) {
       fprintf(stderr, "bench_daemon: %s\n", ctl.message);
@@ -176,6 +179,8 @@ static int bench_process(void)
   q.p = "target.tr";
   q.s = "tool.bl";
   q.t = q.l = q.m = q.x = q.task_text = "";
+  q.sender = "bench";
+  q.seq = 1;
   long cpu0 = -1;
   int64_t t0 = 0;
   double secs = 10.0;

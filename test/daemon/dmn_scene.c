@@ -82,14 +82,24 @@ int sc_add_setpoint(sc_scene_t *s, const char *name, bool tool, int a, int b, do
   return i;
 }
 
-int sc_set_setpoint(sc_scene_t *s, const char *name, double d1, double d2)
+int sc_set_setpoint(sc_scene_t *s, const char *name, double d1, double d2, const char *sender,
+                    int64_t seq)
 {
   for (int i = 0; i < s->nf; i++)
     if (s->f[i].setpoint && !strcmp(s->f[i].name, name)) {
       s->f[i].d1 = d1;
       s->f[i].d2 = d2;
+      snprintf(s->f[i].cmd_sender, sizeof s->f[i].cmd_sender, "%s", sender ? sender : "");
+      s->f[i].cmd_seq = seq;
       return 0;
     }
+  return -1;
+}
+
+int sc_find(const sc_scene_t *s, const char *name)
+{
+  for (int i = 0; i < s->nf; i++)
+    if (!strcmp(s->f[i].name, name)) return i;
   return -1;
 }
 
@@ -118,10 +128,12 @@ int sc_features(sc_scene_t *s, handeye_features_t *m, int64_t utime, int64_t seq
     memset(o, 0, sizeof *o);
     s->names[i] = (char *)f->name;
     o->name = s->names[i];
+    o->cmd_sender = (char *)f->cmd_sender;
+    o->cmd_seq = f->cmd_sender[0] ? f->cmd_seq : 0;
     o->kind = f->kind;
     const double (*pts)[3] = f->tool ? (const double (*)[3])s->tool : (const double (*)[3])s->target;
     for (int c = 0; c < 2; c++) {
-      o->status[c] = f->status;
+      o->status[c] = f->lost_cam[c] ? HANDEYE_FEATURE_T_STATUS_LOST : f->status;
       o->sigma_px[c] = 0.05;
       double ua, va;
       if (pixel(&s->rig.cam[c], pts[f->a], &ua, &va) != 0) return -1;

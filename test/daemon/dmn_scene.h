@@ -23,6 +23,9 @@ typedef struct {
                                     c1 = point a, c2 = point b, p = (c2 - c1) rotated +90 deg
                                     (v down): p = (-(dv), du) */
   double d1, d2;
+  bool lost_cam[2];              /* reported LOST in that camera only (status elsewhere) */
+  char cmd_sender[64];           /* the last command applied to it (as the tracker reports) */
+  int64_t cmd_seq;
 } sc_feature_t;
 
 typedef struct {
@@ -46,8 +49,12 @@ int sc_add_point(sc_scene_t *s, const char *name, bool tool, int idx);
 int sc_add_line(sc_scene_t *s, const char *name, bool tool, int a, int b);
 /* A setpoint feature (as the tracker's) from points c1 = a and c2 = b. */
 int sc_add_setpoint(sc_scene_t *s, const char *name, bool tool, int a, int b, double d1, double d2);
-/* Applies a CMD_SET_SETPOINT (as the tracker would): returns 0, -1 if no such setpoint. */
-int sc_set_setpoint(sc_scene_t *s, const char *name, double d1, double d2);
+/* Applies a CMD_SET_SETPOINT (as the tracker would, recording its sender and seq on the
+ * feature): returns 0, -1 if no such setpoint. */
+int sc_set_setpoint(sc_scene_t *s, const char *name, double d1, double d2, const char *sender,
+                    int64_t seq);
+/* The index of the feature called name, or -1. */
+int sc_find(const sc_scene_t *s, const char *name);
 
 /* Fills m with the scene's features seen by the true cameras (pixels); m's arrays point into
  * s. Returns 0, or -1 if a projection failed (point behind a camera). */

@@ -158,6 +158,10 @@ static dmn_ctl_out_t out;
 static sc_scene_t sc;
 static int64_t T, U0;   /* simulated monotonic time and the wall clock at T = 0, us */
 static int64_t fseq;
+/* A lossy link in the in-process world: of every `every` messages of a kind, only the first
+ * arrives (0 = none lost). */
+static int lose_cmds_every, lose_frames_every;
+static int64_t n_cmds_sent, n_frames_sent;
 
 static void ctl_setup_with(const char *const *ov, int nov)
 {
@@ -167,7 +171,7 @@ static void ctl_setup_with(const char *const *ov, int nov)
   for (int i = 0; i < nov && n < 16; i++) base[n++] = ov[i];
   ck_assert_msg(dmn_settings_load(&set, "config/handeyed.ini", base, n, err, sizeof err) == 0,
                 "%s", err);
-  ck_assert_msg(dmn_ctl_init(&ctl, &set, err, sizeof err) == 0, "%s", err);
+  ck_assert_msg(dmn_ctl_init(&ctl, &set, "handeyed:test", err, sizeof err) == 0, "%s", err);
   memset(&sc, 0, sizeof sc);
   ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", 0, 0), 0);
   sc.ntool = 3;
@@ -186,7 +190,12 @@ static void ctl_setup_with(const char *const *ov, int nov)
   fseq = 0;
 }
 
-static void ctl_setup(void) { ctl_setup_with(NULL, 0); }
+static void ctl_setup(void)
+{
+  lose_cmds_every = lose_frames_every = 0;
+  n_cmds_sent = n_frames_sent = 0;
+  ctl_setup_with(NULL, 0);
+}
 static void ctl_teardown(void) { dmn_ctl_fini(&ctl); }
 
 static void feed_features(void)
@@ -209,7 +218,17 @@ static void feed(void)
   feed_arm();
 }
 
-static void cycle(void) { dmn_ctl_cycle(&ctl, T, U0 + T, &out); }
+static dmn_tick_t tick_at(void)
+{
+  dmn_tick_t tk = {.mono_us = T, .utime = U0 + T, .late_us = 0};
+  return tk;
+}
+
+static void cycle(void)
+{
+  dmn_tick_t tk = tick_at();
+  dmn_ctl_cycle(&ctl, &tk, &out);
+}
 
 static bool twist_zero(const handeye_twist_t *tw)
 {
@@ -233,18 +252,30 @@ static handeye_skill_request_t position_request(int id, const char *s, const cha
   r.p = (char *)p;
   r.s = (char *)s;
   r.t = r.l = r.m = r.x = r.task_text = "";
+  r.sender = "test";
+  r.seq = id > 0 ? id : 1;
   return r;
 }
 
-/* One 50 ms step of the world: features and arm state in, a control cycle, the robot moves. */
+
+static bool arrives(int every, int64_t *count)
+{
+  return every <= 1 || (*count)++ % every == 0;
+}
+
+/* One 50 ms step of the world: features and arm state in, a control cycle, the robot moves,
+ * the tracker applies the setpoint commands (the tracker's record of them shows in FEATURES). */
 static void tick(void)
 {
-  feed();
+  if (arrives(lose_frames_every, &n_frames_sent)) feed_features();
+  feed_arm();
   cycle();
   if (out.publish_twist && out.twist.mode == HANDEYE_TWIST_T_MODE_DYNAMIC)
     sc_robot_step(&sc, out.twist.v_mmps, out.twist.w_radps, out.twist.a_mm, 0.05);
   for (int i = 0; i < out.ncmds; i++)
-    sc_set_setpoint(&sc, out.cmd[i].name, out.cmd[i].d1, out.cmd[i].d2);
+    if (arrives(lose_cmds_every, &n_cmds_sent))
+      sc_set_setpoint(&sc, out.cmd[i].name, out.cmd[i].d1, out.cmd[i].d2, out.cmd[i].sender,
+                      out.cmd[i].seq);
   T += 50000;
 }
 
@@ -423,12 +454,36 @@ START_TEST(test_safety__stale_deadline)
 }
 END_TEST
 
+/* A feature lost in every camera: zero twist in the same cycle, RUNNING while the daemon waits
+ * safety.feature_lost_wait_s for the tracker, FAULT_LOST_FEATURE after it. */
+static void expect_lost_wait(const char *missing)
+{
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  ck_assert(out.publish_twist && twist_zero(&out.twist));
+  ck_assert_msg(strstr(out.status.message, "waiting for the tracker"), "%s", out.status.message);
+  ck_assert_msg(strstr(out.status.missing, missing), "missing '%s'", out.status.missing);
+  int64_t t0 = T;
+  double wait_s = ctl.set.c.feature_lost_wait_s;
+  while ((double)(T - t0) <= wait_s * 1e6) {
+    ck_assert_int_eq(out.status.state, ST(RUNNING));
+    ck_assert(twist_zero(&out.twist));
+    T += 50000;
+    feed();
+    cycle();
+  }
+  ck_assert_int_eq(out.status.state, ST(FAULT));
+  ck_assert_int_eq(out.status.fault, FT(LOST_FEATURE));
+  ck_assert_msg(strstr(out.status.message, "not re-acquired within"), "%s", out.status.message);
+  ck_assert(twist_zero(&out.twist));
+}
+
 START_TEST(test_safety__lost_feature)
 {
   start_position();
   sc.f[1].status = HANDEYE_FEATURE_T_STATUS_LOST;
   feed();
-  expect_fault_now(FT(LOST_FEATURE), "'target.tr' (role P) is lost");
+  expect_lost_wait("target.tr@cam0 target.tr@cam1");
 }
 END_TEST
 
@@ -437,7 +492,61 @@ START_TEST(test_safety__missing_feature)
   start_position();
   sc.nf = 1;                       /* target.tr no longer in the frame */
   feed();
-  expect_fault_now(FT(LOST_FEATURE), "missing");
+  expect_lost_wait("target.tr@cam0");
+}
+END_TEST
+
+/* Lost, then re-acquired within the wait: the skill resumes (from rest) and converges. */
+START_TEST(test_safety__lost_feature_comes_back)
+{
+  start_position();
+  sc.f[0].status = HANDEYE_FEATURE_T_STATUS_LOST;
+  for (int i = 0; i < 20; i++) {                    /* 1 s of 3 s */
+    tick();
+    ck_assert_int_eq(out.status.state, ST(RUNNING));
+    ck_assert(twist_zero(&out.twist));
+  }
+  sc.f[0].status = HANDEYE_FEATURE_T_STATUS_OK;
+  tick();
+  ck_assert(twist_moving(&out.twist));
+  ck_assert_double_le(hypot(hypot(out.twist.v_mmps[0], out.twist.v_mmps[1]), out.twist.v_mmps[2]),
+                      ctl.set.c.a_max_mmps2 * 0.05 + 1e-9);   /* one acceleration step */
+  for (int i = 0; i < 400 && out.status.state != ST(CONVERGED); i++) tick();
+  ck_assert_int_eq(out.status.state, ST(CONVERGED));
+  ck_assert_double_lt(sc_dist(sc.tool[0], sc.target[1]), 0.5);
+}
+END_TEST
+
+/* Lost in ONE camera: the skill runs on the other camera's rows (moving in the directions that
+ * camera observes, gains scaled), never converges on them, and converges once both see it. */
+START_TEST(test_safety__lost_in_one_camera_servos_on_the_other)
+{
+  start_position();
+  sc.f[0].lost_cam[0] = true;                       /* tool.bl lost in camera 0 */
+  double d0 = sc_dist(sc.tool[0], sc.target[1]);
+  for (int i = 0; i < 200; i++) {
+    tick();
+    ck_assert_int_eq(out.status.state, ST(RUNNING));
+    ck_assert_msg(strstr(out.status.missing, "tool.bl@cam0"), "'%s'", out.status.missing);
+    if (i == 0) ck_assert(twist_moving(&out.twist));
+  }
+  /* camera 1's two rows are driven to zero: the tool is on the ray of camera 1 through the
+   * target, but not (in general) on the target: nothing converged on one camera */
+  ck_assert_msg(strstr(out.status.message, "servoing on the rows observed"), "%s",
+                out.status.message);
+  handeye_features_t m;
+  ck_assert_int_eq(sc_features(&sc, &m, U0 + T, fseq++), 0);
+  ck_assert_int_eq(m.features[0].status[0], HANDEYE_FEATURE_T_STATUS_LOST);
+  double e1 = hypot(m.features[0].u_px[1] - m.features[1].u_px[1],
+                    m.features[0].v_px[1] - m.features[1].v_px[1]);
+  ck_assert_msg(e1 < 0.5, "camera 1 error %.3f px", e1);
+  double d1 = sc_dist(sc.tool[0], sc.target[1]);
+  ck_assert_msg(d1 < d0, "no progress: %.2f -> %.2f mm", d0, d1);
+  sc.f[0].lost_cam[0] = false;
+  for (int i = 0; i < 400 && out.status.state != ST(CONVERGED); i++) tick();
+  ck_assert_int_eq(out.status.state, ST(CONVERGED));
+  ck_assert_str_eq(out.status.missing, "");
+  ck_assert_double_lt(sc_dist(sc.tool[0], sc.target[1]), 0.5);
 }
 END_TEST
 
@@ -468,7 +577,7 @@ START_TEST(test_safety__stale_hold_resumes_on_fresh_features)
   ck_assert(out.publish_twist && twist_zero(&out.twist));
   ck_assert_msg(strstr(out.status.message, "holding") && strstr(out.status.message, "ms old"),
                 "%s", out.status.message);
-  ck_assert_int_eq(ctl.holds, 1);
+  ck_assert_int_eq(ctl.wait.holds, 1);
   T = last + 150000 + 190000;             /* 190 ms into the 200 ms hold: still holding */
   feed_arm();
   cycle();
@@ -482,7 +591,7 @@ START_TEST(test_safety__stale_hold_resumes_on_fresh_features)
                   out.twist.v_mmps[1] * out.twist.v_mmps[1] +
                   out.twist.v_mmps[2] * out.twist.v_mmps[2]);
   ck_assert_msg(v <= set.c.a_max_mmps2 * 0.05 + 1e-9, "resumed at %.2f mm/s, not from rest", v);
-  ck_assert_int_eq(ctl.holds, 1);
+  ck_assert_int_eq(ctl.wait.holds, 1);
   int i;
   for (i = 0; i < 400 && out.status.state != ST(CONVERGED); i++) tick();
   ck_assert_int_eq(out.status.state, ST(CONVERGED));
@@ -535,10 +644,13 @@ START_TEST(test_safety__stale_hold_arm_then_lost_feature)
   feed_arm();
   cycle();
   ck_assert_msg(strstr(out.status.message, "holding"), "%s", out.status.message);
-  ck_assert_int_eq(ctl.holds, 2);
+  ck_assert_int_eq(ctl.wait.holds, 2);
   sc.f[1].status = HANDEYE_FEATURE_T_STATUS_LOST;
   feed();                                 /* fresh, but the feature it uses is lost */
-  expect_fault_now(FT(LOST_FEATURE), "'target.tr' (role P) is lost");
+  cycle();
+  ck_assert_msg(!ctl.wait.holding && strstr(out.status.message, "waiting for the tracker"),
+                "%s", out.status.message);
+  ck_assert(twist_zero(&out.twist));
 }
 END_TEST
 
@@ -584,7 +696,8 @@ END_TEST
 START_TEST(test_safety__shutdown)
 {
   start_position();
-  dmn_ctl_shutdown(&ctl, T, U0 + T, &out);
+  dmn_tick_t tk = tick_at();
+  dmn_ctl_shutdown(&ctl, &tk, &out);
   ck_assert_int_eq(out.status.state, ST(FAULT));
   ck_assert_int_eq(out.status.fault, FT(SHUTDOWN));
   ck_assert(twist_zero(&out.twist));
@@ -757,6 +870,154 @@ START_TEST(test_task__square_runs_to_done)
   ck_assert_double_lt(sc_dist(sc.tool[0], sc.target[1]), 1.0);
   /* station 2 was above the corner by about half the disk width (90 mm): the sign is right */
   ck_assert_double_gt(above_z, sc.target[1][2] + 30);
+}
+END_TEST
+
+/* The whole square with 2 of every 3 setpoint commands and every second frame lost on the way:
+ * the daemon resends each step's setpoints until FEATURES show them applied, never starts a
+ * step on the previous step's setpoint, and ends at the same place. */
+START_TEST(test_task__square_over_a_lossy_link)
+{
+  static char text[65536];
+  FILE *f = fopen("config/tasks/square.task", "r");
+  ck_assert_ptr_nonnull(f);
+  size_t n = fread(text, 1, sizeof text - 1, f);
+  fclose(f);
+  text[n] = '\0';
+  lose_cmds_every = 3;
+  lose_frames_every = 2;
+  feed();
+  handeye_skill_request_t r = position_request(12, "", "");
+  r.command = RQ(CMD_TASK);
+  r.task_text = text;
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  int i, waits = 0, last_step = -1;
+  for (i = 0; i < 40000 && out.status.state != ST(DONE); i++) {
+    tick();
+    ck_assert_msg(out.status.state == ST(RUNNING) || out.status.state == ST(DONE), "%s",
+                  out.status.message);
+    if (strstr(out.status.message, "waiting for the tracker to apply")) {
+      waits++;
+      ck_assert(twist_zero(&out.twist));   /* no motion on the old setpoint */
+    }
+    if (out.status.step != last_step) {
+      last_step = out.status.step;
+      /* a new step's setpoints are resent with one seq until applied */
+      for (int k = 1; k < out.ncmds; k++) ck_assert_int_ne(out.cmd[k].seq, out.cmd[0].seq);
+    }
+  }
+  ck_assert_int_eq(out.status.state, ST(DONE));
+  ck_assert_int_gt(waits, 0);
+  ck_assert_double_lt(sc_dist(sc.tool[0], sc.target[1]), 1.0);
+}
+END_TEST
+
+/* A jump step starts only once the tracker applied its setpoints; the same command (one seq)
+ * is resent every cycle until then; never applied: FAULT_TRACKER_COMMAND after
+ * safety.setpoint_ack_s. */
+START_TEST(test_setpoint__resent_until_applied_then_fault)
+{
+  feed();
+  handeye_skill_request_t r = position_request(13, "", "");
+  r.command = RQ(CMD_TASK);
+  r.task_text = "step a\n skill position\n s tool.sp\n p target.sp\n setpoint target.sp -0.5 1\n";
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  lose_cmds_every = 1000000;                 /* the first copy arrives, no other */
+  n_cmds_sent = 1;                           /* ... not even the first */
+  int64_t seq = 0, t0 = T;
+  int copies = 0;
+  while (out.status.state == ST(RUNNING) || copies == 0) {
+    tick();
+    if (out.status.state != ST(RUNNING)) break;
+    ck_assert(twist_zero(&out.twist));
+    ck_assert_int_eq(out.ncmds, 1);
+    ck_assert_str_eq(out.cmd[0].name, "target.sp");
+    ck_assert_double_eq(out.cmd[0].d1, -0.5);
+    if (!seq) seq = out.cmd[0].seq;
+    ck_assert_int_eq(out.cmd[0].seq, seq);  /* copies, not new commands */
+    copies++;
+    ck_assert_int_lt(T - t0, 10000000);
+  }
+  ck_assert_int_eq(out.status.state, ST(FAULT));
+  ck_assert_int_eq(out.status.fault, FT(TRACKER_COMMAND));
+  ck_assert_msg(strstr(out.status.message, "did not apply setpoint 'target.sp'"), "%s",
+                out.status.message);
+  double waited = (double)(T - t0) / 1e6;
+  ck_assert_double_ge(waited, ctl.set.c.setpoint_ack_s);
+  ck_assert_double_le(waited, ctl.set.c.setpoint_ack_s + 0.2);
+  ck_assert_int_ge(copies, 30);
+  /* applied on the third copy: the step starts then, not before */
+  ctl_teardown();
+  ctl_setup();
+  feed();
+  r.id = 14;
+  r.seq = 14;
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  lose_cmds_every = 3;
+  n_cmds_sent = 1;                           /* copies 1, 2 lost, copy 3 arrives */
+  for (int k = 0; k < 3; k++) {
+    tick();
+    ck_assert(twist_zero(&out.twist));
+  }
+  feed();
+  cycle();
+  ck_assert_msg(twist_moving(&out.twist), "%s", out.status.message);
+}
+END_TEST
+
+/* CMD_MOVE: one static twist about the TCP, resent (same utime and seq) while ARM_STATEs do not
+ * show it, DONE on move_done; moves outside the workspace or the limits are refused. */
+START_TEST(test_move__offset_resent_until_taken_then_done)
+{
+  feed();
+  handeye_skill_request_t r = position_request(15, "", "");
+  r.command = RQ(CMD_MOVE);
+  r.move_mm[0] = 5;
+  r.move_mm[2] = -3;
+  r.move_rot_rad[2] = 0.05;
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  cycle();
+  ck_assert(out.publish_twist);
+  ck_assert_int_eq(out.twist.mode, HANDEYE_TWIST_T_MODE_STATIC);
+  handeye_twist_t first = out.twist;
+  double g = first.granularity_s;
+  ck_assert_double_eq_tol(first.v_mmps[0] * g, 5, 1e-9);
+  ck_assert_double_eq_tol(first.v_mmps[2] * g, -3, 1e-9);
+  ck_assert_double_eq_tol(first.w_radps[2] * g, 0.05, 1e-9);
+  ck_assert_double_eq_tol(first.a_mm[0], sc.tool[0][0], 1e-9);   /* about the TCP */
+  handeye_arm_state_t a;
+  for (int k = 0; k < 3; k++) {            /* arm states that never saw it: copies */
+    T += 50000;
+    sc_arm_state(&sc, &a, U0 + T, 0, true, 0);
+    dmn_ctl_on_arm(&ctl, &a, T);
+    cycle();
+    ck_assert(out.publish_twist);
+    ck_assert_int_eq(out.twist.utime, first.utime);
+    ck_assert_int_eq(out.twist.seq, first.seq);
+  }
+  T += 50000;                              /* taken, under way: nothing more */
+  sc_arm_state(&sc, &a, U0 + T, 0, false, first.utime);
+  dmn_ctl_on_arm(&ctl, &a, T);
+  cycle();
+  ck_assert(!out.publish_twist);
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  T += 50000;
+  sc_arm_state(&sc, &a, U0 + T, 0, true, first.utime);
+  dmn_ctl_on_arm(&ctl, &a, T);
+  cycle();
+  ck_assert_msg(out.status.state == ST(DONE), "%s", out.status.message);
+  ck_assert(twist_zero(&out.twist));
+  /* refusals */
+  ctl.set.c.move_max_mm = 1000;
+  r.id = r.seq = 16;
+  r.move_mm[0] = 900;                      /* past workspace_max x = 800 and move_max_mm */
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
+  ck_assert_msg(strstr(ctl.message, "move_max_mm") || strstr(ctl.message, "workspace"), "%s",
+                ctl.message);
+  r.move_mm[0] = 0;
+  r.move_mm[2] = -sc.tool[0][2] - 150;     /* below workspace_min z = -100 */
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
+  ck_assert_msg(strstr(ctl.message, "outside the workspace"), "%s", ctl.message);
 }
 END_TEST
 
@@ -1012,7 +1273,7 @@ START_TEST(test_lcm__garbage_counted_on_every_channel)
   handeye_features_t_publish(mq, "HANDEYE_FEATURES", &m);
   mq_round();
   ck_assert_int_eq(last_status.rejected_features, 3);
-  ck_assert(!dd.ctl.feat.valid);
+  ck_assert(!dd.ctl.m.feat.valid);
 }
 END_TEST
 
@@ -1039,6 +1300,12 @@ static Suite *suite(void)
   ADD("safety_stale_features", test_safety__stale_features, ctl_setup, ctl_teardown);
   ADD("safety_stale_deadline", test_safety__stale_deadline, ctl_setup, ctl_teardown);
   ADD("safety_lost", test_safety__lost_feature, ctl_setup, ctl_teardown);
+  ADD("safety_lost_back", test_safety__lost_feature_comes_back, ctl_setup, ctl_teardown);
+  ADD("safety_lost_one_cam", test_safety__lost_in_one_camera_servos_on_the_other, ctl_setup,
+      ctl_teardown);
+  ADD("task_square_lossy", test_task__square_over_a_lossy_link, ctl_setup, ctl_teardown);
+  ADD("setpoint_ack", test_setpoint__resent_until_applied_then_fault, ctl_setup, ctl_teardown);
+  ADD("move_offset", test_move__offset_resent_until_taken_then_done, ctl_setup, ctl_teardown);
   ADD("safety_missing", test_safety__missing_feature, ctl_setup, ctl_teardown);
   ADD("safety_stale_arm", test_safety__stale_arm, ctl_setup, ctl_teardown);
   ADD("safety_hold_resumes", test_safety__stale_hold_resumes_on_fresh_features, NULL, ctl_teardown);

@@ -184,9 +184,13 @@ static void world_tick(int64_t period_us, bool feats)
   }
 }
 
+static int64_t req_seq;   /* this test's command seq (sender "test_daemon_lcm") */
+
 static void request(handeye_skill_request_t *r)
 {
   r->utime = he_utime_now();
+  r->sender = "test_daemon_lcm";
+  r->seq = ++req_seq;
   handeye_skill_request_t_publish(lcm, "HANDEYE_SKILL", r);
 }
 
@@ -562,7 +566,7 @@ static void on_tracker(const lcm_recv_buf_t *rb, const char *ch,
 {
   (void)rb; (void)ch; (void)u;
   if (m->command == HANDEYE_TRACKER_COMMAND_T_CMD_SET_SETPOINT && m->camera == -1 &&
-      sc_set_setpoint(&sc, m->name, m->d1, m->d2) == 0)
+      sc_set_setpoint(&sc, m->name, m->d1, m->d2, m->sender, m->seq) == 0)
     ncmds++;
 }
 

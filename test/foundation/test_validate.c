@@ -17,6 +17,10 @@
 void *__real_malloc(size_t n);
 void *__wrap_malloc(size_t n);
 static size_t g_max_malloc;
+/* The largest allocation of the last decode_copy, measured around the decoder alone: Check's
+ * assertions allocate copies of the source path (their size grows with the checkout's depth),
+ * so nothing but the code under test may run between the reset and the reading. */
+static size_t g_decode_malloc;
 void *__wrap_malloc(size_t n)
 {
   if (n > g_max_malloc) g_max_malloc = n;
@@ -35,9 +39,11 @@ typedef union {
   handeye_sim_truth_t sim_truth;
   handeye_sim_control_t sim_control;
   handeye_tracker_command_t tracker_command;
+  handeye_ack_t ack;
 } any_t;
 
-enum { T_STEREO, T_FEATURES, T_TWIST, T_ARM, T_SKILL, T_STATUS, T_HEARTBEAT, T_TRUTH, T_SIMCTL, T_TRKCMD, NTYPES };
+enum { T_STEREO, T_FEATURES, T_TWIST, T_ARM, T_SKILL, T_STATUS, T_HEARTBEAT, T_TRUTH, T_SIMCTL, T_TRKCMD,
+       T_ACK, NTYPES };
 
 /* Backing storage of the variable parts (rebuilt by every make_*). */
 static uint8_t img_data[2][10 * 6];
@@ -103,6 +109,8 @@ static void make_features_n(any_t *a, int n)
       f->d_px[c] = 10.0 * i;
       f->sigma_px[c] = 0.05;
     }
+    f->cmd_sender = i == 1 ? "handeyed:77" : empty;   /* one commanded, the others not */
+    f->cmd_seq = i == 1 ? 12 : 0;
   }
 }
 
@@ -158,6 +166,8 @@ static void make_skill(any_t *a)
   handeye_skill_request_t *m = &a->skill_request;
   memset(m, 0, sizeof *m);
   m->utime = 1700000000000000;
+  m->sender = "handeye-cli:1:ab";
+  m->seq = 3;
   m->id = 5;
   m->command = HANDEYE_SKILL_REQUEST_T_CMD_SKILL;
   m->skill = HANDEYE_SKILL_REQUEST_T_SKILL_POSITION;
@@ -173,6 +183,8 @@ static void make_skill(any_t *a)
   m->timeout_s = 30;
   m->approach = 1;
   m->task_text = "position target.tl tool.bl\n";
+  m->move_mm[0] = 5;
+  m->move_rot_rad[2] = 0.1;
 }
 
 static void make_status_n(any_t *a, int ne, int np, int nl)
@@ -223,6 +235,7 @@ static void make_status_n(any_t *a, int ne, int np, int nl)
   m->latency_ms = 40;
   m->compute_us = 120;
   m->rejected_features = 1;
+  m->missing = "tool.bl@cam0";
   m->message = "running";
 }
 
@@ -308,6 +321,8 @@ static void make_simctl(any_t *a)
   handeye_sim_control_t *m = &a->sim_control;
   memset(m, 0, sizeof *m);
   m->utime = 1700000000000000;
+  m->sender = "handeye-perturb:2:cd";
+  m->seq = 1;
   m->id = 9;
   m->command = HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA;
   m->camera = 1;
@@ -323,6 +338,8 @@ static void make_trkcmd(any_t *a)
   handeye_tracker_command_t *m = &a->tracker_command;
   memset(m, 0, sizeof *m);
   m->utime = 1700000000000000;
+  m->sender = "handeye-view:3:ef";
+  m->seq = 40;
   m->id = 3;
   m->command = HANDEYE_TRACKER_COMMAND_T_CMD_INIT_CORNER;
   m->name = "target.tl";
@@ -331,6 +348,19 @@ static void make_trkcmd(any_t *a)
   m->y_px[0] = 200;
   m->angle_rad[0] = 0;
   m->angle_rad[1] = 1.5708;
+}
+
+static void make_ack(any_t *a)
+{
+  handeye_ack_t *m = &a->ack;
+  memset(m, 0, sizeof *m);
+  m->utime = 1700000000000000;
+  m->process = "handeye-tracker";
+  m->channel = "HANDEYE_TRACKER_COMMAND";
+  m->sender = "handeye-view:3:ef";
+  m->seq = 40;
+  m->result = HANDEYE_ACK_T_RESULT_APPLIED;
+  m->message = "corner target.tl camera 0 placed";
 }
 
 /* ---- per-type operations ----------------------------------------------------------------- */
@@ -364,13 +394,14 @@ OPS(heartbeat, heartbeat_t, heartbeat)
 OPS(sim_truth, sim_truth_t, sim_truth)
 OPS(sim_control, sim_control_t, sim_control)
 OPS(tracker_command, tracker_command_t, tracker_command)
+OPS(ack, ack_t, ack)
 
 #define T(nm, mk) {#nm "_t", mk, enc_##nm, sz_##nm, dec_##nm, val_##nm, cln_##nm}
 static const type_ops_t types[NTYPES] = {
     T(stereo_image, make_stereo), T(features, make_features), T(twist, make_twist),
     T(arm_state, make_arm),       T(skill_request, make_skill), T(status, make_status),
     T(heartbeat, make_heartbeat), T(sim_truth, make_truth),    T(sim_control, make_simctl),
-    T(tracker_command, make_trkcmd)};
+    T(tracker_command, make_trkcmd), T(ack, make_ack)};
 
 /* Encodes *m into a fresh malloc'd buffer of exactly its size. */
 static uint8_t *encode(int t, const any_t *m, size_t *len)
@@ -391,7 +422,9 @@ static int decode_copy(int t, const uint8_t *buf, size_t len, any_t *out, char *
   ck_assert_ptr_nonnull(c);
   if (len) memcpy(c, buf, len);
   why[0] = 0;
+  g_max_malloc = 0;
   int rc = types[t].decode(c, len, out, why, wl);
+  g_decode_malloc = g_max_malloc;
   free(c);
   return rc;
 }
@@ -511,19 +544,27 @@ static int length_fields(int t, const any_t *a, lenfield_t *f)
     f[n++] = (lenfield_t){"images[1].size", o + 14, (uint32_t)m->images[1].size, 0};
     break;
   }
-  case T_FEATURES:
+  case T_FEATURES: {
+    const handeye_feature_t *ft = a->features.features;
     f[n++] = (lenfield_t){"nfeatures", 32, (uint32_t)a->features.nfeatures, 0};
-    f[n++] = (lenfield_t){"features[0].name", 36, (uint32_t)strlen(a->features.features[0].name) + 1, 1};
-    o = 36 + slen(a->features.features[0].name) + 3 + 96;
-    f[n++] = (lenfield_t){"features[1].name", o, (uint32_t)strlen(a->features.features[1].name) + 1, 1};
+    f[n++] = (lenfield_t){"features[0].name", 36, (uint32_t)strlen(ft[0].name) + 1, 1};
+    o = 36 + slen(ft[0].name) + 3 + 96;
+    f[n++] = (lenfield_t){"features[0].cmd_sender", o, (uint32_t)strlen(ft[0].cmd_sender) + 1, 1};
+    o += slen(ft[0].cmd_sender) + 8;
+    f[n++] = (lenfield_t){"features[1].name", o, (uint32_t)strlen(ft[1].name) + 1, 1};
+    o += slen(ft[1].name) + 3 + 96;
+    f[n++] = (lenfield_t){"features[1].cmd_sender", o, (uint32_t)strlen(ft[1].cmd_sender) + 1, 1};
     break;
+  }
   case T_ARM:
     f[n++] = (lenfield_t){"njoints", 24, (uint32_t)a->arm_state.njoints, 0};
     break;
   case T_SKILL: {
     const handeye_skill_request_t *m = &a->skill_request;
-    f[n++] = (lenfield_t){"p", 22, (uint32_t)strlen(m->p) + 1, 1};
-    o = 22 + slen(m->p);
+    f[n++] = (lenfield_t){"sender", 16, (uint32_t)strlen(m->sender) + 1, 1};
+    o = 16 + slen(m->sender) + 14;
+    f[n++] = (lenfield_t){"p", o, (uint32_t)strlen(m->p) + 1, 1};
+    o += slen(m->p);
     f[n++] = (lenfield_t){"s", o, (uint32_t)strlen(m->s) + 1, 1};
     o += slen(m->s) + slen(m->t) + slen(m->l) + slen(m->m) + slen(m->x) + 49;
     f[n++] = (lenfield_t){"task_text", o, (uint32_t)strlen(m->task_text) + 1, 1};
@@ -544,6 +585,8 @@ static int length_fields(int t, const any_t *a, lenfield_t *f)
     o += 4;
     for (int i = 0; i < m->nlines; i++) o += slen(m->line_names[i]);
     o += 24 * (size_t)m->nlines + 64 + 24;
+    f[n++] = (lenfield_t){"missing", o, (uint32_t)strlen(m->missing) + 1, 1};
+    o += slen(m->missing);
     f[n++] = (lenfield_t){"message", o, (uint32_t)strlen(m->message) + 1, 1};
     break;
   }
@@ -568,10 +611,28 @@ static int length_fields(int t, const any_t *a, lenfield_t *f)
     f[n++] = (lenfield_t){"line_names[0]", o + 4, (uint32_t)strlen(m->line_names[0]) + 1, 1};
     break;
   }
-  case T_TRKCMD:
-    f[n++] = (lenfield_t){"name", 21, (uint32_t)strlen(a->tracker_command.name) + 1, 1};
+  case T_TRKCMD: {
+    const handeye_tracker_command_t *m = &a->tracker_command;
+    f[n++] = (lenfield_t){"sender", 16, (uint32_t)strlen(m->sender) + 1, 1};
+    o = 16 + slen(m->sender) + 13;
+    f[n++] = (lenfield_t){"name", o, (uint32_t)strlen(m->name) + 1, 1};
     break;
-  default: /* twist_t and sim_control_t have no variable-length field */
+  }
+  case T_SIMCTL:
+    f[n++] = (lenfield_t){"sender", 16, (uint32_t)strlen(a->sim_control.sender) + 1, 1};
+    break;
+  case T_ACK: {
+    const handeye_ack_t *m = &a->ack;
+    f[n++] = (lenfield_t){"process", 16, (uint32_t)strlen(m->process) + 1, 1};
+    o = 16 + slen(m->process);
+    f[n++] = (lenfield_t){"channel", o, (uint32_t)strlen(m->channel) + 1, 1};
+    o += slen(m->channel);
+    f[n++] = (lenfield_t){"sender", o, (uint32_t)strlen(m->sender) + 1, 1};
+    o += slen(m->sender) + 9;
+    f[n++] = (lenfield_t){"message", o, (uint32_t)strlen(m->message) + 1, 1};
+    break;
+  }
+  default: /* twist_t has no variable-length field */
     break;
   }
   return n;
@@ -587,7 +648,7 @@ START_TEST(test_validate__huge_length_fields_rejected)
   uint8_t *b = encode(t, &m, &len);
   lenfield_t f[16];
   int n = length_fields(t, &m, f);
-  if (t == T_TWIST || t == T_SIMCTL) ck_assert_int_eq(n, 0);
+  if (t == T_TWIST) ck_assert_int_eq(n, 0);
   else ck_assert_int_gt(n, 0);
   static const uint32_t bad[] = {0x7fffffffu, 0x80000000u, 0xffffffffu, 0xfffffff0u, 0x00010000u, 0x01000000u};
   for (int i = 0; i < n; i++) {
@@ -595,15 +656,14 @@ START_TEST(test_validate__huge_length_fields_rejected)
                   "%s.%s: test offset %zu does not hold %u", types[t].name, f[i].field, f[i].off, f[i].value);
     for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
       put_u32(b, f[i].off, bad[k]);
-      g_max_malloc = 0;
       int rc = decode_copy(t, b, len, &out, why, sizeof why);
       ck_assert_msg(rc == HE_EDECODE, "%s.%s = 0x%08x: rc %d (%s)", types[t].name, f[i].field, bad[k], rc, why);
       char want[96];
       snprintf(want, sizeof want, "%s.%s", types[t].name, f[i].field);
       ck_assert_msg(strstr(why, want), "reason '%s' does not name %s", why, want);
       /* the copy of the payload is the only allocation allowed */
-      ck_assert_msg(g_max_malloc <= len, "%s.%s = 0x%08x: allocated %zu bytes", types[t].name, f[i].field, bad[k],
-                    g_max_malloc);
+      ck_assert_msg(g_decode_malloc <= len, "%s.%s = 0x%08x: allocated %zu bytes", types[t].name, f[i].field,
+                    bad[k], g_decode_malloc);
     }
     put_u32(b, f[i].off, f[i].value);
   }
@@ -660,6 +720,8 @@ DSET(d_sk_kd, a->skill_request.kd)
 DSET(d_sk_tol, a->skill_request.tolerance_px)
 DSET(d_sk_dw, a->skill_request.dwell_s)
 DSET(d_sk_to, a->skill_request.timeout_s)
+DSET(d_sk_mv, a->skill_request.move_mm[1])
+DSET(d_sk_rot, a->skill_request.move_rot_rad[2])
 DSET(d_st_err, a->status.error[1])
 DSET(d_st_en, a->status.error_norm)
 DSET(d_st_epx, a->status.error_px)
@@ -709,6 +771,8 @@ static const dfield_t dfields[] = {
     {T_ARM, "arm_state_t.tool_v_mmps[0]", d_arm_v},
     {T_ARM, "arm_state_t.tool_w_radps[2]", d_arm_w},
     {T_SKILL, "skill_request_t.k1", d_sk_k1},
+    {T_SKILL, "skill_request_t.move_mm[1]", d_sk_mv},
+    {T_SKILL, "skill_request_t.move_rot_rad[2]", d_sk_rot},
     {T_SKILL, "skill_request_t.k2", d_sk_k2},
     {T_SKILL, "skill_request_t.kd", d_sk_kd},
     {T_SKILL, "skill_request_t.tolerance_px", d_sk_tol},
@@ -777,7 +841,7 @@ START_TEST(test_validate__every_double_type_is_covered)
   for (int t = 0; t < NTYPES; t++) {
     int n = 0;
     for (int i = 0; i < NDFIELDS; i++) n += dfields[i].type == t;
-    if (t == T_STEREO || t == T_HEARTBEAT) ck_assert_int_eq(n, 0);
+    if (t == T_STEREO || t == T_HEARTBEAT || t == T_ACK) ck_assert_int_eq(n, 0);
     else ck_assert_msg(n > 0, "%s has no NaN case", types[t].name);
   }
 }
@@ -814,6 +878,7 @@ ESET(e_sc_cmd, a->sim_control.command)
 ESET(e_sc_cam, a->sim_control.camera)
 ESET(e_tc_cmd, a->tracker_command.command)
 ESET(e_tc_cam, a->tracker_command.camera)
+ESET(e_ack_result, a->ack.result)
 static void e_st_fault(any_t *a, int v) { a->status.fault = (int16_t)v; }
 static void e_tr_iseq(any_t *a, int v) { a->sim_truth.image_seq = v; }
 
@@ -830,14 +895,14 @@ static const efield_t efields[] = {
     {T_ARM, "arm_state_t.state", e_arm_state, 6},
     {T_ARM, "arm_state_t.move_done", e_arm_done, 2},
     {T_SKILL, "skill_request_t.command", e_sk_cmd, 0},
-    {T_SKILL, "skill_request_t.command", e_sk_cmd, 5},
-    {T_SKILL, "skill_request_t.skill", e_sk_skill, 7},
+    {T_SKILL, "skill_request_t.command", e_sk_cmd, 6},
+    {T_SKILL, "skill_request_t.skill", e_sk_skill, 8},
     {T_SKILL, "skill_request_t.skill", e_sk_skill, -1},
     {T_SKILL, "skill_request_t.approach", e_sk_appr, 2},
     {T_STATUS, "status_t.state", e_st_state, 7},
-    {T_STATUS, "status_t.fault", e_st_fault, 12},
+    {T_STATUS, "status_t.fault", e_st_fault, 13},
     {T_STATUS, "status_t.fault", e_st_fault, -1},
-    {T_STATUS, "status_t.skill", e_st_skill, 7},
+    {T_STATUS, "status_t.skill", e_st_skill, 8},
     {T_HEARTBEAT, "heartbeat_t.health", e_hb_health, 3},
     {T_HEARTBEAT, "heartbeat_t.health", e_hb_health, -1},
     {T_TRUTH, "sim_truth_t.image_seq", e_tr_iseq, -2},
@@ -848,6 +913,8 @@ static const efield_t efields[] = {
     {T_TRKCMD, "tracker_command_t.command", e_tc_cmd, 0},
     {T_TRKCMD, "tracker_command_t.command", e_tc_cmd, 5},
     {T_TRKCMD, "tracker_command_t.camera", e_tc_cam, 2},
+    {T_ACK, "ack_t.result", e_ack_result, 4},
+    {T_ACK, "ack_t.result", e_ack_result, -1},
 };
 #define NEFIELDS ((int)(sizeof efields / sizeof efields[0]))
 
@@ -1025,6 +1092,14 @@ static void mu_sk_space(any_t *a) { a->skill_request.s = sp_name; }
 static void mu_st_hi(any_t *a) { a->status.line_names[1] = hi_name; }
 static void mu_tc_nl(any_t *a) { a->tracker_command.name = nl_name; }
 static void mu_tc_both(any_t *a) { a->tracker_command.camera = -1; }
+static void mu_sk_nosender(any_t *a) { a->skill_request.sender = empty; }
+static void mu_sk_seq0(any_t *a) { a->skill_request.seq = 0; }
+static void mu_sk_turn(any_t *a) { a->skill_request.move_rot_rad[1] = 7; }
+static void mu_sc_seq(any_t *a) { a->sim_control.seq = -4; }
+static void mu_tc_sender(any_t *a) { a->tracker_command.sender = sp_name; }
+static void mu_ft_cmd(any_t *a) { a->features.features[0].cmd_seq = 5; }
+static void mu_ack_seq(any_t *a) { a->ack.seq = 0; }
+static void mu_ack_proc(any_t *a) { a->ack.process = empty; }
 
 static const smut_t smuts[] = {
     {T_STEREO, mu_im_size, "stereo_image_t.images[0].size = 59, must be stride*height = 60", 1},
@@ -1071,6 +1146,14 @@ static const smut_t smuts[] = {
     {T_SKILL, mu_sk_space, "skill_request_t.s has a space or non-printable char (0x20) at 4", 1},
     {T_STATUS, mu_st_hi, "status_t.line_names[1] has a space or non-printable char (0xc3) at 3", 1},
     {T_TRKCMD, mu_tc_nl, "tracker_command_t.name has a space or non-printable char (0x0a) at 6", 1},
+    {T_SKILL, mu_sk_nosender, "skill_request_t.sender is empty", 1},
+    {T_SKILL, mu_sk_seq0, "skill_request_t.seq = 0 must be > 0", 1},
+    {T_SKILL, mu_sk_turn, "skill_request_t.move_rot_rad[1] = 7 exceeds", 1},
+    {T_SIMCTL, mu_sc_seq, "sim_control_t.seq = -4 must be > 0", 1},
+    {T_TRKCMD, mu_tc_sender, "tracker_command_t.sender has a space or non-printable char (0x20) at 4", 1},
+    {T_FEATURES, mu_ft_cmd, "features_t.features[0].cmd_seq = 5 with cmd_sender \"\" (both or neither)", 1},
+    {T_ACK, mu_ack_seq, "ack_t.seq = 0 must be > 0", 1},
+    {T_ACK, mu_ack_proc, "ack_t.process is empty", 1},
 };
 #define NSMUTS ((int)(sizeof smuts / sizeof smuts[0]))
 
@@ -1120,10 +1203,9 @@ START_TEST(test_validate__random_corruption_is_safe)
     int nflip = 1 + (int)(rng_next(&seed) % 4);
     for (int k = 0; k < nflip; k++) c[8 + rng_next(&seed) % (len - 8)] = (uint8_t)rng_next(&seed);
     size_t l = (rng_next(&seed) % 4 == 0) ? rng_next(&seed) % (len + 1) : len;
-    g_max_malloc = 0;
     int rc = decode_copy(t, c, l, &out, why, sizeof why);
     ck_assert_msg(rc == HE_OK || rc == HE_EDECODE || rc == HE_EINVAL, "%s: rc %d", types[t].name, rc);
-    ck_assert_msg(g_max_malloc <= (1u << 20), "%s: allocated %zu bytes", types[t].name, g_max_malloc);
+    ck_assert_msg(g_decode_malloc <= (1u << 20), "%s: allocated %zu bytes", types[t].name, g_decode_malloc);
     counts[-rc]++;
     if (rc == HE_OK) {
       ck_assert_int_eq(types[t].validate(&out, why, sizeof why), 0);
@@ -1164,8 +1246,10 @@ START_TEST(test_validate__null_arguments_handled)
   size_t flen;
   uint8_t *fb = encode(T_FEATURES, &f, &flen);
   g_max_malloc = 0;
-  ck_assert_int_eq(he_decode_features(fb, flen, &fo.features, why, sizeof why), HE_OK);
-  ck_assert_uint_ge(g_max_malloc, 3 * sizeof(handeye_feature_t));
+  int frc = he_decode_features(fb, flen, &fo.features, why, sizeof why);
+  size_t fmax = g_max_malloc;
+  ck_assert_int_eq(frc, HE_OK);
+  ck_assert_uint_ge(fmax, 3 * sizeof(handeye_feature_t));
   handeye_features_t_decode_cleanup(&fo.features);
   free(fb);
   /* a short reason buffer is truncated, not overrun */

@@ -236,7 +236,7 @@ START_TEST(test_estimate__noise_free_triangulation_and_lines_exact) {
   for (int n = 0; n < 200; n++) {
     vs_geometry_t g;
     random_geometry(&g, &r);
-    vs_obs_t o;
+    vs_obs_t o = {0};
     if (vs_observe(&o, &rig, &g, VS_SKILL_POSE)) continue;
     double P[3], cond;
     ck_assert_int_eq(vs_point_triangulate(P, &cond, &rig, &o.target[0]), 0);
@@ -275,7 +275,7 @@ START_TEST(test_estimate__sequential_estimators_converge_under_noise) {
   int cnt = 0;
   for (int n = 0; n < 400; n++) {
     tl_move_point(X, &tw, 0.1);
-    vs_point_obs_t o;
+    vs_point_obs_t o = {0};
     for (int i = 0; i < 2; i++) {
       vs_project_point(o.x[i], NULL, &rig.cam[i], X);
       o.x[i][0] += 1e-4 * tl_gauss(&r);
@@ -295,7 +295,7 @@ START_TEST(test_estimate__sequential_estimators_converge_under_noise) {
   vs_twist_t tt = {{5, -3, 2}, {0, 0, 0}, {0, 0, 0}};
   for (int n = 0; n < 80; n++) {
     tl_move_point(Y, &tt, 0.1);
-    vs_point_obs_t o;
+    vs_point_obs_t o = {0};
     for (int i = 0; i < 2; i++) vs_project_point(o.x[i], NULL, &rig.cam[i], Y);
     ck_assert_int_eq(vs_point_update(Yh, &rig, &o, tt.u, tt.w, tt.a, 0.1, 0.5), 0);
   }
@@ -304,7 +304,7 @@ START_TEST(test_estimate__sequential_estimators_converge_under_noise) {
   double Z[3] = {320, 30, 200}, Zh[3] = {330, 35, 190};
   for (int n = 0; n < 80; n++) {
     tl_move_point(Z, &tw, 0.1);
-    vs_point_obs_t o;
+    vs_point_obs_t o = {0};
     for (int i = 0; i < 2; i++) vs_project_point(o.x[i], NULL, &rig.cam[i], Z);
     ck_assert_int_eq(vs_point_update(Zh, &rig, &o, tw.u, tw.w, tw.a, 0.1, 0.5), 0);
   }
@@ -324,7 +324,7 @@ START_TEST(test_estimate__sequential_estimators_converge_under_noise) {
     for (int n = 0; n < 300; n++) {
       tl_move_point(Ld, &lw, 0.1);
       tl_move_dir(Lv, &lw, 0.1);
-      vs_line_obs_t lo;
+      vs_line_obs_t lo = {0};
       for (int i = 0; i < 2; i++) vs_project_line(lo.l[i], &rig.cam[i], Ld, Lv);
       if (n >= 150) {
         for (int i = 0; i < 2; i++) {
@@ -447,7 +447,7 @@ static double run_loop(vs_skill_kind_t k, const vs_rig_t *rig_true, const vs_rig
   double en = 0;
   int rc = 0;
   for (int n = 0; n < steps; n++) {
-    vs_obs_t o;
+    vs_obs_t o = {0};
     if (vs_observe(&o, rig_true, &rb->g, k)) {
       rc = -100;
       break;
@@ -498,6 +498,88 @@ START_TEST(test_skill__closed_loop_exact_calibration_converges) {
       ck_assert_msg(en < 1e-9 && d < 1e-5, "%s start %d: e %g, distance %g mm", KNAME[ki], n, en, d);
     }
   }
+}
+END_TEST
+
+/* Partial observations (lost[]): a point seen by one camera is corrected only across that
+ * camera's ray; a skill with a camera's rows missing moves only in the directions the observed
+ * rows see, at lost_gain, and says which rows it used; nothing observed is VS_E_UNOBSERVED, as
+ * is a start without both images. */
+START_TEST(test_skill__partial_observations) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  /* one camera: the correction is perpendicular to camera 1's ray */
+  double X[3] = {350, 20, 170}, Xh[3] = {356, 12, 176};
+  vs_point_obs_t o = {0};
+  for (int i = 0; i < 2; i++) vs_project_point(o.x[i], NULL, &rig.cam[i], X);
+  o.lost[0] = 1;
+  o.x[0][0] = NAN;                                     /* ignored: lost */
+  double before[3] = {Xh[0], Xh[1], Xh[2]};
+  ck_assert_int_eq(vs_point_update(Xh, &rig, &o, NULL, NULL, NULL, 0.1, 1.0), 0);
+  double ray[3] = {X[0] - rig.cam[1].c[0], X[1] - rig.cam[1].c[1], X[2] - rig.cam[1].c[2]};
+  double dx[3] = {Xh[0] - before[0], Xh[1] - before[1], Xh[2] - before[2]};
+  ck_assert_double_lt(fabs(tl_dot(dx, ray)) / (tl_norm(dx) * tl_norm(ray)), 1e-6);
+  double p1[2];
+  vs_project_point(p1, NULL, &rig.cam[1], Xh);           /* now on camera 1's ray: exact image */
+  ck_assert_double_lt(hypot(p1[0] - o.x[1][0], p1[1] - o.x[1][1]), 1e-12);
+  o.lost[1] = 1;                                         /* nothing: the prediction only */
+  double Y[3] = {Xh[0], Xh[1], Xh[2]};
+  double u[3] = {10, 0, 0};
+  ck_assert_int_eq(vs_point_update(Y, &rig, &o, u, NULL, NULL, 0.1, 1.0), 0);
+  ck_assert_double_eq_tol(Y[0], Xh[0] + 1.0, 1e-12);
+  ck_assert_int_eq(vs_point_triangulate(Y, NULL, &rig, &o), VS_E_UNOBSERVED);
+
+  /* the position skill with the tool lost in camera 0 after the start */
+  vs_skill_params_t p;
+  vs_skill_params_default(&p);
+  p.v_max = 1e4;
+  vs_skill_t *s = vs_skill_create(VS_SKILL_POSITION, &rig, &p, NULL);
+  ck_assert_ptr_nonnull(s);
+  vs_geometry_t g = {0};
+  double P[3] = {350, 45, 144}, S[3] = {360, 60, 170};
+  memcpy(g.target[0], P, sizeof P);
+  memcpy(g.tool, S, sizeof S);
+  vs_obs_t ob = {0};
+  ck_assert_int_eq(vs_observe(&ob, &rig, &g, VS_SKILL_POSITION), 0);
+  ob.tool.lost[0] = 1;
+  vs_skill_out_t out;
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &ob, NULL, 0.1), VS_E_UNOBSERVED);  /* start */
+  ob.tool.lost[0] = 0;
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &ob, NULL, 0.1), 0);
+  ck_assert_uint_eq(out.rows_valid, 0xf);
+  ob.tool.lost[0] = 1;
+  double J[VS_MAX_ROWS * 6];
+  ck_assert_int_eq(vs_skill_step(&out, J, s, &ob, NULL, 0.1), 0);
+  ck_assert_uint_eq(out.rows_valid, 0xc);                /* camera 1's rows only */
+  ck_assert_double_eq(out.e[0], 0);
+  ck_assert_double_eq(out.e[1], 0);
+  ck_assert_double_eq_tol(out.e_norm, hypot(out.e[2], out.e[3]), 1e-15);
+  /* J_valid u = -k1 lost_gain e_valid, and u has no component along camera 1's ray */
+  for (int r = 2; r < 4; r++) {
+    double Ju = J[r * 6] * out.twist.u[0] + J[r * 6 + 1] * out.twist.u[1] +
+                J[r * 6 + 2] * out.twist.u[2];
+    ck_assert_double_eq_tol(Ju, -p.k1 * p.lost_gain * out.e[r], 1e-12);
+  }
+  double ray1[3] = {S[0] - rig.cam[1].c[0], S[1] - rig.cam[1].c[1], S[2] - rig.cam[1].c[2]};
+  ck_assert_double_lt(fabs(tl_dot(out.twist.u, ray1)) / (tl_norm(out.twist.u) * tl_norm(ray1)), 1e-3);
+  ob.target[0].lost[1] = 1;                              /* no camera has both: no row */
+  ck_assert_int_eq(vs_skill_step(&out, NULL, s, &ob, NULL, 0.1), VS_E_UNOBSERVED);
+  ck_assert_uint_eq(out.rows_valid, 0);
+  ck_assert_double_eq(tl_norm(out.twist.u), 0);
+  vs_skill_destroy(s);
+
+  /* the pose skill with line L lost in camera 1: the rows of camera 0 (0, 2, 4... minus M's) */
+  vs_geometry_t pg;
+  tl_goal_lab(&pg);
+  vs_skill_t *ps = vs_skill_create(VS_SKILL_POSE, &rig, &p, NULL);
+  ck_assert_ptr_nonnull(ps);
+  vs_obs_t po = {0};
+  ck_assert_int_eq(vs_observe(&po, &rig, &pg, VS_SKILL_POSE), 0);
+  ck_assert_int_eq(vs_skill_step(&out, NULL, ps, &po, NULL, 0.1), 0);
+  po.line[0].lost[1] = 1;
+  ck_assert_int_eq(vs_skill_step(&out, NULL, ps, &po, NULL, 0.1), 0);
+  ck_assert_uint_eq(out.rows_valid, 0x3f & ~((1u << 1) | (1u << 3)));
+  vs_skill_destroy(ps);
 }
 END_TEST
 
@@ -580,7 +662,7 @@ START_TEST(test_singular__codes_and_zero_twist) {
   vs_skill_params_t p;
   vs_skill_params_default(&p);
   vs_skill_out_t out;
-  vs_obs_t o;
+  vs_obs_t o = {0};
   vs_geometry_t g;
   /* position: target on the baseline (between the cameras, in front of both) */
   tl_goal_lab(&g);
@@ -697,7 +779,7 @@ START_TEST(test_singular__clamp_and_anti_windup) {
   vs_geometry_t g;
   tl_goal_lab(&g);
   g.tool[1] += 80;
-  vs_obs_t o;
+  vs_obs_t o = {0};
   vs_observe(&o, &rig, &g, VS_SKILL_POSITION);
   vs_skill_out_t out;
   for (int n = 0; n < 20; n++) {
@@ -843,7 +925,7 @@ START_TEST(test_skill__no_allocation_per_cycle) {
     goal_for(&g, KINDS[ki]);
     g.tool[0] += 3;
     g.line_d[0][1] += 2;
-    vs_obs_t o;
+    vs_obs_t o = {0};
     vs_observe(&o, &rig, &g, KINDS[ki]);
     vs_skill_out_t out;
     double J[VS_MAX_ROWS * 6];
@@ -876,6 +958,7 @@ static Suite *suite(void) {
       {"estimate_centre", test_estimate__centre_of_rotation_and_tool_offset},
       {"skill_exact", test_skill__closed_loop_exact_calibration_converges},
       {"skill_calerr", test_skill__closed_loop_calibration_error_follows_stability_analysis},
+      {"skill_partial", test_skill__partial_observations},
       {"singular_codes", test_singular__codes_and_zero_twist},
       {"singular_clamp", test_singular__clamp_and_anti_windup},
       {"station_int", test_station__intersecting_lines_candidates_zero_error},

@@ -35,7 +35,9 @@ static handeye_twist_t twist(int8_t mode, const double v[3], const double wv[3],
     t.a_mm[i] = a ? a[i] : 0;
   }
   t.granularity_s = T;
-  t.utime = 1;
+  static int64_t seq;   /* every twist made here is a new one (copies are made by copying) */
+  t.seq = ++seq;
+  t.utime = seq;
   return t;
 }
 
@@ -300,7 +302,9 @@ START_TEST(test_ctrl__static_offset_reached)
   sim_world_arm_state(w, &m, 0);
   ck_assert(!m.move_done);
   ck_assert_int_eq(m.state, HANDEYE_ARM_STATE_T_STATE_MOVING);
-  /* the next one is not accepted while the move runs */
+  /* a copy of it is a duplicate (never a second move); a new one is busy while it runs */
+  ck_assert_int_eq(sim_world_twist(w, &t, why, sizeof why), SIM_TWIST_DUPLICATE);
+  t.seq++;
   ck_assert_int_eq(sim_world_twist(w, &t, why, sizeof why), SIM_TWIST_BUSY);
   wait_done(w, 3);
   sim_world_arm_state(w, &m, 1);
@@ -449,6 +453,8 @@ START_TEST(test_ctrl__freeze_and_backlash)
   sim_world_t *w = make_world(NULL, 0);
   handeye_sim_control_t c;
   memset(&c, 0, sizeof c);
+  c.sender = "test";
+  c.seq = 1;
   c.command = HANDEYE_SIM_CONTROL_T_CMD_FREEZE_ARM;
   c.value = 0.5;
   char why[256];
@@ -729,6 +735,8 @@ START_TEST(test_render__moved_camera_moves_image)
   sim_camera_project(cm, X, before);
   handeye_sim_control_t c;
   memset(&c, 0, sizeof c);
+  c.sender = "test";
+  c.seq = 1;
   c.command = HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA;
   c.camera = 1;
   c.dp_mm[1] = 15;

@@ -33,7 +33,7 @@ import subprocess
 import sys
 import time
 
-from hetools import lcmutil, paths, plot, record, req, rundir, sysconfig
+from hetools import channels, command, lcmutil, paths, plot, record, req, rundir, sysconfig
 
 TOLERANCE_MM = 1.0      # report §5.2: corners touch within 1 mm at every station
 MOVE_TIME_S = 3.0       # report §5.2: each point-to-point move in <= 3 s
@@ -271,6 +271,7 @@ class TaskRun:
         self.total = None
         self.t_last = None
         self.sub = lc.subscribe(prefix + "HANDEYE_SIM_TRUTH", self._on_truth)
+        self.cm = req.commander(lc, prefix, ack_timeout_s)
 
     def _on_truth(self, channel, data):
         try:
@@ -302,7 +303,7 @@ class TaskRun:
               f"{move:.2f} s{judge}", flush=True)
         if (self.bump and self.bumped_at is None and self.total
                 and len(self.stations) >= max(1, self.total // 2)):
-            send_bump(self.lc, self.prefix, self.h, self.bump_camera)
+            send_bump(self.cm, self.h, self.bump_camera)
             self.bumped_at = len(self.stations)
 
     def on_status(self, st):
@@ -327,24 +328,27 @@ class TaskRun:
         r = runcmd.task_request(self.h, self.text)
         f = lcmutil.Follower(self.lc, self.prefix, r.id, (self.h.status_t.STATE_DONE,),
                              self.timeout_s, self.ack_timeout_s, on_status=self.on_status)
-        req.publish(self.lc, self.prefix, r)
-        log(f"task sent as request {r.id}")
+        try:
+            req.deliver(self.cm, r, "task", timeout_s=self.ack_timeout_s)
+        except command.CommandError as e:
+            self.lc.unsubscribe(self.sub)
+            return lcmutil.EXIT_NO_ANSWER, str(e), False
+        log(f"task sent as request {r.id} ({self.cm.copies[-1]} copies)")
         try:
             code, msg = f.wait()
         except KeyboardInterrupt:
-            req.send_stop(self.lc, self.prefix, self.h, "interrupted")
+            req.send_stop(self.cm, self.h, "interrupted")
             raise
         if code != lcmutil.EXIT_OK and f.last is not None:
-            req.send_stop(self.lc, self.prefix, self.h, "task did not complete")
+            req.send_stop(self.cm, self.h, "task did not complete")
         if code == lcmutil.EXIT_OK and self.t_last is not None:
             self.measure(self.t_last, converged=True)  # the last station, if DONE came first
         self.lc.unsubscribe(self.sub)
         return code, msg, f.last is not None
 
 
-def send_bump(lc, prefix, h, camera):
+def send_bump(cm, h, camera):
     m = h.sim_control_t()
-    m.utime = lcmutil.utime_now()
     m.id = lcmutil.new_request_id()
     m.command = h.sim_control_t.CMD_MOVE_CAMERA
     m.camera = camera
@@ -352,7 +356,11 @@ def send_bump(lc, prefix, h, camera):
     m.drot_rad = [math.radians(x) for x in BUMP_ROT_DEG]
     m.rect_px = [0, 0, 0, 0]
     m.value = 0.0
-    lc.publish(prefix + "HANDEYE_SIM_CONTROL", m.encode())
+    try:
+        cm.send(channels.SIM_CONTROL, m, f"bump of camera {camera}")
+    except command.CommandError as e:
+        log(f"bump: {e}")
+        return
     log(f"bump: camera {camera} moved by {BUMP_DP_MM} mm and rotated by {BUMP_ROT_DEG} deg "
         "(SIM_CONTROL)")
 

@@ -13,7 +13,7 @@ import select
 import sys
 import time
 
-from hetools import paths
+from hetools import channels, command, paths
 
 NEIGHBOURS = {"bl": ("br", "tl"), "br": ("bl", "tr"), "tl": ("tr", "bl"), "tr": ("tl", "br")}
 
@@ -60,7 +60,6 @@ def corner_commands(truth, objects=None, width=640, height=480, margin=12):
                 skipped.append(f"{name}@cam{cam}")
                 continue
             m = tracker_command_t()
-            m.utime = int(time.time() * 1e6)
             m.id = len(cmds) + 1
             m.command = tracker_command_t.CMD_INIT_CORNER
             m.name = name
@@ -109,8 +108,13 @@ def main(argv):
         print(f"init-tracker: no HANDEYE_SIM_TRUTH within {a.timeout} s on {a.lcm_url}", file=sys.stderr)
         return 1
     cmds, skipped = corner_commands(truth, set(a.objects.split(",")) if a.objects else None)
-    for m in cmds:
-        lc.publish(a.prefix + "HANDEYE_TRACKER_COMMAND", m.encode())
-    print(f"init-tracker: placed {len(cmds)} corner trackers"
+    cm = command.Commander(lc, a.prefix, name="handeye-init-tracker")
+    try:
+        cm.send_all([(channels.TRACKER_COMMAND, m, f"corner {m.name} camera {m.camera}")
+                     for m in cmds])
+    except command.CommandError as e:
+        print(f"init-tracker: {e}", file=sys.stderr)
+        return 1
+    print(f"init-tracker: placed {len(cmds)} corner trackers ({cm.retries()} copies resent)"
           + (f"; not visible: {', '.join(skipped)}" if skipped else ""))
     return 0 if cmds else 1

@@ -17,7 +17,7 @@ import argparse
 import math
 import sys
 
-from hetools import lcmutil, req, rundir
+from hetools import channels, command, lcmutil, req, rundir
 
 
 def _finite(text):
@@ -129,7 +129,13 @@ def main(argv):
     url = rundir.lcm_url(a.lcm_url)
     prefix = a.prefix if a.prefix is not None else rundir.channel_prefix()
     lc = lcmutil.connect(url)
-    lc.publish(prefix + "HANDEYE_SIM_CONTROL", m.encode())
-    print(f"perturb {a.what}: sim_control_t id {m.id} command {m.command} sent on "
+    cm = command.Commander(lc, prefix, name="handeye-perturb")
+    try:
+        ack = cm.send(channels.SIM_CONTROL, m, f"perturb {a.what}")
+    except command.CommandError as e:
+        print(f"handeye perturb: {e}", file=sys.stderr)
+        return 3 if "no answer" in str(e) else 1
+    print(f"perturb {a.what}: sim_control_t id {m.id} command {m.command} "
+          f"{command.RESULT_NAMES.get(ack.result)} by {ack.process} on "
           f"{prefix}HANDEYE_SIM_CONTROL ({url})")
     return 0

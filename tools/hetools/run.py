@@ -36,8 +36,6 @@ def read_task(path):
 
 def task_request(h, text, req_id=None):
     r = req.request(h, h.skill_request_t.CMD_TASK, 0, req_id)
-    for role in "pstlmx":
-        setattr(r, role, "")
     r.task_text = text
     return r
 

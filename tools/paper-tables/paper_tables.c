@@ -199,7 +199,7 @@ static double run_t1(const vs_rig_t *tru, const vs_rig_t *cal, const double P[3]
   vs_twist_t prev;
   int have = 0;
   for (int n = 0; n < opt.steps; n++) {
-    vs_obs_t o;
+    vs_obs_t o = {0};
     memset(&o, 0, sizeof o);
     observe_pt(&o.target[0], tru, P, &r);
     observe_pt(&o.tool, tru, S, &r);
@@ -250,7 +250,7 @@ static void run_t2(double res[3], const vs_rig_t *tru, const vs_rig_t *cal, cons
   vs_twist_t prev;
   int have = 0;
   for (int n = 0; n < opt.steps; n++) {
-    vs_obs_t o;
+    vs_obs_t o = {0};
     memset(&o, 0, sizeof o);
     observe_pt(&o.target[0], tru, cf->P, &r);
     observe_pt(&o.target[1], tru, cf->S, &r);

@@ -1,16 +1,17 @@
 """Skill requests (tools/handeye position|pose|align|align-point|gamma|hold|stop|clear).
 
-Each command publishes one handeye.skill_request_t on HANDEYE_SKILL (lcmtypes/skill_request_t.lcm)
+Each command sends one handeye.skill_request_t on HANDEYE_SKILL (lcmtypes/skill_request_t.lcm)
 naming the tracker features that play the report's roles: P, S, T points and L, M lines
-(eq. 11), X an in-image setpoint (section 3.3). With --wait it then follows HANDEYE_STATUS for
-its request id and exits 0 once the skill CONVERGED (or a task is DONE), 1 on FAULT, REJECTED
-or FAILED, 3 when no STATUS answers.
+(eq. 11), X an in-image setpoint (section 3.3). It is republished until the daemon answers
+on HANDEYE_ACK (hetools.command); no answer within --ack-timeout exits 3, a refusal 1. With
+--wait it then follows HANDEYE_STATUS for its request id and exits 0 once the skill CONVERGED
+(or a task or move is DONE), 1 on FAULT, REJECTED or FAILED, 3 when STATUS stops answering.
 """
 import argparse
 import re
 import sys
 
-from hetools import lcmutil, rundir
+from hetools import channels, command, lcmutil, rundir
 
 NAME_RE = re.compile(r"^[A-Za-z0-9_.:-]{1,63}$")
 
@@ -80,37 +81,56 @@ def add_wait_args(ap, default_wait=False, default_timeout=120.0):
     ap.add_argument("--wait-timeout", type=_nonneg, default=default_timeout, metavar="S",
                     help="give up waiting after S seconds and send STOP (default %(default)g)")
     ap.add_argument("--ack-timeout", type=_nonneg, default=3.0, metavar="S",
-                    help="fail when no STATUS names the request within S s (default %(default)g)")
+                    help="fail when the daemon does not answer the request (HANDEYE_ACK) and no "
+                         "STATUS names it within S s (default %(default)g)")
     ap.add_argument("--no-stop", action="store_true",
                     help="do not send STOP when giving up or interrupted")
 
 
-def request(h, command, skill=0, req_id=None):
+def request(h, cmd, skill=0, req_id=None):
+    """A skill_request_t with every field set (roles and text empty, no move)."""
     r = h.skill_request_t()
     r.utime = lcmutil.utime_now()
     r.id = req_id or lcmutil.new_request_id()
-    r.command = command
+    r.command = cmd
     r.skill = skill
+    for role in "pstlmx":
+        setattr(r, role, "")
+    r.task_text = ""
+    r.move_mm = [0.0, 0.0, 0.0]
+    r.move_rot_rad = [0.0, 0.0, 0.0]
     return r
 
 
-def publish(lc, prefix, r):
-    lc.publish(prefix + "HANDEYE_SKILL", r.encode())
+def commander(lc, prefix, timeout_s=3.0):
+    """The tools' command sender (hetools.command) on lc."""
+    return command.Commander(lc, prefix, name="handeye-cli", timeout_s=timeout_s)
 
 
-def send_stop(lc, prefix, h, why):
-    publish(lc, prefix, request(h, h.skill_request_t.CMD_STOP))
-    print(f"sent STOP ({why})", file=sys.stderr)
+def deliver(cm, r, what, timeout_s=None):
+    """Sends request r through the Commander cm until the daemon answers (raises
+    command.CommandError when it refuses or does not answer)."""
+    return cm.send(channels.SKILL, r, f"request {r.id} ({what})", timeout_s)
 
 
-def follow(f, lc, prefix, h, r, a):
+def send_stop(cm, h, why):
+    """STOP through cm; a STOP that cannot be delivered is reported, never raised (the
+    daemon's stale checks and the plant's dead-man stop the arm without it)."""
+    try:
+        deliver(cm, request(h, h.skill_request_t.CMD_STOP), "STOP", timeout_s=1.5)
+        print(f"sent STOP ({why})", file=sys.stderr)
+    except command.CommandError as e:
+        print(f"STOP not acknowledged ({why}): {e}", file=sys.stderr)
+
+
+def follow(f, cm, h, r, a):
     """Waits on the Follower f of request r; sends STOP on timeout or Ctrl-C unless --no-stop.
     Returns the exit code."""
     try:
         code, msg = f.wait()
     except KeyboardInterrupt:
         if not a.no_stop:
-            send_stop(lc, prefix, h, "interrupted")
+            send_stop(cm, h, "interrupted")
         print(f"request {r.id}: interrupted", file=sys.stderr)
         return lcmutil.EXIT_FAILED
     if code == lcmutil.EXIT_OK:
@@ -118,7 +138,7 @@ def follow(f, lc, prefix, h, r, a):
     else:
         print(f"request {r.id}: {msg}", file=sys.stderr)
         if code == lcmutil.EXIT_NO_ANSWER and f.last is not None and not a.no_stop:
-            send_stop(lc, prefix, h, "gave up waiting")
+            send_stop(cm, h, "gave up waiting")
     return code
 
 
@@ -155,27 +175,34 @@ def skill_main(cmd, argv):
     r.k1, r.k2, r.kd = a.k1, a.k2, a.kd
     r.tolerance_px, r.dwell_s, r.timeout_s = a.tol_px, a.dwell, a.timeout
     r.approach = bool(getattr(a, "approach", False))
-    r.task_text = ""
     return send(r, h, a, (h.status_t.STATE_CONVERGED, h.status_t.STATE_DONE),
                 f"{cmd} " + " ".join(f"{k.upper()}={getattr(r, k)}" for k in "pstlmx"
                                      if getattr(r, k)))
 
 
 def send(r, h, a, success, what, on_status=None, lc=None):
-    """Publishes request r; with a.wait, follows it (see follow). Returns the exit code."""
+    """Delivers request r (republished until the daemon answers); with a.wait, follows it
+    (see follow). Returns the exit code."""
     url = rundir.lcm_url(a.lcm_url)
     prefix = a.prefix if a.prefix is not None else rundir.channel_prefix()
     lc = lc or lcmutil.connect(url)
     wait = getattr(a, "wait", True)
     f = None
-    if wait:   # subscribed before publishing: the first STATUS is not missed
+    if wait:   # subscribed before sending: the first STATUS is not missed
         f = lcmutil.Follower(lc, prefix, r.id, success, a.wait_timeout, a.ack_timeout,
                              on_status=on_status)
-    publish(lc, prefix, r)
-    print(f"request {r.id}: {what} sent on {prefix}HANDEYE_SKILL ({url})")
+    cm = commander(lc, prefix, getattr(a, "ack_timeout", 3.0) or 3.0)
+    try:
+        ack = deliver(cm, r, what)
+    except command.CommandError as e:
+        print(f"request {r.id}: {e}", file=sys.stderr)
+        return lcmutil.EXIT_NO_ANSWER if "no answer" in str(e) else lcmutil.EXIT_FAILED
+    extra = f" after {cm.copies[-1]} copies" if cm.copies and cm.copies[-1] > 1 else ""
+    print(f"request {r.id}: {what} {command.RESULT_NAMES.get(ack.result, ack.result)} by "
+          f"{ack.process}{extra} on {prefix}HANDEYE_SKILL ({url})")
     if not wait:
         return 0
-    return follow(f, lc, prefix, h, r, a)
+    return follow(f, cm, h, r, a)
 
 
 def command_main(cmd, argv):
