@@ -39,6 +39,7 @@ typedef struct {
 static twist_rx_t twists[20000];
 static int ntwists;
 static handeye_status_t status;  /* last one (scalars only) */
+static char status_missing[256];
 static char status_msg[256];
 static int nstatus;
 
@@ -63,6 +64,8 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const handeye_st
   status = *m;
   snprintf(status_msg, sizeof status_msg, "%s", m->message);
   status.message = status_msg;
+  snprintf(status_missing, sizeof status_missing, "%s", m->missing);
+  status.missing = status_missing;
   status.error = NULL;
   status.point_names = status.line_names = NULL;
   status.points_mm = status.line_dirs = NULL;
@@ -333,8 +336,11 @@ START_TEST(test_lcm__lost_feature_stops)
   /* by the second twist after the frame that lost it, zero (it may already be the first) */
   ck_assert(zero(&twists[first + 1].tw));
   ck_assert(zero(&twists[ntwists - 1].tw));
-  ck_assert_int_eq(status.fault, FT(LOST_FEATURE));
-  ck_assert_msg(strstr(status.message, "target.tr"), "%s", status.message);
+  /* the daemon waits for the tracker (zero twist, RUNNING, the feature named in STATUS) */
+  ck_assert_int_eq(status.state, ST(RUNNING));
+  ck_assert_msg(strstr(status.message, "waiting for the tracker") &&
+                strstr(status.missing, "target.tr@cam0"), "%s / %s", status.message,
+                status.missing);
   ck_assert_int_eq(WEXITSTATUS(stop_daemon()), 0);
 }
 END_TEST

@@ -1,12 +1,14 @@
 #!/usr/bin/env python3
-"""Tracker killed mid-task (issue 7): the shipped system (config/system.ini: its processes and
+"""Tracker killed mid-task: the shipped system (config/system.ini: its processes and
 the daemon's staleness bounds) under 'tools/handeye up --headless' on port 7800 (images 7801); the corners placed (init-tracker); a position skill moving the tool corner tool.bl
 onto target.tr; SIGKILL of the tracker while the arm moves (> 30 mm/s). The stop time is the
 daemon's staleness bound of that config (6 frames = 300 ms, counted from the last frame's
 capture, up to one frame before the kill; the daemon wakes at that deadline, not at its next
 cycle) + the plant's quick stop on the daemon's STOP twist (~30 ms from 50 mm/s at
 stop_acc_v_mmps2) + one 50 ms ARM_STATE period: 0.30-0.34 s measured. The daemon holds
-(RUNNING, zero twist) for system.ini's stale_hold_ms = 250, then latches STALE_FEATURES. The
+(RUNNING, zero twist) for system.ini's stale_hold_ms, then latches STALE_FEATURES, or, when
+the restarted tracker's frames (corners not placed) come first, waits for them to be
+re-acquired and latches LOST_FEATURE after safety.feature_lost_wait_s. The
 stop time is judged less the time the whole host was frozen in it (F.FreezeWatch: a separate
 sleeper process; the VM's freezes stop every process, the simulated arm included). A line 'timeline from the
 kill' shows each link of that chain (last frame, zero twist, ARM_STATE speeds). Asserts, on ARM_STATE (plant
@@ -49,12 +51,16 @@ class TrackerKill(unittest.TestCase):
             self.assertLessEqual(t_rest - frozen, STOP_BOUND_S,
                                  f"at rest within 0.5 s of the kill ({t_rest:.3f} s, of which "
                                  f"the host was frozen {frozen:.3f} s)")
+            # system.ini's stale hold: zero twist at the bound while RUNNING ("holding"); then
+            # STALE_FEATURES latches if no frame came within the hold, or, when the restarted
+            # tracker's frames came (its corners not placed: lost in both cameras), the daemon
+            # waits (zero twist) safety.feature_lost_wait_s for them and latches LOST_FEATURE.
+            def fault_after():
+                fs = [s for s in list(bus.status) if s.utime / 1e6 > t_kill
+                      and s.state == F.status_t.STATE_FAULT]
+                return fs or None
+            faults = H.wait_for(fault_after, 10, "the daemon latched a FAULT after the kill")
             after = [s for s in list(bus.status) if s.utime / 1e6 > t_kill]
-            faults = [s for s in after if s.state == F.status_t.STATE_FAULT]
-            self.assertTrue(faults, "the daemon latched a FAULT after the kill")
-            # system.ini's stale hold: zero twist at the bound while RUNNING ("holding"), then
-            # the fault latches STALE_FEATURES. Only if the restarted tracker's first frames
-            # (its features not placed yet) came within the hold may the fault be theirs.
             holds = [s for s in after if s.state == F.status_t.STATE_RUNNING
                      and "holding" in s.message]
             self.assertTrue(holds, "the daemon held (zero twist) before the fault")
@@ -62,11 +68,16 @@ class TrackerKill(unittest.TestCase):
             self.assertLess(holds[0].utime, faults[0].utime)
             print(f"MEASURED tracker_kill.hold_s {(holds[0].utime - t_kill * 1e6) / 1e6:.3f} "
                   f"fault_s {(faults[0].utime - t_kill * 1e6) / 1e6:.3f}: {faults[0].message}")
+            moving = [s for s in after if s.utime < faults[0].utime and
+                      (abs(s.twist_v_mmps[0]) + abs(s.twist_v_mmps[1]) + abs(s.twist_v_mmps[2]))
+                      > 0 and s.utime / 1e6 > t_kill + 0.4]
+            self.assertFalse(moving, "no motion commanded between the hold and the fault")
             if faults[0].fault != F.status_t.FAULT_STALE_FEATURES:
-                new_frames = [c for (rx, c) in list(bus.feature_times)
-                              if rx > t_kill + 0.1 and c < faults[0].utime]
-                self.assertTrue(new_frames and faults[0].fault == F.status_t.FAULT_LOST_FEATURE,
+                waits = [s for s in after if s.state == F.status_t.STATE_RUNNING
+                         and "waiting for the tracker" in s.message]
+                self.assertTrue(waits and faults[0].fault == F.status_t.FAULT_LOST_FEATURE,
                                 f"fault {faults[0].fault}: {faults[0].message}")
+                self.assertIn("not re-acquired within", faults[0].message)
             else:
                 self.assertIn("hold", faults[0].message)
 

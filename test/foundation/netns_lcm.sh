@@ -55,8 +55,10 @@ echo "$out"
 [ $rc -ne 97 ] || { echo "netns_lcm: FAIL: no private network namespace (see the error above)"; exit 1; }
 grep -q '^RECV HOST_LEAK' <<<"$out" && { echo "netns_lcm: FAIL: a host message reached the namespace"; exit 1; }
 [ $rc -eq 0 ] || { echo "netns_lcm: FAIL: receiver exited $rc"; exit 1; }
+# every channel of he/channels.h
+want=$(grep -c '^#define HE_CHANNEL_[A-Z_]* *"HANDEYE_' "$root/common/include/he/channels.h")
 n=$(grep -c '^RECV HANDEYE_[A-Z_]* ok$' <<<"$out" || true)
-[ "$n" -eq 10 ] || { echo "netns_lcm: FAIL: $n of 10 channels validated"; exit 1; }
+[ "$n" -eq "$want" ] || { echo "netns_lcm: FAIL: $n of $want channels validated"; exit 1; }
 # and on the host, the leak publisher really was sending (so the isolation check meant something)
 kill -0 $leak_pid 2>/dev/null || { echo "netns_lcm: FAIL: the host publisher died early"; exit 1; }
-echo "netns_lcm: OK: 10 channels exchanged and validated inside the namespace; host traffic stayed out"
+echo "netns_lcm: OK: $want channels exchanged and validated inside the namespace; host traffic stayed out"

@@ -59,7 +59,7 @@ def samples(prefix=""):
     out.append((ch["ARM_STATE"], m))
 
     m = handeye.skill_request_t()
-    m.utime, m.id = now, 1
+    m.utime, m.id, m.sender, m.seq = now, 1, "he_samples", 1
     m.command, m.skill = handeye.skill_request_t.CMD_SKILL, handeye.skill_request_t.SKILL_POSITION
     m.p, m.s = "target.tl", "tool.bl"
     m.k1, m.tolerance_px, m.dwell_s, m.timeout_s = 0.5, 0.5, 1.0, 30.0
@@ -71,6 +71,7 @@ def samples(prefix=""):
     m.nerror, m.error = 3, [0.01, -0.02, 0.005]
     m.npoints, m.point_names, m.points_mm = 1, ["target.tl"], [[350.0, 45.0, 144.0]]
     m.nlines, m.line_names, m.line_dirs = 1, ["target.top"], [[0.0, 1.0, 0.0]]
+    m.missing = "tool.bl@cam0"
     m.message = "running"
     out.append((ch["STATUS"], m))
 
@@ -92,13 +93,18 @@ def samples(prefix=""):
     out.append((ch["SIM_TRUTH"], m))
 
     m = handeye.sim_control_t()
-    m.utime, m.id = now, 1
+    m.utime, m.id, m.sender, m.seq = now, 1, "he_samples", 2
     m.command, m.camera, m.value = handeye.sim_control_t.CMD_SET_NOISE, 0, 2.0
     out.append((ch["SIM_CONTROL"], m))
 
     m = handeye.tracker_command_t()
-    m.utime, m.id = now, 1
+    m.utime, m.id, m.sender, m.seq = now, 1, "he_samples", 3
     m.command, m.name, m.camera = handeye.tracker_command_t.CMD_INIT_CORNER, "target.tl", 0
     m.x_px, m.y_px, m.angle_rad = [300.0, 0.0], [200.0, 0.0], [0.0, 1.5708]
     out.append((ch["TRACKER_COMMAND"], m))
+
+    m = handeye.ack_t()
+    m.utime, m.process, m.channel = now, "he_samples", "HANDEYE_TRACKER_COMMAND"
+    m.sender, m.seq, m.result, m.message = "he_samples", 3, handeye.ack_t.RESULT_APPLIED, "ok"
+    out.append((ch["ACK"], m))
     return out

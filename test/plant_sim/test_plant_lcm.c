@@ -190,6 +190,8 @@ START_TEST(test_lcm__publishes_images_truth_state_heartbeat)
   double y0 = s.cam1_c[1];
   handeye_sim_control_t c;
   memset(&c, 0, sizeof c);
+  c.sender = "test_plant_lcm";
+  c.seq = 1;
   c.command = HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA;
   c.camera = 1;
   c.dp_mm[1] = 10;
@@ -202,6 +204,7 @@ START_TEST(test_lcm__publishes_images_truth_state_heartbeat)
   int64_t lag0 = median_lag(&s);
   ck_assert_msg(lag0 >= -100000 && lag0 <= 0, "median lag before %lld us", (long long)lag0);
   c.command = HANDEYE_SIM_CONTROL_T_CMD_SET_DELAY;
+  c.seq = 2;
   c.value = 2;
   handeye_sim_control_t_publish(lcm, "HANDEYE_SIM_CONTROL", &c);
   listen_for(lcm, 0.3);   /* the delay takes effect */

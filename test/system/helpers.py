@@ -153,3 +153,15 @@ def stop(p, sig=signal.SIGTERM, timeout=20):
             p.wait()
             raise AssertionError(f"supervisor did not exit within {timeout} s of {sig}")
     return p.returncode
+
+
+def ack(lc, cmd, process, channel, result=0, message=""):
+    """Answers a decoded command (skill_request_t, tracker_command_t, sim_control_t) on
+    HANDEYE_ACK as its receiver would (hetools.command waits for this)."""
+    from handeye import ack_t
+    a = ack_t()
+    a.utime = int(time.time() * 1e6)
+    a.process, a.channel = process, channel
+    a.sender, a.seq, a.result, a.message = cmd.sender, cmd.seq, result, message
+    lc.publish("HANDEYE_ACK", a.encode())
+

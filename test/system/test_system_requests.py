@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
-"""The request commands publish the right messages, and 'run' follows STATUS to the end: exit 0
-only on DONE for its request id, 1 on FAULT, 3 without an answer (then STOP). The daemon here
-is a scripted STATUS publisher in the test. Ports 7786 (skills, perturb) and 7787 (run)."""
+"""The request commands publish the right messages, republish them until the receiver answers on
+HANDEYE_ACK (never once more after it did), and fail naming the command when it does not;
+'run' follows STATUS to the end: exit 0 only on DONE for its request id, 1 on FAULT, 3 without
+an answer (then STOP). The daemon and the plant here are scripted in the test (they answer
+every copy as the real ones do). Ports 7786 (skills, perturb) and 7787 (run)."""
 import math
 import os
 import threading
@@ -13,13 +15,23 @@ import helpers as H
 SKILLS, RUN = 7786, 7787
 
 
-class Bus:
-    """Collects every message of some channels on a port, in a thread."""
+RECEIVER = {"HANDEYE_SKILL": ("skill_request_t", "handeyed"),
+            "HANDEYE_SIM_CONTROL": ("sim_control_t", "handeye-plant"),
+            "HANDEYE_TRACKER_COMMAND": ("tracker_command_t", "handeye-tracker")}
 
-    def __init__(self, port, channels, on=None):
+
+class Bus:
+    """Collects every message of some channels on a port, in a thread; answers the commands
+    among them on HANDEYE_ACK (unless answer=False), the first copy of each (sender, seq)
+    only being kept in `got` (every copy is counted in `copies`)."""
+
+    def __init__(self, port, channels, on=None, answer=True, drop_first=0):
         import lcm
         self.lc = lcm.LCM(H.url(port))
         self.got = []
+        self.copies = {}
+        self.answer = answer
+        self.drop_first = drop_first   # copies of each command ignored (as if lost) before one is
         self.on = on
         for ch in channels:
             self.lc.subscribe(ch, self._rx)
@@ -28,6 +40,18 @@ class Bus:
         self.t.start()
 
     def _rx(self, ch, data):
+        if ch in RECEIVER:
+            import handeye
+            typ, proc = RECEIVER[ch]
+            m = getattr(handeye, typ).decode(data)
+            key = (m.sender, m.seq)
+            n = self.copies[key] = self.copies.get(key, 0) + 1
+            if n <= self.drop_first:
+                return
+            if self.answer:
+                H.ack(self.lc, m, proc, ch, 0 if n == self.drop_first + 1 else 1)
+            if n > self.drop_first + 1:
+                return
         self.got.append((ch, data))
         if self.on:
             self.on(self, ch, data)
@@ -119,6 +143,38 @@ class Requests(unittest.TestCase):
         self.assertEqual(got[4].command, R.CMD_CLEAR)
         for g in got:
             self.assertGreater(g.utime, 0)
+            self.assertTrue(g.sender.startswith("handeye-cli:"), g.sender)
+            self.assertEqual(g.seq, 1)          # one command per process: its first
+        self.assertEqual(set(bus.copies.values()), {1})   # answered at once: no copy resent
+
+    def test_system__commands_republished_until_answered(self):
+        """Two copies of each lost: the third is answered, and the tool says so; an unanswered
+        command fails with exit 3 naming it, after several copies."""
+        from handeye import skill_request_t as R
+        bus = Bus(SKILLS, ["HANDEYE_SKILL", "HANDEYE_SIM_CONTROL"], drop_first=2)
+        try:
+            r = H.handeye("position", "--p", "a", "--s", "b", "--lcm-url", H.url(SKILLS))
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("after 3 copies", r.stdout)
+            r = H.handeye("perturb", "noise", "3", "--lcm-url", H.url(SKILLS))
+            self.assertEqual(r.returncode, 0, r.stderr)
+            got = bus.wait(2)
+        finally:
+            bus.close()
+        self.assertEqual(len(got), 2)
+        self.assertEqual(sorted(bus.copies.values()), [3, 3])
+        self.assertEqual(R.decode(got[0][1]).command, R.CMD_SKILL)
+        mute = Bus(SKILLS, ["HANDEYE_SKILL"], answer=False)
+        try:
+            t0 = time.monotonic()
+            r = H.handeye("stop", "--lcm-url", H.url(SKILLS))
+            took = time.monotonic() - t0
+        finally:
+            mute.close()
+        self.assertEqual(r.returncode, 3, r.stdout + r.stderr)
+        self.assertIn("(STOP): no answer from handeyed on HANDEYE_SKILL within 3 s", r.stderr)
+        self.assertGreaterEqual(sum(mute.copies.values()), 5)
+        self.assertLess(took, 10)
 
     def test_system__bad_requests_refused_before_sending(self):
         r = H.handeye("pose", "--p", "a", "--s", "b", "--l", "c", "--lcm-url", H.url(SKILLS))
@@ -208,7 +264,7 @@ class Requests(unittest.TestCase):
         t0 = time.monotonic()
         r = H.handeye("run", self.task(), "--lcm-url", H.url(RUN), "--ack-timeout", "1")
         self.assertEqual(r.returncode, 3, r.stdout + r.stderr)
-        self.assertIn("no STATUS at all", r.stderr)
+        self.assertIn("no answer from handeyed on HANDEYE_SKILL within 1 s", r.stderr)
         self.assertLess(time.monotonic() - t0, 10)
         from handeye import skill_request_t as R
         from handeye import status_t as S

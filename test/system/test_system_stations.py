@@ -30,7 +30,10 @@ class FakeSystem:
         self.lc = lcm.LCM(H.url(PORT))
         self.final_state = final_state
         self.lc.subscribe("HANDEYE_SKILL", self.on_request)
+        self.lc.subscribe("HANDEYE_SIM_CONTROL", self.on_sim_control)
         self.requests = []
+        self.seen = set()
+        self.sim_controls = []
         self.stop = threading.Event()
         self.t = threading.Thread(target=self.pump, daemon=True)
         self.t.start()
@@ -42,9 +45,21 @@ class FakeSystem:
     def on_request(self, ch, data):
         from handeye import skill_request_t
         r = skill_request_t.decode(data)
+        H.ack(self.lc, r, "handeyed", ch)
+        if (r.sender, r.seq) in self.seen:    # a copy: answered, not applied again
+            return
+        self.seen.add((r.sender, r.seq))
         self.requests.append(r)
         if r.command == skill_request_t.CMD_TASK:
             threading.Thread(target=self.play, args=(r.id,), daemon=True).start()
+
+    def on_sim_control(self, ch, data):
+        from handeye import sim_control_t
+        m = sim_control_t.decode(data)
+        H.ack(self.lc, m, "handeye-plant", ch)
+        if (m.sender, m.seq) not in self.seen:
+            self.seen.add((m.sender, m.seq))
+            self.sim_controls.append(m)
 
     def truth(self, tool_name, tool_p):
         from handeye import sim_truth_t
@@ -112,6 +127,8 @@ class Stations(unittest.TestCase):
         self.assertEqual(tr.total, 8)
         self.assertEqual(tr.bumped_at, 4, "bumped after half of 2 x 4 stations")
         self.assertEqual([r.command for r in fs.requests], [R.CMD_TASK])
+        from handeye import sim_control_t as C
+        self.assertEqual([m.command for m in fs.sim_controls], [C.CMD_MOVE_CAMERA])
 
     def test_system__task_not_done_is_not_completed(self):
         from handeye import skill_request_t as R

@@ -268,6 +268,7 @@ class TaskRun:
         self.visit = None          # [step, step name, start time, measured?]
         self.latency = []
         self.bumped_at = None
+        self.bump_due = False
         self.total = None
         self.t_last = None
         self.sub = lc.subscribe(prefix + "HANDEYE_SIM_TRUTH", self._on_truth)
@@ -303,8 +304,13 @@ class TaskRun:
               f"{move:.2f} s{judge}", flush=True)
         if (self.bump and self.bumped_at is None and self.total
                 and len(self.stations) >= max(1, self.total // 2)):
+            self.bumped_at = len(self.stations)   # sent from idle(), outside this handler
+            self.bump_due = True
+
+    def idle(self):
+        if self.bump_due:
+            self.bump_due = False
             send_bump(self.cm, self.h, self.bump_camera)
-            self.bumped_at = len(self.stations)
 
     def on_status(self, st):
         now = st.utime / 1e6           # the daemon's cycle time: not our receive delays
@@ -335,7 +341,7 @@ class TaskRun:
             return lcmutil.EXIT_NO_ANSWER, str(e), False
         log(f"task sent as request {r.id} ({self.cm.copies[-1]} copies)")
         try:
-            code, msg = f.wait()
+            code, msg = f.wait(idle=self.idle)
         except KeyboardInterrupt:
             req.send_stop(self.cm, self.h, "interrupted")
             raise
@@ -544,7 +550,7 @@ def main(argv):
             log(f"recording {a.duration:g} s of what the processes publish")
             if a.bump:
                 listen(lc, a.duration / 2)
-                send_bump(lc, prefix, h, a.bump_camera)
+                send_bump(req.commander(lc, prefix), h, a.bump_camera)
                 listen(lc, a.duration / 2)
             else:
                 listen(lc, a.duration)

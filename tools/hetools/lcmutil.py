@@ -131,10 +131,14 @@ class Follower:
             print(line, file=self.out, flush=True)
             self.printed, self.t_print = (st.step, st.state), now
 
-    def wait(self, extra_handlers=None):
-        """Handles LCM until the request ends. Returns (exit code, message)."""
+    def wait(self, idle=None):
+        """Handles LCM until the request ends; idle() (optional) runs between messages, outside
+        any LCM handler (where a command may be sent and waited for). Returns (exit code,
+        message)."""
         try:
             while self.result is None:
+                if idle:
+                    idle()
                 now = time.monotonic()
                 if self.last is None and now - self.t0 > self.ack_timeout_s:
                     seen = ""
