@@ -632,8 +632,9 @@ static int16_t phase_hold(dmn_ctl_t *ctl, int64_t now, int16_t fault, char *why,
     return FT(NONE);
   }
   if (w->holding) {
+    /* the dwell goes on through a hold: the arm stood still (zero twist) where the error was
+     * within tolerance, and the first fresh frame says whether it still is */
     w->holding = false;
-    ctl->run.within_since_mono = 0;
     if (fault == FT(NONE)) {
       double held_ms = (double)(now - w->hold_since_mono) / 1e3;
       he_info("request %d: fresh inputs after a %.0f ms hold (%s): resumed", ctl->job.id,

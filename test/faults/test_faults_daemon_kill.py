@@ -21,7 +21,7 @@ TRUE_TOL_MM = 1.0
 
 class DaemonKill(unittest.TestCase):
     def test_faults__daemon_sigkilled_deadman_stops_arm_then_new_request_succeeds(self):
-        d = H.tmpdir("faults-daemon")
+        d = H.tmpdir("faults-daemon", length=200)   # a deep run directory, as in a deep checkout
         url = H.url(PORT, images=True)
         sup = F.up(d, PORT)
         bus = watch = None

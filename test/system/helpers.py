@@ -27,10 +27,17 @@ def url(port, images=False):
     return u + "&recv_buf_size=4194304" if images else u
 
 
-def tmpdir(name):
+def tmpdir(name, length=0):
+    """A fresh directory under build/test/sys; with length, nested so that its absolute path
+    is at least that many characters (users' checkouts are deep: a UNIX socket path holds only
+    107 bytes)."""
     base = os.path.join(BUILD, "test", "sys")
     os.makedirs(base, exist_ok=True)
-    return tempfile.mkdtemp(prefix=name + "-", dir=base)
+    d = tempfile.mkdtemp(prefix=name + "-", dir=base)
+    while len(d) < length:
+        d = os.path.join(d, "a-deep-checkout-directory"[:max(1, min(25, length - len(d) - 1))])
+    os.makedirs(d, exist_ok=True)
+    return d
 
 
 def env():

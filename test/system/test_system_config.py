@@ -172,14 +172,32 @@ class Config(unittest.TestCase):
         with self.assertRaisesRegex(sysconfig.NetError, "RTNETLINK answers: denied"):
             sysconfig.check_multicast_route("239.255.76.67", f, is_root=True, run=fail)
 
-    def test_system__camera_offsets_of_cameras_ini(self):
-        offs = camera_offsets(os.path.join(H.ROOT, "config", "cameras.ini"))
+    def test_system__camera_offsets_against_the_nominal_calibration(self):
+        """The demo's camera offsets: a truth whose camera 0 is the nominal one and camera 1
+        the nominal one moved by (10, 18, -5) mm and turned 2.5 deg about z (as
+        config/cameras.ini's true.camera1) give 0 / 0 and 21.2 mm / 2.5 deg."""
+        import math
+        import types
+        import numpy as np
+        from hetools import demo
+        path = os.path.join(H.ROOT, "config", "cameras.ini")
+        nom = demo.nominal_rotations(path)
+
+        def quat(R):                     # rotation matrix -> (w, x, y, z)
+            w = math.sqrt(max(0.0, 1 + R[0][0] + R[1][1] + R[2][2])) / 2
+            return [w, (R[2][1] - R[1][2]) / (4 * w), (R[0][2] - R[2][0]) / (4 * w),
+                    (R[1][0] - R[0][1]) / (4 * w)]
+        c1, R1 = nom[1]
+        turn = demo.rotvec_matrix(np.radians([0, 0, 2.5]))
+        truth = types.SimpleNamespace(
+            cam_c_mm=[list(nom[0][0]), list(np.add(c1, [10, 18, -5]))],
+            cam_q=[quat(nom[0][1]), quat(R1 @ turn.T)])
+        offs = camera_offsets(truth, path)
         self.assertEqual(len(offs), 2)
         self.assertAlmostEqual(offs[0][0], 0.0)
-        self.assertAlmostEqual(offs[0][1], 0.0)
-        # camera 1: bump_mm = 10, 18, -5 and bump_rot_deg = 0, 0, 2.5 (as the file states)
+        self.assertAlmostEqual(offs[0][1], 0.0, places=5)
         self.assertAlmostEqual(offs[1][0], (10 ** 2 + 18 ** 2 + 5 ** 2) ** 0.5, places=6)
-        self.assertAlmostEqual(offs[1][1], 2.5, places=6)
+        self.assertAlmostEqual(offs[1][1], 2.5, places=5)
 
 
 if __name__ == "__main__":

@@ -14,7 +14,8 @@ class Supervisor(unittest.TestCase):
     def test_system__stubs_ready_status_proc_down(self):
         import lcm
         from handeye import heartbeat_t
-        d = H.tmpdir("stubs")
+        d = H.tmpdir("stubs", length=200)     # a deep checkout's run directory
+        self.assertGreaterEqual(len(d), 200)
         cfg = H.write_config(d, PORT, H.stubs())
         heard = {}
 

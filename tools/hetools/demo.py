@@ -3,27 +3,34 @@
  1. starts config/system.ini under 'tools/handeye up --headless' (run dir build/run/demo-<time>)
     and waits until every required process is READY (first HEARTBEAT);
  2. records the bus with lcm-logger to build/demo/demo.lcmlog;
- 3. places the tracker's corners from SIM_TRUTH ('tools/handeye init-tracker', the simulated
-    operator), waits until FEATURES show every feature tracked, then runs the task (default config/tasks/square.task) as 'tools/handeye run' does, and prints at
+ 3. reports the cameras the plant really has (its SIM_TRUTH) against the daemon's calibration
+    (--cameras);
+ 4. finds the tracker's corners in the images ('tools/handeye init-tracker': a jog of the arm
+    tells the tool from the target; --from-truth places them from SIM_TRUTH instead) and
+    waits until they are tracked; the placement is scored against SIM_TRUTH;
+ 5. runs the task (default config/tasks/square.task) as 'tools/handeye run' does, and prints at
     every station the TRUE positioning error from SIM_TRUTH (see SQUARE_STATIONS: e.g. at
     touch_right the distance from the true tool.bl to the true target.tr) and the time of the
     move; --bump moves camera 1 by 30 mm and rotates it 3 deg (about world z) when half the
-    stations are done;
-    when there is no task file, or the daemon answers no STATUS (the processes are still the
-    foundation's stubs), the task is not run and the bus is only recorded for --duration s;
- 4. plots the log (tools/handeye plot) into build/demo/plots/;
- 5. stops everything ('tools/handeye down') and checks that no process is left;
- 6. writes build/demo/summary.json:
+    stations are done; when there is no task file, or the daemon does not answer, the bus is
+    only recorded for --duration s;
+ 6. plots the log (tools/handeye plot) into build/demo/plots/;
+ 7. stops everything ('tools/handeye down') and checks that no process is left;
+ 8. writes build/demo/summary.json:
       {"completed": bool, "camera_offset": {"translation_mm", "rotation_deg"},
-       "stations": [{"name", "true_error_mm", "move_time_s"}...],
+       "acquisition": {"source", "seconds", "max_corner_error_px", "corners"},
+       "stations": [{"name", "true_error_mm", "move_time_s", "converged_s", "measured"}...],
        "latency_ms": {"p50", "p99"}, ...}
     "completed" is true only when STATUS said DONE for the task's request id.
 
+SIM_TRUTH is used only to score: nothing in the control path reads it.
 Exit 0 when the system came up, was recorded and went down cleanly and the task either
-completed or could not be attempted (daemon without STATUS; --strict makes that an error too);
-1 otherwise.
+completed or could not be attempted; 1 otherwise. --strict (make demo) also fails when the
+task did not complete, a touch station is more than 1 mm off, or a touch move took more than
+3 s.
 """
 import argparse
+import json
 import math
 import os
 import re
@@ -82,23 +89,40 @@ def rotvec_matrix(rv):
     return np.eye(3) + math.sin(th) * K + (1 - math.cos(th)) * K @ K
 
 
-def camera_offsets(path):
-    """Per camera: (translation_mm, rotation_deg) of its true pose from the daemon's nominal
-    calibration, as config/cameras.ini states them."""
-    import numpy as np
+def nominal_rotations(path):
+    """{camera index: (c, R)} of the [nominal.cameraN] sections of a cameras file (what the
+    daemon believes)."""
     from hetools import ini
     secs = ini.load(path)
+    out = {}
+    for i in (0, 1):
+        n = secs.get(f"nominal.camera{i}")
+        if n is not None:
+            out[i] = (_vec(n, "c_mm"), camera_rotation(_vec(n, "c_mm"), _vec(n, "look_at_mm"),
+                                                       _vec(n, "up")))
+    return out
+
+
+def quat_matrix(q):
+    import numpy as np
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def camera_offsets(truth, cameras_path):
+    """Per camera: (translation_mm, rotation_deg) of the camera the plant really has (its
+    SIM_TRUTH) from the daemon's nominal calibration (cameras_path)."""
+    import numpy as np
+    nom = nominal_rotations(cameras_path)
     out = []
     for i in (0, 1):
-        n, t = secs.get(f"nominal.camera{i}"), secs.get(f"true.camera{i}")
-        if n is None or t is None:
+        if i not in nom:
             continue
-        Rn = camera_rotation(_vec(n, "c_mm"), _vec(n, "look_at_mm"), _vec(n, "up"))
-        Rt = camera_rotation(_vec(t, "c_mm"), _vec(t, "look_at_mm"), _vec(t, "up"))
-        bump = rotvec_matrix(np.radians(_vec(t, "bump_rot_deg", [0, 0, 0])))
-        Rt = Rt @ bump.T                           # camera axes rotated by bump in W
-        ct = np.add(_vec(t, "c_mm"), _vec(t, "bump_mm", [0, 0, 0]))
-        dt = float(np.linalg.norm(ct - np.asarray(_vec(n, "c_mm"))))
+        cn, Rn = nom[i]
+        Rt = quat_matrix(truth.cam_q[i])
+        dt = float(np.linalg.norm(np.asarray(truth.cam_c_mm[i]) - np.asarray(cn)))
         cosang = (np.trace(Rt @ Rn.T) - 1.0) / 2.0
         out.append((dt, math.degrees(math.acos(max(-1.0, min(1.0, cosang))))))
     return out
@@ -371,46 +395,31 @@ def send_bump(cm, h, camera):
         "(SIM_CONTROL)")
 
 
-def init_tracker(cfg, timeout, notes, objects="tool,target"):
-    """'tools/handeye init-tracker': the simulated operator places the tracker's corners from
-    SIM_TRUTH before the task. Returns True when it did."""
+def init_tracker(cfg, a, notes):
+    """'tools/handeye init-tracker': the corners found in the images (or, with --from-truth,
+    placed from SIM_TRUTH), scored against SIM_TRUTH. Returns its JSON result, or None when it
+    failed (the reason in notes)."""
+    out = os.path.join(a.out, "acquisition.json")
     argv = [sys.executable, "-m", "hetools", "init-tracker", "--lcm-url", cfg.lcm_url_images,
-            "--prefix", cfg.channel_prefix, "--timeout", f"{timeout:g}", "--objects", objects]
+            "--images-url", cfg.images_url, "--prefix", cfg.channel_prefix,
+            "--timeout", f"{a.init_timeout:g}", "--cameras", a.cameras,
+            "--tracker-config", a.tracker_config, "--score", "--json", out]
+    if a.from_truth:
+        argv += ["--from-truth", "--objects", a.init_objects]
     env = dict(os.environ, PYTHONPATH=os.path.join(paths.ROOT, "tools"))
-    r = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=timeout + 30)
-    out = (r.stdout + r.stderr).strip()
-    log(out or f"init-tracker exit {r.returncode}")
-    if r.returncode != 0:
-        notes.append(f"task not run: init-tracker failed: {out}")
-        return False
-    return True
-
-
-def wait_features(lc, prefix, h, timeout, frames=5):
-    """Waits until `frames` consecutive FEATURES messages have every feature OK (or WEAK) in
-    both cameras: the tracker has locked on after init-tracker. Returns (ok, what)."""
-    box = {"run": 0, "last": None}
-
-    def on(ch, data):
-        try:
-            f = h.features_t.decode(data)
-        except Exception:
-            return
-        lost = [x.name for x in f.features
-                if any(s == h.feature_t.STATUS_LOST for s in x.status)]
-        box["last"] = (f.nfeatures, lost)
-        box["run"] = box["run"] + 1 if (f.nfeatures and not lost) else 0
-    sub = lc.subscribe(prefix + "HANDEYE_FEATURES", on)
-    end = time.monotonic() + timeout
-    while time.monotonic() < end and box["run"] < frames:
-        lc.handle_timeout(100)
-    lc.unsubscribe(sub)
-    if box["run"] >= frames:
-        return True, f"{box['last'][0]} features tracked in {frames} frames in a row"
-    if box["last"] is None:
-        return False, f"no HANDEYE_FEATURES within {timeout:g} s"
-    n, lost = box["last"]
-    return False, f"after {timeout:g} s still lost: {', '.join(lost) or 'no features'}"
+    try:
+        os.remove(out)
+    except FileNotFoundError:
+        pass
+    r = subprocess.run(argv, capture_output=True, text=True, env=env,
+                       timeout=6 * a.init_timeout + 30)
+    text = (r.stdout + r.stderr).strip()
+    log(text or f"init-tracker exit {r.returncode}")
+    if r.returncode != 0 or not os.path.exists(out):
+        notes.append(f"task not run: init-tracker failed: {text}")
+        return None
+    with open(out) as f:
+        return json.load(f)
 
 
 def listen(lc, seconds):
@@ -419,24 +428,26 @@ def listen(lc, seconds):
         lc.handle_timeout(100)
 
 
-def truth_camera_centre(lc, prefix, h, camera, seconds=1.5):
-    """The true centre of camera from SIM_TRUTH (None if none arrives)."""
+def first_truth(lc, prefix, h, seconds=1.5):
+    """The first SIM_TRUTH within seconds, or None (the plant may run without it)."""
     box = {}
 
     def on(ch, data):
         try:
-            box["t"] = h.sim_truth_t.decode(data)
+            box.setdefault("t", h.sim_truth_t.decode(data))
         except Exception:
             pass
-    sub = lc.subscribe(prefix + "HANDEYE_SIM_TRUTH", on)
-    listen(lc, seconds)
+    sub = lc.subscribe(channels.name(channels.SIM_TRUTH, prefix), on)
+    end = time.monotonic() + seconds
+    while "t" not in box and time.monotonic() < end:
+        lc.handle_timeout(50)
     lc.unsubscribe(sub)
-    return list(box["t"].cam_c_mm[camera]) if "t" in box else None
+    return box.get("t")
 
 
 # ---- main --------------------------------------------------------------------------------
 
-def main(argv):
+def parse_args(argv):
     ap = argparse.ArgumentParser(prog="tools/handeye demo", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--config", default=sysconfig.DEFAULT_CONFIG, help="system config")
@@ -453,18 +464,184 @@ def main(argv):
                     help="the daemon must answer the task within S s (default %(default)g)")
     ap.add_argument("--ready-timeout", type=float, default=30.0, metavar="S")
     ap.add_argument("--init-timeout", type=float, default=5.0, metavar="S",
-                    help="init-tracker waits this long for SIM_TRUTH (default %(default)g)")
+                    help="init-tracker's waits (default %(default)g s)")
     ap.add_argument("--out", default=os.path.join(paths.BUILD, "demo"),
                     help="output directory (default build/demo)")
     ap.add_argument("--run-dir", help="the supervisor's run directory (default "
                                       "build/run/demo-<time>, linked as build/run/latest)")
+    ap.add_argument("--cameras", default=os.path.join(paths.ROOT, "config", "cameras.ini"),
+                    help="the daemon's nominal calibration (default config/cameras.ini)")
+    ap.add_argument("--tracker-config", default=os.path.join(paths.ROOT, "config", "tracker.ini"),
+                    help="the tracker's config (its corners and [acquire] names)")
+    ap.add_argument("--from-truth", action="store_true",
+                    help="place the corners from SIM_TRUTH instead of finding them in the images")
     ap.add_argument("--init-objects", default="tool,target", metavar="LIST",
-                    help="objects whose corners init-tracker places (default %(default)s)")
+                    help="--from-truth: the objects whose corners are placed")
     ap.add_argument("--strict", action="store_true",
-                    help="exit 1 unless the task completed")
+                    help=f"exit 1 unless the task completed with every touch station within "
+                         f"{TOLERANCE_MM:g} mm and every touch move within {MOVE_TIME_S:g} s")
     a = ap.parse_args(argv)
     if not a.duration > 0:
         sys.exit("handeye demo: --duration must be > 0")
+    return a
+
+
+def prepare_out(a):
+    os.makedirs(a.out, exist_ok=True)
+    for stale in ("summary.json", "demo.lcmlog", "acquisition.json"):
+        try:
+            os.remove(os.path.join(a.out, stale))
+        except FileNotFoundError:
+            pass
+    shutil.rmtree(os.path.join(a.out, "plots"), ignore_errors=True)
+
+
+def report_cameras(summary, truth, a, notes):
+    """The plant's true cameras (its SIM_TRUTH) against the daemon's calibration."""
+    if truth is None:
+        notes.append("camera offset not measured: no SIM_TRUTH (sim.publish_truth off?)")
+        return
+    try:
+        offs = camera_offsets(truth, a.cameras)
+    except (sysconfig.ConfigError, ValueError, OSError) as e:
+        notes.append(f"camera offset not computed: {e}")
+        return
+    worst = max(offs, key=lambda x: (x[0], x[1]))
+    summary["camera_offset"] = {"translation_mm": round(worst[0], 2),
+                                "rotation_deg": round(worst[1], 2)}
+    log(f"true cameras (the plant's SIM_TRUTH) vs calibration ({a.cameras}): " + "; ".join(
+        f"camera {i}: {d:.1f} mm, {r:.2f} deg" for i, (d, r) in enumerate(offs)))
+
+
+def run_task(lc, cfg, a, h, summary, notes):
+    """Acquisition, then the task. Returns (attempted, acked)."""
+    prefix = cfg.channel_prefix
+    acq = init_tracker(cfg, a, notes)
+    if acq is None:
+        log("the tracker's corners could not be placed: the task is not run")
+        return False, False
+    summary["acquisition"] = {"source": acq.get("source"), "seconds": acq.get("seconds"),
+                              "max_corner_error_px": acq.get("max_corner_error_px"),
+                              "corners": len(acq.get("corners", []))}
+    from hetools import run as runcmd
+    text = runcmd.read_task(a.task)
+    tr = TaskRun(lc, prefix, text, a.task_timeout, a.ack_timeout, a.bump, a.bump_camera)
+    log(f"running {a.task}")
+    code, msg, acked = tr.run()
+    summary["completed"] = code == lcmutil.EXIT_OK
+    summary["stations"] = tr.stations
+    summary["latency_ms"] = {"p50": percentile(tr.latency, 50), "p99": percentile(tr.latency, 99)}
+    if a.bump:
+        summary["bump"]["at_station"] = tr.bumped_at
+    log(f"task: {msg}")
+    if not acked:
+        notes.append(f"task not run: {msg}")
+    elif not summary["completed"]:
+        notes.append(f"task did not complete: {msg}")
+    return True, acked
+
+
+def judged(stations):
+    """The stations judged against the report's targets: those with a true error that is not
+    approximate (the touch stations of the square)."""
+    return [st for st in stations
+            if st["true_error_mm"] is not None and "approximate" not in st["measured"]]
+
+
+def strict_failures(summary):
+    """Why --strict fails: not completed, a touch station beyond TOLERANCE_MM, a touch move
+    beyond MOVE_TIME_S."""
+    why = [] if summary["completed"] else ["the task did not complete"]
+    for st in judged(summary["stations"]):
+        if st["true_error_mm"] > TOLERANCE_MM:
+            why.append(f"station '{st['name']}' {st['true_error_mm']:.2f} mm > {TOLERANCE_MM:g} mm")
+        if st["move_time_s"] > MOVE_TIME_S:
+            why.append(f"station '{st['name']}' move {st['move_time_s']:.2f} s > {MOVE_TIME_S:g} s")
+    return why
+
+
+def process_report(sysm, summary, notes):
+    st = sysm.status() or {}
+    summary["processes"] = {
+        p["name"]: {"state": p["state"], "restarts": p["restarts"],
+                    "cpu_pct": round(100.0 * p["cpu_s"] / p["up_s"], 2) if p["up_s"] else None}
+        for p in st.get("processes", [])}
+    for n, p in summary["processes"].items():
+        if p["state"] != "READY" or p["restarts"]:
+            notes.append(f"{n} was {p['state']} with {p['restarts']} restarts at the end")
+
+
+def run_system(cfg, a, sysm, summary, notes, log_path):
+    """With the system up: record, report the cameras, run the task (or record only), verify
+    the bump. Returns False when something went wrong."""
+    logger_err = open(os.path.join(a.out, "logger.err"), "w")
+    logger = record.start(log_path, cfg.lcm_url_images, force=True, stderr=logger_err)
+    try:
+        h = lcmutil.types()
+        lc = lcmutil.connect(cfg.lcm_url_images)
+        prefix = cfg.channel_prefix
+        listen(lc, 0.5)               # the logger joins the bus
+        truth0 = first_truth(lc, prefix, h)
+        report_cameras(summary, truth0, a, notes)
+        attempted = acked = False
+        if os.path.isfile(a.task):
+            attempted, acked = run_task(lc, cfg, a, h, summary, notes)
+        else:
+            notes.append(f"task not run: {a.task} does not exist")
+            log(f"no task file {a.task}: recording only")
+        if not acked:
+            log(f"recording {a.duration:g} s of what the processes publish")
+            listen(lc, a.duration / 2 if a.bump else a.duration)
+            if a.bump:
+                send_bump(req.commander(lc, prefix), h, a.bump_camera)
+                listen(lc, a.duration / 2)
+        if a.bump:
+            verify_bump(lc, prefix, h, a, truth0, summary, notes)
+        process_report(sysm, summary, notes)
+        return not (attempted and acked and not summary["completed"])
+    finally:
+        record.stop(logger)
+        logger_err.close()
+
+
+def verify_bump(lc, prefix, h, a, truth0, summary, notes):
+    truth1 = first_truth(lc, prefix, h)
+    if truth0 is None or truth1 is None:
+        notes.append("bump not verified: no SIM_TRUTH camera poses on the bus")
+        return
+    moved = math.dist(truth0.cam_c_mm[a.bump_camera], truth1.cam_c_mm[a.bump_camera])
+    summary["bump"]["measured_translation_mm"] = round(moved, 2)
+    log(f"bump: SIM_TRUTH camera {a.bump_camera} centre moved {moved:.1f} mm")
+
+
+def plot_log(a, cfg, log_path, summary, notes):
+    if not os.path.exists(log_path):
+        notes.append("no LCM log was written")
+        return False
+    s = plot.plot(log_path, os.path.join(a.out, "plots"), cfg.channel_prefix,
+                  "handeye demo" + (" (camera bumped mid-run)" if a.bump else ""))
+    notes += [f"plot: {n}" for n in s["notes"]]
+    summary["log"] = log_path
+    summary["log_counts"] = s["counts"]
+    summary["plots"] = [os.path.join(s["out"], f) for f in s["figures"]]
+    log(f"log {log_path}: " + ", ".join(f"{k} {v}" for k, v in sorted(s["counts"].items())))
+    log(f"plots in {s['out']}")
+    return True
+
+
+def stop_system(sysm, notes):
+    rc, left = sysm.stop()
+    log(f"system stopped: supervisor exit {rc}"
+        + (f"; LEFT RUNNING: {', '.join(left)}" if left else "; no process left"))
+    if rc != 0:
+        notes.append(f"the supervisor exited {rc} (see {sysm.out_path})")
+    if left:
+        notes.append(f"processes left running: {', '.join(left)}")
+    return rc == 0 and not left
+
+
+def main(argv):
+    a = parse_args(argv)
     try:
         cfg = sysconfig.load(a.config, port=a.port)
         sysconfig.check_executables(cfg)
@@ -474,135 +651,35 @@ def main(argv):
     if pid:
         sys.exit(f"handeye demo: a system is already running (supervisor pid {pid}, "
                  f"{rundir.resolve()}): 'tools/handeye down' first")
-    os.makedirs(a.out, exist_ok=True)
-    for stale in ("summary.json", "demo.lcmlog"):
-        try:
-            os.remove(os.path.join(a.out, stale))
-        except FileNotFoundError:
-            pass
-    shutil.rmtree(os.path.join(a.out, "plots"), ignore_errors=True)
+    prepare_out(a)
     log_path = os.path.join(a.out, "demo.lcmlog")
     notes = []
     summary = {"completed": False, "camera_offset": {"translation_mm": None, "rotation_deg": None},
                "stations": [], "latency_ms": {"p50": None, "p99": None}}
-    try:
-        offs = camera_offsets(os.path.join(paths.ROOT, "config", "cameras.ini"))
-        worst = max(offs, key=lambda x: (x[0], x[1]))
-        summary["camera_offset"] = {"translation_mm": round(worst[0], 2),
-                                    "rotation_deg": round(worst[1], 2)}
-        log(f"true cameras vs calibration (config/cameras.ini): " + "; ".join(
-            f"camera {i}: {d:.1f} mm, {r:.2f} deg" for i, (d, r) in enumerate(offs)))
-    except (sysconfig.ConfigError, ValueError, OSError) as e:
-        notes.append(f"camera offset not computed: {e}")
     if a.bump:
         summary["bump"] = {"camera": a.bump_camera, "translation_mm": math.hypot(*BUMP_DP_MM),
                            "rotation_deg": math.hypot(*BUMP_ROT_DEG), "at_station": None}
-
     t_start = time.monotonic()
     log(f"starting the system ({cfg.path}, LCM {cfg.lcm_url})")
     sysm = System(cfg.path, a.port, a.out, a.run_dir and os.path.abspath(a.run_dir))
-    logger = None
     clean = False
     try:
         ok, what = sysm.wait_ready(a.ready_timeout)
-        if not ok:
+        if ok:
+            log(f"system up in {time.monotonic() - t_start:.1f} s: {what} (run dir {sysm.run_dir})")
+            clean = run_system(cfg, a, sysm, summary, notes, log_path)
+        else:
             notes.append(f"system did not come up: {what}")
             log(f"system did not come up: {what}")
-            raise RuntimeError(what)
-        log(f"system up in {time.monotonic() - t_start:.1f} s: {what} (run dir {sysm.run_dir})")
-        logger_err = open(os.path.join(a.out, "logger.err"), "w")
-        logger = record.start(log_path, cfg.lcm_url_images, force=True, stderr=logger_err)
-        h = lcmutil.types()
-        lc = lcmutil.connect(cfg.lcm_url_images)
-        prefix = cfg.channel_prefix
-        listen(lc, 0.5)               # the logger joins the bus
-        attempted = acked = False
-        cam0 = truth_camera_centre(lc, prefix, h, a.bump_camera) if a.bump else None
-        if os.path.isfile(a.task) and not init_tracker(cfg, a.init_timeout, notes,
-                                                     a.init_objects):
-            log("the tracker's corners could not be placed: the task is not run")
-        elif os.path.isfile(a.task):
-            from hetools import run as runcmd
-            text = runcmd.read_task(a.task)
-            locked, what = wait_features(lc, prefix, h, a.init_timeout)
-            log(f"tracker: {what}")
-            if not locked:
-                notes.append(f"tracker not locked before the task: {what}")
-            tr = TaskRun(lc, prefix, text, a.task_timeout, a.ack_timeout, a.bump, a.bump_camera)
-            log(f"running {a.task}")
-            attempted = True
-            code, msg, acked = tr.run()
-            summary["completed"] = code == lcmutil.EXIT_OK
-            summary["stations"] = tr.stations
-            summary["latency_ms"] = {"p50": percentile(tr.latency, 50),
-                                     "p99": percentile(tr.latency, 99)}
-            if a.bump:
-                summary["bump"]["at_station"] = tr.bumped_at
-            log(f"task: {msg}")
-            if not acked:
-                notes.append(f"task not run: {msg}")
-            elif not summary["completed"]:
-                notes.append(f"task did not complete: {msg}")
-        else:
-            notes.append(f"task not run: {a.task} does not exist")
-            log(f"no task file {a.task}: recording only")
-        if not acked:
-            log(f"recording {a.duration:g} s of what the processes publish")
-            if a.bump:
-                listen(lc, a.duration / 2)
-                send_bump(req.commander(lc, prefix), h, a.bump_camera)
-                listen(lc, a.duration / 2)
-            else:
-                listen(lc, a.duration)
-        if a.bump:
-            cam1 = truth_camera_centre(lc, prefix, h, a.bump_camera)
-            if cam0 is None or cam1 is None:
-                notes.append("bump not verified: no SIM_TRUTH camera poses on the bus")
-            else:
-                moved = math.dist(cam0, cam1)
-                summary["bump"]["measured_translation_mm"] = round(moved, 2)
-                log(f"bump: SIM_TRUTH camera {a.bump_camera} centre moved {moved:.1f} mm")
-        st = sysm.status() or {}
-        summary["processes"] = {
-            p["name"]: {"state": p["state"], "restarts": p["restarts"],
-                        "cpu_pct": round(100.0 * p["cpu_s"] / p["up_s"], 2) if p["up_s"] else None}
-            for p in st.get("processes", [])}
-        for n, p in summary["processes"].items():
-            if p["state"] != "READY" or p["restarts"]:
-                notes.append(f"{n} was {p['state']} with {p['restarts']} restarts at the end")
-        clean = not (attempted and acked and not summary["completed"])
-    except RuntimeError:
-        clean = False
     except KeyboardInterrupt:
         notes.append("interrupted")
-        clean = False
     finally:
-        if logger is not None:
-            record.stop(logger)
-            logger_err.close()
-        rc, left = sysm.stop()
-        log(f"system stopped: supervisor exit {rc}"
-            + (f"; LEFT RUNNING: {', '.join(left)}" if left else "; no process left"))
-        if rc != 0:
-            notes.append(f"the supervisor exited {rc} (see {sysm.out_path})")
-            clean = False
-        if left:
-            notes.append(f"processes left running: {', '.join(left)}")
-            clean = False
-    if os.path.exists(log_path):
-        s = plot.plot(log_path, os.path.join(a.out, "plots"), cfg.channel_prefix,
-                      "handeye demo" + (" (camera bumped mid-run)" if a.bump else ""))
-        notes += [f"plot: {n}" for n in s["notes"]]
-        summary["log"] = log_path
-        summary["log_counts"] = s["counts"]
-        summary["plots"] = [os.path.join(s["out"], f) for f in s["figures"]]
-        log(f"log {log_path}: " + ", ".join(f"{k} {v}" for k, v in sorted(s["counts"].items())))
-        log(f"plots in {s['out']}")
-    else:
-        notes.append("no LCM log was written")
-        clean = False
-    if a.strict and not summary["completed"]:
-        clean = False
+        clean = stop_system(sysm, notes) and clean
+    clean = plot_log(a, cfg, log_path, summary, notes) and clean
+    if a.strict:
+        why = strict_failures(summary)
+        notes += [f"strict: {w}" for w in why]
+        clean = clean and not why
     summary["targets"] = {"true_error_mm": TOLERANCE_MM, "move_time_s": MOVE_TIME_S}
     summary["run_dir"] = sysm.run_dir
     summary["wall_time_s"] = round(time.monotonic() - t_start, 1)

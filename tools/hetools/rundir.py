@@ -4,11 +4,14 @@ LCM tools read.
     build/run/<YYYYmmdd-HHMMSS>/     one per 'tools/handeye up'
         supervisor.pid               pid of the running supervisor (removed when it exits)
         status.json                  the process table, rewritten every second
-        control.sock                 UNIX socket: JSON-line requests (status, start, stop, ...)
+        (control socket)             a UNIX socket of JSON-line requests (status, start, stop, ...)
+                                     at a short path derived from the run directory
+                                     (control_socket_path), whatever the checkout's depth
         supervisor.log               the supervisor's own events
         NAME.log                     each child's stdout and stderr, one stamped line per line
     build/run/latest -> <YYYYmmdd-HHMMSS>
 """
+import hashlib
 import json
 import os
 import socket
@@ -21,7 +24,6 @@ RUN_ROOT = os.path.join(paths.BUILD, "run")
 LATEST = os.path.join(RUN_ROOT, "latest")
 PID_FILE = "supervisor.pid"
 STATUS_FILE = "status.json"
-CONTROL_SOCK = "control.sock"
 STALE_S = 3.0            # a status file older than this while the pid lives: supervisor stuck
 
 
@@ -90,10 +92,22 @@ def supervisor_pid(run_dir):
     return pid if b"hetools" in cmd else None
 
 
+def control_socket_path(run_dir):
+    """The supervisor's control socket for run_dir: <runtime dir>/handeye-<uid>/<hash>.sock,
+    the hash of the run directory's real path. A UNIX socket path holds at most 107 bytes, and a
+    run directory under a deep checkout is longer than that; this path is short (about 50
+    bytes) and the same for every tool that knows the run directory."""
+    base = os.environ.get("XDG_RUNTIME_DIR") or "/tmp"
+    if not os.path.isdir(base) or len(base) > 40:
+        base = "/tmp"
+    key = hashlib.sha1(os.path.realpath(run_dir).encode()).hexdigest()[:20]
+    return os.path.join(base, f"handeye-{os.getuid()}", f"{key}.sock")
+
+
 def control(run_dir, request, timeout=10.0):
     """Sends one JSON request to the supervisor of run_dir and returns its JSON reply.
     Raises OSError when no supervisor listens there."""
-    path = os.path.join(run_dir, CONTROL_SOCK)
+    path = control_socket_path(run_dir)
     s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     s.settimeout(timeout)
     try:
@@ -130,6 +144,27 @@ def lcm_url(explicit=None):
         return sysconfig.load().lcm_url_images
     except sysconfig.ConfigError as e:
         sys.exit(f"handeye: {e}")
+
+
+def images_url(explicit=None, bus_url=None):
+    """The LCM URL HANDEYE_IMAGES travel on (with recv_buf_size): explicit, else the running
+    supervisor's images_url, else config/system.ini's ([lcm] images_port; 0 = the bus), else
+    bus_url."""
+    def with_buf(u):
+        if u.startswith("udpm://") and "recv_buf_size" not in u:
+            u += ("&" if "?" in u else "?") + "recv_buf_size=4194304"
+        return u
+    if explicit:
+        return with_buf(explicit)
+    d = resolve()
+    st = read_status(d)
+    if st and supervisor_pid(d) and st.get("images_url"):
+        return with_buf(st["images_url"])
+    from hetools import sysconfig
+    try:
+        return with_buf(sysconfig.load().images_url)
+    except sysconfig.ConfigError:
+        return with_buf(bus_url or lcm_url())
 
 
 def channel_prefix():

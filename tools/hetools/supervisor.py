@@ -170,6 +170,7 @@ class Supervisor:
         self.slog = open(os.path.join(run_dir, "supervisor.log"), "a", buffering=1)
         self.lc = None
         self.sock = None
+        self.sock_path = None
         self.sig_r = None
 
     # ---- events ----------------------------------------------------------------------------
@@ -223,16 +224,21 @@ class Supervisor:
         signal.signal(signal.SIGCHLD, lambda *_: None)
         # orphaned descendants of a child are re-parented to us, so none escapes the stop
         _libc.prctl(PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0)
-        sock_path = os.path.join(self.run_dir, rundir.CONTROL_SOCK)
+        sock_path = self.sock_path = rundir.control_socket_path(self.run_dir)
         try:
+            os.makedirs(os.path.dirname(sock_path), mode=0o700, exist_ok=True)
             os.remove(sock_path)
         except FileNotFoundError:
             pass
-        if len(sock_path.encode()) > 107:
-            self.event(f"run directory path too long for a UNIX socket: {sock_path}", "error")
+        except OSError as e:
+            self.event(f"cannot prepare the control socket {sock_path}: {e.strerror}", "error")
             return EXIT_CONFIG
         self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-        self.sock.bind(sock_path)
+        try:
+            self.sock.bind(sock_path)
+        except OSError as e:
+            self.event(f"cannot bind the control socket {sock_path}: {e.strerror}", "error")
+            return EXIT_CONFIG
         self.sock.listen(8)
         self.sock.setblocking(False)
         with open(os.path.join(self.run_dir, rundir.PID_FILE), "w") as f:
@@ -695,6 +701,7 @@ class Supervisor:
                 "headless": self.headless, "config": self.cfg.path,
                 "lcm_url": self.cfg.lcm_url, "lcm_url_images": self.cfg.lcm_url_images,
                 "images_url": self.cfg.images_url,
+                "control_socket": self.sock_path,
                 "channel_prefix": self.cfg.channel_prefix,
                 "started_utime": int((time.time() - (now - self.t0)) * 1e6),
                 "updated_utime": int(time.time() * 1e6),
@@ -811,7 +818,7 @@ class Supervisor:
         if self.sock is not None:
             self.sock.close()
             try:
-                os.remove(os.path.join(self.run_dir, rundir.CONTROL_SOCK))
+                os.remove(self.sock_path)
             except FileNotFoundError:
                 pass
         for c in self.children:
