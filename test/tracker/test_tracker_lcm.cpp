@@ -71,6 +71,8 @@ void command_corner(lcm_t *lcm, const char *name, int cam, const double xy[8], i
   handeye_tracker_command_t c;
   memset(&c, 0, sizeof c);
   c.utime = he_utime_now();
+  c.sender = (char *)"test_tracker_lcm";
+  c.seq = id;
   c.id = id;
   c.command = HANDEYE_TRACKER_COMMAND_T_CMD_INIT_CORNER;
   c.name = (char *)name;
@@ -123,6 +125,8 @@ START_TEST(test_lcm__rendered_stereo_to_features)
   }
   handeye_tracker_command_t c;
   memset(&c, 0, sizeof c);
+  c.sender = (char *)"test_tracker_lcm";
+  c.seq = 5;
   c.command = HANDEYE_TRACKER_COMMAND_T_CMD_SET_SETPOINT;
   c.name = (char *)"target.sp";
   c.camera = -1;
@@ -132,8 +136,10 @@ START_TEST(test_lcm__rendered_stereo_to_features)
   // two bad commands: a NaN (refused by he_decode) and a setpoint command on a corner
   handeye_tracker_command_t bad = c;
   bad.d1 = NAN;
+  bad.seq = 6;
   handeye_tracker_command_t_publish(lcm, "HANDEYE_TRACKER_COMMAND", &bad);
   bad.d1 = 0;
+  bad.seq = 7;
   bad.name = (char *)"target.tl";
   handeye_tracker_command_t_publish(lcm, "HANDEYE_TRACKER_COMMAND", &bad);
   spin(lcm, 0.3);
