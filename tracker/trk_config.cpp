@@ -7,6 +7,7 @@
 #include <cstring>
 #include <vector>
 
+#include "he/camera_cfg.h"
 #include "he/config.h"
 
 namespace trk {
@@ -40,6 +41,9 @@ const he_cfg_entry_t kTable[] = {
      "expected image height (0 = the first frame's), px"},
     {"tracker", "min_frame_range", HE_CFG_DOUBLE, 0, 255, "10", F(min_frame_range), 0, nullptr,
      "a frame whose max - min grey is below this is blank (dropped), grey levels"},
+    {"tracker", "cameras", HE_CFG_STRING, 0, 0, "", F(cameras), 256, nullptr,
+     "camera file with [nominal.camera0/1], relative to this file's folder, for the epipolar "
+     "search of a corner lost in one camera (\"\" = none)"},
     {"edge", "segment_length_px", HE_CFG_DOUBLE, 6, 200, "20", F(segment_length_px), 0, nullptr,
      "edge segment length, px"},
     {"edge", "search_px", HE_CFG_DOUBLE, 2, 100, "10", F(search_px), 0, nullptr,
@@ -57,9 +61,18 @@ const he_cfg_entry_t kTable[] = {
     {"line", "length_px", HE_CFG_DOUBLE, 10, 400, "60", F(line_length_px), 0, nullptr,
      "default length of a long line feature's segment, px"},
     {"track", "predictor", HE_CFG_BOOL, 0, 0, "true", F(predictor), 0, nullptr,
-     "constant-velocity prediction of every primitive"},
+     "constant-velocity prediction of every primitive on the frames' capture times"},
+    {"track", "max_jump_px", HE_CFG_DOUBLE, 1, 1000, "100", F(max_jump_px), 0, nullptr,
+     "largest predicted displacement from the last good position, px"},
     {"track", "reacquire_search_px", HE_CFG_DOUBLE, 2, 200, "30", F(reacquire_search_px), 0,
-     nullptr, "search half-width around the last position while lost, px"},
+     nullptr, "search half-width of a window while lost, px"},
+    {"track", "predict_hold_s", HE_CFG_DOUBLE, 0, 60, "1", F(predict_hold_s), 0, nullptr,
+     "a lost primitive's velocity, and a derived feature's predicted input, are used this long "
+     "after its last good frame, s"},
+    {"track", "predicted_sigma_px", HE_CFG_DOUBLE, 0, 100, "1", F(predicted_sigma_px), 0, nullptr,
+     "1-sigma added (in quadrature) to a corner predicted from its siblings, px"},
+    {"track", "epipolar_band_px", HE_CFG_DOUBLE, 2, 200, "40", F(epipolar_band_px), 0, nullptr,
+     "search half-width about the nominal epipolar line, px"},
     {"track", "ok_inlier_frac", HE_CFG_DOUBLE, 0, 1, "0.8", F(ok_inlier_frac), 0, nullptr,
      "fraction of a segment's rows fitted for status ok"},
     {"track", "weak_inlier_frac", HE_CFG_DOUBLE, 0, 1, "0.5", F(weak_inlier_frac), 0, nullptr,
@@ -193,6 +206,52 @@ int other_cb(void *user, const char *section, const char *key, const char *value
   return -1;
 }
 
+// [tracker] cameras: the path relative to the config file's folder (as handeyed's [daemon]
+// cameras), its [nominal.camera0/1] with the nominal.* overrides, into the tracker.
+int load_cameras(const char *path, const char *const *cams, int ncams, Config *cfg,
+                 Tracker *tracker, std::string *err)
+{
+  const char *where = path ? path : "(defaults)";
+  if (!cfg->cameras[0]) {
+    if (ncams > 0) {
+      *err = std::string("--set ") + cams[0] + ": [tracker] cameras is not set";
+      return -1;
+    }
+    tracker->set_cameras(nullptr);
+    return 0;
+  }
+  int n;
+  if (cfg->cameras[0] == '/' || !path || !strchr(path, '/')) {
+    n = snprintf(cfg->cameras_path, sizeof cfg->cameras_path, "%s", cfg->cameras);
+  } else {
+    int dirlen = (int)(strrchr(path, '/') - path);
+    n = snprintf(cfg->cameras_path, sizeof cfg->cameras_path, "%.*s/%s", dirlen, path, cfg->cameras);
+  }
+  if (n < 0 || n >= (int)sizeof cfg->cameras_path) {
+    *err = std::string(where) + ": [tracker] cameras: path too long";
+    return -1;
+  }
+  vs_rig_t rig;
+  for (int i = 0; i < 2; i++) {
+    he_camera_cfg_t cc;
+    char cerr[512];
+    if (he_camera_cfg_load(&cc, cfg->cameras_path, "nominal", i, cams, ncams, cerr, sizeof cerr) != 0) {
+      *err = std::string(cerr) + " (camera file named by " + where + " [tracker] cameras)";
+      return -1;
+    }
+    double c[3], R[9];
+    if (he_camera_cfg_pose(&cc, c, R) != 0 ||
+        vs_camera_init(&rig.cam[i], cc.fx_px, cc.fy_px, cc.cx_px, cc.cy_px, cc.k1, cc.k2, cc.p1,
+                       cc.p2, c, R) != 0) {
+      *err = std::string(cfg->cameras_path) + ": [nominal.camera" + std::to_string(i) +
+             "]: degenerate pose or invalid camera (look_at = c_mm, axis parallel to up)";
+      return -1;
+    }
+  }
+  tracker->set_cameras(&rig);
+  return 0;
+}
+
 }  // namespace
 
 TrackParams Config::track_params() const
@@ -205,7 +264,11 @@ TrackParams Config::track_params() const
   p.corner_gap_px = corner_gap_px;
   p.line_length_px = line_length_px;
   p.predictor = predictor;
+  p.max_jump_px = max_jump_px;
   p.reacquire_search_px = reacquire_search_px;
+  p.predict_hold_s = predict_hold_s;
+  p.predicted_sigma_px = predicted_sigma_px;
+  p.epipolar_band_px = epipolar_band_px;
   p.min_angle_deg = min_angle_deg;
   p.max_angle_change_deg = max_angle_change_deg;
   p.ok_inlier_frac = ok_inlier_frac;
@@ -220,8 +283,20 @@ int config_load(const char *path, const char *const *overrides, int noverrides, 
 {
   Loader L;
   L.path = path ? path : "(defaults)";
+  std::vector<const char *> mine, cams;  // nominal.camera0/1 overrides are the camera file's
+  for (int i = 0; i < noverrides; i++) {
+    if (strncmp(overrides[i], "nominal.", 8) != 0) {
+      mine.push_back(overrides[i]);
+    } else if (strncmp(overrides[i], "nominal.camera0.", 16) && strncmp(overrides[i], "nominal.camera1.", 16)) {
+      *err = std::string("--set ") + overrides[i] +
+             ": unknown section (cameras are nominal.camera0 and nominal.camera1)";
+      return -1;
+    } else {
+      cams.push_back(overrides[i]);
+    }
+  }
   char buf[512];
-  if (he_cfg_load(kTable, kTableN, cfg, path, overrides, noverrides, other_cb, &L, buf,
+  if (he_cfg_load(kTable, kTableN, cfg, path, mine.data(), (int)mine.size(), other_cb, &L, buf,
                   sizeof buf) != 0) {
     *err = buf;
     return -1;
@@ -296,7 +371,7 @@ int config_load(const char *path, const char *const *overrides, int noverrides, 
     *err = L.path + ": " + why;
     return -1;
   }
-  return 0;
+  return load_cameras(path, cams.data(), (int)cams.size(), cfg, tracker, err);
 }
 
 void config_print() { he_cfg_print(kTable, kTableN); }

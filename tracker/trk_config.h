@@ -21,20 +21,25 @@ struct Config {
   bool loop = false;                        // video source: start again at the end
   int width = 640, height = 480;            // expected image size (0 = the first frame's)
   double min_frame_range = 10.0;            // grey levels: a frame flatter than this is blank
+  char cameras[256] = "";                   // camera file ([nominal.cameraN]), "" = none
+  char cameras_path[512] = "";              // it, relative to the config file's folder
   // [edge], [corner], [line], [track] fill TrackParams (degrees in the file)
   double segment_length_px = 20, search_px = 10, blur_px = 0, min_contrast = 20;
   double corner_gap_px = 2, min_angle_deg = 20, max_angle_change_deg = 15;
   double line_length_px = 60;
   bool predictor = true;
+  double max_jump_px = 100, predict_hold_s = 1.0, predicted_sigma_px = 1.0, epipolar_band_px = 40;
   double reacquire_search_px = 30, ok_inlier_frac = 0.8, weak_inlier_frac = 0.5, ok_rms_px = 0.6,
          contrast_ratio = 2.0;
 
   TrackParams track_params() const;
 };
 
-// Loads path (NULL = defaults only) with command-line overrides ("section.key=value"), and
-// adds its features to *tracker (which must be empty). Returns 0, or -1 with a message naming
-// file:line, section and key in *err.
+// Loads path (NULL = defaults only) with command-line overrides ("section.key=value"; those of
+// nominal.camera0/1 go to the camera file), adds its features to *tracker (which must be
+// empty) and gives it the nominal calibration of [tracker] cameras (a path relative to the
+// config file's folder, as handeyed's [daemon] cameras; "" = none). Returns 0, or -1 with a
+// message naming file:line, section and key in *err.
 int config_load(const char *path, const char *const *overrides, int noverrides, Config *cfg,
                 Tracker *tracker, std::string *err);
 
