@@ -73,7 +73,7 @@ struct App {
     if (last_seq >= 0 && seq > last_seq + 1) count(c_missed, seq - last_seq - 1);
     last_seq = seq;
     int64_t t0 = he_mono_us();
-    tracker.process(img);
+    tracker.process(img, utime);
     handeye_features_t msg;
     memset(&msg, 0, sizeof msg);
     int lost = tracker.fill(&msg, storage);
@@ -87,6 +87,7 @@ struct App {
     snprintf(hb.detail, sizeof hb.detail, "%d features, %d feature-camera slots lost",
              msg.nfeatures, lost);
     last_drop_reason.clear();
+    // transitions of (status, reason): "tool.tl camera 0: ok -> lost (outside the image)"
     static const char *names[] = {"ok", "weak", "lost"};
     prev_status.resize((size_t)2 * tracker.count(), -1);
     for (int i = 0; i < tracker.count(); i++)
@@ -94,11 +95,14 @@ struct App {
         const trk::Feature *f = tracker.get(i);
         if (!f->in_cam[k]) continue;
         int st = msg.features[i].status[k];
+        int why = st == HANDEYE_FEATURE_T_STATUS_LOST ? f->cam[k].reason : trk::LR_NONE;
+        int now = 8 * st + why;
         int &pr = prev_status[(size_t)(2 * i + k)];
-        if (pr != st && !(pr == -1 && st == HANDEYE_FEATURE_T_STATUS_LOST && !f->cam[k].placed))
-          he_info("%s camera %d: %s -> %s", f->name.c_str(), k, pr < 0 ? "new" : names[pr],
-                  names[st]);
-        pr = st;
+        if (pr != now && !(pr == -1 && st == HANDEYE_FEATURE_T_STATUS_LOST && !f->cam[k].placed))
+          he_info("%s camera %d: %s -> %s%s%s%s", f->name.c_str(), k,
+                  pr < 0 ? "new" : names[pr / 8], names[st], why ? " (" : "",
+                  trk::lost_reason_name(why), why ? ")" : "");
+        pr = now;
       }
   }
 };
@@ -291,9 +295,10 @@ int main(int argc, char **argv)
   a.c_missed = he_heartbeat_counter(&a.hb, "seq_gaps");
   if (from_lcm) lcm_subscribe(a.lcm_img ? a.lcm_img : a.lcm, a.ch_images.c_str(), on_images, &a);
   lcm_subscribe(a.lcm, a.ch_command.c_str(), on_command, &a);
-  he_info("started: %d features, source %s%s%s, LCM %s", a.tracker.count(),
+  he_info("started: %d features, source %s%s%s, LCM %s, epipolar search %s", a.tracker.count(),
           from_lcm ? a.ch_images.c_str() : (a.cfg.source == trk::SRC_VIDEO ? "video" : "camera"),
-          a.lcm_img ? " on " : "", a.lcm_img ? img_url.c_str() : "", url.c_str());
+          a.lcm_img ? " on " : "", a.lcm_img ? img_url.c_str() : "", url.c_str(),
+          a.tracker.has_cameras() ? a.cfg.cameras_path : "off ([tracker] cameras empty)");
 
   if (x.replay_in) {
     // every message of the log in its order, as fast as it can be read: deterministic
