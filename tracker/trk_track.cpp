@@ -392,6 +392,23 @@ bool Tracker::try_corner(const Image &img, const CamState &c, double px, double 
   return false;
 }
 
+// A corner's edges end at it: an edge that goes on through the corner (fitted on the far side
+// of it, either polarity, on the same line) makes a T-junction or a crossing, such as an
+// occluder's edge across an arm, not a corner. Checked on corners found by the lost search,
+// whose windows are wide enough to reach such junctions.
+bool Tracker::ends_at_corner(const Image &img, const Attempt &a) const
+{
+  EdgeParams ep = p_.edge;
+  ep.max_turn_rad = p_.max_angle_change_deg * kPi / 180.0;
+  double off = p_.corner_gap_px + 0.5 * ep.length_px;
+  for (int k = 0; k < 2; k++) {
+    const EdgeFit &f = a.fit[k];
+    EdgeFit e = edge_fit(img, ep, a.cx - off * f.tx, a.cy - off * f.ty, a.a[k], 0, 2.0);
+    if (e.found && e.ninliers >= p_.weak_inlier_frac * e.nsamples) return false;
+  }
+  return true;
+}
+
 // A found corner becomes the state: position, arms, polarity, contrast, sigma, and the
 // velocity from the last good frame (when that was at most predict_hold_s ago).
 void Tracker::commit_corner(CamState *c, const Attempt &a)
@@ -719,7 +736,7 @@ void Tracker::search_corner(const Image &img, int fi, int cam, bool just_failed)
   for (int i = 0; i < n; i++) {
     Attempt a;
     if (outside(img, w[i].x, w[i].y)) continue;
-    if (try_corner(img, *c, w[i].x, w[i].y, w[i].ang, w[i].search, &a)) {
+    if (try_corner(img, *c, w[i].x, w[i].y, w[i].ang, w[i].search, &a) && ends_at_corner(img, a)) {
       commit_corner(c, a);
       return;
     }

@@ -28,8 +28,9 @@
 //   at the prediction from its tracked siblings (corners whose names share the prefix before
 //   the last '.'), along the epipolar line of its position in the other camera (set_cameras),
 //   in windows along its last velocity's path, and around its last good position; every
-//   candidate passes the same checks. A corner whose sibling prediction is outside the image is
-//   LOST "outside the image" and is searched again when the prediction re-enters.
+//   candidate passes the same checks, and both its edges must end at it (not a T-junction). A
+//   corner whose sibling prediction is outside the image is LOST "outside the image" and is
+//   searched again when the prediction re-enters.
 // - A setpoint or line2 whose input corner is lost in one camera (tracked in the other) is
 //   computed from that input's sibling prediction, WEAK, for at most predict_hold_s.
 #ifndef TRK_TRACK_H
@@ -181,6 +182,7 @@ class Tracker {
                  double search, Attempt *a) const;
   bool try_corner(const Image &img, const CamState &c, double px, double py,
                   const double ang_ref[2], double search, Attempt *a) const;
+  bool ends_at_corner(const Image &img, const Attempt &a) const;
   void commit_corner(CamState *c, const Attempt &a);
   bool track_corner(const Image &img, CamState *c);
   void search_corner(const Image &img, int fi, int cam, bool just_failed);
