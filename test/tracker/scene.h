@@ -43,6 +43,20 @@ struct Scene {
   trk::Image view() const { trk::Image v; v.data = img.data(); v.width = w; v.height = h; v.stride = w; return v; }
 };
 
+// The moving rectangle of the long runs: its corner tl near an ellipse of radii 150 x 100 px
+// about the image centre, the rectangle's centre advanced `speed` px per frame along it, its
+// rotation swinging over -0.05 .. 0.85 rad (the arms through 45 degrees, where image rows
+// cross both arms near the corner).
+struct EllipsePath {
+  double phi = 0;
+  Rect at(int frame) const
+  {
+    return Rect{320 + 150 * std::cos(phi) + 45, 240 + 100 * std::sin(phi) + 47, 90, 94,
+                0.4 + 0.45 * std::sin(0.02 * frame)};
+  }
+  void advance(double speed) { phi += speed / std::hypot(150 * std::sin(phi), 100 * std::cos(phi)); }
+};
+
 // Arm directions (rad) leaving corner k (0 tl, 1 tr, 2 br, 3 bl) towards its two neighbours.
 inline void corner_arms(const double xy[8], int k, double *a1, double *a2)
 {

@@ -1,6 +1,8 @@
 // Check runner for the tracker (tracker/): edge and line accuracy, corner accuracy and lock at
 // speed, occlusion, setpoints (Figure 6) and line2, frame checks (garbage frames), commands,
-// configuration, image-folder source. Rendered images with exact truth (render/).
+// configuration, image-folder source; never lost: fast motion, no predictor, missing frames, a
+// corner leaving the image, epipolar re-acquisition, derived features over a lost corner, wrong
+// candidates rejected, a hidden line segment. Rendered images with exact truth (render/).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "he/camera_cfg.h"
 #include "he/validate.h"
 #include "scene.h"
 #include "trk_config.h"
@@ -650,6 +653,470 @@ START_TEST(test_source__video_files)
 }
 END_TEST
 
+// ---------------------------------------------------------------------------------------------
+// Never lost: prediction on time, re-placing, lost search, siblings, epipolar line, derived
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+const int64_t kT0 = 1700000000000000LL;  // capture time of frame 0, us; frames 50 ms apart
+
+int64_t frame_utime(int f) { return kT0 + (int64_t)f * 50000; }
+
+void track_at(trk::Tracker *t, const Scene &s, int f)
+{
+  trk::Image im[2] = {s.view(), s.view()};
+  t->process(im, frame_utime(f));
+}
+
+// The rectangle of EllipsePath at `speed` px/frame from the first frame, noise sigma, its
+// corner tl placed once (never re-initialised). Returns the frames it is lost; *wrong = frames
+// it is reported (ok or weak) more than 0.5 px from the truth, *maxe the largest error then.
+int ellipse_run(double speed, double sigma, bool predictor, int frames, int *wrong, double *maxe)
+{
+  Scene sc;
+  sc.noise = sigma;
+  sc.rng = 2024;
+  trk::TrackParams p;
+  p.predictor = predictor;
+  trk::Tracker t(p);
+  EllipsePath path;
+  int lost = 0, i = -1;
+  *wrong = 0;
+  *maxe = 0;
+  for (int f = 0; f <= frames; f++) {
+    if (f > 0) path.advance(speed);
+    Rect r = path.at(f);
+    sc.begin();
+    sc.rect(r);
+    sc.finish();
+    if (f == 0) i = place_corner(&t, "tl", r, 0, 0.6, -0.5, 0.02);
+    track_at(&t, sc, f);
+    if (t.get(i)->cam[0].status == trk::ST_LOST) {
+      lost += f > 0;
+      continue;
+    }
+    double e = corner_err(t, i, r, 0);
+    *maxe = std::max(*maxe, e);
+    *wrong += e > 0.5;
+  }
+  return lost;
+}
+
+}  // namespace
+
+START_TEST(test_tracker__16px_per_frame_never_lost)
+{
+  int wrong;
+  double maxe;
+  int lost = ellipse_run(16.0, 5.0, true, 400, &wrong, &maxe);
+  printf("16 px/frame, sigma 5, 400 frames: lost %d, wrong %d, max err %.3f px\n", lost, wrong, maxe);
+  ck_assert_int_eq(lost, 0);
+  ck_assert_int_eq(wrong, 0);
+}
+END_TEST
+
+START_TEST(test_tracker__8px_per_frame_without_predictor_never_lost)
+{
+  int wrong;
+  double maxe;
+  int lost = ellipse_run(8.0, 5.0, false, 400, &wrong, &maxe);
+  printf("8 px/frame, no predictor, sigma 5, 400 frames: lost %d, wrong %d, max err %.3f px\n",
+         lost, wrong, maxe);
+  ck_assert_int_eq(lost, 0);
+  ck_assert_int_eq(wrong, 0);
+}
+END_TEST
+
+// Frames missing (never processed) at 4 px/frame: the prediction spans the time elapsed.
+START_TEST(test_tracker__gaps_tracked_on_first_frame_after)
+{
+  for (int gap : {2, 4, 8}) {
+    Scene sc;
+    sc.noise = 2.0;
+    sc.rng = 11 + gap;
+    trk::Tracker t;
+    EllipsePath path;
+    int i = -1, f = 0, checked = 0;
+    for (int g = 0; g < 5; g++) {
+      for (int k = 0; k < 8 + gap + 1; k++, f++) {  // 8 frames tracked, gap missing, 1 after
+        if (f > 0) path.advance(4.0);
+        if (k >= 8 && k < 8 + gap) continue;
+        Rect r = path.at(f);
+        sc.begin();
+        sc.rect(r);
+        sc.finish();
+        if (f == 0) i = place_corner(&t, "tl", r, 0, 0.5, 0.5, 0.0);
+        track_at(&t, sc, f);
+        const trk::CamState &c = t.get(i)->cam[0];
+        if (f == 0) continue;
+        ck_assert_msg(c.status != trk::ST_LOST, "gap %d: lost at frame %d (%s)", gap, f,
+                      k == 8 + gap ? "first frame after the gap" : "between gaps");
+        ck_assert_msg(corner_err(t, i, r, 0) < 0.5, "gap %d frame %d: %.3f px off", gap, f,
+                      corner_err(t, i, r, 0));
+        checked += k == 8 + gap;
+      }
+    }
+    ck_assert_int_eq(checked, 5);
+  }
+}
+END_TEST
+
+// A straight run at 10 px/frame (200 px/s) with 8 frames missing: 90 px between two frames,
+// beyond every search window; only a prediction over the time elapsed finds it there. The
+// velocity is in px/s of capture time.
+START_TEST(test_tracker__prediction_spans_the_time_of_a_gap)
+{
+  Scene sc;
+  sc.noise = 2.0;
+  trk::Tracker t;
+  Rect r{150, 200, 90, 94, 0.3};
+  int i = -1;
+  for (int f = 0; f <= 30; f++) {
+    r.cx = 150 + 8.0 * f, r.cy = 200 + 6.0 * f;  // 10 px/frame
+    if (f > 10 && f <= 18) continue;               // frames 11..18 missing
+    sc.begin();
+    sc.rect(r);
+    sc.finish();
+    if (f == 0) i = place_corner(&t, "tl", r, 0, 0.5, -0.5, 0.0);
+    track_at(&t, sc, f);
+    const trk::CamState &c = t.get(i)->cam[0];
+    ck_assert_msg(c.status != trk::ST_LOST, "frame %d lost", f);
+    ck_assert_msg(corner_err(t, i, r, 0) < 0.5, "frame %d: %.3f px off", f, corner_err(t, i, r, 0));
+    if (f >= 2)
+      ck_assert_msg(std::fabs(c.vx - 160) < 4 && std::fabs(c.vy - 120) < 4,
+                    "frame %d: velocity (%.1f, %.1f) px/s, want (160, 120)", f, c.vx, c.vy);
+  }
+}
+END_TEST
+
+// An object (tool.tl, tool.tr, tool.br, tool.bl) moves up until tool.tl is 27 px above the
+// image, right by 150 px (turning 0.1 rad, tl up to 31 px out) while tl is out, then down: tl
+// is LOST "outside the image" while out (predicted from its siblings), ok within 2 frames of
+// re-entering 150 px from where it left, and no corner is ever reported more than 0.5 px from
+// the truth.
+START_TEST(test_tracker__corner_leaves_image_and_returns)
+{
+  Scene sc;
+  sc.noise = 2.0;
+  trk::Tracker t;
+  const char *names[4] = {"tool.tl", "tool.tr", "tool.br", "tool.bl"};
+  int idx[4];
+  Rect r{260, 150, 160, 120, 0.4};
+  int f_in = -1, out_frames = 0;
+  bool was_out = false;
+  for (int f = 0; f < 62; f++) {
+    if (f > 0 && f <= 15) r.cy -= 6;
+    else if (f > 15 && f <= 40) r.cx += 6, r.rot += 0.004;
+    else if (f > 40) r.cy += 6;
+    double xy[8];
+    r.corners(xy);
+    sc.begin();
+    sc.rect(r);
+    sc.finish();
+    if (f == 0)
+      for (int k = 0; k < 4; k++) idx[k] = place_corner(&t, names[k], r, k, 0.4, -0.3, 0.0);
+    track_at(&t, sc, f);
+    for (int k = 0; k < 4; k++) {
+      const trk::CamState &c = t.get(idx[k])->cam[0];
+      double e = corner_err(t, idx[k], r, k);
+      if (c.status != trk::ST_LOST)
+        ck_assert_msg(e < 0.5, "frame %d %s: reported %.2f px from the truth", f, names[k], e);
+      if (k > 0) ck_assert_msg(c.status != trk::ST_LOST, "frame %d: %s lost", f, names[k]);
+    }
+    const trk::CamState &tl = t.get(idx[0])->cam[0];
+    double ytl = xy[1];
+    if (ytl < -1.0) {
+      ck_assert_msg(tl.status == trk::ST_LOST && tl.reason == trk::LR_OUTSIDE,
+                    "frame %d: tl %.1f px above the image: status %d reason %s", f, -ytl,
+                    tl.status, trk::lost_reason_name(tl.reason));
+      out_frames++;
+    }
+    if (ytl < -0.5) was_out = true;
+    if (was_out && ytl >= -0.5 && f_in < 0) f_in = f;
+    if (f_in >= 0 && f >= f_in + 2)
+      ck_assert_msg(tl.status == trk::ST_OK, "frame %d (%d after re-entering at y %.1f): tl "
+                    "status %d reason %s", f, f - f_in, ytl, tl.status,
+                    trk::lost_reason_name(tl.reason));
+  }
+  printf("corner out of the image for %d frames, back in at frame %d\n", out_frames, f_in);
+  ck_assert(out_frames > 30 && f_in > 40);
+}
+END_TEST
+
+namespace {
+
+// The cameras of config/cameras.ini: the nominal calibration, and true cameras with camera 1
+// moved by bump_mm and turned by bump_rot_deg from it.
+bool load_camera(vs_camera_t *cam, const char *kind, int i, const char *bump_mm,
+                 const char *bump_rot_deg)
+{
+  std::string o[4] = {std::string("true.camera1.bump_mm=") + bump_mm,
+                      std::string("true.camera1.bump_rot_deg=") + bump_rot_deg,
+                      "true.camera0.bump_mm=0,0,0", "true.camera0.bump_rot_deg=0,0,0"};
+  const char *ov[4] = {o[0].c_str(), o[1].c_str(), o[2].c_str(), o[3].c_str()};
+  he_camera_cfg_t cc;
+  char err[512];
+  double c[3], R[9];
+  if (he_camera_cfg_load(&cc, "config/cameras.ini", kind, i, ov, 4, err, sizeof err) != 0 ||
+      he_camera_cfg_pose(&cc, c, R) != 0)
+    return false;
+  return vs_camera_init(cam, cc.fx_px, cc.fy_px, cc.cx_px, cc.cy_px, cc.k1, cc.k2, cc.p1, cc.p2,
+                        c, R) == 0;
+}
+
+void project(const vs_camera_t &cam, const double P[3], double *u, double *v)
+{
+  double p[2];
+  ck_assert(vs_project_point(p, nullptr, &cam, P) == 0);
+  ck_assert(vs_camera_point_to_pixel(u, v, &cam, p) == 0);
+}
+
+// Distance (px) of (u1, v1) in camera 1 from the epipolar line of (u0, v0) of camera 0 under
+// the calibration n.
+double epipolar_distance(const vs_camera_t n[2], double u0, double v0, double u1, double v1)
+{
+  double p[2], d[3], A[3], B[3], ua, va, ub, vb;
+  ck_assert(vs_camera_pixel_to_point(p, &n[0], u0, v0) == 0);
+  for (int i = 0; i < 3; i++) d[i] = n[0].R[i] * p[0] + n[0].R[3 + i] * p[1] + n[0].R[6 + i];
+  for (int i = 0; i < 3; i++) A[i] = n[0].c[i] + 400 * d[i], B[i] = n[0].c[i] + 1200 * d[i];
+  project(n[1], A, &ua, &va);
+  project(n[1], B, &ub, &vb);
+  double tx = ub - ua, ty = vb - va;
+  return std::fabs((u1 - ua) * ty - (v1 - va) * tx) / std::hypot(tx, ty);
+}
+
+// A 60 mm square plate facing the cameras at x = 350 mm, centred at (350, y, 170) mm: its
+// corner tl in both cameras, occluded in camera 1 in frames 11..20 while the plate reverses
+// (y: +2 mm/frame to 20 mm, then -6 mm/frame to -40 mm, then still). With cameras: the nominal
+// calibration. Returns the first frame >= 21 where tl is ok in camera 1 (-1: never by 35);
+// *err21 = the true tl's distance from the nominal epipolar line at frame 21.
+int plate_run(const vs_camera_t truth[2], const vs_camera_t *nominal, double *err21)
+{
+  Scene sc[2];
+  trk::Tracker t;
+  if (nominal) {
+    vs_rig_t rig;
+    rig.cam[0] = nominal[0], rig.cam[1] = nominal[1];
+    t.set_cameras(&rig);
+  }
+  int first_ok = -1;
+  for (int f = 0; f <= 35; f++) {
+    double y = f <= 10 ? 2.0 * f : f <= 20 ? 20.0 - 6.0 * (f - 10) : -40.0;
+    const double W[4][3] = {{350, y - 30, 200}, {350, y + 30, 200}, {350, y + 30, 140},
+                            {350, y - 30, 140}};  // tl, tr, br, bl (image right = +y, down = -z)
+    double xy[2][8];
+    trk::Image im[2];
+    for (int k = 0; k < 2; k++) {
+      for (int j = 0; j < 4; j++) project(truth[k], W[j], &xy[k][2 * j], &xy[k][2 * j + 1]);
+      sc[k].noise = 2.0;
+      sc[k].rng = 100 * f + k + 1;
+      sc[k].begin();
+      sc[k].poly(xy[k], 4, sc[k].fg);
+      if (k == 1 && f >= 11 && f <= 20) {
+        double ox = xy[1][0], oy = xy[1][1];
+        double occ[8] = {ox - 40, oy - 40, ox + 40, oy - 40, ox + 40, oy + 40, ox - 40, oy + 40};
+        sc[k].poly(occ, 4, 128);
+      }
+      sc[k].finish();
+      im[k] = sc[k].view();
+      if (f == 0) {
+        double a1 = std::atan2(xy[k][3] - xy[k][1], xy[k][2] - xy[k][0]);
+        double a2 = std::atan2(xy[k][7] - xy[k][1], xy[k][6] - xy[k][0]);
+        std::string err;
+        ck_assert(t.init_corner("tl", k, xy[k][0] + 0.5, xy[k][1] - 0.4, a1, a2, &err) == 0);
+      }
+    }
+    t.process(im, frame_utime(f));
+    if (f == 21 && nominal) *err21 = epipolar_distance(nominal, xy[0][0], xy[0][1], xy[1][0], xy[1][1]);
+    for (int k = 0; k < 2; k++) {
+      const trk::CamState &c = t.get(0)->cam[k];
+      double e = std::hypot(c.x - xy[k][0], c.y - xy[k][1]);
+      if (c.status != trk::ST_LOST)
+        ck_assert_msg(e < 0.5, "frame %d camera %d: reported %.2f px from the truth", f, k, e);
+      if (k == 0) ck_assert_msg(c.status != trk::ST_LOST, "frame %d: lost in camera 0", f);
+      if (k == 1 && f >= 11 && f <= 20) ck_assert_int_eq(c.status, trk::ST_LOST);
+      if (k == 1 && f >= 21 && first_ok < 0 && c.status == trk::ST_OK) first_ok = f;
+    }
+  }
+  return first_ok;
+}
+
+}  // namespace
+
+// Occluded in camera 1 while the object reverses: when the occluder goes, the corner is far
+// (> 60 px) from its last position and from its velocity's path, but on the epipolar line of
+// its camera-0 track; the nominal calibration is 5 cm / 5 degrees off the true cameras.
+START_TEST(test_tracker__epipolar_reacquires_occluded_corner)
+{
+  vs_camera_t truth[2], nominal[2];
+  for (int k = 0; k < 2; k++) {
+    ck_assert(load_camera(&truth[k], "true", k, "0,30,40", "5,0,0"));
+    ck_assert(load_camera(&nominal[k], "nominal", k, "0,0,0", "0,0,0"));
+  }
+  double err21 = 0;
+  int with = plate_run(truth, nominal, &err21);
+  int without = plate_run(truth, nullptr, nullptr);
+  printf("epipolar: nominal line %.1f px from the truth; re-acquired at frame %d with the "
+         "cameras, %d without (occluder gone at 21)\n", err21, with, without);
+  ck_assert_msg(err21 > 15 && err21 < 40, "calibration error %.1f px", err21);
+  ck_assert_msg(with >= 21 && with <= 25, "re-acquired at %d", with);
+  ck_assert_msg(without < 0, "re-acquired at %d without the epipolar line", without);
+}
+END_TEST
+
+// tool.sp over tool.bl, tool.br; tool.br occluded in camera 0 in frames 5..39 while the tool
+// moves and turns: tool.sp in camera 0 is WEAK from tool.br's sibling prediction, within 1 px
+// of Figure 6 on the true corners, its sigma inflated, for predict_hold_s; LOST after that.
+START_TEST(test_tracker__setpoint_survives_corner_lost_in_one_camera)
+{
+  Scene sc[2];
+  trk::Tracker t;
+  const char *names[4] = {"tool.tl", "tool.tr", "tool.br", "tool.bl"};
+  Rect r[2] = {{300, 240, 90, 94, 0.1}, {340, 220, 80, 84, -0.05}};
+  std::string err;
+  int idx[4] = {-1, -1, -1, -1};
+  int sp = t.add("tool.sp", trk::KIND_SETPOINT, &err);
+  t.get(sp)->ref[0] = "tool.bl";
+  t.get(sp)->ref[1] = "tool.br";
+  t.get(sp)->d1 = 0.5, t.get(sp)->d2 = 0.5;
+  double ok_sigma = 0;
+  int weak = 0;
+  for (int f = 0; f < 50; f++) {
+    trk::Image im[2];
+    double xy[2][8];
+    for (int k = 0; k < 2; k++) {
+      r[k].cx += 1.5, r[k].cy += 0.5, r[k].rot += 0.004;
+      r[k].corners(xy[k]);
+      sc[k].noise = 2.0;
+      sc[k].begin();
+      sc[k].rect(r[k]);
+      if (k == 0 && f >= 5 && f < 40) {
+        double ox = xy[0][4], oy = xy[0][5];
+        double occ[8] = {ox - 40, oy - 40, ox + 40, oy - 40, ox + 40, oy + 40, ox - 40, oy + 40};
+        sc[k].poly(occ, 4, 128);
+      }
+      sc[k].finish();
+      im[k] = sc[k].view();
+      for (int j = 0; f == 0 && j < 4; j++) {
+        double a1, a2;
+        corner_arms(xy[k], j, &a1, &a2);
+        ck_assert(t.init_corner(names[j], k, xy[k][2 * j] + 0.4, xy[k][2 * j + 1] - 0.3, a1, a2,
+                                &err) == 0);
+      }
+    }
+    if (f == 0) {
+      for (int j = 0; j < 4; j++) idx[j] = t.find(names[j]);
+      ck_assert(t.resolve(&err) == 0);
+    }
+    t.process(im, frame_utime(f));
+    handeye_features_t msg;
+    handeye_feature_t st[trk::kMaxFeatures];
+    t.fill(&msg, st);
+    for (int k = 0; k < 2; k++) {
+      const trk::CamState &s = t.get(sp)->cam[k];
+      double ex = xy[k][4] - xy[k][6], ey = xy[k][5] - xy[k][7];  // br - bl
+      double tx = xy[k][6] + 0.5 * ex - 0.5 * ey, ty = xy[k][7] + 0.5 * ey + 0.5 * ex;
+      double e = std::hypot(s.x - tx, s.y - ty);
+      bool occluded = k == 0 && f >= 5 && f < 40;
+      if (!occluded) {
+        ck_assert_msg(s.status == trk::ST_OK && e < 0.1, "frame %d camera %d: status %d, %.3f "
+                      "px off", f, k, s.status, e);
+        if (k == 0) ok_sigma = std::max(ok_sigma, s.sigma);
+        continue;
+      }
+      ck_assert_int_eq(t.get(idx[2])->cam[0].status, trk::ST_LOST);
+      ck_assert(st[idx[2]].status[0] == HANDEYE_FEATURE_T_STATUS_LOST);
+      if (f <= 24) {  // tool.br last good at frame 4: predicted for predict_hold_s = 1 s
+        ck_assert_msg(s.status == trk::ST_WEAK && e < 1.0, "frame %d: setpoint status %d, %.3f px "
+                      "off", f, s.status, e);
+        ck_assert(st[sp].status[0] == HANDEYE_FEATURE_T_STATUS_WEAK && st[sp].u_px[0] == s.x);
+        ck_assert_msg(s.sigma > 0.4 && s.sigma > 5 * ok_sigma, "sigma %.3f (ok: %.3f)", s.sigma,
+                      ok_sigma);
+        weak++;
+      } else {
+        ck_assert_msg(s.status == trk::ST_LOST, "frame %d: setpoint status %d", f, s.status);
+      }
+    }
+  }
+  ck_assert_int_eq(weak, 20);
+  ck_assert_int_eq(t.get(idx[2])->cam[0].status, trk::ST_OK);  // re-acquired after the occluder
+}
+END_TEST
+
+// The corner vanishes and a different corner appears 8 px away: dark on bright (both
+// polarities flipped), then turned 26 degrees, then with twice the contrast. The lost search
+// reaches it every frame and must never take it; the true corner coming back is taken.
+START_TEST(test_tracker__checks_reject_wrong_corner)
+{
+  Scene sc;
+  sc.noise = 2.0;
+  trk::Tracker t;
+  Rect a{300, 250, 90, 94, 0.1};
+  int i = -1;
+  for (int f = 0; f < 70; f++) {
+    Rect b = a;
+    double grey = sc.fg;
+    int phase = f < 5 ? 0 : f < 25 ? 1 : f < 45 ? 2 : f < 60 ? 3 : 4;
+    if (phase == 1) b.cx += 7, b.cy -= 4, grey = 40;                    // other polarity
+    if (phase == 2) b.cx += 6, b.cy += 5, b.rot += 0.45;                // other angle
+    if (phase == 3) b.cx -= 5, b.cy += 6, grey = sc.bg + 2.2 * (sc.fg - sc.bg);  // contrast
+    sc.begin();
+    double xy[8];
+    b.corners(xy);
+    sc.poly(xy, 4, grey);
+    sc.finish();
+    if (f == 0) i = place_corner(&t, "tl", a, 0, 0.5, 0.5, 0.0);
+    track_at(&t, sc, f);
+    const trk::CamState &c = t.get(i)->cam[0];
+    if (phase == 0 || phase == 4) {
+      if (f == 4 || f == 64) ck_assert_int_eq(c.status, trk::ST_OK);
+      if (c.status != trk::ST_LOST) ck_assert(corner_err(t, i, a, 0) < 0.5);
+    } else {
+      ck_assert_msg(c.status == trk::ST_LOST, "frame %d: the corner of phase %d taken at (%.1f, "
+                    "%.1f)", f, phase, c.x, c.y);
+    }
+  }
+}
+END_TEST
+
+// A line whose segment is hidden (a block over 80 px of it) while the line drifts: the segment
+// is re-placed along the predicted line and the line stays tracked, exact.
+START_TEST(test_tracker__line_replaced_along_itself)
+{
+  Scene sc;
+  sc.noise = 2.0;
+  trk::Tracker t;
+  double th = 0.3, tx = std::cos(th), ty = std::sin(th), nx = -ty, ny = tx;
+  std::string err;
+  for (int f = 0; f < 14; f++) {
+    double ox = 320 + 1.0 * f * nx, oy = 240 + 1.0 * f * ny;  // drifts across the line
+    double q[8] = {ox - 900 * tx, oy - 900 * ty, ox + 900 * tx, oy + 900 * ty,
+                   ox + 900 * tx + 900 * nx, oy + 900 * ty + 900 * ny,
+                   ox - 900 * tx + 900 * nx, oy - 900 * ty + 900 * ny};
+    sc.begin();
+    sc.poly(q, 4, sc.fg);
+    if (f >= 4 && f < 10) {  // hides the line from 40 px before to 40 px after (ox, oy)
+      double h[8] = {ox - 40 * tx - 20 * nx, oy - 40 * ty - 20 * ny, ox + 40 * tx - 20 * nx,
+                     oy + 40 * ty - 20 * ny, ox + 40 * tx + 20 * nx, oy + 40 * ty + 20 * ny,
+                     ox - 40 * tx + 20 * nx, oy - 40 * ty + 20 * ny};
+      sc.poly(h, 4, sc.bg);
+    }
+    sc.finish();
+    if (f == 0) {
+      ck_assert(t.init_line("l", 0, ox - 30 * tx + 1.0 * nx, oy - 30 * ty + 1.0 * ny,
+                            ox + 30 * tx + 1.0 * nx, oy + 30 * ty + 1.0 * ny, &err) == 0);
+      t.get(0)->in_cam[1] = false;
+    }
+    track_at(&t, sc, f);
+    const trk::CamState &c = t.get(0)->cam[0];
+    ck_assert_msg(c.status != trk::ST_LOST, "frame %d: line lost", f);
+    double off = std::fabs((c.x - ox) * nx + (c.y - oy) * ny);
+    ck_assert_msg(off < 0.1, "frame %d: line %.3f px off", f, off);
+  }
+}
+END_TEST
+
 int main(void)
 {
   SRunner *sr = srunner_create(nullptr);
@@ -668,6 +1135,19 @@ int main(void)
       {"config", "default_and_errors", test_config__default_and_errors, 30},
       {"source", "image_folders", test_source__image_folders, 30},
       {"source", "video_files", test_source__video_files, 30},
+      {"tracker", "16px_per_frame_never_lost", test_tracker__16px_per_frame_never_lost, 240},
+      {"tracker", "8px_per_frame_without_predictor_never_lost",
+       test_tracker__8px_per_frame_without_predictor_never_lost, 240},
+      {"tracker", "gaps_tracked_on_first_frame_after", test_tracker__gaps_tracked_on_first_frame_after, 120},
+      {"tracker", "prediction_spans_the_time_of_a_gap",
+       test_tracker__prediction_spans_the_time_of_a_gap, 30},
+      {"tracker", "corner_leaves_image_and_returns", test_tracker__corner_leaves_image_and_returns, 60},
+      {"tracker", "epipolar_reacquires_occluded_corner",
+       test_tracker__epipolar_reacquires_occluded_corner, 120},
+      {"tracker", "setpoint_survives_corner_lost_in_one_camera",
+       test_tracker__setpoint_survives_corner_lost_in_one_camera, 60},
+      {"tracker", "checks_reject_wrong_corner", test_tracker__checks_reject_wrong_corner, 60},
+      {"tracker", "line_replaced_along_itself", test_tracker__line_replaced_along_itself, 30},
   };
   const char *cur = "";
   Suite *s = nullptr;
