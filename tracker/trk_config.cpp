@@ -206,6 +206,25 @@ int other_cb(void *user, const char *section, const char *key, const char *value
   return -1;
 }
 
+// The command line's overrides: those of nominal.camera0/1 are the camera file's.
+int split_overrides(const char *const *overrides, int n, std::vector<const char *> *mine,
+                    std::vector<const char *> *cams, std::string *err)
+{
+  for (int i = 0; i < n; i++) {
+    const char *o = overrides[i];
+    if (strncmp(o, "nominal.", 8) != 0) {
+      mine->push_back(o);
+    } else if (strncmp(o, "nominal.camera0.", 16) && strncmp(o, "nominal.camera1.", 16)) {
+      *err = std::string("--set ") + o + ": unknown section (cameras are nominal.camera0 and "
+                                         "nominal.camera1)";
+      return -1;
+    } else {
+      cams->push_back(o);
+    }
+  }
+  return 0;
+}
+
 // [tracker] cameras: the path relative to the config file's folder (as handeyed's [daemon]
 // cameras), its [nominal.camera0/1] with the nominal.* overrides, into the tracker.
 int load_cameras(const char *path, const char *const *cams, int ncams, Config *cfg,
@@ -283,18 +302,8 @@ int config_load(const char *path, const char *const *overrides, int noverrides, 
 {
   Loader L;
   L.path = path ? path : "(defaults)";
-  std::vector<const char *> mine, cams;  // nominal.camera0/1 overrides are the camera file's
-  for (int i = 0; i < noverrides; i++) {
-    if (strncmp(overrides[i], "nominal.", 8) != 0) {
-      mine.push_back(overrides[i]);
-    } else if (strncmp(overrides[i], "nominal.camera0.", 16) && strncmp(overrides[i], "nominal.camera1.", 16)) {
-      *err = std::string("--set ") + overrides[i] +
-             ": unknown section (cameras are nominal.camera0 and nominal.camera1)";
-      return -1;
-    } else {
-      cams.push_back(overrides[i]);
-    }
-  }
+  std::vector<const char *> mine, cams;
+  if (split_overrides(overrides, noverrides, &mine, &cams, err) != 0) return -1;
   char buf[512];
   if (he_cfg_load(kTable, kTableN, cfg, path, mine.data(), (int)mine.size(), other_cb, &L, buf,
                   sizeof buf) != 0) {
