@@ -546,6 +546,56 @@ START_TEST(test_config__default_and_errors)
 }
 END_TEST
 
+// [tracker] cameras: relative to the config file's folder, [nominal.cameraN] read (with
+// nominal.* overrides), a missing file or camera an error naming it, "" = no epipolar search.
+START_TEST(test_config__cameras_file)
+{
+  namespace fs = std::filesystem;
+  trk::Config cfg;
+  trk::Tracker t;
+  std::string err;
+  ck_assert_msg(trk::config_load("config/tracker.ini", nullptr, 0, &cfg, &t, &err) == 0, "%s",
+                err.c_str());
+  ck_assert(t.has_cameras());
+  ck_assert_str_eq(cfg.cameras_path, "config/cameras.ini");
+  ck_assert(cfg.max_jump_px == 100 && cfg.predict_hold_s == 1 && cfg.epipolar_band_px == 40 &&
+            cfg.predicted_sigma_px == 1 && cfg.predictor);
+  std::string dir = "build-tmp-test-tracker-cams";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  fs::copy_file("config/cameras.ini", dir + "/cams.ini");
+  FILE *f = fopen((dir + "/trk.ini").c_str(), "w");
+  fputs("[tracker]\ncameras = cams.ini\n[track]\nmax_jump_px = 50\n", f);
+  fclose(f);
+  const char *ov[] = {"nominal.camera1.fx_px=800"};
+  trk::Config c2;
+  trk::Tracker t2;
+  ck_assert_msg(trk::config_load((dir + "/trk.ini").c_str(), ov, 1, &c2, &t2, &err) == 0, "%s",
+                err.c_str());
+  ck_assert(t2.has_cameras() && c2.cameras_path == dir + "/cams.ini");
+  ck_assert(t2.params().max_jump_px == 50);
+  const char *bad_ov[] = {"nominal.camera2.fx_px=800"};
+  trk::Config c3;
+  trk::Tracker t3;
+  ck_assert(trk::config_load((dir + "/trk.ini").c_str(), bad_ov, 1, &c3, &t3, &err) != 0);
+  ck_assert_msg(err.find("nominal.camera2") != std::string::npos, "%s", err.c_str());
+  fs::remove(dir + "/cams.ini");
+  trk::Config c4;
+  trk::Tracker t4;
+  ck_assert(trk::config_load((dir + "/trk.ini").c_str(), nullptr, 0, &c4, &t4, &err) != 0);
+  ck_assert_msg(err.find("cams.ini") != std::string::npos && err.find("[tracker] cameras") !=
+                std::string::npos, "%s", err.c_str());
+  f = fopen((dir + "/trk.ini").c_str(), "w");
+  fputs("[tracker]\ncameras =\n", f);
+  fclose(f);
+  trk::Config c5;
+  trk::Tracker t5;
+  ck_assert(trk::config_load((dir + "/trk.ini").c_str(), nullptr, 0, &c5, &t5, &err) == 0);
+  ck_assert(!t5.has_cameras());
+  fs::remove_all(dir);
+}
+END_TEST
+
 // Recorded footage: two folders of PNGs through the video source into the tracker.
 START_TEST(test_source__image_folders)
 {
@@ -1133,6 +1183,7 @@ int main(void)
       {"command", "bad_commands_rejected", test_command__bad_commands_rejected, 30},
       {"frames", "garbage_rejected", test_frames__garbage_rejected, 30},
       {"config", "default_and_errors", test_config__default_and_errors, 30},
+      {"config", "cameras_file", test_config__cameras_file, 30},
       {"source", "image_folders", test_source__image_folders, 30},
       {"source", "video_files", test_source__video_files, 30},
       {"tracker", "16px_per_frame_never_lost", test_tracker__16px_per_frame_never_lost, 240},
