@@ -64,6 +64,7 @@ const char *lost_reason_name(int reason)
   case LR_NOT_FOUND: return "not found";
   case LR_OUTSIDE: return "outside the image";
   case LR_INPUT_LOST: return "input lost";
+  case LR_INCONSISTENT: return "inconsistent with its siblings";
   }
   return "?";
 }
@@ -454,6 +455,14 @@ bool Tracker::track_corner(const Image &img, CamState *c)
     commit_corner(c, a);
     return true;
   }
+  // the prediction extrapolated the velocity over a gap of frames: the object may have
+  // stopped in it (a controller that holds the arm when frames go missing), so the corner is
+  // looked for where it was last seen too
+  if (std::hypot(px - c->x, py - c->y) > 0.5 * p_.edge.search_px &&
+      try_corner(img, *c, c->x, c->y, c->ang, p_.edge.search_px, &a)) {
+    commit_corner(c, a);
+    return true;
+  }
   c->status = ST_LOST;
   c->reason = LR_NOT_FOUND;
   c->lost_frames = 1;
@@ -736,7 +745,15 @@ void Tracker::search_corner(const Image &img, int fi, int cam, bool just_failed)
   for (int i = 0; i < n; i++) {
     Attempt a;
     if (outside(img, w[i].x, w[i].y)) continue;
-    if (try_corner(img, *c, w[i].x, w[i].y, w[i].ang, w[i].search, &a) && ends_at_corner(img, a)) {
+    if (!try_corner(img, *c, w[i].x, w[i].y, w[i].ang, w[i].search, &a)) continue;
+    // a corner at a strong prediction from its siblings needs no junction test: there an edge
+    // going on through it is another plate's that it touches (two plates' corners meeting, as
+    // at a touch station), and the siblings already say where it is
+    double from_pred = std::hypot(a.cx - c->pred_x, a.cy - c->pred_y);
+    bool at_prediction = c->pred && from_pred <= std::max(3.0, 3.0 * c->pred_sigma);
+    // and one far from a strong prediction is not it (a corner of what covers it, say)
+    if (c->pred && from_pred > std::max(6.0, 4.0 * c->pred_sigma)) continue;
+    if (at_prediction || ends_at_corner(img, a)) {
       commit_corner(c, a);
       return;
     }
@@ -858,6 +875,79 @@ void Tracker::derive(Feature *f, int cam)
   }
 }
 
+namespace {
+
+// Least-squares 2-D similarity q = [a -b; b a] p + t from n >= 2 point pairs; *rho = rms
+// residual, px. False when the points coincide.
+bool fit_similarity(const double *p, const double *q, int n, double *a, double *b, double t[2],
+                    double *rho)
+{
+  double pm[2] = {0, 0}, qm[2] = {0, 0};
+  for (int i = 0; i < n; i++)
+    for (int d = 0; d < 2; d++) pm[d] += p[2 * i + d] / n, qm[d] += q[2 * i + d] / n;
+  double spp = 0, sa = 0, sb = 0;
+  for (int i = 0; i < n; i++) {
+    double px = p[2 * i] - pm[0], py = p[2 * i + 1] - pm[1];
+    double qx = q[2 * i] - qm[0], qy = q[2 * i + 1] - qm[1];
+    spp += px * px + py * py;
+    sa += px * qx + py * qy;
+    sb += px * qy - py * qx;
+  }
+  if (!(spp > 1e-9)) return false;
+  *a = sa / spp, *b = sb / spp;
+  t[0] = qm[0] - (*a * pm[0] - *b * pm[1]);
+  t[1] = qm[1] - (*b * pm[0] + *a * pm[1]);
+  double r = 0;
+  for (int i = 0; i < n; i++) {
+    double ex = *a * p[2 * i] - *b * p[2 * i + 1] + t[0] - q[2 * i];
+    double ey = *b * p[2 * i] + *a * p[2 * i + 1] + t[1] - q[2 * i + 1];
+    r += ex * ex + ey * ey;
+  }
+  *rho = std::sqrt(r / n);
+  return true;
+}
+
+}  // namespace
+
+// A plate's corners move together between frames: a corner found this frame whose motion the
+// motion of at least three siblings (found too, and agreeing with each other: a similarity fit
+// within 1 px) does not explain by more than max(3 px, 4 x that fit) has been taken by
+// something else (an occluder's edge across its arm, a touching plate's corner): it is not
+// trusted, its state goes back to the last frame's, and the lost search looks for it at the
+// siblings' prediction.
+void Tracker::check_siblings(const Image img[2], bool just_failed[][2])
+{
+  (void)img;
+  for (int i = 0; i < (int)feats_.size(); i++) {
+    Feature &f = feats_[i];
+    if (f.kind != KIND_CORNER || f.nsib < 3) continue;
+    for (int k = 0; k < 2; k++) {
+      CamState &c = f.cam[k];
+      const CamState &was = prev_[2 * i + k];
+      if (!f.in_cam[k] || just_failed[i][k] || !good(c) || !good(was) || was.fresh) continue;
+      double p[2 * kMaxSiblings], q[2 * kMaxSiblings];
+      int n = 0;
+      for (int j = 0; j < f.nsib; j++) {
+        int s = f.sib[j];
+        const CamState &sn = feats_[s].cam[k], &sp = prev_[2 * s + k];
+        if (!feats_[s].in_cam[k] || just_failed[s][k] || !good(sn) || !good(sp) || sp.fresh)
+          continue;
+        p[2 * n] = sp.x, p[2 * n + 1] = sp.y, q[2 * n] = sn.x, q[2 * n + 1] = sn.y;
+        n++;
+      }
+      double a, b, t[2], rho;
+      if (n < 3 || !fit_similarity(p, q, n, &a, &b, t, &rho) || rho > 1.0) continue;
+      double px = a * was.x - b * was.y + t[0], py = b * was.x + a * was.y + t[1];
+      if (std::hypot(c.x - px, c.y - py) <= std::max(3.0, 4.0 * rho)) continue;
+      c = was;
+      c.status = ST_LOST;
+      c.reason = LR_INCONSISTENT;
+      c.lost_frames = 1;
+      just_failed[i][k] = true;
+    }
+  }
+}
+
 void Tracker::process(const Image img[2])
 {
   process(img, now_ + (int64_t)std::llround(p_.frame_period_s * 1e6));
@@ -868,6 +958,9 @@ void Tracker::process(const Image img[2], int64_t utime)
   if (groups_dirty_) group_siblings();
   now_ = utime;
   bool just_failed[kMaxFeatures][2] = {};
+  prev_.resize(2 * feats_.size());
+  for (size_t i = 0; i < feats_.size(); i++)
+    for (int k = 0; k < 2; k++) prev_[2 * i + k] = feats_[i].cam[k];
   // the primitives tracked in the previous frame (or just placed), at their predictions
   for (int i = 0; i < (int)feats_.size(); i++)
     for (int k = 0; k < 2; k++) {
@@ -887,6 +980,7 @@ void Tracker::process(const Image img[2], int64_t utime)
       bool found = f.kind == KIND_CORNER ? track_corner(img[k], &c) : track_line(img[k], &c, false);
       just_failed[i][k] = !found;
     }
+  check_siblings(img, just_failed);
   // the lost ones, knowing where their siblings and their other camera's view are now
   for (int i = 0; i < (int)feats_.size(); i++)
     for (int k = 0; k < 2; k++) {

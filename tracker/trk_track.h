@@ -55,12 +55,15 @@ enum LostReason {
   LR_NOT_FOUND = 2,    // not found where it was searched, or a candidate failed the checks
   LR_OUTSIDE = 3,      // its prediction is outside the image
   LR_INPUT_LOST = 4,   // derived: an input is lost (and not predicted)
+  LR_INCONSISTENT = 5, // it moved unlike its siblings (an occluder's edge or a touching
+                       //   plate's corner took it): not trusted, searched at their prediction
 };
 constexpr int kMaxFeatures = 64;  // features_t.MAX_FEATURES
 constexpr int kMaxSiblings = 8;   // siblings per corner used for its prediction (more: ignored)
 
 const char *kind_name(int kind);
-// "not placed", "not found", "outside the image", "input lost", or "" for LR_NONE. Static.
+// "not placed", "not found", "outside the image", "input lost", "inconsistent with its
+// siblings", or "" for LR_NONE. Static.
 const char *lost_reason_name(int reason);
 
 struct TrackParams {
@@ -192,6 +195,7 @@ class Tracker {
   int epipolar_windows(int fi, int cam, const Image &img, double nx, double ny, bool near_only,
                        const double ang[2], Window *w, int max) const;
   void snapshot_siblings(int fi, int cam);
+  void check_siblings(const Image img[2], bool just_failed[][2]);
   bool track_line(const Image &img, CamState *c, bool lost_search);
   bool predicted_input(int fi, int cam, double *x, double *y, double *sigma) const;
   void derive(Feature *f, int cam);
@@ -201,6 +205,7 @@ class Tracker {
   bool have_rig_ = false;
   vs_rig_t rig_{};
   int64_t now_ = 0;       // capture time of the frame being processed, us
+  std::vector<CamState> prev_;  // every corner's state before this frame (2 per feature)
 };
 
 // Applies a validated HANDEYE_TRACKER_COMMAND (CMD_INIT_CORNER, CMD_INIT_LINE,

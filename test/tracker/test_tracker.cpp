@@ -840,6 +840,80 @@ START_TEST(test_tracker__prediction_spans_the_time_of_a_gap)
 }
 END_TEST
 
+// The object stops while frames are missing (a controller holding the arm when its frames
+// go stale): the prediction over the gap is far off, and the corner is found where it was last
+// seen, on the first frame after the gap.
+START_TEST(test_tracker__object_stopped_during_a_gap)
+{
+  Scene sc;
+  sc.noise = 2.0;
+  trk::Tracker t;
+  Rect r{150, 200, 90, 94, 0.2};
+  int i = -1;
+  for (int f = 0; f <= 30; f++) {
+    if (f <= 10) r.cx = 150 + 6.0 * f, r.cy = 200 + 4.0 * f;   // 7 px/frame, then at rest
+    if (f > 10 && f <= 22) continue;                              // frames 11..22 missing
+    sc.begin();
+    sc.rect(r);
+    sc.finish();
+    if (f == 0) i = place_corner(&t, "tl", r, 0, 0.5, -0.5, 0.0);
+    track_at(&t, sc, f);
+    const trk::CamState &c = t.get(i)->cam[0];
+    ck_assert_msg(c.status != trk::ST_LOST, "frame %d lost", f);
+    ck_assert_msg(corner_err(t, i, r, 0) < 0.5, "frame %d: %.3f px off", f, corner_err(t, i, r, 0));
+  }
+}
+END_TEST
+
+// Two plates whose corners touch (the tool's br on the target's tl, as at a touch station of
+// the square): tool.br, occluded for a few frames, is re-acquired at its siblings' prediction
+// although the target's edges go on through it (no junction test at a strong prediction),
+// and never reported away from the truth.
+START_TEST(test_tracker__touching_corner_reacquired)
+{
+  Scene sc;
+  sc.noise = 2.0;
+  sc.bg = 40;
+  trk::Tracker t;
+  Rect tool{250, 200, 90, 94, 0.0}, target{250 + 90, 200 + 94, 90, 94, 0.0};
+  const char *names[4] = {"tool.tl", "tool.tr", "tool.br", "tool.bl"};
+  double xy[8];
+  tool.corners(xy);
+  int idx[4];
+  for (int k = 0; k < 4; k++) {
+    double a1, a2;
+    corner_arms(xy, k, &a1, &a2);
+    std::string err;
+    ck_assert_int_eq(t.init_corner(names[k], 0, xy[2 * k] + 0.4, xy[2 * k + 1] - 0.3, a1, a2, &err), 0);
+    idx[k] = t.find(names[k]);
+    t.get(idx[k])->in_cam[1] = false;
+  }
+  int back = -1;
+  for (int f = 0; f < 30; f++) {
+    sc.begin();
+    double txy[8], oxy[8];
+    target.corners(txy);
+    tool.corners(oxy);
+    sc.poly(txy, 4, 215);
+    sc.poly(oxy, 4, 200);
+    if (f >= 5 && f < 10) {                     // a dark block over the touching corners
+      double occ[8] = {xy[4] - 12, xy[5] - 12, xy[4] + 12, xy[5] - 12, xy[4] + 12, xy[5] + 12,
+                       xy[4] - 12, xy[5] + 12};
+      sc.poly(occ, 4, 40);
+    }
+    sc.finish();
+    track_at(&t, sc, f);
+    const trk::CamState &c = t.get(idx[2])->cam[0];
+    if (f >= 10 && c.status != trk::ST_LOST && back < 0) back = f;
+    if (c.status != trk::ST_LOST)
+      ck_assert_msg(corner_err(t, idx[2], tool, 2) < 0.5, "frame %d: %.3f px off", f,
+                    corner_err(t, idx[2], tool, 2));
+  }
+  printf("touching corner: back at frame %d (occluder gone at 10)\n", back);
+  ck_assert_msg(back >= 10 && back <= 11, "re-acquired at frame %d", back);
+}
+END_TEST
+
 // An object (tool.tl, tool.tr, tool.br, tool.bl) moves up until tool.tl is 27 px above the
 // image, right by 150 px (turning 0.1 rad, tl up to 31 px out) while tl is out, then down: tl
 // is LOST "outside the image" while out (predicted from its siblings), ok within 2 frames of
@@ -1193,6 +1267,8 @@ int main(void)
       {"tracker", "prediction_spans_the_time_of_a_gap",
        test_tracker__prediction_spans_the_time_of_a_gap, 30},
       {"tracker", "corner_leaves_image_and_returns", test_tracker__corner_leaves_image_and_returns, 60},
+      {"tracker", "object_stopped_during_a_gap", test_tracker__object_stopped_during_a_gap, 60},
+      {"tracker", "touching_corner_reacquired", test_tracker__touching_corner_reacquired, 60},
       {"tracker", "epipolar_reacquires_occluded_corner",
        test_tracker__epipolar_reacquires_occluded_corner, 120},
       {"tracker", "setpoint_survives_corner_lost_in_one_camera",
