@@ -68,6 +68,30 @@ const he_cfg_entry_t kTable[] = {
      "largest rms fit residual for status ok, px"},
     {"track", "contrast_ratio", HE_CFG_DOUBLE, 1.05, 100, "2", F(contrast_ratio), 0, nullptr,
      "an edge's contrast must stay within [ref / r, ref * r] of its tracked contrast"},
+    {"acquire", "tool", HE_CFG_STRING, 0, 0, "tool", F(acq_tool), 64, nullptr,
+     "acquisition: name of the plate that moves between the two pairs (\"\" = none)"},
+    {"acquire", "targets", HE_CFG_STRING, 0, 0, "target", F(acq_targets), 512, nullptr,
+     "acquisition: static plates, comma-separated, named in order of centroid u in camera 0"},
+    {"acquire", "min_area_px", HE_CFG_DOUBLE, 10, 1e7, "80", F(acq_min_area_px), 0, nullptr,
+     "acquisition: smallest plate (quad area), px^2"},
+    {"acquire", "max_area_px", HE_CFG_DOUBLE, 10, 1e8, "200000", F(acq_max_area_px), 0, nullptr,
+     "acquisition: largest plate (quad area), px^2"},
+    {"acquire", "min_contrast", HE_CFG_DOUBLE, 1, 255, "20", F(acq_min_contrast), 0, nullptr,
+     "acquisition: weakest plate edge, grey levels"},
+    {"acquire", "max_rms_px", HE_CFG_DOUBLE, 0.01, 5, "0.5", F(acq_max_rms_px), 0, nullptr,
+     "acquisition: largest rms residual of a plate side's line fit, px"},
+    {"acquire", "margin_px", HE_CFG_DOUBLE, 0, 100, "8", F(acq_margin_px), 0, nullptr,
+     "acquisition: corners nearer the image border than this are not used, px"},
+    {"acquire", "move_px", HE_CFG_DOUBLE, 0.01, 100, "0.5", F(acq_move_px), 0, nullptr,
+     "acquisition: a plate whose corners moved more between the pairs is the tool, px"},
+    {"acquire", "max_move_px", HE_CFG_DOUBLE, 1, 1000, "60", F(acq_max_move_px), 0, nullptr,
+     "acquisition: largest corner motion between the pairs still the same plate, px"},
+    {"acquire", "tie_px", HE_CFG_DOUBLE, 0, 100, "5", F(acq_tie_px), 0, nullptr,
+     "acquisition: targets whose centroids are this close in u are ordered by area, px"},
+    {"acquire", "epipolar_px", HE_CFG_DOUBLE, 1, 500, "20", F(acq_epipolar_px), 0, nullptr,
+     "acquisition: expected spread of the epipolar offsets between plates, px"},
+    {"acquire", "max_epipolar_px", HE_CFG_DOUBLE, 1, 2000, "150", F(acq_max_epipolar_px), 0,
+     nullptr, "acquisition: largest epipolar distance of a stereo match (nominal calibration), px"},
 };
 #undef F
 constexpr size_t kTableN = sizeof kTable / sizeof kTable[0];
@@ -87,18 +111,80 @@ struct Pending {  // one [feature NAME] section as read
   std::vector<std::pair<std::string, int>> keys;  // seen, with their lines
 };
 
+struct RollHint {  // one [acquire NAME] section as read
+  std::string name;
+  int line = 0;
+  bool has_roll = false;
+  double roll_deg = 0;
+};
+
 struct Loader {
   std::vector<Pending> feats;
+  std::vector<RollHint> rolls;
   std::string path;
 };
+
+// An object name of the acquisition: it prefixes corner names "<object>.bl".
+bool object_name_ok(const std::string &n)
+{
+  if (n.empty() || n.size() > 59) return false;
+  for (unsigned char ch : n)
+    if (ch <= ' ' || ch > '~' || ch == '.' || ch == ',') return false;
+  return true;
+}
+
+int acquire_cb(Loader *L, const char *section, const char *key, const char *value, int line,
+               char *why, size_t whylen)
+{
+  std::string name = section + 8;
+  while (!name.empty() && name[0] == ' ') name.erase(0, 1);
+  if (!object_name_ok(name)) {
+    snprintf(why, whylen, "object name must be 1..59 characters without spaces, '.' or ','");
+    return -1;
+  }
+  if (L->rolls.empty() || L->rolls.back().name != name) {
+    for (auto &r : L->rolls)
+      if (r.name == name) {
+        snprintf(why, whylen, "section [acquire %s] given twice (first at line %d)", name.c_str(),
+                 r.line);
+        return -1;
+      }
+    if ((int)L->rolls.size() >= Config::kMaxRoll) {
+      snprintf(why, whylen, "more than %d [acquire NAME] sections", Config::kMaxRoll);
+      return -1;
+    }
+    L->rolls.emplace_back();
+    L->rolls.back().name = name;
+    L->rolls.back().line = line;
+  }
+  RollHint &r = L->rolls.back();
+  if (strcmp(key, "roll_deg") != 0) {
+    snprintf(why, whylen, "unknown key ([acquire NAME] keys: roll_deg)");
+    return -1;
+  }
+  if (r.has_roll) {
+    snprintf(why, whylen, "given twice");
+    return -1;
+  }
+  double v;
+  if (he_cfg_parse_double(value, &v) != 0 || v < -180 || v > 180) {
+    snprintf(why, whylen, "'%s' is not a number in [-180, 180] (deg)", value);
+    return -1;
+  }
+  r.has_roll = true;
+  r.roll_deg = v;
+  return 0;
+}
 
 int other_cb(void *user, const char *section, const char *key, const char *value, int line,
              char *why, size_t whylen)
 {
   Loader *L = static_cast<Loader *>(user);
+  if (strncmp(section, "acquire ", 8) == 0)
+    return acquire_cb(L, section, key, value, line, why, whylen);
   if (strncmp(section, "feature ", 8) != 0) {
     snprintf(why, whylen, "unknown section (sections: tracker, edge, corner, line, track, "
-                          "'feature NAME')");
+                          "acquire, 'feature NAME', 'acquire NAME')");
     return -1;
   }
   std::string name = section + 8;
@@ -193,7 +279,106 @@ int other_cb(void *user, const char *section, const char *key, const char *value
   return -1;
 }
 
+// The line of key in [section] of path (0 if not found): for errors found after loading.
+int key_line(const char *path, const char *section, const char *key)
+{
+  FILE *f = path ? fopen(path, "r") : nullptr;
+  if (!f) return 0;
+  char buf[1024], sec[128] = "";
+  int n = 0, found = 0;
+  while (!found && fgets(buf, sizeof buf, f)) {
+    n++;
+    char *s = buf;
+    while (*s == ' ' || *s == '\t') s++;
+    if (*s == '[') {
+      char *e = strchr(s, ']');
+      if (e) snprintf(sec, sizeof sec, "%.*s", (int)(e - s - 1), s + 1);
+      continue;
+    }
+    size_t kl = strlen(key);
+    if (!strcmp(sec, section) && !strncmp(s, key, kl) && (s[kl] == ' ' || s[kl] == '=' || s[kl] == '\t'))
+      found = n;
+  }
+  fclose(f);
+  return found;
+}
+
+std::vector<std::string> split_names(const char *text)
+{
+  std::vector<std::string> out;
+  std::string cur;
+  for (const char *c = text;; c++) {
+    if (*c == ',' || !*c) {
+      while (!cur.empty() && cur.back() == ' ') cur.pop_back();
+      out.push_back(cur);
+      cur.clear();
+      if (!*c) break;
+    } else if (!(cur.empty() && *c == ' ')) {
+      cur += *c;
+    }
+  }
+  if (out.size() == 1 && out[0].empty()) out.clear();
+  return out;
+}
+
+// [acquire]: object names, and the [acquire NAME] sections naming one of them.
+int check_acquire(const Loader &L, const char *path, Config *cfg, std::string *err)
+{
+  auto at = [&](int line, const std::string &sec, const char *key, const std::string &msg) {
+    *err = L.path + ":" + std::to_string(line) + ": [" + sec + "] " + key + ": " + msg;
+    return -1;
+  };
+  std::string tool = cfg->acq_tool;
+  if (!tool.empty() && !object_name_ok(tool))
+    return at(key_line(path, "acquire", "tool"), "acquire", "tool",
+              "'" + tool + "' is not an object name (1..59 characters, no spaces, '.' or ',')");
+  std::vector<std::string> t = split_names(cfg->acq_targets);
+  for (size_t i = 0; i < t.size(); i++) {
+    if (!object_name_ok(t[i]) || t[i] == tool)
+      return at(key_line(path, "acquire", "targets"), "acquire", "targets",
+                "'" + t[i] + "' is not an object name, or is the tool");
+    for (size_t j = 0; j < i; j++)
+      if (t[j] == t[i])
+        return at(key_line(path, "acquire", "targets"), "acquire", "targets",
+                  "'" + t[i] + "' listed twice");
+  }
+  if (cfg->acq_min_area_px >= cfg->acq_max_area_px)
+    return at(key_line(path, "acquire", "min_area_px"), "acquire", "min_area_px",
+              "must be below max_area_px");
+  cfg->acq_nroll = 0;
+  for (const RollHint &r : L.rolls) {
+    bool known = r.name == tool;
+    for (const std::string &n : t) known = known || n == r.name;
+    if (!known)
+      return at(r.line, "acquire " + r.name, "roll_deg",
+                "'" + r.name + "' is neither the [acquire] tool nor one of its targets");
+    snprintf(cfg->acq_roll_name[cfg->acq_nroll], sizeof cfg->acq_roll_name[0], "%s", r.name.c_str());
+    cfg->acq_roll_deg[cfg->acq_nroll++] = r.roll_deg;
+  }
+  return 0;
+}
+
 }  // namespace
+
+AcquireParams Config::acquire_params() const
+{
+  AcquireParams p;
+  p.tool = acq_tool;
+  p.targets = split_names(acq_targets);
+  for (int i = 0; i < acq_nroll; i++) p.roll_deg[acq_roll_name[i]] = acq_roll_deg[i];
+  p.min_area_px = acq_min_area_px;
+  p.max_area_px = acq_max_area_px;
+  p.min_contrast = acq_min_contrast;
+  p.blur_px = blur_px;
+  p.max_rms_px = acq_max_rms_px;
+  p.margin_px = acq_margin_px;
+  p.move_px = acq_move_px;
+  p.max_move_px = acq_max_move_px;
+  p.tie_px = acq_tie_px;
+  p.epipolar_px = acq_epipolar_px;
+  p.max_epipolar_px = acq_max_epipolar_px;
+  return p;
+}
 
 TrackParams Config::track_params() const
 {
@@ -234,6 +419,7 @@ int config_load(const char *path, const char *const *overrides, int noverrides, 
     return at(0, "track", "weak_inlier_frac", "must not exceed ok_inlier_frac");
   if (cfg->source == SRC_VIDEO && (!cfg->video0[0] || !cfg->video1[0]))
     return at(0, "tracker", "video0", "source = video needs video0 and video1");
+  if (check_acquire(L, path, cfg, err) != 0) return -1;
   *tracker = Tracker(cfg->track_params());
   for (const Pending &f : L.feats) {
     std::string sec = "feature " + f.name;

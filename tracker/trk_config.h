@@ -1,9 +1,11 @@
 // trk_config.h — config/tracker.ini: the [tracker] table (he/config.h) plus repeated
-// [feature NAME] sections taken by the loader's `other` callback. docs/tracker.md lists every key.
+// [feature NAME] sections taken by the loader's `other` callback, and the acquisition's
+// [acquire] table and [acquire NAME] sections (trk_acquire.h). docs/tracker.md lists every key.
 #ifndef TRK_CONFIG_H
 #define TRK_CONFIG_H
 #include <string>
 
+#include "trk_acquire.h"
 #include "trk_track.h"
 
 namespace trk {
@@ -28,8 +30,21 @@ struct Config {
   bool predictor = true;
   double reacquire_search_px = 30, ok_inlier_frac = 0.8, weak_inlier_frac = 0.5, ok_rms_px = 0.6,
          contrast_ratio = 2.0;
+  // [acquire] (trk_acquire.h): object names as text, as in the file
+  char acq_tool[64] = "tool";
+  char acq_targets[512] = "target";         // comma-separated, in the naming order
+  double acq_min_area_px = 80, acq_max_area_px = 200000, acq_min_contrast = 20,
+         acq_max_rms_px = 0.5, acq_margin_px = 8, acq_move_px = 0.5, acq_max_move_px = 60,
+         acq_tie_px = 5, acq_epipolar_px = 20, acq_max_epipolar_px = 150;
+  // [acquire NAME] roll_deg = R: in-image roll hints
+  static constexpr int kMaxRoll = 16;
+  int acq_nroll = 0;
+  char acq_roll_name[kMaxRoll][64] = {};
+  double acq_roll_deg[kMaxRoll] = {};
 
   TrackParams track_params() const;
+  // The acquisition's parameters ([acquire], [acquire NAME], and [edge] blur_px).
+  AcquireParams acquire_params() const;
 };
 
 // Loads path (NULL = defaults only) with command-line overrides ("section.key=value"), and
