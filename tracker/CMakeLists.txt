@@ -10,3 +10,7 @@ target_link_libraries(trkcore PUBLIC hecommon handeye_lcmtypes vs
 add_executable(handeye-tracker trk_main.cpp)
 target_compile_options(handeye-tracker PRIVATE ${HANDEYE_WARN})
 target_link_libraries(handeye-tracker PRIVATE trkcore hecommon handeye_lcmtypes)
+
+add_executable(handeye-acquire trk_acquire_main.cpp)
+target_compile_options(handeye-acquire PRIVATE ${HANDEYE_WARN})
+target_link_libraries(handeye-acquire PRIVATE trkcore hecommon)
