@@ -10,3 +10,8 @@ target_compile_options(bench_tracker PRIVATE ${HANDEYE_WARN})
 target_include_directories(bench_tracker PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bench_tracker PRIVATE trkcore hrender)
 set_target_properties(bench_tracker PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+
+# the acquisition from images: the shipped scenes rendered by plant_sim's own renderer
+handeye_check_test(NAME test_acquire SOURCES test_acquire.cpp LIBS trkcore handeye_plant hrender TIMEOUT 300)
+target_include_directories(test_acquire PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_dependencies(test_acquire handeye-acquire)
