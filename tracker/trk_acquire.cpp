@@ -40,6 +40,7 @@ struct Work {
   AcqQuad q;
   double a[4][2], b[4][2];
   bool corner_a[4], corner_b[4];
+  bool virt[4];                  // the side is beyond the image border: the border line stands in
   double sd[4];                  // 1-sigma offset of each side's line, px
 };
 
@@ -109,9 +110,28 @@ bool near_border(double x, double y, int W, int H, double d)
   return x <= d || y <= d || x >= W - 1 - d || y >= H - 1 - d;
 }
 
-// The quad of a polygon cut by the image border: the edges that do not run along the border
-// must be exactly four; corners between two of them that are not adjacent in the polygon are
-// extrapolated (outside the image). Fills w's sides; returns "" or why not.
+// The border line a point lies on (0 left, 1 top, 2 right, 3 bottom; -1 none; the first).
+int border_of(const cv::Point &p, int W, int H)
+{
+  if (p.x <= 1) return 0;
+  if (p.y <= 1) return 1;
+  if (p.x >= W - 2) return 2;
+  if (p.y >= H - 2) return 3;
+  return -1;
+}
+
+bool on_line(const cv::Point &p, int b, int W, int H)
+{
+  return (b == 0 && p.x <= 1) || (b == 1 && p.y <= 1) || (b == 2 && p.x >= W - 2) ||
+         (b == 3 && p.y >= H - 2);
+}
+
+// The quad of a polygon cut by the image border. The edges that do not run along the border
+// are the plate's visible sides. Four: a corner between two sides that do not meet in the
+// polygon is extrapolated (beyond the border). Three, with the border run between two of them
+// on one border line: the fourth side is beyond the border, and stands in as that border line
+// (its two corners where the sides leave the image). Either way those corners are marked cut.
+// Fills w's sides; returns "" or why not.
 std::string cut_polygon(const std::vector<cv::Point> &poly, int W, int H, Work *w)
 {
   int n = (int)poly.size();
@@ -122,14 +142,29 @@ std::string cut_polygon(const std::vector<cv::Point> &poly, int W, int H, Work *
                  near_border(0.5 * (p.x + q.x), 0.5 * (p.y + q.y), W, H, 1.5);
     if (!along) real.push_back(i);
   }
-  if (real.size() != 4)
-    return "cut by the image border (" + std::to_string(real.size()) + " sides visible)";
-  for (int k = 0; k < 4; k++) {
-    int e = real[k], f = real[(k + 1) % 4];
+  int nr = (int)real.size(), gaps = 0;
+  for (int k = 0; k < nr; k++) gaps += (real[k] + 1) % n != real[(k + 1) % nr];
+  if (nr != 4 && !(nr == 3 && gaps == 1))
+    return "cut by the image border (" + std::to_string(nr) + " sides visible)";
+  int m = 0;                                   // sides written
+  for (int k = 0; k < nr; k++) {
+    int e = real[k], f = real[(k + 1) % nr];
     const cv::Point &p = poly[e], &q = poly[(e + 1) % n];
-    w->a[k][0] = p.x, w->a[k][1] = p.y, w->b[k][0] = q.x, w->b[k][1] = q.y;
-    w->corner_b[k] = (e + 1) % n == f;       // the next real edge starts where this one ends
-    w->corner_a[(k + 1) % 4] = w->corner_b[k];
+    w->a[m][0] = p.x, w->a[m][1] = p.y, w->b[m][0] = q.x, w->b[m][1] = q.y;
+    w->virt[m++] = false;
+    if (nr == 3 && (e + 1) % n != f) {         // the hidden side: the border line between
+      const cv::Point &r = poly[f];
+      int bl = border_of(q, W, H);
+      if (bl < 0 || !on_line(r, bl, W, H)) return "cut by the image border at an image corner";
+      w->a[m][0] = q.x, w->a[m][1] = q.y, w->b[m][0] = r.x, w->b[m][1] = r.y;
+      w->virt[m++] = true;
+    }
+  }
+  for (int k = 0; k < 4; k++) {                // corner k + 1 joins sides k and k + 1
+    int j = (k + 1) % 4;
+    bool meet = !w->virt[k] && !w->virt[j] && w->b[k][0] == w->a[j][0] && w->b[k][1] == w->a[j][1];
+    w->corner_b[k] = w->corner_a[j] = meet;
+    w->q.cut[j] = !meet;
   }
   for (int k = 0; k < 4; k++) {               // corner k joins sides k - 1 and k
     int j = (k + 3) % 4;
@@ -178,6 +213,12 @@ std::string fit_pass(const Image &img, const AcquireParams &p, Work *w, double s
   AcqQuad &q = w->q;
   double lines[4][4];
   for (int k = 0; k < 4; k++) {
+    if (w->virt[k]) {                          // no edge to fit: the border line
+      double tx = w->b[k][0] - w->a[k][0], ty = w->b[k][1] - w->a[k][1], l = std::hypot(tx, ty);
+      lines[k][0] = w->a[k][0], lines[k][1] = w->a[k][1], lines[k][2] = tx / l, lines[k][3] = ty / l;
+      w->sd[k] = 1.0;
+      continue;
+    }
     int k1 = (k + 1) % 4;
     double ax = w->corner_a[k] ? q.u[k] : w->a[k][0], ay = w->corner_a[k] ? q.v[k] : w->a[k][1];
     double bx = w->corner_b[k] ? q.u[k1] : w->b[k][0], by = w->corner_b[k] ? q.v[k1] : w->b[k][1];
@@ -203,15 +244,15 @@ std::string fit_pass(const Image &img, const AcquireParams &p, Work *w, double s
     if (f.rms_px > p.max_rms_px) return fmt("side %.0f: fit rms %.2f px", k, f.rms_px);
     lines[k][0] = f.px, lines[k][1] = f.py, lines[k][2] = f.tx, lines[k][3] = f.ty;
     w->sd[k] = f.sigma_d_px;
-    q.contrast = k == 0 ? f.contrast : std::min(q.contrast, f.contrast);
-    q.rms_px = k == 0 ? f.rms_px : std::max(q.rms_px, f.rms_px);
+    q.contrast = q.contrast == 0 ? f.contrast : std::min(q.contrast, f.contrast);
+    q.rms_px = std::max(q.rms_px, f.rms_px);
   }
   for (int k = 0; k < 4; k++) {
     const double *l1 = lines[(k + 3) % 4], *l2 = lines[k];
     double x, y;
     if (!line_intersect(l1[0], l1[1], l1[2], l1[3], l2[0], l2[1], l2[2], l2[3], &x, &y))
       return fmt("sides %.0f and %.0f are parallel", (k + 3) % 4, k);
-    if (first && std::hypot(x - q.u[k], y - q.v[k]) > 6)
+    if (first && !q.cut[k] && std::hypot(x - q.u[k], y - q.v[k]) > 6)
       return fmt("corner %.0f moved %.1f px in the refinement", k, std::hypot(x - q.u[k], y - q.v[k]));
     q.u[k] = x, q.v[k] = y;
   }
@@ -281,7 +322,7 @@ std::string refine(const Image &img, const AcquireParams &p, Work *w)
     if (s < std::sin(15 * kPi / 180)) return fmt("corner %.0f: its sides are %.0f deg apart", k,
                                                  std::asin(std::min(s, 1.0)) * 180 / kPi);
     q.sigma_px[k] = std::hypot(w->sd[j], w->sd[k]) / s;
-    q.inside[k] = !near_border(q.u[k], q.v[k], img.width, img.height, p.margin_px);
+    q.inside[k] = !q.cut[k] && !near_border(q.u[k], q.v[k], img.width, img.height, p.margin_px);
   }
   finish_geometry(&q);
   return "";
@@ -576,7 +617,7 @@ int name_index(const char *n)
 
 std::string corner_reason(const AcqQuad &q, int k, int W, int H, double margin)
 {
-  if (q.u[k] < -0.5 || q.v[k] < -0.5 || q.u[k] > W - 0.5 || q.v[k] > H - 0.5)
+  if (q.cut[k] || q.u[k] < -0.5 || q.v[k] < -0.5 || q.u[k] > W - 0.5 || q.v[k] > H - 0.5)
     return fmt("the quad's corner is outside the image (%.1f, %.1f)", q.u[k], q.v[k]);
   double d = std::min(std::min(q.u[k], q.v[k]), std::min(W - 1 - q.u[k], H - 1 - q.v[k]));
   return fmt("the corner is %.1f px from the image border (margin_px %.0f)", d, margin);
@@ -716,18 +757,23 @@ bool local_arms(const Image &img, double x, double y, double *a1, double *a2)
     if (std::min(d, 36 - d) >= 4 && (p2 < 0 || sm[b] > sm[p2])) p2 = b;
   }
   if (p2 < 0 || sm[p2] < 0.2 * sm[p1]) return false;
-  double out[2];
-  int peaks[2] = {p1, p2};
-  for (int k = 0; k < 2; k++) {
-    double th = (peaks[k] + 0.5) * kPi / 36, s[2] = {0, 0};
-    for (int dir = 0; dir < 2; dir++)   // which half of the line holds the edge
-      for (int d = 4; d <= r; d++) {
-        double px = x + (dir ? -1 : 1) * d * std::cos(th), py = y + (dir ? -1 : 1) * d * std::sin(th);
-        int i = (int)std::lround(px) - x0, j = (int)std::lround(py) - y0;
-        if (i >= 0 && j >= 0 && i < roi.cols && j < roi.rows) s[dir] += std::hypot(gx.at<float>(j, i), gy.at<float>(j, i));
+  // each edge runs from the corner one way: the side whose pixels (within 30 deg of the ray,
+  // 5..12 px out) carry the gradient of that orientation
+  double th[2] = {(p1 + 0.5) * kPi / 36, (p2 + 0.5) * kPi / 36}, s[2][2] = {{0, 0}, {0, 0}};
+  for (int j = 0; j < roi.rows; j++)
+    for (int i = 0; i < roi.cols; i++) {
+      double dx = x0 + i - x, dy = y0 + j - y, rr = std::hypot(dx, dy);
+      if (rr < 5 || rr > r) continue;
+      double g1 = gx.at<float>(j, i), g2 = gy.at<float>(j, i), mag = std::hypot(g1, g2);
+      double ph = std::atan2(g2, g1) + kPi / 2, psi = std::atan2(dy, dx);
+      for (int k = 0; k < 2; k++) {
+        if (std::fabs(std::remainder(ph - th[k], kPi)) > 15 * kPi / 180) continue;
+        if (std::fabs(wrap(psi - th[k])) < 30 * kPi / 180) s[k][0] += mag;
+        if (std::fabs(wrap(psi - th[k] - kPi)) < 30 * kPi / 180) s[k][1] += mag;
       }
-    out[k] = s[0] >= s[1] ? th : th + kPi;
-  }
+    }
+  double out[2];
+  for (int k = 0; k < 2; k++) out[k] = s[k][0] >= s[k][1] ? th[k] : th[k] + kPi;
   *a1 = wrap(out[0]), *a2 = wrap(out[1]);
   return true;
 }

@@ -14,16 +14,18 @@
 // Algorithm (per image): a 3x3 Gaussian, thresholds from the histogram (Otsu, then Otsu within
 // each of its two classes when they hold two grey levels of their own), contours with their
 // holes (cv::findContours, RETR_CCOMP), cv::approxPolyDP to convex quadrilaterals of plausible
-// area (or a polygon cut by the image border with four real sides left: its hidden corners
-// are extrapolated and marked outside), then per side the tracker's edge fit (trk_edge.h: area
-// rule per row, robust line fit, the polarity of the quad) over the side less its ends, and
-// each corner as the intersection of its two sides, twice. Quads found at several thresholds
-// are merged. Between the cameras: an assignment (branch and bound over all one-to-one
-// matchings) scored on the epipolar distance of the nominal calibration relative to the
-// other matches (a wrong calibration shifts every match alike), its absolute value (loosely),
-// relative size and shape, corner order and image direction of the sides, and left-to-right
-// / top-to-bottom order; unmatched quads cost a fixed penalty. Between the pairs: a quad whose
-// corners moved by more than move_px in either camera is moving.
+// area (or a polygon cut by the image border with four real sides left: its hidden corners are
+// extrapolated; with three, the border line stands in for the fourth; those corners are cut),
+// then per side the tracker's edge fit (trk_edge.h: area rule per row, robust line fit, the
+// polarity of the quad) over the side less its ends, each corner the intersection of its two
+// sides, three times, then once more from the parts of the sides near each corner (a side
+// curved by lens distortion). Quads found at several thresholds are merged. Between the
+// cameras: an assignment (branch and bound over all one-to-one matchings) scored on the
+// epipolar distance of the nominal calibration relative to the other matches (a wrong
+// calibration shifts every match alike), its absolute value (loosely), relative size and
+// shape, corner order and image direction of the sides, and left-to-right / top-to-bottom
+// order; unmatched quads cost a fixed penalty. Between the pairs: a quad whose corners moved
+// by more than move_px in either camera is moving.
 //
 // Ownership: everything is returned by value in caller-owned structs; images are views, not
 // kept. Nothing here is used in a control cycle (it allocates).
@@ -60,6 +62,9 @@ struct AcquireParams {
 struct AcqQuad {
   double u[4] = {}, v[4] = {};   // corners, px, positive signed area order (clockwise on screen)
   bool inside[4] = {};           // corner inside the image and >= margin_px from its border
+  bool cut[4] = {};              // corner beyond the image border (extrapolated from its sides,
+                                 // or where a side leaves the image when the side between is
+                                 // beyond it too)
   double sigma_px[4] = {};       // 1-sigma corner position from the two side fits, px
   double lp[4][2] = {}, lt[4][2] = {};  // side k: a point on it and its unit direction k -> k+1
   double area_px = 0;            // area of the quad (extrapolated corners included), px^2
