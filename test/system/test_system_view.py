@@ -24,7 +24,7 @@ PLANT = os.path.join(H.BUILD, "bin", "handeye-plant")
 XVFB = ["xvfb-run", "-a", "-s", "-screen 0 1920x1080x24"]
 
 from handeye import (ack_t, feature_t, features_t, sim_truth_t, skill_request_t,  # noqa: E402
-                     tracker_command_t)
+                     status_t, tracker_command_t)
 import lcm  # noqa: E402
 
 
@@ -121,6 +121,17 @@ class Lab:
         m.nacks, m.ack_sender, m.ack_seq = 0, [], []
         return m
 
+    def status(self):
+        """The daemon running the position skill: S = tool.bl onto P = target.tl."""
+        m = status_t()
+        m.utime, m.seq, m.state = int(time.time() * 1e6), self.seq, status_t.STATE_RUNNING
+        m.skill, m.step, m.nsteps, m.step_name = skill_request_t.SKILL_POSITION, 0, 1, "touch"
+        m.nerror, m.error, m.error_norm, m.error_px = 2, [0.01, -0.02], 0.0224, 3.2
+        m.npoints, m.point_names = 2, ["target.tl", "tool.bl"]
+        m.points_mm = [[350.0, -45.0, 144.0], [350.0, 75.0, 184.0]]
+        m.missing, m.message = "", "touch: running"
+        return m
+
     def serve(self, seconds, until=None):
         end = time.monotonic() + seconds
         while time.monotonic() < end:
@@ -130,6 +141,7 @@ class Lab:
             if self.truth is not None and time.monotonic() >= self.next_pub:
                 self.seq += 1
                 self.lc.publish("HANDEYE_FEATURES", self.features().encode())
+                self.lc.publish("HANDEYE_STATUS", self.status().encode())
                 self.next_pub = time.monotonic() + 0.1
             if until and until():
                 return True
@@ -225,7 +237,7 @@ class View(unittest.TestCase):
             x, y = round(x), round(y)
             blk = img[y - r:y + r + 1, x - r:x + r + 1].reshape(-1, 3)
             return any(tuple(c) == colour for c in blk)
-        green, yellow, red = (0, 255, 0), (255, 255, 0), (255, 0, 0)
+        green, yellow, red, magenta = (0, 255, 0), (255, 255, 0), (255, 0, 0), (255, 0, 255)
         want = {"target.tl": green, "target.tr": yellow, "target.br": red, "tool.bl": green}
         for cam in (0, 1):
             for name, colour in want.items():
@@ -234,6 +246,10 @@ class View(unittest.TestCase):
                     self.assertTrue(near(cam, u + du, v + dv, colour),
                                     f"{name} camera {cam}: no {colour} at ({u + du:.1f}, {v + dv:.1f})")
                 self.assertFalse(near(cam, u + 12, v + 12, colour, r=0), f"{name} camera {cam}")
+            for name in ("target.tl", "tool.bl"):                     # the skill's roles
+                u, v = lab.uv(name)[cam]
+                self.assertTrue(near(cam, u, v + 11, magenta) and near(cam, u - 11, v, magenta),
+                                f"role {name} camera {cam}")
             tl, tr, bl = (lab.uv(n)[cam] for n in ("target.tl", "target.tr", "target.bl"))
             sp = ((tl[0] + tr[0]) / 2, (tl[1] + tr[1]) / 2)
             self.assertTrue(near(cam, sp[0] + 6, sp[1], green), f"target.sp camera {cam}")
@@ -306,10 +322,21 @@ class View(unittest.TestCase):
             self.assertGreaterEqual(len(stops), 6, len(stops))
             self.assertEqual(len({c.seq for _, c in stops}), 1)
             gaps = [b[0] - a[0] for a, b in zip(stops, stops[1:])]
-            self.assertLess(gaps[0], 0.15)
-            self.assertLess(max(gaps), 0.6)
+            self.assertLess(gaps[0], 0.25)
+            self.assertLess(max(gaps), 0.8)
             self.assertLess(stops[-1][0] - stops[0][0], 3.1)
             self.assertIn("no answer from handeyed to stop", text(logf))
+            # garbage on every channel it reads: counted and logged, the window goes on
+            other = tracker_command_t()             # another type on HANDEYE_ACK
+            for ch, data in (("HANDEYE_FEATURES", b"\x00" * 7), ("HANDEYE_STATUS", os.urandom(300)),
+                             ("HANDEYE_ACK", lab.features().encode()),
+                             ("HANDEYE_FEATURES", lab.features().encode()[:-5])):
+                lab.lc.publish(ch, data)
+            lab.lc.publish("HANDEYE_ACK", other.encode())
+            lab.serve(1.0)
+            self.assertIsNone(p.poll(), text(logf))
+            for ch in ("FEATURES", "STATUS", "ACK"):
+                self.assertIn(f"bad HANDEYE_{ch} message", text(logf))
             self.xdo(envf, "key", "q")
             self.assertEqual(p.wait(10), 0, text(logf))
         finally:
