@@ -285,9 +285,12 @@ int main(int argc, char **argv)
                         extra_opt, &o);
   if (r != 0) return r > 0 ? 0 : 2;
   he_log_init("handeye-acquire", HE_LOG_WARN);
-  if (!o.img[0][0] || !o.img[1][0] || o.bad_positions) {
-    fprintf(stderr, "handeye-acquire: needs --before IMG0 IMG1 and --after IMG0 IMG1%s\n%s",
-            o.bad_positions ? " (and --positions after|before)" : "", usage);
+  if (o.bad_positions) {
+    fprintf(stderr, "handeye-acquire: --positions is after or before\n");
+    return 2;
+  }
+  if (!o.img[0][0] || !o.img[1][0]) {
+    fprintf(stderr, "handeye-acquire: needs --before IMG0 IMG1 and --after IMG0 IMG1\n%s", usage);
     return 2;
   }
   static Inputs in;
