@@ -321,6 +321,10 @@ int step(App *a, int64_t start)
   }
   int k = cv::waitKeyEx(1);
   if (k >= 0) key(a, k);
+  if (a->frames_drawn > 0 && cv::getWindowProperty(kWindow, cv::WND_PROP_VISIBLE) < 1) {
+    he_info("window closed");
+    return -1;
+  }
   handle_clicks(a);
   if (a->o.timeout_s > 0 && now - start > (int64_t)(a->o.timeout_s * 1e6)) {
     he_error("no picture with both images and features within %.0f s (images %s, features %s)",
