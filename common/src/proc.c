@@ -128,7 +128,7 @@ int he_heartbeat_init(he_heartbeat_t *hb, lcm_t *lcm, const char *prefix, const 
     return -1;
   snprintf(hb->process, sizeof hb->process, "%s", process);
   hb->pid = (int32_t)getpid();
-  hb->period_us = 1000000;
+  hb->period_us = HE_HEARTBEAT_PERIOD_US;
   hb->next_mono_us = he_mono_us();
   hb->health = HANDEYE_HEARTBEAT_T_HEALTH_OK;
   return 0;

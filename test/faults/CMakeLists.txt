@@ -1,5 +1,5 @@
-# Fault and deployment tests (issue 7): tracker / daemon killed mid-task, three machines in
-# network namespaces, log playback. Python scripts in the tools' venv; real processes under the
+# Fault and deployment tests: tracker / daemon killed mid-task, three machines in network
+# namespaces, a lossy network, log playback. Python scripts in the tools' venv; real processes under the
 # supervisor, udpm ttl=0 on ports 7800-7819 (one per script) or private network namespaces.
 set(HE_VENV_PY ${CMAKE_SOURCE_DIR}/.venv/bin/python)
 
@@ -18,5 +18,6 @@ endfunction()
 handeye_fault_test(test_faults_tracker_kill 120)
 handeye_fault_test(test_faults_daemon_kill  120)
 handeye_fault_test(test_faults_netns       120)
+handeye_fault_test(test_faults_loss        1500)
 # the replays are quick: also run by the sanitizer build (label asan) on its binaries
 handeye_fault_test(test_faults_playback    60 asan)

@@ -195,7 +195,7 @@ def acquire(before, after, cameras, tracker_config, sets, workdir):
 def wait_locked(lc, prefix, h, wanted, timeout_s, frames=3):
     """Waits until `frames` FEATURES in a row show every (name, camera) of wanted tracked
     (OK or WEAK). Returns (True, features) or (False, reason naming what is not)."""
-    box = {"run": 0, "last": None}
+    box = {"run": 0, "last": None, "n": 0}
     ok_states = (h.feature_t.STATUS_OK, h.feature_t.STATUS_WEAK)
 
     def on(ch, data):
@@ -207,6 +207,7 @@ def wait_locked(lc, prefix, h, wanted, timeout_s, frames=3):
         bad = [(n, c) for n, c in wanted if n not in by or by[n].status[c] not in ok_states]
         box["last"] = (f, bad)
         box["run"] = box["run"] + 1 if not bad else 0
+        box["n"] += 1
     sub = lc.subscribe(channels.name(channels.FEATURES, prefix), on)
     end = time.monotonic() + timeout_s
     try:
@@ -219,6 +220,9 @@ def wait_locked(lc, prefix, h, wanted, timeout_s, frames=3):
     if box["last"] is None:
         return False, f"no HANDEYE_FEATURES within {timeout_s:g} s (is the tracker running?)"
     f, bad = box["last"]
+    if not bad:
+        return False, (f"every corner tracked in the last FEATURES, but only {box['n']} "
+                       f"FEATURES arrived in {timeout_s:g} s ({frames} in a row wanted)")
     names = {x.name for x in f.features}
     why = [f"{n} in camera {c}: " + ("not a feature of the tracker's config" if n not in names
                                      else "lost (the tracker did not lock on it)")

@@ -44,7 +44,11 @@ bool he_signals_stop_requested(void);
 /* Drains the self-pipe; returns the last signal number read (0 if none). */
 int he_signals_drain(void);
 
-/* Heartbeat publisher (HANDEYE_HEARTBEAT, 1 Hz). Caller-owned struct. */
+/* Heartbeat publisher (HANDEYE_HEARTBEAT every HE_HEARTBEAT_PERIOD_US). Caller-owned struct.
+ * 4 Hz: the supervisor calls a process hung after hang_timeout_s without one, and on a lossy
+ * network (a datagram in three lost) a 1 Hz heartbeat is missing for 3 s several times an
+ * hour; sixteen in a row are not (a 4 s bound at 4 Hz). */
+#define HE_HEARTBEAT_PERIOD_US 250000
 #define HE_HB_MAX_COUNTERS 16
 typedef struct {
   lcm_t *lcm;                               /* not owned */
