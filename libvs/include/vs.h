@@ -50,7 +50,9 @@ typedef enum {
   VS_E_DEGENERATE = -10,  /* geometric input degenerate (collinear points, parallel lines, ...) */
   VS_E_NO_SOLUTION = -11, /* Appendix B: no real stationing solution */
   VS_E_UNDISTORT = -12,   /* pixel undistortion did not converge */
-  VS_E_UNOBSERVED = -13   /* a feature needed is not observed in enough cameras (lost[]) */
+  VS_E_UNOBSERVED = -13,  /* a feature needed is not observed in enough cameras (lost[]) */
+  VS_E_UNOBSERVABLE = -14,/* calibration (vs_calib.h): a parameter is not determined by the data */
+  VS_E_NOT_CONVERGED = -15/* calibration (vs_calib.h): no convergence within the iteration cap */
 } vs_err_t;
 
 /* A static, human-readable name of a code ("ok", "point on baseline", ...). Never NULL; an

@@ -132,6 +132,8 @@ const char *vs_strerror(int code) {
     case VS_E_NO_SOLUTION: return "no real solution";
     case VS_E_UNDISTORT: return "undistortion did not converge";
     case VS_E_UNOBSERVED: return "feature not observed in enough cameras";
+    case VS_E_UNOBSERVABLE: return "parameter not observable from the data";
+    case VS_E_NOT_CONVERGED: return "did not converge";
     default: return "unknown error";
   }
 }
