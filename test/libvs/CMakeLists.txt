@@ -3,3 +3,8 @@ handeye_check_test(NAME test_libvs
   SOURCES test_libvs.c tl_util.c ${CMAKE_SOURCE_DIR}/tools/stability-map/stab2d_check.c
   LIBS vs m TIMEOUT 120)
 target_include_directories(test_libvs PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tools/stability-map)
+# test_calib: calibration by tracking the arm (vs_calib.h) and the handeye-calib-solve CLI.
+handeye_check_test(NAME test_calib SOURCES test_calib.c tc_scene.c tl_util.c
+  LIBS vs hecommon m TIMEOUT 300)
+target_include_directories(test_calib PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_dependencies(test_calib handeye-calib-solve)
