@@ -143,7 +143,8 @@ typedef struct {
  * Returns 0 (solved and observable: verdict names the weakest combination, "ok: ..."),
  * VS_E_UNOBSERVABLE (too few poses or observations, or ill-conditioned: verdict says what is
  * not determined and why; out holds the values reached, not a calibration to use),
- * VS_E_NOT_CONVERGED (max_iter reached; out holds the values reached), VS_E_ARG (NULL, sizes,
+ * VS_E_NOT_CONVERGED (max_iter reached, or no step lowers the cost while the gradient is not
+ * nil; out holds the values reached), VS_E_ARG (NULL, sizes,
  * an index out of range, a repeated observation, a quaternion whose norm is not 1 within 1e-6,
  * bad options: verdict says which), VS_E_NONFINITE, VS_E_CAMERA (prob->rig invalid),
  * VS_E_BEHIND (a tool point is behind a camera at the initial values; verdict says which).

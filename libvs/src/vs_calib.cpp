@@ -85,6 +85,10 @@ void scaled(MX &Js, VX &scale, const Eval &E) {
 
 namespace {
 
+// A stalled iteration (no step lowers the cost) is a minimum when the gradient's largest cosine
+// is below this: measured stalls at minima 2e-9..4e-8 (the cost's rounding floor).
+const double GTOL = 1e-6;
+
 double huber_rho(double e, double d) { return e <= d ? 0.5 * e * e : d * (e - 0.5 * d); }
 double huber_w(double e, double d) { return e <= d ? 1.0 : d / e; }
 
@@ -172,7 +176,10 @@ int lm(State &s, Eval &E, const Ctx &C, const vs_calib_options_t &opt, int &iter
         return rt;
       } else {
         lambda *= 10;
-        if (lambda > 1e12) return VS_OK;  // no descent left at double precision
+        // no step lowers the cost: a minimum at double precision if the gradient vanishes (the
+        // columns of Js are unit vectors: g_k = |r| cos(angle of column k to r))
+        if (lambda > 1e12)
+          return g.cwiseAbs().maxCoeff() <= GTOL * rw.norm() ? VS_OK : VS_E_NOT_CONVERGED;
       }
     }
   }
