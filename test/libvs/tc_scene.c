@@ -116,8 +116,7 @@ void tc_cam_error(double *dc_mm, double *rot_deg, double *focal_pct, const vs_ca
   *focal_pct = 100 * (a->fx - truth->fx) / truth->fx;
 }
 
-/* rotation between two rotations as an axis-angle rotation vector of Rb Ra^T */
-static void rel_rotvec(double r[3], const double Ra[9], const double Rb[9]) {
+void tc_rel_rotvec(double r[3], const double Ra[9], const double Rb[9]) {
   double M[9];
   for (int i = 0; i < 3; i++)
     for (int j = 0; j < 3; j++) {
@@ -140,7 +139,7 @@ int tc_path_frames(vs_calib_pose_t *out, int max, const vs_calib_pose_t *start,
     double Ra[9], Rb[9], r[3], d[3];
     tc_quat_to_R(Ra, a->q);
     tc_quat_to_R(Rb, b->q);
-    rel_rotvec(r, Ra, Rb);
+    tc_rel_rotvec(r, Ra, Rb);
     for (int i = 0; i < 3; i++) d[i] = b->p_mm[i] - a->p_mm[i];
     double T = fmax(tl_norm(d) / v, tl_norm(r) / w);
     int steps = (int)ceil(T * hz);

@@ -423,6 +423,55 @@ END_TEST
 START_TEST(test_calib__lab_three_starts_intrinsics_with_path_frames) { lab_three_starts(true, true); }
 END_TEST
 
+/* The 1-sigma of the covariance matches the scatter of the solutions over noise realisations:
+ * the RMS of error / sigma over the centre and rotation components of both cameras (and the
+ * focal lengths with intrinsics) is 1 within its sampling error (40 realisations, 480 or 640
+ * components: about 3 %). */
+static void covariance_scatter(bool intrinsics) {
+  lab_setup();
+  vs_calib_plan_t pl;
+  vs_calib_plan_params_t pp;
+  plan_home(&pl, &pp);
+  vs_calib_options_t o;
+  vs_calib_options_default(&o);
+  o.intrinsics = intrinsics;
+  double z2 = 0;
+  int nz = 0;
+  for (int seed = 1; seed <= 40; seed++) {
+    tl_rng_t rng;
+    tl_seed(&rng, (uint64_t)seed * 1000003);  /* streams far apart: no shared draws */
+    int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, pl.pose, pl.npose, TC_X_T, TC_NPOINT, NOISE_PX, &rng);
+    vs_calib_problem_t p = problem(&g_nom, pl.pose, pl.npose, g_obs, no);
+    vs_calib_result_t res;
+    ck_assert_int_eq(vs_calib_solve(&res, &p, &o), 0);
+    for (int i = 0; i < 2; i++) {
+      const vs_camera_t *s = &res.rig.cam[i], *t = &g_tru.cam[i];
+      double dcW[3], dcC[3], d[3];
+      for (int a = 0; a < 3; a++) dcW[a] = s->c[a] - t->c[a];
+      tl_matvec(dcC, t->R, dcW);         /* along the camera's axes */
+      tc_rel_rotvec(d, t->R, s->R);      /* R_s = Exp(d) R_t */
+      for (int a = 0; a < 3; a++) {
+        z2 += pow(dcC[a] / res.sigma[i].c_C_mm[a], 2) + pow(d[a] / res.sigma[i].rot_rad[a], 2);
+        nz += 2;
+      }
+      if (intrinsics) {
+        z2 += pow((s->fx - t->fx) / res.sigma[i].fx_px, 2) + pow((s->fy - t->fy) / res.sigma[i].fy_px, 2);
+        nz += 2;
+      }
+    }
+  }
+  double zrms = sqrt(z2 / nz);
+  fprintf(stderr, "covariance%s: RMS of error / 1-sigma %.3f over %d components\n",
+          intrinsics ? " (intrinsics)" : "", zrms, nz);
+  ck_assert_double_gt(zrms, 0.8);
+  ck_assert_double_lt(zrms, 1.25);
+}
+
+START_TEST(test_calib__covariance_matches_scatter_extrinsics) { covariance_scatter(false); }
+END_TEST
+START_TEST(test_calib__covariance_matches_scatter_intrinsics) { covariance_scatter(true); }
+END_TEST
+
 /* A few 20 px errors (a tracker that jumped to another edge) do not break the solution; the same
  * data with the robust loss and the rejection switched off is broken by them. */
 START_TEST(test_calib__outliers_do_not_break_the_solution) {
@@ -977,6 +1026,8 @@ static Suite *suite(void) {
       {"known_answer_intrinsics", test_calib__known_answer_noise_free_intrinsics, 60},
       {"lab_extrinsics", test_calib__lab_three_starts_extrinsics, 120},
       {"lab_intrinsics_path", test_calib__lab_three_starts_intrinsics_with_path_frames, 120},
+      {"covariance_extrinsics", test_calib__covariance_matches_scatter_extrinsics, 60},
+      {"covariance_intrinsics", test_calib__covariance_matches_scatter_intrinsics, 60},
       {"outliers", test_calib__outliers_do_not_break_the_solution, 60},
       {"one_line", test_calib__poses_on_one_line_refused, 60},
       {"too_few", test_calib__too_few_poses_refused, 60},
