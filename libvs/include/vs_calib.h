@@ -130,15 +130,23 @@ typedef struct {
  *
  * Observability: a right-singular vector whose singular value is below sigma_rel_min times
  * the largest is a combination of parameters that the data do not determine. The parameters
- * with a share of at least a fifth of the largest in those vectors are named in words in
- * verdict, with the cause read from the poses, e.g. "tool point offsets are not separable from
- * camera 0 position and camera 1 position: the poses do not rotate the tool (relative singular
- * value 3e-17 < 1e-05)" or "camera 1 focal length and distance along its optical axis are not
- * separable: the poses do not vary in depth along its optical axis (...)". Fewer than
- * VS_CALIB_MIN_POSES poses are refused before solving: rotations about two axes and a
- * translation, which fix the gauge, take 3 poses, and the solve requires twice that so that lost
- * and rejected observations do not leave it at that limit. With the tool free, the poses must
- * rotate the tool about two axes; the camera positions and the scale need a translation.
+ * with a share in those vectors of at least a fifth of the largest share are named in words in
+ * verdict (grouped per camera: focal length, distance along its optical axis, position across
+ * it, rotation about its image x or y axis or its optical axis, principal point, k1; and the
+ * tool point offsets), with the cause read from the poses (no rotation, rotation about one axis
+ * only, the points' depth span along a camera's axis, no translation, translation along one
+ * line, a camera or point with no observations), the count of weak singular values and a
+ * summary of the poses. E.g. "tool point offsets are not separable from camera 0 position and
+ * ..., and camera 1 ...: the poses do not rotate the tool (4 relative singular values below
+ * 1e-05, the smallest 6.6e-17; 10 poses; translations along one line W (0.00, 1.00, 0.00) ...)",
+ * or "camera 0 focal length, position, ... are not separable: the poses do not vary in depth
+ * along camera 0's optical axis enough (the points' depths span 25 mm at 681 mm) (...)".
+ * Fewer than VS_CALIB_MIN_POSES poses with observations are refused before solving ("too few
+ * poses: 5 < 6 needed ..."): rotations about two axes and a translation, which fix the gauge,
+ * take 3 poses, and the solve requires twice that so that lost and rejected observations do
+ * not leave it at that limit. With the tool free the poses must rotate the tool about two
+ * axes; the scale needs a translation; with intrinsics the depth along each optical axis must
+ * vary.
  *
  * Returns 0 (solved and observable: verdict names the weakest combination, "ok: ..."),
  * VS_E_UNOBSERVABLE (too few poses or observations, or ill-conditioned: verdict says what is
@@ -148,7 +156,8 @@ typedef struct {
  * an index out of range, a repeated observation, a quaternion whose norm is not 1 within 1e-6,
  * bad options: verdict says which), VS_E_NONFINITE, VS_E_CAMERA (prob->rig invalid),
  * VS_E_BEHIND (a tool point is behind a camera at the initial values; verdict says which).
- * On VS_E_ARG, VS_E_NONFINITE, VS_E_CAMERA and VS_E_BEHIND every field but verdict is zero. */
+ * On VS_E_ARG, VS_E_NONFINITE, VS_E_CAMERA and VS_E_BEHIND every field but verdict is zero
+ * (the verdict says what and where). */
 int vs_calib_solve(vs_calib_result_t *out, const vs_calib_problem_t *prob,
                    const vs_calib_options_t *opt);
 

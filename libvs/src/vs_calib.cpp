@@ -350,6 +350,17 @@ int precheck(vs_calib_result_t *out, const Ctx &C) {
   return VS_OK;
 }
 
+// An error that leaves no result: everything zero but the verdict, which says where (why =
+// NULL: the verdict already says it).
+int failed(vs_calib_result_t *out, int rc, const char *why) {
+  char v[VS_CALIB_TEXT_LEN];
+  if (why) textf(v, sizeof v, "%s: %s", why, vs_strerror(rc));
+  else std::memcpy(v, out->verdict, sizeof v);
+  std::memset(out, 0, sizeof *out);
+  std::memcpy(out->verdict, v, sizeof v);
+  return rc;
+}
+
 int solve_rounds(State &s, Eval &E, Ctx &C, const vs_calib_options_t &opt, int &iters) {
   int rc = VS_OK;
   for (int round = 0; round < 4; round++) {
@@ -383,20 +394,17 @@ int vs_calib_solve(vs_calib_result_t *out, const vs_calib_problem_t *prob,
                    const vs_calib_options_t *opt) {
   if (!out) return VS_E_ARG;
   std::memset(out, 0, sizeof *out);
-  if (!prob || !opt) {
-    textf(out->verdict, sizeof out->verdict, "NULL problem or options");
-    return VS_E_ARG;
-  }
+  if (!prob || !opt) return failed(out, VS_E_ARG, "NULL problem or options");
   try {
     Ctx C;
     State s;
     int rc = prepare(C, s, out, prob, opt);
-    if (rc) return rc;
+    if (rc) return failed(out, rc, nullptr);
     out->nparam = C.L.n;
     fill_stats(out, C, s);
     if ((rc = precheck(out, C))) return rc;
     Eval E;
-    if ((rc = evaluate(E, C, s, false))) return rc;
+    if ((rc = evaluate(E, C, s, false))) return failed(out, rc, "the initial residuals");
     out->cost_initial = E.cost;
     int iters = 0;
     rc = solve_rounds(s, E, C, *opt, iters);
@@ -407,22 +415,20 @@ int vs_calib_solve(vs_calib_result_t *out, const vs_calib_problem_t *prob,
             "too few observations left after rejecting outliers (|r| > %g px)", opt->reject_px);
       return rc;
     }
-    if (rc && rc != VS_E_NOT_CONVERGED) return rc;
-    if (evaluate(E, C, s, true)) return VS_E_NONFINITE;
+    if (rc && rc != VS_E_NOT_CONVERGED) return failed(out, rc, "the iteration");
+    if (evaluate(E, C, s, true)) return failed(out, VS_E_NONFINITE, "the final residuals");
     out->cost_final = E.cost;
     int ra = analyse(out, C, s, E);
     if (rc == VS_E_NOT_CONVERGED) {
       char v[VS_CALIB_TEXT_LEN];
       std::memcpy(v, out->verdict, sizeof v);
-      textf(out->verdict, sizeof out->verdict, "did not converge in %d iterations; %s",
-            opt->max_iter, v);
+      textf(out->verdict, sizeof out->verdict, "did not converge (%d iterations, at most %d); %s",
+            iters, opt->max_iter, v);
       return rc;
     }
     return ra;
   } catch (...) {
-    std::memset(out, 0, sizeof *out);
-    textf(out->verdict, sizeof out->verdict, "internal error (allocation)");
-    return VS_E_ARG;
+    return failed(out, VS_E_ARG, "internal error (allocation)");
   }
 }
 
