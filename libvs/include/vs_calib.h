@@ -100,7 +100,7 @@ typedef struct {
   int n_used[2];          /* point observations (u, v pairs) used, per camera */
   int n_rejected[2];      /* point observations dropped as outliers (|r| > reject_px) */
   int nparam;             /* unknowns solved */
-  int iterations;         /* LM iterations, all rounds */
+  int iterations;         /* LM iterations (damped solves, accepted or not), all rounds */
   double cost_initial;    /* robust cost at the initial values, px^2 */
   double cost_final;      /* ... at the solution */
   double s0_px;           /* a-posteriori sigma of one pixel coordinate (scales the covariance) */

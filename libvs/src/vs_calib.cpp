@@ -164,7 +164,8 @@ int lm(State &s, Eval &E, const Ctx &C, const vs_calib_options_t &opt, int &iter
       if (step <= opt.xtol_px && lambda <= 1) return VS_OK;  // a Gauss-Newton-like step is nil
       State t = apply_step(s, scale.cwiseProduct(ds), C.L);
       Eval Et;
-      int rt = evaluate(Et, C, t, false);
+      bool focal_ok = t.cam[0].fx > 0 && t.cam[0].fy > 0 && t.cam[1].fx > 0 && t.cam[1].fy > 0;
+      int rt = focal_ok ? evaluate(Et, C, t, false) : VS_E_BEHIND;  // rejected like a point behind
       if (rt == VS_OK && Et.cost < E.cost) {
         double dec = E.cost - Et.cost, prev = E.cost;
         s = t;
