@@ -248,15 +248,15 @@ static void true_tool(double X[TC_NPOINT][3]) {
  * rot_deg about rot_axis, fx and fy times focal; with intrinsics also the principal point
  * moved by (dcx, dcy) px and k1 += dk1. */
 typedef struct {
-  const char *name;
+  const char *name, *name_intr;   /* the pose error; the intrinsics' error */
   double dc_dir[2][3], dc_mm, rot_axis[2][3], rot_deg, focal[2];
   double dcx, dcy, dk1;
 } start_t;
 
-static const start_t START_B = {"5 cm, 5 deg, focal +-10 %",
+static const start_t START_B = {"5 cm, 5 deg", "focal +-10 %",
                                 {{1, -1, 0.8}, {-1, 0.5, -0.6}}, 50,
                                 {{1, -1, 0.8}, {-1, 0.4, -1}}, 5, {1.10, 0.90}, 0, 0, 0};
-static const start_t START_C = {"3 cm, 3 deg, focal -+7 %, principal point 10 px, k1 0.02",
+static const start_t START_C = {"3 cm, 3 deg", "focal -+7 %, principal point 10 px, k1 0.02",
                                 {{-1, 1, 0.5}, {0.5, -1, -1}}, 30,
                                 {{0, 1, 1}, {1, 0, -1}}, 3, {0.93, 1.07}, 10, -8, 0.02};
 
@@ -381,7 +381,9 @@ static void lab_three_starts(bool intrinsics, bool path) {
   tl_seed(&rng, 1000003);
   int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, g_poses, np, X, TC_NPOINT, NOISE_PX, &rng);
   vs_rig_t starts[3] = {g_nom, start_rig(&START_B, intrinsics), start_rig(&START_C, intrinsics)};
-  const char *names[3] = {"shipped nominal", START_B.name, START_C.name};
+  char names[3][128] = {"shipped nominal"};
+  snprintf(names[1], sizeof names[1], "%s, %s", START_B.name, intrinsics ? START_B.name_intr : "intrinsics true");
+  snprintf(names[2], sizeof names[2], "%s, %s", START_C.name, intrinsics ? START_C.name_intr : "intrinsics true");
   vs_calib_options_t o;
   vs_calib_options_default(&o);
   o.intrinsics = intrinsics;
