@@ -52,7 +52,7 @@ typedef enum {
   VS_E_UNDISTORT = -12,   /* pixel undistortion did not converge */
   VS_E_UNOBSERVED = -13,  /* a feature needed is not observed in enough cameras (lost[]) */
   VS_E_UNOBSERVABLE = -14,/* calibration (vs_calib.h): a parameter is not determined by the data */
-  VS_E_NOT_CONVERGED = -15/* calibration (vs_calib.h): no convergence within the iteration cap */
+  VS_E_NOT_CONVERGED = -15/* calibration (vs_calib.h): the iteration cap, or a stall off a minimum */
 } vs_err_t;
 
 /* A static, human-readable name of a code ("ok", "point on baseline", ...). Never NULL; an
