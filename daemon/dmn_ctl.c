@@ -1,7 +1,10 @@
 #include "dmn_ctl.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stdlib.h>
+#include <unistd.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
@@ -435,6 +438,36 @@ static int one_step_request(dmn_ctl_t *ctl, const handeye_skill_request_t *m, in
   return task_start(ctl, m->id, now);
 }
 
+/* CMD_SET_CAMERAS: the cameras file's text (its [nominal.camera0/1]) becomes the
+ * calibration; a running skill goes on from re-initialised estimates. The text is read through
+ * a private temporary file with the camera file loader (one parser, one set of checks). */
+static int set_cameras(dmn_ctl_t *ctl, int32_t id, const char *text)
+{
+  char path[] = "/tmp/handeyed-cameras-XXXXXX", err[512];
+  he_camera_cfg_t cam[2];
+  int fd = mkstemp(path);
+  if (fd < 0) return refuse(ctl, "cannot write a temporary file: %s", strerror(errno), id);
+  FILE *f = fdopen(fd, "w");
+  size_t n = text ? strlen(text) : 0;
+  bool wrote = f && fwrite(text ? text : "", 1, n, f) == n;
+  if (f) fclose(f);
+  else close(fd);
+  int rc = wrote ? 0 : -1;
+  for (int i = 0; i < 2 && rc == 0; i++)
+    rc = he_camera_cfg_load(&cam[i], path, "nominal", i, NULL, 0, err, sizeof err);
+  unlink(path);
+  if (!wrote) return refuse(ctl, "%s", "cannot write a temporary file", id);
+  if (rc == 0) rc = dmn_skill_set_cameras(ctl->skill, cam, err, sizeof err);
+  if (rc != 0) return refuse(ctl, "cameras: %.180s", err, id);
+  ctl->set.cam[0] = cam[0];
+  ctl->set.cam[1] = cam[1];
+  he_info("request %d: new calibration in use (camera 0 at (%.1f, %.1f, %.1f) mm, camera 1 at "
+          "(%.1f, %.1f, %.1f) mm)", id, cam[0].c_mm[0], cam[0].c_mm[1], cam[0].c_mm[2],
+          cam[1].c_mm[0], cam[1].c_mm[1], cam[1].c_mm[2]);
+  snprintf(ctl->message, sizeof ctl->message, "request %d: new calibration in use", id);
+  return 0;
+}
+
 int dmn_ctl_on_request(dmn_ctl_t *ctl, const handeye_skill_request_t *m, int64_t now_mono_us)
 {
   char err[320];
@@ -458,6 +491,8 @@ int dmn_ctl_on_request(dmn_ctl_t *ctl, const handeye_skill_request_t *m, int64_t
   case RQ(CMD_SKILL):
   case RQ(CMD_MOVE):
     return one_step_request(ctl, m, now_mono_us);
+  case RQ(CMD_SET_CAMERAS):
+    return set_cameras(ctl, m->id, m->task_text);
   case RQ(CMD_TASK):
     if (dmn_task_parse(&ctl->job.task, m->task_text, "task", err, sizeof err) != 0) {
       ctl->m.rejected_requests++;

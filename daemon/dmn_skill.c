@@ -58,26 +58,55 @@ static int16_t fault_of(int code, double sigma_min, double sigma_bound)
   }
 }
 
+/* The libvs rig of two camera configs, and their larger focal lengths. */
+static int rig_of(vs_rig_t *rig, double fx[2], const he_camera_cfg_t cam[2], char *why,
+                  size_t whylen)
+{
+  for (int i = 0; i < 2; i++) {
+    double c[3], R[9];
+    if (he_camera_cfg_pose(&cam[i], c, R) != 0) {
+      snprintf(why, whylen, "nominal camera %d: degenerate pose", i);
+      return -1;
+    }
+    int rc = vs_camera_init(&rig->cam[i], cam[i].fx_px, cam[i].fy_px, cam[i].cx_px,
+                            cam[i].cy_px, cam[i].k1, cam[i].k2, cam[i].p1, cam[i].p2, c, R);
+    if (rc != 0) {
+      snprintf(why, whylen, "nominal camera %d: %s", i, vs_strerror(rc));
+      return -1;
+    }
+    fx[i] = cam[i].fx_px > cam[i].fy_px ? cam[i].fx_px : cam[i].fy_px;
+  }
+  return 0;
+}
+
+int dmn_skill_set_cameras(dmn_skill_t *sk, const he_camera_cfg_t cam[2], char *why,
+                          size_t whylen)
+{
+  vs_rig_t rig;
+  double fx[2];
+  if (rig_of(&rig, fx, cam, why, whylen) != 0) return -1;
+  for (int k = 0; k < NKINDS; k++) {
+    int rc = vs_skill_set_rig(sk->vs[k], &rig);
+    if (rc != 0) {   /* rig_of checked what libvs checks: restore the old one everywhere */
+      for (int j = 0; j < k; j++) vs_skill_set_rig(sk->vs[j], &sk->rig);
+      snprintf(why, whylen, "libvs refused the cameras: %s", vs_strerror(rc));
+      return -1;
+    }
+  }
+  sk->rig = rig;
+  sk->fx[0] = fx[0];
+  sk->fx[1] = fx[1];
+  sk->have_prev = false;
+  return 0;
+}
+
 dmn_skill_t *dmn_skill_create(const he_camera_cfg_t cam[2], double k3, double k4, double z_max,
                               char *why, size_t whylen)
 {
   static dmn_skill_t one;        /* the daemon runs one skill runner: no heap for it */
   dmn_skill_t *sk = &one;
   memset(sk, 0, sizeof *sk);
-  for (int i = 0; i < 2; i++) {
-    double c[3], R[9];
-    if (he_camera_cfg_pose(&cam[i], c, R) != 0) {
-      snprintf(why, whylen, "nominal camera %d: degenerate pose", i);
-      return NULL;
-    }
-    int rc = vs_camera_init(&sk->rig.cam[i], cam[i].fx_px, cam[i].fy_px, cam[i].cx_px,
-                            cam[i].cy_px, cam[i].k1, cam[i].k2, cam[i].p1, cam[i].p2, c, R);
-    if (rc != 0) {
-      snprintf(why, whylen, "nominal camera %d: %s", i, vs_strerror(rc));
-      return NULL;
-    }
-    sk->fx[i] = cam[i].fx_px > cam[i].fy_px ? cam[i].fx_px : cam[i].fy_px;
-  }
+  if (rig_of(&sk->rig, sk->fx, cam, why, whylen) != 0) return NULL;
   vs_skill_params_default(&sk->prm);
   sk->prm.k3 = k3;
   sk->prm.k4 = k4;

@@ -52,6 +52,11 @@ dmn_skill_t *dmn_skill_create(const he_camera_cfg_t cam[2], double k3, double k4
                               char *why, size_t whylen);
 void dmn_skill_destroy(dmn_skill_t *sk);
 
+/* Replaces the nominal cameras (a new calibration): every skill's estimates start again from
+ * the next cycle (vs_skill_set_rig). Returns 0, or -1 with why (the old cameras stay). */
+int dmn_skill_set_cameras(dmn_skill_t *sk, const he_camera_cfg_t cam[2], char *why,
+                          size_t whylen);
+
 /* Starts step st on the current features: resolves the role names (unknown name, wrong kind
  * are refused), initialises the estimators (eq. 16, 18: every role feature must be seen in
  * both cameras, else FAULT_LOST_FEATURE: the caller waits), resets the integrator and checks

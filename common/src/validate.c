@@ -353,7 +353,7 @@ int he_validate_skill_request(const handeye_skill_request_t *m, char *why, size_
   TRY(chk_sender_seq(&w, "skill_request_t", m->sender, m->seq));
   if (m->id <= 0) return fail(&w, HE_EINVAL, "skill_request_t.id = %d must be > 0", (int)m->id);
   TRY(chk_range(&w, "skill_request_t.command", m->command, HANDEYE_SKILL_REQUEST_T_CMD_SKILL,
-                HANDEYE_SKILL_REQUEST_T_CMD_MOVE));
+                HANDEYE_SKILL_REQUEST_T_CMD_SET_CAMERAS));
   TRY(chk_range(&w, "skill_request_t.skill", m->skill, HANDEYE_SKILL_REQUEST_T_SKILL_NONE,
                 HANDEYE_SKILL_REQUEST_T_SKILL_MOVE));
   TRY(chk_str(&w, "skill_request_t.p", m->p, HE_NAME_MAX, false));

@@ -965,6 +965,42 @@ START_TEST(test_setpoint__resent_until_applied_then_fault)
 }
 END_TEST
 
+/* CMD_SET_CAMERAS: the text of a cameras file becomes the calibration (camera 1 moved here);
+ * a running skill goes on and converges; a text with a bad value is refused naming the key, and
+ * the calibration in force stays. */
+START_TEST(test_cameras__replaced_by_request)
+{
+  start_position();
+  static char text[8192];
+  FILE *f = fopen("config/cameras.ini", "r");
+  ck_assert_ptr_nonnull(f);
+  text[fread(text, 1, sizeof text - 1, f)] = '\0';
+  fclose(f);
+  char *c1 = strstr(text, "[nominal.camera1]");
+  ck_assert_ptr_nonnull(c1);
+  char *cm = strstr(c1, "c_mm = 1000, 125, 200");
+  ck_assert_ptr_nonnull(cm);
+  memcpy(cm, "c_mm = 1010, 125, 200", 21);           /* camera 1 10 mm further out */
+  handeye_skill_request_t r = position_request(20, "", "");
+  r.command = RQ(CMD_SET_CAMERAS);
+  r.task_text = text;
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  ck_assert_double_eq(ctl.set.cam[1].c_mm[0], 1010);
+  ck_assert_msg(strstr(ctl.message, "new calibration in use"), "%s", ctl.message);
+  int i;
+  for (i = 0; i < 400 && out.status.state != ST(CONVERGED); i++) tick();
+  ck_assert_int_eq(out.status.state, ST(CONVERGED));
+  ck_assert_double_lt(sc_dist(sc.tool[0], sc.target[1]), 0.5);
+  cm = strstr(text, "fx_px = 727.3");
+  ck_assert_ptr_nonnull(cm);
+  memcpy(cm, "fx_px = -27.3", 13);
+  r.id = r.seq = 21;
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
+  ck_assert_msg(strstr(ctl.message, "fx_px"), "%s", ctl.message);
+  ck_assert_double_eq(ctl.set.cam[1].c_mm[0], 1010);   /* the one in force stays */
+}
+END_TEST
+
 /* CMD_MOVE: one static twist about the TCP, resent (same utime and seq) while ARM_STATEs do not
  * show it, DONE on move_done; moves outside the workspace or the limits are refused. */
 START_TEST(test_move__offset_resent_until_taken_then_done)
@@ -1305,6 +1341,7 @@ static Suite *suite(void)
       ctl_teardown);
   ADD("task_square_lossy", test_task__square_over_a_lossy_link, ctl_setup, ctl_teardown);
   ADD("setpoint_ack", test_setpoint__resent_until_applied_then_fault, ctl_setup, ctl_teardown);
+  ADD("cameras_replaced", test_cameras__replaced_by_request, ctl_setup, ctl_teardown);
   ADD("move_offset", test_move__offset_resent_until_taken_then_done, ctl_setup, ctl_teardown);
   ADD("safety_missing", test_safety__missing_feature, ctl_setup, ctl_teardown);
   ADD("safety_stale_arm", test_safety__stale_arm, ctl_setup, ctl_teardown);

@@ -895,7 +895,7 @@ static const efield_t efields[] = {
     {T_ARM, "arm_state_t.state", e_arm_state, 6},
     {T_ARM, "arm_state_t.move_done", e_arm_done, 2},
     {T_SKILL, "skill_request_t.command", e_sk_cmd, 0},
-    {T_SKILL, "skill_request_t.command", e_sk_cmd, 6},
+    {T_SKILL, "skill_request_t.command", e_sk_cmd, 7},
     {T_SKILL, "skill_request_t.skill", e_sk_skill, 8},
     {T_SKILL, "skill_request_t.skill", e_sk_skill, -1},
     {T_SKILL, "skill_request_t.approach", e_sk_appr, 2},

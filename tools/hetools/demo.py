@@ -40,7 +40,8 @@ import subprocess
 import sys
 import time
 
-from hetools import channels, command, lcmutil, paths, plot, record, req, rundir, sysconfig
+from hetools import (cameras, channels, command, lcmutil, paths, plot, record, req, rundir,
+                     sysconfig)
 
 TOLERANCE_MM = 1.0      # report §5.2: corners touch within 1 mm at every station
 MOVE_TIME_S = 3.0       # report §5.2: each point-to-point move in <= 3 s
@@ -477,6 +478,11 @@ def parse_args(argv):
                     help="place the corners from SIM_TRUTH instead of finding them in the images")
     ap.add_argument("--init-objects", default="tool,target", metavar="LIST",
                     help="--from-truth: the objects whose corners are placed")
+    ap.add_argument("--calibrate", action="store_true",
+                    help="calibrate the cameras by tracking the arm first ('tools/handeye "
+                         "calibrate', from --cameras) and run the task on the result")
+    ap.add_argument("--intrinsics", action="store_true",
+                    help="--calibrate: solve the focal lengths, principal points and k1 too")
     ap.add_argument("--strict", action="store_true",
                     help=f"exit 1 unless the task completed with every touch station within "
                          f"{TOLERANCE_MM:g} mm and every touch move within {MOVE_TIME_S:g} s")
@@ -513,8 +519,37 @@ def report_cameras(summary, truth, a, notes):
         f"camera {i}: {d:.1f} mm, {r:.2f} deg" for i, (d, r) in enumerate(offs)))
 
 
+def calibrate(cfg, a, summary, notes):
+    """'tools/handeye calibrate' from --cameras, applied to the daemon. Returns the
+    calibrated cameras file, or None (the reason in notes)."""
+    out = os.path.join(a.out, "cameras-calibrated.ini")
+    rep = os.path.join(a.out, "calibration.json")
+    argv = [sys.executable, "-m", "hetools", "calibrate", "--lcm-url", cfg.lcm_url_images,
+            "--prefix", cfg.channel_prefix, "--cameras", a.cameras, "--out", out, "--apply",
+            "--score", "--json", rep] + (["--intrinsics"] if a.intrinsics else [])
+    env = dict(os.environ, PYTHONPATH=os.path.join(paths.ROOT, "tools"))
+    r = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=300)
+    for line in (r.stdout + r.stderr).strip().splitlines():
+        log(line)
+    if r.returncode != 0 or not os.path.exists(rep):
+        notes.append(f"calibration failed: {r.stderr.strip()}")
+        return None
+    with open(rep) as f:
+        j = json.load(f)
+    cams = []
+    for c in j.get("cameras", []):
+        t = c.get("truth") or {}
+        cams.append({"translation_error_mm": t.get("translation_mm"),
+                     "rotation_error_deg": t.get("rotation_deg"),
+                     "focal_error_pct": t.get("focal_pct"), "reprojection_rms_px": c.get("rms_px")})
+    summary["calibration"] = {"seconds": j.get("seconds"), "motion_s": j.get("motion_s"),
+                              "solve_ms": j.get("time_ms"), "poses": j.get("poses"),
+                              "intrinsics": a.intrinsics, "from": a.cameras, "cameras": cams}
+    return out
+
+
 def run_task(lc, cfg, a, h, summary, notes):
-    """Acquisition, then the task. Returns (attempted, acked)."""
+    """Acquisition (and calibration), then the task. Returns (attempted, acked)."""
     prefix = cfg.channel_prefix
     acq = init_tracker(cfg, a, notes)
     if acq is None:
@@ -523,6 +558,19 @@ def run_task(lc, cfg, a, h, summary, notes):
     summary["acquisition"] = {"source": acq.get("source"), "seconds": acq.get("seconds"),
                               "max_corner_error_px": acq.get("max_corner_error_px"),
                               "corners": len(acq.get("corners", []))}
+    if a.calibrate:
+        calibrated = calibrate(cfg, a, summary, notes)
+        if calibrated is None:
+            log("the calibration failed: the task is not run")
+            return False, False
+        truth = first_truth(lc, prefix, h)
+        if truth is not None:
+            offs = camera_offsets(truth, calibrated)
+            worst = max(offs, key=lambda x: (x[0], x[1]))
+            summary["camera_offset_calibrated"] = {"translation_mm": round(worst[0], 3),
+                                                   "rotation_deg": round(worst[1], 3)}
+            log("true cameras vs the calibration: " + "; ".join(
+                f"camera {i}: {d:.2f} mm, {r:.3f} deg" for i, (d, r) in enumerate(offs)))
     from hetools import run as runcmd
     text = runcmd.read_task(a.task)
     tr = TaskRun(lc, prefix, text, a.task_timeout, a.ack_timeout, a.bump, a.bump_camera)
@@ -583,6 +631,10 @@ def run_system(cfg, a, sysm, summary, notes, log_path):
         listen(lc, 0.5)               # the logger joins the bus
         truth0 = first_truth(lc, prefix, h)
         report_cameras(summary, truth0, a, notes)
+        try:                          # the daemon's calibration is --cameras
+            cameras.set_daemon_cameras(req.commander(lc, prefix), h, a.cameras)
+        except command.CommandError as e:
+            notes.append(f"the daemon did not take {a.cameras}: {e}")
         attempted = acked = False
         if os.path.isfile(a.task):
             attempted, acked = run_task(lc, cfg, a, h, summary, notes)

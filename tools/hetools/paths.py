@@ -11,6 +11,7 @@ TYPES_JAR = os.path.join(BUILD, "share", "java", "handeye_lcmtypes.jar")
 LCM_JAR = "/usr/share/java/lcm.jar"
 JCHART_JAR = "/usr/share/java/jchart2d.jar"
 DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
+DEFAULT_CAMERAS = os.path.join(ROOT, "config", "cameras.ini")
 
 
 def use_types():
