@@ -200,6 +200,10 @@ int sim_world_sim_control(sim_world_t *w, const handeye_sim_control_t *m, char *
     w->cfg.frame_delay = (int)m->value;
     he_info("extra image delay %d frames", w->cfg.frame_delay);
     return 0;
+  case HANDEYE_SIM_CONTROL_T_CMD_SET_TRUTH:
+    w->cfg.publish_truth = m->value != 0;
+    he_info("HANDEYE_SIM_TRUTH %s", w->cfg.publish_truth ? "on" : "off");
+    return 0;
   default:
     snprintf(why, whylen, "unknown command %d", m->command);
     return -1;

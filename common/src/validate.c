@@ -497,7 +497,7 @@ int he_validate_sim_control(const handeye_sim_control_t *m, char *why, size_t wh
   TRY(chk_nonneg(&w, "sim_control_t.utime", m->utime));
   TRY(chk_sender_seq(&w, "sim_control_t", m->sender, m->seq));
   TRY(chk_range(&w, "sim_control_t.command", m->command, HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA,
-                HANDEYE_SIM_CONTROL_T_CMD_SET_DELAY));
+                HANDEYE_SIM_CONTROL_T_CMD_SET_TRUTH));
   TRY(chk_range(&w, "sim_control_t.camera", m->camera, -1, 1));
   TRY(chk_finite_arr(&w, "sim_control_t.dp_mm", m->dp_mm, 3));
   TRY(chk_finite_arr(&w, "sim_control_t.drot_rad", m->drot_rad, 3));
@@ -516,6 +516,10 @@ int he_validate_sim_control(const handeye_sim_control_t *m, char *why, size_t wh
   case HANDEYE_SIM_CONTROL_T_CMD_FREEZE_ARM:
   case HANDEYE_SIM_CONTROL_T_CMD_SET_BACKLASH:
     TRY(chk_nonneg_d(&w, "sim_control_t.value", m->value));
+    break;
+  case HANDEYE_SIM_CONTROL_T_CMD_SET_TRUTH:
+    if (m->value != 0 && m->value != 1)
+      return fail(&w, HE_EINVAL, "sim_control_t.value = %g must be 0 (off) or 1 (on)", m->value);
     break;
   case HANDEYE_SIM_CONTROL_T_CMD_SET_DELAY:
     if (m->value < 0 || m->value > 1000 || m->value != floor(m->value))

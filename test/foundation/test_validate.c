@@ -907,7 +907,7 @@ static const efield_t efields[] = {
     {T_HEARTBEAT, "heartbeat_t.health", e_hb_health, -1},
     {T_TRUTH, "sim_truth_t.image_seq", e_tr_iseq, -2},
     {T_SIMCTL, "sim_control_t.command", e_sc_cmd, 0},
-    {T_SIMCTL, "sim_control_t.command", e_sc_cmd, 10},
+    {T_SIMCTL, "sim_control_t.command", e_sc_cmd, 11},
     {T_SIMCTL, "sim_control_t.camera", e_sc_cam, 2},
     {T_SIMCTL, "sim_control_t.camera", e_sc_cam, -2},
     {T_TRKCMD, "tracker_command_t.command", e_tc_cmd, 0},

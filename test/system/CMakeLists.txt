@@ -1,6 +1,6 @@
-# System tests (issue 7): the supervisor, the CLI, record/play, plot and the demo, as Python
-# scripts run by the tools' venv. Integration tests use real processes over udpm with ttl=0 on
-# ports 7780-7799 (one per script), or private network namespaces.
+# System tests: the supervisor, the CLI, record/play, plot and the demo, as Python scripts run
+# by the tools' venv. Integration tests use real processes over udpm with ttl=0 on ports of
+# their own (7780-7799, 7820-7831: one per script), or private network namespaces.
 set(HE_VENV_PY ${CMAKE_SOURCE_DIR}/.venv/bin/python)
 
 function(handeye_py_test name labels timeout)
@@ -22,10 +22,13 @@ handeye_py_test(test_system_requests  "integration;system" 120)
 handeye_py_test(test_system_stations  "integration;system" 120)
 handeye_py_test(test_system_netns     "integration;system" 120)
 handeye_py_test(test_system_demo      "integration;system" 180)
-# the real system under the supervisor (issue 7): skills to < 1 mm / 1 deg TRUE error, a camera
-# bumped mid-run (ports 7792-7797, images on the next port of each)
+# the real system under the supervisor: skills to < 1 mm / 1 deg TRUE error, a camera bumped
+# mid-run (ports 7792-7797, images on the next port of each), from images with the ground
+# truth off (7820/7821), calibration from a bad start (7822/7823)
 handeye_py_test(test_system_position  "integration;system" 150)
 handeye_py_test(test_system_pose      "integration;system" 150)
 handeye_py_test(test_system_bump      "integration;system" 170)
+handeye_py_test(test_system_truth_off "integration;system" 200)
+handeye_py_test(test_system_calibrate "integration;system" 320)
 # the operator's window under Xvfb (xvfb-run, xdotool) with the real plant (ports 7830-7831)
 handeye_py_test(test_system_view      "integration;system" 120)

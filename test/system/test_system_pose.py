@@ -50,7 +50,8 @@ class Pose(unittest.TestCase):
         d = H.tmpdir("pose")
         cfg = realsys.write_config(d, PORT, plant_args="--set sim.scene=config/scenes/pose.ini",
                                    tracker_args="--config config/scenes/pose-tracker.ini")
-        r, s = realsys.demo(d, cfg, TASK, "--init-objects", "tool,mark_p,mark_s,mark_t")
+        r, s = realsys.demo(d, cfg, TASK, "--tracker-config", "config/scenes/pose-tracker.ini")
+        self.assertEqual(s["acquisition"]["source"], "images", s.get("acquisition"))
         self.assertEqual(r.returncode, 0, r.stdout[-3000:] + r.stderr[-2000:])
         self.assertIs(s["completed"], True, s["notes"])
         t = realsys.last_truth(s["log"])

@@ -31,6 +31,12 @@ class Position(unittest.TestCase):
         self.assertIs(s["completed"], True, s["notes"])
         self.assertGreaterEqual(s["camera_offset"]["translation_mm"], 20.0)
         self.assertGreaterEqual(s["camera_offset"]["rotation_deg"], 2.0)
+        # the corners were found in the images, not placed from SIM_TRUTH
+        acq = s["acquisition"]
+        self.assertEqual(acq["source"], "images", acq)
+        self.assertEqual(acq["corners"], 16, acq)
+        self.assertLess(acq["max_corner_error_px"], 1.0, acq)
+        print(f"MEASURED position.acquisition {acq}")
         self.assertEqual(len(s["stations"]), 1, s["stations"])
         st = s["stations"][0]
         self.assertEqual(st["measured"], "tool.bl to target.tr")

@@ -10,6 +10,7 @@
   perturb unfreeze
   perturb backlash DEG                              joint backlash, degrees
   perturb delay FRAMES                              extra image delay, frames
+  perturb truth on|off                              HANDEYE_SIM_TRUTH (scoring only) on or off
 
 Units at this edge: mm and degrees; the message carries mm and radians (lcmtypes/sim_control_t).
 """
@@ -77,6 +78,9 @@ def build(h, a):
     elif a.what == "delay":
         m.command = C.CMD_SET_DELAY
         m.value = float(a.frames)
+    elif a.what == "truth":
+        m.command = C.CMD_SET_TRUTH
+        m.value = 1.0 if a.state == "on" else 0.0
     return m
 
 
@@ -110,6 +114,8 @@ def parser():
     p.add_argument("deg", type=_nonneg, help="degrees")
     p = sub.add_parser("delay", help="extra image delay")
     p.add_argument("frames", type=int, help="frames (integer >= 0)")
+    p = sub.add_parser("truth", help="HANDEYE_SIM_TRUTH on or off (scoring only)")
+    p.add_argument("state", choices=("on", "off"))
     for p in sub.choices.values():
         p.add_argument("--id", type=req._id, help="request id (default: a fresh one)")
         req.add_bus_args(p)
