@@ -7,7 +7,7 @@ MAKEFLAGS += --no-print-directory
 
 .PHONY: all deps configure test asan test-asan demo bench clean
 
-all: deps configure
+all: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
 deps:
@@ -15,7 +15,7 @@ deps:
 
 # Always (re)configure: cheap with a cache, and it picks up component folders (libvs/, test/x/)
 # that appeared since the last configure (e.g. after a merge), which CMake alone would not see.
-configure:
+configure: deps
 	@mkdir -p $(BUILD) && cmake -S . -B $(BUILD) $(CMAKE_FLAGS) > $(BUILD)/configure.log 2>&1 || { cat $(BUILD)/configure.log; exit 1; }
 
 # Unit and integration tests of the normal build, then the sanitizer build's 'asan' label. Both

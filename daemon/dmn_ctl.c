@@ -20,7 +20,7 @@ static const char *state_names[] = {"IDLE", "RUNNING", "CONVERGED", "DONE", "FAU
 static const char *fault_names[] = {"NONE", "STALE_FEATURES", "LOST_FEATURE", "STALE_ARM",
                                     "SINGULAR", "ILL_CONDITIONED", "NONFINITE", "SHUTDOWN",
                                     "BAD_REQUEST", "TIMEOUT", "WORKSPACE", "LINE_SIGN",
-                                    "TRACKER_COMMAND"};
+                                    "TRACKER_COMMAND", "ARM_RESTARTED"};
 
 const char *dmn_state_name(int8_t s)
 {
@@ -364,6 +364,7 @@ static int task_start(dmn_ctl_t *ctl, int32_t id, int64_t now)
 {
   char why[200];
   ctl->job.id = id;
+  ctl->job.arm_restarts = ctl->m.arm.restarts;
   ctl->job.rep = 0;
   ctl->job.step = 0;
   int rc = step_begin(ctl, &ctl->job.task.step[0], now, true, why, sizeof why);
@@ -612,6 +613,11 @@ static int16_t phase_check(dmn_ctl_t *ctl, const dmn_tick_t *tk, char *why, size
                c->feature_stale_frames, bound / 1e3);
       return FT(STALE_FEATURES);
     }
+  }
+  if (ctl->m.arm.restarts != ctl->job.arm_restarts) {
+    snprintf(why, whylen, "the arm restarted (ARM_STATE seq %lld after %lld): its motion "
+             "state is unknown", (long long)ctl->m.arm.seq, (long long)ctl->m.arm.restart_prev_seq);
+    return FT(ARM_RESTARTED);
   }
   if (c->require_arm || is_move(&ctl->job.eff)) {
     int64_t abound = (int64_t)(c->arm_stale_ms * 1e3);

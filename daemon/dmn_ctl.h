@@ -77,6 +77,7 @@ typedef struct {
   bool is_task;
   dmn_task_t task;
   int step, rep;
+  int64_t arm_restarts;          /* dmn_arm_t.restarts when it began */
   dmn_step_t eff;                /* the current step with the daemon's defaults filled in */
 } dmn_job_t;
 

@@ -66,6 +66,11 @@ bool dmn_feature_applied(const dmn_feature_t *f, const char *sender, int64_t seq
 
 void dmn_arm_store(dmn_arm_t *arm, const handeye_arm_state_t *m, int64_t now_mono_us)
 {
+  if (arm->valid && m->seq < arm->seq) {
+    arm->restarts++;
+    arm->restart_prev_seq = arm->seq;
+  }
+  arm->seq = m->seq;
   arm->valid = true;
   arm->arrival_mono_us = now_mono_us;
   arm->utime = m->utime;

@@ -44,6 +44,9 @@ typedef struct {
   int8_t state;                  /* arm_state_t.STATE_* */
   bool move_done;
   int64_t last_twist_utime;
+  int64_t seq;                   /* of the last ARM_STATE */
+  int64_t restarts;              /* ARM_STATE seq went backwards: the arm process restarted */
+  int64_t restart_prev_seq;      /* the seq before the last restart */
 } dmn_arm_t;
 
 /* Copies a validated message in (names longer than 63 chars are cut; the validator bounds

@@ -393,7 +393,7 @@ int he_validate_status(const handeye_status_t *m, char *why, size_t whylen)
   TRY(chk_nonneg(&w, "status_t.image_utime", m->image_utime));
   TRY(chk_nonneg(&w, "status_t.request_id", m->request_id));
   TRY(chk_range(&w, "status_t.state", m->state, HANDEYE_STATUS_T_STATE_IDLE, HANDEYE_STATUS_T_STATE_FAILED));
-  TRY(chk_range(&w, "status_t.fault", m->fault, HANDEYE_STATUS_T_FAULT_NONE, HANDEYE_STATUS_T_FAULT_TRACKER_COMMAND));
+  TRY(chk_range(&w, "status_t.fault", m->fault, HANDEYE_STATUS_T_FAULT_NONE, HANDEYE_STATUS_T_FAULT_ARM_RESTARTED));
   TRY(chk_range(&w, "status_t.skill", m->skill, HANDEYE_SKILL_REQUEST_T_SKILL_NONE, HANDEYE_SKILL_REQUEST_T_SKILL_MOVE));
   TRY(chk_range(&w, "status_t.step", m->step, -1, INT32_MAX));
   TRY(chk_nonneg(&w, "status_t.nsteps", m->nsteps));

@@ -163,9 +163,12 @@ static int64_t fseq;
 static int lose_cmds_every, lose_frames_every;
 static int64_t n_cmds_sent, n_frames_sent;
 
+static int64_t arm_seq;          /* of the next ARM_STATE fed */
+
 static void ctl_setup_with(const char *const *ov, int nov)
 {
   char err[768];
+  arm_seq = 0;
   const char *base[16] = {"control.rate_hz=20", "control.feature_rate_hz=20"};
   int n = 2;
   for (int i = 0; i < nov && n < 16; i++) base[n++] = ov[i];
@@ -208,7 +211,7 @@ static void feed_features(void)
 static void feed_arm(void)
 {
   handeye_arm_state_t a;
-  sc_arm_state(&sc, &a, U0 + T, 0, true, 0);
+  sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, 0);
   dmn_ctl_on_arm(&ctl, &a, T);
 }
 
@@ -559,6 +562,30 @@ START_TEST(test_safety__stale_arm)
 }
 END_TEST
 
+/* An ARM_STATE whose seq went back (the arm process restarted) during a request latches
+ * ARM_RESTARTED with zero twist; a seq that only goes forward does not; the next request runs. */
+START_TEST(test_safety__arm_restarted)
+{
+  handeye_arm_state_t a;
+  arm_seq = 100;
+  start_position();
+  for (int i = 0; i < 5; i++) {
+    tick();
+    ck_assert_int_eq(out.status.state, ST(RUNNING));
+  }
+  sc_arm_state(&sc, &a, U0 + T, 0, true, 0);
+  dmn_ctl_on_arm(&ctl, &a, T);
+  feed_features();
+  expect_fault_now(FT(ARM_RESTARTED), "seq 0 after 106");
+  arm_seq = 1;
+  handeye_skill_request_t r = position_request(8, "tool.bl", "target.tr");
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  tick();
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  ck_assert(twist_moving(&out.twist));
+}
+END_TEST
+
 /* safety.stale_hold_ms: stale features command zero at the bound, as without the hold; fresh
  * ones within the hold resume the skill (from zero speed, under the acceleration clamp) and it
  * still converges; the hold is counted. */
@@ -760,7 +787,7 @@ START_TEST(test_static__waits_for_move_done)
     T += 50000;
     feed_features();
     handeye_arm_state_t a;
-    sc_arm_state(&sc, &a, U0 + T, 0, false, sent);
+    sc_arm_state(&sc, &a, U0 + T, arm_seq++, false, sent);
     dmn_ctl_on_arm(&ctl, &a, T);
     cycle();
     ck_assert(!out.publish_twist);
@@ -770,13 +797,13 @@ START_TEST(test_static__waits_for_move_done)
   sc_robot_step(&sc, first.v_mmps, first.w_radps, first.a_mm, first.granularity_s);
   T += 50000;
   handeye_arm_state_t a;
-  sc_arm_state(&sc, &a, U0 + T, 0, true, sent);
+  sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, sent);
   dmn_ctl_on_arm(&ctl, &a, T);
   cycle();
   ck_assert(!out.publish_twist);   /* needs a frame taken after the move */
   T += 50000;
   feed_features();
-  sc_arm_state(&sc, &a, U0 + T, 0, true, sent);
+  sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, sent);
   dmn_ctl_on_arm(&ctl, &a, T);
   cycle();
   ck_assert(out.publish_twist);
@@ -785,7 +812,7 @@ START_TEST(test_static__waits_for_move_done)
   /* no move_done in time: fault */
   T += (int64_t)((set.c.static_wait_s + set.c.granularity_s) * 1e6) + 100000;
   feed_features();
-  sc_arm_state(&sc, &a, U0 + T, 0, false, sent);
+  sc_arm_state(&sc, &a, U0 + T, arm_seq++, false, sent);
   dmn_ctl_on_arm(&ctl, &a, T);
   cycle();
   ck_assert_int_eq(out.status.state, ST(FAULT));
@@ -811,7 +838,7 @@ START_TEST(test_static__closed_loop_converges)
     T += 100000;
     feed_features();
     handeye_arm_state_t a;
-    sc_arm_state(&sc, &a, U0 + T, 0, true, last_sent);
+    sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, last_sent);
     dmn_ctl_on_arm(&ctl, &a, T);
     cycle();
     ck_assert_msg(out.status.state == ST(RUNNING) || out.status.state == ST(CONVERGED), "%s",
@@ -1024,7 +1051,7 @@ START_TEST(test_move__offset_resent_until_taken_then_done)
   handeye_arm_state_t a;
   for (int k = 0; k < 3; k++) {            /* arm states that never saw it: copies */
     T += 50000;
-    sc_arm_state(&sc, &a, U0 + T, 0, true, 0);
+    sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, 0);
     dmn_ctl_on_arm(&ctl, &a, T);
     cycle();
     ck_assert(out.publish_twist);
@@ -1032,13 +1059,13 @@ START_TEST(test_move__offset_resent_until_taken_then_done)
     ck_assert_int_eq(out.twist.seq, first.seq);
   }
   T += 50000;                              /* taken, under way: nothing more */
-  sc_arm_state(&sc, &a, U0 + T, 0, false, first.utime);
+  sc_arm_state(&sc, &a, U0 + T, arm_seq++, false, first.utime);
   dmn_ctl_on_arm(&ctl, &a, T);
   cycle();
   ck_assert(!out.publish_twist);
   ck_assert_int_eq(out.status.state, ST(RUNNING));
   T += 50000;
-  sc_arm_state(&sc, &a, U0 + T, 0, true, first.utime);
+  sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, first.utime);
   dmn_ctl_on_arm(&ctl, &a, T);
   cycle();
   ck_assert_msg(out.status.state == ST(DONE), "%s", out.status.message);
@@ -1191,7 +1218,7 @@ START_TEST(test_skills__pose_with_appendix_b_approach)
     T += 50000;
     feed_features();
     handeye_arm_state_t a;
-    sc_arm_state(&sc, &a, U0 + T, 0, true, sent);
+    sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, sent);
     dmn_ctl_on_arm(&ctl, &a, T);
     cycle();
     ck_assert_msg(out.status.state == ST(RUNNING) || out.status.state == ST(CONVERGED), "%s",
@@ -1345,6 +1372,7 @@ static Suite *suite(void)
   ADD("move_offset", test_move__offset_resent_until_taken_then_done, ctl_setup, ctl_teardown);
   ADD("safety_missing", test_safety__missing_feature, ctl_setup, ctl_teardown);
   ADD("safety_stale_arm", test_safety__stale_arm, ctl_setup, ctl_teardown);
+  ADD("safety_arm_restarted", test_safety__arm_restarted, ctl_setup, ctl_teardown);
   ADD("safety_hold_resumes", test_safety__stale_hold_resumes_on_fresh_features, NULL, ctl_teardown);
   ADD("safety_hold_runs_out", test_safety__stale_hold_runs_out_and_latches, NULL, ctl_teardown);
   ADD("safety_hold_arm_lost", test_safety__stale_hold_arm_then_lost_feature, NULL, ctl_teardown);

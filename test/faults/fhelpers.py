@@ -64,6 +64,7 @@ class Bus:
         self.features = None   # last features_t
         self.nfeatures_msgs = 0
         self.feature_times = []   # (receive wall time s, image capture utime) of each FEATURES
+        self.feature_msgs = []    # (receive wall time s, features_t), the last 2000
         self.twists = []          # (receive wall time s, twist_t)
         self.lc.subscribe("HANDEYE_ARM_STATE", self._arm)
         self.lc.subscribe("HANDEYE_SIM_TRUTH", self._truth)
@@ -102,8 +103,11 @@ class Bus:
         self.nfeatures_msgs += 1
         with self.lock:
             self.feature_times.append((time.time(), self.features.utime))
+            self.feature_msgs.append((time.time(), self.features))
             if len(self.feature_times) > 2000:
                 del self.feature_times[:1000]
+            if len(self.feature_msgs) > 2000:
+                del self.feature_msgs[:1000]
 
     def _twist(self, ch, data):
         m = twist_t.decode(data)
@@ -146,6 +150,16 @@ class Bus:
     def arm_since(self, t):
         with self.lock:
             return [m for (_, m) in self.arm if m.utime / 1e6 >= t]
+
+    def features_log(self):
+        """[(receive wall time s, features_t)] of the last FEATURES messages."""
+        with self.lock:
+            return list(self.feature_msgs)
+
+    def arm_before(self, t):
+        """The ARM_STATE messages received before wall time t."""
+        with self.lock:
+            return [m for (rx, m) in self.arm if rx < t]
 
     def last_arm(self):
         with self.lock:
@@ -249,8 +263,21 @@ def wait_ready(run_dir, sup, timeout=40):
     H.wait_for(ready, timeout, "every process READY")
 
 
+def images_url(url):
+    """The images' URL of a bus URL of the shipped system (images on the next port)."""
+    import re
+    m = re.match(r"(udpm://[0-9.]+):(\d+)\?(.*)", url)
+    base, port, q = m.group(1), int(m.group(2)), m.group(3)
+    if "recv_buf_size" not in q:
+        q += "&recv_buf_size=4194304"
+    return f"{base}:{port + 1}?{q}"
+
+
 def init_tracker(url):
-    r = H.handeye("init-tracker", "--lcm-url", url, "--timeout", "10", timeout=40)
+    """The corners found in the images (init-tracker: a jog through the daemon, the
+    acquisition, the commands) on the shipped system of bus url."""
+    r = H.handeye("init-tracker", "--lcm-url", url, "--images-url", images_url(url),
+                  "--timeout", "10", timeout=60)
     if r.returncode != 0:
         raise AssertionError(f"init-tracker exit {r.returncode}: {r.stdout}{r.stderr}")
     return r.stdout.strip()
@@ -265,7 +292,7 @@ def position(url, p, s, wait=False, timeout=60, tol_px=None):
     return H.handeye(*args, timeout=timeout + 30)
 
 
-def move_then_sigkill(tc, run_dir, sup, url, bus, name, settle_s=1.5):
+def move_then_sigkill(tc, run_dir, sup, url, bus, name, settle_s=1.5, arm_goes_on=True):
     """The common start of the kill tests: every process READY, the corners placed, a position
     skill moving tool.bl onto target.tr at > 30 mm/s; then SIGKILL of process `name`, and
     settle_s of ARM_STATE collected after it. Returns (speed at the kill in mm/s, the killed
@@ -283,7 +310,8 @@ def move_then_sigkill(tc, run_dir, sup, url, bus, name, settle_s=1.5):
     os.kill(pid, signal.SIGKILL)
     time.sleep(settle_s)
     msgs = bus.arm_since(t_kill)
-    tc.assertGreater(len(msgs), 20, "ARM_STATE kept coming after the kill")
+    if arm_goes_on:
+        tc.assertGreater(len(msgs), 20, "ARM_STATE kept coming after the kill")
     return v_kill, pid, t_kill, msgs
 
 

@@ -6,11 +6,6 @@ import time
 
 from hetools import paths, rundir
 
-STATE_NAMES = {0: "IDLE", 1: "RUNNING", 2: "CONVERGED", 3: "DONE", 4: "FAULT", 5: "REJECTED",
-               6: "FAILED"}
-FAULT_NAMES = {0: "", 1: "stale features", 2: "lost feature", 3: "stale arm state",
-               4: "singular", 5: "ill-conditioned", 6: "non-finite value", 7: "shutdown",
-               8: "bad request", 9: "timeout", 10: "workspace", 11: "line sign"}
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_NO_ANSWER = 0, 1, 2, 3
 
@@ -20,6 +15,22 @@ def types():
     paths.use_types()
     import handeye
     return handeye
+
+
+def _names(prefix):
+    st = types().status_t
+    return {getattr(st, k): k[len(prefix):] for k in dir(st) if k.startswith(prefix)}
+
+
+def state_name(state):
+    """status_t.STATE_* by number ('RUNNING'), from the generated type."""
+    return _names("STATE_").get(state, f"state {state}")
+
+
+def fault_name(fault):
+    """status_t.FAULT_* by number, in words ('stale features'; '' for none)."""
+    return "" if fault == 0 else _names("FAULT_").get(fault, f"fault {fault}").lower().replace(
+        "_", " ")
 
 
 def connect(url):
@@ -47,13 +58,13 @@ def utime_now():
 
 
 def status_line(st, t_elapsed, eta_s=None):
-    state = STATE_NAMES.get(st.state, str(st.state))
+    state = state_name(st.state)
     parts = []
     if st.nsteps > 0:
         parts.append(f"step {st.step + 1}/{st.nsteps}" + (f" {st.step_name}" if st.step_name
                                                             else ""))
     parts.append(f"|e| {st.error_norm:.3g} ({st.error_px:.2f} px)")
-    fault = FAULT_NAMES.get(st.fault, str(st.fault)) if st.state == 4 else ""
+    fault = fault_name(st.fault) if st.state == 4 else ""
     parts.append(state + (f" ({fault})" if fault else ""))
     parts.append(f"{t_elapsed:.1f} s")
     if eta_s is not None:
@@ -108,11 +119,11 @@ class Follower:
         if self.on_status:
             self.on_status(st)
         self._show(st, now)
-        name = STATE_NAMES.get(st.state, str(st.state))
+        name = state_name(st.state)
         if st.state in self.success:
             self.result = (EXIT_OK, f"{name}" + (f": {st.message}" if st.message else ""))
         elif st.state in (4, 5, 6):
-            why = FAULT_NAMES.get(st.fault, f"fault {st.fault}") if st.state == 4 else ""
+            why = fault_name(st.fault) if st.state == 4 else ""
             self.result = (EXIT_FAILED, f"{name}" + (f" ({why})" if why else "")
                            + (f": {st.message}" if st.message else ""))
 
@@ -144,7 +155,7 @@ class Follower:
                     seen = ""
                     if self.last_any is not None:
                         seen = (f" (STATUS seen for request {self.last_any.request_id}, "
-                                f"{STATE_NAMES.get(self.last_any.state)}: "
+                                f"{state_name(self.last_any.state)}: "
                                 f"{self.last_any.message})")
                     else:
                         seen = " (no STATUS at all: is handeyed running? 'tools/handeye status')"
