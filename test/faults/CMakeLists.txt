@@ -22,5 +22,6 @@ handeye_fault_test(test_faults_loss        1500)
 handeye_fault_test(test_faults_plant_kill  120)
 handeye_fault_test(test_faults_tracker_stop 120)
 handeye_fault_test(test_faults_views       240)
+handeye_fault_test(test_faults_stop_lost   300)
 # the replays are quick: also run by the sanitizer build (label asan) on its binaries
 handeye_fault_test(test_faults_playback    60 asan)

@@ -57,17 +57,19 @@ class Commander:
         msg.utime = lcmutil.utime_now()
         return self.seq
 
-    def send(self, channel, msg, what, timeout_s=None, process=None):
+    def send(self, channel, msg, what, timeout_s=None, process=None, urgent=False):
         """Publishes msg on channel (a base name; the prefix is added) until its ACK comes.
         Returns the ack_t (result applied, duplicate or superseded); raises CommandError when
-        it is refused or unanswered after timeout_s."""
-        return self.send_all([(channel, msg, what)], timeout_s, process)[0]
+        it is refused or unanswered after timeout_s. urgent (STOP): no backoff, a copy every
+        first_s, so that it lands within first_s of a link coming back."""
+        return self.send_all([(channel, msg, what)], timeout_s, process, urgent)[0]
 
-    def send_all(self, items, timeout_s=None, process=None):
+    def send_all(self, items, timeout_s=None, process=None, urgent=False):
         """Several commands at once [(channel, msg, what)...]: all are published, then each is
         republished until answered. Returns their ack_t in order; raises CommandError naming
         the first one refused or unanswered."""
         timeout_s = self.timeout_s if timeout_s is None else timeout_s
+        cap = self.first_s if urgent else self.max_s
         todo = []
         for ch, msg, what in items:
             seq = self.stamp(msg)
@@ -91,7 +93,7 @@ class Commander:
                     self.lc.publish(t["ch"], t["data"])
                     t["copies"] += 1
                     t["next"] = now + t["pause"]
-                    t["pause"] = min(2 * t["pause"], self.max_s)
+                    t["pause"] = min(2 * t["pause"], cap)
             wait = min(t["next"] for t in open_) - time.monotonic()
             self.lc.handle_timeout(max(1, int(wait * 1000) + 1))
         self._record(todo)

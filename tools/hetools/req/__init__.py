@@ -109,8 +109,10 @@ def commander(lc, prefix, timeout_s=3.0):
 
 def deliver(cm, r, what, timeout_s=None):
     """Sends request r through the Commander cm until the daemon answers (raises
-    command.CommandError when it refuses or does not answer)."""
-    return cm.send(channels.SKILL, r, f"request {r.id} ({what})", timeout_s)
+    command.CommandError when it refuses or does not answer); a STOP is urgent (a copy every
+    50 ms: it lands within 50 ms of a link coming back)."""
+    urgent = r.command == cm.h.skill_request_t.CMD_STOP
+    return cm.send(channels.SKILL, r, f"request {r.id} ({what})", timeout_s, urgent=urgent)
 
 
 def send_stop(cm, h, why):
@@ -212,6 +214,8 @@ def command_main(cmd, argv):
     ap = argparse.ArgumentParser(prog=f"tools/handeye {cmd}",
                                  description=doc[1] + " (skill_request_t." + doc[0] + ").")
     ap.add_argument("--id", type=_id, help="request id (default: a fresh one)")
+    ap.add_argument("--ack-timeout", type=_nonneg, default=3.0, metavar="S",
+                    help="republish until the daemon answers, at most S s (default %(default)g)")
     add_bus_args(ap)
     a = ap.parse_args(argv)
     a.wait = False
