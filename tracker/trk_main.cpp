@@ -257,6 +257,10 @@ int main(int argc, char **argv)
     he_error("source: %s", err.c_str());
     return 1;
   }
+  if (!from_lcm && a.cfg.source == trk::SRC_VIDEO)
+    he_info("video: %s", video.timed() ? ("seq and capture time of each pair from " +
+                                          video.times_path()).c_str()
+                                       : "pairs numbered from 1, stamped with the clock when read");
 
   int sigfd = he_signals_init();
   std::string url = x.replay_in ? std::string("file://") + x.replay_in + "?speed=0"
@@ -332,12 +336,13 @@ int main(int argc, char **argv)
       if (period == 0 || next_frame < he_mono_us() - period) next_frame = he_mono_us() + period;
       trk::Image img[2];
       std::string why;
-      int64_t utime = he_utime_now();
+      int64_t utime = he_utime_now();   // without a frames file: read now
       int n = video.next(&a.fc, img, &why);
       if (n == 0) {
-        he_info("source ended after %lld frames", (long long)video.seq());
+        he_info("source ended after %lld frames", (long long)video.frames());
         break;
       }
+      if (video.timed()) utime = video.utime();
       if (n < 0) a.drop(why);
       else a.process(img, utime, video.seq());
     }

@@ -2,12 +2,81 @@
 #include "trk_source.h"
 
 #include <algorithm>
+#include <cassert>
+#include <cerrno>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace trk {
+
+const char kFramesFile[] = "frames.txt";
+
+namespace {
+
+// One integer token at *p (after blanks); advances *p. False if there is none or it overflows.
+bool parse_int64(const char **p, int64_t *out)
+{
+  while (**p == ' ' || **p == '\t') (*p)++;
+  if (!**p) return false;
+  char *end = nullptr;
+  errno = 0;
+  long long v = strtoll(*p, &end, 10);
+  if (end == *p || errno == ERANGE || (*end && *end != ' ' && *end != '\t')) return false;
+  *p = end;
+  *out = (int64_t)v;
+  return true;
+}
+
+}  // namespace
+
+int frames_load(const std::string &path, std::vector<int64_t> *seqs, std::vector<int64_t> *utimes,
+                std::string *err)
+{
+  seqs->clear();
+  utimes->clear();
+  std::ifstream in(path);
+  if (!in) {
+    *err = path + ": cannot be read";
+    return -1;
+  }
+  std::string line;
+  int n = 0;
+  auto bad = [&](const std::string &why) {
+    *err = path + ":" + std::to_string(n) + ": " + why;
+    return -1;
+  };
+  while (std::getline(in, line)) {
+    n++;
+    size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t'))
+      line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    const char *p = line.c_str();
+    int64_t seq, utime;
+    if (!parse_int64(&p, &seq) || !parse_int64(&p, &utime) || *p)
+      return bad("expected 'seq utime' (two integers), got '" + line + "'");
+    if (seq < 0) return bad("seq " + std::to_string(seq) + " is negative");
+    if (utime <= 0) return bad("utime " + std::to_string(utime) + " is not a capture time (us > 0)");
+    if (!seqs->empty() && seq <= seqs->back())
+      return bad("seq " + std::to_string(seq) + " does not follow the previous frame's " +
+                 std::to_string(seqs->back()));
+    if (!utimes->empty() && utime < utimes->back())
+      return bad("utime " + std::to_string(utime) + " is before the previous frame's " +
+                 std::to_string(utimes->back()));
+    seqs->push_back(seq);
+    utimes->push_back(utime);
+  }
+  if (in.bad()) {
+    *err = path + ": read error";
+    return -1;
+  }
+  return 0;
+}
 
 std::string frame_check_image(FrameCheck *fc, const uint8_t *data, int width, int height,
                               int stride, long size)
@@ -108,6 +177,49 @@ int VideoSource::open(const Config &cfg, std::string *err)
     }
     if (reopen(s, err) != 0) return -1;
   }
+  return open_times(err);
+}
+
+// The rule: two image folders in one parent folder that holds kFramesFile are timed by it.
+int VideoSource::open_times(std::string *err)
+{
+  namespace fs = std::filesystem;
+  times_path_.clear();
+  seqs_.clear();
+  utimes_.clear();
+  frames_ = seq_ = utime_ = 0;
+  if (camera_ || !st_[0].folder || !st_[1].folder) return 0;
+  fs::path dir[2], file[2];
+  bool has[2];
+  for (int k = 0; k < 2; k++) {
+    std::error_code ec;
+    dir[k] = fs::canonical(st_[k].path, ec).parent_path();
+    file[k] = dir[k] / kFramesFile;
+    has[k] = !ec && fs::exists(file[k], ec);
+  }
+  if (!has[0] && !has[1]) return 0;
+  int k = has[0] ? 0 : 1;
+  if (dir[0] != dir[1]) {
+    *err = file[k].string() + " is beside video" + std::to_string(k) + " only: video0 and video1 "
+           "must be folders in the same folder for their frames file";
+    return -1;
+  }
+  if (loop_) {
+    *err = file[k].string() + ": loop = true would repeat its seqs and capture times";
+    return -1;
+  }
+  std::vector<int64_t> seqs, utimes;
+  if (frames_load(file[k].string(), &seqs, &utimes, err) != 0) return -1;
+  for (int c = 0; c < 2; c++)
+    if (st_[c].files.size() != seqs.size()) {
+      *err = file[k].string() + ": " + std::to_string(seqs.size()) + " frames for " +
+             std::to_string(st_[c].files.size()) + " images in video" + std::to_string(c) + " '" +
+             st_[c].path + "'";
+      return -1;
+    }
+  seqs_ = std::move(seqs);
+  utimes_ = std::move(utimes);
+  times_path_ = file[k].string();
   return 0;
 }
 
@@ -154,7 +266,15 @@ int VideoSource::next(FrameCheck *fc, Image img[2], std::string *why)
     for (int k = 0; k < 2; k++) r[k] = read(st_[k], &w[k]);
   }
   if (r[0] == 0 || r[1] == 0) return 0;
-  seq_++;
+  frames_++;
+  if (timed()) {
+    // folders of as many images as the file has lines, no loop (open_times)
+    assert((size_t)frames_ <= seqs_.size());
+    seq_ = seqs_[(size_t)frames_ - 1];
+    utime_ = utimes_[(size_t)frames_ - 1];
+  } else {
+    seq_++;
+  }
   for (int k = 0; k < 2; k++)
     if (r[k] < 0) {
       *why = "camera " + std::to_string(k) + ": " + w[k];

@@ -1,6 +1,6 @@
 // Check runner for the tracker (tracker/): edge and line accuracy, corner accuracy and lock at
 // speed, occlusion, setpoints (Figure 6) and line2, frame checks (garbage frames), commands,
-// configuration, image-folder source; never lost: fast motion, no predictor, missing frames, a
+// configuration, image-folder source (with a frames file); never lost: fast motion, no predictor, missing frames, a
 // corner leaving the image, epipolar re-acquisition, derived features over a lost corner, wrong
 // candidates rejected, a hidden line segment. Rendered images with exact truth (render/).
 #include <cmath>
@@ -703,6 +703,107 @@ START_TEST(test_source__video_files)
 }
 END_TEST
 
+// Footage from `tools/handeye record-video`: the folders' parent holds frames.txt, whose seq and
+// capture time each pair carries; bad lines are errors naming file:line; without the file the
+// pairs are numbered from 1.
+START_TEST(test_source__frames_file)
+{
+  namespace fs = std::filesystem;
+  std::string dir = "build-tmp-test-tracker-timed";
+  fs::remove_all(dir);
+  fs::create_directories(dir + "/rec/cam0");
+  fs::create_directories(dir + "/rec/cam1");
+  fs::create_directories(dir + "/other/cam1");
+  Scene sc;
+  Rect r{300, 240, 90, 94, 0.1};
+  for (int f = 0; f < 4; f++) {
+    r.cx = 300 + 3 * f;
+    sc.begin();
+    sc.rect(r);
+    sc.finish();
+    cv::Mat m(480, 640, CV_8UC1, sc.img.data());
+    char name[64];
+    snprintf(name, sizeof name, "/%06d.png", f);
+    for (const char *cam : {"/rec/cam0", "/rec/cam1", "/other/cam1"})
+      ck_assert(cv::imwrite(dir + cam + name, m));
+  }
+  auto write = [&](const std::string &text) {
+    FILE *f = fopen((dir + "/rec/frames.txt").c_str(), "w");
+    ck_assert(f);
+    fputs(text.c_str(), f);
+    fclose(f);
+  };
+  trk::Config cfg;
+  cfg.source = trk::SRC_VIDEO;
+  snprintf(cfg.video0, sizeof cfg.video0, "%s/rec/cam0", dir.c_str());
+  snprintf(cfg.video1, sizeof cfg.video1, "%s/rec/cam1/", dir.c_str());
+  trk::VideoSource vs;
+  trk::FrameCheck fc;
+  trk::Image img[2];
+  std::string err, why;
+  // no frames file: numbered from 1
+  ck_assert_msg(vs.open(cfg, &err) == 0, "%s", err.c_str());
+  ck_assert(!vs.timed());
+  for (int f = 1; f <= 4; f++) {
+    ck_assert_int_eq(vs.next(&fc, img, &why), 1);
+    ck_assert_int_eq(vs.seq(), f);
+  }
+  ck_assert_int_eq(vs.next(&fc, img, &why), 0);
+  ck_assert_int_eq(vs.frames(), 4);
+  // the recorded seqs (a gap) and capture times
+  const int64_t t0 = 1700000000000000LL;
+  write("# seq utime\n\n35 1700000000000000\n36 1700000000050000  # a comment\r\n"
+        "38 1700000000150000\n39\t1700000000200000\n");
+  ck_assert_msg(vs.open(cfg, &err) == 0, "%s", err.c_str());
+  ck_assert(vs.timed());
+  ck_assert(vs.times_path().size() > 15 &&
+            vs.times_path().compare(vs.times_path().size() - 15, 15, "/rec/frames.txt") == 0);
+  trk::Tracker t;
+  r.cx = 300;
+  int i = place_corner(&t, "tl", r, 0, 0.5, 0.5, 0);
+  const int64_t seqs[] = {35, 36, 38, 39}, dts[] = {0, 50000, 150000, 200000};
+  for (int f = 0; f < 4; f++) {
+    ck_assert_int_eq(vs.next(&fc, img, &why), 1);
+    ck_assert_int_eq(vs.seq(), seqs[f]);
+    ck_assert(vs.utime() == t0 + dts[f]);
+    t.process(img, vs.utime());
+    r.cx = 300 + 3 * f;
+    ck_assert_int_eq(t.get(i)->cam[0].status, trk::ST_OK);
+    ck_assert(corner_err(t, i, r, 0) < 0.05);
+  }
+  ck_assert_int_eq(vs.next(&fc, img, &why), 0);
+  // bad files: file:line and the reason
+  const struct { const char *text, *want; } bad[] = {
+      {"35 1700000000000000\n36 17x\n", "frames.txt:2: expected 'seq utime'"},
+      {"35 1700000000000000\n\n# c\n36\n", "frames.txt:4: expected 'seq utime'"},
+      {"35 1700000000000000 7\n", "frames.txt:1: expected 'seq utime'"},
+      {"35 1700000000000000\n36 1700000000050000\n36 1700000000100000\n",
+       "frames.txt:3: seq 36 does not follow the previous frame's 36"},
+      {"35 1700000000000000\n36 1699999999990000\n", "frames.txt:2: utime 1699999999990000 is before"},
+      {"-1 1700000000000000\n", "frames.txt:1: seq -1 is negative"},
+      {"1 0\n", "frames.txt:1: utime 0 is not a capture time"},
+      {"1 99999999999999999999\n", "frames.txt:1: expected 'seq utime'"},
+      {"1 1700000000000000\n2 1700000000050000\n3 1700000000100000\n",
+       "frames.txt: 3 frames for 4 images in video0"},
+  };
+  for (const auto &b : bad) {
+    write(b.text);
+    ck_assert_msg(vs.open(cfg, &err) != 0 && err.find(b.want) != std::string::npos,
+                  "'%s': got '%s'", b.text, err.c_str());
+  }
+  write("1 1700000000000000\n2 1700000000050000\n3 1700000000100000\n4 1700000000150000\n");
+  ck_assert_msg(vs.open(cfg, &err) == 0, "%s", err.c_str());
+  cfg.loop = true;
+  ck_assert_msg(vs.open(cfg, &err) != 0 && err.find("loop = true") != std::string::npos, "%s",
+                err.c_str());
+  cfg.loop = false;
+  snprintf(cfg.video1, sizeof cfg.video1, "%s/other/cam1", dir.c_str());
+  ck_assert_msg(vs.open(cfg, &err) != 0 && err.find("same folder") != std::string::npos, "%s",
+                err.c_str());
+  fs::remove_all(dir);
+}
+END_TEST
+
 // ---------------------------------------------------------------------------------------------
 // Never lost: prediction on time, re-placing, lost search, siblings, epipolar line, derived
 // ---------------------------------------------------------------------------------------------
@@ -1260,6 +1361,7 @@ int main(void)
       {"config", "cameras_file", test_config__cameras_file, 30},
       {"source", "image_folders", test_source__image_folders, 30},
       {"source", "video_files", test_source__video_files, 30},
+      {"source", "frames_file", test_source__frames_file, 30},
       {"tracker", "16px_per_frame_never_lost", test_tracker__16px_per_frame_never_lost, 240},
       {"tracker", "8px_per_frame_without_predictor_never_lost",
        test_tracker__8px_per_frame_without_predictor_never_lost, 240},
