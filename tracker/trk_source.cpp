@@ -61,7 +61,8 @@ int frames_load(const std::string &path, std::vector<int64_t> *seqs, std::vector
     if (!parse_int64(&p, &seq) || !parse_int64(&p, &utime) || *p)
       return bad("expected 'seq utime' (two integers), got '" + line + "'");
     if (seq < 0) return bad("seq " + std::to_string(seq) + " is negative");
-    if (utime <= 0) return bad("utime " + std::to_string(utime) + " is not a capture time (us > 0)");
+    if (utime <= 0)
+      return bad("utime " + std::to_string(utime) + " is not a capture time (us > 0)");
     if (!seqs->empty() && seq <= seqs->back())
       return bad("seq " + std::to_string(seq) + " does not follow the previous frame's " +
                  std::to_string(seqs->back()));

@@ -21,6 +21,7 @@ COMMANDS = {
     "run": ("hetools.run", "run a task file and follow it to DONE"),
     "perturb": ("hetools.perturb", "move/rotate a simulated camera, occlude, noise, freeze"),
     "record": ("hetools.record", "record the bus to an LCM log (lcm-logger)"),
+    "record-video": ("hetools.record_video", "record the cameras: PNG folders + frames.txt (source = video)"),
     "play": ("hetools.play", "replay an LCM log onto the bus (lcm-logplayer)"),
     "plot": ("hetools.plot", "PNG plots of a log: tool path, velocities, positions, error"),
     "demo": ("hetools.demo", "the main job: the simulated system under the supervisor"),
