@@ -26,7 +26,8 @@ const he_cfg_entry_t kTable[] = {
     {"tracker", "video0", HE_CFG_STRING, 0, 0, "", F(video0), 256, nullptr,
      "source = video: camera 0's video file or folder of images (sorted by name)"},
     {"tracker", "video1", HE_CFG_STRING, 0, 0, "", F(video1), 256, nullptr,
-     "source = video: camera 1's video file or folder of images"},
+     "source = video: camera 1's video file or folder of images (two folders beside a "
+     "frames.txt: its seq and capture time per pair)"},
     {"tracker", "camera0", HE_CFG_INT, 0, 63, "0", F(camera0), 0, nullptr,
      "source = camera: device index of camera 0"},
     {"tracker", "camera1", HE_CFG_INT, 0, 63, "1", F(camera1), 0, nullptr,

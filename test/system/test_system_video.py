@@ -321,7 +321,9 @@ class Video(unittest.TestCase):
         bus.serve(0.5)
         self.assertIn(f"seq and capture time of each pair from {rec}/frames.txt", text(tlog))
         fb = list(bus.features)
-        # the same frames, stamped with the recording's seq and capture time
+        # the same frames, stamped with the recording's seq and capture time (the positions
+        # alone would not show the stamps: the window search lands on the same edges whatever
+        # small difference in prediction the reading clock's stamps make)
         self.assertEqual([f.seq for f in fa], seqs)
         self.assertEqual([f.seq for f in fb], seqs)
         self.assertEqual([f.utime for f in fa], [u for _, u in fr])
