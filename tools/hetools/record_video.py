@@ -125,8 +125,10 @@ class Writer:
     def run(self):
         while True:
             item = self.q.get()
-            if item is None or self.error:
+            if item is None:
                 return
+            if self.error:                # drained unwritten until finish()
+                continue
             index, seq, utime, images = item
             try:
                 for cam, im in zip(CAMS, images):
