@@ -351,7 +351,7 @@ class Video(unittest.TestCase):
         # what was compared is tracking: the corners held, the tool moved across the image
         self.assertGreaterEqual(tracked / slots, 0.95)
         self.assertGreater(motion, 10.0)
-        shutil.rmtree(d)                          # 50 MB of images and logs
+        shutil.rmtree(d)                          # ~130 MB of images and logs
 
 
 if __name__ == "__main__":
