@@ -1,8 +1,8 @@
-/* handeye-plant — the simulated arm, scene and stereo cameras (issue 4, DESIGN.md §1).
+/* handeye-plant — the simulated arm, scene and stereo cameras (DESIGN.md §1).
  *
  * Subscribes HANDEYE_TWIST and HANDEYE_SIM_CONTROL; publishes HANDEYE_ARM_STATE, HANDEYE_SIM_TRUTH
  * and HANDEYE_IMAGES (unless headless) at their configured rates on the simulation clock, and
- * HANDEYE_HEARTBEAT at 1 Hz. Runs in real time (or at [sim] speed); headless it runs at
+ * HANDEYE_HEARTBEAT at 4 Hz. Runs in real time (or at [sim] speed); headless it runs at
  * headless_speed (0 = as fast as possible). SIGINT/SIGTERM: the arm is brought to rest, then
  * exit 0. */
 #include <errno.h>

@@ -1,7 +1,7 @@
 // handeye-tracker — the vision machine (report §5): stereo frames in (HANDEYE_IMAGES over LCM,
 // two video files / image folders, or two live cameras), named features out (HANDEYE_FEATURES,
 // pixels, per-camera status and sigma), placement and setpoints by HANDEYE_TRACKER_COMMAND,
-// HEARTBEAT at 1 Hz with counters frames, dropped, features_lost. See docs/tracker.md.
+// HEARTBEAT at 4 Hz with counters frames, dropped, features_lost. See docs/tracker.md.
 #include <lcm/lcm.h>
 #include <poll.h>
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Daemon killed with SIGKILL (issue 7): the shipped system (config/system.ini) under
+"""Daemon killed with SIGKILL: the shipped system (config/system.ini) under
 'tools/handeye up --headless' on port 7802 (images 7803); a position skill moving tool.bl
 onto target.tr; SIGKILL of handeyed while the arm moves (its last TWIST is not zero). Asserts, on ARM_STATE: plant_sim's dead-man trips (state
 DEADMAN) and the arm is at rest (tool speed < 0.5 mm/s, every joint rate < 1e-3 rad/s) within

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Three machines (issue 7): the report's vision machine (tracker), workstation (handeyed, and
+"""Three machines: the report's vision machine (tracker), workstation (handeyed, and
 the operator's tools: init-tracker, the skill request, this test's listener) and arm PC
 (plant_sim) each in a network namespace of its own, joined by veth pairs to a bridge that
 lives in a fourth namespace (nothing is added to the host's network): 10.231.7.0/24, multicast

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Log playback (issue 7): the logs of test/data/ (recorded from this system by
+"""Log playback: the logs of test/data/ (recorded from this system by
 'tools/handeye record-testdata') replayed deterministically into the real processes, their
 outputs compared with what the live processes published when the logs were recorded.
 

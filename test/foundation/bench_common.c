@@ -40,6 +40,7 @@ static int bench_features(void)
   for (int i = 0; i < N; i++) {
     snprintf(names[i], sizeof names[i], "obj%d.c%d", i / 4, i % 4);
     f[i].name = names[i];
+    f[i].cmd_sender = "";
     f[i].kind = (int8_t)(i % 2);
     for (int c = 0; c < 2; c++) {
       f[i].u_px[c] = 100 + i;

@@ -1,4 +1,4 @@
-"""The real system under the supervisor for the skill tests (issue 7): config/system.ini's three
+"""The real system under the supervisor for the skill tests: config/system.ini's three
 processes on a test-private bus port with HANDEYE_IMAGES on the next port, run by
 'tools/handeye demo' (init-tracker, task, stations from SIM_TRUTH, log, clean stop)."""
 import json

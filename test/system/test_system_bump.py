@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A camera bumped mid-run (issue 7, the report's headline claim): the real system under the
+"""A camera bumped mid-run (the report's headline claim): the real system under the
 supervisor on port 7796 (images 7797), the TRUE camera 1 already 21.2 mm / 2.5 deg off the
 daemon's calibration, runs a short square task (touch, above, touch; twice) while
 'tools/handeye demo --bump' moves camera 1 by another 30 mm and turns it 3 deg (SIM_CONTROL)

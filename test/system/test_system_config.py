@@ -43,7 +43,7 @@ class Config(unittest.TestCase):
             self.assertEqual(p.argv[1:], ["--lcm-url", url] + extra[p.name])
             self.assertTrue(p.required)
             self.assertEqual(p.policy.restart, "always")
-            self.assertEqual(p.policy.hang_timeout_s, 3.0)
+            self.assertEqual(p.policy.hang_timeout_s, 4.0)
 
     def test_system__images_port_follows_the_bus_port(self):
         cfg = sysconfig.load(port=7792)

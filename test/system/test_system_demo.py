@@ -26,7 +26,7 @@ class Demo(unittest.TestCase):
         self.assertEqual(s["stations"], [])
         self.assertEqual(set(s["latency_ms"]), {"p50", "p99"})
         self.assertEqual(set(s["camera_offset"]), {"translation_mm", "rotation_deg"})
-        # the true camera 1 of config/cameras.ini: >= 2 cm and >= 2 deg off (issue 7)
+        # the true camera 1 of config/cameras.ini: >= 2 cm and >= 2 deg off
         self.assertGreaterEqual(s["camera_offset"]["translation_mm"], 20.0)
         self.assertGreaterEqual(s["camera_offset"]["rotation_deg"], 2.0)
         self.assertTrue(any("task not run" in n for n in s["notes"]), s["notes"])

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Pose skill (beta, eq. 11-13) on the real system (issue 7): plant_sim with
+"""Pose skill (beta, eq. 11-13) on the real system: plant_sim with
 config/scenes/pose.ini (three marker plates and the tool disk), the tracker with
 config/scenes/pose-tracker.ini (marker corners; the tool's bottom and left edges as line2
 features), handeyed, under the supervisor on port 7794 (images 7795); the TRUE camera 1 off

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Position skill (alpha, eq. 9-10) on the real system (issue 7): plant_sim, tracker and
+"""Position skill (alpha, eq. 9-10) on the real system: plant_sim, tracker and
 handeyed under the supervisor, udpm ttl=0 on port 7792 (images 7793), the TRUE camera 1 off
 the daemon's calibration by config/cameras.ini's 21.2 mm / 2.5 deg. tool.bl is driven onto
 target.tr; the TRUE distance of the two corners (SIM_TRUTH) must be < 1 mm."""

@@ -81,7 +81,7 @@ class Supervisor(unittest.TestCase):
             self.assertEqual(H.handeye("proc", "start", "handeyed", "--run-dir", d).returncode, 0)
             H.wait_for(lambda: (s := H.status(d)) and H.proc(s, "handeyed")["state"] == "READY",
                        10, "handeyed READY again")
-            # SIGKILL of the daemon (issue 7's fault test): restarted by the policy
+            # SIGKILL of the daemon: restarted by the policy
             dpid = H.proc(H.status(d), "handeyed")["pid"]
             os.kill(dpid, 9)
             st = H.wait_for(lambda: (s := H.status(d)) and H.proc(s, "handeyed")["pid"]
