@@ -473,7 +473,7 @@ void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double las
   if (rc != 0) {
     out->fault = fault_of(rc, vo.sigma_min, sk->sigma_min);
     if (rc == VS_E_UNOBSERVED)
-      snprintf(out->why, sizeof out->why, "no error row observed: %s", missing);
+      snprintf(out->why, sizeof out->why, "no error row observed: %.130s", missing);
     else
       snprintf(out->why, sizeof out->why, "%s (cond(J) %.3g)", vs_strerror(rc), vo.cond);
     memset(out->v_mmps, 0, sizeof out->v_mmps);
