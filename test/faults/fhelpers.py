@@ -315,6 +315,45 @@ def move_then_sigkill(tc, run_dir, sup, url, bus, name, settle_s=1.5, arm_goes_o
     return v_kill, pid, t_kill, msgs
 
 
+def rerun_converges(tc, url, bus, measured, tol_mm=1.0):
+    """The position skill tool.bl onto target.tr, followed to CONVERGED (exit 0), then the TRUE
+    corner distance from SIM_TRUTH below tol_mm, printed as 'MEASURED <measured>'."""
+    r = position(url, "target.tr", "tool.bl", wait=True, timeout=60)
+    tc.assertEqual(r.returncode, 0, r.stdout[-2000:] + r.stderr)
+    time.sleep(0.3)
+    err = touch_error(bus.truth)
+    print(f"MEASURED {measured} {err:.3f}")
+    tc.assertLess(err, tol_mm)
+    return err
+
+
+def converged_after(tc, bus, t, timeout, what, tol_mm=1.0, measured=None):
+    """Waits for a STATUS CONVERGED stamped after wall time t, then (after 0.5 s) asserts the
+    TRUE corner distance tool.bl - target.tr below tol_mm (printed as 'MEASURED <measured>')."""
+    def converged():
+        ok = [s for s in list(bus.status) if s.utime / 1e6 > t
+              and s.state == status_t.STATE_CONVERGED]
+        return ok or None
+    H.wait_for(converged, timeout, what)
+    time.sleep(0.5)
+    err = touch_error(bus.truth)
+    if measured:
+        print(f"MEASURED {measured} {err:.3f}")
+    tc.assertLess(err, tol_mm)
+    return err
+
+
+def shut(tc, run_dir, sup, bus=None, watch=None):
+    """The end of every fault test: the freeze watch and the bus closed, the supervisor
+    stopped, exit 0 (else its output's tail)."""
+    if watch:
+        watch.stop()
+    if bus:
+        bus.close()
+    code = H.stop(sup)
+    tc.assertEqual(code, 0, tail(os.path.join(run_dir, "up.out")))
+
+
 def kill_and_reap(sup, run_dir):
     """Stops the supervisor (SIGTERM, then SIGKILL of its group on a hang); returns its code."""
     try:

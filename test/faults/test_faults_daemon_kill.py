@@ -54,19 +54,10 @@ class DaemonKill(unittest.TestCase):
             self.assertIsNotNone(F.rest_time(bus.arm_since(t_kill), t_kill),
                                  "the arm stayed at rest without a daemon")
 
-            r = F.position(url, "target.tr", "tool.bl", wait=True, timeout=60)
-            self.assertEqual(r.returncode, 0, r.stdout[-2000:] + r.stderr)
-            time.sleep(0.3)
-            err = F.touch_error(bus.truth)
-            print(f"MEASURED daemon_kill.new_request_true_error_mm {err:.3f}")
-            self.assertLess(err, TRUE_TOL_MM)
+            F.rerun_converges(self, url, bus, "daemon_kill.new_request_true_error_mm",
+                              TRUE_TOL_MM)
         finally:
-            if watch:
-                watch.stop()
-            if bus:
-                bus.close()
-            code = H.stop(sup)
-            self.assertEqual(code, 0, F.tail(os.path.join(d, "up.out")))
+            F.shut(self, d, sup, bus, watch)
 
 
 if __name__ == "__main__":

@@ -94,17 +94,9 @@ class PlantKill(unittest.TestCase):
                 self.assertTrue(F.at_rest(m), f"the restarted plant moves: {F.speed(m):.2f} mm/s")
 
             print(F.init_tracker(url))
-            r = F.position(url, "target.tr", "tool.bl", wait=True, timeout=60)
-            self.assertEqual(r.returncode, 0, r.stdout[-2000:] + r.stderr)
-            time.sleep(0.3)
-            err = F.touch_error(bus.truth)
-            print(f"MEASURED plant_kill.rerun_true_error_mm {err:.3f}")
-            self.assertLess(err, TRUE_TOL_MM)
+            F.rerun_converges(self, url, bus, "plant_kill.rerun_true_error_mm", TRUE_TOL_MM)
         finally:
-            if bus:
-                bus.close()
-            code = H.stop(sup)
-            self.assertEqual(code, 0, F.tail(os.path.join(d, "up.out")))
+            F.shut(self, d, sup, bus)
 
 
 if __name__ == "__main__":

@@ -114,8 +114,11 @@ class StopLost(unittest.TestCase):
             self.assertGreater(gap0, v * STOP_BOUND_S + 10.0, "the target too near to tell")
             self.assertTrue(F.at_rest(first), f"moving after the blackout: {F.speed(first):.1f}")
             self.assertLessEqual(went, v * STOP_BOUND_S)
-            self.assertLessEqual(first.last_twist_utime / 1e6, t_cut + 0.1,
-                                 "a twist was taken during the blackout")
+            # the last twist it took: one from before the cut, or one sent after the link's
+            # return (the daemon's zero), never one from inside the blackout
+            u = first.last_twist_utime / 1e6
+            self.assertFalse(t_cut + 0.1 < u < t_back - 0.05,
+                             f"a twist computed {u - t_cut:.3f} s into the blackout was taken")
 
             def idle():
                 st = bus.status[-1] if bus.status else None
@@ -135,10 +138,7 @@ class StopLost(unittest.TestCase):
             print(f"MEASURED stop_lost.target_gap_mm {gap:.1f}")
             self.assertGreater(gap, 5.0, "the target was not reached")
         finally:
-            if bus:
-                bus.close()
-            code = H.stop(sup)
-            self.assertEqual(code, 0, F.tail(os.path.join(d, "up.out")))
+            F.shut(self, d, sup, bus)
 
 
 if __name__ == "__main__":

@@ -98,19 +98,9 @@ class TrackerKill(unittest.TestCase):
             # re-place the corners; the re-run converges on the truth
             print(F.init_tracker(url))
             self.assertTrue(bus.all_tracked(), "the new tracker locked on")
-            r = F.position(url, "target.tr", "tool.bl", wait=True, timeout=60)
-            self.assertEqual(r.returncode, 0, r.stdout[-2000:] + r.stderr)
-            time.sleep(0.3)
-            err = F.touch_error(bus.truth)
-            print(f"MEASURED tracker_kill.rerun_true_error_mm {err:.3f}")
-            self.assertLess(err, TRUE_TOL_MM)
+            F.rerun_converges(self, url, bus, "tracker_kill.rerun_true_error_mm", TRUE_TOL_MM)
         finally:
-            if watch:
-                watch.stop()
-            if bus:
-                bus.close()
-            code = H.stop(sup)
-            self.assertEqual(code, 0, F.tail(os.path.join(d, "up.out")))
+            F.shut(self, d, sup, bus, watch)
 
 
 if __name__ == "__main__":

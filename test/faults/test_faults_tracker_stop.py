@@ -49,28 +49,16 @@ class TrackerStop(unittest.TestCase):
             print(f"MEASURED tracker_stop.rest_after_stop_s {t_rest:.3f} (host frozen {frozen:.3f})")
             self.assertLessEqual(t_rest - frozen, STOP_BOUND_S)
 
-            def converged():
-                ok = [s for s in list(bus.status) if s.utime / 1e6 > t_cont
-                      and s.state == F.status_t.STATE_CONVERGED]
-                return ok or None
-            H.wait_for(converged, 30, "the skill converged after the tracker came back")
+            F.converged_after(self, bus, t_cont, 30, "the skill converged after the tracker "
+                              "came back", TRUE_TOL_MM, "tracker_stop.true_error_mm")
             after = [s for s in list(bus.status) if s.utime / 1e6 > t_stop]
             self.assertTrue(any("holding" in s.message for s in after), "the daemon held")
             faults = [s for s in after if s.state == F.status_t.STATE_FAULT]
             self.assertFalse(faults, faults[0].message if faults else "")
             p = H.proc(H.status(d), "handeye-tracker")
             self.assertEqual((p["pid"], p["restarts"]), (pid, 0), "the tracker was not restarted")
-            time.sleep(0.5)
-            err = F.touch_error(bus.truth)
-            print(f"MEASURED tracker_stop.true_error_mm {err:.3f}")
-            self.assertLess(err, TRUE_TOL_MM)
         finally:
-            if watch:
-                watch.stop()
-            if bus:
-                bus.close()
-            code = H.stop(sup)
-            self.assertEqual(code, 0, F.tail(os.path.join(d, "up.out")))
+            F.shut(self, d, sup, bus, watch)
 
 
 if __name__ == "__main__":

@@ -75,23 +75,13 @@ def run_blinded(tc, port, blind, unblind, blind_s, tag):
         H.wait_for(found_again, 15, "tool.bl found again in camera 0")
         print(f"MEASURED {tag}.found_again_s {time.time() - t_back:.2f} (upper bound)")
 
-        def converged():
-            ok = [s for s in list(bus.status) if s.utime / 1e6 > t_back
-                  and s.state == F.status_t.STATE_CONVERGED]
-            return ok or None
-        H.wait_for(converged, 40, "the skill converged after camera 0 saw again")
+        F.converged_after(tc, bus, t_back, 40, "the skill converged after camera 0 saw again",
+                          TRUE_TOL_MM, f"{tag}.true_error_mm")
         faults = [s for s in list(bus.status) if s.utime / 1e6 > t_blind
                   and s.state in (F.status_t.STATE_FAULT, F.status_t.STATE_FAILED)]
         tc.assertFalse(faults, faults[0].message if faults else "")
-        time.sleep(0.5)
-        err = F.touch_error(bus.truth)
-        print(f"MEASURED {tag}.true_error_mm {err:.3f}")
-        tc.assertLess(err, TRUE_TOL_MM)
     finally:
-        if bus:
-            bus.close()
-        code = H.stop(sup)
-        tc.assertEqual(code, 0, F.tail(os.path.join(d, "up.out")))
+        F.shut(tc, d, sup, bus)
 
 
 def perturb(url, *args):

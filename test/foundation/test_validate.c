@@ -900,7 +900,7 @@ static const efield_t efields[] = {
     {T_SKILL, "skill_request_t.skill", e_sk_skill, -1},
     {T_SKILL, "skill_request_t.approach", e_sk_appr, 2},
     {T_STATUS, "status_t.state", e_st_state, 7},
-    {T_STATUS, "status_t.fault", e_st_fault, 13},
+    {T_STATUS, "status_t.fault", e_st_fault, 14},
     {T_STATUS, "status_t.fault", e_st_fault, -1},
     {T_STATUS, "status_t.skill", e_st_skill, 8},
     {T_HEARTBEAT, "heartbeat_t.health", e_hb_health, 3},

@@ -36,7 +36,7 @@ class Config(unittest.TestCase):
                  "handeye-tracker": ["--set", "tracker.images_lcm_url=" + cfg.images_url],
                  "handeyed": ["--set", "safety.feature_stale_frames=6",
                               "--set", "safety.arm_stale_ms=350",
-                              "--set", "safety.stale_hold_ms=250"]}
+                              "--set", "safety.stale_hold_ms=2000"]}
         for p in cfg.processes:
             self.assertEqual(p.argv[0], os.path.join(sysconfig.paths.BIN, p.name))
             url = cfg.lcm_url_images if p.name == "handeye-tracker" else cfg.lcm_url

@@ -116,9 +116,9 @@ class Lab:
             f.u_px.append(tl[c][0]), f.v_px.append(tl[c][1]), f.nx.append(nx), f.ny.append(ny)
             f.d_px.append(nx * tl[c][0] + ny * tl[c][1])
         f.sigma_px = [0.05, 0.05]
+        f.cmd_sender, f.cmd_seq = "", 0
         fs.append(f)
         m.nfeatures, m.features = len(fs), fs
-        m.nacks, m.ack_sender, m.ack_seq = 0, [], []
         return m
 
     def status(self):

@@ -485,7 +485,10 @@ def parse_args(argv):
                     help="--calibrate: solve the focal lengths, principal points and k1 too")
     ap.add_argument("--strict", action="store_true",
                     help=f"exit 1 unless the task completed with every touch station within "
-                         f"{TOLERANCE_MM:g} mm and every touch move within {MOVE_TIME_S:g} s")
+                         f"{TOLERANCE_MM:g} mm and every touch move within --max-move-s")
+    ap.add_argument("--max-move-s", type=float, default=MOVE_TIME_S, metavar="S",
+                    help="--strict: the longest touch move, s (default %(default)g: the "
+                         "report's 3 s)")
     a = ap.parse_args(argv)
     if not a.duration > 0:
         sys.exit("handeye demo: --duration must be > 0")
@@ -596,15 +599,15 @@ def judged(stations):
             if st["true_error_mm"] is not None and "approximate" not in st["measured"]]
 
 
-def strict_failures(summary):
+def strict_failures(summary, max_move_s=MOVE_TIME_S):
     """Why --strict fails: not completed, a touch station beyond TOLERANCE_MM, a touch move
-    beyond MOVE_TIME_S."""
+    beyond max_move_s."""
     why = [] if summary["completed"] else ["the task did not complete"]
     for st in judged(summary["stations"]):
         if st["true_error_mm"] > TOLERANCE_MM:
             why.append(f"station '{st['name']}' {st['true_error_mm']:.2f} mm > {TOLERANCE_MM:g} mm")
-        if st["move_time_s"] > MOVE_TIME_S:
-            why.append(f"station '{st['name']}' move {st['move_time_s']:.2f} s > {MOVE_TIME_S:g} s")
+        if st["move_time_s"] > max_move_s:
+            why.append(f"station '{st['name']}' move {st['move_time_s']:.2f} s > {max_move_s:g} s")
     return why
 
 
@@ -729,7 +732,7 @@ def main(argv):
         clean = stop_system(sysm, notes) and clean
     clean = plot_log(a, cfg, log_path, summary, notes) and clean
     if a.strict:
-        why = strict_failures(summary)
+        why = strict_failures(summary, a.max_move_s)
         notes += [f"strict: {w}" for w in why]
         clean = clean and not why
     summary["targets"] = {"true_error_mm": TOLERANCE_MM, "move_time_s": MOVE_TIME_S}
