@@ -45,6 +45,7 @@ int main(void) {
   static double t[NCYC];
   const vs_skill_kind_t kinds[] = {VS_SKILL_POSITION, VS_SKILL_POSE, VS_SKILL_ALIGN, VS_SKILL_GAMMA};
   const char *names[] = {"position", "pose", "align", "gamma"};
+  int failed = 0;
   for (int k = 0; k < 4; k++) {
     vs_skill_params_t p;
     vs_skill_params_default(&p);
@@ -70,8 +71,12 @@ int main(void) {
     qsort(t, NCYC, sizeof t[0], cmp);
     printf("BENCH vs.%s_cycle_us_median %.2f us\n", names[k], t[NCYC / 2]);
     printf("BENCH vs.%s_cycle_us_p99 %.2f us\n", names[k], t[NCYC * 99 / 100]);
-    if (bad) fprintf(stderr, "bench_libvs: %s: %d cycles returned an error\n", names[k], bad);
+    if (bad) {
+      fprintf(stderr, "bench_libvs: error: %s: %d of %d cycles returned an error: the timing "
+              "is not of a working cycle\n", names[k], bad, NCYC);
+      failed = 1;
+    }
     vs_skill_destroy(s);
   }
-  return 0;
+  return failed;
 }
