@@ -8,3 +8,8 @@ handeye_check_test(NAME test_calib SOURCES test_calib.c tc_scene.c tl_util.c
   LIBS vs hecommon m TIMEOUT 300)
 target_include_directories(test_calib PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_calib handeye-calib-solve)
+# The report's Tables 1 and 2 (paper-tables --json) against the report: a regression test.
+add_test(NAME test_paper_tables COMMAND ${CMAKE_SOURCE_DIR}/.venv/bin/python
+  ${CMAKE_CURRENT_SOURCE_DIR}/test_paper_tables.py WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(test_paper_tables PROPERTIES LABELS unit TIMEOUT 120
+  ENVIRONMENT "HANDEYE_ROOT=${CMAKE_SOURCE_DIR};HANDEYE_BUILD=${CMAKE_BINARY_DIR}")

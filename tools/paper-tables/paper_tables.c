@@ -55,7 +55,8 @@ static const char *HELP =
     "\n"
     "--seeds N       seeds per cell (default 10, >= 1); seed k of every cell is the same stream.\n"
     "--steps N       control cycles per run (default 1000).\n"
-    "--json          one JSON object: {\"k2\", \"seeds\", \"table1\": [cell...], \"table2\": [cell...]}\n"
+    "--json          one JSON object: {\"k2\", \"seeds\", \"failed_cycles\", \"table1\": [cell...],\n"
+    "                \"table2\": [cell...]} (failed_cycles: control cycles that returned an error)\n"
     "                Table 1 cell {baseline_mm, rotation_deg, target: [x, y, z], rms_mm, sd_mm,\n"
     "                paper_mm}; Table 2 cell {baseline_mm, rotation_deg, config, rms_mm, sd_mm,\n"
     "                rms_deg: [L, M], paper_mm, paper_deg: [L, M]}.\n";
@@ -378,7 +379,8 @@ int main(int argc, char **argv) {
   free(v);
   const char *cn = "ABC";
   if (opt.json) {
-    printf("{\"k2\": %g, \"seeds\": %d, \"table1\": [", opt.k2, opt.seeds);
+    printf("{\"k2\": %g, \"seeds\": %d, \"failed_cycles\": %d, \"table1\": [", opt.k2, opt.seeds,
+           fails);
     for (int row = 0, first = 1; row < 5; row++)
       for (int t = 0; t < 3; t++, first = 0)
         printf("%s{\"baseline_mm\": %g, \"rotation_deg\": %g, \"target\": [%g, %g, %g], \"rms_mm\": %.4f, "
