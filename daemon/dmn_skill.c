@@ -2,6 +2,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "lcmtypes/handeye_skill_request_t.h"
@@ -103,10 +104,15 @@ int dmn_skill_set_cameras(dmn_skill_t *sk, const he_camera_cfg_t cam[2], char *w
 dmn_skill_t *dmn_skill_create(const he_camera_cfg_t cam[2], double k3, double k4, double z_max,
                               char *why, size_t whylen)
 {
-  static dmn_skill_t one;        /* the daemon runs one skill runner: no heap for it */
-  dmn_skill_t *sk = &one;
-  memset(sk, 0, sizeof *sk);
-  if (rig_of(&sk->rig, sk->fx, cam, why, whylen) != 0) return NULL;
+  dmn_skill_t *sk = calloc(1, sizeof *sk);
+  if (!sk) {
+    snprintf(why, whylen, "out of memory for the skill runner");
+    return NULL;
+  }
+  if (rig_of(&sk->rig, sk->fx, cam, why, whylen) != 0) {
+    free(sk);
+    return NULL;
+  }
   vs_skill_params_default(&sk->prm);
   sk->prm.k3 = k3;
   sk->prm.k4 = k4;
@@ -127,10 +133,8 @@ dmn_skill_t *dmn_skill_create(const he_camera_cfg_t cam[2], double k3, double k4
 void dmn_skill_destroy(dmn_skill_t *sk)
 {
   if (!sk) return;
-  for (int k = 0; k < NKINDS; k++) {
-    vs_skill_destroy(sk->vs[k]);
-    sk->vs[k] = NULL;
-  }
+  for (int k = 0; k < NKINDS; k++) vs_skill_destroy(sk->vs[k]);
+  free(sk);
 }
 
 /* Adds "NAME@camK" to the list of missing role features (once). */

@@ -45,9 +45,9 @@ typedef struct {
 
 typedef struct dmn_skill dmn_skill_t;
 
-/* Creates the skill runner for the nominal cameras (the six libvs skill objects are the only
- * allocation; the runner itself is static storage: one per process). Returns NULL on a bad
- * camera model (why filled). dmn_skill_destroy frees the libvs objects; NULL does nothing. */
+/* Creates a skill runner for the nominal cameras: the runner and its six libvs skill objects
+ * are allocated here, once, never in a cycle. Returns NULL on a bad camera model or no memory
+ * (why filled). dmn_skill_destroy frees it all; NULL does nothing. */
 dmn_skill_t *dmn_skill_create(const he_camera_cfg_t cam[2], double k3, double k4, double z_max,
                               char *why, size_t whylen);
 void dmn_skill_destroy(dmn_skill_t *sk);
