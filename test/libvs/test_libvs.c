@@ -896,6 +896,80 @@ START_TEST(test_stability__map_boundary_matches_eq27_30) {
 }
 END_TEST
 
+/* The 2-D projection of 4.1 written out here, independently of libvs: camera i at
+ * (-+l/2, 0), optical axis (sin th, cos th), image axis (cos th, -sin th), u = x'/z'. */
+static void proj2d(double u[2], const vs_cam2d_t *c, double x, double z) {
+  const double cx[2] = {-c->l / 2, c->l / 2}, th[2] = {c->th1, c->th2};
+  for (int i = 0; i < 2; i++) {
+    double dx = x - cx[i], dz = z;
+    u[i] = (cos(th[i]) * dx - sin(th[i]) * dz) / (sin(th[i]) * dx + cos(th[i]) * dz);
+  }
+}
+static void jac2d(double J[4], const vs_cam2d_t *c, double x, double z) {
+  const double h = 1e-6;
+  double a[2], b[2];
+  proj2d(a, c, x + h, z), proj2d(b, c, x - h, z);
+  J[0] = (a[0] - b[0]) / (2 * h), J[2] = (a[1] - b[1]) / (2 * h);
+  proj2d(a, c, x, z + h), proj2d(b, c, x, z - h);
+  J[1] = (a[0] - b[0]) / (2 * h), J[3] = (a[1] - b[1]) / (2 * h);
+}
+
+START_TEST(test_stability__map_sign_matches_an_independent_closed_loop) {
+  /* M = -J(P, true) J^-1(P^, calibrated) (eq. 26) rebuilt here by finite differences, P^ the
+   * point the calibrated cameras triangulate from the true images; libvs's M and its
+   * stable flag (both eigenvalues in the left half plane) must agree with it at every grid
+   * point, and for dth > 0 the grid must hold both stable and unstable points: a map with its
+   * sides swapped fails (for dth < 0 the unstable region lies at z < 0.15, off the grid).
+   * Exact calibration (dth = 0): every point stable, M = -I. */
+  const double dths[] = {0.0, 0.3, -0.3, 0.15};
+  for (int i = 0; i < 4; i++) {
+    vs_cam2d_t tc, cc;
+    stab2d_setup(&tc, &cc, dths[i]);
+    int n_stable = 0, n_unstable = 0;
+    for (double x = -2.75; x <= 2.75; x += 0.25)
+      for (double z = 0.25; z <= 5.5; z += 0.25) {
+        double M[4];
+        int s = vs_stability_2d(M, &tc, &cc, x, z);
+        if (s < 0) continue;
+        double u[2], ph[2];
+        proj2d(u, &tc, x, z);
+        /* P^: the calibrated cameras (parallel, th = 0) triangulate the true images */
+        ck_assert(cc.th1 == 0 && cc.th2 == 0);
+        if (fabs(u[0] - u[1]) < 1e-9) continue;
+        ph[1] = cc.l / (u[0] - u[1]);
+        ph[0] = -cc.l / 2 + u[0] * ph[1];
+        double Jt[4], Jc[4], Ji[4], Mf[4];
+        jac2d(Jt, &tc, x, z);
+        jac2d(Jc, &cc, ph[0], ph[1]);
+        double dc = Jc[0] * Jc[3] - Jc[1] * Jc[2];
+        Ji[0] = Jc[3] / dc, Ji[1] = -Jc[1] / dc, Ji[2] = -Jc[2] / dc, Ji[3] = Jc[0] / dc;
+        for (int r = 0; r < 2; r++)
+          for (int k = 0; k < 2; k++)
+            Mf[2 * r + k] = -(Jt[2 * r] * Ji[k] + Jt[2 * r + 1] * Ji[2 + k]);
+        double scale = 1 + fabs(Mf[0]) + fabs(Mf[1]) + fabs(Mf[2]) + fabs(Mf[3]);
+        if (scale > 1e3) continue;    /* next to a singular J: finite differences too coarse */
+        for (int k = 0; k < 4; k++)
+          ck_assert_msg(fabs(M[k] - Mf[k]) < 1e-5 * scale, "dth %g (%g, %g): M[%d] %g vs %g",
+                        dths[i], x, z, k, M[k], Mf[k]);
+        double det = Mf[0] * Mf[3] - Mf[1] * Mf[2], tr = Mf[0] + Mf[3];
+        int stable = det > 0 && tr < 0;
+        if (fabs(det) < 1e-6 || fabs(tr) < 1e-6) continue;   /* on a boundary: either */
+        ck_assert_msg(s == stable, "dth %g (%g, %g): libvs says %s, det %g tr %g", dths[i], x,
+                      z, s ? "stable" : "unstable", det, tr);
+        stable ? n_stable++ : n_unstable++;
+        if (dths[i] == 0.0)
+          ck_assert(fabs(M[0] + 1) < 1e-6 && fabs(M[3] + 1) < 1e-6 && fabs(M[1]) < 1e-6);
+      }
+    ck_assert_msg(n_stable > 50, "dth %g: %d stable points", dths[i], n_stable);
+    if (dths[i] > 0)    /* verging more than calibrated: an unstable region in front */
+      ck_assert_msg(n_unstable >= 10, "dth %g: %d unstable points", dths[i], n_unstable);
+    if (dths[i] == 0.0) ck_assert_int_eq(n_unstable, 0);
+    printf("stability_2d_sign: dth %+.2f: %d stable, %d unstable grid points agree\n", dths[i],
+           n_stable, n_unstable);
+  }
+}
+END_TEST
+
 #ifndef __SANITIZE_ADDRESS__
 /* Count heap allocations of this process (interposed malloc: glibc's __libc_malloc). */
 extern void *__libc_malloc(size_t);
@@ -965,6 +1039,7 @@ static Suite *suite(void) {
       {"station_nonint", test_station__non_intersecting_lines_candidates_zero_error},
       {"station_degenerate", test_station__degenerate_input},
       {"stability_2d", test_stability__map_boundary_matches_eq27_30},
+      {"stability_2d_sign", test_stability__map_sign_matches_an_independent_closed_loop},
 #ifndef __SANITIZE_ADDRESS__
       {"skill_noalloc", test_skill__no_allocation_per_cycle},
 #endif
