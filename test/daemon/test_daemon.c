@@ -365,6 +365,9 @@ START_TEST(test_state__idle_running_converged_stop)
   for (i = 0; i < 400 && out.status.state != ST(CONVERGED); i++) tick();
   ck_assert_int_eq(out.status.state, ST(CONVERGED));
   ck_assert_double_lt(sc_dist(sc.tool[0], sc.target[1]), 0.5);
+  /* position (4 rows, 3 DOF): converged on J J+ e, and the residual is bounded too */
+  ck_assert_msg(ctl.sk.residual_px < 0.05, "stereo residual %.3f px", ctl.sk.residual_px);
+  ck_assert_double_lt(ctl.sk.error_px, 0.5 + 1e-9);
   handeye_skill_request_t stop = position_request(8, "", "");
   stop.command = RQ(CMD_STOP);
   ck_assert_int_eq(dmn_ctl_on_request(&ctl, &stop, T), 0);
@@ -1143,6 +1146,10 @@ static void run_kind(int8_t kind)
   }
   ck_assert_msg(out.status.state == ST(CONVERGED), "%s: not converged, %.3f px",
                 dmn_skill_name(kind), out.status.error_px);
+  /* converged is judged on J J+ e; the rest, the residual no motion removes, is ~0 here (exact
+   * cameras, one rigid tool): a large one would be a wrong error term, not convergence */
+  ck_assert_msg(ctl.sk.residual_px < 0.05, "%s: stereo residual %.3f px at convergence",
+                dmn_skill_name(kind), ctl.sk.residual_px);
   double dP = sc_point_line_dist(sc.target[0], sc.tool[0], sc.tool[1]);
   double dS = sc_point_line_dist(sc.target[1], sc.tool[0], sc.tool[1]);
   double dT = sc_point_line_dist(sc.target[2], sc.tool[0], sc.tool[2]);
