@@ -392,12 +392,15 @@ START_TEST(test_ctrl__deadman_stops_arm)
   int64_t last = sim_world_ctrl(w)->last_twist_us;
   ck_assert(tool_speed(w) > 45);
   int64_t tripped = -1, rest = -1;
+  double after_rest = 0;                  /* the fastest the tool went once at rest */
   while (sim_world_time_us(w) < last + 2000000) {
     int64_t now = sim_world_time_us(w);   /* the control update of this period runs at now */
     sim_world_advance(w);
     if (tripped < 0 && sim_world_ctrl(w)->state == HANDEYE_ARM_STATE_T_STATE_DEADMAN) tripped = now;
+    if (rest >= 0) after_rest = fmax(after_rest, tool_speed(w));
     if (tripped >= 0 && rest < 0 && tool_speed(w) < 0.5) rest = sim_world_time_us(w);
   }
+  ck_assert_msg(after_rest < 0.5, "moving again after the stop: %.3f mm/s", after_rest);
   int64_t bound = (int64_t)(cfg->ctrl.deadman_s * 1e6), period = sim_world_control_period_us(w);
   ck_assert_msg(tripped >= 0 && tripped - last <= bound + period, "dead-man after %lld us",
                 (long long)(tripped - last));
