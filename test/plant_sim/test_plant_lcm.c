@@ -211,8 +211,9 @@ START_TEST(test_lcm__publishes_images_truth_state_heartbeat)
   s.nlags = 0;
   listen_for(lcm, 0.6);
   int64_t lag = median_lag(&s);
-  ck_assert_msg(lag >= 50000 && lag <= 150000, "median lag with 2 frames of delay %lld us over %d images",
-                (long long)lag, s.nlags);
+  /* 2 frames = 100 ms more than before, within half a frame: 1 or 3 frames fail */
+  ck_assert_msg(llabs(lag - lag0 - 100000) <= 25000, "median lag with 2 frames of delay %lld us "
+                "(%lld us before) over %d images", (long long)lag, (long long)lag0, s.nlags);
 
   ck_assert_int_eq(stop(pid, SIGTERM), 0);
   leave(lcm, &s);
