@@ -179,7 +179,7 @@ class Config(unittest.TestCase):
         import math
         import types
         import numpy as np
-        from hetools import demo
+        from hetools import demo, geom
         path = os.path.join(H.ROOT, "config", "cameras.ini")
         nom = demo.nominal_rotations(path)
 
@@ -188,7 +188,7 @@ class Config(unittest.TestCase):
             return [w, (R[2][1] - R[1][2]) / (4 * w), (R[0][2] - R[2][0]) / (4 * w),
                     (R[1][0] - R[0][1]) / (4 * w)]
         c1, R1 = nom[1]
-        turn = demo.rotvec_matrix(np.radians([0, 0, 2.5]))
+        turn = geom.rotvec_matrix(np.radians([0, 0, 2.5]))
         truth = types.SimpleNamespace(
             cam_c_mm=[list(nom[0][0]), list(np.add(c1, [10, 18, -5]))],
             cam_q=[quat(nom[0][1]), quat(R1 @ turn.T)])

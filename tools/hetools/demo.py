@@ -40,8 +40,8 @@ import subprocess
 import sys
 import time
 
-from hetools import (cameras, channels, command, lcmutil, paths, plot, record, req, rundir,
-                     sysconfig)
+from hetools import (cameras, channels, command, geom, lcmutil, paths, plot, record, req,
+                     rundir, sysconfig)
 
 TOLERANCE_MM = 1.0      # report §5.2: corners touch within 1 mm at every station
 MOVE_TIME_S = 3.0       # report §5.2: each point-to-point move in <= 3 s
@@ -69,27 +69,6 @@ def _vec(sec, key, default=None):
     return v
 
 
-def camera_rotation(c, look_at, up):
-    """Rows x, y, z of R (world -> camera) as cameras.ini builds them (eq. 1)."""
-    import numpy as np
-    z = np.subtract(look_at, c)
-    z = z / np.linalg.norm(z)
-    x = np.cross(z, up)
-    x = x / np.linalg.norm(x)
-    y = np.cross(z, x)
-    return np.array([x, y, z])
-
-
-def rotvec_matrix(rv):
-    import numpy as np
-    th = float(np.linalg.norm(rv))
-    if th < 1e-15:
-        return np.eye(3)
-    k = np.asarray(rv, float) / th
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + math.sin(th) * K + (1 - math.cos(th)) * K @ K
-
-
 def nominal_rotations(path):
     """{camera index: (c, R)} of the [nominal.cameraN] sections of a cameras file (what the
     daemon believes)."""
@@ -99,17 +78,9 @@ def nominal_rotations(path):
     for i in (0, 1):
         n = secs.get(f"nominal.camera{i}")
         if n is not None:
-            out[i] = (_vec(n, "c_mm"), camera_rotation(_vec(n, "c_mm"), _vec(n, "look_at_mm"),
-                                                       _vec(n, "up")))
+            out[i] = (_vec(n, "c_mm"), geom.look_at(_vec(n, "c_mm"), _vec(n, "look_at_mm"),
+                                                    _vec(n, "up")))
     return out
-
-
-def quat_matrix(q):
-    import numpy as np
-    w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def camera_offsets(truth, cameras_path):
@@ -122,10 +93,9 @@ def camera_offsets(truth, cameras_path):
         if i not in nom:
             continue
         cn, Rn = nom[i]
-        Rt = quat_matrix(truth.cam_q[i])
+        Rt = geom.quat_matrix(truth.cam_q[i])
         dt = float(np.linalg.norm(np.asarray(truth.cam_c_mm[i]) - np.asarray(cn)))
-        cosang = (np.trace(Rt @ Rn.T) - 1.0) / 2.0
-        out.append((dt, math.degrees(math.acos(max(-1.0, min(1.0, cosang))))))
+        out.append((dt, geom.rotation_angle_deg(Rt, Rn)))
     return out
 
 
