@@ -521,6 +521,27 @@ def calibrate(cfg, a, summary, notes):
     return out
 
 
+def wait_at_rest(lc, prefix, h, notes, timeout_s=3.0):
+    """After the task: waits (at most timeout_s) for an ARM_STATE with the arm at rest (tool
+    < 0.5 mm/s, every joint < 1e-3 rad/s), so that the system is not stopped, nor its log
+    ended, while the arm still settles (on a lossy link a lost zero twist leaves it to the
+    dead-man). Notes it when the arm does not come to rest."""
+    box = {}
+
+    def on(channel, data):
+        m = h.arm_state_t.decode(data)
+        v = math.sqrt(sum(x * x for x in m.tool_v_mmps))
+        if v < 0.5 and all(abs(q) < 1e-3 for q in m.qd_radps):
+            box["rest"] = True
+    sub = lc.subscribe(channels.name(channels.ARM_STATE, prefix), on)
+    end = time.monotonic() + timeout_s
+    while "rest" not in box and time.monotonic() < end:
+        lc.handle_timeout(50)
+    lc.unsubscribe(sub)
+    if "rest" not in box:
+        notes.append(f"the arm was not at rest within {timeout_s:g} s of the task's end")
+
+
 def run_task(lc, cfg, a, h, summary, notes):
     """Acquisition (and calibration), then the task. Returns (attempted, acked)."""
     prefix = cfg.channel_prefix
@@ -549,6 +570,7 @@ def run_task(lc, cfg, a, h, summary, notes):
     tr = TaskRun(lc, prefix, text, a.task_timeout, a.ack_timeout, a.bump, a.bump_camera)
     log(f"running {a.task}")
     code, msg, acked = tr.run()
+    wait_at_rest(lc, prefix, h, notes)
     summary["completed"] = code == lcmutil.EXIT_OK
     summary["stations"] = tr.stations
     summary["latency_ms"] = {"p50": percentile(tr.latency, 50), "p99": percentile(tr.latency, 99)}
