@@ -201,15 +201,11 @@ class View(unittest.TestCase):
     def setUpClass(cls):
         cls.d = H.tmpdir("view")
         cls.plant = start_plant(cls.d)
+        cls.addClassCleanup(stop, cls.plant)   # also when the rest of the set-up fails
         cls.lab = Lab()
         if not cls.lab.serve(10, until=lambda: cls.lab.truth is not None):
-            stop(cls.plant)
             raise AssertionError("no HANDEYE_SIM_TRUTH from handeye-plant: " +
                                  text(os.path.join(cls.d, "plant.log"))[-2000:])
-
-    @classmethod
-    def tearDownClass(cls):
-        stop(cls.plant)
 
     def win(self, cam, u, v, hdr, x1):
         return ((x1 if cam else 0) + u, hdr + v)
