@@ -1,8 +1,11 @@
 # handeye_check_test(NAME name SOURCES ... LIBS ... [LABELS ...] [TIMEOUT s])
-# Builds a Check runner and registers it with CTest. CK_ENV keeps Check's closing summary plain.
+# Builds a Check runner and registers it with CTest. Its main() is test/lib/check_main.c: the
+# runner's sources define he_check_suites() (test/lib/check_main.h). CK_ENV keeps Check's
+# closing summary plain.
 function(handeye_check_test)
   cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
-  add_executable(${T_NAME} ${T_SOURCES})
+  add_executable(${T_NAME} ${T_SOURCES} ${CMAKE_SOURCE_DIR}/test/lib/check_main.c)
+  target_include_directories(${T_NAME} PRIVATE ${CMAKE_SOURCE_DIR}/test/lib)
   target_compile_options(${T_NAME} PRIVATE ${HANDEYE_WARN})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} PkgConfig::CHECK)
   set_target_properties(${T_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/test)
@@ -30,4 +33,15 @@ function(handeye_serial_if_realtime name labels)
   if(HANDEYE_SERIAL_REALTIME AND "integration" IN_LIST labels)
     set_tests_properties(${name} PROPERTIES RUN_SERIAL TRUE)
   endif()
+endfunction()
+
+# handeye_py_test(name "labels" timeout): registers the Python test script
+# ${CMAKE_CURRENT_SOURCE_DIR}/<name>.py, run by the tools' venv from the source tree, with
+# tools/ and the shared test helpers (test/lib) on its path.
+function(handeye_py_test name labels timeout)
+  add_test(NAME ${name} COMMAND ${CMAKE_SOURCE_DIR}/.venv/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/${name}.py
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout} LABELS "${labels}"
+    ENVIRONMENT "HANDEYE_ROOT=${CMAKE_SOURCE_DIR};HANDEYE_BUILD=${CMAKE_BINARY_DIR};PYTHONPATH=${CMAKE_SOURCE_DIR}/tools:${CMAKE_SOURCE_DIR}/test/lib;PYTHONDONTWRITEBYTECODE=1")
+  handeye_serial_if_realtime(${name} "${labels}")
 endfunction()

@@ -1,7 +1,4 @@
-# One Check runner per component (test/<component>/), each registered with CTest.
-file(GLOB subdirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
-foreach(d ${subdirs})
-  if(IS_DIRECTORY ${d} AND EXISTS ${d}/CMakeLists.txt)
-    add_subdirectory(${d})
-  endif()
+# One folder per component, mirroring the source tree; shared helpers in test/lib.
+foreach(d common daemon libvs plant_sim render tracker system faults)
+  add_subdirectory(${d})
 endforeach()

@@ -1,5 +1,5 @@
 /* test_common — the shared process scaffolding: config tables, channel names, command line. */
-#include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
@@ -177,26 +177,15 @@ START_TEST(test_camera_cfg__default_file_loads_and_poses)
 }
 END_TEST
 
-int main(void)
+void he_check_suites(SRunner *sr)
 {
-  Suite *s = suite_create("common");
-  TCase *tc = tcase_create("config");
-  tcase_add_test(tc, test_config__loads_values_and_defaults);
-  tcase_add_test(tc, test_config__errors_name_file_line_and_key);
-  tcase_add_test(tc, test_config__overrides_win_and_are_checked);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("channels");
-  tcase_add_test(tc, test_channels__prefix_is_checked);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("camera_cfg");
-  tcase_add_test(tc, test_camera_cfg__default_file_loads_and_poses);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("args");
-  tcase_add_test(tc, test_args__common_options);
-  suite_add_tcase(s, tc);
-  SRunner *sr = srunner_create(s);
-  srunner_run_all(sr, CK_ENV);
-  int failed = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+  const he_check_case_t cases[] = {
+      HE_CASE("common", "config", test_config__loads_values_and_defaults, 0),
+      HE_CASE("common", "config", test_config__errors_name_file_line_and_key, 0),
+      HE_CASE("common", "config", test_config__overrides_win_and_are_checked, 0),
+      HE_CASE("common", "channels", test_channels__prefix_is_checked, 0),
+      HE_CASE("common", "camera_cfg", test_camera_cfg__default_file_loads_and_poses, 0),
+      HE_CASE("common", "args", test_args__common_options, 0),
+  };
+  he_check_add(sr, cases, HE_NCASES(cases));
 }

@@ -2,7 +2,7 @@
  * state machine, every safety trigger (zero twist in the same cycle), the clamps, static
  * mode, and the LCM handlers over memq://. Time is simulated: every cycle gets its own
  * monotonic and wall-clock instant. */
-#include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -1347,68 +1347,48 @@ START_TEST(test_lcm__garbage_counted_on_every_channel)
 }
 END_TEST
 
-static Suite *suite(void)
+void he_check_suites(SRunner *sr)
 {
-  Suite *s = suite_create("daemon");
-  TCase *tc;
-#define ADD(name, fn, setup, teardown)                                \
-  tc = tcase_create(name);                                            \
-  tcase_add_checked_fixture(tc, setup, teardown);                     \
-  tcase_set_timeout(tc, 30);                                          \
-  tcase_add_test(tc, fn);                                             \
-  suite_add_tcase(s, tc)
-  ADD("task_files", test_task__parses_shipped_files, NULL, NULL);
-  ADD("task_malformed", test_task__rejects_malformed_with_line_numbers, NULL, NULL);
-  ADD("task_variables", test_task__variables_and_flipped_sign, NULL, NULL);
-  ADD("config_shipped", test_config__loads_shipped_file_and_cameras, NULL, NULL);
-  ADD("config_bad", test_config__bad_values_name_file_line_key, NULL, NULL);
-  ADD("request_refused", test_request__refused_with_reason, ctl_setup, ctl_teardown);
-  ADD("request_refused_inputs", test_request__refused_lost_stale_singular_and_bad_task, ctl_setup, ctl_teardown);
-  ADD("state_basic", test_state__idle_running_converged_stop, ctl_setup, ctl_teardown);
-  ADD("state_latch", test_state__fault_latches_until_request_or_clear, ctl_setup, ctl_teardown);
-  ADD("state_timeout", test_state__timeout_fails, ctl_setup, ctl_teardown);
-  ADD("safety_stale_features", test_safety__stale_features, ctl_setup, ctl_teardown);
-  ADD("safety_stale_deadline", test_safety__stale_deadline, ctl_setup, ctl_teardown);
-  ADD("safety_lost", test_safety__lost_feature, ctl_setup, ctl_teardown);
-  ADD("safety_lost_back", test_safety__lost_feature_comes_back, ctl_setup, ctl_teardown);
-  ADD("safety_lost_one_cam", test_safety__lost_in_one_camera_servos_on_the_other, ctl_setup,
-      ctl_teardown);
-  ADD("task_square_lossy", test_task__square_over_a_lossy_link, ctl_setup, ctl_teardown);
-  ADD("setpoint_ack", test_setpoint__resent_until_applied_then_fault, ctl_setup, ctl_teardown);
-  ADD("cameras_replaced", test_cameras__replaced_by_request, ctl_setup, ctl_teardown);
-  ADD("move_offset", test_move__offset_resent_until_taken_then_done, ctl_setup, ctl_teardown);
-  ADD("safety_missing", test_safety__missing_feature, ctl_setup, ctl_teardown);
-  ADD("safety_stale_arm", test_safety__stale_arm, ctl_setup, ctl_teardown);
-  ADD("safety_arm_restarted", test_safety__arm_restarted, ctl_setup, ctl_teardown);
-  ADD("safety_hold_resumes", test_safety__stale_hold_resumes_on_fresh_features, NULL, ctl_teardown);
-  ADD("safety_hold_runs_out", test_safety__stale_hold_runs_out_and_latches, NULL, ctl_teardown);
-  ADD("safety_hold_arm_lost", test_safety__stale_hold_arm_then_lost_feature, NULL, ctl_teardown);
-  ADD("safety_workspace", test_safety__workspace, ctl_setup, ctl_teardown);
-  ADD("safety_singular", test_safety__singular, ctl_setup, ctl_teardown);
-  ADD("safety_ill_conditioned", test_safety__ill_conditioned, ctl_setup, ctl_teardown);
-  ADD("safety_nonfinite", test_safety__nonfinite, ctl_setup, ctl_teardown);
-  ADD("safety_shutdown", test_safety__shutdown, ctl_setup, ctl_teardown);
-  ADD("safety_malformed_request", test_safety__malformed_request_stops, ctl_setup, ctl_teardown);
-  ADD("clamp", test_clamp__velocity_and_acceleration, ctl_setup, ctl_teardown);
-  ADD("static_mode", test_static__waits_for_move_done, ctl_setup, ctl_teardown);
-  ADD("static_loop", test_static__closed_loop_converges, ctl_setup, ctl_teardown);
-  ADD("task_square", test_task__square_runs_to_done, ctl_setup, ctl_teardown);
-  tc = tcase_create("skills");
-  tcase_add_checked_fixture(tc, ctl_setup, ctl_teardown);
-  tcase_add_loop_test(tc, test_skills__every_kind_converges, 0, 5);
-  tcase_add_test(tc, test_skills__pose_with_appendix_b_approach);
-  suite_add_tcase(s, tc);
-  ADD("lcm_request", test_lcm__request_runs_and_twist_carries_image_utime, mq_setup, mq_teardown);
-  ADD("lcm_garbage", test_lcm__garbage_counted_on_every_channel, mq_setup, mq_teardown);
-#undef ADD
-  return s;
-}
-
-int main(void)
-{
-  SRunner *sr = srunner_create(suite());
-  srunner_run_all(sr, CK_ENV);
-  int failed = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return failed ? 1 : 0;
+  const he_check_case_t cases[] = {
+      HE_CASE("daemon", "task_files", test_task__parses_shipped_files, 30),
+      HE_CASE("daemon", "task_malformed", test_task__rejects_malformed_with_line_numbers, 30),
+      HE_CASE("daemon", "task_variables", test_task__variables_and_flipped_sign, 30),
+      HE_CASE("daemon", "config_shipped", test_config__loads_shipped_file_and_cameras, 30),
+      HE_CASE("daemon", "config_bad", test_config__bad_values_name_file_line_key, 30),
+      HE_CASE_F("daemon", "request_refused", test_request__refused_with_reason, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "request_refused_inputs", test_request__refused_lost_stale_singular_and_bad_task, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "state_basic", test_state__idle_running_converged_stop, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "state_latch", test_state__fault_latches_until_request_or_clear, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "state_timeout", test_state__timeout_fails, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_stale_features", test_safety__stale_features, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_stale_deadline", test_safety__stale_deadline, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_lost", test_safety__lost_feature, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_lost_back", test_safety__lost_feature_comes_back, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_lost_one_cam", test_safety__lost_in_one_camera_servos_on_the_other, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "task_square_lossy", test_task__square_over_a_lossy_link, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "setpoint_ack", test_setpoint__resent_until_applied_then_fault, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "cameras_replaced", test_cameras__replaced_by_request, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "move_offset", test_move__offset_resent_until_taken_then_done, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_missing", test_safety__missing_feature, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_stale_arm", test_safety__stale_arm, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_arm_restarted", test_safety__arm_restarted, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_hold_resumes", test_safety__stale_hold_resumes_on_fresh_features, 30, NULL, ctl_teardown),
+      HE_CASE_F("daemon", "safety_hold_runs_out", test_safety__stale_hold_runs_out_and_latches, 30, NULL, ctl_teardown),
+      HE_CASE_F("daemon", "safety_hold_arm_lost", test_safety__stale_hold_arm_then_lost_feature, 30, NULL, ctl_teardown),
+      HE_CASE_F("daemon", "safety_workspace", test_safety__workspace, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_singular", test_safety__singular, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_ill_conditioned", test_safety__ill_conditioned, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_nonfinite", test_safety__nonfinite, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_shutdown", test_safety__shutdown, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "safety_malformed_request", test_safety__malformed_request_stops, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "clamp", test_clamp__velocity_and_acceleration, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "static_mode", test_static__waits_for_move_done, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "static_loop", test_static__closed_loop_converges, 30, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "task_square", test_task__square_runs_to_done, 30, ctl_setup, ctl_teardown),
+      HE_CASE_LOOP_F("daemon", "skills", test_skills__every_kind_converges, 0, 5, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "skills", test_skills__pose_with_appendix_b_approach, 0, ctl_setup, ctl_teardown),
+      HE_CASE_F("daemon", "lcm_request", test_lcm__request_runs_and_twist_carries_image_utime, 30, mq_setup, mq_teardown),
+      HE_CASE_F("daemon", "lcm_garbage", test_lcm__garbage_counted_on_every_channel, 30, mq_setup, mq_teardown),
+  };
+  he_check_add(sr, cases, HE_NCASES(cases));
 }

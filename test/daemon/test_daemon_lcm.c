@@ -2,7 +2,7 @@
  * with scripted feature and arm-state publishers and a small integrator robot in the test:
  * staleness and loss stop the arm in time, SIGTERM leaves a zero twist last, garbage is
  * counted, and the closed loop converges (exact and wrong calibration). */
-#include <check.h>
+#include "check_main.h"
 #include <errno.h>
 #include <lcm/lcm.h>
 #include <math.h>
@@ -627,35 +627,19 @@ START_TEST(test_lcm__point_task_with_setpoint_commands)
 }
 END_TEST
 
-static Suite *suite(void)
+void he_check_suites(SRunner *sr)
 {
-  Suite *s = suite_create("daemon_lcm");
-  TCase *tc;
-#define ADD(name, fn)                                     \
-  tc = tcase_create(name);                                \
-  tcase_add_checked_fixture(tc, NULL, teardown);          \
-  tcase_set_timeout(tc, 60);                              \
-  tcase_add_test(tc, fn);                                 \
-  suite_add_tcase(s, tc)
-  ADD("stale", test_lcm__stale_features_stop_within_one_period);
-  ADD("lost", test_lcm__lost_feature_stops);
-  ADD("sigterm", test_lcm__sigterm_leaves_zero_twist_last);
-  ADD("garbage", test_lcm__garbage_on_every_channel_counted);
-  ADD("stale_hold", test_lcm__stale_hold_then_fresh_frames_resume);
-  ADD("loop_position_exact", test_loop__position_converges_exact_calibration);
-  ADD("loop_position_off", test_loop__position_converges_cameras_off);
-  ADD("loop_pose_exact", test_loop__pose_converges_exact_calibration);
-  ADD("loop_pose_off", test_loop__pose_converges_cameras_off);
-  ADD("point_task", test_lcm__point_task_with_setpoint_commands);
-#undef ADD
-  return s;
-}
-
-int main(void)
-{
-  SRunner *sr = srunner_create(suite());
-  srunner_run_all(sr, CK_ENV);
-  int failed = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return failed ? 1 : 0;
+  const he_check_case_t cases[] = {
+      HE_CASE_F("daemon_lcm", "stale", test_lcm__stale_features_stop_within_one_period, 60, NULL, teardown),
+      HE_CASE_F("daemon_lcm", "lost", test_lcm__lost_feature_stops, 60, NULL, teardown),
+      HE_CASE_F("daemon_lcm", "sigterm", test_lcm__sigterm_leaves_zero_twist_last, 60, NULL, teardown),
+      HE_CASE_F("daemon_lcm", "garbage", test_lcm__garbage_on_every_channel_counted, 60, NULL, teardown),
+      HE_CASE_F("daemon_lcm", "stale_hold", test_lcm__stale_hold_then_fresh_frames_resume, 60, NULL, teardown),
+      HE_CASE_F("daemon_lcm", "loop_position_exact", test_loop__position_converges_exact_calibration, 60, NULL, teardown),
+      HE_CASE_F("daemon_lcm", "loop_position_off", test_loop__position_converges_cameras_off, 60, NULL, teardown),
+      HE_CASE_F("daemon_lcm", "loop_pose_exact", test_loop__pose_converges_exact_calibration, 60, NULL, teardown),
+      HE_CASE_F("daemon_lcm", "loop_pose_off", test_loop__pose_converges_cameras_off, 60, NULL, teardown),
+      HE_CASE_F("daemon_lcm", "point_task", test_lcm__point_task_with_setpoint_commands, 60, NULL, teardown),
+  };
+  he_check_add(sr, cases, HE_NCASES(cases));
 }

@@ -11,7 +11,7 @@ import sys
 import threading
 import time
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "system"))
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "lib"))
 import helpers as H  # noqa: E402  (paths, env, up, status, wait_for, ...)
 
 from hetools import paths  # noqa: E402

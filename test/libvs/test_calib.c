@@ -2,7 +2,7 @@
  * jacobian, solve (known answer, the shipped lab from three starting errors, outliers,
  * refusals), plan, cli. Observations are made through libvs's camera model (vs_project_point,
  * vs_camera_point_to_pixel), not through the solver's projection. Seeded, deterministic. */
-#include <check.h>
+#include "check_main.h"
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -1014,47 +1014,29 @@ START_TEST(test_calib__cli_plan_prints_the_library_plan) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("calib");
-  struct {
-    const char *name;
-    const TTest *t;
-    int timeout;
-  } cases[] = {
-      {"jacobian_blocks", test_calib__jacobian_blocks_vs_central_differences, 60},
-      {"residual_arguments", test_calib__residual_arguments, 10},
-      {"start_errors", test_calib__start_errors_are_as_stated, 10},
-      {"known_answer_extrinsics", test_calib__known_answer_noise_free_extrinsics, 60},
-      {"known_answer_intrinsics", test_calib__known_answer_noise_free_intrinsics, 60},
-      {"lab_extrinsics", test_calib__lab_three_starts_extrinsics, 120},
-      {"lab_intrinsics_path", test_calib__lab_three_starts_intrinsics_with_path_frames, 120},
-      {"covariance_extrinsics", test_calib__covariance_matches_scatter_extrinsics, 60},
-      {"covariance_intrinsics", test_calib__covariance_matches_scatter_intrinsics, 60},
-      {"outliers", test_calib__outliers_do_not_break_the_solution, 60},
-      {"one_line", test_calib__poses_on_one_line_refused, 60},
-      {"too_few", test_calib__too_few_poses_refused, 60},
-      {"no_depth", test_calib__no_depth_variation_refused_with_intrinsics, 60},
-      {"bad_arguments", test_calib__bad_arguments, 60},
-      {"plan_home", test_calib__plan_from_home_visible_spread_and_short, 60},
-      {"plan_refuses", test_calib__plan_refuses_what_cannot_fit, 60},
-      {"cli_writes", test_calib__cli_writes_a_file_that_reloads_to_the_solution, 120},
-      {"cli_bad_input", test_calib__cli_bad_input_exit_2_with_file_and_line, 120},
-      {"cli_ill_conditioned", test_calib__cli_ill_conditioned_exit_1_writes_nothing, 120},
-      {"cli_plan", test_calib__cli_plan_prints_the_library_plan, 120},
+void he_check_suites(SRunner *sr)
+{
+  const he_check_case_t cases[] = {
+      HE_CASE("calib", "jacobian_blocks", test_calib__jacobian_blocks_vs_central_differences, 60),
+      HE_CASE("calib", "residual_arguments", test_calib__residual_arguments, 10),
+      HE_CASE("calib", "start_errors", test_calib__start_errors_are_as_stated, 10),
+      HE_CASE("calib", "known_answer_extrinsics", test_calib__known_answer_noise_free_extrinsics, 60),
+      HE_CASE("calib", "known_answer_intrinsics", test_calib__known_answer_noise_free_intrinsics, 60),
+      HE_CASE("calib", "lab_extrinsics", test_calib__lab_three_starts_extrinsics, 120),
+      HE_CASE("calib", "lab_intrinsics_path", test_calib__lab_three_starts_intrinsics_with_path_frames, 120),
+      HE_CASE("calib", "covariance_extrinsics", test_calib__covariance_matches_scatter_extrinsics, 60),
+      HE_CASE("calib", "covariance_intrinsics", test_calib__covariance_matches_scatter_intrinsics, 60),
+      HE_CASE("calib", "outliers", test_calib__outliers_do_not_break_the_solution, 60),
+      HE_CASE("calib", "one_line", test_calib__poses_on_one_line_refused, 60),
+      HE_CASE("calib", "too_few", test_calib__too_few_poses_refused, 60),
+      HE_CASE("calib", "no_depth", test_calib__no_depth_variation_refused_with_intrinsics, 60),
+      HE_CASE("calib", "bad_arguments", test_calib__bad_arguments, 60),
+      HE_CASE("calib", "plan_home", test_calib__plan_from_home_visible_spread_and_short, 60),
+      HE_CASE("calib", "plan_refuses", test_calib__plan_refuses_what_cannot_fit, 60),
+      HE_CASE("calib", "cli_writes", test_calib__cli_writes_a_file_that_reloads_to_the_solution, 120),
+      HE_CASE("calib", "cli_bad_input", test_calib__cli_bad_input_exit_2_with_file_and_line, 120),
+      HE_CASE("calib", "cli_ill_conditioned", test_calib__cli_ill_conditioned_exit_1_writes_nothing, 120),
+      HE_CASE("calib", "cli_plan", test_calib__cli_plan_prints_the_library_plan, 120),
   };
-  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-    TCase *tc = tcase_create(cases[i].name);
-    tcase_set_timeout(tc, cases[i].timeout);
-    tcase_add_test(tc, cases[i].t);
-    suite_add_tcase(s, tc);
-  }
-  return s;
-}
-
-int main(void) {
-  SRunner *sr = srunner_create(suite());
-  srunner_run_all(sr, CK_ENV);
-  int nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf ? EXIT_FAILURE : EXIT_SUCCESS;
+  he_check_add(sr, cases, HE_NCASES(cases));
 }

@@ -1,6 +1,6 @@
 /* test_libvs: libvs through its C API. Suites: camera, jacobian, estimate, skill (closed
  * loops), singular, station, stability. Seeded, deterministic. */
-#include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -1015,48 +1015,31 @@ START_TEST(test_skill__no_allocation_per_cycle) {
 END_TEST
 #endif
 
-static Suite *suite(void) {
-  Suite *s = suite_create("libvs");
-  struct {
-    const char *name;
-    const TTest *t;
-  } cases[] = {
-      {"camera_roundtrip", test_camera__pixel_point_roundtrip_with_distortion},
-      {"camera_line", test_camera__pixel_line_keeps_direction_and_zero_on_line},
-      {"camera_invalid", test_camera__invalid_models_rejected},
-      {"jacobian_random", test_jacobian__all_skills_random_vs_central_differences},
-      {"jacobian_hard", test_jacobian__hard_cases},
-      {"jacobian_printed_N", test_jacobian__printed_normalisation_jacobian_is_wrong},
-      {"estimate_exact", test_estimate__noise_free_triangulation_and_lines_exact},
-      {"estimate_noise", test_estimate__sequential_estimators_converge_under_noise},
-      {"estimate_centre", test_estimate__centre_of_rotation_and_tool_offset},
-      {"skill_exact", test_skill__closed_loop_exact_calibration_converges},
-      {"skill_calerr", test_skill__closed_loop_calibration_error_follows_stability_analysis},
-      {"skill_partial", test_skill__partial_observations},
-      {"singular_codes", test_singular__codes_and_zero_twist},
-      {"singular_clamp", test_singular__clamp_and_anti_windup},
-      {"station_int", test_station__intersecting_lines_candidates_zero_error},
-      {"station_nonint", test_station__non_intersecting_lines_candidates_zero_error},
-      {"station_degenerate", test_station__degenerate_input},
-      {"stability_2d", test_stability__map_boundary_matches_eq27_30},
-      {"stability_2d_sign", test_stability__map_sign_matches_an_independent_closed_loop},
+void he_check_suites(SRunner *sr)
+{
+  const he_check_case_t cases[] = {
+      HE_CASE("libvs", "camera_roundtrip", test_camera__pixel_point_roundtrip_with_distortion, 60),
+      HE_CASE("libvs", "camera_line", test_camera__pixel_line_keeps_direction_and_zero_on_line, 60),
+      HE_CASE("libvs", "camera_invalid", test_camera__invalid_models_rejected, 60),
+      HE_CASE("libvs", "jacobian_random", test_jacobian__all_skills_random_vs_central_differences, 60),
+      HE_CASE("libvs", "jacobian_hard", test_jacobian__hard_cases, 60),
+      HE_CASE("libvs", "jacobian_printed_N", test_jacobian__printed_normalisation_jacobian_is_wrong, 60),
+      HE_CASE("libvs", "estimate_exact", test_estimate__noise_free_triangulation_and_lines_exact, 60),
+      HE_CASE("libvs", "estimate_noise", test_estimate__sequential_estimators_converge_under_noise, 60),
+      HE_CASE("libvs", "estimate_centre", test_estimate__centre_of_rotation_and_tool_offset, 60),
+      HE_CASE("libvs", "skill_exact", test_skill__closed_loop_exact_calibration_converges, 60),
+      HE_CASE("libvs", "skill_calerr", test_skill__closed_loop_calibration_error_follows_stability_analysis, 60),
+      HE_CASE("libvs", "skill_partial", test_skill__partial_observations, 60),
+      HE_CASE("libvs", "singular_codes", test_singular__codes_and_zero_twist, 60),
+      HE_CASE("libvs", "singular_clamp", test_singular__clamp_and_anti_windup, 60),
+      HE_CASE("libvs", "station_int", test_station__intersecting_lines_candidates_zero_error, 60),
+      HE_CASE("libvs", "station_nonint", test_station__non_intersecting_lines_candidates_zero_error, 60),
+      HE_CASE("libvs", "station_degenerate", test_station__degenerate_input, 60),
+      HE_CASE("libvs", "stability_2d", test_stability__map_boundary_matches_eq27_30, 60),
+      HE_CASE("libvs", "stability_2d_sign", test_stability__map_sign_matches_an_independent_closed_loop, 60),
 #ifndef __SANITIZE_ADDRESS__
-      {"skill_noalloc", test_skill__no_allocation_per_cycle},
+      HE_CASE("libvs", "skill_noalloc", test_skill__no_allocation_per_cycle, 60),
 #endif
   };
-  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-    TCase *tc = tcase_create(cases[i].name);
-    tcase_set_timeout(tc, 60);
-    tcase_add_test(tc, cases[i].t);
-    suite_add_tcase(s, tc);
-  }
-  return s;
-}
-
-int main(void) {
-  SRunner *sr = srunner_create(suite());
-  srunner_run_all(sr, CK_ENV);
-  int nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf ? EXIT_FAILURE : EXIT_SUCCESS;
+  he_check_add(sr, cases, HE_NCASES(cases));
 }

@@ -1,7 +1,7 @@
 /* Unit tests of plant_sim (in-process, no LCM): arm kinematics against ODE, the resolved-rate
  * controller, the dead-man and validation, the scene, and the rendered images against the true
  * camera projection. The default configuration (config/plant.ini) is used, with image noise 0. */
-#include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -852,47 +852,30 @@ START_TEST(test_config__errors_name_the_key)
 }
 END_TEST
 
-int main(void)
+void he_check_suites(SRunner *sr)
 {
   he_log_init("test_plant", HE_LOG_WARN);
-  struct { const char *suite, *name; const TTest *t; } cases[] = {
-      {"arm", "fk_matches_ode_bodies", test_arm__fk_matches_ode_bodies},
-      {"arm", "jacobian_matches_finite_differences", test_arm__jacobian_matches_finite_differences},
-      {"arm", "joint_limits_hold", test_arm__joint_limits_hold},
-      {"arm", "absurd_command_saturates", test_arm__absurd_command_saturates},
-      {"arm", "torque_limit_is_physical", test_arm__torque_limit_is_physical},
-      {"ctrl", "constant_twist_tracked", test_ctrl__constant_twist_tracked},
-      {"ctrl", "static_offset_reached", test_ctrl__static_offset_reached},
-      {"ctrl", "stop_brakes_at_the_quick_stop_limit", test_ctrl__stop_brakes_at_the_quick_stop_limit},
-      {"ctrl", "deadman_stops_arm", test_ctrl__deadman_stops_arm},
-      {"ctrl", "malformed_twist_stops_arm", test_ctrl__malformed_twist_stops_arm},
-      {"ctrl", "freeze_and_backlash", test_ctrl__freeze_and_backlash},
-      {"scene", "named_points_and_lines", test_scene__named_points_and_lines},
-      {"scene", "trajectory_reachable_and_visible", test_scene__trajectory_reachable_and_visible},
-      {"scene", "other_scene_as_data", test_scene__other_scene_as_data},
-      {"render", "corners_match_true_projection", test_render__corners_match_true_projection},
-      {"render", "blur_keeps_edges", test_render__blur_keeps_edges},
-      {"render", "distortion_follows_model", test_render__distortion_follows_model},
-      {"render", "moved_camera_moves_image", test_render__moved_camera_moves_image},
-      {"render", "noise_has_configured_sigma", test_render__noise_has_configured_sigma},
-      {"config", "errors_name_the_key", test_config__errors_name_the_key},
+  const he_check_case_t cases[] = {
+      HE_CASE("arm", "fk_matches_ode_bodies", test_arm__fk_matches_ode_bodies, 60),
+      HE_CASE("arm", "jacobian_matches_finite_differences", test_arm__jacobian_matches_finite_differences, 60),
+      HE_CASE("arm", "joint_limits_hold", test_arm__joint_limits_hold, 60),
+      HE_CASE("arm", "absurd_command_saturates", test_arm__absurd_command_saturates, 60),
+      HE_CASE("arm", "torque_limit_is_physical", test_arm__torque_limit_is_physical, 60),
+      HE_CASE("ctrl", "constant_twist_tracked", test_ctrl__constant_twist_tracked, 60),
+      HE_CASE("ctrl", "static_offset_reached", test_ctrl__static_offset_reached, 60),
+      HE_CASE("ctrl", "stop_brakes_at_the_quick_stop_limit", test_ctrl__stop_brakes_at_the_quick_stop_limit, 60),
+      HE_CASE("ctrl", "deadman_stops_arm", test_ctrl__deadman_stops_arm, 60),
+      HE_CASE("ctrl", "malformed_twist_stops_arm", test_ctrl__malformed_twist_stops_arm, 60),
+      HE_CASE("ctrl", "freeze_and_backlash", test_ctrl__freeze_and_backlash, 60),
+      HE_CASE("scene", "named_points_and_lines", test_scene__named_points_and_lines, 60),
+      HE_CASE("scene", "trajectory_reachable_and_visible", test_scene__trajectory_reachable_and_visible, 60),
+      HE_CASE("scene", "other_scene_as_data", test_scene__other_scene_as_data, 60),
+      HE_CASE("render", "corners_match_true_projection", test_render__corners_match_true_projection, 60),
+      HE_CASE("render", "blur_keeps_edges", test_render__blur_keeps_edges, 60),
+      HE_CASE("render", "distortion_follows_model", test_render__distortion_follows_model, 60),
+      HE_CASE("render", "moved_camera_moves_image", test_render__moved_camera_moves_image, 60),
+      HE_CASE("render", "noise_has_configured_sigma", test_render__noise_has_configured_sigma, 60),
+      HE_CASE("config", "errors_name_the_key", test_config__errors_name_the_key, 60),
   };
-  SRunner *sr = srunner_create(NULL);
-  Suite *cur = NULL;
-  const char *curname = "";
-  for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
-    if (strcmp(curname, cases[k].suite)) {
-      cur = suite_create(cases[k].suite);
-      srunner_add_suite(sr, cur);
-      curname = cases[k].suite;
-    }
-    TCase *tc = tcase_create(cases[k].name);
-    tcase_set_timeout(tc, 60);
-    tcase_add_test(tc, cases[k].t);
-    suite_add_tcase(cur, tc);
-  }
-  srunner_run_all(sr, CK_ENV);
-  int failed = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return failed ? 1 : 0;
+  he_check_add(sr, cases, HE_NCASES(cases));
 }

@@ -1,7 +1,7 @@
 /* Integration tests of handeye-plant over real LCM (udpm, ttl=0, private ports 7721-7724): the
  * process is started as it is deployed, its messages are checked as a tracker, a daemon and a
  * supervisor would see them. */
-#include <check.h>
+#include "check_main.h"
 #include <lcm/lcm.h>
 #include <math.h>
 #include <signal.h>
@@ -320,23 +320,12 @@ START_TEST(test_lcm__bad_config_exits_2)
 }
 END_TEST
 
-int main(void)
+void he_check_suites(SRunner *sr)
 {
-  Suite *s = suite_create("plant_lcm");
-  struct { const char *name; const TTest *t; } cases[] = {
-      {"publishes_images_truth_state_heartbeat", test_lcm__publishes_images_truth_state_heartbeat},
-      {"twists_move_arm_deadman_and_rejects", test_lcm__twists_move_arm_deadman_and_rejects},
-      {"bad_config_exits_2", test_lcm__bad_config_exits_2},
+  const he_check_case_t cases[] = {
+      HE_CASE("plant_lcm", "publishes_images_truth_state_heartbeat", test_lcm__publishes_images_truth_state_heartbeat, 30),
+      HE_CASE("plant_lcm", "twists_move_arm_deadman_and_rejects", test_lcm__twists_move_arm_deadman_and_rejects, 30),
+      HE_CASE("plant_lcm", "bad_config_exits_2", test_lcm__bad_config_exits_2, 30),
   };
-  for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
-    TCase *tc = tcase_create(cases[k].name);
-    tcase_set_timeout(tc, 30);
-    tcase_add_test(tc, cases[k].t);
-    suite_add_tcase(s, tc);
-  }
-  SRunner *sr = srunner_create(s);
-  srunner_run_all(sr, CK_ENV);
-  int failed = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return failed ? 1 : 0;
+  he_check_add(sr, cases, HE_NCASES(cases));
 }

@@ -1,6 +1,6 @@
 /* Check runner for render/ (hrender): exact coverage, edge positions, compositing, blur, noise,
  * argument checks. */
-#include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -214,26 +214,16 @@ START_TEST(test_render__bad_arguments)
 }
 END_TEST
 
-int main(void)
+void he_check_suites(SRunner *sr)
 {
-  Suite *s = suite_create("render");
-  struct { const char *name; const TTest *t; } cases[] = {
-      {"coverage_sums_to_area", test_render__coverage_sums_to_area},
-      {"exact_pixel_values", test_render__exact_pixel_values},
-      {"clipped_to_image", test_render__clipped_to_image},
-      {"edge_position_exact", test_render__edge_position_exact},
-      {"later_polygons_occlude", test_render__later_polygons_occlude},
-      {"blur_and_noise", test_render__blur_and_noise},
-      {"bad_arguments", test_render__bad_arguments},
+  const he_check_case_t cases[] = {
+      HE_CASE("render", "coverage_sums_to_area", test_render__coverage_sums_to_area, 0),
+      HE_CASE("render", "exact_pixel_values", test_render__exact_pixel_values, 0),
+      HE_CASE("render", "clipped_to_image", test_render__clipped_to_image, 0),
+      HE_CASE("render", "edge_position_exact", test_render__edge_position_exact, 0),
+      HE_CASE("render", "later_polygons_occlude", test_render__later_polygons_occlude, 0),
+      HE_CASE("render", "blur_and_noise", test_render__blur_and_noise, 0),
+      HE_CASE("render", "bad_arguments", test_render__bad_arguments, 0),
   };
-  for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
-    TCase *tc = tcase_create(cases[k].name);
-    tcase_add_test(tc, cases[k].t);
-    suite_add_tcase(s, tc);
-  }
-  SRunner *sr = srunner_create(s);
-  srunner_run_all(sr, CK_ENV);
-  int failed = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return failed ? 1 : 0;
+  he_check_add(sr, cases, HE_NCASES(cases));
 }

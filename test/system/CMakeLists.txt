@@ -1,16 +1,6 @@
 # System tests: the supervisor, the CLI, record/play, plot and the demo, as Python scripts run
 # by the tools' venv. Integration tests use real processes over udpm with ttl=0 on ports of
 # their own (7780-7799, 7820-7831: one per script), or private network namespaces.
-set(HE_VENV_PY ${CMAKE_SOURCE_DIR}/.venv/bin/python)
-
-function(handeye_py_test name labels timeout)
-  add_test(NAME ${name} COMMAND ${HE_VENV_PY} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.py
-           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-  set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout} LABELS "${labels}"
-    ENVIRONMENT "HANDEYE_ROOT=${CMAKE_SOURCE_DIR};HANDEYE_BUILD=${CMAKE_BINARY_DIR};PYTHONPATH=${CMAKE_SOURCE_DIR}/tools;PYTHONDONTWRITEBYTECODE=1")
-  handeye_serial_if_realtime(${name} "${labels}")
-endfunction()
-
 handeye_py_test(test_system_config    "unit;system"        60)
 handeye_py_test(test_system_plot      "unit;system"        120)
 handeye_py_test(test_system_supervisor "integration;system" 120)

@@ -27,7 +27,7 @@ extern "C" {
 #include "sim_world.h"
 }
 
-#include <check.h>  // after the C++ headers: it defines a macro fail()
+#include "check_main.h"  // after the C++ headers: check.h defines a macro fail()
 
 namespace {
 
@@ -483,38 +483,20 @@ START_TEST(test_acquire__command_line)
 }
 END_TEST
 
-int main(void)
+void he_check_suites(SRunner *sr)
 {
   setvbuf(stdout, nullptr, _IOLBF, 0);  // whole lines from the forked tests
-  SRunner *sr = srunner_create(nullptr);
-  struct Case { const char *suite, *name; const TTest *t; int timeout; };
-  const Case cases[] = {
-      {"acquire", "default_scene", test_acquire__default_scene, 120},
-      {"acquire", "pose_scene", test_acquire__pose_scene, 120},
-      {"acquire", "drive_slot_scene", test_acquire__drive_slot_scene, 120},
-      {"acquire", "shipped_cameras", test_acquire__shipped_cameras, 120},
-      {"acquire", "naming_rule", test_acquire__naming_rule, 30},
-      {"acquire", "corner_outside_the_image", test_acquire__corner_outside_the_image, 60},
-      {"acquire", "garbage_images", test_acquire__garbage_images, 60},
-      {"acquire", "snap", test_acquire__snap, 60},
-      {"acquire", "config", test_acquire__config, 30},
-      {"acquire", "command_line", test_acquire__command_line, 120},
+  const he_check_case_t cases[] = {
+      HE_CASE("acquire", "default_scene", test_acquire__default_scene, 120),
+      HE_CASE("acquire", "pose_scene", test_acquire__pose_scene, 120),
+      HE_CASE("acquire", "drive_slot_scene", test_acquire__drive_slot_scene, 120),
+      HE_CASE("acquire", "shipped_cameras", test_acquire__shipped_cameras, 120),
+      HE_CASE("acquire", "naming_rule", test_acquire__naming_rule, 30),
+      HE_CASE("acquire", "corner_outside_the_image", test_acquire__corner_outside_the_image, 60),
+      HE_CASE("acquire", "garbage_images", test_acquire__garbage_images, 60),
+      HE_CASE("acquire", "snap", test_acquire__snap, 60),
+      HE_CASE("acquire", "config", test_acquire__config, 30),
+      HE_CASE("acquire", "command_line", test_acquire__command_line, 120),
   };
-  const char *cur = "";
-  Suite *s = nullptr;
-  for (const Case &c : cases) {
-    if (strcmp(cur, c.suite)) {
-      s = suite_create(c.suite);
-      srunner_add_suite(sr, s);
-      cur = c.suite;
-    }
-    TCase *tc = tcase_create(c.name);
-    tcase_set_timeout(tc, c.timeout);
-    tcase_add_test(tc, c.t);
-    suite_add_tcase(s, tc);
-  }
-  srunner_run_all(sr, CK_ENV);
-  int failed = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return failed ? 1 : 0;
+  he_check_add(sr, cases, HE_NCASES(cases));
 }

@@ -20,7 +20,7 @@
 #include "trk_source.h"
 #include "trk_track.h"
 
-#include <check.h>  // after the C++ headers: it defines a macro fail()
+#include "check_main.h"  // after the C++ headers: check.h defines a macro fail()
 
 namespace {
 
@@ -1342,57 +1342,35 @@ START_TEST(test_tracker__line_replaced_along_itself)
 }
 END_TEST
 
-int main(void)
+void he_check_suites(SRunner *sr)
 {
-  SRunner *sr = srunner_create(nullptr);
-  struct Case { const char *suite, *name; const TTest *t; int timeout; };
-  const Case cases[] = {
-      {"edge", "corner_accuracy_zero_noise", test_edge__corner_accuracy_zero_noise, 60},
-      {"edge", "corner_accuracy_noise5", test_edge__corner_accuracy_noise5, 60},
-      {"edge", "line_angle_and_offset", test_edge__line_angle_and_offset, 60},
-      {"corner", "lock_200pxps_without_predictor", test_corner__lock_200pxps_without_predictor, 60},
-      {"corner", "lock_400pxps_with_predictor", test_corner__lock_400pxps_with_predictor, 60},
-      {"corner", "occlusion_lost_then_reacquired", test_corner__occlusion_lost_then_reacquired, 60},
-      {"corner", "partly_hidden_is_weak", test_corner__partly_hidden_is_weak, 30},
-      {"setpoint", "figure6_formula", test_setpoint__figure6_formula, 30},
-      {"command", "bad_commands_rejected", test_command__bad_commands_rejected, 30},
-      {"frames", "garbage_rejected", test_frames__garbage_rejected, 30},
-      {"config", "default_and_errors", test_config__default_and_errors, 30},
-      {"config", "cameras_file", test_config__cameras_file, 30},
-      {"source", "image_folders", test_source__image_folders, 30},
-      {"source", "video_files", test_source__video_files, 30},
-      {"source", "frames_file", test_source__frames_file, 30},
-      {"tracker", "16px_per_frame_never_lost", test_tracker__16px_per_frame_never_lost, 240},
-      {"tracker", "8px_per_frame_without_predictor_never_lost",
-       test_tracker__8px_per_frame_without_predictor_never_lost, 240},
-      {"tracker", "gaps_tracked_on_first_frame_after", test_tracker__gaps_tracked_on_first_frame_after, 120},
-      {"tracker", "prediction_spans_the_time_of_a_gap",
-       test_tracker__prediction_spans_the_time_of_a_gap, 30},
-      {"tracker", "corner_leaves_image_and_returns", test_tracker__corner_leaves_image_and_returns, 60},
-      {"tracker", "object_stopped_during_a_gap", test_tracker__object_stopped_during_a_gap, 60},
-      {"tracker", "touching_corner_reacquired", test_tracker__touching_corner_reacquired, 60},
-      {"tracker", "epipolar_reacquires_occluded_corner",
-       test_tracker__epipolar_reacquires_occluded_corner, 120},
-      {"tracker", "setpoint_survives_corner_lost_in_one_camera",
-       test_tracker__setpoint_survives_corner_lost_in_one_camera, 60},
-      {"tracker", "checks_reject_wrong_corner", test_tracker__checks_reject_wrong_corner, 60},
-      {"tracker", "line_replaced_along_itself", test_tracker__line_replaced_along_itself, 30},
+  const he_check_case_t cases[] = {
+      HE_CASE("edge", "corner_accuracy_zero_noise", test_edge__corner_accuracy_zero_noise, 60),
+      HE_CASE("edge", "corner_accuracy_noise5", test_edge__corner_accuracy_noise5, 60),
+      HE_CASE("edge", "line_angle_and_offset", test_edge__line_angle_and_offset, 60),
+      HE_CASE("corner", "lock_200pxps_without_predictor", test_corner__lock_200pxps_without_predictor, 60),
+      HE_CASE("corner", "lock_400pxps_with_predictor", test_corner__lock_400pxps_with_predictor, 60),
+      HE_CASE("corner", "occlusion_lost_then_reacquired", test_corner__occlusion_lost_then_reacquired, 60),
+      HE_CASE("corner", "partly_hidden_is_weak", test_corner__partly_hidden_is_weak, 30),
+      HE_CASE("setpoint", "figure6_formula", test_setpoint__figure6_formula, 30),
+      HE_CASE("command", "bad_commands_rejected", test_command__bad_commands_rejected, 30),
+      HE_CASE("frames", "garbage_rejected", test_frames__garbage_rejected, 30),
+      HE_CASE("config", "default_and_errors", test_config__default_and_errors, 30),
+      HE_CASE("config", "cameras_file", test_config__cameras_file, 30),
+      HE_CASE("source", "image_folders", test_source__image_folders, 30),
+      HE_CASE("source", "video_files", test_source__video_files, 30),
+      HE_CASE("source", "frames_file", test_source__frames_file, 30),
+      HE_CASE("tracker", "16px_per_frame_never_lost", test_tracker__16px_per_frame_never_lost, 240),
+      HE_CASE("tracker", "8px_per_frame_without_predictor_never_lost", test_tracker__8px_per_frame_without_predictor_never_lost, 240),
+      HE_CASE("tracker", "gaps_tracked_on_first_frame_after", test_tracker__gaps_tracked_on_first_frame_after, 120),
+      HE_CASE("tracker", "prediction_spans_the_time_of_a_gap", test_tracker__prediction_spans_the_time_of_a_gap, 30),
+      HE_CASE("tracker", "corner_leaves_image_and_returns", test_tracker__corner_leaves_image_and_returns, 60),
+      HE_CASE("tracker", "object_stopped_during_a_gap", test_tracker__object_stopped_during_a_gap, 60),
+      HE_CASE("tracker", "touching_corner_reacquired", test_tracker__touching_corner_reacquired, 60),
+      HE_CASE("tracker", "epipolar_reacquires_occluded_corner", test_tracker__epipolar_reacquires_occluded_corner, 120),
+      HE_CASE("tracker", "setpoint_survives_corner_lost_in_one_camera", test_tracker__setpoint_survives_corner_lost_in_one_camera, 60),
+      HE_CASE("tracker", "checks_reject_wrong_corner", test_tracker__checks_reject_wrong_corner, 60),
+      HE_CASE("tracker", "line_replaced_along_itself", test_tracker__line_replaced_along_itself, 30),
   };
-  const char *cur = "";
-  Suite *s = nullptr;
-  for (const Case &c : cases) {
-    if (strcmp(cur, c.suite)) {
-      s = suite_create(c.suite);
-      srunner_add_suite(sr, s);
-      cur = c.suite;
-    }
-    TCase *tc = tcase_create(c.name);
-    tcase_set_timeout(tc, c.timeout);
-    tcase_add_test(tc, c.t);
-    suite_add_tcase(s, tc);
-  }
-  srunner_run_all(sr, CK_ENV);
-  int failed = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return failed ? 1 : 0;
+  he_check_add(sr, cases, HE_NCASES(cases));
 }

@@ -21,7 +21,7 @@
 #include "lcmtypes/handeye_tracker_command_t.h"
 #include "scene.h"
 
-#include <check.h>  // after the C++ headers: it defines a macro fail()
+#include "check_main.h"  // after the C++ headers: check.h defines a macro fail()
 
 namespace {
 
@@ -252,19 +252,11 @@ START_TEST(test_lcm__bad_config_exits_nonzero)
 }
 END_TEST
 
-int main(void)
+void he_check_suites(SRunner *sr)
 {
-  Suite *s = suite_create("lcm");
-  TCase *tc = tcase_create("rendered_stereo_to_features");
-  tcase_set_timeout(tc, 60);
-  tcase_add_test(tc, test_lcm__rendered_stereo_to_features);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("bad_config_exits_nonzero");
-  tcase_add_test(tc, test_lcm__bad_config_exits_nonzero);
-  suite_add_tcase(s, tc);
-  SRunner *sr = srunner_create(s);
-  srunner_run_all(sr, CK_ENV);
-  int failed = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return failed ? 1 : 0;
+  const he_check_case_t cases[] = {
+      HE_CASE("lcm", "rendered_stereo_to_features", test_lcm__rendered_stereo_to_features, 60),
+      HE_CASE("lcm", "bad_config_exits_nonzero", test_lcm__bad_config_exits_nonzero, 0),
+  };
+  he_check_add(sr, cases, HE_NCASES(cases));
 }

@@ -4,7 +4,7 @@
  * lives in a malloc'd buffer of exactly its length, so the sanitizer build catches any over-read.
  * The link wraps malloc (-Wl,--wrap=malloc) to record the largest single allocation made by the
  * decoders, so "no huge allocation" is measured rather than assumed. */
-#include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -1261,49 +1261,20 @@ START_TEST(test_validate__null_arguments_handled)
 }
 END_TEST
 
-static Suite *validate_suite(void)
+void he_check_suites(SRunner *sr)
 {
-  Suite *s = suite_create("validate");
-  TCase *tc;
-  tc = tcase_create("round_trip");
-  tcase_add_loop_test(tc, test_validate__valid_message_round_trips, 0, NTYPES);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("truncated");
-  tcase_add_loop_test(tc, test_validate__truncated_payloads_rejected, 0, NTYPES);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("fingerprint");
-  tcase_add_loop_test(tc, test_validate__wrong_fingerprint_rejected, 0, NTYPES);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("huge_lengths");
-  tcase_add_loop_test(tc, test_validate__huge_length_fields_rejected, 0, NTYPES);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("nonfinite");
-  tcase_add_loop_test(tc, test_validate__nonfinite_doubles_rejected, 0, NDFIELDS);
-  tcase_add_test(tc, test_validate__every_double_type_is_covered);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("enums");
-  tcase_add_loop_test(tc, test_validate__out_of_range_enums_rejected, 0, NEFIELDS);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("strings");
-  tcase_add_loop_test(tc, test_validate__overlong_strings_rejected, 0, NSFIELDS);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("structure");
-  tcase_add_loop_test(tc, test_validate__structure_and_bounds_checked, 0, NSMUTS);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("random");
-  tcase_add_loop_test(tc, test_validate__random_corruption_is_safe, 0, NTYPES);
-  suite_add_tcase(s, tc);
-  tc = tcase_create("api");
-  tcase_add_test(tc, test_validate__null_arguments_handled);
-  suite_add_tcase(s, tc);
-  return s;
-}
-
-int main(void)
-{
-  SRunner *sr = srunner_create(validate_suite());
-  srunner_run_all(sr, CK_ENV);
-  int failed = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+  const he_check_case_t cases[] = {
+      HE_CASE_LOOP("validate", "round_trip", test_validate__valid_message_round_trips, 0, NTYPES),
+      HE_CASE_LOOP("validate", "truncated", test_validate__truncated_payloads_rejected, 0, NTYPES),
+      HE_CASE_LOOP("validate", "fingerprint", test_validate__wrong_fingerprint_rejected, 0, NTYPES),
+      HE_CASE_LOOP("validate", "huge_lengths", test_validate__huge_length_fields_rejected, 0, NTYPES),
+      HE_CASE_LOOP("validate", "nonfinite", test_validate__nonfinite_doubles_rejected, 0, NDFIELDS),
+      HE_CASE("validate", "nonfinite", test_validate__every_double_type_is_covered, 0),
+      HE_CASE_LOOP("validate", "enums", test_validate__out_of_range_enums_rejected, 0, NEFIELDS),
+      HE_CASE_LOOP("validate", "strings", test_validate__overlong_strings_rejected, 0, NSFIELDS),
+      HE_CASE_LOOP("validate", "structure", test_validate__structure_and_bounds_checked, 0, NSMUTS),
+      HE_CASE_LOOP("validate", "random", test_validate__random_corruption_is_safe, 0, NTYPES),
+      HE_CASE("validate", "api", test_validate__null_arguments_handled, 0),
+  };
+  he_check_add(sr, cases, HE_NCASES(cases));
 }
