@@ -180,12 +180,12 @@ END_TEST
 void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
-      HE_CASE("common", "config", test_config__loads_values_and_defaults, 0),
-      HE_CASE("common", "config", test_config__errors_name_file_line_and_key, 0),
-      HE_CASE("common", "config", test_config__overrides_win_and_are_checked, 0),
-      HE_CASE("common", "channels", test_channels__prefix_is_checked, 0),
-      HE_CASE("common", "camera_cfg", test_camera_cfg__default_file_loads_and_poses, 0),
-      HE_CASE("common", "args", test_args__common_options, 0),
+      {"common", "config", test_config__loads_values_and_defaults, 0, NULL},
+      {"common", "config", test_config__errors_name_file_line_and_key, 0, NULL},
+      {"common", "config", test_config__overrides_win_and_are_checked, 0, NULL},
+      {"common", "channels", test_channels__prefix_is_checked, 0, NULL},
+      {"common", "camera_cfg", test_camera_cfg__default_file_loads_and_poses, 0, NULL},
+      {"common", "args", test_args__common_options, 0, NULL},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
 }

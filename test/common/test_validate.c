@@ -1157,6 +1157,18 @@ static const smut_t smuts[] = {
 };
 #define NSMUTS ((int)(sizeof smuts / sizeof smuts[0]))
 
+/* loop tests: one run per message type, field or mutation */
+static const he_check_opts_t loop_types = {NULL, NULL, NTYPES};
+static const he_check_opts_t loop_dfields = {NULL, NULL, NDFIELDS};
+static const he_check_opts_t loop_efields = {NULL, NULL, NEFIELDS};
+static const he_check_opts_t loop_sfields = {NULL, NULL, NSFIELDS};
+static const he_check_opts_t loop_smuts = {NULL, NULL, NSMUTS};
+#define LOOP_TYPES (&loop_types)
+#define LOOP_DFIELDS (&loop_dfields)
+#define LOOP_EFIELDS (&loop_efields)
+#define LOOP_SFIELDS (&loop_sfields)
+#define LOOP_SMUTS (&loop_smuts)
+
 START_TEST(test_validate__structure_and_bounds_checked)
 {
   const smut_t *s = &smuts[_i];
@@ -1264,17 +1276,17 @@ END_TEST
 void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
-      HE_CASE_LOOP("validate", "round_trip", test_validate__valid_message_round_trips, 0, NTYPES),
-      HE_CASE_LOOP("validate", "truncated", test_validate__truncated_payloads_rejected, 0, NTYPES),
-      HE_CASE_LOOP("validate", "fingerprint", test_validate__wrong_fingerprint_rejected, 0, NTYPES),
-      HE_CASE_LOOP("validate", "huge_lengths", test_validate__huge_length_fields_rejected, 0, NTYPES),
-      HE_CASE_LOOP("validate", "nonfinite", test_validate__nonfinite_doubles_rejected, 0, NDFIELDS),
-      HE_CASE("validate", "nonfinite", test_validate__every_double_type_is_covered, 0),
-      HE_CASE_LOOP("validate", "enums", test_validate__out_of_range_enums_rejected, 0, NEFIELDS),
-      HE_CASE_LOOP("validate", "strings", test_validate__overlong_strings_rejected, 0, NSFIELDS),
-      HE_CASE_LOOP("validate", "structure", test_validate__structure_and_bounds_checked, 0, NSMUTS),
-      HE_CASE_LOOP("validate", "random", test_validate__random_corruption_is_safe, 0, NTYPES),
-      HE_CASE("validate", "api", test_validate__null_arguments_handled, 0),
+      {"validate", "round_trip", test_validate__valid_message_round_trips, 0, LOOP_TYPES},
+      {"validate", "truncated", test_validate__truncated_payloads_rejected, 0, LOOP_TYPES},
+      {"validate", "fingerprint", test_validate__wrong_fingerprint_rejected, 0, LOOP_TYPES},
+      {"validate", "huge_lengths", test_validate__huge_length_fields_rejected, 0, LOOP_TYPES},
+      {"validate", "nonfinite", test_validate__nonfinite_doubles_rejected, 0, LOOP_DFIELDS},
+      {"validate", "nonfinite", test_validate__every_double_type_is_covered, 0, NULL},
+      {"validate", "enums", test_validate__out_of_range_enums_rejected, 0, LOOP_EFIELDS},
+      {"validate", "strings", test_validate__overlong_strings_rejected, 0, LOOP_SFIELDS},
+      {"validate", "structure", test_validate__structure_and_bounds_checked, 0, LOOP_SMUTS},
+      {"validate", "random", test_validate__random_corruption_is_safe, 0, LOOP_TYPES},
+      {"validate", "api", test_validate__null_arguments_handled, 0, NULL},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
 }

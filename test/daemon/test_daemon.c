@@ -1293,6 +1293,15 @@ static void mq_teardown(void)
   lcm_destroy(mq);
 }
 
+static const he_check_opts_t ctl_opts = {ctl_setup, ctl_teardown, 0};
+static const he_check_opts_t ctl_teardown_opts = {NULL, ctl_teardown, 0};
+static const he_check_opts_t ctl_loop5_opts = {ctl_setup, ctl_teardown, 5};
+static const he_check_opts_t mq_opts = {mq_setup, mq_teardown, 0};
+#define CTL (&ctl_opts)
+#define CTL_TEARDOWN (&ctl_teardown_opts)
+#define CTL_LOOP5 (&ctl_loop5_opts)
+#define MQ (&mq_opts)
+
 static void mq_round(void)
 {
   ck_assert_int_ge(dmn_daemon_drain(&dd), 0);
@@ -1350,45 +1359,45 @@ END_TEST
 void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
-      HE_CASE("daemon", "task_files", test_task__parses_shipped_files, 30),
-      HE_CASE("daemon", "task_malformed", test_task__rejects_malformed_with_line_numbers, 30),
-      HE_CASE("daemon", "task_variables", test_task__variables_and_flipped_sign, 30),
-      HE_CASE("daemon", "config_shipped", test_config__loads_shipped_file_and_cameras, 30),
-      HE_CASE("daemon", "config_bad", test_config__bad_values_name_file_line_key, 30),
-      HE_CASE_F("daemon", "request_refused", test_request__refused_with_reason, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "request_refused_inputs", test_request__refused_lost_stale_singular_and_bad_task, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "state_basic", test_state__idle_running_converged_stop, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "state_latch", test_state__fault_latches_until_request_or_clear, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "state_timeout", test_state__timeout_fails, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_stale_features", test_safety__stale_features, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_stale_deadline", test_safety__stale_deadline, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_lost", test_safety__lost_feature, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_lost_back", test_safety__lost_feature_comes_back, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_lost_one_cam", test_safety__lost_in_one_camera_servos_on_the_other, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "task_square_lossy", test_task__square_over_a_lossy_link, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "setpoint_ack", test_setpoint__resent_until_applied_then_fault, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "cameras_replaced", test_cameras__replaced_by_request, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "move_offset", test_move__offset_resent_until_taken_then_done, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_missing", test_safety__missing_feature, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_stale_arm", test_safety__stale_arm, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_arm_restarted", test_safety__arm_restarted, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_hold_resumes", test_safety__stale_hold_resumes_on_fresh_features, 30, NULL, ctl_teardown),
-      HE_CASE_F("daemon", "safety_hold_runs_out", test_safety__stale_hold_runs_out_and_latches, 30, NULL, ctl_teardown),
-      HE_CASE_F("daemon", "safety_hold_arm_lost", test_safety__stale_hold_arm_then_lost_feature, 30, NULL, ctl_teardown),
-      HE_CASE_F("daemon", "safety_workspace", test_safety__workspace, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_singular", test_safety__singular, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_ill_conditioned", test_safety__ill_conditioned, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_nonfinite", test_safety__nonfinite, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_shutdown", test_safety__shutdown, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "safety_malformed_request", test_safety__malformed_request_stops, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "clamp", test_clamp__velocity_and_acceleration, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "static_mode", test_static__waits_for_move_done, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "static_loop", test_static__closed_loop_converges, 30, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "task_square", test_task__square_runs_to_done, 30, ctl_setup, ctl_teardown),
-      HE_CASE_LOOP_F("daemon", "skills", test_skills__every_kind_converges, 0, 5, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "skills", test_skills__pose_with_appendix_b_approach, 0, ctl_setup, ctl_teardown),
-      HE_CASE_F("daemon", "lcm_request", test_lcm__request_runs_and_twist_carries_image_utime, 30, mq_setup, mq_teardown),
-      HE_CASE_F("daemon", "lcm_garbage", test_lcm__garbage_counted_on_every_channel, 30, mq_setup, mq_teardown),
+      {"daemon", "task_files", test_task__parses_shipped_files, 30, NULL},
+      {"daemon", "task_malformed", test_task__rejects_malformed_with_line_numbers, 30, NULL},
+      {"daemon", "task_variables", test_task__variables_and_flipped_sign, 30, NULL},
+      {"daemon", "config_shipped", test_config__loads_shipped_file_and_cameras, 30, NULL},
+      {"daemon", "config_bad", test_config__bad_values_name_file_line_key, 30, NULL},
+      {"daemon", "request_refused", test_request__refused_with_reason, 30, CTL},
+      {"daemon", "request_refused_inputs", test_request__refused_lost_stale_singular_and_bad_task, 30, CTL},
+      {"daemon", "state_basic", test_state__idle_running_converged_stop, 30, CTL},
+      {"daemon", "state_latch", test_state__fault_latches_until_request_or_clear, 30, CTL},
+      {"daemon", "state_timeout", test_state__timeout_fails, 30, CTL},
+      {"daemon", "safety_stale_features", test_safety__stale_features, 30, CTL},
+      {"daemon", "safety_stale_deadline", test_safety__stale_deadline, 30, CTL},
+      {"daemon", "safety_lost", test_safety__lost_feature, 30, CTL},
+      {"daemon", "safety_lost_back", test_safety__lost_feature_comes_back, 30, CTL},
+      {"daemon", "safety_lost_one_cam", test_safety__lost_in_one_camera_servos_on_the_other, 30, CTL},
+      {"daemon", "task_square_lossy", test_task__square_over_a_lossy_link, 30, CTL},
+      {"daemon", "setpoint_ack", test_setpoint__resent_until_applied_then_fault, 30, CTL},
+      {"daemon", "cameras_replaced", test_cameras__replaced_by_request, 30, CTL},
+      {"daemon", "move_offset", test_move__offset_resent_until_taken_then_done, 30, CTL},
+      {"daemon", "safety_missing", test_safety__missing_feature, 30, CTL},
+      {"daemon", "safety_stale_arm", test_safety__stale_arm, 30, CTL},
+      {"daemon", "safety_arm_restarted", test_safety__arm_restarted, 30, CTL},
+      {"daemon", "safety_hold_resumes", test_safety__stale_hold_resumes_on_fresh_features, 30, CTL_TEARDOWN},
+      {"daemon", "safety_hold_runs_out", test_safety__stale_hold_runs_out_and_latches, 30, CTL_TEARDOWN},
+      {"daemon", "safety_hold_arm_lost", test_safety__stale_hold_arm_then_lost_feature, 30, CTL_TEARDOWN},
+      {"daemon", "safety_workspace", test_safety__workspace, 30, CTL},
+      {"daemon", "safety_singular", test_safety__singular, 30, CTL},
+      {"daemon", "safety_ill_conditioned", test_safety__ill_conditioned, 30, CTL},
+      {"daemon", "safety_nonfinite", test_safety__nonfinite, 30, CTL},
+      {"daemon", "safety_shutdown", test_safety__shutdown, 30, CTL},
+      {"daemon", "safety_malformed_request", test_safety__malformed_request_stops, 30, CTL},
+      {"daemon", "clamp", test_clamp__velocity_and_acceleration, 30, CTL},
+      {"daemon", "static_mode", test_static__waits_for_move_done, 30, CTL},
+      {"daemon", "static_loop", test_static__closed_loop_converges, 30, CTL},
+      {"daemon", "task_square", test_task__square_runs_to_done, 30, CTL},
+      {"daemon", "skills", test_skills__every_kind_converges, 0, CTL_LOOP5},
+      {"daemon", "skills", test_skills__pose_with_appendix_b_approach, 0, CTL},
+      {"daemon", "lcm_request", test_lcm__request_runs_and_twist_carries_image_utime, 30, MQ},
+      {"daemon", "lcm_garbage", test_lcm__garbage_counted_on_every_channel, 30, MQ},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
 }

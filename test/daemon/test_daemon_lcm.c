@@ -151,6 +151,9 @@ static void teardown(void)
   lcm = NULL;
 }
 
+static const he_check_opts_t teardown_opts = {NULL, teardown, 0};
+#define TEARDOWN (&teardown_opts)
+
 /* The world for period_us: publishes features (if feats) and the arm state at the start,
  * handles what arrives, moves the robot by the newest twist for the time that passed. */
 static int64_t fseq, aseq, last_feature_utime;
@@ -630,16 +633,16 @@ END_TEST
 void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
-      HE_CASE_F("daemon_lcm", "stale", test_lcm__stale_features_stop_within_one_period, 60, NULL, teardown),
-      HE_CASE_F("daemon_lcm", "lost", test_lcm__lost_feature_stops, 60, NULL, teardown),
-      HE_CASE_F("daemon_lcm", "sigterm", test_lcm__sigterm_leaves_zero_twist_last, 60, NULL, teardown),
-      HE_CASE_F("daemon_lcm", "garbage", test_lcm__garbage_on_every_channel_counted, 60, NULL, teardown),
-      HE_CASE_F("daemon_lcm", "stale_hold", test_lcm__stale_hold_then_fresh_frames_resume, 60, NULL, teardown),
-      HE_CASE_F("daemon_lcm", "loop_position_exact", test_loop__position_converges_exact_calibration, 60, NULL, teardown),
-      HE_CASE_F("daemon_lcm", "loop_position_off", test_loop__position_converges_cameras_off, 60, NULL, teardown),
-      HE_CASE_F("daemon_lcm", "loop_pose_exact", test_loop__pose_converges_exact_calibration, 60, NULL, teardown),
-      HE_CASE_F("daemon_lcm", "loop_pose_off", test_loop__pose_converges_cameras_off, 60, NULL, teardown),
-      HE_CASE_F("daemon_lcm", "point_task", test_lcm__point_task_with_setpoint_commands, 60, NULL, teardown),
+      {"daemon_lcm", "stale", test_lcm__stale_features_stop_within_one_period, 60, TEARDOWN},
+      {"daemon_lcm", "lost", test_lcm__lost_feature_stops, 60, TEARDOWN},
+      {"daemon_lcm", "sigterm", test_lcm__sigterm_leaves_zero_twist_last, 60, TEARDOWN},
+      {"daemon_lcm", "garbage", test_lcm__garbage_on_every_channel_counted, 60, TEARDOWN},
+      {"daemon_lcm", "stale_hold", test_lcm__stale_hold_then_fresh_frames_resume, 60, TEARDOWN},
+      {"daemon_lcm", "loop_position_exact", test_loop__position_converges_exact_calibration, 60, TEARDOWN},
+      {"daemon_lcm", "loop_position_off", test_loop__position_converges_cameras_off, 60, TEARDOWN},
+      {"daemon_lcm", "loop_pose_exact", test_loop__pose_converges_exact_calibration, 60, TEARDOWN},
+      {"daemon_lcm", "loop_pose_off", test_loop__pose_converges_cameras_off, 60, TEARDOWN},
+      {"daemon_lcm", "point_task", test_lcm__point_task_with_setpoint_commands, 60, TEARDOWN},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
 }

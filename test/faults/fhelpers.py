@@ -3,6 +3,7 @@ test-private port, a background LCM listener that keeps ARM_STATE / SIM_TRUTH / 
 FEATURES with their times, and the true error of a station from SIM_TRUTH.
 
 Ports 7800-7819 (each test its own), udpm ttl=0."""
+import contextlib
 import math
 import os
 import signal
@@ -198,9 +199,9 @@ while os.getppid() == parent:          # ends with the test, whatever happens to
 
 class FreezeWatch:
     """A separate sleeper process (5 ms sleeps) that reports the host's freezes: gaps of more
-    than 40 ms in its own wake-ups. On the CI VM whole-host freezes of 60-215 ms come every
-    few seconds and stop every process at the same moments (docs/system.md, Measured); the
-    simulated arm does not move while they last (plant_sim resumes from the present)."""
+    than 40 ms in its own wake-ups. A virtual machine can stall every process at the same
+    moment; the simulated arm does not move while that lasts (plant_sim resumes from the
+    present), so a stop time is judged less the frozen time within it."""
 
     def __init__(self):
         self.p = subprocess.Popen([sys.executable, "-c", _SLEEPER], stdout=subprocess.PIPE,
@@ -292,18 +293,23 @@ def position(url, p, s, wait=False, timeout=60, tol_px=None):
     return H.handeye(*args, timeout=timeout + 30)
 
 
-def move_then_sigkill(tc, run_dir, sup, url, bus, name, settle_s=1.5, arm_goes_on=True):
-    """The common start of the kill tests: every process READY, the corners placed, a position
-    skill moving tool.bl onto target.tr at > 30 mm/s; then SIGKILL of process `name`, and
-    settle_s of ARM_STATE collected after it. Returns (speed at the kill in mm/s, the killed
-    pid, the kill time in s since the epoch, the ARM_STATE messages since the kill)."""
+def start_task(tc, run_dir, sup, url, bus, min_mmps=30.0):
+    """The common start of the fault tests: every process READY, the corners placed
+    (init-tracker), a position skill moving tool.bl onto target.tr faster than min_mmps."""
     wait_ready(run_dir, sup)
     print(init_tracker(url))
     tc.assertTrue(bus.all_tracked(), "tracker locked on after init-tracker")
     r = position(url, "target.tr", "tool.bl")
     tc.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-    H.wait_for(lambda: (bus.last_arm() and speed(bus.last_arm()) > 30.0), 10,
-               "the arm moving faster than 30 mm/s")
+    H.wait_for(lambda: (bus.last_arm() and speed(bus.last_arm()) > min_mmps), 10,
+               f"the arm moving faster than {min_mmps:g} mm/s")
+
+
+def move_then_sigkill(tc, run_dir, sup, url, bus, name, settle_s=1.5, arm_goes_on=True):
+    """start_task, then SIGKILL of process `name`, and settle_s of ARM_STATE collected after
+    it. Returns (speed at the kill in mm/s, the killed pid, the kill time in s since the epoch,
+    the ARM_STATE messages since the kill)."""
+    start_task(tc, run_dir, sup, url, bus)
     v_kill = speed(bus.last_arm())
     pid = pid_of(run_dir, name)
     t_kill = time.time()
@@ -313,6 +319,39 @@ def move_then_sigkill(tc, run_dir, sup, url, bus, name, settle_s=1.5, arm_goes_o
     if arm_goes_on:
         tc.assertGreater(len(msgs), 20, "ARM_STATE kept coming after the kill")
     return v_kill, pid, t_kill, msgs
+
+
+def assert_rest_within(tc, watch, msgs, t0, bound_s, what):
+    """The arm at rest (and staying so in msgs) within bound_s of t0, less the time the whole
+    host was frozen in that span (FreezeWatch); prints 'MEASURED <what>_s'. Returns the time to
+    rest in s."""
+    t_rest = rest_time(msgs, t0)
+    print(f"MEASURED {what}_s {t_rest if t_rest is None else round(t_rest, 3)}")
+    tc.assertIsNotNone(t_rest, "the arm came to rest")
+    frozen = watch.frozen_within(t0, t0 + t_rest)
+    print(f"MEASURED {what}.host_frozen_s {frozen:.3f}")
+    tc.assertLessEqual(t_rest - frozen, bound_s,
+                       f"at rest within {bound_s} s ({t_rest:.3f} s, of which the host was "
+                       f"frozen {frozen:.3f} s)")
+    return t_rest
+
+
+def wait_fault_after(bus, t, timeout=10):
+    """The STATUS messages in FAULT stamped after wall time t (waits for the first)."""
+    def faults():
+        fs = [m for m in list(bus.status) if m.utime / 1e6 > t
+              and m.state == status_t.STATE_FAULT]
+        return fs or None
+    return H.wait_for(faults, timeout, "the daemon latched a FAULT")
+
+
+def wait_restarted(run_dir, name, pid, timeout=20):
+    """The supervisor's status entry of process `name` once it runs again (READY, a pid other
+    than pid)."""
+    def restarted():
+        p = H.proc(H.status(run_dir), name)
+        return p if (p["state"] == "READY" and p["pid"] != pid) else None
+    return H.wait_for(restarted, timeout, f"{name} restarted and READY")
 
 
 def rerun_converges(tc, url, bus, measured, tol_mm=1.0):
@@ -352,6 +391,32 @@ def shut(tc, run_dir, sup, bus=None, watch=None):
         bus.close()
     code = H.stop(sup)
     tc.assertEqual(code, 0, tail(os.path.join(run_dir, "up.out")))
+
+
+class Run:
+    """One fault test's shipped system (see system()): the run directory d, the bus url, the
+    supervisor sup, the listener bus and the freeze watch (or None)."""
+
+    def __init__(self, d, url, sup):
+        self.d, self.url, self.sup = d, url, sup
+        self.bus = self.watch = None
+
+
+@contextlib.contextmanager
+def system(tc, tag, port, length=0, watch=False):
+    """The shipped system under the supervisor on port (images port + 1) in a fresh run
+    directory (at least `length` characters deep), with a Bus on it and, with watch, a
+    FreezeWatch; yields a Run, and shuts it all down after (shut)."""
+    d = H.tmpdir(f"faults-{tag}", length=length)
+    r = Run(d, H.url(port, images=True), None)
+    r.sup = up(d, port)
+    try:
+        r.bus = Bus(r.url)
+        if watch:
+            r.watch = FreezeWatch()
+        yield r
+    finally:
+        shut(tc, d, r.sup, r.bus, r.watch)
 
 
 def kill_and_reap(sup, run_dir):

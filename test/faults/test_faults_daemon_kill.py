@@ -7,7 +7,6 @@ DEADMAN_BOUND_S of the kill (dead-man 250 ms + the quick stop ~30 ms + ARM_STATE
 doubled for a loaded machine) and stays there; the supervisor restarted the daemon (new pid,
 READY, last exit SIGKILL); a new request then converges with the TRUE corner distance from
 SIM_TRUTH < 1 mm."""
-import os
 import time
 import unittest
 
@@ -21,43 +20,27 @@ TRUE_TOL_MM = 1.0
 
 class DaemonKill(unittest.TestCase):
     def test_faults__daemon_sigkilled_deadman_stops_arm_then_new_request_succeeds(self):
-        d = H.tmpdir("faults-daemon", length=200)   # a deep run directory, as in a deep checkout
-        url = H.url(PORT, images=True)
-        sup = F.up(d, PORT)
-        bus = watch = None
-        try:
-            bus = F.Bus(url)
-            watch = F.FreezeWatch()
-            v_kill, pid, t_kill, msgs = F.move_then_sigkill(self, d, sup, url, bus, "handeyed")
+        # a deep run directory, as in a deep checkout
+        with F.system(self, "daemon", PORT, length=200, watch=True) as r:
+            v_kill, pid, t_kill, msgs = F.move_then_sigkill(self, r.d, r.sup, r.url, r.bus,
+                                                            "handeyed")
             dead = [m for m in msgs if m.state == F.arm_state_t.STATE_DEADMAN]
             self.assertTrue(dead, "plant_sim's dead-man tripped")
             t_trip = dead[0].utime / 1e6 - t_kill
-            t_rest = F.rest_time(msgs, t_kill)
             print(f"MEASURED daemon_kill.speed_at_kill_mmps {v_kill:.1f}")
             print(f"MEASURED daemon_kill.deadman_seen_after_kill_s {t_trip:.3f}")
-            print(f"MEASURED daemon_kill.rest_after_kill_s "
-                  f"{t_rest if t_rest is None else round(t_rest, 3)}")
-            print("timeline from the kill:", bus.stop_timeline(t_kill))
-            self.assertIsNotNone(t_rest, "the arm came to rest")
-            frozen = watch.frozen_within(t_kill, t_kill + t_rest)
-            print(f"MEASURED daemon_kill.host_frozen_in_stop_s {frozen:.3f}")
-            self.assertLessEqual(t_rest - frozen, DEADMAN_BOUND_S,
-                                 f"{t_rest:.3f} s, of which the host was frozen {frozen:.3f} s")
-
-            def restarted():
-                p = H.proc(H.status(d), "handeyed")
-                return p if (p["state"] == "READY" and p["pid"] != pid) else None
-            p = H.wait_for(restarted, 20, "handeyed restarted and READY")
+            print("timeline from the kill:", r.bus.stop_timeline(t_kill))
+            F.assert_rest_within(self, r.watch, msgs, t_kill, DEADMAN_BOUND_S,
+                                 "daemon_kill.rest_after_kill")
+            p = F.wait_restarted(r.d, "handeyed", pid)
             print(f"MEASURED daemon_kill.restart_ready_s {time.time() - t_kill:.2f}")
             self.assertGreaterEqual(p["restarts"], 1)
             self.assertIn("SIGKILL", p["last_exit"])
-            self.assertIsNotNone(F.rest_time(bus.arm_since(t_kill), t_kill),
+            self.assertIsNotNone(F.rest_time(r.bus.arm_since(t_kill), t_kill),
                                  "the arm stayed at rest without a daemon")
 
-            F.rerun_converges(self, url, bus, "daemon_kill.new_request_true_error_mm",
+            F.rerun_converges(self, r.url, r.bus, "daemon_kill.new_request_true_error_mm",
                               TRUE_TOL_MM)
-        finally:
-            F.shut(self, d, sup, bus, watch)
 
 
 if __name__ == "__main__":

@@ -31,14 +31,11 @@ def moving(tw):
 
 class PlantKill(unittest.TestCase):
     def test_faults__plant_sigkilled_daemon_stops_restarted_plant_at_rest_rerun_succeeds(self):
-        d = H.tmpdir("faults-plant")
-        url = H.url(PORT, images=True)
-        sup = F.up(d, PORT)
-        bus = None
-        try:
-            bus = F.Bus(url)
-            _, pid, t_kill, _ = F.move_then_sigkill(self, d, sup, url, bus, "handeye-plant",
-                                                    settle_s=0.0, arm_goes_on=False)
+        with F.system(self, "plant", PORT) as r:
+            bus = r.bus
+            _, pid, t_kill, _ = F.move_then_sigkill(self, r.d, r.sup, r.url, bus,
+                                                    "handeye-plant", settle_s=0.0,
+                                                    arm_goes_on=False)
             time.sleep(1.5)
             with bus.lock:
                 tws = [(rx, m) for (rx, m) in bus.twists if rx >= t_kill]
@@ -66,11 +63,7 @@ class PlantKill(unittest.TestCase):
                 print(f"MEASURED plant_kill.restarted_plant_motion_mm {drift:.3f}")
                 self.assertLess(drift, RESTART_DRIFT_MM, "the restarted plant moved")
 
-            def fault_after():
-                fs = [s for s in list(bus.status) if s.utime / 1e6 > t_kill
-                      and s.state == F.status_t.STATE_FAULT]
-                return fs or None
-            faults = H.wait_for(fault_after, 10, "the daemon latched a FAULT after the kill")
+            faults = F.wait_fault_after(bus, t_kill)
             self.assertIn(faults[0].fault, (F.status_t.FAULT_STALE_FEATURES,
                                             F.status_t.FAULT_STALE_ARM,
                                             F.status_t.FAULT_ARM_RESTARTED), faults[0].message)
@@ -80,10 +73,7 @@ class PlantKill(unittest.TestCase):
             print(f"MEASURED plant_kill.fault_s {faults[0].utime / 1e6 - t_kill:.3f}: "
                   f"{faults[0].message}")
 
-            def restarted():
-                p = H.proc(H.status(d), "handeye-plant")
-                return p if (p["state"] == "READY" and p["pid"] != pid) else None
-            p = H.wait_for(restarted, 20, "handeye-plant restarted and READY")
+            p = F.wait_restarted(r.d, "handeye-plant", pid)
             t_ready = time.time()
             print(f"MEASURED plant_kill.restart_ready_s {t_ready - t_kill:.2f}")
             self.assertIn("SIGKILL", p["last_exit"])
@@ -93,10 +83,8 @@ class PlantKill(unittest.TestCase):
             for m in new:
                 self.assertTrue(F.at_rest(m), f"the restarted plant moves: {F.speed(m):.2f} mm/s")
 
-            print(F.init_tracker(url))
-            F.rerun_converges(self, url, bus, "plant_kill.rerun_true_error_mm", TRUE_TOL_MM)
-        finally:
-            F.shut(self, d, sup, bus)
+            print(F.init_tracker(r.url))
+            F.rerun_converges(self, r.url, bus, "plant_kill.rerun_true_error_mm", TRUE_TOL_MM)
 
 
 if __name__ == "__main__":

@@ -72,19 +72,9 @@ class StopLost(unittest.TestCase):
     def inside(self):
         nft("add", "table", "ip", "blk")
         nft("add", "chain", "ip", "blk", "in", "{ type filter hook input priority 0; }")
-        d = H.tmpdir("faults-stoplost")
-        url = H.url(PORT, images=True)
-        sup = F.up(d, PORT)
-        bus = None
-        try:
-            bus = F.Bus(url)
-            F.wait_ready(d, sup)
-            print(F.init_tracker(url))
-            self.assertTrue(bus.all_tracked(), "tracker locked on after init-tracker")
-            r = F.position(url, "target.tr", "tool.bl")
-            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-            H.wait_for(lambda: (bus.last_arm() and F.speed(bus.last_arm()) > 20.0), 10,
-                       "the arm moving faster than 20 mm/s")
+        with F.system(self, "stoplost", PORT) as run:
+            bus, url = run.bus, run.url
+            F.start_task(self, run.d, run.sup, url, bus, min_mmps=20.0)
             cm = stop_sender(url)
             a = bus.last_arm()
             gap0 = F.touch_error(bus.truth)
@@ -137,8 +127,6 @@ class StopLost(unittest.TestCase):
             gap = F.touch_error(bus.truth)
             print(f"MEASURED stop_lost.target_gap_mm {gap:.1f}")
             self.assertGreater(gap, 5.0, "the target was not reached")
-        finally:
-            F.shut(self, d, sup, bus)
 
 
 if __name__ == "__main__":

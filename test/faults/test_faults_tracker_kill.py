@@ -17,7 +17,6 @@ joint rate < 1e-3 rad/s) within 0.5 s of the kill, and staying there; the daemon
 STALE_FEATURES; the supervisor restarted the tracker (new pid, READY, last exit SIGKILL);
 after re-placing the corners, the re-run skill converges with the TRUE corner distance from
 SIM_TRUTH < 1 mm."""
-import os
 import time
 import unittest
 
@@ -31,35 +30,20 @@ TRUE_TOL_MM = 1.0
 
 class TrackerKill(unittest.TestCase):
     def test_faults__tracker_killed_mid_task_arm_stops_then_rerun_succeeds(self):
-        d = H.tmpdir("faults-tracker")
-        url = H.url(PORT, images=True)
-        sup = F.up(d, PORT)
-        bus = watch = None
-        try:
-            bus = F.Bus(url)
-            watch = F.FreezeWatch()
-            v_kill, pid, t_kill, msgs = F.move_then_sigkill(self, d, sup, url, bus, "handeye-tracker")
-            t_rest = F.rest_time(msgs, t_kill)
+        with F.system(self, "tracker", PORT, watch=True) as r:
+            bus = r.bus
+            v_kill, pid, t_kill, msgs = F.move_then_sigkill(self, r.d, r.sup, r.url, bus,
+                                                            "handeye-tracker")
             print(f"MEASURED tracker_kill.speed_at_kill_mmps {v_kill:.1f}")
-            print(f"MEASURED tracker_kill.rest_after_kill_s "
-                  f"{t_rest if t_rest is None else round(t_rest, 3)}")
             print("timeline from the kill:", bus.stop_timeline(t_kill))
-            self.assertIsNotNone(t_rest, "the arm came to rest")
             # the time the whole host stood still (every process at once) is not the system's
-            frozen = watch.frozen_within(t_kill, t_kill + t_rest)
-            print(f"MEASURED tracker_kill.host_frozen_in_stop_s {frozen:.3f}")
-            self.assertLessEqual(t_rest - frozen, STOP_BOUND_S,
-                                 f"at rest within 0.5 s of the kill ({t_rest:.3f} s, of which "
-                                 f"the host was frozen {frozen:.3f} s)")
+            F.assert_rest_within(self, r.watch, msgs, t_kill, STOP_BOUND_S,
+                                 "tracker_kill.rest_after_kill")
             # system.ini's stale hold: zero twist at the bound while RUNNING ("holding"); then
             # STALE_FEATURES latches if no frame came within the hold, or, when the restarted
             # tracker's frames came (its corners not placed: lost in both cameras), the daemon
             # waits (zero twist) safety.feature_lost_wait_s for them and latches LOST_FEATURE.
-            def fault_after():
-                fs = [s for s in list(bus.status) if s.utime / 1e6 > t_kill
-                      and s.state == F.status_t.STATE_FAULT]
-                return fs or None
-            faults = H.wait_for(fault_after, 10, "the daemon latched a FAULT after the kill")
+            faults = F.wait_fault_after(bus, t_kill)
             after = [s for s in list(bus.status) if s.utime / 1e6 > t_kill]
             holds = [s for s in after if s.state == F.status_t.STATE_RUNNING
                      and "holding" in s.message]
@@ -82,11 +66,7 @@ class TrackerKill(unittest.TestCase):
                 self.assertIn("hold", faults[0].message)
 
             # the supervisor restarts the tracker
-            def restarted():
-                st = H.status(d)
-                p = H.proc(st, "handeye-tracker")
-                return p if (p["state"] == "READY" and p["pid"] != pid) else None
-            p = H.wait_for(restarted, 20, "the tracker restarted and READY")
+            p = F.wait_restarted(r.d, "handeye-tracker", pid)
             t_ready = time.time() - t_kill
             print(f"MEASURED tracker_kill.restart_ready_s {t_ready:.2f}")
             self.assertGreaterEqual(p["restarts"], 1)
@@ -96,11 +76,9 @@ class TrackerKill(unittest.TestCase):
             self.assertIsNotNone(F.rest_time(bus.arm_since(t_kill), t_kill))
 
             # re-place the corners; the re-run converges on the truth
-            print(F.init_tracker(url))
+            print(F.init_tracker(r.url))
             self.assertTrue(bus.all_tracked(), "the new tracker locked on")
-            F.rerun_converges(self, url, bus, "tracker_kill.rerun_true_error_mm", TRUE_TOL_MM)
-        finally:
-            F.shut(self, d, sup, bus, watch)
+            F.rerun_converges(self, r.url, bus, "tracker_kill.rerun_true_error_mm", TRUE_TOL_MM)
 
 
 if __name__ == "__main__":

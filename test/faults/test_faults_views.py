@@ -33,19 +33,9 @@ def feature(msg, name):
 def run_blinded(tc, port, blind, unblind, blind_s, tag):
     """Runs the skill, blinds camera 0 with blind(url, bus) once the arm moves, waits blind_s,
     undoes it with unblind(url); asserts the outcome the module docstring states."""
-    d = H.tmpdir(f"faults-{tag}")
-    url = H.url(port, images=True)
-    sup = F.up(d, port)
-    bus = None
-    try:
-        bus = F.Bus(url)
-        F.wait_ready(d, sup)
-        print(F.init_tracker(url))
-        tc.assertTrue(bus.all_tracked(), "tracker locked on after init-tracker")
-        r = F.position(url, "target.tr", "tool.bl")
-        tc.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-        H.wait_for(lambda: (bus.last_arm() and F.speed(bus.last_arm()) > 20.0), 10,
-                   "the arm moving faster than 20 mm/s")
+    with F.system(tc, tag, port) as run:
+        bus, url = run.bus, run.url
+        F.start_task(tc, run.d, run.sup, url, bus, min_mmps=20.0)
         p0 = bus.last_arm().tool_p_mm
         t_blind = time.time()
         blind(url, bus)
@@ -80,8 +70,6 @@ def run_blinded(tc, port, blind, unblind, blind_s, tag):
         faults = [s for s in list(bus.status) if s.utime / 1e6 > t_blind
                   and s.state in (F.status_t.STATE_FAULT, F.status_t.STATE_FAILED)]
         tc.assertFalse(faults, faults[0].message if faults else "")
-    finally:
-        F.shut(tc, d, sup, bus)
 
 
 def perturb(url, *args):

@@ -18,22 +18,28 @@ void he_check_add(SRunner *sr, const he_check_case_t *cases, size_t n)
     }
     if (!same_suite || strcmp(prev->name, c->name) != 0) {
       tc = tcase_create(c->name);
-      if (c->setup || c->teardown)
-        tcase_add_checked_fixture(tc, c->setup, c->teardown);
+      if (c->opts && (c->opts->setup || c->opts->teardown))
+        tcase_add_checked_fixture(tc, c->opts->setup, c->opts->teardown);
       if (c->timeout_s > 0)
         tcase_set_timeout(tc, c->timeout_s);
       suite_add_tcase(s, tc);
     }
-    if (c->loop_end > 0)
-      tcase_add_loop_test(tc, c->test, 0, c->loop_end);
+    if (c->opts && c->opts->loop_end > 0)
+      tcase_add_loop_test(tc, c->test, 0, c->opts->loop_end);
     else
       tcase_add_test(tc, c->test);
     prev = c;
   }
 }
 
+/* A runner's own he_check_setup() replaces this one. */
+__attribute__((weak)) void he_check_setup(void)
+{
+}
+
 int main(void)
 {
+  he_check_setup();
   SRunner *sr = srunner_create(NULL);
   he_check_suites(sr);
   srunner_run_all(sr, CK_ENV);

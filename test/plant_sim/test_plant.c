@@ -11,6 +11,12 @@
 #include "he/validate.h"
 #include "sim_world.h"
 
+/* Before any test forks (check_main.h). */
+void he_check_setup(void)
+{
+  he_log_init("test_plant", HE_LOG_WARN);
+}
+
 #define CFG "config/plant.ini"
 
 static sim_world_t *make_world(const char **extra, int nextra)
@@ -854,28 +860,27 @@ END_TEST
 
 void he_check_suites(SRunner *sr)
 {
-  he_log_init("test_plant", HE_LOG_WARN);
   const he_check_case_t cases[] = {
-      HE_CASE("arm", "fk_matches_ode_bodies", test_arm__fk_matches_ode_bodies, 60),
-      HE_CASE("arm", "jacobian_matches_finite_differences", test_arm__jacobian_matches_finite_differences, 60),
-      HE_CASE("arm", "joint_limits_hold", test_arm__joint_limits_hold, 60),
-      HE_CASE("arm", "absurd_command_saturates", test_arm__absurd_command_saturates, 60),
-      HE_CASE("arm", "torque_limit_is_physical", test_arm__torque_limit_is_physical, 60),
-      HE_CASE("ctrl", "constant_twist_tracked", test_ctrl__constant_twist_tracked, 60),
-      HE_CASE("ctrl", "static_offset_reached", test_ctrl__static_offset_reached, 60),
-      HE_CASE("ctrl", "stop_brakes_at_the_quick_stop_limit", test_ctrl__stop_brakes_at_the_quick_stop_limit, 60),
-      HE_CASE("ctrl", "deadman_stops_arm", test_ctrl__deadman_stops_arm, 60),
-      HE_CASE("ctrl", "malformed_twist_stops_arm", test_ctrl__malformed_twist_stops_arm, 60),
-      HE_CASE("ctrl", "freeze_and_backlash", test_ctrl__freeze_and_backlash, 60),
-      HE_CASE("scene", "named_points_and_lines", test_scene__named_points_and_lines, 60),
-      HE_CASE("scene", "trajectory_reachable_and_visible", test_scene__trajectory_reachable_and_visible, 60),
-      HE_CASE("scene", "other_scene_as_data", test_scene__other_scene_as_data, 60),
-      HE_CASE("render", "corners_match_true_projection", test_render__corners_match_true_projection, 60),
-      HE_CASE("render", "blur_keeps_edges", test_render__blur_keeps_edges, 60),
-      HE_CASE("render", "distortion_follows_model", test_render__distortion_follows_model, 60),
-      HE_CASE("render", "moved_camera_moves_image", test_render__moved_camera_moves_image, 60),
-      HE_CASE("render", "noise_has_configured_sigma", test_render__noise_has_configured_sigma, 60),
-      HE_CASE("config", "errors_name_the_key", test_config__errors_name_the_key, 60),
+      {"arm", "fk_matches_ode_bodies", test_arm__fk_matches_ode_bodies, 60, NULL},
+      {"arm", "jacobian_matches_finite_differences", test_arm__jacobian_matches_finite_differences, 60, NULL},
+      {"arm", "joint_limits_hold", test_arm__joint_limits_hold, 60, NULL},
+      {"arm", "absurd_command_saturates", test_arm__absurd_command_saturates, 60, NULL},
+      {"arm", "torque_limit_is_physical", test_arm__torque_limit_is_physical, 60, NULL},
+      {"ctrl", "constant_twist_tracked", test_ctrl__constant_twist_tracked, 60, NULL},
+      {"ctrl", "static_offset_reached", test_ctrl__static_offset_reached, 60, NULL},
+      {"ctrl", "stop_brakes_at_the_quick_stop_limit", test_ctrl__stop_brakes_at_the_quick_stop_limit, 60, NULL},
+      {"ctrl", "deadman_stops_arm", test_ctrl__deadman_stops_arm, 60, NULL},
+      {"ctrl", "malformed_twist_stops_arm", test_ctrl__malformed_twist_stops_arm, 60, NULL},
+      {"ctrl", "freeze_and_backlash", test_ctrl__freeze_and_backlash, 60, NULL},
+      {"scene", "named_points_and_lines", test_scene__named_points_and_lines, 60, NULL},
+      {"scene", "trajectory_reachable_and_visible", test_scene__trajectory_reachable_and_visible, 60, NULL},
+      {"scene", "other_scene_as_data", test_scene__other_scene_as_data, 60, NULL},
+      {"render", "corners_match_true_projection", test_render__corners_match_true_projection, 60, NULL},
+      {"render", "blur_keeps_edges", test_render__blur_keeps_edges, 60, NULL},
+      {"render", "distortion_follows_model", test_render__distortion_follows_model, 60, NULL},
+      {"render", "moved_camera_moves_image", test_render__moved_camera_moves_image, 60, NULL},
+      {"render", "noise_has_configured_sigma", test_render__noise_has_configured_sigma, 60, NULL},
+      {"config", "errors_name_the_key", test_config__errors_name_the_key, 60, NULL},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
 }

@@ -323,9 +323,9 @@ END_TEST
 void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
-      HE_CASE("plant_lcm", "publishes_images_truth_state_heartbeat", test_lcm__publishes_images_truth_state_heartbeat, 30),
-      HE_CASE("plant_lcm", "twists_move_arm_deadman_and_rejects", test_lcm__twists_move_arm_deadman_and_rejects, 30),
-      HE_CASE("plant_lcm", "bad_config_exits_2", test_lcm__bad_config_exits_2, 30),
+      {"plant_lcm", "publishes_images_truth_state_heartbeat", test_lcm__publishes_images_truth_state_heartbeat, 30, NULL},
+      {"plant_lcm", "twists_move_arm_deadman_and_rejects", test_lcm__twists_move_arm_deadman_and_rejects, 30, NULL},
+      {"plant_lcm", "bad_config_exits_2", test_lcm__bad_config_exits_2, 30, NULL},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
 }

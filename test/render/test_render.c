@@ -217,13 +217,13 @@ END_TEST
 void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
-      HE_CASE("render", "coverage_sums_to_area", test_render__coverage_sums_to_area, 0),
-      HE_CASE("render", "exact_pixel_values", test_render__exact_pixel_values, 0),
-      HE_CASE("render", "clipped_to_image", test_render__clipped_to_image, 0),
-      HE_CASE("render", "edge_position_exact", test_render__edge_position_exact, 0),
-      HE_CASE("render", "later_polygons_occlude", test_render__later_polygons_occlude, 0),
-      HE_CASE("render", "blur_and_noise", test_render__blur_and_noise, 0),
-      HE_CASE("render", "bad_arguments", test_render__bad_arguments, 0),
+      {"render", "coverage_sums_to_area", test_render__coverage_sums_to_area, 0, NULL},
+      {"render", "exact_pixel_values", test_render__exact_pixel_values, 0, NULL},
+      {"render", "clipped_to_image", test_render__clipped_to_image, 0, NULL},
+      {"render", "edge_position_exact", test_render__edge_position_exact, 0, NULL},
+      {"render", "later_polygons_occlude", test_render__later_polygons_occlude, 0, NULL},
+      {"render", "blur_and_noise", test_render__blur_and_noise, 0, NULL},
+      {"render", "bad_arguments", test_render__bad_arguments, 0, NULL},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
 }

@@ -29,6 +29,12 @@ extern "C" {
 
 #include "check_main.h"  // after the C++ headers: check.h defines a macro fail()
 
+/* Before any test forks (check_main.h). */
+void he_check_setup(void)
+{
+  setvbuf(stdout, nullptr, _IOLBF, 0);  // whole lines from the forked tests
+}
+
 namespace {
 
 const double kPi = 3.14159265358979323846;
@@ -485,18 +491,17 @@ END_TEST
 
 void he_check_suites(SRunner *sr)
 {
-  setvbuf(stdout, nullptr, _IOLBF, 0);  // whole lines from the forked tests
   const he_check_case_t cases[] = {
-      HE_CASE("acquire", "default_scene", test_acquire__default_scene, 120),
-      HE_CASE("acquire", "pose_scene", test_acquire__pose_scene, 120),
-      HE_CASE("acquire", "drive_slot_scene", test_acquire__drive_slot_scene, 120),
-      HE_CASE("acquire", "shipped_cameras", test_acquire__shipped_cameras, 120),
-      HE_CASE("acquire", "naming_rule", test_acquire__naming_rule, 30),
-      HE_CASE("acquire", "corner_outside_the_image", test_acquire__corner_outside_the_image, 60),
-      HE_CASE("acquire", "garbage_images", test_acquire__garbage_images, 60),
-      HE_CASE("acquire", "snap", test_acquire__snap, 60),
-      HE_CASE("acquire", "config", test_acquire__config, 30),
-      HE_CASE("acquire", "command_line", test_acquire__command_line, 120),
+      {"acquire", "default_scene", test_acquire__default_scene, 120, NULL},
+      {"acquire", "pose_scene", test_acquire__pose_scene, 120, NULL},
+      {"acquire", "drive_slot_scene", test_acquire__drive_slot_scene, 120, NULL},
+      {"acquire", "shipped_cameras", test_acquire__shipped_cameras, 120, NULL},
+      {"acquire", "naming_rule", test_acquire__naming_rule, 30, NULL},
+      {"acquire", "corner_outside_the_image", test_acquire__corner_outside_the_image, 60, NULL},
+      {"acquire", "garbage_images", test_acquire__garbage_images, 60, NULL},
+      {"acquire", "snap", test_acquire__snap, 60, NULL},
+      {"acquire", "config", test_acquire__config, 30, NULL},
+      {"acquire", "command_line", test_acquire__command_line, 120, NULL},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
 }

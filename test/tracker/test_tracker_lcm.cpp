@@ -255,8 +255,8 @@ END_TEST
 void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
-      HE_CASE("lcm", "rendered_stereo_to_features", test_lcm__rendered_stereo_to_features, 60),
-      HE_CASE("lcm", "bad_config_exits_nonzero", test_lcm__bad_config_exits_nonzero, 0),
+      {"lcm", "rendered_stereo_to_features", test_lcm__rendered_stereo_to_features, 60, NULL},
+      {"lcm", "bad_config_exits_nonzero", test_lcm__bad_config_exits_nonzero, 0, NULL},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
 }
