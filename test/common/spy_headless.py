@@ -20,6 +20,7 @@ BOUND_S = 30.0
 
 import lcm  # noqa: E402  (the venv's lcm; the test runs with .venv/bin/python)
 import he_samples  # noqa: E402
+import helpers as H  # noqa: E402
 
 
 def fail(msg):
@@ -53,13 +54,8 @@ def start_xvfb():
 
 
 def stop(p):
-    if p and p.poll() is None:
-        os.killpg(p.pid, signal.SIGTERM)
-        try:
-            p.wait(5)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
+    if p:
+        H.stop_group(p, 5)
 
 
 def main():

@@ -256,18 +256,25 @@ static void run_position(void)
 static const char *ov20wide[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
                                  "safety.feature_stale_frames=20", "safety.arm_stale_ms=1000"};
 
-/* the staleness test keeps the 3-frame feature bound; the arm bound is wide so that only the
- * features can go stale */
-static const char *ovstale[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
+/* the staleness test: a 3-frame feature bound at 20 Hz (150 ms) and a 20 Hz cycle; the arm
+ * bound is wide so that only the features can go stale */
+#define STALE_RATE_HZ 20
+#define STALE_FRAMES 3
+#define STR_(x) #x
+#define STR(x) STR_(x)
+static const char *ovstale[] = {"control.rate_hz=" STR(STALE_RATE_HZ),
+                                "control.feature_rate_hz=" STR(STALE_RATE_HZ),
+                                "safety.feature_stale_frames=" STR(STALE_FRAMES),
                                 "safety.arm_stale_ms=1000"};
+static const double stale_ms = 1000.0 * STALE_FRAMES / STALE_RATE_HZ;
+static const double period_ms = 1000.0 / STALE_RATE_HZ;
 
 START_TEST(test_lcm__stale_features_stop_within_one_period)
 {
   /* With a 150 ms bound, a stall of this test's own publisher before the silence faults the
-   * daemon, rightly (CI saw "features are 212 ms old" once, under ASan). That is a failure of
-   * the set-up, not of the daemon: it is retried, but only when the test's own gap between
-   * two frames did exceed the bound and the fault is STALE_FEATURES. Any other failure to get
-   * the skill moving fails the test. */
+   * daemon, rightly. That is a failure of the set-up, not of the daemon: it is retried, but
+   * only when the test's own gap between two frames did exceed the bound and the fault is
+   * STALE_FEATURES. Any other failure to get the skill moving fails the test. */
   bool ok = false;
   for (int attempt = 1; attempt <= 4 && !ok; attempt++) {
     position_scene(0, 0);
@@ -275,7 +282,7 @@ START_TEST(test_lcm__stale_features_stop_within_one_period)
     ok = try_position();
     if (ok) break;
     bool justified = status.state == ST(FAULT) && status.fault == FT(STALE_FEATURES) &&
-                     max_pub_gap_us > 150000 - 5000;
+                     max_pub_gap_us > stale_ms * 1e3 - 5000;
     ck_assert_msg(justified, "attempt %d: state %d fault %d: %s (the test's largest gap "
                   "between frames %.1f ms)", attempt, status.state, status.fault, status.message,
                   max_pub_gap_us / 1e3);
@@ -293,31 +300,31 @@ START_TEST(test_lcm__stale_features_stop_within_one_period)
     if (zero(&twists[i].tw)) { z = i; break; }
   ck_assert_int_gt(z, first);
   /* Times are the daemon's own cycle times (twist utime), so that the test's reception delay
-   * does not count. The property: the first control cycle that runs after the bound
-   * (3 frames = 150 ms) commands zero — no moving twist is ever computed past the bound, and
-   * the zero twist is not premature. How long the OS took to run that cycle is scheduling:
-   * on a loaded 2-core machine under ASan a 50 ms period has been seen to stretch to ~85 ms,
-   * so the absolute bound below is generous and the strict claim is the one on the cycles. */
+   * does not count. The property: no moving twist is computed past the bound (stale_ms after
+   * the last frame's capture), the zero twist is not premature, and it comes no later than the
+   * first control cycle after the bound (the daemon also wakes at the bound itself): within
+   * stale_ms + period_ms of the last frame. */
   double after_ms = (twists[z].tw.utime - last) / 1e3;
   double prev_ms = (twists[z - 1].tw.utime - last) / 1e3;
   double rx_ms = (twists[z].rx_utime - last) / 1e3;
-  /* A cycle the OS ran late is judged at its scheduled time (the daemon's lateness credit) but
-   * stamped when it ran. Its lateness is at least its gap to the cycle before, less one period
-   * (both are timer cycles: the early cycle at the deadline commands zero), so that much of a
-   * late stamp is the OS's, not the daemon's. */
-  /* z - 2 may be the last twist before the silence: a daemon the OS froze for a period runs
-   * one cycle for the timer expiries it missed (a stress run under ASan: one moving twist in
-   * the silence, then the zero) */
+  /* A cycle the OS ran late is judged at its scheduled time but stamped when it ran. Its
+   * lateness is at least its gap to the cycle before, less one period (both are timer cycles:
+   * the early cycle at the deadline commands zero), so that much of a late stamp is the OS's,
+   * not the daemon's. z - 2 may be the last twist before the silence. */
   ck_assert_int_ge(z - 2, 0);
-  double late_ms = (twists[z - 1].tw.utime - twists[z - 2].tw.utime) / 1e3 - 50;
+  double late_ms = (twists[z - 1].tw.utime - twists[z - 2].tw.utime) / 1e3 - period_ms;
   if (late_ms < 0) late_ms = 0;
   fprintf(stderr, "stale: last moving twist %.1f ms (ran >= %.1f ms late), zero twist computed %.1f ms, "
-          "received %.1f ms after the last frame\n", prev_ms, late_ms, after_ms, rx_ms);
-  ck_assert_msg(prev_ms - late_ms <= 150 + 10,
+          "received %.1f ms after the last frame (bound %.0f ms, period %.0f ms)\n", prev_ms,
+          late_ms, after_ms, rx_ms, stale_ms, period_ms);
+  ck_assert_msg(prev_ms - late_ms <= stale_ms + 10,
                 "a moving twist was computed %.1f ms after the last frame (%.1f ms of it late)",
                 prev_ms, late_ms);
-  ck_assert_msg(after_ms >= 150 - 20, "zero twist already %.1f ms after the last frame", after_ms);
-  ck_assert_msg(after_ms <= 150 + 50 + 250, "zero twist %.1f ms after the last frame", after_ms);
+  ck_assert_msg(after_ms >= stale_ms - 20, "zero twist already %.1f ms after the last frame",
+                after_ms);
+  ck_assert_msg(after_ms <= stale_ms + period_ms,
+                "zero twist %.1f ms after the last frame: later than the first cycle after the "
+                "%.0f ms bound", after_ms, stale_ms);
   for (int i = z; i < ntwists; i++) ck_assert(zero(&twists[i].tw));
   ck_assert_int_eq(status.state, ST(FAULT));
   ck_assert_int_eq(status.fault, FT(STALE_FEATURES));

@@ -149,6 +149,33 @@ def read_log(run_dir, name):
         return f.read().splitlines()
 
 
+def text(path):
+    with open(path) as f:
+        return f.read()
+
+
+def stop_group(p, timeout=10):
+    """Ends a process started with start_new_session: SIGTERM to its group, SIGKILL after
+    timeout s."""
+    if p.poll() is None:
+        os.killpg(p.pid, signal.SIGTERM)
+        try:
+            p.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+
+
+def start_plant(d, port, images_port):
+    """handeye-plant on the bus of port, its images on images_port; output to d/plant.log."""
+    log = open(os.path.join(d, "plant.log"), "w")
+    p = subprocess.Popen([os.path.join(BUILD, "bin", "handeye-plant"), "--lcm-url", url(port),
+                          "--set", f"sim.images_lcm_url={url(images_port)}"],
+                         stdout=log, stderr=subprocess.STDOUT, cwd=ROOT, start_new_session=True)
+    log.close()
+    return p
+
+
 def stop(p, sig=signal.SIGTERM, timeout=20):
     """Signals the supervisor and waits; kills its group if it hangs (a test failure)."""
     if p.poll() is None:

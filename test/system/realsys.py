@@ -9,6 +9,18 @@ import helpers as H
 
 sys.path.insert(0, os.path.join(H.BUILD, "lcmtypes", "python"))
 
+# the touch station: the position skill bringing tool.bl onto target.tr (the skill tests' task)
+TOUCH_TASK = """task touch
+skill position
+k1 2.0
+tolerance_px 1.0
+dwell 0.5
+timeout 30
+step touch_right
+  p target.tr
+  s tool.bl
+"""
+
 
 def write_config(d, port, plant_args="", tracker_args=""):
     """config/system.ini as shipped (its staleness bounds included), on `port`, images on

@@ -1,14 +1,50 @@
 #!/usr/bin/env python3
 """A child that crashes in a loop is restarted with exponential backoff, then given up on and
-reported; headless exits non-zero and stops the others. Port 7781."""
+reported; headless exits non-zero and stops the others. The backoff is read from the
+supervisor's state (its control socket's status: backoff_s, streak, restart_in_s), sampled
+while the loop runs. Port 7781."""
 import os
-import re
 import time
 import unittest
 
 import helpers as H
+from hetools import rundir
 
 PORT = 7781
+
+
+def sample_backoff(p, d, name, timeout):
+    """Samples process `name` in the supervisor's status (control socket) every 20 ms until
+    the supervisor exits: [(monotonic s, state, streak, backoff_s, restart_in_s)]."""
+    out, end = [], time.monotonic() + timeout
+    while p.poll() is None and time.monotonic() < end:
+        try:
+            st = rundir.control(d, {"cmd": "status"}, timeout=1.0)["status"]
+            q = H.proc(st, name)
+            out.append((time.monotonic(), q["state"], q["streak"], q["backoff_s"],
+                        q["restart_in_s"]))
+        except (OSError, KeyError, TypeError):
+            pass                      # not listening yet, or gone
+        time.sleep(0.02)
+    return out
+
+
+def backoff_phases(samples):
+    """[(streak, backoff_s, waited)] for each BACKOFF seen: waited is how much later than the
+    restart time the state showed (restart_in_s at a sample) the process left BACKOFF (>= 0
+    when the supervisor waited it out)."""
+    phases = []
+    for i, (t, state, streak, backoff, left) in enumerate(samples):
+        if state != "BACKOFF":
+            continue
+        if not phases or phases[-1][0] != streak:
+            phases.append([streak, backoff, None, []])
+        phases[-1][3].append(t + left)
+        nxt = next((u for (u, s2, *_ ) in samples[i + 1:] if s2 != "BACKOFF"), None)
+        if nxt is not None:
+            waited = nxt - max(phases[-1][3])
+            phases[-1][2] = waited if phases[-1][2] is None else min(phases[-1][2], waited)
+    return [(k, b, w) for k, b, w, _ in phases]
 
 
 class CrashLoop(unittest.TestCase):
@@ -21,7 +57,8 @@ class CrashLoop(unittest.TestCase):
                                               "backoff_initial_s": 0.2, "backoff_max_s": 2})
         t0 = time.monotonic()
         p = H.up(cfg, d, "--headless")
-        rc = p.wait(30)
+        samples = sample_backoff(p, d, "crasher", 30)
+        rc = p.wait(5)
         took = time.monotonic() - t0
         self.assertEqual(rc, 1, "headless must exit 1 when a required process is given up on")
         st = H.status(d)
@@ -36,12 +73,14 @@ class CrashLoop(unittest.TestCase):
         with open(os.path.join(d, "up.out")) as f:
             out = f.read()
         self.assertIn("crasher gave up: 4 failures", out)
-        # exponential backoff: 0.2, 0.4, 0.8 s between a death and the next start
-        with open(os.path.join(d, "supervisor.log")) as f:
-            slog = f.read()
-        delays = [float(x) for x in re.findall(r"crasher: died: exit 3; restart in ([\d.]+) s",
-                                               slog)]
-        self.assertEqual(delays, [0.2, 0.4, 0.8])
+        # exponential backoff: 0.2, 0.4, 0.8 s between a death and the next start, each waited
+        phases = backoff_phases(samples)
+        print("backoff phases (streak, s, waited past the restart time):", phases)
+        self.assertEqual([(k, b) for k, b, _ in phases], [(1, 0.2), (2, 0.4), (3, 0.8)], samples)
+        for streak, backoff, waited in phases:
+            self.assertGreaterEqual(waited, -0.05, f"restarted {-waited:.3f} s before the end of "
+                                    f"backoff {streak} ({backoff} s)")
+        self.assertEqual((c["streak"], c["backoff_s"], c["restart_in_s"]), (4, 0.8, None))
         starts = [ln for ln in H.read_log(d, "crasher") if "supervisor: started:" in ln]
         self.assertEqual(len(starts), 4)
         self.assertLess(took, 20)

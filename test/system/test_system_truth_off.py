@@ -15,16 +15,7 @@ import helpers as H
 import realsys
 
 PORT = 7820
-TASK = """task touch
-skill position
-k1 2.0
-tolerance_px 1.0
-dwell 0.5
-timeout 30
-step touch_right
-  p target.tr
-  s tool.bl
-"""
+TASK = realsys.TOUCH_TASK
 
 
 class Listener:

@@ -25,7 +25,6 @@ import unittest
 import helpers as H
 
 PORT, IMAGES_PORT = 7824, 7825
-PLANT = os.path.join(H.BUILD, "bin", "handeye-plant")
 TRACKER = os.path.join(H.BUILD, "bin", "handeye-tracker")
 FRAMES = 80                      # 4 s at 20 Hz: 0.4 s at rest, 3 s moving, at rest again
 TOL_PX = 0.01                    # as the tracker's log playback (docs/system.md)
@@ -36,21 +35,6 @@ MOVES = [((0.0, -25.0, 0.0), 1.0), ((0.0, 12.5, -20.0), 1.0), ((0.0, 12.5, 20.0)
 from handeye import feature_t, features_t, sim_truth_t, stereo_image_t, twist_t  # noqa: E402
 from hetools import init_tracker, record  # noqa: E402
 import lcm  # noqa: E402
-
-
-def text(path):
-    with open(path) as f:
-        return f.read()
-
-
-def stop(p):
-    if p.poll() is None:
-        os.killpg(p.pid, signal.SIGTERM)
-        try:
-            p.wait(10)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
 
 
 class Bus:
@@ -90,15 +74,6 @@ class Bus:
                 self.twist(twist_t.MODE_DYNAMIC, v)
                 self.serve(0.1)
         self.twist(twist_t.MODE_STOP, (0.0, 0.0, 0.0))
-
-
-def start_plant(d):
-    log = open(os.path.join(d, "plant.log"), "w")
-    p = subprocess.Popen([PLANT, "--lcm-url", H.url(PORT), "--set",
-                          f"sim.images_lcm_url=udpm://239.255.76.67:{IMAGES_PORT}?ttl=0"],
-                         stdout=log, stderr=subprocess.STDOUT, cwd=H.ROOT, start_new_session=True)
-    log.close()
-    return p
 
 
 def record_video(d, name, *args):
@@ -150,7 +125,7 @@ def tracker_config(d, truth):
             f"init{m.camera} = {m.x_px[0]:.4f} {m.y_px[0]:.4f} "
             f"{math.degrees(m.angle_rad[0]):.4f} {math.degrees(m.angle_rad[1]):.4f}")
     lines = []
-    for line in text(os.path.join(H.ROOT, "config", "tracker.ini")).splitlines():
+    for line in H.text(os.path.join(H.ROOT, "config", "tracker.ini")).splitlines():
         if line.startswith("cameras = cameras.ini"):
             line = "cameras = " + os.path.join(H.ROOT, "config", "cameras.ini")
         lines.append(line)
@@ -168,24 +143,24 @@ class Video(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.d = H.tmpdir("video")
-        cls.plant = start_plant(cls.d)
+        cls.plant = H.start_plant(cls.d, PORT, IMAGES_PORT)
         cls.bus = Bus()
         if not cls.bus.serve(10, until=lambda: cls.bus.truths):
-            stop(cls.plant)
+            H.stop_group(cls.plant)
             raise AssertionError("no HANDEYE_SIM_TRUTH from handeye-plant: " +
-                                 text(os.path.join(cls.d, "plant.log"))[-2000:])
+                                 H.text(os.path.join(cls.d, "plant.log"))[-2000:])
 
     @classmethod
     def tearDownClass(cls):
-        stop(cls.plant)
+        H.stop_group(cls.plant)
 
     def run_video(self, name, *args, timeout=30):
         p = record_video(self.d, name, *args)
         try:
             rc = p.wait(timeout)
         finally:
-            stop(p)
-        return rc, text(os.path.join(self.d, name + ".out"))
+            H.stop_group(p)
+        return rc, H.text(os.path.join(self.d, name + ".out"))
 
     def test_record_video__errors_duration_and_force(self):
         d = H.tmpdir("video-errors")
@@ -242,19 +217,19 @@ class Video(unittest.TestCase):
                     except (OSError, ValueError):
                         return False
                 self.assertTrue(bus.serve(15, until=started),
-                                text(os.path.join(d, "record.out")))
+                                H.text(os.path.join(d, "record.out")))
                 bus.move(MOVES)
                 bus.serve(10, until=lambda: p.poll() is not None)
-                self.assertEqual(p.wait(5), 0, text(os.path.join(d, "record.out")))
+                self.assertEqual(p.wait(5), 0, H.text(os.path.join(d, "record.out")))
             finally:
-                stop(p)
+                H.stop_group(p)
             bus.serve(0.3)
         finally:
             self.assertIn(record.stop(logger), (0, -signal.SIGINT),
-                          text(os.path.join(d, "logger.err")))
+                          H.text(os.path.join(d, "logger.err")))
         fr = frames_txt(rec)
         truth = [t for t in bus.truths if t.utime <= fr[0][1]][-1]
-        return log_images(log_path), fr, text(os.path.join(d, "record.out")), truth
+        return log_images(log_path), fr, H.text(os.path.join(d, "record.out")), truth
 
     def test_video__same_features_as_the_bus(self):
         bus = self.bus
@@ -315,11 +290,11 @@ class Video(unittest.TestCase):
                                  start_new_session=True)
         try:
             bus.serve(FRAMES / 20 + 20, until=lambda: p.poll() is not None)
-            self.assertEqual(p.wait(5), 0, text(tlog))
+            self.assertEqual(p.wait(5), 0, H.text(tlog))
         finally:
-            stop(p)
+            H.stop_group(p)
         bus.serve(0.5)
-        self.assertIn(f"seq and capture time of each pair from {rec}/frames.txt", text(tlog))
+        self.assertIn(f"seq and capture time of each pair from {rec}/frames.txt", H.text(tlog))
         fb = list(bus.features)
         # the same frames, stamped with the recording's seq and capture time (the positions
         # alone would not show the stamps: the window search lands on the same edges whatever

@@ -20,27 +20,12 @@ import helpers as H
 
 PORT, IMAGES_PORT = 7830, 7831
 VIEW = os.path.join(H.BUILD, "bin", "handeye-view")
-PLANT = os.path.join(H.BUILD, "bin", "handeye-plant")
 XVFB = ["xvfb-run", "-a", "-s", "-screen 0 1920x1080x24"]
 
 from handeye import (ack_t, feature_t, features_t, sim_truth_t, skill_request_t,  # noqa: E402
                      status_t, tracker_command_t)
+from hetools import init_tracker  # noqa: E402
 import lcm  # noqa: E402
-
-
-def quat_to_R(q):
-    w, x, y, z = q
-    return [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
-
-
-def project(t, cam, p):
-    """Pixel of world point p in TRUE camera cam (the default cameras have no distortion)."""
-    R, c = quat_to_R(t.cam_q[cam]), t.cam_c_mm[cam]
-    d = [p[i] - c[i] for i in range(3)]
-    x, y, z = (sum(R[r][k] * d[k] for k in range(3)) for r in range(3))
-    return (t.cam_fx_px[cam] * x / z + t.cam_cx_px[cam], t.cam_fy_px[cam] * y / z + t.cam_cy_px[cam])
 
 
 class Lab:
@@ -81,7 +66,7 @@ class Lab:
 
     def uv(self, name):
         pts = dict(zip(self.truth.point_names, self.truth.points_mm))
-        return [project(self.truth, c, pts[name]) for c in (0, 1)]
+        return [init_tracker.project(self.truth, c, pts[name]) for c in (0, 1)]
 
     def features(self):
         """tl ok, tr weak, br ok then lost, tool.bl ok, target.sp (a setpoint) between tl and tr,
@@ -148,15 +133,6 @@ class Lab:
         return False
 
 
-def start_plant(d):
-    log = open(os.path.join(d, "plant.log"), "w")
-    p = subprocess.Popen([PLANT, "--lcm-url", H.url(PORT), "--set",
-                          f"sim.images_lcm_url=udpm://239.255.76.67:{IMAGES_PORT}?ttl=0"],
-                         stdout=log, stderr=subprocess.STDOUT, cwd=H.ROOT, start_new_session=True)
-    log.close()
-    return p
-
-
 def start_view(d, name, *extra):
     """handeye-view under xvfb-run; the display and its authority are written to d/name.env."""
     envf, logf = os.path.join(d, name + ".env"), os.path.join(d, name + ".log")
@@ -169,25 +145,10 @@ def start_view(d, name, *extra):
     return p, envf, logf
 
 
-def stop(p):
-    if p.poll() is None:
-        os.killpg(p.pid, signal.SIGTERM)
-        try:
-            p.wait(10)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
-
-
-def text(path):
-    with open(path) as f:
-        return f.read()
-
-
 def layout(log):
     """(header, camera 1 x) from the view's 'window WxH: camera 0 at (0, 22), camera 1 at ...'."""
     import re
-    m = re.search(r"camera 0 at \((\d+), (\d+)\), camera 1 at \((\d+), (\d+)\)", text(log))
+    m = re.search(r"camera 0 at \((\d+), (\d+)\), camera 1 at \((\d+), (\d+)\)", H.text(log))
     return (int(m.group(2)), int(m.group(3))) if m else None
 
 
@@ -200,12 +161,12 @@ class View(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.d = H.tmpdir("view")
-        cls.plant = start_plant(cls.d)
-        cls.addClassCleanup(stop, cls.plant)   # also when the rest of the set-up fails
+        cls.plant = H.start_plant(cls.d, PORT, IMAGES_PORT)
+        cls.addClassCleanup(H.stop_group, cls.plant)   # also when the rest of the set-up fails
         cls.lab = Lab()
         if not cls.lab.serve(10, until=lambda: cls.lab.truth is not None):
             raise AssertionError("no HANDEYE_SIM_TRUTH from handeye-plant: " +
-                                 text(os.path.join(cls.d, "plant.log"))[-2000:])
+                                 H.text(os.path.join(cls.d, "plant.log"))[-2000:])
 
     def win(self, cam, u, v, hdr, x1):
         return ((x1 if cam else 0) + u, hdr + v)
@@ -217,13 +178,13 @@ class View(unittest.TestCase):
                                 "--timeout", "40")
         try:
             lab.lost_br = False
-            self.assertTrue(lab.serve(30, until=lambda: layout(logf) is not None), text(logf))
+            self.assertTrue(lab.serve(30, until=lambda: layout(logf) is not None), H.text(logf))
             lab.serve(0.8)                      # target.br ok for a while, then lost
             lab.lost_br = True
             lab.serve(40, until=lambda: p.poll() is not None)
-            self.assertEqual(p.wait(5), 0, text(logf))
+            self.assertEqual(p.wait(5), 0, H.text(logf))
         finally:
-            stop(p)
+            H.stop_group(p)
         img = png_rgb(png)
         hdr, x1 = layout(logf)
         self.assertEqual(img.shape[:2], (hdr + 480 + 44, 2 * 640 + 4))
@@ -261,7 +222,7 @@ class View(unittest.TestCase):
             self.assertEqual(len(set(img[y, x])), 1)
 
     def xdo(self, envf, *args):
-        disp, auth = text(envf).split()
+        disp, auth = H.text(envf).split()
         e = dict(os.environ, DISPLAY=disp, XAUTHORITY=auth)
         return subprocess.run(["xdotool"] + list(args), env=e, capture_output=True, text=True,
                               timeout=20)
@@ -271,7 +232,7 @@ class View(unittest.TestCase):
         lab.lost_br, lab.ack_tracker, lab.ack_daemon = False, True, True
         p, envf, logf = start_view(self.d, "click")
         try:
-            self.assertTrue(lab.serve(30, until=lambda: layout(logf) is not None), text(logf))
+            self.assertTrue(lab.serve(30, until=lambda: layout(logf) is not None), H.text(logf))
             hdr, x1 = layout(logf)
             r = self.xdo(envf, "search", "--sync", "--onlyvisible", "--name", "^handeye-view$")
             wid = r.stdout.split()[-1] if r.stdout.split() else None
@@ -280,7 +241,7 @@ class View(unittest.TestCase):
             x, y = self.win(0, u0 + 3, v0 - 2, hdr, x1)
             n0 = len(lab.commands)
             self.xdo(envf, "mousemove", "--window", wid, str(round(x)), str(round(y)), "click", "1")
-            self.assertTrue(lab.serve(5, until=lambda: len(lab.commands) > n0), text(logf))
+            self.assertTrue(lab.serve(5, until=lambda: len(lab.commands) > n0), H.text(logf))
             m = lab.commands[n0][1]
             self.assertEqual((m.command, m.name, m.camera),
                              (tracker_command_t.CMD_INIT_CORNER, "tool.bl", 0))
@@ -292,7 +253,7 @@ class View(unittest.TestCase):
             self.xdo(envf, "windowfocus", wid)
             self.xdo(envf, "key", "Return")
             self.assertTrue(lab.serve(5, until=lambda: any(
-                c.camera == 1 for _, c in lab.commands[n0:])), text(logf))
+                c.camera == 1 for _, c in lab.commands[n0:])), H.text(logf))
             m1 = [c for _, c in lab.commands[n0:] if c.camera == 1][0]
             err1 = math.hypot(m1.x_px[0] - u1, m1.y_px[0] - v1)
             print(f"proposed tool.bl in camera 1: {err1:.3f} px from the true corner")
@@ -301,10 +262,10 @@ class View(unittest.TestCase):
             self.assertGreater(m1.seq, m.seq)
             lab.serve(0.5)
             self.assertEqual(len({c.seq for _, c in lab.commands[n0:]}), 2)   # acked: no repeats
-            self.assertIn("applied CMD_INIT_CORNER tool.bl camera 1", text(logf))
+            self.assertIn("applied CMD_INIT_CORNER tool.bl camera 1", H.text(logf))
             # h: hold on the first tool corner of the config (config/tracker.ini: tool.tl)
             self.xdo(envf, "key", "h")
-            self.assertTrue(lab.serve(5, until=lambda: lab.skills), text(logf))
+            self.assertTrue(lab.serve(5, until=lambda: lab.skills), H.text(logf))
             h = lab.skills[-1][1]
             self.assertEqual((h.command, h.skill, h.s), (skill_request_t.CMD_SKILL,
                                                          skill_request_t.SKILL_HOLD, "tool.tl"))
@@ -321,7 +282,7 @@ class View(unittest.TestCase):
             self.assertLess(gaps[0], 0.25)
             self.assertLess(max(gaps), 0.8)
             self.assertLess(stops[-1][0] - stops[0][0], 3.1)
-            self.assertIn("no answer from handeyed to stop", text(logf))
+            self.assertIn("no answer from handeyed to stop", H.text(logf))
             # garbage on every channel it reads: counted and logged, the window goes on
             other = tracker_command_t()             # another type on HANDEYE_ACK
             for ch, data in (("HANDEYE_FEATURES", b"\x00" * 7), ("HANDEYE_STATUS", os.urandom(300)),
@@ -330,13 +291,13 @@ class View(unittest.TestCase):
                 lab.lc.publish(ch, data)
             lab.lc.publish("HANDEYE_ACK", other.encode())
             lab.serve(1.0)
-            self.assertIsNone(p.poll(), text(logf))
+            self.assertIsNone(p.poll(), H.text(logf))
             for ch in ("FEATURES", "STATUS", "ACK"):
-                self.assertIn(f"bad HANDEYE_{ch} message", text(logf))
+                self.assertIn(f"bad HANDEYE_{ch} message", H.text(logf))
             self.xdo(envf, "key", "q")
-            self.assertEqual(p.wait(10), 0, text(logf))
+            self.assertEqual(p.wait(10), 0, H.text(logf))
         finally:
-            stop(p)
+            H.stop_group(p)
 
 
 if __name__ == "__main__":

@@ -115,6 +115,7 @@ class Child:
         self.restarts = 0             # restarts by the supervisor (policy, hang, user)
         self.failures = collections.deque()   # monotonic times of failures in the window
         self.streak = 0               # consecutive failures (backoff exponent)
+        self.backoff_s = None         # the restart delay chosen at the last failure, s
         self.last_exit = ""
         self.message = ""
         self.stop_intent = None       # why it is being stopped: stop|restart|hang|notready|shutdown
@@ -434,7 +435,7 @@ class Supervisor:
                          f"(last: {why})")
             self.event(f"{c.spec.name} {c.message}", "error")
         else:
-            delay = pol.backoff_s(c.streak)
+            delay = c.backoff_s = pol.backoff_s(c.streak)
             c.state = BACKOFF
             c.t_restart = now + delay
             c.message = f"{why}; restart in {delay:.1f} s"
@@ -694,7 +695,10 @@ class Supervisor:
                 "cpu_pct": c.cpu_pct, "rss_mb": c.rss_mb,
                 "cpu_s": c.cpu_s_total + c.cpu_s_cur,
                 "up_s": c.uptime_s_total + up,
-                "failures_in_window": len(c.failures), "log": c.log_path,
+                "failures_in_window": len(c.failures), "streak": c.streak,
+                "backoff_s": c.backoff_s,
+                "restart_in_s": (c.t_restart - now) if c.state == BACKOFF else None,
+                "log": c.log_path,
                 "argv": c.spec.argv, "lcm_url": c.spec.lcm_url})
         return {"supervisor_pid": os.getpid(), "run_dir": self.run_dir,
                 "state": "stopping" if self.shutting_down else "running",
