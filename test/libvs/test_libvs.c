@@ -501,6 +501,62 @@ START_TEST(test_skill__closed_loop_exact_calibration_converges) {
 }
 END_TEST
 
+/* What gamma adds to pose (eq. 23): rows 3-4 (the alignment rows, 0-based 2-3) regulated at
+ * k1_align, the other rows at k1. With an exact calibration J(C) = J(C*) is square and
+ * invertible, so near the goal each row decays on its own: e_j <- (1 - dt k_j) e_j per cycle.
+ * Checked for k1_align faster, slower and unset (0 = k1) against k1 = 1: a gamma that ignored
+ * k1_align would leave rows 2-3 at (1 - dt k1)^n. */
+START_TEST(test_skill__gamma_alignment_rows_decay_at_k1_align) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  const double dt = 0.1, k1 = 1.0, k1_align[] = {3.0, 0.4, 0.0};
+  const int steps = 5;
+  for (int c = 0; c < 3; c++) {
+    tl_rng_t r;
+    tl_seed(&r, 1300 + c);
+    robot_t rb;
+    goal_for(&rb.g, VS_SKILL_GAMMA);
+    tl_motion_t m;
+    tl_motion_random(&m, &r, rb.g.target[0], 2, 0.01);   /* near the goal: the linear regime */
+    tl_motion_point(rb.g.tool, &m);
+    for (int j = 0; j < 2; j++) {
+      tl_motion_point(rb.g.line_d[j], &m);
+      tl_motion_dir(rb.g.line_v[j], &m);
+    }
+    vs_skill_params_t p;
+    vs_skill_params_default(&p);
+    p.k1 = k1;
+    p.k1_align = k1_align[c];
+    p.v_max = 200;
+    p.w_max = 2;
+    int err;
+    vs_skill_t *sk = vs_skill_create(VS_SKILL_GAMMA, &rig, &p, &err);
+    ck_assert_ptr_nonnull(sk);
+    double e0[VS_MAX_ROWS] = {0}, en[VS_MAX_ROWS] = {0};
+    vs_twist_t prev;
+    for (int n = 0; n <= steps; n++) {
+      vs_obs_t o = {0};
+      ck_assert_int_eq(vs_observe(&o, &rig, &rb.g, VS_SKILL_GAMMA), 0);
+      vs_skill_out_t out;
+      ck_assert_int_eq(vs_skill_step(&out, NULL, sk, &o, n ? &prev : NULL, dt), 0);
+      memcpy(n ? en : e0, out.e, sizeof e0);
+      if (n == steps) break;
+      robot_apply(&rb, &out.twist, dt);
+      prev = out.twist;
+    }
+    vs_skill_destroy(sk);
+    for (int j = 0; j < 6; j++) {
+      double kj = (j == 2 || j == 3) && k1_align[c] > 0 ? k1_align[c] : k1;
+      double want = pow(1 - dt * kj, steps), got = en[j] / e0[j];
+      ck_assert_msg(fabs(e0[j]) > 1e-5, "k1_align %g: row %d starts at %g (too near the goal)",
+                    k1_align[c], j, e0[j]);
+      ck_assert_msg(fabs(got - want) < 0.005, "k1_align %g: row %d decayed to %.4f of its start, "
+                    "not (1 - dt k)^%d = %.4f", k1_align[c], j, got, steps, want);
+    }
+  }
+}
+END_TEST
+
 /* Partial observations (lost[]): a point seen by one camera is corrected only across that
  * camera's ray; a skill with a camera's rows missing moves only in the directions the observed
  * rows see, at lost_gain, and says which rows it used; nothing observed is VS_E_UNOBSERVED, as
@@ -590,17 +646,27 @@ START_TEST(test_skill__closed_loop_calibration_error_follows_stability_analysis)
     vs_skill_kind_t k = KINDS[ki];
     tl_rng_t r;
     tl_seed(&r, 900 + ki);
-    int nstable = 0, nunstable = 0;
-    for (int n = 0; n < 60; n++) {
-      /* the TRUE camera 1 is moved/rotated; the calibration stays nominal */
+    int nstable = 0, nunstable = 0, ndiverged = 0;
+    for (int n = 0; n < 180; n++) {
+      /* the TRUE camera 1 is moved/rotated; the calibration stays nominal. The first 60 cases
+       * are small errors in any direction (mostly the stable side of the map); the next 60
+       * turn camera 1 about its optical axis by 1.6 - 3.1 rad (the points stay in view, the
+       * image motion turns against the calibration's): the unstable side. */
       double rot[3], sh[3];
       tl_unit(&r, rot);
       tl_unit(&r, sh);
       double ang = tl_uniform(&r, 0, 0.6), dist = tl_uniform(&r, 0, 60);
+      if (n >= 100 && n < 140) ang = tl_uniform(&r, 0.6, 2.5);
+      if (n >= 140) dist = tl_uniform(&r, 100, 400);
       for (int i = 0; i < 3; i++) {
         rot[i] *= ang;
         sh[i] *= dist;
       }
+      if (n >= 60 && n < 100) {
+        double roll = tl_uniform(&r, 1.6, 3.1);
+        for (int i = 0; i < 3; i++) rot[i] = 0.1 * rot[i] / 0.6 + roll * rig.cam[1].R[6 + i];
+      }
+
       vs_rig_t tru;
       tl_rig_perturb(&tru, &rig, 1, rot, sh);
       vs_geometry_t goal;
@@ -608,7 +674,9 @@ START_TEST(test_skill__closed_loop_calibration_error_follows_stability_analysis)
       if (k == VS_SKILL_HOLD) memcpy(goal.target[0], goal.tool, sizeof goal.tool);
       double re[6], im[6];
       int ne;
-      if (vs_stability_eigs(re, im, &ne, k, &tru, &rig, &goal, 0)) continue;
+      if (vs_stability_eigs(re, im, &ne, k, &tru, &rig, &goal, 0)) {
+        continue;
+      }
       /* discrete loop e+ = (I - dt k1 M) e: multipliers 1 - 0.1 lambda */
       double rho = 0;
       for (int i = 0; i < ne; i++) {
@@ -634,12 +702,21 @@ START_TEST(test_skill__closed_loop_calibration_error_follows_stability_analysis)
         nstable++;
       } else if (rho > 1.03) {
         double en = run_loop(k, &tru, &rig, &rb, 600, &d, &e0, 0.15);
-        ck_assert_msg(en > 1e-6, "%s: unstable (rho %.4f) but e %g -> %g", KNAME[ki], rho, e0, en);
+        /* never converges; the large errors (cases 60 on) grow from where they started */
+        ck_assert_msg(en > 1e-6, "%s: unstable (rho %.4f, case %d) but e %g -> %g", KNAME[ki],
+                      rho, n, e0, en);
+        ck_assert_msg(n < 60 || en > e0, "%s: unstable (rho %.4f, case %d) but e %g -> %g",
+                      KNAME[ki], rho, n, e0, en);
         nunstable++;
+        if (n >= 60) ndiverged++;
       }
     }
-    fprintf(stderr, "calerr %s: %d stable, %d unstable\n", KNAME[ki], nstable, nunstable);
+    fprintf(stderr, "calerr %s: %d stable, %d unstable (%d of them large errors that grew)\n",
+            KNAME[ki], nstable, nunstable, ndiverged);
     ck_assert_msg(nstable >= 15, "%s: only %d stable cases", KNAME[ki], nstable);
+    ck_assert_msg(nunstable >= 3, "%s: only %d unstable cases", KNAME[ki], nunstable);
+    ck_assert_msg(ndiverged >= 3, "%s: only %d large unstable cases that grew",
+                  KNAME[ki], ndiverged);
   }
 }
 END_TEST
@@ -1029,6 +1106,7 @@ void he_check_suites(SRunner *sr)
       {"libvs", "estimate_centre", test_estimate__centre_of_rotation_and_tool_offset, 60, NULL},
       {"libvs", "skill_exact", test_skill__closed_loop_exact_calibration_converges, 60, NULL},
       {"libvs", "skill_calerr", test_skill__closed_loop_calibration_error_follows_stability_analysis, 60, NULL},
+      {"libvs", "skill_gamma", test_skill__gamma_alignment_rows_decay_at_k1_align, 60, NULL},
       {"libvs", "skill_partial", test_skill__partial_observations, 60, NULL},
       {"libvs", "singular_codes", test_singular__codes_and_zero_twist, 60, NULL},
       {"libvs", "singular_clamp", test_singular__clamp_and_anti_windup, 60, NULL},
