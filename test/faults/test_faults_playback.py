@@ -8,7 +8,7 @@ outputs compared with what the live processes published when the logs were recor
   one FEATURES per frame, with the recorded frames' seq and utime; per feature and camera the
   same status, and for every tracked one u, v within TRACKER_TOL_PX of the recorded values
   (lines: n and d too). The tracker's output depends only on the images and commands and their
-  order, which the log keeps: the measured deviation is 0 (same binary, same arithmetic); the
+  order, which the log keeps: the same binary reproduces them exactly; the
   tolerance covers a build with other floating-point code generation.
 * Daemon: 'handeyed --replay IN OUT' on test/data/daemon.lcmlog (config/tasks/point.task:
   FEATURES, ARM_STATE, SKILL as the logger stamped their arrival, and the live daemon's TWIST,
@@ -109,7 +109,7 @@ class Playback(unittest.TestCase):
         rec_st = [status_t.decode(x) for x in events(log, "HANDEYE_STATUS")]
         tw, st = self.replay_daemon(d, "out1.lcmlog")
         tw2, st2 = self.replay_daemon(d, "out2.lcmlog")
-        # deterministic: two replays are identical (but for the measured compute time)
+        # deterministic: two replays are identical (but for the compute time they report)
         self.assertEqual([x.encode() for x in tw], [x.encode() for x in tw2])
         for a, b in zip(st, st2):
             a.compute_us = b.compute_us = 0.0

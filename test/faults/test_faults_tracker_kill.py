@@ -5,12 +5,12 @@ onto target.tr; SIGKILL of the tracker while the arm moves (> 30 mm/s). The stop
 daemon's staleness bound of that config (6 frames = 300 ms, counted from the last frame's
 capture, up to one frame before the kill; the daemon wakes at that deadline, not at its next
 cycle) + the plant's quick stop on the daemon's STOP twist (~30 ms from 50 mm/s at
-stop_acc_v_mmps2) + one 50 ms ARM_STATE period: 0.30-0.34 s measured. The daemon holds
+stop_acc_v_mmps2) + one 50 ms ARM_STATE period. The daemon holds
 (RUNNING, zero twist) for system.ini's stale_hold_ms, then latches STALE_FEATURES, or, when
 the restarted tracker's frames (corners not placed) come first, waits for them to be
 re-acquired and latches LOST_FEATURE after safety.feature_lost_wait_s. The
 stop time is judged less the time the whole host was frozen in it (F.FreezeWatch: a separate
-sleeper process; the VM's freezes stop every process, the simulated arm included). A line 'timeline from the
+sleeper process; a host stall stops every process, the simulated arm included). A line 'timeline from the
 kill' shows each link of that chain (last frame, zero twist, ARM_STATE speeds). Asserts, on ARM_STATE (plant
 stamps, the same wall clock as the kill time): the arm at rest (tool speed < 0.5 mm/s, every
 joint rate < 1e-3 rad/s) within 0.5 s of the kill, and staying there; the daemon latched
