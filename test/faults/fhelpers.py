@@ -22,6 +22,9 @@ import lcm  # noqa: E402
 from handeye import (arm_state_t, features_t, feature_t, sim_truth_t,  # noqa: E402
                      status_t, twist_t)
 
+# the report's target: the TRUE corner distance (SIM_TRUTH) at a touch station, mm
+TRUE_TOL_MM = 1.0
+
 # at rest: tool speed below this, every joint rate below that
 REST_V_MMPS = 0.5
 REST_QD_RADPS = 1e-3

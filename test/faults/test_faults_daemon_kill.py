@@ -15,7 +15,6 @@ from fhelpers import H
 
 PORT = 7802                  # images on 7803
 DEADMAN_BOUND_S = 0.75
-TRUE_TOL_MM = 1.0
 
 
 class DaemonKill(unittest.TestCase):
@@ -40,7 +39,7 @@ class DaemonKill(unittest.TestCase):
                                  "the arm stayed at rest without a daemon")
 
             F.rerun_converges(self, r.url, r.bus, "daemon_kill.new_request_true_error_mm",
-                              TRUE_TOL_MM)
+                              F.TRUE_TOL_MM)
 
 
 if __name__ == "__main__":

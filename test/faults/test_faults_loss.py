@@ -20,7 +20,6 @@ import fhelpers as F
 from fhelpers import H
 
 PORT = 7806                  # images on 7807
-TRUE_TOL_MM = 1.0
 LOSSY_MOVE_S = 8.0           # a touch move through the holds of a lossy link (3 s without loss)
 NETNS = os.path.join(H.ROOT, "test", "lib", "netns.sh")
 INSIDE = r'''
@@ -77,7 +76,7 @@ class Loss(unittest.TestCase):
         touch = [st for st in s["stations"]
                  if st["true_error_mm"] is not None and "approximate" not in st["measured"]]
         for st in touch:
-            self.assertLessEqual(st["true_error_mm"], TRUE_TOL_MM, f"{st} ({text[-2000:]})")
+            self.assertLessEqual(st["true_error_mm"], F.TRUE_TOL_MM, f"{st} ({text[-2000:]})")
         arm = last_arm(os.path.join(out, "demo.lcmlog"))
         self.assertIsNotNone(arm, "no ARM_STATE in the log")
         self.assertTrue(F.at_rest(arm), f"the arm moves at the end: {F.speed(arm):.2f} mm/s")

@@ -28,7 +28,6 @@ MACHINES = [("arm", "handeye-plant", "10.231.7.3"),
             ("ws", "handeyed", "10.231.7.2")]
 URL = f"udpm://239.255.76.67:{PORT}?ttl=1"
 URL_IMG = URL + "&recv_buf_size=4194304"
-TRUE_TOL_MM = 1.0
 CLONE_NEWNET = 0x40000000
 
 
@@ -119,7 +118,7 @@ class ThreeMachines(unittest.TestCase):
             err = F.touch_error(bus.truth)
             print(f"MEASURED netns.converge_time_s {time.time() - t0:.2f}")
             print(f"MEASURED netns.true_error_mm {err:.3f}")
-            self.assertLess(err, TRUE_TOL_MM)
+            self.assertLess(err, F.TRUE_TOL_MM)
         finally:
             if bus:
                 bus.close()

@@ -22,7 +22,6 @@ PORT = 7808                  # images on 7809
 ZERO_BOUND_S = 0.5           # the daemon's zero twist after the kill (arm bound 350 ms + cycles)
 RESTART_SEEN_S = 0.15        # ... after the restarted plant's first ARM_STATE (a cycle + transit)
 RESTART_DRIFT_MM = 2.0       # the restarted plant's motion before the daemon's zero twist
-TRUE_TOL_MM = 1.0
 
 
 def moving(tw):
@@ -84,7 +83,7 @@ class PlantKill(unittest.TestCase):
                 self.assertTrue(F.at_rest(m), f"the restarted plant moves: {F.speed(m):.2f} mm/s")
 
             print(F.init_tracker(r.url))
-            F.rerun_converges(self, r.url, bus, "plant_kill.rerun_true_error_mm", TRUE_TOL_MM)
+            F.rerun_converges(self, r.url, bus, "plant_kill.rerun_true_error_mm", F.TRUE_TOL_MM)
 
 
 if __name__ == "__main__":

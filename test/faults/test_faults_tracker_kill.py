@@ -25,7 +25,6 @@ from fhelpers import H
 
 PORT = 7800                  # images on 7801
 STOP_BOUND_S = 0.5
-TRUE_TOL_MM = 1.0
 
 
 class TrackerKill(unittest.TestCase):
@@ -78,7 +77,7 @@ class TrackerKill(unittest.TestCase):
             # re-place the corners; the re-run converges on the truth
             print(F.init_tracker(r.url))
             self.assertTrue(bus.all_tracked(), "the new tracker locked on")
-            F.rerun_converges(self, r.url, bus, "tracker_kill.rerun_true_error_mm", TRUE_TOL_MM)
+            F.rerun_converges(self, r.url, bus, "tracker_kill.rerun_true_error_mm", F.TRUE_TOL_MM)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,6 @@ from fhelpers import H
 PORT = 7812                  # images on 7813
 STOP_BOUND_S = 0.5
 FROZEN_S = 2.0
-TRUE_TOL_MM = 1.0
 
 
 class TrackerStop(unittest.TestCase):
@@ -36,7 +35,7 @@ class TrackerStop(unittest.TestCase):
                                  "tracker_stop.rest_after_stop")
 
             F.converged_after(self, bus, t_cont, 30, "the skill converged after the tracker "
-                              "came back", TRUE_TOL_MM, "tracker_stop.true_error_mm")
+                              "came back", F.TRUE_TOL_MM, "tracker_stop.true_error_mm")
             after = [s for s in list(bus.status) if s.utime / 1e6 > t_stop]
             self.assertTrue(any("holding" in s.message for s in after), "the daemon held")
             faults = [s for s in after if s.state == F.status_t.STATE_FAULT]

@@ -20,7 +20,6 @@ import unittest
 import fhelpers as F
 from fhelpers import H
 
-TRUE_TOL_MM = 1.0
 MOVED_MM = 5.0               # the arm goes on at least this far while one camera is blind
 OK = 0                       # feature_t.STATUS_OK
 LOST = 2                     # feature_t.STATUS_LOST
@@ -66,7 +65,7 @@ def run_blinded(tc, port, blind, unblind, blind_s, tag):
         print(f"MEASURED {tag}.found_again_s {time.time() - t_back:.2f} (upper bound)")
 
         F.converged_after(tc, bus, t_back, 40, "the skill converged after camera 0 saw again",
-                          TRUE_TOL_MM, f"{tag}.true_error_mm")
+                          F.TRUE_TOL_MM, f"{tag}.true_error_mm")
         faults = [s for s in list(bus.status) if s.utime / 1e6 > t_blind
                   and s.state in (F.status_t.STATE_FAULT, F.status_t.STATE_FAILED)]
         tc.assertFalse(faults, faults[0].message if faults else "")

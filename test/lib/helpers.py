@@ -176,6 +176,22 @@ def start_plant(d, port, images_port):
     return p
 
 
+def serve(lc, seconds, until=None, each=None):
+    """Handles LCM instance lc for up to `seconds` (20 ms waits), calling each() after every
+    wait; returns True as soon as until() is true, False at the end."""
+    import select
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        r, _, _ = select.select([lc.fileno()], [], [], 0.02)
+        if r:
+            lc.handle()
+        if each:
+            each()
+        if until and until():
+            return True
+    return False
+
+
 def stop(p, sig=signal.SIGTERM, timeout=20):
     """Signals the supervisor and waits; kills its group if it hangs (a test failure)."""
     if p.poll() is None:

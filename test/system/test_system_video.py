@@ -15,7 +15,6 @@ and utime; its errors (no images, a path that cannot be a folder, a recording in
 import math
 import os
 import re
-import select
 import shutil
 import signal
 import subprocess
@@ -50,14 +49,7 @@ class Bus:
             features_t.decode(d)))
 
     def serve(self, seconds, until=None):
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            r, _, _ = select.select([self.lc.fileno()], [], [], 0.02)
-            if r:
-                self.lc.handle()
-            if until and until():
-                return True
-        return False
+        return H.serve(self.lc, seconds, until)
 
     def twist(self, mode, v):
         t = twist_t()

@@ -10,7 +10,6 @@ answers commands with ack_t.
     tool corner; a command nobody answers is republished with backoff, then given up in 3 s."""
 import math
 import os
-import select
 import signal
 import subprocess
 import time
@@ -118,19 +117,15 @@ class Lab:
         return m
 
     def serve(self, seconds, until=None):
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            r, _, _ = select.select([self.lc.fileno()], [], [], 0.02)
-            if r:
-                self.lc.handle()
-            if self.truth is not None and time.monotonic() >= self.next_pub:
-                self.seq += 1
-                self.lc.publish("HANDEYE_FEATURES", self.features().encode())
-                self.lc.publish("HANDEYE_STATUS", self.status().encode())
-                self.next_pub = time.monotonic() + 0.1
-            if until and until():
-                return True
-        return False
+        """Handles the bus; publishes FEATURES and STATUS at 10 Hz once SIM_TRUTH came."""
+        return H.serve(self.lc, seconds, until, self.publish_due)
+
+    def publish_due(self):
+        if self.truth is not None and time.monotonic() >= self.next_pub:
+            self.seq += 1
+            self.lc.publish("HANDEYE_FEATURES", self.features().encode())
+            self.lc.publish("HANDEYE_STATUS", self.status().encode())
+            self.next_pub = time.monotonic() + 0.1
 
 
 def start_view(d, name, *extra):

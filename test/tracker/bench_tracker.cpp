@@ -76,10 +76,7 @@ bool holds(double speed, bool predictor)
   trk::Tracker t(p);
   const double R = 150;
   double phi = 0;
-  Rect r{320 + R, 240, 90, 94, 0.2};
-  sc.begin();
-  sc.rect(r);
-  sc.finish();
+  Rect r = draw_circle_start(sc, R);
   place(&t, "tl", 0, r, 0);
   t.get(0)->in_cam[1] = false;
   trk::Image im[2] = {sc.view(), sc.view()};

@@ -4,6 +4,7 @@
 #define TEST_TRACKER_SCENE_H
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <vector>
 
 #include "hr/render.h"
@@ -56,6 +57,26 @@ struct EllipsePath {
   }
   void advance(double speed) { phi += speed / std::hypot(150 * std::sin(phi), 100 * std::cos(phi)); }
 };
+
+// The rectangle of the speed tests, drawn into sc: its centre R px right of the image centre
+// (it then moves on the circle of radius R).
+inline Rect draw_circle_start(Scene &sc, double R)
+{
+  Rect r{320 + R, 240, 90, 94, 0.2};
+  sc.begin();
+  sc.rect(r);
+  sc.finish();
+  return r;
+}
+
+// Writes text to path; false if the file cannot be written.
+inline bool write_text(const char *path, const char *text)
+{
+  FILE *f = std::fopen(path, "w");
+  if (!f) return false;
+  bool ok = std::fputs(text, f) >= 0;
+  return std::fclose(f) == 0 && ok;
+}
 
 // Arm directions (rad) leaving corner k (0 tl, 1 tr, 2 br, 3 bl) towards its two neighbours.
 inline void corner_arms(const double xy[8], int k, double *a1, double *a2)

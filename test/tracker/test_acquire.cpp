@@ -408,10 +408,7 @@ START_TEST(test_acquire__config)
   };
   std::string path = build_dir() + "/test/acquire-config.ini";
   for (const auto &b : bad) {
-    FILE *f = fopen(path.c_str(), "w");
-    ck_assert(f);
-    fputs(b.text, f);
-    fclose(f);
+    ck_assert(write_text(path.c_str(), b.text));
     trk::Config c2;
     trk::Tracker t2;
     std::string e;

@@ -174,10 +174,7 @@ static int run_motion(double speed, int ramp, bool predictor, int frames, double
   trk::Tracker t(p);
   const double R = 120;
   double phi = 0;
-  Rect r{320 + R, 240, 90, 94, 0.2};
-  sc.begin();
-  sc.rect(r);
-  sc.finish();
+  Rect r = draw_circle_start(sc, R);
   int i = place_corner(&t, "tl", r, 0, 0.7, -0.6, 0.02);
   track(&t, sc);
   int lost = 0;
@@ -521,10 +518,7 @@ START_TEST(test_config__default_and_errors)
   };
   const char *path = "build-tmp-test-tracker.ini";
   for (const auto &b : bad) {
-    FILE *f = fopen(path, "w");
-    ck_assert(f);
-    fputs(b.text, f);
-    fclose(f);
+    ck_assert(write_text(path, b.text));
     trk::Config c2;
     trk::Tracker t2;
     std::string e;
