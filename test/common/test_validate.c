@@ -415,6 +415,13 @@ static uint8_t *encode(int t, const any_t *m, size_t *len)
   return b;
 }
 
+/* The valid sample of type t in *m, encoded (the caller frees the buffer). */
+static uint8_t *make_encoded(int t, any_t *m, size_t *len)
+{
+  types[t].make(m);
+  return encode(t, m, len);
+}
+
 /* Decodes a copy of buf[0..len) held in its own exact-size allocation (so over-reads trip ASan). */
 static int decode_copy(int t, const uint8_t *buf, size_t len, any_t *out, char *why, size_t wl)
 {
@@ -470,9 +477,8 @@ START_TEST(test_validate__truncated_payloads_rejected)
   int t = _i;
   any_t m, out;
   char why[256];
-  types[t].make(&m);
   size_t len;
-  uint8_t *b = encode(t, &m, &len);
+  uint8_t *b = make_encoded(t, &m, &len);
   for (size_t l = 0; l < len; l++) {
     int rc = decode_copy(t, b, l, &out, why, sizeof why);
     ck_assert_msg(rc == HE_EDECODE, "%s: truncated to %zu of %zu bytes: rc %d (%s)", types[t].name, l, len, rc, why);
@@ -494,9 +500,8 @@ START_TEST(test_validate__wrong_fingerprint_rejected)
   int t = _i;
   any_t m, out;
   char why[256];
-  types[t].make(&m);
   size_t len;
-  uint8_t *b = encode(t, &m, &len);
+  uint8_t *b = make_encoded(t, &m, &len);
   for (int k = 0; k < 8; k++) {
     b[k] ^= 0x10;
     int rc = decode_copy(t, b, len, &out, why, sizeof why);
@@ -643,9 +648,8 @@ START_TEST(test_validate__huge_length_fields_rejected)
   int t = _i;
   any_t m, out;
   char why[256];
-  types[t].make(&m);
   size_t len;
-  uint8_t *b = encode(t, &m, &len);
+  uint8_t *b = make_encoded(t, &m, &len);
   lenfield_t f[16];
   int n = length_fields(t, &m, f);
   if (t == T_TWIST) ck_assert_int_eq(n, 0);
@@ -1204,9 +1208,8 @@ START_TEST(test_validate__random_corruption_is_safe)
   int t = _i;
   any_t m, out;
   char why[256];
-  types[t].make(&m);
   size_t len;
-  uint8_t *b = encode(t, &m, &len);
+  uint8_t *b = make_encoded(t, &m, &len);
   uint8_t *c = malloc(len);
   uint32_t seed = 0x9e3779b9u ^ (uint32_t)(t * 7919 + 1);
   int counts[3] = {0, 0, 0};

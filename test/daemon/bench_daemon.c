@@ -47,25 +47,9 @@ static int bench_cycles(const char *name, bool pose)
   }
   memset(&sc, 0, sizeof sc);
   if (sc_rig_load(&sc.rig, "config/cameras.ini", 0, 0) != 0) return -1;
-  const double dL[3] = {0, 0.6, 0.8}, dM[3] = {0, -0.8, 0.6}, A[3] = {350, -20, 160};
-  sc.ntool = 3;
-  sc.ntarget = 3;
-  for (int k = 0; k < 3; k++) {
-    sc.tool[0][k] = A[k];
-    sc.tool[1][k] = A[k] + 60 * dL[k];
-    sc.tool[2][k] = A[k] + 60 * dM[k];
-    sc.target[0][k] = A[k] + 15 * dL[k];
-    sc.target[1][k] = A[k] + 45 * dL[k];
-    sc.target[2][k] = A[k] + 30 * dM[k];
-  }
   double r[3] = {0.05, -0.04, 0.06}, t[3] = {4, -6, 5};
-  sc_tool_move(&sc, r, A, t);
-  sc_add_line(&sc, "tool.l", true, 0, 1);
-  sc_add_line(&sc, "tool.m", true, 0, 2);
-  sc_add_point(&sc, "tool.c", true, 0);
-  sc_add_point(&sc, "target.p", false, 0);
-  sc_add_point(&sc, "target.s", false, 1);
-  sc_add_point(&sc, "target.t", false, 2);
+  const double A[3] = {350, -20, 160};   /* sc_pose_lab's tool corner before the move */
+  if (sc_pose_lab(&sc, r, t, "tool.c") != 0) return -1;
   handeye_skill_request_t q;
   memset(&q, 0, sizeof q);
   q.id = 1;

@@ -218,3 +218,24 @@ double sc_angle_deg(const double A[3], const double B[3], const double C[3], con
   double ang = atan2(sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]), fabs(dot));
   return ang * 180.0 / M_PI;
 }
+
+int sc_pose_lab(sc_scene_t *s, const double r[3], const double t[3], const char *tool_point)
+{
+  static const double L[3] = {0, 0.6, 0.8}, M[3] = {0, -0.8, 0.6}, A[3] = {350, -20, 160};
+  s->ntool = 3;
+  s->ntarget = 3;
+  for (int k = 0; k < 3; k++) {
+    s->tool[0][k] = A[k];
+    s->tool[1][k] = A[k] + 60 * L[k];
+    s->tool[2][k] = A[k] + 60 * M[k];
+    s->target[0][k] = A[k] + 15 * L[k];
+    s->target[1][k] = A[k] + 45 * L[k];
+    s->target[2][k] = A[k] + 30 * M[k];
+  }
+  sc_tool_move(s, r, A, t);
+  if (sc_add_line(s, "tool.l", true, 0, 1) < 0 || sc_add_line(s, "tool.m", true, 0, 2) < 0 ||
+      sc_add_point(s, tool_point, true, 0) < 0 || sc_add_point(s, "target.p", false, 0) < 0 ||
+      sc_add_point(s, "target.s", false, 1) < 0 || sc_add_point(s, "target.t", false, 2) < 0)
+    return -1;
+  return 0;
+}

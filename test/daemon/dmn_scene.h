@@ -67,6 +67,14 @@ void sc_robot_step(sc_scene_t *s, const double v_mmps[3], const double w_radps[3
 /* Rotates the tool points by the rotation vector r (rad) about c, then translates by t. */
 void sc_tool_move(sc_scene_t *s, const double r[3], const double c[3], const double t[3]);
 
+/* The pose scene of the skill tests and the bench: tool corner A = (350, -20, 160) with lines
+ * tool.l (A -> A + 60 L) and tool.m (A -> A + 60 M), L = (0, 0.6, 0.8), M = (0, -0.8, 0.6);
+ * target points target.p, target.s on the goal L (15 and 45 mm from A), target.t on the goal M
+ * (30 mm); the tool then moved by rotation r (rad, about A) and translation t (mm); the tool
+ * corner named tool_point. s->rig is left as it is (load it first). Returns 0, or -1 when a
+ * name does not fit. */
+int sc_pose_lab(sc_scene_t *s, const double r[3], const double t[3], const char *tool_point);
+
 /* An arm state with the tool origin at tool point 0. */
 void sc_arm_state(const sc_scene_t *s, handeye_arm_state_t *m, int64_t utime, int64_t seq,
                   bool move_done, int64_t last_twist_utime);

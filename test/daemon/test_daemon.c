@@ -1095,24 +1095,8 @@ static void skills_scene(void)
 {
   memset(&sc, 0, sizeof sc);
   ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", 0, 0), 0);
-  sc.ntool = 3;
-  sc.ntarget = 3;
-  for (int k = 0; k < 3; k++) {
-    sc.tool[0][k] = kA[k];
-    sc.tool[1][k] = kA[k] + 60 * kL[k];
-    sc.tool[2][k] = kA[k] + 60 * kM[k];
-    sc.target[0][k] = kA[k] + 15 * kL[k];
-    sc.target[1][k] = kA[k] + 45 * kL[k];
-    sc.target[2][k] = kA[k] + 30 * kM[k];
-  }
   double r[3] = {0.03, -0.02, 0.04}, t[3] = {3, -4, 3};
-  sc_tool_move(&sc, r, kA, t);
-  sc_add_line(&sc, "tool.l", true, 0, 1);
-  sc_add_line(&sc, "tool.m", true, 0, 2);
-  sc_add_point(&sc, "tool.a", true, 0);
-  sc_add_point(&sc, "target.p", false, 0);
-  sc_add_point(&sc, "target.s", false, 1);
-  sc_add_point(&sc, "target.t", false, 2);
+  ck_assert_int_eq(sc_pose_lab(&sc, r, t, "tool.a"), 0);
 }
 
 static void run_kind(int8_t kind)
