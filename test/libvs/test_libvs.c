@@ -639,6 +639,27 @@ START_TEST(test_skill__partial_observations) {
 }
 END_TEST
 
+/* The error of TRUE camera 1 in case n of the calibration-error test (the calibration stays
+ * nominal): cases 0-59 small errors in any direction (up to 0.6 rad, 60 mm: mostly the stable
+ * side of the map); 60-99 camera 1 rolled 1.6-3.1 rad about its optical axis (the points stay
+ * in view, the image motion turns against the calibration's); 100-139 turned 0.6-2.5 rad;
+ * 140-179 moved 100-400 mm: the unstable side. */
+static void calerr_error(double rot[3], double sh[3], tl_rng_t *r, int n, const vs_rig_t *rig) {
+  tl_unit(r, rot);
+  tl_unit(r, sh);
+  double ang = tl_uniform(r, 0, 0.6), dist = tl_uniform(r, 0, 60);
+  if (n >= 100 && n < 140) ang = tl_uniform(r, 0.6, 2.5);
+  if (n >= 140) dist = tl_uniform(r, 100, 400);
+  for (int i = 0; i < 3; i++) {
+    rot[i] *= ang;
+    sh[i] *= dist;
+  }
+  if (n >= 60 && n < 100) {
+    double roll = tl_uniform(r, 1.6, 3.1);
+    for (int i = 0; i < 3; i++) rot[i] = 0.1 * rot[i] / 0.6 + roll * rig->cam[1].R[6 + i];
+  }
+}
+
 START_TEST(test_skill__closed_loop_calibration_error_follows_stability_analysis) {
   vs_rig_t rig;
   tl_rig_lab(&rig);
@@ -648,25 +669,8 @@ START_TEST(test_skill__closed_loop_calibration_error_follows_stability_analysis)
     tl_seed(&r, 900 + ki);
     int nstable = 0, nunstable = 0, ndiverged = 0;
     for (int n = 0; n < 180; n++) {
-      /* the TRUE camera 1 is moved/rotated; the calibration stays nominal. The first 60 cases
-       * are small errors in any direction (mostly the stable side of the map); the next 60
-       * turn camera 1 about its optical axis by 1.6 - 3.1 rad (the points stay in view, the
-       * image motion turns against the calibration's): the unstable side. */
       double rot[3], sh[3];
-      tl_unit(&r, rot);
-      tl_unit(&r, sh);
-      double ang = tl_uniform(&r, 0, 0.6), dist = tl_uniform(&r, 0, 60);
-      if (n >= 100 && n < 140) ang = tl_uniform(&r, 0.6, 2.5);
-      if (n >= 140) dist = tl_uniform(&r, 100, 400);
-      for (int i = 0; i < 3; i++) {
-        rot[i] *= ang;
-        sh[i] *= dist;
-      }
-      if (n >= 60 && n < 100) {
-        double roll = tl_uniform(&r, 1.6, 3.1);
-        for (int i = 0; i < 3; i++) rot[i] = 0.1 * rot[i] / 0.6 + roll * rig.cam[1].R[6 + i];
-      }
-
+      calerr_error(rot, sh, &r, n, &rig);
       vs_rig_t tru;
       tl_rig_perturb(&tru, &rig, 1, rot, sh);
       vs_geometry_t goal;
