@@ -590,6 +590,17 @@ START_TEST(test_config__cameras_file)
 }
 END_TEST
 
+// Frame f of the recorded-footage tests: the rectangle moved by (dx, dy) px per frame from
+// (300, 240), drawn into sc; the returned image shares sc's pixels.
+static cv::Mat footage_frame(Scene &sc, int f, double dx, double dy)
+{
+  Rect r{300 + dx * f, 240 + dy * f, 90, 94, 0.1};
+  sc.begin();
+  sc.rect(r);
+  sc.finish();
+  return cv::Mat(480, 640, CV_8UC1, sc.img.data());
+}
+
 // Recorded footage: two folders of PNGs through the video source into the tracker.
 START_TEST(test_source__image_folders)
 {
@@ -599,13 +610,8 @@ START_TEST(test_source__image_folders)
   fs::create_directories(dir + "/cam0");
   fs::create_directories(dir + "/cam1");
   Scene sc;
-  Rect r{300, 240, 90, 94, 0.1};
   for (int f = 0; f < 6; f++) {
-    r.cx = 300 + 3 * f;
-    sc.begin();
-    sc.rect(r);
-    sc.finish();
-    cv::Mat m(480, 640, CV_8UC1, sc.img.data());
+    cv::Mat m = footage_frame(sc, f, 3, 0);
     char name[64];
     snprintf(name, sizeof name, "/f%03d.png", f);
     ck_assert(cv::imwrite(dir + "/cam0" + name, m));
@@ -621,7 +627,7 @@ START_TEST(test_source__image_folders)
   snprintf(cfg.video1, sizeof cfg.video1, "%s/cam1", dir.c_str());
   ck_assert_msg(vs.open(cfg, &err) == 0, "%s", err.c_str());
   trk::Tracker t;
-  r.cx = 300;
+  Rect r{300, 240, 90, 94, 0.1};   // frame 0 of footage_frame
   int i = place_corner(&t, "tl", r, 0, 0.5, 0.5, 0);
   trk::FrameCheck fc;
   trk::Image img[2];
@@ -656,13 +662,8 @@ START_TEST(test_source__video_files)
   cv::VideoWriter w1(f1, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), 20, cv::Size(640, 480), false);
   ck_assert(w0.isOpened() && w1.isOpened());
   Scene sc;
-  Rect r{300, 240, 90, 94, 0.1};
   for (int f = 0; f < 8; f++) {
-    r.cy = 240 + 2.5 * f;
-    sc.begin();
-    sc.rect(r);
-    sc.finish();
-    cv::Mat m(480, 640, CV_8UC1, sc.img.data());
+    cv::Mat m = footage_frame(sc, f, 0, 2.5);
     w0.write(m);
     w1.write(m);
   }
@@ -678,7 +679,7 @@ START_TEST(test_source__video_files)
   snprintf(cfg.video1, sizeof cfg.video1, "%s", f1.c_str());
   ck_assert_msg(vs.open(cfg, &err) == 0, "%s", err.c_str());
   trk::Tracker t;
-  r.cy = 240;
+  Rect r{300, 240, 90, 94, 0.1};   // frame 0 of footage_frame
   int i = place_corner(&t, "tl", r, 0, -0.7, 0.4, 0.01);
   trk::FrameCheck fc;
   trk::Image img[2];
@@ -709,13 +710,8 @@ START_TEST(test_source__frames_file)
   fs::create_directories(dir + "/rec/cam1");
   fs::create_directories(dir + "/other/cam1");
   Scene sc;
-  Rect r{300, 240, 90, 94, 0.1};
   for (int f = 0; f < 4; f++) {
-    r.cx = 300 + 3 * f;
-    sc.begin();
-    sc.rect(r);
-    sc.finish();
-    cv::Mat m(480, 640, CV_8UC1, sc.img.data());
+    cv::Mat m = footage_frame(sc, f, 3, 0);
     char name[64];
     snprintf(name, sizeof name, "/%06d.png", f);
     for (const char *cam : {"/rec/cam0", "/rec/cam1", "/other/cam1"})
@@ -753,7 +749,7 @@ START_TEST(test_source__frames_file)
   ck_assert(vs.times_path().size() > 15 &&
             vs.times_path().compare(vs.times_path().size() - 15, 15, "/rec/frames.txt") == 0);
   trk::Tracker t;
-  r.cx = 300;
+  Rect r{300, 240, 90, 94, 0.1};   // frame 0 of footage_frame
   int i = place_corner(&t, "tl", r, 0, 0.5, 0.5, 0);
   const int64_t seqs[] = {35, 36, 38, 39}, dts[] = {0, 50000, 150000, 200000};
   for (int f = 0; f < 4; f++) {
