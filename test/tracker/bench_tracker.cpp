@@ -43,9 +43,7 @@ double corner_rms(double sigma, double *mean_sigma)
   for (int trial = 0; trial < 100; trial++) {
     Rect R{320 + 12 * hr_randn(&r), 240 + 9 * hr_randn(&r), 90 + hr_randn(&r), 94 + hr_randn(&r),
            0.6 * hr_randn(&r)};
-    sc.begin();
-    sc.rect(R);
-    sc.finish();
+    sc.draw(R);
     trk::Tracker t;
     for (int k = 0; k < 4; k++) {
       place(&t, "c" + std::to_string(k), 0, R, k);
@@ -87,9 +85,7 @@ bool holds(double speed, bool predictor)
     phi += v / R;
     r.cx = 320 + R * std::cos(phi);
     r.cy = 240 + 0.6 * R * std::sin(phi);
-    sc.begin();
-    sc.rect(r);
-    sc.finish();
+    sc.draw(r);
     t.process(im);
     double xy[8];
     r.corners(xy);

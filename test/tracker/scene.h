@@ -35,6 +35,8 @@ struct Scene {
   void begin() { hr_f32_fill(f.data(), w, h, w, bg); }
   void poly(const double *xy, int n, double grey) { hr_f32_polygon(f.data(), w, h, w, xy, n, grey); }
   void rect(const Rect &r) { double xy[8]; r.corners(xy); poly(xy, 4, fg); }
+  // The background and one rectangle, finished (blur, noise, 8 bit).
+  void draw(const Rect &r) { begin(); rect(r); finish(); }
   void finish()
   {
     if (blur > 0) hr_f32_blur(f.data(), w, h, w, blur);
@@ -63,9 +65,7 @@ struct EllipsePath {
 inline Rect draw_circle_start(Scene &sc, double R)
 {
   Rect r{320 + R, 240, 90, 94, 0.2};
-  sc.begin();
-  sc.rect(r);
-  sc.finish();
+  sc.draw(r);
   return r;
 }
 

@@ -70,9 +70,7 @@ double corner_rms(double sigma, double *maxe, int *lost)
   for (int trial = 0; trial < 40; trial++) {
     Rect R{320 + 12 * hr_randn(&r), 240 + 9 * hr_randn(&r), 90 + hr_randn(&r),
            94 + hr_randn(&r), 0.6 * hr_randn(&r)};
-    sc.begin();
-    sc.rect(R);
-    sc.finish();
+    sc.draw(R);
     trk::Tracker t;
     for (int k = 0; k < 4; k++)
       place_corner(&t, "c" + std::to_string(k), R, k, 1.5 * hr_randn(&r), 1.5 * hr_randn(&r),
@@ -184,9 +182,7 @@ static int run_motion(double speed, int ramp, bool predictor, int frames, double
     phi += v / R;
     r.cx = 320 + R * std::cos(phi);
     r.cy = 240 + R * std::sin(phi);
-    sc.begin();
-    sc.rect(r);
-    sc.finish();
+    sc.draw(r);
     track(&t, sc);
     if (t.get(i)->cam[0].status == trk::ST_LOST) {
       lost++;
@@ -297,9 +293,7 @@ START_TEST(test_setpoint__figure6_formula)
 {
   Scene sc;
   Rect r{320, 240, 90, 94, 0.1};
-  sc.begin();
-  sc.rect(r);
-  sc.finish();
+  sc.draw(r);
   trk::Tracker t;
   int c1 = place_corner(&t, "target.tl", r, 0, 0.5, 0.5, 0);
   int c2 = place_corner(&t, "target.tr", r, 1, -0.5, 0.5, 0);
@@ -416,9 +410,7 @@ START_TEST(test_frames__garbage_rejected)
 {
   static uint8_t a[640 * 480], b[640 * 480];
   Scene sc;
-  sc.begin();
-  sc.rect(Rect{320, 240, 90, 94, 0.1});
-  sc.finish();
+  sc.draw(Rect{320, 240, 90, 94, 0.1});
   memcpy(a, sc.img.data(), sizeof a);
   memcpy(b, sc.img.data(), sizeof b);
   handeye_stereo_image_t m;
@@ -595,9 +587,7 @@ END_TEST
 static cv::Mat footage_frame(Scene &sc, int f, double dx, double dy)
 {
   Rect r{300 + dx * f, 240 + dy * f, 90, 94, 0.1};
-  sc.begin();
-  sc.rect(r);
-  sc.finish();
+  sc.draw(r);
   return cv::Mat(480, 640, CV_8UC1, sc.img.data());
 }
 
@@ -828,9 +818,7 @@ int ellipse_run(double speed, double sigma, bool predictor, int frames, int *wro
   for (int f = 0; f <= frames; f++) {
     if (f > 0) path.advance(speed);
     Rect r = path.at(f);
-    sc.begin();
-    sc.rect(r);
-    sc.finish();
+    sc.draw(r);
     if (f == 0) i = place_corner(&t, "tl", r, 0, 0.6, -0.5, 0.02);
     track_at(&t, sc, f);
     if (t.get(i)->cam[0].status == trk::ST_LOST) {
@@ -884,9 +872,7 @@ START_TEST(test_tracker__gaps_tracked_on_first_frame_after)
         if (f > 0) path.advance(4.0);
         if (k >= 8 && k < 8 + gap) continue;
         Rect r = path.at(f);
-        sc.begin();
-        sc.rect(r);
-        sc.finish();
+        sc.draw(r);
         if (f == 0) i = place_corner(&t, "tl", r, 0, 0.5, 0.5, 0.0);
         track_at(&t, sc, f);
         const trk::CamState &c = t.get(i)->cam[0];
@@ -916,9 +902,7 @@ START_TEST(test_tracker__prediction_spans_the_time_of_a_gap)
   for (int f = 0; f <= 30; f++) {
     r.cx = 150 + 8.0 * f, r.cy = 200 + 6.0 * f;  // 10 px/frame
     if (f > 10 && f <= 18) continue;               // frames 11..18 missing
-    sc.begin();
-    sc.rect(r);
-    sc.finish();
+    sc.draw(r);
     if (f == 0) i = place_corner(&t, "tl", r, 0, 0.5, -0.5, 0.0);
     track_at(&t, sc, f);
     const trk::CamState &c = t.get(i)->cam[0];
@@ -944,9 +928,7 @@ START_TEST(test_tracker__object_stopped_during_a_gap)
   for (int f = 0; f <= 30; f++) {
     if (f <= 10) r.cx = 150 + 6.0 * f, r.cy = 200 + 4.0 * f;   // 7 px/frame, then at rest
     if (f > 10 && f <= 22) continue;                              // frames 11..22 missing
-    sc.begin();
-    sc.rect(r);
-    sc.finish();
+    sc.draw(r);
     if (f == 0) i = place_corner(&t, "tl", r, 0, 0.5, -0.5, 0.0);
     track_at(&t, sc, f);
     const trk::CamState &c = t.get(i)->cam[0];
@@ -1026,9 +1008,7 @@ START_TEST(test_tracker__corner_leaves_image_and_returns)
     else if (f > 40) r.cy += 6;
     double xy[8];
     r.corners(xy);
-    sc.begin();
-    sc.rect(r);
-    sc.finish();
+    sc.draw(r);
     if (f == 0)
       for (int k = 0; k < 4; k++) idx[k] = place_corner(&t, names[k], r, k, 0.4, -0.3, 0.0);
     track_at(&t, sc, f);
