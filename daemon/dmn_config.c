@@ -85,12 +85,15 @@ static const he_cfg_entry_t table[] = {
 
 void dmn_config_print(void) { he_cfg_print(table, NTABLE); }
 
-int dmn_settings_load(dmn_settings_t *out, const char *path, const char *const *overrides,
-                      int noverrides, char *err, size_t errlen)
-{
+/* --set overrides: nominal.camera0/1.* go to the camera file, the rest to this table. */
+typedef struct {
   const char *mine[64], *cams[64];
-  int nmine = 0, ncams = 0;
-  memset(out, 0, sizeof *out);
+  int nmine, ncams;
+} overrides_t;
+
+static int overrides_split(overrides_t *o, const char *const *overrides, int noverrides, char *err,
+                           size_t errlen)
+{
   for (int i = 0; i < noverrides; i++) {
     if (!strncmp(overrides[i], "nominal.", 8)) {
       if (strncmp(overrides[i], "nominal.camera0.", 16) && strncmp(overrides[i], "nominal.camera1.", 16)) {
@@ -98,15 +101,22 @@ int dmn_settings_load(dmn_settings_t *out, const char *path, const char *const *
                  "nominal.camera1)", overrides[i]);
         return -1;
       }
-      if (ncams < 64) cams[ncams++] = overrides[i];
-    } else if (nmine < 64) {
-      mine[nmine++] = overrides[i];
+      if (o->ncams < 64) o->cams[o->ncams++] = overrides[i];
+    } else if (o->nmine < 64) {
+      o->mine[o->nmine++] = overrides[i];
     }
   }
-  if (he_cfg_load(table, NTABLE, &out->c, path, mine, nmine, NULL, NULL, err, errlen) != 0)
-    return -1;
-  const dmn_config_t *c = &out->c;
-  const char *where = path ? path : "(defaults)";
+  return 0;
+}
+
+static bool prefix_char_ok(char ch)
+{
+  return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_';
+}
+
+/* What the table's ranges cannot say: relations between keys, the prefix's characters. */
+static int config_check(const dmn_config_t *c, const char *where, char *err, size_t errlen)
+{
   if (c->rate_hz > c->feature_rate_hz) {
     snprintf(err, errlen, "%s: [control] rate_hz: %g is above feature_rate_hz %g", where,
              c->rate_hz, c->feature_rate_hz);
@@ -119,27 +129,38 @@ int dmn_settings_load(dmn_settings_t *out, const char *path, const char *const *
       return -1;
     }
   for (const char *p = c->channel_prefix; *p; p++)
-    if (!((*p >= 'A' && *p <= 'Z') || (*p >= 'a' && *p <= 'z') || (*p >= '0' && *p <= '9') ||
-          *p == '_')) {
+    if (!prefix_char_ok(*p)) {
       snprintf(err, errlen, "%s: [daemon] channel_prefix: '%s' has characters outside "
                "[A-Za-z0-9_]", where, c->channel_prefix);
       return -1;
     }
+  return 0;
+}
 
-  /* the camera file is named relative to the config file's folder */
+/* The camera file is named relative to the config file's folder. */
+static int cameras_path(dmn_settings_t *out, const char *path, const char *where, char *err,
+                        size_t errlen)
+{
+  const dmn_config_t *c = &out->c;
   if (c->cameras[0] == '/' || !path || !strchr(path, '/')) {
     snprintf(out->cameras_path, sizeof out->cameras_path, "%s", c->cameras);
-  } else {
-    int dirlen = (int)(strrchr(path, '/') - path);
-    if (snprintf(out->cameras_path, sizeof out->cameras_path, "%.*s/%s", dirlen, path,
-                 c->cameras) >= (int)sizeof out->cameras_path) {
-      snprintf(err, errlen, "%s: [daemon] cameras: path too long", where);
-      return -1;
-    }
+    return 0;
   }
+  int dirlen = (int)(strrchr(path, '/') - path);
+  if (snprintf(out->cameras_path, sizeof out->cameras_path, "%.*s/%s", dirlen, path,
+               c->cameras) >= (int)sizeof out->cameras_path) {
+    snprintf(err, errlen, "%s: [daemon] cameras: path too long", where);
+    return -1;
+  }
+  return 0;
+}
+
+static int cameras_load(dmn_settings_t *out, const overrides_t *o, const char *where, char *err,
+                        size_t errlen)
+{
   for (int i = 0; i < 2; i++) {
     char cerr[512];
-    if (he_camera_cfg_load(&out->cam[i], out->cameras_path, "nominal", i, cams, ncams, cerr,
+    if (he_camera_cfg_load(&out->cam[i], out->cameras_path, "nominal", i, o->cams, o->ncams, cerr,
                            sizeof cerr) != 0) {
       snprintf(err, errlen, "%s (camera file named by %s [daemon] cameras)", cerr, where);
       return -1;
@@ -152,4 +173,18 @@ int dmn_settings_load(dmn_settings_t *out, const char *path, const char *const *
     }
   }
   return 0;
+}
+
+int dmn_settings_load(dmn_settings_t *out, const char *path, const char *const *overrides,
+                      int noverrides, char *err, size_t errlen)
+{
+  overrides_t o = {.nmine = 0, .ncams = 0};
+  memset(out, 0, sizeof *out);
+  if (overrides_split(&o, overrides, noverrides, err, errlen) != 0) return -1;
+  if (he_cfg_load(table, NTABLE, &out->c, path, o.mine, o.nmine, NULL, NULL, err, errlen) != 0)
+    return -1;
+  const char *where = path ? path : "(defaults)";
+  if (config_check(&out->c, where, err, errlen) != 0) return -1;
+  if (cameras_path(out, path, where, err, errlen) != 0) return -1;
+  return cameras_load(out, &o, where, err, errlen);
 }

@@ -160,173 +160,261 @@ static int check_step(parser_t *ps, const dmn_step_t *st)
 
 #define MAX_WORDS 8
 
+/* The state of one parse: the task being filled, the step keys go to (the defaults before the
+ * first step), and the words of the current line. */
+typedef struct {
+  parser_t ps;
+  dmn_task_t *out;
+  dmn_step_t defaults;
+  dmn_step_t *cur;       /* keys before the first step set every step's defaults */
+  int step_line;
+  bool have_repeat, have_task;
+  int nw;
+  char *w[MAX_WORDS];
+} parse_t;
+
+/* check_step on the step that began at step_line */
+static int check_step_at(parse_t *st)
+{
+  int line = st->ps.line;
+  st->ps.line = st->step_line;
+  int rc = check_step(&st->ps, st->cur);
+  st->ps.line = line;
+  return rc;
+}
+
+static int kw_task(parse_t *st)
+{
+  if (st->have_task || st->out->nsteps > 0)
+    return fail(&st->ps, "'task' must come once, before the steps");
+  if (!valid_name(st->w[1])) return fail(&st->ps, "bad task name '%s'", st->w[1]);
+  snprintf(st->out->name, sizeof st->out->name, "%s", st->w[1]);
+  st->have_task = true;
+  return 0;
+}
+
+static int kw_repeat(parse_t *st)
+{
+  if (st->have_repeat || st->out->nsteps > 0)
+    return fail(&st->ps, "'repeat' must come once, before the steps");
+  double v;
+  if (number(&st->ps, st->w[1], "repeat", 1, 1000, &v) != 0) return -1;
+  if (v != floor(v)) return fail(&st->ps, "repeat: %g is not a whole number", v);
+  st->out->repeat = (int)v;
+  st->have_repeat = true;
+  return 0;
+}
+
+static int kw_let(parse_t *st)
+{
+  parser_t *ps = &st->ps;
+  const char *name = st->w[1];
+  if (!valid_name(name) || strchr(name, '.') || strchr(name, '-'))
+    return fail(ps, "bad variable name '%s'", name);
+  int i;
+  for (i = 0; i < ps->nvars; i++)
+    if (!strcmp(ps->var[i], name)) break;
+  if (i == ps->nvars) {
+    if (ps->nvars == DMN_TASK_MAX_VARS) return fail(ps, "more than %d variables", DMN_TASK_MAX_VARS);
+    ps->nvars++;
+  }
+  snprintf(ps->var[i], DMN_NAME_MAX, "%s", name);
+  return number(ps, st->w[2], name, -1e6, 1e6, &ps->val[i]) != 0 ? -1 : 0;
+}
+
+static int kw_step(parse_t *st)
+{
+  if (st->cur != &st->defaults && check_step_at(st) != 0) return -1;
+  dmn_task_t *out = st->out;
+  if (out->nsteps == DMN_TASK_MAX_STEPS) return fail(&st->ps, "more than %d steps", DMN_TASK_MAX_STEPS);
+  if (!valid_name(st->w[1])) return fail(&st->ps, "bad step name '%s'", st->w[1]);
+  st->cur = &out->step[out->nsteps++];
+  *st->cur = st->defaults;
+  st->cur->nsetpoints = 0; /* setpoint changes belong to one step, never defaults */
+  snprintf(st->cur->name, sizeof st->cur->name, "%s", st->w[1]);
+  st->step_line = st->ps.line;
+  return 0;
+}
+
+static int kw_skill(parse_t *st)
+{
+  int s = dmn_skill_parse(st->w[1]);
+  if (s < 0)
+    return fail(&st->ps, "unknown skill '%s' (position, pose, align, align_point, gamma, hold, "
+                "move)", st->w[1]);
+  st->cur->skill = (int8_t)s;
+  return 0;
+}
+
+static const char ROLE_KEYS[] = "pstlmx";
+
+static int kw_role(parse_t *st)
+{
+  const char *v = st->w[1];
+  int r = (int)(strchr(ROLE_KEYS, st->w[0][0]) - ROLE_KEYS);
+  char nm[DMN_NAME_MAX], pt[DMN_NAME_MAX];
+  dmn_role_split(v, nm, pt);
+  bool line_role = dmn_role_is_line((dmn_role_t)r);
+  bool at = strchr(v, '@') != NULL;
+  if (!valid_name(nm) || (at && (!line_role || !valid_name(pt))))
+    return fail(&st->ps, "bad feature name '%s'%s", v,
+                at && !line_role ? " (LINE@POINT is for l and m only)" : "");
+  snprintf(st->cur->role[r], DMN_NAME_MAX, "%s", v);
+  return 0;
+}
+
+static int kw_setpoint(parse_t *st)
+{
+  dmn_step_t *cur = st->cur;
+  if (cur == &st->defaults) return fail(&st->ps, "'setpoint' belongs inside a step");
+  if (!valid_name(st->w[1])) return fail(&st->ps, "bad feature name '%s'", st->w[1]);
+  int i;
+  for (i = 0; i < cur->nsetpoints; i++)
+    if (!strcmp(cur->setpoint[i].name, st->w[1])) break;
+  if (i == cur->nsetpoints) {
+    if (cur->nsetpoints == DMN_STEP_MAX_SETPOINTS)
+      return fail(&st->ps, "more than %d setpoints in one step", DMN_STEP_MAX_SETPOINTS);
+    cur->nsetpoints++;
+  }
+  dmn_setpoint_t *sp = &cur->setpoint[i];
+  snprintf(sp->name, sizeof sp->name, "%s", st->w[1]);
+  if (number(&st->ps, st->w[2], "setpoint d1", -100, 100, &sp->d1) != 0) return -1;
+  if (number(&st->ps, st->w[3], "setpoint d2", -100, 100, &sp->d2) != 0) return -1;
+  return 0;
+}
+
+/* The step keys that take one number: name, range, field. */
+static const struct {
+  const char *kw;
+  double lo, hi;
+  size_t offset;
+} NUMBER_KEYS[] = {
+    {"k1", 0, 100, offsetof(dmn_step_t, k1)},
+    {"k2", 0, 100, offsetof(dmn_step_t, k2)},
+    {"kd", 0, 100, offsetof(dmn_step_t, kd)},
+    {"tolerance_px", 0.001, 1000, offsetof(dmn_step_t, tolerance_px)},
+    {"dwell", 0, 3600, offsetof(dmn_step_t, dwell_s)},
+    {"timeout", 0.1, 36000, offsetof(dmn_step_t, timeout_s)},
+    {"ramp", 0, 3600, offsetof(dmn_step_t, ramp_s)},
+};
+#define NNUMBER_KEYS (sizeof NUMBER_KEYS / sizeof NUMBER_KEYS[0])
+
+static int kw_number(parse_t *st)
+{
+  for (size_t k = 0; k < NNUMBER_KEYS; k++)
+    if (!strcmp(NUMBER_KEYS[k].kw, st->w[0])) {
+      double *field = (double *)((char *)st->cur + NUMBER_KEYS[k].offset);
+      return number(&st->ps, st->w[1], NUMBER_KEYS[k].kw, NUMBER_KEYS[k].lo, NUMBER_KEYS[k].hi,
+                    field) != 0 ? -1 : 0;
+    }
+  return -1;
+}
+
+static int kw_move(parse_t *st)
+{
+  const char *kw = st->w[0];
+  dmn_step_t *cur = st->cur;
+  if (cur == &st->defaults) return fail(&st->ps, "'%s' belongs inside a step", kw);
+  bool mv = kw[0] == 'm';
+  for (int k = 0; k < 3; k++) {
+    double v;
+    if (number(&st->ps, st->w[1 + k], kw, mv ? -1000 : -180, mv ? 1000 : 180, &v) != 0) return -1;
+    if (mv) cur->move_mm[k] = v;
+    else cur->rotate_rad[k] = v * M_PI / 180.0;
+  }
+  return 0;
+}
+
+static int kw_approach(parse_t *st)
+{
+  if (!strcmp(st->w[1], "on")) st->cur->approach = true;
+  else if (!strcmp(st->w[1], "off")) st->cur->approach = false;
+  else return fail(&st->ps, "approach: expected on or off, got '%s'", st->w[1]);
+  return 0;
+}
+
+/* The task file's keywords: how many arguments each takes and what it does. */
+typedef struct {
+  const char *kw;
+  int nargs;
+  int (*parse)(parse_t *st);
+} keyword_t;
+
+static const keyword_t KEYWORDS[] = {
+    {"task", 1, kw_task},         {"repeat", 1, kw_repeat},     {"let", 2, kw_let},
+    {"step", 1, kw_step},         {"skill", 1, kw_skill},       {"setpoint", 3, kw_setpoint},
+    {"move", 3, kw_move},         {"rotate", 3, kw_move},       {"approach", 1, kw_approach},
+};
+#define NKEYWORDS (sizeof KEYWORDS / sizeof KEYWORDS[0])
+
+static keyword_t keyword_find(const char *kw)
+{
+  static const keyword_t role = {"", 1, kw_role}, num = {"", 1, kw_number}, none = {"", 0, NULL};
+  for (size_t k = 0; k < NKEYWORDS; k++)
+    if (!strcmp(KEYWORDS[k].kw, kw)) return KEYWORDS[k];
+  if (strlen(kw) == 1 && strchr(ROLE_KEYS, kw[0])) return role;
+  for (size_t k = 0; k < NNUMBER_KEYS; k++)
+    if (!strcmp(NUMBER_KEYS[k].kw, kw)) return num;
+  return none;
+}
+
+/* Splits one line (comment cut, control characters refused) into st->w. */
+static int split_words(parse_t *st, char *line)
+{
+  char *hash = strchr(line, '#');
+  if (hash) *hash = '\0';
+  for (char *c = line; *c; c++)
+    if ((unsigned char)*c < 32 && *c != '\t' && *c != '\r')
+      return fail(&st->ps, "control character 0x%02x in the text", (unsigned char)*c);
+  st->nw = 0;
+  char *save = NULL;
+  for (char *tok = strtok_r(line, " \t\r=", &save); tok; tok = strtok_r(NULL, " \t\r=", &save)) {
+    if (st->nw == MAX_WORDS) return fail(&st->ps, "too many words on the line");
+    st->w[st->nw++] = tok;
+  }
+  return 0;
+}
+
+static int parse_line(parse_t *st, char *line)
+{
+  if (split_words(st, line) != 0) return -1;
+  if (st->nw == 0) return 0;
+  const char *kw = st->w[0];
+  keyword_t k = keyword_find(kw);
+  if (!k.parse) return fail(&st->ps, "unknown keyword '%s'", kw);
+  if (st->nw != k.nargs + 1)
+    return fail(&st->ps, "'%s' takes %d argument%s, got %d", kw, k.nargs, k.nargs == 1 ? "" : "s",
+                st->nw - 1);
+  return k.parse(st);
+}
+
 int dmn_task_parse(dmn_task_t *out, const char *text, const char *origin, char *err,
                    size_t errlen)
 {
-  static const dmn_step_t zero_step;
-  parser_t ps = {.origin = origin ? origin : "task", .line = 0, .err = err, .errlen = errlen};
-  dmn_step_t defaults = zero_step;
-  defaults.dwell_s = -1.0;
-  dmn_step_t *cur = &defaults;   /* keys before the first step set every step's defaults */
-  int step_line = 0;
-  bool have_repeat = false, have_task = false;
+  parse_t st = {.ps = {.origin = origin ? origin : "task", .line = 0, .err = err, .errlen = errlen},
+                .out = out};
+  st.defaults.dwell_s = -1.0;
+  st.cur = &st.defaults;
 
   memset(out, 0, sizeof *out);
   out->repeat = 1;
-  if (!text) { ps.line = 0; return fail(&ps, "no task text"); }
+  if (!text) return fail(&st.ps, "no task text");
 
   const char *p = text;
   while (*p) {
     char line[512];
     const char *nl = strchr(p, '\n');
     size_t len = nl ? (size_t)(nl - p) : strlen(p);
-    ps.line++;
-    if (len >= sizeof line) return fail(&ps, "line longer than %zu characters", sizeof line - 1);
+    st.ps.line++;
+    if (len >= sizeof line) return fail(&st.ps, "line longer than %zu characters", sizeof line - 1);
     memcpy(line, p, len);
     line[len] = '\0';
     p += len + (nl ? 1 : 0);
-
-    char *hash = strchr(line, '#');
-    if (hash) *hash = '\0';
-    for (char *c = line; *c; c++)
-      if ((unsigned char)*c < 32 && *c != '\t' && *c != '\r')
-        return fail(&ps, "control character 0x%02x in the text", (unsigned char)*c);
-    char *w[MAX_WORDS];
-    int nw = 0;
-    char *save = NULL;
-    for (char *tok = strtok_r(line, " \t\r=", &save); tok; tok = strtok_r(NULL, " \t\r=", &save)) {
-      if (nw == MAX_WORDS) return fail(&ps, "too many words on the line");
-      w[nw++] = tok;
-    }
-    if (nw == 0) continue;
-    const char *kw = w[0];
-#define NARGS(n)                                                                   \
-  do {                                                                             \
-    if (nw != (n) + 1) return fail(&ps, "'%s' takes %d argument%s, got %d", kw, (n), \
-                                   (n) == 1 ? "" : "s", nw - 1);                   \
-  } while (0)
-
-    if (!strcmp(kw, "task")) {
-      NARGS(1);
-      if (have_task || out->nsteps > 0) return fail(&ps, "'task' must come once, before the steps");
-      if (!valid_name(w[1])) return fail(&ps, "bad task name '%s'", w[1]);
-      snprintf(out->name, sizeof out->name, "%s", w[1]);
-      have_task = true;
-    } else if (!strcmp(kw, "repeat")) {
-      NARGS(1);
-      if (have_repeat || out->nsteps > 0)
-        return fail(&ps, "'repeat' must come once, before the steps");
-      double v;
-      if (number(&ps, w[1], "repeat", 1, 1000, &v) != 0) return -1;
-      if (v != floor(v)) return fail(&ps, "repeat: %g is not a whole number", v);
-      out->repeat = (int)v;
-      have_repeat = true;
-    } else if (!strcmp(kw, "let")) {
-      NARGS(2);
-      if (!valid_name(w[1]) || strchr(w[1], '.') || strchr(w[1], '-'))
-        return fail(&ps, "bad variable name '%s'", w[1]);
-      int i;
-      for (i = 0; i < ps.nvars; i++)
-        if (!strcmp(ps.var[i], w[1])) break;
-      if (i == ps.nvars) {
-        if (ps.nvars == DMN_TASK_MAX_VARS)
-          return fail(&ps, "more than %d variables", DMN_TASK_MAX_VARS);
-        ps.nvars++;
-      }
-      snprintf(ps.var[i], DMN_NAME_MAX, "%s", w[1]);
-      if (number(&ps, w[2], w[1], -1e6, 1e6, &ps.val[i]) != 0) return -1;
-    } else if (!strcmp(kw, "step")) {
-      NARGS(1);
-      if (cur != &defaults && check_step(&(parser_t){.origin = ps.origin, .line = step_line,
-                                                      .err = err, .errlen = errlen},
-                                         cur) != 0)
-        return -1;
-      if (out->nsteps == DMN_TASK_MAX_STEPS)
-        return fail(&ps, "more than %d steps", DMN_TASK_MAX_STEPS);
-      if (!valid_name(w[1])) return fail(&ps, "bad step name '%s'", w[1]);
-      cur = &out->step[out->nsteps++];
-      *cur = defaults;
-      cur->nsetpoints = 0;       /* setpoint changes belong to one step, never defaults */
-      snprintf(cur->name, sizeof cur->name, "%s", w[1]);
-      step_line = ps.line;
-    } else if (!strcmp(kw, "skill")) {
-      NARGS(1);
-      int s = dmn_skill_parse(w[1]);
-      if (s < 0)
-        return fail(&ps, "unknown skill '%s' (position, pose, align, align_point, gamma, hold, "
-                    "move)", w[1]);
-      cur->skill = (int8_t)s;
-    } else if (strlen(kw) == 1 && strchr("pstlmx", kw[0])) {
-      NARGS(1);
-      int r = (int)(strchr("pstlmx", kw[0]) - "pstlmx");
-      char nm[DMN_NAME_MAX], pt[DMN_NAME_MAX];
-      dmn_role_split(w[1], nm, pt);
-      bool line_role = dmn_role_is_line((dmn_role_t)r);
-      if (!valid_name(nm) || (strchr(w[1], '@') && (!line_role || !valid_name(pt))))
-        return fail(&ps, "bad feature name '%s'%s", w[1],
-                    strchr(w[1], '@') && !line_role ? " (LINE@POINT is for l and m only)" : "");
-      snprintf(cur->role[r], DMN_NAME_MAX, "%s", w[1]);
-    } else if (!strcmp(kw, "setpoint")) {
-      NARGS(3);
-      if (cur == &defaults) return fail(&ps, "'setpoint' belongs inside a step");
-      if (!valid_name(w[1])) return fail(&ps, "bad feature name '%s'", w[1]);
-      int i;
-      for (i = 0; i < cur->nsetpoints; i++)
-        if (!strcmp(cur->setpoint[i].name, w[1])) break;
-      if (i == cur->nsetpoints) {
-        if (cur->nsetpoints == DMN_STEP_MAX_SETPOINTS)
-          return fail(&ps, "more than %d setpoints in one step", DMN_STEP_MAX_SETPOINTS);
-        cur->nsetpoints++;
-      }
-      dmn_setpoint_t *sp = &cur->setpoint[i];
-      snprintf(sp->name, sizeof sp->name, "%s", w[1]);
-      if (number(&ps, w[2], "setpoint d1", -100, 100, &sp->d1) != 0) return -1;
-      if (number(&ps, w[3], "setpoint d2", -100, 100, &sp->d2) != 0) return -1;
-    } else if (!strcmp(kw, "k1")) {
-      NARGS(1);
-      if (number(&ps, w[1], "k1", 0, 100, &cur->k1) != 0) return -1;
-    } else if (!strcmp(kw, "k2")) {
-      NARGS(1);
-      if (number(&ps, w[1], "k2", 0, 100, &cur->k2) != 0) return -1;
-    } else if (!strcmp(kw, "kd")) {
-      NARGS(1);
-      if (number(&ps, w[1], "kd", 0, 100, &cur->kd) != 0) return -1;
-    } else if (!strcmp(kw, "tolerance_px")) {
-      NARGS(1);
-      if (number(&ps, w[1], "tolerance_px", 0.001, 1000, &cur->tolerance_px) != 0) return -1;
-    } else if (!strcmp(kw, "dwell")) {
-      NARGS(1);
-      if (number(&ps, w[1], "dwell", 0, 3600, &cur->dwell_s) != 0) return -1;
-    } else if (!strcmp(kw, "timeout")) {
-      NARGS(1);
-      if (number(&ps, w[1], "timeout", 0.1, 36000, &cur->timeout_s) != 0) return -1;
-    } else if (!strcmp(kw, "ramp")) {
-      NARGS(1);
-      if (number(&ps, w[1], "ramp", 0, 3600, &cur->ramp_s) != 0) return -1;
-    } else if (!strcmp(kw, "move") || !strcmp(kw, "rotate")) {
-      NARGS(3);
-      if (cur == &defaults) return fail(&ps, "'%s' belongs inside a step", kw);
-      bool mv = kw[0] == 'm';
-      for (int k = 0; k < 3; k++) {
-        double v;
-        if (number(&ps, w[1 + k], kw, mv ? -1000 : -180, mv ? 1000 : 180, &v) != 0) return -1;
-        if (mv) cur->move_mm[k] = v;
-        else cur->rotate_rad[k] = v * M_PI / 180.0;
-      }
-    } else if (!strcmp(kw, "approach")) {
-      NARGS(1);
-      if (!strcmp(w[1], "on")) cur->approach = true;
-      else if (!strcmp(w[1], "off")) cur->approach = false;
-      else return fail(&ps, "approach: expected on or off, got '%s'", w[1]);
-    } else {
-      return fail(&ps, "unknown keyword '%s'", kw);
-    }
-#undef NARGS
+    if (parse_line(&st, line) != 0) return -1;
   }
-  if (out->nsteps == 0) return fail(&ps, "no steps (a task needs at least one 'step NAME')");
-  ps.line = step_line;
-  if (check_step(&ps, cur) != 0) return -1;
-  return 0;
+  if (out->nsteps == 0) return fail(&st.ps, "no steps (a task needs at least one 'step NAME')");
+  st.ps.line = st.step_line;
+  return check_step(&st.ps, st.cur);
 }
 
 int dmn_task_load(dmn_task_t *out, const char *path, char *err, size_t errlen)

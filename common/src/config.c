@@ -99,30 +99,48 @@ static int check_range(const he_cfg_entry_t *e, double v, char *why, size_t whyl
   return 0;
 }
 
+/* INT and DOUBLE: a number within [min, max]. */
+static int set_number(const he_cfg_entry_t *e, char *field, const char *value, char *why,
+                      size_t whylen)
+{
+  bool is_int = e->type == HE_CFG_INT;
+  int iv = 0;
+  double v = 0;
+  int bad = is_int ? he_cfg_parse_int(value, &iv) : he_cfg_parse_double(value, &v);
+  if (bad) {
+    snprintf(why, whylen, "'%s' is not %s", value, is_int ? "an integer" : "a finite number");
+    return -1;
+  }
+  if (is_int) v = iv;
+  if (check_range(e, v, why, whylen) != 0) return -1;
+  if (is_int) *(int *)field = iv;
+  else *(double *)field = v;
+  return 0;
+}
+
+static int set_enum(const he_cfg_entry_t *e, char *field, const char *value, char *why,
+                    size_t whylen)
+{
+  char buf[256];
+  snprintf(buf, sizeof buf, "%s", e->choices ? e->choices : "");
+  char *save = NULL;
+  int idx = 0;
+  for (char *tok = strtok_r(buf, "|", &save); tok; tok = strtok_r(NULL, "|", &save), idx++) {
+    if (!strcasecmp(tok, value)) {
+      *(int *)field = idx;
+      return 0;
+    }
+  }
+  snprintf(why, whylen, "'%s' is not one of %s", value, e->choices ? e->choices : "");
+  return -1;
+}
+
 int he_cfg_set(const he_cfg_entry_t *e, void *obj, const char *value, char *why, size_t whylen)
 {
   char *field = (char *)obj + e->offset;
   switch (e->type) {
-  case HE_CFG_INT: {
-    int v;
-    if (he_cfg_parse_int(value, &v) != 0) {
-      snprintf(why, whylen, "'%s' is not an integer", value);
-      return -1;
-    }
-    if (check_range(e, v, why, whylen) != 0) return -1;
-    *(int *)field = v;
-    return 0;
-  }
-  case HE_CFG_DOUBLE: {
-    double v;
-    if (he_cfg_parse_double(value, &v) != 0) {
-      snprintf(why, whylen, "'%s' is not a finite number", value);
-      return -1;
-    }
-    if (check_range(e, v, why, whylen) != 0) return -1;
-    *(double *)field = v;
-    return 0;
-  }
+  case HE_CFG_INT:
+  case HE_CFG_DOUBLE: return set_number(e, field, value, why, whylen);
   case HE_CFG_BOOL: {
     bool v;
     if (he_cfg_parse_bool(value, &v) != 0) {
@@ -152,20 +170,7 @@ int he_cfg_set(const he_cfg_entry_t *e, void *obj, const char *value, char *why,
     memcpy(field, tmp, e->size * sizeof(double));
     return 0;
   }
-  case HE_CFG_ENUM: {
-    char buf[256];
-    snprintf(buf, sizeof buf, "%s", e->choices ? e->choices : "");
-    char *save = NULL;
-    int idx = 0;
-    for (char *tok = strtok_r(buf, "|", &save); tok; tok = strtok_r(NULL, "|", &save), idx++) {
-      if (!strcasecmp(tok, value)) {
-        *(int *)field = idx;
-        return 0;
-      }
-    }
-    snprintf(why, whylen, "'%s' is not one of %s", value, e->choices ? e->choices : "");
-    return -1;
-  }
+  case HE_CFG_ENUM: return set_enum(e, field, value, why, whylen);
   }
   snprintf(why, whylen, "unknown type");
   return -1;
@@ -183,148 +188,198 @@ static const he_cfg_entry_t *find(const he_cfg_entry_t *t, size_t n, const char 
   return NULL;
 }
 
+/* One load: the table, the object it fills, which keys were given, and where errors go. */
+typedef struct {
+  const he_cfg_entry_t *table;
+  size_t n;
+  void *obj;
+  unsigned char *seen;
+  he_cfg_other_fn other;
+  void *user;
+  const char *path;
+  int lineno;
+  char section[64];
+  char *err;
+  size_t errlen;
+} load_t;
+
+static int apply_defaults(load_t *ld)
+{
+  char why[512];
+  for (size_t i = 0; i < ld->n; i++) {
+    const he_cfg_entry_t *e = &ld->table[i];
+    if (!e->def) continue;
+    if (he_cfg_set(e, ld->obj, e->def, why, sizeof why) != 0) {
+      snprintf(ld->err, ld->errlen, "built-in default of [%s] %s: %s", e->section, e->key, why);
+      return -1;
+    }
+  }
+  return 0;
+}
+
+/* inline comment: # or ; after whitespace */
+static void strip_inline_comment(char *line)
+{
+  for (char *c = line + 1; *c; c++)
+    if ((*c == '#' || *c == ';') && isspace((unsigned char)c[-1])) {
+      *c = '\0';
+      return;
+    }
+}
+
+static int parse_section(load_t *ld, char *s)
+{
+  char *e = strchr(s, ']');
+  if (!e || e[1] != '\0') {
+    snprintf(ld->err, ld->errlen, "%s:%d: malformed section header '%s'", ld->path, ld->lineno, s);
+    return -1;
+  }
+  *e = '\0';
+  char *name = trim(s + 1);
+  if (!*name || strlen(name) >= sizeof ld->section) {
+    snprintf(ld->err, ld->errlen, "%s:%d: bad section name '%s'", ld->path, ld->lineno, name);
+    return -1;
+  }
+  snprintf(ld->section, sizeof ld->section, "%s", name);
+  return 0;
+}
+
+/* key = val of the current section: a table entry, or else (unknown section) `other`. */
+static int apply_key(load_t *ld, const char *key, const char *val)
+{
+  char why[512];
+  const char *path = ld->path, *section = ld->section;
+  int lineno = ld->lineno;
+  bool known;
+  const he_cfg_entry_t *e = find(ld->table, ld->n, section, key, &known);
+  if (e) {
+    size_t idx = (size_t)(e - ld->table);
+    if (ld->seen[idx]) {
+      snprintf(ld->err, ld->errlen, "%s:%d: [%s] %s: given twice", path, lineno, section, key);
+      return -1;
+    }
+    ld->seen[idx] = 1;
+    if (he_cfg_set(e, ld->obj, val, why, sizeof why) == 0) return 0;
+    snprintf(ld->err, ld->errlen, "%s:%d: [%s] %s: %s", path, lineno, section, key, why);
+    return -1;
+  }
+  if (!known && ld->other) {
+    why[0] = '\0';
+    if (ld->other(ld->user, section, key, val, lineno, why, sizeof why) == 0) return 0;
+    snprintf(ld->err, ld->errlen, "%s:%d: [%s] %s: %s", path, lineno, section, key,
+             why[0] ? why : "rejected");
+    return -1;
+  }
+  snprintf(ld->err, ld->errlen, "%s:%d: [%s] %s: unknown %s", path, lineno, section, key,
+           known ? "key" : "section");
+  return -1;
+}
+
+static int parse_line(load_t *ld, char *line)
+{
+  strip_inline_comment(line);
+  char *s = trim(line);
+  if (!*s || *s == '#' || *s == ';') return 0;
+  if (*s == '[') return parse_section(ld, s);
+  char *eq = strchr(s, '=');
+  if (!eq) {
+    snprintf(ld->err, ld->errlen, "%s:%d: expected 'key = value', got '%s'", ld->path, ld->lineno,
+             s);
+    return -1;
+  }
+  *eq = '\0';
+  char *key = trim(s);
+  char *val = trim(eq + 1);
+  if (!ld->section[0]) {
+    snprintf(ld->err, ld->errlen, "%s:%d: key '%s' before any [section]", ld->path, ld->lineno,
+             key);
+    return -1;
+  }
+  return apply_key(ld, key, val);
+}
+
+static int load_file(load_t *ld)
+{
+  FILE *f = fopen(ld->path, "r");
+  if (!f) {
+    snprintf(ld->err, ld->errlen, "%s: cannot open: %s", ld->path, strerror(errno));
+    return -1;
+  }
+  char line[MAX_LINE + 2];
+  int rc = 0;
+  while (rc == 0 && fgets(line, sizeof line, f)) {
+    ld->lineno++;
+    if (!strchr(line, '\n') && !feof(f)) {
+      snprintf(ld->err, ld->errlen, "%s:%d: line longer than %d characters", ld->path, ld->lineno,
+               MAX_LINE);
+      rc = -1;
+    } else {
+      rc = parse_line(ld, line);
+    }
+  }
+  fclose(f);
+  return rc;
+}
+
+/* --set SECTION.KEY=VALUE */
+static int apply_override(load_t *ld, const char *text)
+{
+  char why[512];
+  char buf[MAX_LINE];
+  snprintf(buf, sizeof buf, "%s", text);
+  char *eq = strchr(buf, '=');
+  /* section names may hold dots ("true.camera1"), keys do not: split at the last dot */
+  char *dot = NULL;
+  for (char *c = buf; eq && c < eq; c++)
+    if (*c == '.') dot = c;
+  if (!eq || !dot) {
+    snprintf(ld->err, ld->errlen, "--set %s: expected SECTION.KEY=VALUE", text);
+    return -1;
+  }
+  *eq = '\0';
+  *dot = '\0';
+  char *sec = trim(buf), *key = trim(dot + 1), *val = trim(eq + 1);
+  bool known;
+  const he_cfg_entry_t *e = find(ld->table, ld->n, sec, key, &known);
+  if (!e) {
+    snprintf(ld->err, ld->errlen, "--set %s: unknown %s", text, known ? "key" : "section");
+    return -1;
+  }
+  ld->seen[e - ld->table] = 1;
+  if (he_cfg_set(e, ld->obj, val, why, sizeof why) != 0) {
+    snprintf(ld->err, ld->errlen, "--set [%s] %s: %s", sec, key, why);
+    return -1;
+  }
+  return 0;
+}
+
+static int check_required(const load_t *ld)
+{
+  for (size_t i = 0; i < ld->n; i++)
+    if (!ld->table[i].def && !ld->seen[i]) {
+      snprintf(ld->err, ld->errlen, "%s: [%s] %s: required key is missing",
+               ld->path ? ld->path : "(no file)", ld->table[i].section, ld->table[i].key);
+      return -1;
+    }
+  return 0;
+}
+
 int he_cfg_load(const he_cfg_entry_t *table, size_t n, void *obj, const char *path,
                 const char *const *overrides, int noverrides, he_cfg_other_fn other, void *user,
                 char *err, size_t errlen)
 {
-  char why[512];
-  unsigned char *seen = calloc(n ? n : 1, 1);
-  if (!seen) {
+  load_t ld = {.table = table, .n = n, .obj = obj, .other = other, .user = user, .path = path,
+               .err = err, .errlen = errlen};
+  ld.seen = calloc(n ? n : 1, 1);
+  if (!ld.seen) {
     snprintf(err, errlen, "out of memory");
     return -1;
   }
-  int rc = -1;
-  FILE *f = NULL;
-
-  for (size_t i = 0; i < n; i++) {
-    if (!table[i].def) continue;
-    if (he_cfg_set(&table[i], obj, table[i].def, why, sizeof why) != 0) {
-      snprintf(err, errlen, "built-in default of [%s] %s: %s", table[i].section, table[i].key, why);
-      goto out_free;
-    }
-  }
-
-  if (path) {
-    f = fopen(path, "r");
-    if (!f) {
-      snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
-      goto out_free;
-    }
-    char line[MAX_LINE + 2];
-    char section[64] = "";
-    int lineno = 0;
-    while (fgets(line, sizeof line, f)) {
-      lineno++;
-      if (!strchr(line, '\n') && !feof(f)) {
-        snprintf(err, errlen, "%s:%d: line longer than %d characters", path, lineno, MAX_LINE);
-        goto out_close;
-      }
-      /* inline comment: # or ; after whitespace */
-      for (char *c = line + 1; *c; c++)
-        if ((*c == '#' || *c == ';') && isspace((unsigned char)c[-1])) {
-          *c = '\0';
-          break;
-        }
-      char *s = trim(line);
-      if (!*s || *s == '#' || *s == ';') continue;
-      if (*s == '[') {
-        char *e = strchr(s, ']');
-        if (!e || e[1] != '\0') {
-          snprintf(err, errlen, "%s:%d: malformed section header '%s'", path, lineno, s);
-          goto out_close;
-        }
-        *e = '\0';
-        char *name = trim(s + 1);
-        if (!*name || strlen(name) >= sizeof section) {
-          snprintf(err, errlen, "%s:%d: bad section name '%s'", path, lineno, name);
-          goto out_close;
-        }
-        snprintf(section, sizeof section, "%s", name);
-        continue;
-      }
-      char *eq = strchr(s, '=');
-      if (!eq) {
-        snprintf(err, errlen, "%s:%d: expected 'key = value', got '%s'", path, lineno, s);
-        goto out_close;
-      }
-      *eq = '\0';
-      char *key = trim(s);
-      char *val = trim(eq + 1);
-      if (!*section) {
-        snprintf(err, errlen, "%s:%d: key '%s' before any [section]", path, lineno, key);
-        goto out_close;
-      }
-      bool known;
-      const he_cfg_entry_t *e = find(table, n, section, key, &known);
-      if (e) {
-        size_t idx = (size_t)(e - table);
-        if (seen[idx]) {
-          snprintf(err, errlen, "%s:%d: [%s] %s: given twice", path, lineno, section, key);
-          goto out_close;
-        }
-        seen[idx] = 1;
-        if (he_cfg_set(e, obj, val, why, sizeof why) != 0) {
-          snprintf(err, errlen, "%s:%d: [%s] %s: %s", path, lineno, section, key, why);
-          goto out_close;
-        }
-      } else if (!known && other) {
-        why[0] = '\0';
-        if (other(user, section, key, val, lineno, why, sizeof why) != 0) {
-          snprintf(err, errlen, "%s:%d: [%s] %s: %s", path, lineno, section, key,
-                   why[0] ? why : "rejected");
-          goto out_close;
-        }
-      } else {
-        snprintf(err, errlen, "%s:%d: [%s] %s: unknown %s", path, lineno, section, key,
-                 known ? "key" : "section");
-        goto out_close;
-      }
-    }
-    fclose(f);
-    f = NULL;
-  }
-
-  for (int i = 0; i < noverrides; i++) {
-    char buf[MAX_LINE];
-    snprintf(buf, sizeof buf, "%s", overrides[i]);
-    char *eq = strchr(buf, '=');
-    /* section names may hold dots ("true.camera1"), keys do not: split at the last dot */
-    char *dot = NULL;
-    for (char *c = buf; eq && c < eq; c++)
-      if (*c == '.') dot = c;
-    if (!eq || !dot) {
-      snprintf(err, errlen, "--set %s: expected SECTION.KEY=VALUE", overrides[i]);
-      goto out_free;
-    }
-    *eq = '\0';
-    *dot = '\0';
-    char *sec = trim(buf), *key = trim(dot + 1), *val = trim(eq + 1);
-    bool known;
-    const he_cfg_entry_t *e = find(table, n, sec, key, &known);
-    if (!e) {
-      snprintf(err, errlen, "--set %s: unknown %s", overrides[i], known ? "key" : "section");
-      goto out_free;
-    }
-    seen[e - table] = 1;
-    if (he_cfg_set(e, obj, val, why, sizeof why) != 0) {
-      snprintf(err, errlen, "--set [%s] %s: %s", sec, key, why);
-      goto out_free;
-    }
-  }
-
-  for (size_t i = 0; i < n; i++)
-    if (!table[i].def && !seen[i]) {
-      snprintf(err, errlen, "%s: [%s] %s: required key is missing", path ? path : "(no file)",
-               table[i].section, table[i].key);
-      goto out_free;
-    }
-  rc = 0;
-  goto out_free;
-
-out_close:
-  fclose(f);
-out_free:
-  free(seen);
+  int rc = apply_defaults(&ld);
+  if (rc == 0 && path) rc = load_file(&ld);
+  for (int i = 0; rc == 0 && i < noverrides; i++) rc = apply_override(&ld, overrides[i]);
+  if (rc == 0) rc = check_required(&ld);
+  free(ld.seen);
   return rc;
 }
 

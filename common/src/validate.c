@@ -231,6 +231,76 @@ int he_validate_stereo_image(const handeye_stereo_image_t *m, char *why, size_t 
   return 0;
 }
 
+/* Per feature: formats a field name only when failing (this runs at 20 Hz on 64 features). */
+static int chk_feature_name(why_t *w, const handeye_features_t *m, int i)
+{
+  const handeye_feature_t *ft = &m->features[i];
+  if (!ft->name) return fail(w, HE_EINVAL, "features_t.features[%d].name is NULL", i);
+  size_t len = strnlen(ft->name, HE_NAME_MAX + 1);
+  if (len > HE_NAME_MAX)
+    return fail(w, HE_EINVAL, "features_t.features[%d].name is longer than %d chars", i, HE_NAME_MAX);
+  if (len == 0) return fail(w, HE_EINVAL, "features_t.features[%d].name is empty", i);
+  int bad = name_bad_char(ft->name, len);
+  if (bad >= 0)
+    return fail(w, HE_EINVAL, "features_t.features[%d].name has a space or non-printable char (0x%02x) at %d", i,
+                (unsigned char)ft->name[bad], bad);
+  for (int j = 0; j < i; j++)
+    if (strcmp(ft->name, m->features[j].name) == 0)
+      return fail(w, HE_EINVAL, "features_t.features[%d].name \"%s\" repeats features[%d]", i, ft->name, j);
+  return 0;
+}
+
+static int chk_feature_enums(why_t *w, const handeye_feature_t *ft, int i)
+{
+  if (ft->kind < HANDEYE_FEATURE_T_KIND_POINT || ft->kind > HANDEYE_FEATURE_T_KIND_LINE)
+    return fail(w, HE_EINVAL, "features_t.features[%d].kind = %d is out of range [%d, %d]", i, ft->kind,
+                HANDEYE_FEATURE_T_KIND_POINT, HANDEYE_FEATURE_T_KIND_LINE);
+  for (int c = 0; c < 2; c++)
+    if (ft->status[c] < HANDEYE_FEATURE_T_STATUS_OK || ft->status[c] > HANDEYE_FEATURE_T_STATUS_LOST)
+      return fail(w, HE_EINVAL, "features_t.features[%d].status[%d] = %d is out of range [%d, %d]", i, c,
+                  ft->status[c], HANDEYE_FEATURE_T_STATUS_OK, HANDEYE_FEATURE_T_STATUS_LOST);
+  return 0;
+}
+
+static int chk_feature_values(why_t *w, const handeye_feature_t *ft, int i)
+{
+  const struct {
+    const char *n;
+    const double *a;
+  } arrs[] = {{"u_px", ft->u_px}, {"v_px", ft->v_px}, {"nx", ft->nx},         {"ny", ft->ny},
+              {"d_px", ft->d_px}, {"sigma_px", ft->sigma_px}};
+  for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; k++)
+    for (int c = 0; c < 2; c++)
+      if (!isfinite(arrs[k].a[c]))
+        return fail(w, HE_EINVAL, "features_t.features[%d].%s[%d] is %s", i, arrs[k].n, c,
+                    nonfinite_word(arrs[k].a[c]));
+  for (int c = 0; c < 2; c++) {
+    if (ft->sigma_px[c] < 0)
+      return fail(w, HE_EINVAL, "features_t.features[%d].sigma_px[%d] = %g is negative", i, c, ft->sigma_px[c]);
+    if (ft->kind == HANDEYE_FEATURE_T_KIND_LINE && ft->status[c] != HANDEYE_FEATURE_T_STATUS_LOST) {
+      double n = hypot(ft->nx[c], ft->ny[c]);
+      if (fabs(n - 1.0) > 1e-3)
+        return fail(w, HE_EINVAL, "features_t.features[%d] (line) normal (nx, ny)[%d] is not unit (|n| = %g)", i,
+                    c, n);
+    }
+  }
+  return 0;
+}
+
+static int chk_feature_cmd(why_t *w, const handeye_feature_t *ft, int i)
+{
+  if (!ft->cmd_sender) return fail(w, HE_EINVAL, "features_t.features[%d].cmd_sender is NULL", i);
+  size_t sl = strnlen(ft->cmd_sender, HE_NAME_MAX + 1);
+  if (sl > HE_NAME_MAX)
+    return fail(w, HE_EINVAL, "features_t.features[%d].cmd_sender is longer than %d chars", i, HE_NAME_MAX);
+  if (sl > 0 && name_bad_char(ft->cmd_sender, sl) >= 0)
+    return fail(w, HE_EINVAL, "features_t.features[%d].cmd_sender has a space or non-printable char", i);
+  if (ft->cmd_seq < 0 || (sl == 0) != (ft->cmd_seq == 0))
+    return fail(w, HE_EINVAL, "features_t.features[%d].cmd_seq = %lld with cmd_sender \"%s\" (both or neither)",
+                i, (long long)ft->cmd_seq, ft->cmd_sender);
+  return 0;
+}
+
 int he_validate_features(const handeye_features_t *m, char *why, size_t whylen)
 {
   why_t w = {why, whylen};
@@ -239,57 +309,12 @@ int he_validate_features(const handeye_features_t *m, char *why, size_t whylen)
   TRY(chk_nonneg(&w, "features_t.seq", m->seq));
   TRY(chk_nonneg(&w, "features_t.process_us", m->process_us));
   TRY(chk_count(&w, "features_t.nfeatures", m->nfeatures, HANDEYE_FEATURES_T_MAX_FEATURES, m->features));
-  /* per feature: formats a field name only when failing (this runs at 20 Hz on 64 features) */
   for (int i = 0; i < m->nfeatures; i++) {
     const handeye_feature_t *ft = &m->features[i];
-    if (!ft->name) return fail(&w, HE_EINVAL, "features_t.features[%d].name is NULL", i);
-    size_t len = strnlen(ft->name, HE_NAME_MAX + 1);
-    if (len > HE_NAME_MAX)
-      return fail(&w, HE_EINVAL, "features_t.features[%d].name is longer than %d chars", i, HE_NAME_MAX);
-    if (len == 0) return fail(&w, HE_EINVAL, "features_t.features[%d].name is empty", i);
-    int bad = name_bad_char(ft->name, len);
-    if (bad >= 0)
-      return fail(&w, HE_EINVAL, "features_t.features[%d].name has a space or non-printable char (0x%02x) at %d", i,
-                  (unsigned char)ft->name[bad], bad);
-    for (int j = 0; j < i; j++)
-      if (strcmp(ft->name, m->features[j].name) == 0)
-        return fail(&w, HE_EINVAL, "features_t.features[%d].name \"%s\" repeats features[%d]", i, ft->name, j);
-    if (ft->kind < HANDEYE_FEATURE_T_KIND_POINT || ft->kind > HANDEYE_FEATURE_T_KIND_LINE)
-      return fail(&w, HE_EINVAL, "features_t.features[%d].kind = %d is out of range [%d, %d]", i, ft->kind,
-                  HANDEYE_FEATURE_T_KIND_POINT, HANDEYE_FEATURE_T_KIND_LINE);
-    for (int c = 0; c < 2; c++)
-      if (ft->status[c] < HANDEYE_FEATURE_T_STATUS_OK || ft->status[c] > HANDEYE_FEATURE_T_STATUS_LOST)
-        return fail(&w, HE_EINVAL, "features_t.features[%d].status[%d] = %d is out of range [%d, %d]", i, c,
-                    ft->status[c], HANDEYE_FEATURE_T_STATUS_OK, HANDEYE_FEATURE_T_STATUS_LOST);
-    const struct {
-      const char *n;
-      const double *a;
-    } arrs[] = {{"u_px", ft->u_px}, {"v_px", ft->v_px}, {"nx", ft->nx},         {"ny", ft->ny},
-                {"d_px", ft->d_px}, {"sigma_px", ft->sigma_px}};
-    for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; k++)
-      for (int c = 0; c < 2; c++)
-        if (!isfinite(arrs[k].a[c]))
-          return fail(&w, HE_EINVAL, "features_t.features[%d].%s[%d] is %s", i, arrs[k].n, c,
-                      nonfinite_word(arrs[k].a[c]));
-    for (int c = 0; c < 2; c++) {
-      if (ft->sigma_px[c] < 0)
-        return fail(&w, HE_EINVAL, "features_t.features[%d].sigma_px[%d] = %g is negative", i, c, ft->sigma_px[c]);
-      if (ft->kind == HANDEYE_FEATURE_T_KIND_LINE && ft->status[c] != HANDEYE_FEATURE_T_STATUS_LOST) {
-        double n = hypot(ft->nx[c], ft->ny[c]);
-        if (fabs(n - 1.0) > 1e-3)
-          return fail(&w, HE_EINVAL, "features_t.features[%d] (line) normal (nx, ny)[%d] is not unit (|n| = %g)", i,
-                      c, n);
-      }
-    }
-    if (!ft->cmd_sender) return fail(&w, HE_EINVAL, "features_t.features[%d].cmd_sender is NULL", i);
-    size_t sl = strnlen(ft->cmd_sender, HE_NAME_MAX + 1);
-    if (sl > HE_NAME_MAX)
-      return fail(&w, HE_EINVAL, "features_t.features[%d].cmd_sender is longer than %d chars", i, HE_NAME_MAX);
-    if (sl > 0 && name_bad_char(ft->cmd_sender, sl) >= 0)
-      return fail(&w, HE_EINVAL, "features_t.features[%d].cmd_sender has a space or non-printable char", i);
-    if (ft->cmd_seq < 0 || (sl == 0) != (ft->cmd_seq == 0))
-      return fail(&w, HE_EINVAL, "features_t.features[%d].cmd_seq = %lld with cmd_sender \"%s\" (both or neither)",
-                  i, (long long)ft->cmd_seq, ft->cmd_sender);
+    TRY(chk_feature_name(&w, m, i));
+    TRY(chk_feature_enums(&w, ft, i));
+    TRY(chk_feature_values(&w, ft, i));
+    TRY(chk_feature_cmd(&w, ft, i));
   }
   return 0;
 }
