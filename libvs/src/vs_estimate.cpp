@@ -92,94 +92,73 @@ int line_dir_closed(V3 &Lv, const vs_rig_t &rig, const vs_line_obs_t &o, const V
 
 }  // namespace vs
 
-extern "C" {
+namespace {
 
-int vs_point_triangulate(double P[3], double *cond_opt, const vs_rig_t *rig,
-                         const vs_point_obs_t *obs) {
-  if (!P || !rig || !obs) return VS_E_ARG;
-  V3 X;
-  int rc = rig_check(*rig);
-  if (!rc) rc = triangulate(X, cond_opt, *rig, *obs);
+// The C entry points' output: the estimate, or zeros and the error.
+int put3_or_zero(double out[3], int rc, const V3 &x) {
   if (rc) {
-    P[0] = P[1] = P[2] = 0;
+    out[0] = out[1] = out[2] = 0;
     return rc;
   }
-  put3(P, X);
+  put3(out, x);
   return VS_OK;
 }
 
-int vs_point_update(double P[3], const vs_rig_t *rig, const vs_point_obs_t *obs,
-                    const double u_opt[3], const double w_opt[3], const double a_opt[3],
-                    double dt, double k3) {
+bool opt_fin3(const double *x) { return !x || fin3(x); }
+
+int point_update_check(const double P[3], const vs_rig_t *rig, const vs_point_obs_t *obs,
+                       const double u_opt[3], const double w_opt[3], const double a_opt[3],
+                       double dt, double k3) {
   if (!P || !rig || !obs || !(dt >= 0) || !(k3 > 0 && k3 <= 1)) return VS_E_ARG;
-  if (!fin3(P) || !obs_finite(*obs) || !fin(dt) || (u_opt && !fin3(u_opt)) ||
-      (w_opt && !fin3(w_opt)) || (a_opt && !fin3(a_opt)))
+  if (!fin3(P) || !obs_finite(*obs) || !fin(dt) || !opt_fin3(u_opt) || !opt_fin3(w_opt) ||
+      !opt_fin3(a_opt))
     return VS_E_NONFINITE;
-  V3 X = v3(P);
-  V3 pred = X;
-  if (u_opt) pred += dt * v3(u_opt);
-  if (w_opt) pred += dt * v3(w_opt).cross(X - (a_opt ? v3(a_opt) : V3::Zero()));
+  return VS_OK;
+}
+
+// eq. 17 on the rows observed: both cameras, one (its two rows, the minimum-norm correction
+// across its ray only), or none (the prediction alone).
+int point_correct(V3 &Xn, const vs_rig_t &rig, const vs_point_obs_t &obs, const V3 &pred,
+                  double k3) {
   M43 A;
   Eigen::Vector4d b;
-  build_A(A, b, *rig, *obs);
-  V3 Xn = pred;
-  if (both(*obs)) {
+  build_A(A, b, rig, obs);
+  Xn = pred;
+  if (both(obs)) {
     Eigen::Matrix<double, 3, 4> Ap;
     int rc = left_inverse(Ap, nullptr, A);
     if (rc) return rc;
     Xn = pred - k3 * Ap * (A * pred - b);  // eq. 17
-  } else if (!obs->lost[0] || !obs->lost[1]) {
-    // one camera: its two rows, the minimum-norm correction (across its ray only)
-    int i = obs->lost[0] ? 1 : 0;
+  } else if (!obs.lost[0] || !obs.lost[1]) {
+    int i = obs.lost[0] ? 1 : 0;
     M23 Ai = A.middleRows<2>(2 * i);
     Eigen::Matrix2d AAt = Ai * Ai.transpose();
     if (!(std::fabs(AAt.determinant()) > 1e-300)) return VS_E_BASELINE;
     Xn = pred - k3 * Ai.transpose() * AAt.inverse() * (Ai * pred - b.segment<2>(2 * i));
   }
-  if (!Xn.allFinite()) return VS_E_NONFINITE;
-  put3(P, Xn);
   return VS_OK;
 }
 
-int vs_line_dir_estimate(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *obs,
-                         const double Ld[3]) {
-  if (!Lv || !rig || !obs || !Ld) return VS_E_ARG;
-  V3 v;
-  int rc = rig_check(*rig);
-  if (!rc) rc = line_dir_closed(v, *rig, *obs, v3(Ld));
-  if (rc) {
-    Lv[0] = Lv[1] = Lv[2] = 0;
-    return rc;
-  }
-  put3(Lv, v);
-  return VS_OK;
-}
-
-int vs_line_dir_update(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *obs,
-                       const double Ld[3], const double w_opt[3], double dt, double k4, bool exact) {
+int line_update_check(const double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *obs,
+                      const double Ld[3], const double w_opt[3], double dt, double k4) {
   if (!Lv || !rig || !obs || !Ld || !(dt >= 0) || !(k4 > 0 && k4 <= 1)) return VS_E_ARG;
-  if (!fin3(Lv) || !fin3(Ld) || !obs_finite(*obs) || (w_opt && !fin3(w_opt)) || !fin(dt))
+  if (!fin3(Lv) || !fin3(Ld) || !obs_finite(*obs) || !opt_fin3(w_opt) || !fin(dt))
     return VS_E_NONFINITE;
-  V3 v = v3(Lv);
-  if (!(v.norm() > 0)) return VS_E_ARG;
-  if (w_opt) v += dt * v3(w_opt).cross(v);  // prediction (eq. 21, first term)
-  v.normalize();
-  if (!both(*obs)) {  // the correction needs both images: the prediction alone
-    put3(Lv, v);
-    return VS_OK;
-  }
-  V3 ld = v3(Ld);
-  int sigma;
-  int rc = line_sign(sigma, *rig, *obs, ld, v);
-  if (rc) return rc;
-  // observations taken in the estimate's orientation (sigma = -1: both are flipped)
+  return VS_OK;
+}
+
+// The corrected direction (eq. 21 exact, or eq. 22), before its sense is settled: nv from the
+// prediction v and the observations taken in the estimate's orientation sigma.
+int line_correct(V3 &nv, const vs_rig_t &rig, const vs_line_obs_t &obs, const V3 &ld, const V3 &v,
+                 int sigma, double k4, bool exact) {
+  int rc;
   V3 lh[2], e[2], d[2], n[2], E[2];
   for (int i = 0; i < 2; i++) {
-    if ((rc = project_line(lh[i], nullptr, rig->cam[i], ld, v))) return rc;
-    V3 l = sigma * v3(obs->l[i]);
-    d[i] = lh[i].cross(l);          // delta_i = h_i(L^) x l_i
-    e[i] = d[i].cross(lh[i]);       // e_i = delta_i x l^_i  (l_i ~ l^_i + e_i)
-    M3 Rt = camR(rig->cam[i]).transpose();
+    if ((rc = project_line(lh[i], nullptr, rig.cam[i], ld, v))) return rc;
+    V3 l = sigma * v3(obs.l[i]);
+    d[i] = lh[i].cross(l);     // delta_i = h_i(L^) x l_i
+    e[i] = d[i].cross(lh[i]);  // e_i = delta_i x l^_i  (l_i ~ l^_i + e_i)
+    M3 Rt = camR(rig.cam[i]).transpose();
     n[i] = Rt * lh[i];
     E[i] = Rt * e[i];
     d[i] = Rt * d[i];
@@ -191,7 +170,66 @@ int vs_line_dir_update(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *o
     inc = n[0].cross(E[1]) + E[0].cross(n[1]) + E[0].cross(E[1]);
   else  // eq. 22, triple products; the sign of its first term derived (see docs/libvs.md)
     inc = (d[1] - d[0]) * n[0].dot(n[1]) + (d[0] + d[1]).cross(raw);
-  V3 nv = raw + k4 * inc;
+  nv = raw + k4 * inc;
+  return VS_OK;
+}
+
+}  // namespace
+
+extern "C" {
+
+int vs_point_triangulate(double P[3], double *cond_opt, const vs_rig_t *rig,
+                         const vs_point_obs_t *obs) {
+  if (!P || !rig || !obs) return VS_E_ARG;
+  V3 X;
+  int rc = rig_check(*rig);
+  if (!rc) rc = triangulate(X, cond_opt, *rig, *obs);
+  return put3_or_zero(P, rc, X);
+}
+
+int vs_point_update(double P[3], const vs_rig_t *rig, const vs_point_obs_t *obs,
+                    const double u_opt[3], const double w_opt[3], const double a_opt[3],
+                    double dt, double k3) {
+  int rc = point_update_check(P, rig, obs, u_opt, w_opt, a_opt, dt, k3);
+  if (rc) return rc;
+  V3 X = v3(P);
+  V3 pred = X;
+  if (u_opt) pred += dt * v3(u_opt);
+  if (w_opt) pred += dt * v3(w_opt).cross(X - (a_opt ? v3(a_opt) : V3::Zero()));
+  V3 Xn;
+  if ((rc = point_correct(Xn, *rig, *obs, pred, k3))) return rc;
+  if (!Xn.allFinite()) return VS_E_NONFINITE;
+  put3(P, Xn);
+  return VS_OK;
+}
+
+int vs_line_dir_estimate(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *obs,
+                         const double Ld[3]) {
+  if (!Lv || !rig || !obs || !Ld) return VS_E_ARG;
+  V3 v;
+  int rc = rig_check(*rig);
+  if (!rc) rc = line_dir_closed(v, *rig, *obs, v3(Ld));
+  return put3_or_zero(Lv, rc, v);
+}
+
+int vs_line_dir_update(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *obs,
+                       const double Ld[3], const double w_opt[3], double dt, double k4, bool exact) {
+  int rc = line_update_check(Lv, rig, obs, Ld, w_opt, dt, k4);
+  if (rc) return rc;
+  V3 v = v3(Lv);
+  if (!(v.norm() > 0)) return VS_E_ARG;
+  if (w_opt) v += dt * v3(w_opt).cross(v);  // prediction (eq. 21, first term)
+  v.normalize();
+  if (!both(*obs)) {  // the correction needs both images: the prediction alone
+    put3(Lv, v);
+    return VS_OK;
+  }
+  V3 ld = v3(Ld);
+  int sigma;
+  if ((rc = line_sign(sigma, *rig, *obs, ld, v))) return rc;
+  // observations taken in the estimate's orientation (sigma = -1: both are flipped)
+  V3 nv;
+  if ((rc = line_correct(nv, *rig, *obs, ld, v, sigma, k4, exact))) return rc;
   if (!(nv.norm() > 0) || !nv.allFinite()) return VS_E_NONFINITE;
   nv.normalize();
   if (nv.dot(v) < 0) nv = -nv;  // raw may be antiparallel to v: keep the estimate's sense

@@ -289,26 +289,210 @@ void out_clear(vs_skill_out_t *out) {
   *out = vs_skill_out_t{};
 }
 
+int fail_out(vs_skill_out_t *out, int rc) {
+  out->status = rc;
+  out->diag |= diag_of(rc);
+  return rc;
+}
+
+int step_check(const vs_skill *s, const vs_obs_t *obs, const vs_twist_t *prev, double dt) {
+  if (!s || !obs || !std::isfinite(dt) || !(dt > 0)) return VS_E_ARG;
+  if (!obs_finite(*obs, s->kind)) return VS_E_NONFINITE;
+  if (prev && (!fin3(prev->u) || !fin3(prev->w) || !fin3(prev->a))) return VS_E_NONFINITE;
+  return VS_OK;
+}
+
+// a: the point the twist refers to
+V3 twist_center(const vs_skill *s) {
+  if (translation_only(s->kind)) return s->pt[VS_PT_TOOL];
+  if (s->p.center == VS_CENTER_LINE_PT) return s->pt[VS_PT_LINE0];
+  return s->a_given;
+}
+
+// The error function's inputs from the observations and the estimates.
+void eval_in_observed(EvalIn &in, const vs_skill *s, const vs_obs_t &obs, const V3 &a) {
+  Uses u = uses(s->kind);
+  for (int j = 0; j < u.ntarget; j++)
+    for (int i = 0; i < 2; i++) in.tq[j][i] = ob(obs.target[j], i);
+  if (s->kind == VS_SKILL_HOLD)
+    for (int i = 0; i < 2; i++) in.tq[0][i] = ob(s->hold, i);
+  for (int i = 0; i < 2; i++) in.xq[i] = ob(obs.tool, i);
+  in.X = s->pt[VS_PT_TOOL];
+  for (int k = 0; k < u.nline; k++) {
+    for (int i = 0; i < 2; i++) in.l[k][i] = v3(obs.line[k].l[i]);
+    in.Ld[k] = s->pt[VS_PT_LINE0 + k];
+    in.Lv[k] = s->dir[k];
+  }
+  in.a = a;
+}
+
+// The error function's inputs from a geometry: its exact images in the rig's cameras.
+int eval_in_geometry(EvalIn &in, vs_skill_kind_t kind, const vs_rig_t &rig, const vs_geometry_t &geo) {
+  int rc;
+  Uses u = uses(kind);
+  int nt = kind == VS_SKILL_HOLD ? 1 : u.ntarget;
+  for (int j = 0; j < nt; j++)
+    for (int i = 0; i < 2; i++)
+      if ((rc = project_point(in.tq[j][i], nullptr, rig.cam[i], v3(geo.target[j])))) return rc;
+  in.X = v3(geo.tool);
+  if (u.tool)
+    for (int i = 0; i < 2; i++)
+      if ((rc = project_point(in.xq[i], nullptr, rig.cam[i], in.X))) return rc;
+  for (int k = 0; k < u.nline; k++) {
+    in.Ld[k] = v3(geo.line_d[k]);
+    in.Lv[k] = v3(geo.line_v[k]);
+    for (int i = 0; i < 2; i++)
+      if ((rc = project_line(in.l[k][i], nullptr, rig.cam[i], in.Ld[k], in.Lv[k]))) return rc;
+  }
+  in.a = v3(geo.a);
+  return VS_OK;
+}
+
+bool geometry_finite(const vs_geometry_t &geo) {
+  return finv(&geo.target[0][0], 9) && fin3(geo.tool) && finv(&geo.line_d[0][0], 6) &&
+         finv(&geo.line_v[0][0], 6) && fin3(geo.a);
+}
+
+// e (its rows) and, if asked for, J (row-major, 6 columns) out.
+void put_eJ(double *e_out, double *J_opt, const VE &e, const MJ &J) {
+  for (int j = 0; j < e.size(); j++) e_out[j] = e(j);
+  if (J_opt)
+    for (int j = 0; j < e.size(); j++)
+      for (int c = 0; c < 6; c++) J_opt[j * 6 + c] = J(j, c);
+}
+
+// Estimates out (even on an error: the last good ones), and the integrator.
+void put_estimates(vs_skill_out_t *out, const vs_skill *s) {
+  out->pt_valid = s->init ? pt_mask(s->kind) : 0;
+  for (int k = 0; k < VS_NPT; k++)
+    if (out->pt_valid & (1u << k)) put3(out->pt[k], s->pt[k]);
+  int nl = uses(s->kind).nline;
+  out->dir_valid = s->init ? (nl == 2 ? 3u : nl == 1 ? 1u : 0u) : 0u;
+  for (int k = 0; k < nl; k++)
+    if (s->init) put3(out->dir[k], s->dir[k]);
+  for (int j = 0; j < VS_MAX_ROWS; j++) out->z[j] = s->z[j];
+}
+
+using VQ = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+using SVD = Eigen::JacobiSVD<MJ>;
+
+// The regulator's terms on the observed rows (all of them, normally): row indices, J's first
+// nc columns, e, de/dt, the integrator before and after this cycle, the gains.
+struct Reg {
+  int idx[VS_MAX_ROWS];
+  int nv = 0;
+  MJ J;
+  VE e, ed, znew, zold, k1v;
+  double g = 1.0;
+};
+
+void reg_rows(Reg &rg, const VE &e, const MJ &J, unsigned valid, int nc) {
+  for (int j = 0; j < e.size(); j++)
+    if (valid & (1u << j)) rg.idx[rg.nv++] = j;
+  rg.J.resize(rg.nv, nc);
+  rg.e.resize(rg.nv);
+  for (int k = 0; k < rg.nv; k++) {
+    rg.J.row(k) = J.row(rg.idx[k]).head(nc);
+    rg.e(k) = e(rg.idx[k]);
+  }
+}
+
+// Derivative and integrator per observed row (a row seen again starts its derivative anew).
+void reg_terms(Reg &rg, const vs_skill *s, const VE &e, double dt) {
+  const int nv = rg.nv;
+  rg.ed = VE::Zero(nv);
+  if (s->p.kd > 0)
+    for (int k = 0; k < nv; k++)
+      if (s->have_eprev && (s->eprev_valid & (1u << rg.idx[k])))
+        rg.ed(k) = (rg.e(k) - s->eprev[rg.idx[k]]) / dt;
+  rg.znew.resize(nv);
+  rg.zold.resize(nv);
+  for (int k = 0; k < nv; k++) {
+    int j = rg.idx[k];
+    rg.zold(k) = s->z[j];
+    double zj = s->p.k2 > 0 ? s->z[j] + e(j) * dt : s->z[j];
+    rg.znew(k) = std::fmax(-s->p.z_max, std::fmin(s->p.z_max, zj));
+  }
+  rg.k1v = VE::Constant(nv, s->p.k1);
+  if (s->kind == VS_SKILL_GAMMA && s->p.k1_align > 0)
+    for (int k = 0; k < nv; k++)
+      if (rg.idx[k] == 2 || rg.idx[k] == 3) rg.k1v(k) = s->p.k1_align;
+}
+
+// The singular values of the observed rows; false if J is singular or too ill-conditioned.
+bool reg_conditioned(vs_skill_out_t *out, const SVD &svd, double cond_max) {
+  const auto &sv = svd.singularValues();
+  int ns = (int)sv.size();
+  double smax = sv(0), smin = sv(ns - 1);
+  out->sigma_min = smin;
+  out->cond = smin > 0 ? smax / smin : 1e300;
+  return (smin > 1e-12 * smax) && (out->cond <= cond_max);
+}
+
+VQ reg_solve(const SVD &svd, const Reg &rg, const vs_skill_params_t &p) {
+  VE rhs = rg.g * (rg.k1v.cwiseProduct(rg.e) + p.k2 * rg.znew + p.kd * rg.ed);
+  VQ q = -svd.solve(rhs);
+  return q;
+}
+
+// The factor that brings |u| <= v_max and |w| <= w_max.
+double reg_scale(const VQ &q, const vs_skill_params_t &p, int nc) {
+  double sc = 1.0;
+  double nu = q.head<3>().norm();
+  if (nu > p.v_max) sc = std::fmin(sc, p.v_max / nu);
+  if (nc == 6) {
+    double nw = q.tail<3>().norm();
+    if (nw > p.w_max) sc = std::fmin(sc, p.w_max / nw);
+  }
+  return sc;
+}
+
+// regulator: q = -J^+ (k1 e + k2 z + kd de/dt) (eq. 8, eq. 10, minimum norm of 3.3), on the
+// observed rows only
+int regulate(vs_skill_out_t *out, vs_skill *s, const VE &e, const MJ &J, unsigned valid,
+             double dt) {
+  const int nc = translation_only(s->kind) ? 3 : 6;
+  const unsigned all = (1u << nrows(s->kind)) - 1;
+  Reg rg;
+  reg_rows(rg, e, J, valid, nc);
+  rg.g = valid == all ? 1.0 : s->p.lost_gain;
+  SVD svd(rg.J, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  if (!reg_conditioned(out, svd, s->p.cond_max)) return fail_out(out, VS_E_SINGULAR);
+  reg_terms(rg, s, e, dt);
+  VQ q = reg_solve(svd, rg, s->p);
+  double sc = reg_scale(q, s->p, nc);
+  if (sc < 1.0) {  // anti-windup: conditional integration, the integrator holds while saturated
+    rg.znew = rg.zold;
+    q = reg_solve(svd, rg, s->p);
+    sc = reg_scale(q, s->p, nc);
+    out->diag |= VS_DIAG_SATURATED;
+  }
+  q *= sc;
+  if (!q.allFinite()) return fail_out(out, VS_E_NONFINITE);
+  for (int k = 0; k < rg.nv; k++) {
+    int j = rg.idx[k];
+    s->z[j] = rg.znew(k);
+    out->z[j] = rg.znew(k);
+    s->eprev[j] = e(j);
+  }
+  s->eprev_valid = valid;
+  s->have_eprev = true;
+  put3(out->twist.u, q.head<3>());
+  if (nc == 6) put3(out->twist.w, q.tail<3>());
+  out->status = VS_OK;
+  return VS_OK;
+}
+
 }  // namespace
 
 extern "C" {
 
 void vs_skill_params_default(vs_skill_params_t *p) {
   if (!p) return;
-  p->k1 = 1.0;
-  p->k2 = 0.0;
-  p->kd = 0.0;
-  p->k3 = 1.0;
-  p->k4 = 1.0;
-  p->k1_align = 0.0;
-  p->z_max = 1e3;
-  p->v_max = 50.0;
-  p->w_max = 0.5;
-  p->cond_max = 1e6;
-  p->line_exact = true;
-  p->center = VS_CENTER_LINE_PT;
-  p->xcam = 0;
-  p->lost_gain = 0.5;
+  *p = vs_skill_params_t{.k1 = 1.0, .k2 = 0.0, .kd = 0.0, .k3 = 1.0, .k4 = 1.0, .k1_align = 0.0,
+                         .z_max = 1e3, .v_max = 50.0, .w_max = 0.5, .cond_max = 1e6,
+                         .line_exact = true, .center = VS_CENTER_LINE_PT, .xcam = 0,
+                         .lost_gain = 0.5};
 }
 
 vs_skill_t *vs_skill_create(vs_skill_kind_t kind, const vs_rig_t *rig,
@@ -384,161 +568,34 @@ int vs_skill_step(vs_skill_out_t *out, double *J_opt, vs_skill_t *s, const vs_ob
   out_clear(out);
   if (J_opt)
     for (int j = 0; j < VS_MAX_ROWS * 6; j++) J_opt[j] = 0;
-  int rc = VS_OK;
-  if (!s || !obs || !std::isfinite(dt) || !(dt > 0)) rc = VS_E_ARG;
-  else if (!obs_finite(*obs, s->kind) ||
-           (prev_opt && (!fin3(prev_opt->u) || !fin3(prev_opt->w) || !fin3(prev_opt->a))))
-    rc = VS_E_NONFINITE;
+  int rc = step_check(s, obs, prev_opt, dt);
   if (rc) {
-    out->status = rc;
-    out->diag = diag_of(rc);
     if (s) out->rows = nrows(s->kind);
-    return rc;
+    return fail_out(out, rc);
   }
   const vs_skill_kind_t kind = s->kind;
-  const int r = nrows(kind);
-  out->rows = r;
-  const unsigned all = (1u << r) - 1;
+  out->rows = nrows(kind);
   const unsigned valid = rows_observed(*obs, kind, s->p.xcam);
   out->rows_valid = valid;
   rc = estimate(s, *obs, prev_opt, dt);
   if (!rc && !valid) rc = VS_E_UNOBSERVED;
-
-  // a: the point the twist refers to
-  V3 a = s->a_given;
-  if (translation_only(kind)) a = s->pt[VS_PT_TOOL];
-  else if (s->p.center == VS_CENTER_LINE_PT) a = s->pt[VS_PT_LINE0];
+  V3 a = twist_center(s);
   put3(out->twist.a, a.allFinite() ? a : V3::Zero());
-
   unsigned warn = rc ? 0u : near_singular(s);
   VE e;
   MJ J;
   if (!rc) {
     EvalIn in;
-    Uses u = uses(kind);
-    for (int j = 0; j < u.ntarget; j++)
-      for (int i = 0; i < 2; i++) in.tq[j][i] = ob(obs->target[j], i);
-    if (kind == VS_SKILL_HOLD)
-      for (int i = 0; i < 2; i++) in.tq[0][i] = ob(s->hold, i);
-    for (int i = 0; i < 2; i++) in.xq[i] = ob(obs->tool, i);
-    in.X = s->pt[VS_PT_TOOL];
-    for (int k = 0; k < u.nline; k++) {
-      for (int i = 0; i < 2; i++) in.l[k][i] = v3(obs->line[k].l[i]);
-      in.Ld[k] = s->pt[VS_PT_LINE0 + k];
-      in.Lv[k] = s->dir[k];
-    }
-    in.a = a;
+    eval_in_observed(in, s, *obs, a);
     rc = eval(e, J, kind, s->rig, in, s->p.xcam, valid);
   }
-  // estimates out (even on an error: the last good ones)
-  out->pt_valid = s->init ? pt_mask(kind) : 0;
-  for (int k = 0; k < VS_NPT; k++)
-    if (out->pt_valid & (1u << k)) put3(out->pt[k], s->pt[k]);
-  int nl = uses(kind).nline;
-  out->dir_valid = s->init ? (nl == 2 ? 3u : nl == 1 ? 1u : 0u) : 0u;
-  for (int k = 0; k < nl; k++)
-    if (s->init) put3(out->dir[k], s->dir[k]);
-  for (int j = 0; j < VS_MAX_ROWS; j++) out->z[j] = s->z[j];
+  put_estimates(out, s);
   out->diag = warn;
-  if (rc) {
-    out->status = rc;
-    out->diag |= diag_of(rc);
-    return rc;
-  }
-  if (!e.allFinite() || !J.allFinite()) {
-    out->status = VS_E_NONFINITE;
-    out->diag |= VS_DIAG_NONFINITE;
-    return VS_E_NONFINITE;
-  }
-  for (int j = 0; j < r; j++) out->e[j] = e(j);
+  if (rc) return fail_out(out, rc);
+  if (!e.allFinite() || !J.allFinite()) return fail_out(out, VS_E_NONFINITE);
+  put_eJ(out->e, J_opt, e, J);
   out->e_norm = e.norm();
-  if (J_opt)
-    for (int j = 0; j < r; j++)
-      for (int c = 0; c < 6; c++) J_opt[j * 6 + c] = J(j, c);
-
-  // regulator: q = -J^+ (k1 e + k2 z + kd de/dt) (eq. 8, eq. 10, minimum norm of 3.3), on the
-  // observed rows only (all of them, normally)
-  const int nc = translation_only(kind) ? 3 : 6;
-  int idx[VS_MAX_ROWS], nv = 0;
-  for (int j = 0; j < r; j++)
-    if (valid & (1u << j)) idx[nv++] = j;
-  MJ Jr(nv, nc);
-  VE ev(nv);
-  for (int k = 0; k < nv; k++) {
-    Jr.row(k) = J.row(idx[k]).head(nc);
-    ev(k) = e(idx[k]);
-  }
-  const double g = valid == all ? 1.0 : s->p.lost_gain;
-  Eigen::JacobiSVD<MJ> svd(Jr, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const auto &sv = svd.singularValues();
-  int ns = (int)sv.size();
-  double smax = sv(0), smin = sv(ns - 1);
-  out->sigma_min = smin;
-  out->cond = smin > 0 ? smax / smin : 1e300;
-  if (!(smin > 1e-12 * smax) || !(out->cond <= s->p.cond_max)) {
-    out->status = VS_E_SINGULAR;
-    out->diag |= VS_DIAG_SINGULAR;
-    return VS_E_SINGULAR;
-  }
-  // derivative and integrator per observed row (a row seen again starts its derivative anew)
-  VE ed = VE::Zero(nv);
-  if (s->p.kd > 0)
-    for (int k = 0; k < nv; k++)
-      if (s->have_eprev && (s->eprev_valid & (1u << idx[k])))
-        ed(k) = (ev(k) - s->eprev[idx[k]]) / dt;
-  VE znew(nv), zold(nv);
-  for (int k = 0; k < nv; k++) {
-    int j = idx[k];
-    zold(k) = s->z[j];
-    double zj = s->p.k2 > 0 ? s->z[j] + e(j) * dt : s->z[j];
-    znew(k) = std::fmax(-s->p.z_max, std::fmin(s->p.z_max, zj));
-  }
-  VE k1v = VE::Constant(nv, s->p.k1);
-  if (kind == VS_SKILL_GAMMA && s->p.k1_align > 0)
-    for (int k = 0; k < nv; k++)
-      if (idx[k] == 2 || idx[k] == 3) k1v(k) = s->p.k1_align;
-  auto solve = [&](const VE &zz) {
-    VE rhs = g * (k1v.cwiseProduct(ev) + s->p.k2 * zz + s->p.kd * ed);
-    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> q = -svd.solve(rhs);
-    return q;
-  };
-  auto q = solve(znew);
-  auto scale_of = [&](const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> &qq) {
-    double sc = 1.0;
-    double nu = qq.head<3>().norm();
-    if (nu > s->p.v_max) sc = std::fmin(sc, s->p.v_max / nu);
-    if (nc == 6) {
-      double nw = qq.tail<3>().norm();
-      if (nw > s->p.w_max) sc = std::fmin(sc, s->p.w_max / nw);
-    }
-    return sc;
-  };
-  double sc = scale_of(q);
-  bool sat = sc < 1.0;
-  if (sat) {  // anti-windup: conditional integration, the integrator holds while saturated
-    znew = zold;
-    q = solve(znew);
-    sc = scale_of(q);
-    out->diag |= VS_DIAG_SATURATED;
-  }
-  q *= sc;
-  if (!q.allFinite()) {
-    out->status = VS_E_NONFINITE;
-    out->diag |= VS_DIAG_NONFINITE;
-    return VS_E_NONFINITE;
-  }
-  for (int k = 0; k < nv; k++) {
-    int j = idx[k];
-    s->z[j] = znew(k);
-    out->z[j] = znew(k);
-    s->eprev[j] = e(j);
-  }
-  s->eprev_valid = valid;
-  s->have_eprev = true;
-  put3(out->twist.u, q.head<3>());
-  if (nc == 6) put3(out->twist.w, q.tail<3>());
-  out->status = VS_OK;
-  return VS_OK;
+  return regulate(out, s, e, J, valid, dt);
 }
 
 int vs_twist_offset(double dx[3], double drot[3], const vs_twist_t *tw, double granularity_s) {
@@ -560,34 +617,14 @@ int vs_skill_error(double e[VS_MAX_ROWS], double *J_opt, int *rows_opt, vs_skill
   if (rows_opt) *rows_opt = nrows(kind);
   int rc = rig_check(*rig);
   if (rc) return rc;
-  if (!finv(&geo->target[0][0], 9) || !fin3(geo->tool) || !finv(&geo->line_d[0][0], 6) ||
-      !finv(&geo->line_v[0][0], 6) || !fin3(geo->a))
-    return VS_E_NONFINITE;
+  if (!geometry_finite(*geo)) return VS_E_NONFINITE;
   EvalIn in;
-  Uses u = uses(kind);
-  int nt = kind == VS_SKILL_HOLD ? 1 : u.ntarget;
-  for (int j = 0; j < nt; j++)
-    for (int i = 0; i < 2; i++)
-      if ((rc = project_point(in.tq[j][i], nullptr, rig->cam[i], v3(geo->target[j])))) return rc;
-  in.X = v3(geo->tool);
-  if (u.tool)
-    for (int i = 0; i < 2; i++)
-      if ((rc = project_point(in.xq[i], nullptr, rig->cam[i], in.X))) return rc;
-  for (int k = 0; k < u.nline; k++) {
-    in.Ld[k] = v3(geo->line_d[k]);
-    in.Lv[k] = v3(geo->line_v[k]);
-    for (int i = 0; i < 2; i++)
-      if ((rc = project_line(in.l[k][i], nullptr, rig->cam[i], in.Ld[k], in.Lv[k]))) return rc;
-  }
-  in.a = v3(geo->a);
+  if ((rc = eval_in_geometry(in, kind, *rig, *geo))) return rc;
   VE ev;
   MJ J;
   if ((rc = eval(ev, J, kind, *rig, in, xcam, (1u << nrows(kind)) - 1))) return rc;
   if (!ev.allFinite() || !J.allFinite()) return VS_E_NONFINITE;
-  for (int j = 0; j < ev.size(); j++) e[j] = ev(j);
-  if (J_opt)
-    for (int j = 0; j < ev.size(); j++)
-      for (int c = 0; c < 6; c++) J_opt[j * 6 + c] = J(j, c);
+  put_eJ(e, J_opt, ev, J);
   return VS_OK;
 }
 

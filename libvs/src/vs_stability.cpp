@@ -31,6 +31,73 @@ int g2(double &u, Eigen::RowVector2d *J, const Cam2 &c, const V2 &P, bool front)
 
 }  // namespace
 
+namespace {
+
+bool translation_only(vs_skill_kind_t kind) {
+  return kind == VS_SKILL_POSITION || kind == VS_SKILL_HOLD;
+}
+
+// The calibrated model's estimates of the 3-D geometry from the observed images (eq. 24).
+int goal_estimate(vs_geometry_t *est, vs_skill_kind_t kind, const vs_rig_t *rig_cal,
+                  const vs_obs_t &obs) {
+  int rc;
+  if (translation_only(kind)) return vs_point_triangulate(est->tool, nullptr, rig_cal, &obs.tool);
+  int nl = (kind == VS_SKILL_POSE || kind == VS_SKILL_GAMMA) ? 2 : 1;
+  for (int k = 0; k < nl; k++) {
+    if ((rc = vs_point_triangulate(est->line_d[k], nullptr, rig_cal, &obs.line_pt[k]))) return rc;
+    if ((rc = vs_line_dir_estimate(est->line_v[k], rig_cal, &obs.line[k], est->line_d[k]))) return rc;
+  }
+  if (kind == VS_SKILL_ALIGN_POINT) return vs_point_triangulate(est->tool, nullptr, rig_cal, &obs.tool);
+  return VS_OK;
+}
+
+// The calibrated Jacobian: estimated 3-D geometry, but the observed images (as the skill),
+// exactly what the skill computes on its first cycle from these images.
+int calibrated_jacobian(double Jc[VS_MAX_ROWS * 6], vs_skill_kind_t kind, const vs_rig_t *rig_cal,
+                        const vs_geometry_t &est, const vs_obs_t &obs, int xcam) {
+  vs_skill_params_t p;
+  vs_skill_params_default(&p);
+  p.cond_max = 1e300;
+  p.center = VS_CENTER_GIVEN;
+  p.xcam = xcam;
+  int err;
+  vs_skill_t *s = vs_skill_create(kind, rig_cal, &p, &err);
+  if (!s) return err;
+  vs_skill_set_center(s, est.a);
+  vs_skill_out_t out;
+  int rc = vs_skill_step(&out, Jc, s, &obs, nullptr, 1.0);
+  vs_skill_destroy(s);
+  return rc && rc != VS_E_SINGULAR ? rc : VS_OK;
+}
+
+// The eigenvalues of J^+(C) J(C*) (nc x nc), or of J(C*) J^+(C) (rows x rows) with fewer rows.
+int loop_eigs(double eig_re[6], double eig_im[6], int *n, const double *Jt, const double *Jc,
+              int rows, int nc) {
+  using M6 = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
+  using RowsBy6 = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor, VS_MAX_ROWS, 6>;
+  MJ A = Eigen::Map<const RowsBy6>(Jt, rows, 6).leftCols(nc);
+  MJ B = Eigen::Map<const RowsBy6>(Jc, rows, 6).leftCols(nc);
+  Eigen::JacobiSVD<MJ> svd(B, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  M6 M;
+  if (rows >= nc) {
+    M = svd.solve(A);  // J^+(C) J(C*), nc x nc
+  } else {
+    // J(C*) J^+(C), rows x rows: the pseudo-inverse of B applied to the identity
+    M6 Bp = svd.solve(M6::Identity(rows, rows));
+    M = A * Bp;
+  }
+  if (!M.allFinite()) return VS_E_SINGULAR;
+  Eigen::EigenSolver<M6> es(M, false);
+  *n = (int)M.rows();
+  for (int i = 0; i < *n; i++) {
+    eig_re[i] = es.eigenvalues()(i).real();
+    eig_im[i] = es.eigenvalues()(i).imag();
+  }
+  return VS_OK;
+}
+
+}  // namespace
+
 extern "C" {
 
 int vs_stability_2d(double M_opt[4], const vs_cam2d_t *true_cam, const vs_cam2d_t *cal_cam,
@@ -89,65 +156,19 @@ int vs_stability_eigs(double eig_re[6], double eig_im[6], int *n_opt, vs_skill_k
   int rc = vs_observe(&obs, rig_true, goal, kind);
   if (rc) return rc;
   vs_geometry_t est = *goal;
-  bool tonly = kind == VS_SKILL_POSITION || kind == VS_SKILL_HOLD;
-  if (tonly) {
-    if ((rc = vs_point_triangulate(est.tool, nullptr, rig_cal, &obs.tool))) return rc;
-  } else {
-    int nl = (kind == VS_SKILL_POSE || kind == VS_SKILL_GAMMA) ? 2 : 1;
-    for (int k = 0; k < nl; k++) {
-      if ((rc = vs_point_triangulate(est.line_d[k], nullptr, rig_cal, &obs.line_pt[k]))) return rc;
-      if ((rc = vs_line_dir_estimate(est.line_v[k], rig_cal, &obs.line[k], est.line_d[k]))) return rc;
-    }
-    if (kind == VS_SKILL_ALIGN_POINT &&
-        (rc = vs_point_triangulate(est.tool, nullptr, rig_cal, &obs.tool)))
-      return rc;
-  }
+  if ((rc = goal_estimate(&est, kind, rig_cal, obs))) return rc;
   // the commanded centre of rotation is the calibrated estimate of L_d; the true motion is
   // about that same point
   vs_geometry_t tru = *goal;
-  if (!tonly) {
+  if (!translation_only(kind)) {
     for (int i = 0; i < 3; i++) est.a[i] = tru.a[i] = est.line_d[0][i];
   }
   double e[VS_MAX_ROWS], Jt[VS_MAX_ROWS * 6], Jc[VS_MAX_ROWS * 6];
   int rows;
   if ((rc = vs_skill_error(e, Jt, &rows, kind, rig_true, &tru, xcam))) return rc;
-  // the calibrated Jacobian: estimated 3-D geometry, but the observed images (as the skill)
-  {
-    // exactly what the skill computes on its first cycle from these images
-    vs_skill_params_t p;
-    vs_skill_params_default(&p);
-    p.cond_max = 1e300;
-    p.center = VS_CENTER_GIVEN;
-    p.xcam = xcam;
-    int err;
-    vs_skill_t *s = vs_skill_create(kind, rig_cal, &p, &err);
-    if (!s) return err;
-    vs_skill_set_center(s, est.a);
-    vs_skill_out_t out;
-    rc = vs_skill_step(&out, Jc, s, &obs, nullptr, 1.0);
-    vs_skill_destroy(s);
-    if (rc && rc != VS_E_SINGULAR) return rc;
-  }
-  int nc = tonly ? 3 : 6;
-  MJ A = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor, VS_MAX_ROWS, 6>>(Jt, rows, 6).leftCols(nc);
-  MJ B = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor, VS_MAX_ROWS, 6>>(Jc, rows, 6).leftCols(nc);
-  Eigen::JacobiSVD<MJ> svd(B, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6> M;
-  if (rows >= nc) {
-    M = svd.solve(A);  // J^+(C) J(C*), nc x nc
-  } else {
-    // J(C*) J^+(C), rows x rows: the pseudo-inverse of B applied to the identity
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6> Bp =
-        svd.solve(Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>::Identity(rows, rows));
-    M = A * Bp;
-  }
-  if (!M.allFinite()) return VS_E_SINGULAR;
-  Eigen::EigenSolver<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>> es(M, false);
-  int n = (int)M.rows();
-  for (int i = 0; i < n; i++) {
-    eig_re[i] = es.eigenvalues()(i).real();
-    eig_im[i] = es.eigenvalues()(i).imag();
-  }
+  if ((rc = calibrated_jacobian(Jc, kind, rig_cal, est, obs, xcam))) return rc;
+  int n;
+  if ((rc = loop_eigs(eig_re, eig_im, &n, Jt, Jc, rows, translation_only(kind) ? 3 : 6))) return rc;
   if (n_opt) *n_opt = n;
   return VS_OK;
 }

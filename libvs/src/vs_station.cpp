@@ -60,6 +60,115 @@ double angle_of(const double *R) {
   return std::acos(std::fmax(-1.0, std::fmin(1.0, c)));
 }
 
+// The points P, S, T, the lines L = (Ld; Lv) and M = (Md; Mv) (unit directions), and the scale
+// of the problem that sets its tolerances.
+struct Problem {
+  V3 P, S, T, Ld, Lv, Md, Mv;
+  V3 SP, TP;
+  double scale, tol;
+};
+
+void add(Cands &cs, const Problem &pb, const M3 &Rm, const V3 &t) {
+  add(cs, Rm, t, pb.P, pb.S, pb.T, pb.Ld, pb.Lv, pb.Md, pb.Mv, pb.tol);
+}
+
+// eq. 33-36 for intersecting L and M (meeting at XL): align the frame of (L, M) with the frame
+// of (P, S, T), 4 sign choices.
+void intersecting(Cands &cs, const Problem &pb, const V3 &XL) {
+  const V3 &Lv = pb.Lv, &Mv = pb.Mv, &Ld = pb.Ld, &Md = pb.Md;
+  M3 RLM;
+  V3 c2 = Lv.cross(Mv).normalized();
+  RLM.col(0) = Lv;
+  RLM.col(1) = c2;
+  RLM.col(2) = Lv.cross(c2).normalized();  // = unit(Lv x (Lv x Mv))
+  for (int s1 = -1; s1 <= 1; s1 += 2)
+    for (int s2 = -1; s2 <= 1; s2 += 2) {
+      V3 a = (s1 * pb.SP).normalized(), bb = s2 * pb.TP;
+      V3 f2 = a.cross(bb).normalized();
+      M3 RPST;
+      RPST.col(0) = a;
+      RPST.col(1) = f2;
+      RPST.col(2) = a.cross(f2).normalized();
+      M3 Rm = RPST * RLM.transpose();  // maps L_v -> +-(S-P), L_v x M_v -> the PST normal
+      // translation bringing the intersection X to P, then the slide along L' (eq. 35-36)
+      V3 t = pb.P - (Rm * (XL - Ld) + Ld);
+      V3 lv = Rm * Lv, mv = Rm * Mv, md = Rm * (Md - Ld) + Ld + t;
+      double s;
+      if (!slide(s, pb.T, md, mv, lv)) continue;
+      add(cs, pb, Rm, t + s * lv);
+    }
+}
+
+// eq. 37-44 for one sense s1 of L' along S - P.
+void general(Cands &cs, const Problem &pb, int s1) {
+  const V3 &P = pb.P, &T = pb.T, &Ld = pb.Ld;
+  V3 dir = (s1 * pb.SP).normalized();
+  M3 R1 = rot_onto(pb.Lv, dir);  // eq. 37-39
+  // after R1 about Ld and the translation P - Ld: L' = (P; dir)
+  V3 mv1 = R1 * pb.Mv, md1 = R1 * (pb.Md - Ld) + P;
+  // rotation by th about L' with (R mv x dir) . (R (md - P) + P - T) = 0 (eq. 40-44 in the
+  // axis frame): C + A cos th + B sin th = 0
+  V3 w = mv1.cross(dir), r = md1 - P, D = P - T;
+  V3 wperp = w - dir * w.dot(dir);
+  double C = w.dot(r) + dir.dot(w) * dir.dot(D);
+  double A = wperp.dot(D - dir * dir.dot(D));
+  double B = dir.cross(wperp).dot(D);
+  double R0 = std::hypot(A, B);
+  if (!(R0 > 1e-15 * pb.scale)) {
+    double s;
+    if (std::fabs(C) < pb.tol && slide(s, T, md1, mv1, dir))  // any angle works: take 0
+      add(cs, pb, R1, P - Ld + s * dir);
+    return;
+  }
+  double x = -C / R0;
+  if (x > 1 + 1e-12 || x < -1 - 1e-12) return;
+  x = std::fmax(-1.0, std::fmin(1.0, x));
+  double phi = std::atan2(B, A), ac = std::acos(x);
+  for (int s2 = -1; s2 <= 1; s2 += 2) {
+    double th = phi + s2 * ac;
+    M3 Rt = Eigen::AngleAxisd(th, dir).toRotationMatrix();
+    M3 Rm = Rt * R1;
+    V3 mv = Rm * pb.Mv, md = Rt * (md1 - P) + P;
+    double s;
+    if (!slide(s, T, md, mv, dir)) continue;
+    add(cs, pb, Rm, P - Ld + s * dir);
+  }
+}
+
+// Sorted by rotation angle.
+void sort_by_angle(Cands &cs) {
+  for (int i = 1; i < cs.n; i++)
+    for (int j = i; j > 0 && angle_of(cs.c[j].Rm) < angle_of(cs.c[j - 1].Rm); j--) {
+      vs_station_t tmp = cs.c[j];
+      cs.c[j] = cs.c[j - 1];
+      cs.c[j - 1] = tmp;
+    }
+}
+
+bool all_fin3(const double *const *v, int n) {
+  for (int i = 0; i < n; i++)
+    if (!fin3(v[i])) return false;
+  return true;
+}
+
+// The problem from the C inputs; VS_E_ARG for a zero direction, VS_E_DEGENERATE when P, S, T
+// are collinear or L and M parallel.
+int problem_of(Problem &pb, const double *const in[7]) {
+  pb.P = v3(in[0]), pb.S = v3(in[1]), pb.T = v3(in[2]), pb.Ld = v3(in[3]), pb.Md = v3(in[5]);
+  pb.Lv = v3(in[4]), pb.Mv = v3(in[6]);
+  if (!(pb.Lv.norm() > 0) || !(pb.Mv.norm() > 0)) return VS_E_ARG;
+  pb.Lv.normalize();
+  pb.Mv.normalize();
+  pb.SP = pb.S - pb.P, pb.TP = pb.T - pb.P;
+  const V3 &SP = pb.SP, &TP = pb.TP;
+  pb.scale = std::fmax(std::fmax(SP.norm(), TP.norm()), std::fmax((pb.Md - pb.Ld).norm(), 1.0));
+  if (SP.norm() < 1e-12 * pb.scale || SP.cross(TP).norm() < 1e-9 * SP.norm() * TP.norm())
+    return VS_E_DEGENERATE;
+  if (pb.Lv.cross(pb.Mv).norm() < 1e-9) return VS_E_DEGENERATE;
+  pb.tol = 1e-6 * pb.scale;
+  return VS_OK;
+}
+
 }  // namespace
 
 extern "C" {
@@ -67,98 +176,28 @@ extern "C" {
 int vs_station_solve(vs_station_t out[VS_STATION_MAX], int *n, const double P_[3],
                      const double S_[3], const double T_[3], const double Ld_[3],
                      const double Lv_[3], const double Md_[3], const double Mv_[3]) {
-  if (!out || !n || !P_ || !S_ || !T_ || !Ld_ || !Lv_ || !Md_ || !Mv_) return VS_E_ARG;
+  const double *const in[7] = {P_, S_, T_, Ld_, Lv_, Md_, Mv_};
+  for (int i = 0; i < 7; i++)
+    if (!in[i]) return VS_E_ARG;
+  if (!out || !n) return VS_E_ARG;
   *n = 0;
   for (int k = 0; k < VS_STATION_MAX; k++) out[k] = vs_station_t{};
-  if (!fin3(P_) || !fin3(S_) || !fin3(T_) || !fin3(Ld_) || !fin3(Lv_) || !fin3(Md_) || !fin3(Mv_))
-    return VS_E_NONFINITE;
-  V3 P = v3(P_), S = v3(S_), T = v3(T_), Ld = v3(Ld_), Md = v3(Md_);
-  V3 Lv = v3(Lv_), Mv = v3(Mv_);
-  if (!(Lv.norm() > 0) || !(Mv.norm() > 0)) return VS_E_ARG;
-  Lv.normalize();
-  Mv.normalize();
-  V3 SP = S - P, TP = T - P;
-  double scale = std::fmax(std::fmax(SP.norm(), TP.norm()), std::fmax((Md - Ld).norm(), 1.0));
-  if (SP.norm() < 1e-12 * scale || SP.cross(TP).norm() < 1e-9 * SP.norm() * TP.norm())
-    return VS_E_DEGENERATE;
-  if (Lv.cross(Mv).norm() < 1e-9) return VS_E_DEGENERATE;
-  double tol = 1e-6 * scale;
+  if (!all_fin3(in, 7)) return VS_E_NONFINITE;
+  Problem pb;
+  int rc = problem_of(pb, in);
+  if (rc) return rc;
   Cands cs;
-
   // Do L and M intersect? Closest points of the two lines.
+  const V3 &Ld = pb.Ld, &Lv = pb.Lv, &Md = pb.Md, &Mv = pb.Mv;
   V3 w0 = Ld - Md;
   double b = Lv.dot(Mv), d = Lv.dot(w0), e = Mv.dot(w0), den = 1 - b * b;
   double sl = (b * e - d) / den, sm = (e - b * d) / den;
   V3 XL = Ld + sl * Lv, XM = Md + sm * Mv;
-  bool intersect = (XL - XM).norm() < 1e-9 * scale;
-
-  if (intersect) {
-    // eq. 33-36: align the frame of (L, M) with the frame of (P, S, T), 4 sign choices.
-    M3 RLM;
-    V3 c2 = Lv.cross(Mv).normalized();
-    RLM.col(0) = Lv;
-    RLM.col(1) = c2;
-    RLM.col(2) = Lv.cross(c2).normalized();  // = unit(Lv x (Lv x Mv))
-    for (int s1 = -1; s1 <= 1; s1 += 2)
-      for (int s2 = -1; s2 <= 1; s2 += 2) {
-        V3 a = (s1 * SP).normalized(), bb = s2 * TP;
-        V3 f2 = a.cross(bb).normalized();
-        M3 RPST;
-        RPST.col(0) = a;
-        RPST.col(1) = f2;
-        RPST.col(2) = a.cross(f2).normalized();
-        M3 Rm = RPST * RLM.transpose();  // maps L_v -> +-(S-P), L_v x M_v -> the PST normal
-        // translation bringing the intersection X to P, then the slide along L' (eq. 35-36)
-        V3 t = P - (Rm * (XL - Ld) + Ld);
-        V3 lv = Rm * Lv, mv = Rm * Mv, md = Rm * (Md - Ld) + Ld + t;
-        double s;
-        if (!slide(s, T, md, mv, lv)) continue;
-        add(cs, Rm, t + s * lv, P, S, T, Ld, Lv, Md, Mv, tol);
-      }
-  }
+  if ((XL - XM).norm() < 1e-9 * pb.scale) intersecting(cs, pb, XL);
   // eq. 37-44 (general case; also run for intersecting lines, where it finds the same motions)
-  for (int s1 = -1; s1 <= 1; s1 += 2) {
-    V3 dir = (s1 * SP).normalized();
-    M3 R1 = rot_onto(Lv, dir);  // eq. 37-39
-    // after R1 about Ld and the translation P - Ld: L' = (P; dir)
-    V3 mv1 = R1 * Mv, md1 = R1 * (Md - Ld) + P;
-    // rotation by th about L' with (R mv x dir) . (R (md - P) + P - T) = 0 (eq. 40-44 in the
-    // axis frame): C + A cos th + B sin th = 0
-    V3 w = mv1.cross(dir), r = md1 - P, D = P - T;
-    V3 wperp = w - dir * w.dot(dir);
-    double C = w.dot(r) + dir.dot(w) * dir.dot(D);
-    double A = wperp.dot(D - dir * dir.dot(D));
-    double B = dir.cross(wperp).dot(D);
-    double R0 = std::hypot(A, B);
-    if (!(R0 > 1e-15 * scale)) {
-      if (std::fabs(C) < tol) {  // any angle works: take 0
-        double s;
-        if (slide(s, T, md1, mv1, dir)) add(cs, R1, P - Ld + s * dir, P, S, T, Ld, Lv, Md, Mv, tol);
-      }
-      continue;
-    }
-    double x = -C / R0;
-    if (x > 1 + 1e-12 || x < -1 - 1e-12) continue;
-    x = std::fmax(-1.0, std::fmin(1.0, x));
-    double phi = std::atan2(B, A), ac = std::acos(x);
-    for (int s2 = -1; s2 <= 1; s2 += 2) {
-      double th = phi + s2 * ac;
-      M3 Rt = Eigen::AngleAxisd(th, dir).toRotationMatrix();
-      M3 Rm = Rt * R1;
-      V3 mv = Rm * Mv, md = Rt * (md1 - P) + P;
-      double s;
-      if (!slide(s, T, md, mv, dir)) continue;
-      add(cs, Rm, P - Ld + s * dir, P, S, T, Ld, Lv, Md, Mv, tol);
-    }
-  }
+  for (int s1 = -1; s1 <= 1; s1 += 2) general(cs, pb, s1);
   if (cs.n == 0) return VS_E_NO_SOLUTION;
-  // sort by rotation angle, keep at most VS_STATION_MAX
-  for (int i = 1; i < cs.n; i++)
-    for (int j = i; j > 0 && angle_of(cs.c[j].Rm) < angle_of(cs.c[j - 1].Rm); j--) {
-      vs_station_t tmp = cs.c[j];
-      cs.c[j] = cs.c[j - 1];
-      cs.c[j - 1] = tmp;
-    }
+  sort_by_angle(cs);  // keep at most VS_STATION_MAX
   int m = cs.n < VS_STATION_MAX ? cs.n : VS_STATION_MAX;
   for (int k = 0; k < m; k++) out[k] = cs.c[k];
   *n = m;
