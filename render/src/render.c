@@ -64,61 +64,83 @@ static void piece_add(double *row, int c0, int bw, double xa, double xb, double 
   }
 }
 
+/* Twice the signed area of the polygon and its bounding box. */
+static double poly_bounds(const double *xy, int n, double *xmin, double *xmax, double *ymin,
+                          double *ymax)
+{
+  double area2 = 0.0;
+  *xmin = *xmax = xy[0];
+  *ymin = *ymax = xy[1];
+  for (int k = 0; k < n; k++) {
+    double x = xy[2 * k], y = xy[2 * k + 1];
+    double xn = xy[2 * ((k + 1) % n)], yn = xy[2 * ((k + 1) % n) + 1];
+    area2 += x * yn - xn * y;
+    if (x < *xmin) *xmin = x;
+    if (x > *xmax) *xmax = x;
+    if (y < *ymin) *ymin = y;
+    if (y > *ymax) *ymax = y;
+  }
+  return area2;
+}
+
+/* Adds edge k (its pieces in the rows r0..r1 of the bbox) to c->acc; s is the orientation. */
+static void edge_add(cov_t *c, const double *xy, int n, int k, double s)
+{
+  double xa = xy[2 * k], ya = xy[2 * k + 1];
+  double xb = xy[2 * ((k + 1) % n)], yb = xy[2 * ((k + 1) % n) + 1];
+  if (ya == yb) return;
+  double sgn = yb > ya ? 1.0 : -1.0;
+  double ylo = ya < yb ? ya : yb, yhi = ya < yb ? yb : ya;
+  double dxdy = (xb - xa) / (yb - ya);
+  int ja = (int)floor(ylo + 0.5), jb = (int)floor(yhi + 0.5);
+  if (ja < c->r0) ja = c->r0;
+  if (jb > c->r1) jb = c->r1;
+  for (int j = ja; j <= jb; j++) {
+    double y0 = j - 0.5 > ylo ? j - 0.5 : ylo;
+    double y1 = j + 0.5 < yhi ? j + 0.5 : yhi;
+    if (y1 <= y0) continue;
+    /* x at the clip heights, computed from the nearer endpoint for accuracy */
+    double x0 = xa + (y0 - ya) * dxdy, x1 = xa + (y1 - ya) * dxdy;
+    piece_add(c->acc + (size_t)(j - c->r0) * (size_t)(c->bw + 1), c->c0, c->bw, x0, x1,
+              s * sgn * (y1 - y0));
+  }
+}
+
+/* The difference array of each row to coverage. */
+static void rows_prefix_sum(cov_t *c)
+{
+  for (int j = 0; j <= c->r1 - c->r0; j++) {
+    double *row = c->acc + (size_t)j * (size_t)(c->bw + 1), run = 0.0;
+    for (int k = 0; k < c->bw; k++) {
+      run += row[k];
+      row[k] = run;
+    }
+  }
+}
+
 /* Computes the coverage of the polygon over its bbox clipped to the image. Returns 0 (with
  * c->acc == NULL if nothing is inside), or HR_E*. */
 static int cov_compute(cov_t *c, int width, int height, const double *xy, int n)
 {
   memset(c, 0, sizeof *c);
   if (width <= 0 || height <= 0 || !poly_ok(xy, n)) return HR_EINVAL;
-  double xmin = xy[0], xmax = xy[0], ymin = xy[1], ymax = xy[1], area2 = 0.0;
-  for (int k = 0; k < n; k++) {
-    double x = xy[2 * k], y = xy[2 * k + 1];
-    double xn = xy[2 * ((k + 1) % n)], yn = xy[2 * ((k + 1) % n) + 1];
-    area2 += x * yn - xn * y;
-    if (x < xmin) xmin = x;
-    if (x > xmax) xmax = x;
-    if (y < ymin) ymin = y;
-    if (y > ymax) ymax = y;
-  }
+  double xmin, xmax, ymin, ymax;
+  double area2 = poly_bounds(xy, n, &xmin, &xmax, &ymin, &ymax);
   if (area2 == 0.0) return HR_OK;
   double s = area2 > 0.0 ? -1.0 : 1.0;  /* coverage = -s_orient * sum ∫ g dy */
   int r0 = (int)floor(ymin + 0.5), r1 = (int)floor(ymax + 0.5);
   int c0 = (int)floor(xmin + 0.5), c1 = (int)floor(xmax + 0.5);
-  if (r0 < 0) r0 = 0;
-  if (r1 > height - 1) r1 = height - 1;
-  if (c0 < 0) c0 = 0;
-  if (c1 > width - 1) c1 = width - 1;
+  r0 = r0 < 0 ? 0 : r0;
+  r1 = r1 > height - 1 ? height - 1 : r1;
+  c0 = c0 < 0 ? 0 : c0;
+  c1 = c1 > width - 1 ? width - 1 : c1;
   if (r0 > r1 || c0 > c1) return HR_OK;
-  int bw = c1 - c0 + 1, bh = r1 - r0 + 1;
-  double *acc = calloc((size_t)bh * (size_t)(bw + 1), sizeof *acc);
-  if (!acc) return HR_ENOMEM;
-  for (int k = 0; k < n; k++) {
-    double xa = xy[2 * k], ya = xy[2 * k + 1];
-    double xb = xy[2 * ((k + 1) % n)], yb = xy[2 * ((k + 1) % n) + 1];
-    if (ya == yb) continue;
-    double sgn = yb > ya ? 1.0 : -1.0;
-    double ylo = ya < yb ? ya : yb, yhi = ya < yb ? yb : ya;
-    double dxdy = (xb - xa) / (yb - ya);
-    int ja = (int)floor(ylo + 0.5), jb = (int)floor(yhi + 0.5);
-    if (ja < r0) ja = r0;
-    if (jb > r1) jb = r1;
-    for (int j = ja; j <= jb; j++) {
-      double y0 = j - 0.5 > ylo ? j - 0.5 : ylo;
-      double y1 = j + 0.5 < yhi ? j + 0.5 : yhi;
-      if (y1 <= y0) continue;
-      /* x at the clip heights, computed from the nearer endpoint for accuracy */
-      double x0 = xa + (y0 - ya) * dxdy, x1 = xa + (y1 - ya) * dxdy;
-      piece_add(acc + (size_t)(j - r0) * (size_t)(bw + 1), c0, bw, x0, x1, s * sgn * (y1 - y0));
-    }
-  }
-  for (int j = 0; j < bh; j++) {
-    double *row = acc + (size_t)j * (size_t)(bw + 1), run = 0.0;
-    for (int k = 0; k < bw; k++) {
-      run += row[k];
-      row[k] = run;
-    }
-  }
-  c->r0 = r0, c->r1 = r1, c->c0 = c0, c->c1 = c1, c->bw = bw, c->acc = acc;
+  cov_t t = {.r0 = r0, .r1 = r1, .c0 = c0, .c1 = c1, .bw = c1 - c0 + 1};
+  t.acc = calloc((size_t)(r1 - r0 + 1) * (size_t)(t.bw + 1), sizeof *t.acc);
+  if (!t.acc) return HR_ENOMEM;
+  for (int k = 0; k < n; k++) edge_add(&t, xy, n, k, s);
+  rows_prefix_sum(&t);
+  *c = t;
   return HR_OK;
 }
 
@@ -142,6 +164,13 @@ int hr_polygon_coverage(double *cov, int width, int height, const double *xy, in
   return HR_OK;
 }
 
+static inline uint8_t q8(double v)
+{
+  if (!(v > 0.0)) return 0;   /* also NaN */
+  if (v >= 255.0) return 255;
+  return (uint8_t)(v + 0.5);
+}
+
 static bool dims_ok(const void *img, int width, int height, int stride)
 {
   return img && width > 0 && height > 0 && stride >= width;
@@ -155,22 +184,36 @@ int hr_f32_fill(float *img, int width, int height, int stride, double grey)
   return HR_OK;
 }
 
-int hr_f32_polygon(float *img, int width, int height, int stride, const double *xy, int n,
-                   double grey)
+/* Blends grey into img (float or GRAY8 pixels) by the polygon's coverage. */
+static int polygon_blend(void *img, bool gray8, int width, int height, int stride,
+                         const double *xy, int n, double grey)
 {
   if (!dims_ok(img, width, height, stride) || !isfinite(grey)) return HR_EINVAL;
   cov_t c;
   int r = cov_compute(&c, width, height, xy, n);
   if (r != HR_OK || !c.acc) return r;
   for (int j = c.r0; j <= c.r1; j++) {
-    float *p = img + (size_t)j * (size_t)stride;
+    size_t row = (size_t)j * (size_t)stride;
     for (int i = c.c0; i <= c.c1; i++) {
       double a = cov_at(&c, j, i);
-      if (a > 0.0) p[i] = (float)((1.0 - a) * p[i] + a * grey);
+      if (!(a > 0.0)) continue;
+      if (gray8) {
+        uint8_t *p = (uint8_t *)img + row;
+        p[i] = q8((1.0 - a) * p[i] + a * grey);
+      } else {
+        float *p = (float *)img + row;
+        p[i] = (float)((1.0 - a) * p[i] + a * grey);
+      }
     }
   }
   free(c.acc);
   return HR_OK;
+}
+
+int hr_f32_polygon(float *img, int width, int height, int stride, const double *xy, int n,
+                   double grey)
+{
+  return polygon_blend(img, false, width, height, stride, xy, n, grey);
 }
 
 int hr_f32_blur(float *img, int width, int height, int stride, double sigma_px)
@@ -254,13 +297,6 @@ int hr_f32_noise(float *img, int width, int height, int stride, double sigma_gre
   return HR_OK;
 }
 
-static inline uint8_t q8(double v)
-{
-  if (!(v > 0.0)) return 0;   /* also NaN */
-  if (v >= 255.0) return 255;
-  return (uint8_t)(v + 0.5);
-}
-
 int hr_f32_to_gray8(const float *img, int width, int height, int stride, uint8_t *out,
                     int out_stride)
 {
@@ -284,19 +320,7 @@ int hr_gray8_fill(uint8_t *img, int width, int height, int stride, double grey)
 int hr_gray8_polygon(uint8_t *img, int width, int height, int stride, const double *xy, int n,
                      double grey)
 {
-  if (!dims_ok(img, width, height, stride) || !isfinite(grey)) return HR_EINVAL;
-  cov_t c;
-  int r = cov_compute(&c, width, height, xy, n);
-  if (r != HR_OK || !c.acc) return r;
-  for (int j = c.r0; j <= c.r1; j++) {
-    uint8_t *p = img + (size_t)j * (size_t)stride;
-    for (int i = c.c0; i <= c.c1; i++) {
-      double a = cov_at(&c, j, i);
-      if (a > 0.0) p[i] = q8((1.0 - a) * p[i] + a * grey);
-    }
-  }
-  free(c.acc);
-  return HR_OK;
+  return polygon_blend(img, true, width, height, stride, xy, n, grey);
 }
 
 /* GRAY8 blur and noise go through a float copy so that rounding happens once. */
