@@ -292,7 +292,35 @@ static void mean_sd(double *m, double *sd, const double *v, int n) {
   *sd = n > 1 ? sqrt(q / (n - 1)) : 0;
 }
 
-int main(int argc, char **argv) {
+/* An option's value: a whole number in [lo, hi] or a number in [lo, hi], else exit with msg. */
+static int int_arg(const char *text, int lo, int hi, const char *msg) {
+  char *end;
+  int v = (int)strtol(text, &end, 10);
+  if (*end || v < lo || v > hi) params_fail(msg);
+  return v;
+}
+static double num_arg(const char *text, double lo, double hi, const char *msg) {
+  char *end;
+  double v = strtod(text, &end);
+  if (*end || !(v >= lo && v <= hi)) params_fail(msg);
+  return v;
+}
+
+static void row_b_arg(const char *text) {
+  if (!strcmp(text, "lc")) return;
+  if (strcmp(text, "cl")) params_fail("--row-b: 'lc' or 'cl'");
+  config_t b = {{1, 1, 1}, {-1, 1, 0}, {0, 0, 800}, {100, 100, 900}, {-100, 100, 800}};
+  CONF[1] = b;
+}
+
+static void center_arg(const char *text) {
+  if (!strcmp(text, "true")) opt.center_true = 1;
+  else if (!strcmp(text, "estimate")) opt.center_true = 0;
+  else params_fail("--center: 'true' or 'estimate'");
+}
+
+/* Fills opt; returns -1 to go on, or the exit code. */
+static int parse_args(int argc, char **argv) {
   static struct option lo[] = {{"seeds", required_argument, 0, 's'}, {"k2", required_argument, 0, 'k'},
                                {"steps", required_argument, 0, 'n'}, {"start-offset", required_argument, 0, 'o'},
                                {"row-b", required_argument, 0, 'b'}, {"line-sep", required_argument, 0, 'l'},
@@ -300,42 +328,15 @@ int main(int argc, char **argv) {
                                {"center", required_argument, 0, 'c'}, {"delay", no_argument, 0, 'd'},
                                {0, 0, 0, 0}};
   int c;
-  char *end;
   while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
     switch (c) {
-      case 's':
-        opt.seeds = (int)strtol(optarg, &end, 10);
-        if (*end || opt.seeds < 1 || opt.seeds > 10000) params_fail("--seeds: an integer 1..10000");
-        break;
-      case 'n':
-        opt.steps = (int)strtol(optarg, &end, 10);
-        if (*end || opt.steps < 1 || opt.steps > 1000000) params_fail("--steps: an integer 1..1000000");
-        break;
-      case 'k':
-        opt.k2 = strtod(optarg, &end);
-        if (*end || !(opt.k2 >= 0 && opt.k2 <= 10)) params_fail("--k2: a number in [0, 10]");
-        break;
-      case 'o':
-        opt.start_offset = strtod(optarg, &end);
-        if (*end || !(fabs(opt.start_offset) <= 200)) params_fail("--start-offset: mm in [-200, 200]");
-        break;
-      case 'l':
-        opt.line_sep = strtod(optarg, &end);
-        if (*end || !(opt.line_sep >= 5 && opt.line_sep <= 500)) params_fail("--line-sep: mm in [5, 500]");
-        break;
-      case 'b':
-        if (!strcmp(optarg, "lc")) {
-        } else if (!strcmp(optarg, "cl")) {
-          config_t b = {{1, 1, 1}, {-1, 1, 0}, {0, 0, 800}, {100, 100, 900}, {-100, 100, 800}};
-          CONF[1] = b;
-        } else
-          params_fail("--row-b: 'lc' or 'cl'");
-        break;
-      case 'c':
-        if (!strcmp(optarg, "true")) opt.center_true = 1;
-        else if (!strcmp(optarg, "estimate")) opt.center_true = 0;
-        else params_fail("--center: 'true' or 'estimate'");
-        break;
+      case 's': opt.seeds = int_arg(optarg, 1, 10000, "--seeds: an integer 1..10000"); break;
+      case 'n': opt.steps = int_arg(optarg, 1, 1000000, "--steps: an integer 1..1000000"); break;
+      case 'k': opt.k2 = num_arg(optarg, 0, 10, "--k2: a number in [0, 10]"); break;
+      case 'o': opt.start_offset = num_arg(optarg, -200, 200, "--start-offset: mm in [-200, 200]"); break;
+      case 'l': opt.line_sep = num_arg(optarg, 5, 500, "--line-sep: mm in [5, 500]"); break;
+      case 'b': row_b_arg(optarg); break;
+      case 'c': center_arg(optarg); break;
       case 'd': opt.delay = 1; break;
       case 'j': opt.json = 1; break;
       case 'h': fputs(HELP, stdout); return 0;
@@ -346,78 +347,97 @@ int main(int argc, char **argv) {
     fprintf(stderr, "paper-tables: unexpected argument '%s'\n", argv[optind]);
     return 2;
   }
+  return -1;
+}
+
+typedef struct {
+  double t1[5][3][2];  /* row, target: mean, sd of the RMS error, mm */
+  double t2[5][3][6];  /* row, config: mean, sd (mm), mean L, M angle (deg), sd L, M angle */
+  int fails;           /* control cycles that returned an error */
+} tables_t;
+
+/* One row of both tables; v holds 3 * opt.seeds doubles. */
+static void tables_row(tables_t *tb, int row, const vs_rig_t *cal, double *v) {
+  vs_rig_t tru;
+  rig_make(&tru, 300 + ROWS[row][0], ROWS[row][1] * M_PI / 180);
+  for (int t = 0; t < 3; t++) {
+    for (int k = 0; k < opt.seeds; k++) v[k] = run_t1(&tru, cal, T1_TARGET[t], 1000 + k, &tb->fails);
+    mean_sd(&tb->t1[row][t][0], &tb->t1[row][t][1], v, opt.seeds);
+  }
+  for (int cfi = 0; cfi < 3; cfi++) {
+    double *va = v + opt.seeds, *vb = v + 2 * opt.seeds, *cell = tb->t2[row][cfi];
+    for (int k = 0; k < opt.seeds; k++) {
+      double res[3];
+      run_t2(res, &tru, cal, &CONF[cfi], 2000 + k, &tb->fails);
+      v[k] = res[0];
+      va[k] = res[1];
+      vb[k] = res[2];
+    }
+    mean_sd(&cell[0], &cell[1], v, opt.seeds);
+    mean_sd(&cell[2], &cell[4], va, opt.seeds);
+    mean_sd(&cell[3], &cell[5], vb, opt.seeds);
+  }
+}
+
+static const char *CONFIG_NAMES = "ABC";
+
+static void print_json(const tables_t *tb) {
+  printf("{\"k2\": %g, \"seeds\": %d, \"failed_cycles\": %d, \"table1\": [", opt.k2, opt.seeds,
+         tb->fails);
+  for (int row = 0, first = 1; row < 5; row++)
+    for (int t = 0; t < 3; t++, first = 0)
+      printf("%s{\"baseline_mm\": %g, \"rotation_deg\": %g, \"target\": [%g, %g, %g], \"rms_mm\": %.4f, "
+             "\"sd_mm\": %.4f, \"paper_mm\": %g}",
+             first ? "" : ", ", ROWS[row][0], ROWS[row][1], T1_TARGET[t][0], T1_TARGET[t][1],
+             T1_TARGET[t][2], tb->t1[row][t][0], tb->t1[row][t][1], T1_PAPER[row][t]);
+  printf("], \"table2\": [");
+  for (int row = 0, first = 1; row < 5; row++)
+    for (int k = 0; k < 3; k++, first = 0) {
+      const double *c = tb->t2[row][k];
+      printf("%s{\"baseline_mm\": %g, \"rotation_deg\": %g, \"config\": \"%c\", \"rms_mm\": %.4f, "
+             "\"sd_mm\": %.4f, \"rms_deg\": [%.4f, %.4f], \"paper_mm\": %g, \"paper_deg\": [%g, %g]}",
+             first ? "" : ", ", ROWS[row][0], ROWS[row][1], CONFIG_NAMES[k], c[0], c[1], c[2], c[3],
+             T2_PAPER_MM[row][k], T2_PAPER_DEG[row][k][0], T2_PAPER_DEG[row][k][1]);
+    }
+  printf("]}\n");
+}
+
+static void print_text(const tables_t *tb) {
+  printf("Table 1: RMS 3-D position error, mm (ours mean +- sd over %d seeds | report | ratio), k2 = %g\n",
+         opt.seeds, opt.k2);
+  printf("%8s %8s | %-30s | %-30s | %-30s\n", "baseline", "rotation", "(0, 0, 800)", "(100, 0, 800)", "(0, 100, 800)");
+  for (int row = 0; row < 5; row++) {
+    printf("%8g %8g", ROWS[row][0], ROWS[row][1]);
+    for (int t = 0; t < 3; t++)
+      printf(" | %6.3f +- %5.3f  %6.3f  x%4.2f", tb->t1[row][t][0], tb->t1[row][t][1], T1_PAPER[row][t],
+             tb->t1[row][t][0] / T1_PAPER[row][t]);
+    printf("\n");
+  }
+  printf("\nTable 2: RMS position error, mm, and RMS angle errors L, M, deg (ours | report | ratio)\n");
+  for (int k = 0; k < 3; k++) {
+    printf("config %c\n", CONFIG_NAMES[k]);
+    for (int row = 0; row < 5; row++) {
+      const double *c = tb->t2[row][k];
+      const double *deg = T2_PAPER_DEG[row][k];
+      printf("%8g %8g | %6.3f +- %5.3f  %6.3f  x%4.2f | L %5.3f %5.3f x%4.2f | M %5.3f %5.3f x%4.2f\n",
+             ROWS[row][0], ROWS[row][1], c[0], c[1], T2_PAPER_MM[row][k], c[0] / T2_PAPER_MM[row][k],
+             c[2], deg[0], c[2] / deg[0], c[3], deg[1], c[3] / deg[1]);
+    }
+  }
+  if (tb->fails) printf("\n%d control cycles returned an error (zero twist)\n", tb->fails);
+}
+
+int main(int argc, char **argv) {
+  int rc = parse_args(argc, argv);
+  if (rc >= 0) return rc;
   vs_rig_t cal;
   rig_make(&cal, 300, 0);
-  int fails = 0;
-  double t1[5][3][2], t2[5][3][6];
+  static tables_t tb;
   double *v = malloc(sizeof(double) * 3 * (size_t)opt.seeds);
   if (!v) return 1;
-  for (int row = 0; row < 5; row++) {
-    vs_rig_t tru;
-    rig_make(&tru, 300 + ROWS[row][0], ROWS[row][1] * M_PI / 180);
-    for (int t = 0; t < 3; t++) {
-      for (int k = 0; k < opt.seeds; k++) v[k] = run_t1(&tru, &cal, T1_TARGET[t], 1000 + k, &fails);
-      mean_sd(&t1[row][t][0], &t1[row][t][1], v, opt.seeds);
-    }
-    for (int cfi = 0; cfi < 3; cfi++) {
-      double *va = v + opt.seeds, *vb = v + 2 * opt.seeds;
-      for (int k = 0; k < opt.seeds; k++) {
-        double res[3];
-        run_t2(res, &tru, &cal, &CONF[cfi], 2000 + k, &fails);
-        v[k] = res[0];
-        va[k] = res[1];
-        vb[k] = res[2];
-      }
-      double sd;
-      mean_sd(&t2[row][cfi][0], &t2[row][cfi][1], v, opt.seeds);
-      mean_sd(&t2[row][cfi][2], &sd, va, opt.seeds);
-      t2[row][cfi][4] = sd;
-      mean_sd(&t2[row][cfi][3], &sd, vb, opt.seeds);
-      t2[row][cfi][5] = sd;
-    }
-  }
+  for (int row = 0; row < 5; row++) tables_row(&tb, row, &cal, v);
   free(v);
-  const char *cn = "ABC";
-  if (opt.json) {
-    printf("{\"k2\": %g, \"seeds\": %d, \"failed_cycles\": %d, \"table1\": [", opt.k2, opt.seeds,
-           fails);
-    for (int row = 0, first = 1; row < 5; row++)
-      for (int t = 0; t < 3; t++, first = 0)
-        printf("%s{\"baseline_mm\": %g, \"rotation_deg\": %g, \"target\": [%g, %g, %g], \"rms_mm\": %.4f, "
-               "\"sd_mm\": %.4f, \"paper_mm\": %g}",
-               first ? "" : ", ", ROWS[row][0], ROWS[row][1], T1_TARGET[t][0], T1_TARGET[t][1],
-               T1_TARGET[t][2], t1[row][t][0], t1[row][t][1], T1_PAPER[row][t]);
-    printf("], \"table2\": [");
-    for (int row = 0, first = 1; row < 5; row++)
-      for (int k = 0; k < 3; k++, first = 0)
-        printf("%s{\"baseline_mm\": %g, \"rotation_deg\": %g, \"config\": \"%c\", \"rms_mm\": %.4f, "
-               "\"sd_mm\": %.4f, \"rms_deg\": [%.4f, %.4f], \"paper_mm\": %g, \"paper_deg\": [%g, %g]}",
-               first ? "" : ", ", ROWS[row][0], ROWS[row][1], cn[k], t2[row][k][0], t2[row][k][1],
-               t2[row][k][2], t2[row][k][3], T2_PAPER_MM[row][k], T2_PAPER_DEG[row][k][0],
-               T2_PAPER_DEG[row][k][1]);
-    printf("]}\n");
-  } else {
-    printf("Table 1: RMS 3-D position error, mm (ours mean +- sd over %d seeds | report | ratio), k2 = %g\n",
-           opt.seeds, opt.k2);
-    printf("%8s %8s | %-30s | %-30s | %-30s\n", "baseline", "rotation", "(0, 0, 800)", "(100, 0, 800)", "(0, 100, 800)");
-    for (int row = 0; row < 5; row++) {
-      printf("%8g %8g", ROWS[row][0], ROWS[row][1]);
-      for (int t = 0; t < 3; t++)
-        printf(" | %6.3f +- %5.3f  %6.3f  x%4.2f", t1[row][t][0], t1[row][t][1], T1_PAPER[row][t],
-               t1[row][t][0] / T1_PAPER[row][t]);
-      printf("\n");
-    }
-    printf("\nTable 2: RMS position error, mm, and RMS angle errors L, M, deg (ours | report | ratio)\n");
-    for (int k = 0; k < 3; k++) {
-      printf("config %c\n", cn[k]);
-      for (int row = 0; row < 5; row++)
-        printf("%8g %8g | %6.3f +- %5.3f  %6.3f  x%4.2f | L %5.3f %5.3f x%4.2f | M %5.3f %5.3f x%4.2f\n",
-               ROWS[row][0], ROWS[row][1], t2[row][k][0], t2[row][k][1], T2_PAPER_MM[row][k],
-               t2[row][k][0] / T2_PAPER_MM[row][k], t2[row][k][2], T2_PAPER_DEG[row][k][0],
-               t2[row][k][2] / T2_PAPER_DEG[row][k][0], t2[row][k][3], T2_PAPER_DEG[row][k][1],
-               t2[row][k][3] / T2_PAPER_DEG[row][k][1]);
-    }
-    if (fails) printf("\n%d control cycles returned an error (zero twist)\n", fails);
-  }
+  if (opt.json) print_json(&tb);
+  else print_text(&tb);
   return 0;
 }

@@ -45,42 +45,85 @@ static void rig3(vs_rig_t *rig, double th1, double th2) {
   }
 }
 
-int main(int argc, char **argv) {
-  double dth = 0.3, step = 0.05;
-  const char *out = NULL;
-  int check = 0, c;
+typedef struct {
+  double dth, step;
+  const char *out;
+  int check;
+} args_t;
+
+/* Fills a; returns -1 to go on, or the exit code. */
+static int parse_args(args_t *a, int argc, char **argv) {
   char *end;
+  int c;
   static struct option lo[] = {{"dth", required_argument, 0, 'd'}, {"step", required_argument, 0, 's'},
                                {"out", required_argument, 0, 'o'}, {"check", no_argument, 0, 'c'},
                                {"help", no_argument, 0, 'h'},      {0, 0, 0, 0}};
   while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
     switch (c) {
       case 'd':
-        dth = strtod(optarg, &end);
-        if (*end || !(fabs(dth) < 1.2) || dth == 0) return fail("--dth: radians, 0 < |dth| < 1.2");
+        a->dth = strtod(optarg, &end);
+        if (*end || !(fabs(a->dth) < 1.2) || a->dth == 0) return fail("--dth: radians, 0 < |dth| < 1.2");
         break;
       case 's':
-        step = strtod(optarg, &end);
-        if (*end || !(step >= 0.005 && step <= 0.5)) return fail("--step: 0.005..0.5");
+        a->step = strtod(optarg, &end);
+        if (*end || !(a->step >= 0.005 && a->step <= 0.5)) return fail("--step: 0.005..0.5");
         break;
-      case 'o': out = optarg; break;
-      case 'c': check = 1; break;
+      case 'o': a->out = optarg; break;
+      case 'c': a->check = 1; break;
       case 'h': fputs(HELP, stdout); return 0;
       default: fputs(HELP, stderr); return 2;
     }
   }
   if (optind < argc) return fail("unexpected argument");
-  if (check) {
-    stab2d_result_t r;
-    stab2d_check(&r, dth, step);
-    int ok = r.max_dist_stab <= step && r.max_dist <= step && r.n_stab_edges > 0;
-    printf("dth %g step %g: %d stability-edge cells, max distance from eq. 27-32 %.4f; %d det M "
-           "sign changes, max distance from eq. 27-30 %.4f: %s\n",
-           dth, step, r.n_stab_edges, r.max_dist_stab, r.n_boundary, r.max_dist, ok ? "OK" : "FAIL");
-    return ok ? 0 : 1;
+  return -1;
+}
+
+/* --check: the 2-D map's boundary against eq. 27-30. */
+static int run_check(double dth, double step) {
+  stab2d_result_t r;
+  stab2d_check(&r, dth, step);
+  int ok = r.max_dist_stab <= step && r.max_dist <= step && r.n_stab_edges > 0;
+  printf("dth %g step %g: %d stability-edge cells, max distance from eq. 27-32 %.4f; %d det M "
+         "sign changes, max distance from eq. 27-30 %.4f: %s\n",
+         dth, step, r.n_stab_edges, r.max_dist_stab, r.n_boundary, r.max_dist, ok ? "OK" : "FAIL");
+  return ok ? 0 : 1;
+}
+
+/* The pose problem at grid point (x, z): L_d = M_d = P, S = P + 100 L_v, T = P + 100 M_v. */
+static void pose_geometry(vs_geometry_t *g, double x, double z) {
+  memset(g, 0, sizeof *g);
+  double P[3] = {150 * x, 0, 150 * z}, lv[3] = {M_SQRT1_2, M_SQRT1_2, 0}, mv[3] = {-M_SQRT1_2, M_SQRT1_2, 0};
+  for (int j = 0; j < 3; j++) {
+    g->target[0][j] = P[j];
+    g->target[1][j] = P[j] + 100 * lv[j];
+    g->target[2][j] = P[j] + 100 * mv[j];
+    g->line_d[0][j] = g->line_d[1][j] = g->a[j] = P[j];
+    g->line_v[0][j] = lv[j];
+    g->line_v[1][j] = mv[j];
   }
-  FILE *f = out ? fopen(out, "w") : stdout;
-  if (!f) return fail("cannot open --out file");
+}
+
+/* One 6dof row: stable iff every eigenvalue has a positive real part (-1: undefined). */
+static void write_6dof(FILE *f, const vs_rig_t *tru, const vs_rig_t *cal, double x, double z) {
+  vs_geometry_t g;
+  pose_geometry(&g, x, z);
+  double re[6], im[6];
+  int ne, st;
+  double mre = 0, mim = 0;
+  if (vs_stability_eigs(re, im, &ne, VS_SKILL_POSE, tru, cal, &g, 0) || ne == 0) {
+    st = -1;
+  } else {
+    mre = re[0];
+    for (int j = 0; j < ne; j++) {
+      if (re[j] < mre) mre = re[j];
+      if (fabs(im[j]) > mim) mim = fabs(im[j]);
+    }
+    st = mre > 0;
+  }
+  fprintf(f, "6dof,%.4f,%.4f,%d,%.6g,%.6g\n", x, z, st, mre, mim);
+}
+
+static void write_map(FILE *f, double dth, double step) {
   fprintf(f, "problem,x,z,stable,det,trace\n");
   vs_cam2d_t tc, cc;
   stab2d_setup(&tc, &cc, dth);
@@ -94,32 +137,18 @@ int main(int argc, char **argv) {
       double M[4];
       int s = vs_stability_2d(M, &tc, &cc, x, z);
       fprintf(f, "2d,%.4f,%.4f,%d,%.6g,%.6g\n", x, z, s < 0 ? -1 : s, M[0] * M[3] - M[1] * M[2], M[0] + M[3]);
-      vs_geometry_t g;
-      memset(&g, 0, sizeof g);
-      double P[3] = {150 * x, 0, 150 * z}, lv[3] = {M_SQRT1_2, M_SQRT1_2, 0}, mv[3] = {-M_SQRT1_2, M_SQRT1_2, 0};
-      for (int j = 0; j < 3; j++) {
-        g.target[0][j] = P[j];
-        g.target[1][j] = P[j] + 100 * lv[j];
-        g.target[2][j] = P[j] + 100 * mv[j];
-        g.line_d[0][j] = g.line_d[1][j] = g.a[j] = P[j];
-        g.line_v[0][j] = lv[j];
-        g.line_v[1][j] = mv[j];
-      }
-      double re[6], im[6];
-      int ne, st;
-      double mre = 0, mim = 0;
-      if (vs_stability_eigs(re, im, &ne, VS_SKILL_POSE, &tru, &cal, &g, 0) || ne == 0) {
-        st = -1;
-      } else {
-        mre = re[0];
-        for (int j = 0; j < ne; j++) {
-          if (re[j] < mre) mre = re[j];
-          if (fabs(im[j]) > mim) mim = fabs(im[j]);
-        }
-        st = mre > 0;
-      }
-      fprintf(f, "6dof,%.4f,%.4f,%d,%.6g,%.6g\n", x, z, st, mre, mim);
+      write_6dof(f, &tru, &cal, x, z);
     }
-  if (out) fclose(f);
+}
+
+int main(int argc, char **argv) {
+  args_t a = {.dth = 0.3, .step = 0.05, .out = NULL, .check = 0};
+  int rc = parse_args(&a, argc, argv);
+  if (rc >= 0) return rc;
+  if (a.check) return run_check(a.dth, a.step);
+  FILE *f = a.out ? fopen(a.out, "w") : stdout;
+  if (!f) return fail("cannot open --out file");
+  write_map(f, a.dth, a.step);
+  if (a.out) fclose(f);
   return 0;
 }
