@@ -137,6 +137,35 @@ static int chk_count(why_t *w, const char *f, int32_t n, int32_t max, const void
   return 0;
 }
 
+/* One count for several arrays (LCM arrays sharing a length field). */
+static int chk_counts(why_t *w, const char *f, int32_t n, int32_t max, const void *const *arrs, int narrs)
+{
+  for (int k = 0; k < narrs; k++) {
+    int rc = chk_count(w, f, n, max, arrs[k]);
+    if (rc) return rc;
+  }
+  return 0;
+}
+
+/* n rows of 3 coordinates, mm: finite and within +-HE_COORD_MAX_MM. */
+static int chk_coord_rows(why_t *w, const char *f, double *const *rows, int n)
+{
+  for (int i = 0; i < n; i++) {
+    int rc = chk_finite_row(w, f, i, rows[i], 3);
+    if (!rc) rc = chk_abs_max_row(w, f, i, rows[i], 3, HE_COORD_MAX_MM, "mm");
+    if (rc) return rc;
+  }
+  return 0;
+}
+
+/* utime and seq of a message type that has both. */
+static int chk_stamp(why_t *w, const char *type, long long utime, long long seq)
+{
+  if (utime < 0) return fail(w, HE_EINVAL, "%s.utime = %lld is negative", type, utime);
+  if (seq < 0) return fail(w, HE_EINVAL, "%s.seq = %lld is negative", type, seq);
+  return 0;
+}
+
 static int chk_unit_quat(why_t *w, const char *f, const double q[4])
 {
   double n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
@@ -204,8 +233,7 @@ int he_validate_stereo_image(const handeye_stereo_image_t *m, char *why, size_t 
 {
   why_t w = {why, whylen};
   TRY(chk_null(&w, "stereo_image_t", m));
-  TRY(chk_nonneg(&w, "stereo_image_t.utime", m->utime));
-  TRY(chk_nonneg(&w, "stereo_image_t.seq", m->seq));
+  TRY(chk_stamp(&w, "stereo_image_t", m->utime, m->seq));
   TRY(chk_str(&w, "stereo_image_t.source", m->source, HE_NAME_MAX, false));
   for (int i = 0; i < 2; i++) {
     const handeye_camera_image_t *im = &m->images[i];
@@ -305,8 +333,7 @@ int he_validate_features(const handeye_features_t *m, char *why, size_t whylen)
 {
   why_t w = {why, whylen};
   TRY(chk_null(&w, "features_t", m));
-  TRY(chk_nonneg(&w, "features_t.utime", m->utime));
-  TRY(chk_nonneg(&w, "features_t.seq", m->seq));
+  TRY(chk_stamp(&w, "features_t", m->utime, m->seq));
   TRY(chk_nonneg(&w, "features_t.process_us", m->process_us));
   TRY(chk_count(&w, "features_t.nfeatures", m->nfeatures, HANDEYE_FEATURES_T_MAX_FEATURES, m->features));
   for (int i = 0; i < m->nfeatures; i++) {
@@ -323,8 +350,7 @@ int he_validate_twist(const handeye_twist_t *m, char *why, size_t whylen)
 {
   why_t w = {why, whylen};
   TRY(chk_null(&w, "twist_t", m));
-  TRY(chk_nonneg(&w, "twist_t.utime", m->utime));
-  TRY(chk_nonneg(&w, "twist_t.seq", m->seq));
+  TRY(chk_stamp(&w, "twist_t", m->utime, m->seq));
   TRY(chk_nonneg(&w, "twist_t.image_utime", m->image_utime));
   TRY(chk_range(&w, "twist_t.mode", m->mode, HANDEYE_TWIST_T_MODE_STOP, HANDEYE_TWIST_T_MODE_STATIC));
   TRY(chk_finite_arr(&w, "twist_t.v_mmps", m->v_mmps, 3));
@@ -349,10 +375,8 @@ int he_validate_arm_state(const handeye_arm_state_t *m, char *why, size_t whylen
 {
   why_t w = {why, whylen};
   TRY(chk_null(&w, "arm_state_t", m));
-  TRY(chk_nonneg(&w, "arm_state_t.utime", m->utime));
-  TRY(chk_nonneg(&w, "arm_state_t.seq", m->seq));
-  TRY(chk_count(&w, "arm_state_t.njoints", m->njoints, HANDEYE_ARM_STATE_T_MAX_JOINTS, m->q_rad));
-  TRY(chk_count(&w, "arm_state_t.njoints", m->njoints, HANDEYE_ARM_STATE_T_MAX_JOINTS, m->qd_radps));
+  TRY(chk_stamp(&w, "arm_state_t", m->utime, m->seq));
+  TRY(chk_counts(&w, "arm_state_t.njoints", m->njoints, HANDEYE_ARM_STATE_T_MAX_JOINTS, (const void *[]){m->q_rad, m->qd_radps}, 2));
   TRY(chk_finite_arr(&w, "arm_state_t.q_rad", m->q_rad, m->njoints));
   TRY(chk_finite_arr(&w, "arm_state_t.qd_radps", m->qd_radps, m->njoints));
   TRY(chk_finite_arr(&w, "arm_state_t.tool_p_mm", m->tool_p_mm, 3));
@@ -413,8 +437,7 @@ int he_validate_status(const handeye_status_t *m, char *why, size_t whylen)
 {
   why_t w = {why, whylen};
   TRY(chk_null(&w, "status_t", m));
-  TRY(chk_nonneg(&w, "status_t.utime", m->utime));
-  TRY(chk_nonneg(&w, "status_t.seq", m->seq));
+  TRY(chk_stamp(&w, "status_t", m->utime, m->seq));
   TRY(chk_nonneg(&w, "status_t.image_utime", m->image_utime));
   TRY(chk_nonneg(&w, "status_t.request_id", m->request_id));
   TRY(chk_range(&w, "status_t.state", m->state, HANDEYE_STATUS_T_STATE_IDLE, HANDEYE_STATUS_T_STATE_FAILED));
@@ -429,15 +452,10 @@ int he_validate_status(const handeye_status_t *m, char *why, size_t whylen)
   TRY(chk_finite(&w, "status_t.error_px", m->error_px));
   TRY(chk_finite(&w, "status_t.cond_j", m->cond_j));
   TRY(chk_finite(&w, "status_t.sigma_min", m->sigma_min));
-  TRY(chk_count(&w, "status_t.npoints", m->npoints, HANDEYE_STATUS_T_MAX_POINTS, m->point_names));
-  TRY(chk_count(&w, "status_t.npoints", m->npoints, HANDEYE_STATUS_T_MAX_POINTS, m->points_mm));
+  TRY(chk_counts(&w, "status_t.npoints", m->npoints, HANDEYE_STATUS_T_MAX_POINTS, (const void *[]){m->point_names, m->points_mm}, 2));
   TRY(chk_names(&w, "status_t.point_names", m->point_names, m->npoints));
-  for (int i = 0; i < m->npoints; i++) {
-    TRY(chk_finite_row(&w, "status_t.points_mm", i, m->points_mm[i], 3));
-    TRY(chk_abs_max_row(&w, "status_t.points_mm", i, m->points_mm[i], 3, HE_COORD_MAX_MM, "mm"));
-  }
-  TRY(chk_count(&w, "status_t.nlines", m->nlines, HANDEYE_STATUS_T_MAX_LINES, m->line_names));
-  TRY(chk_count(&w, "status_t.nlines", m->nlines, HANDEYE_STATUS_T_MAX_LINES, m->line_dirs));
+  TRY(chk_coord_rows(&w, "status_t.points_mm", m->points_mm, m->npoints));
+  TRY(chk_counts(&w, "status_t.nlines", m->nlines, HANDEYE_STATUS_T_MAX_LINES, (const void *[]){m->line_names, m->line_dirs}, 2));
   TRY(chk_names(&w, "status_t.line_names", m->line_names, m->nlines));
   for (int i = 0; i < m->nlines; i++) TRY(chk_finite_row(&w, "status_t.line_dirs", i, m->line_dirs[i], 3));
   TRY(chk_finite_arr(&w, "status_t.twist_v_mmps", m->twist_v_mmps, 3));
@@ -456,14 +474,12 @@ int he_validate_heartbeat(const handeye_heartbeat_t *m, char *why, size_t whylen
 {
   why_t w = {why, whylen};
   TRY(chk_null(&w, "heartbeat_t", m));
-  TRY(chk_nonneg(&w, "heartbeat_t.utime", m->utime));
-  TRY(chk_nonneg(&w, "heartbeat_t.seq", m->seq));
+  TRY(chk_stamp(&w, "heartbeat_t", m->utime, m->seq));
   TRY(chk_str(&w, "heartbeat_t.process", m->process, HE_NAME_MAX, true));
   if (m->pid <= 0) return fail(&w, HE_EINVAL, "heartbeat_t.pid = %d must be > 0", (int)m->pid);
   TRY(chk_range(&w, "heartbeat_t.health", m->health, HANDEYE_HEARTBEAT_T_HEALTH_OK, HANDEYE_HEARTBEAT_T_HEALTH_ERROR));
   TRY(chk_str(&w, "heartbeat_t.detail", m->detail, HE_TEXT_MAX, false));
-  TRY(chk_count(&w, "heartbeat_t.ncounters", m->ncounters, HANDEYE_HEARTBEAT_T_MAX_COUNTERS, m->counter_names));
-  TRY(chk_count(&w, "heartbeat_t.ncounters", m->ncounters, HANDEYE_HEARTBEAT_T_MAX_COUNTERS, m->counter_values));
+  TRY(chk_counts(&w, "heartbeat_t.ncounters", m->ncounters, HANDEYE_HEARTBEAT_T_MAX_COUNTERS, (const void *[]){m->counter_names, m->counter_values}, 2));
   TRY(chk_names(&w, "heartbeat_t.counter_names", m->counter_names, m->ncounters));
   return 0;
 }
@@ -472,23 +488,16 @@ int he_validate_sim_truth(const handeye_sim_truth_t *m, char *why, size_t whylen
 {
   why_t w = {why, whylen};
   TRY(chk_null(&w, "sim_truth_t", m));
-  TRY(chk_nonneg(&w, "sim_truth_t.utime", m->utime));
-  TRY(chk_nonneg(&w, "sim_truth_t.seq", m->seq));
+  TRY(chk_stamp(&w, "sim_truth_t", m->utime, m->seq));
   TRY(chk_range(&w, "sim_truth_t.image_seq", m->image_seq, -1, INT64_MAX));
   TRY(chk_finite_arr(&w, "sim_truth_t.tool_p_mm", m->tool_p_mm, 3));
   TRY(chk_finite_arr(&w, "sim_truth_t.tool_q", m->tool_q, 4));
   TRY(chk_abs_max(&w, "sim_truth_t.tool_p_mm", m->tool_p_mm, 3, HE_COORD_MAX_MM, "mm"));
   TRY(chk_unit_quat(&w, "sim_truth_t.tool_q", m->tool_q));
-  TRY(chk_count(&w, "sim_truth_t.npoints", m->npoints, HANDEYE_SIM_TRUTH_T_MAX_POINTS, m->point_names));
-  TRY(chk_count(&w, "sim_truth_t.npoints", m->npoints, HANDEYE_SIM_TRUTH_T_MAX_POINTS, m->points_mm));
+  TRY(chk_counts(&w, "sim_truth_t.npoints", m->npoints, HANDEYE_SIM_TRUTH_T_MAX_POINTS, (const void *[]){m->point_names, m->points_mm}, 2));
   TRY(chk_names(&w, "sim_truth_t.point_names", m->point_names, m->npoints));
-  for (int i = 0; i < m->npoints; i++) {
-    TRY(chk_finite_row(&w, "sim_truth_t.points_mm", i, m->points_mm[i], 3));
-    TRY(chk_abs_max_row(&w, "sim_truth_t.points_mm", i, m->points_mm[i], 3, HE_COORD_MAX_MM, "mm"));
-  }
-  TRY(chk_count(&w, "sim_truth_t.nlines", m->nlines, HANDEYE_SIM_TRUTH_T_MAX_LINES, m->line_names));
-  TRY(chk_count(&w, "sim_truth_t.nlines", m->nlines, HANDEYE_SIM_TRUTH_T_MAX_LINES, m->line_d_mm));
-  TRY(chk_count(&w, "sim_truth_t.nlines", m->nlines, HANDEYE_SIM_TRUTH_T_MAX_LINES, m->line_v));
+  TRY(chk_coord_rows(&w, "sim_truth_t.points_mm", m->points_mm, m->npoints));
+  TRY(chk_counts(&w, "sim_truth_t.nlines", m->nlines, HANDEYE_SIM_TRUTH_T_MAX_LINES, (const void *[]){m->line_names, m->line_d_mm, m->line_v}, 3));
   TRY(chk_names(&w, "sim_truth_t.line_names", m->line_names, m->nlines));
   for (int i = 0; i < m->nlines; i++) {
     TRY(chk_finite_row(&w, "sim_truth_t.line_d_mm", i, m->line_d_mm[i], 3));
