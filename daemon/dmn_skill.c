@@ -285,38 +285,16 @@ static int row_camera(const dmn_skill_t *sk, int row)
 
 static const char *names_pt[VS_NPT] = {"", "", "", "", "", ""};
 
-/* The part of e the regulator can act on, J J+ e. Only the overdetermined skills (position,
- * hold: 4 rows, 3 translations, eq. 10) have a remainder: stereo images that are not views of
- * one point (e.g. setpoints built in each image, Figure 6) leave a residual no motion can
- * remove, so convergence is judged on the consistent part. For the square and minimum-norm
- * skills J J+ = I. (libvs does not return this; computed here from its J.) */
+/* The part of e the regulator can act on, J J+ e (vs_error_split): convergence is judged on it,
+ * the rest is the stereo residual. With rows missing, or J singular, the raw error is judged. */
 static void consistent_error(double ec[VS_MAX_ROWS], const dmn_skill_t *sk,
                              const vs_skill_out_t *vo, const double *J)
 {
-  int n = vo->rows;
-  memcpy(ec, vo->e, sizeof(double) * (size_t)n);
-  if (sk->kind != VS_SKILL_POSITION && sk->kind != VS_SKILL_HOLD) return;
-  if (vo->rows_valid != (1u << n) - 1) return;   /* rows missing: not judged for convergence */
-  double A[3][3] = {{0}}, b[3] = {0};
-  for (int r = 0; r < n; r++)
-    for (int i = 0; i < 3; i++) {
-      b[i] += J[r * 6 + i] * vo->e[r];
-      for (int j = 0; j < 3; j++) A[i][j] += J[r * 6 + i] * J[r * 6 + j];
-    }
-  double det = A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) -
-               A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0]) +
-               A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0]);
-  if (!(fabs(det) > 1e-300)) return;   /* singular: judged on the raw error */
-  double x[3];
-  for (int c = 0; c < 3; c++) {        /* Cramer's rule */
-    double M[3][3];
-    memcpy(M, A, sizeof M);
-    for (int r = 0; r < 3; r++) M[r][c] = b[r];
-    x[c] = (M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) -
-            M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0]) +
-            M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0])) / det;
-  }
-  for (int r = 0; r < n; r++) ec[r] = J[r * 6] * x[0] + J[r * 6 + 1] * x[1] + J[r * 6 + 2] * x[2];
+  vs_error_split_t sp;
+  memcpy(ec, vo->e, sizeof(double) * (size_t)vo->rows);
+  if (vo->rows_valid != (1u << vo->rows) - 1) return;   /* not judged for convergence */
+  if (vs_error_split(&sp, (vs_skill_kind_t)sk->kind, J, vo->e, vo->rows) == 0)
+    memcpy(ec, sp.e_c, sizeof(double) * (size_t)vo->rows);
 }
 
 static void fill_out(dmn_skill_out_t *out, const dmn_skill_t *sk, const vs_skill_out_t *vo,

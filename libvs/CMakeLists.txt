@@ -2,13 +2,13 @@
 # the calibration by tracking the arm (include/vs_calib.h; allocates, never in a control cycle).
 add_library(vs STATIC
   src/vs_camera.cpp src/vs_estimate.cpp src/vs_skill.cpp src/vs_station.cpp src/vs_stability.cpp
-  src/vs_calib.cpp src/vs_calib_verdict.cpp src/vs_calib_plan.cpp)
+  src/vs_error.cpp src/vs_calib.cpp src/vs_calib_verdict.cpp src/vs_calib_plan.cpp)
 target_include_directories(vs PUBLIC include)
 target_compile_features(vs PUBLIC cxx_std_17)
 target_compile_options(vs PRIVATE ${HANDEYE_WARN})
 # Eigen unoptimised is ~50x slower: keep -O2 in Debug (and the sanitizer build), asserts stay on.
 target_compile_options(vs PRIVATE $<$<CONFIG:Debug>:-O2>)
-target_link_libraries(vs PRIVATE Eigen3::Eigen PUBLIC m)
+target_link_libraries(vs PRIVATE Eigen3::Eigen PUBLIC hegeom m)
 set_target_properties(vs PROPERTIES POSITION_INDEPENDENT_CODE ON LINKER_LANGUAGE CXX)
 # C users link a C++ static library: pull the C++ runtime in for them.
 target_link_libraries(vs PUBLIC stdc++)

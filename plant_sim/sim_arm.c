@@ -28,7 +28,8 @@ struct sim_arm {
 
 static void joint_exp(const double axis[3], const double point[3], double q, sim_tf_t *T)
 {
-  sim_axis_angle_to_R(axis, q, T->R);
+  double w[3] = {axis[0] * q, axis[1] * q, axis[2] * q};
+  he_so3_exp(T->R, w);
   double Rr[3];
   sim_m3_mulv(T->R, point, Rr);
   sim_v3_sub(point, Rr, T->p);   /* p = (I - R) r */
@@ -93,7 +94,7 @@ void sim_tf_error(const sim_tf_t *a, const sim_tf_t *b, double e[6])
   sim_v3_sub(a->p, b->p, e);
   double dR[9];
   sim_m3_mul_bt(a->R, b->R, dR);
-  sim_R_to_rotvec(dR, e + 3);
+  he_so3_log(e + 3, dR);
 }
 
 int sim_arm_ik(const sim_arm_params_t *p, const sim_tf_t *T_goal, const double q_init[SIM_NJ],

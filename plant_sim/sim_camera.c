@@ -43,10 +43,8 @@ void sim_camera_reset(sim_camera_t *cam)
 
 void sim_camera_move(sim_camera_t *cam, const double dp[3], const double drot[3])
 {
-  /* the camera's axes (rows of R, in W) turn by B: R' = R B^T, as the config's bump */
-  double B[9];
-  sim_rotvec_to_R(drot, B);
-  sim_m3_mul_bt(cam->R, B, cam->R);
+  /* the camera's axes turn by drot about its centre, as the config's bump */
+  he_camera_turn(cam->R, cam->R, drot);
   sim_v3_add(cam->c, dp, cam->c);
   sim_camera_sync(cam);
 }

@@ -25,7 +25,7 @@ static void twist_displacement(const double V[6], double dt, sim_tf_t *D)
   const double *u0 = V, *w = V + 3;
   double th = sim_v3_norm(w);
   double wdt[3] = {w[0] * dt, w[1] * dt, w[2] * dt};
-  sim_rotvec_to_R(wdt, D->R);
+  he_so3_exp(D->R, wdt);
   if (th < 1e-12) {
     sim_v3_scale(dt, u0, D->p);
     return;
@@ -42,7 +42,7 @@ static void twist_displacement(const double V[6], double dt, sim_tf_t *D)
 static void static_pose(const sim_ctrl_t *c, double s, sim_tf_t *out)
 {
   double ws[3] = {c->s_w[0] * s, c->s_w[1] * s, c->s_w[2] * s}, Rd[9];
-  sim_rotvec_to_R(ws, Rd);
+  he_so3_exp(Rd, ws);
   double d[3], Rdd[3];
   sim_v3_sub(c->s_start.p, c->s_a, d);
   sim_m3_mulv(Rd, d, Rdd);
@@ -220,7 +220,7 @@ void sim_ctrl_update(sim_ctrl_t *c, int64_t now_us, const double m[SIM_NJ], bool
     for (int i = 0; i < 3; i++) e[i] *= s1;
     for (int i = 3; i < 6; i++) e[i] *= s2;
     double Rd[9];
-    sim_rotvec_to_R(e + 3, Rd);
+    he_so3_exp(Rd, e + 3);
     sim_m3_mul(Rd, X.R, c->ref.R);
     sim_v3_add(X.p, e, c->ref.p);
   }

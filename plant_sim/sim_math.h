@@ -1,10 +1,13 @@
-/* sim_math.h — the small fixed-size linear algebra plant_sim needs (3-vectors, 3x3 rotations,
- * rigid transforms, one dense solve). Header-only, no allocation. Matrices are row-major
+/* sim_math.h — the small fixed-size linear algebra plant_sim needs (3-vectors, 3x3 matrices,
+ * rigid transforms, one dense solve); rotations (exp, log, quaternions) are he/geom.h's.
+ * Header-only, no allocation. Matrices are row-major
  * double[9]; a rigid transform sim_tf_t maps x to R x + p. */
 #ifndef SIM_MATH_H
 #define SIM_MATH_H
 #include <math.h>
 #include <string.h>
+
+#include "he/geom.h"
 
 typedef struct {
   double R[9];   /* rotation, row-major */
@@ -60,74 +63,11 @@ static inline void sim_m3_identity(double O[9])
   memcpy(O, I, sizeof I);
 }
 
-/* Rodrigues: rotation by the rotation vector w (rad; axis * angle). */
-static inline void sim_rotvec_to_R(const double w[3], double R[9])
-{
-  double t = sim_v3_norm(w);
-  sim_m3_identity(R);
-  if (t < 1e-300) return;
-  double k[3] = {w[0] / t, w[1] / t, w[2] / t};
-  double s = sin(t), c = 1 - cos(t);
-  double K[9] = {0, -k[2], k[1], k[2], 0, -k[0], -k[1], k[0], 0}, KK[9];
-  sim_m3_mul(K, K, KK);
-  for (int i = 0; i < 9; i++) R[i] += s * K[i] + c * KK[i];
-}
-/* Rotation by angle (rad) about the unit axis u. */
-static inline void sim_axis_angle_to_R(const double u[3], double angle, double R[9])
-{
-  double w[3] = {u[0] * angle, u[1] * angle, u[2] * angle};
-  sim_rotvec_to_R(w, R);
-}
-/* Inverse of Rodrigues: the rotation vector of R (angle in [0, pi]). */
-static inline void sim_R_to_rotvec(const double R[9], double w[3])
-{
-  double c = (R[0] + R[4] + R[8] - 1) / 2;
-  c = c > 1 ? 1 : (c < -1 ? -1 : c);
-  double t = acos(c);
-  double v[3] = {R[7] - R[5], R[2] - R[6], R[3] - R[1]};
-  if (t < 1e-6) {
-    sim_v3_scale(0.5, v, w);
-    return;
-  }
-  if (t < M_PI - 1e-4) {
-    sim_v3_scale(t / (2 * sin(t)), v, w);
-    return;
-  }
-  /* near pi: axis from the diagonal of (R + I) / 2 = k k^T */
-  int i = (R[0] >= R[4] && R[0] >= R[8]) ? 0 : (R[4] >= R[8] ? 1 : 2);
-  double k[3];
-  k[i] = sqrt((R[4 * i] + 1) / 2);
-  for (int j = 0; j < 3; j++)
-    if (j != i) k[j] = (R[3 * i + j] + R[3 * j + i]) / (4 * k[i]);
-  if (sim_v3_dot(k, v) < 0) sim_v3_scale(-1, k, k);
-  sim_v3_scale(t, k, w);
-}
-/* Unit quaternion (w, x, y, z) of R, w >= 0. */
-static inline void sim_R_to_quat(const double R[9], double q[4])
-{
-  double tr = R[0] + R[4] + R[8];
-  if (tr > 0) {
-    double s = sqrt(tr + 1) * 2;
-    q[0] = s / 4; q[1] = (R[7] - R[5]) / s; q[2] = (R[2] - R[6]) / s; q[3] = (R[3] - R[1]) / s;
-  } else if (R[0] > R[4] && R[0] > R[8]) {
-    double s = sqrt(1 + R[0] - R[4] - R[8]) * 2;
-    q[0] = (R[7] - R[5]) / s; q[1] = s / 4; q[2] = (R[1] + R[3]) / s; q[3] = (R[2] + R[6]) / s;
-  } else if (R[4] > R[8]) {
-    double s = sqrt(1 + R[4] - R[0] - R[8]) * 2;
-    q[0] = (R[2] - R[6]) / s; q[1] = (R[1] + R[3]) / s; q[2] = s / 4; q[3] = (R[5] + R[7]) / s;
-  } else {
-    double s = sqrt(1 + R[8] - R[0] - R[4]) * 2;
-    q[0] = (R[3] - R[1]) / s; q[1] = (R[2] + R[6]) / s; q[2] = (R[5] + R[7]) / s; q[3] = s / 4;
-  }
-  if (q[0] < 0) for (int i = 0; i < 4; i++) q[i] = -q[i];
-  double n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-  for (int i = 0; i < 4; i++) q[i] /= n;
-}
 /* Rotation from roll-pitch-yaw (rad): R = Rz(yaw) Ry(pitch) Rx(roll). */
 static inline void sim_rpy_to_R(const double rpy[3], double R[9])
 {
   double x[3] = {rpy[0], 0, 0}, y[3] = {0, rpy[1], 0}, z[3] = {0, 0, rpy[2]}, Rx[9], Ry[9], Rz[9];
-  sim_rotvec_to_R(x, Rx); sim_rotvec_to_R(y, Ry); sim_rotvec_to_R(z, Rz);
+  he_so3_exp(Rx, x); he_so3_exp(Ry, y); he_so3_exp(Rz, z);
   sim_m3_mul(Ry, Rx, R);
   sim_m3_mul(Rz, R, R);
 }

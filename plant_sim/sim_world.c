@@ -234,7 +234,7 @@ void sim_world_arm_state(sim_world_t *w, handeye_arm_state_t *m, int64_t seq)
   double J[36];
   sim_arm_fk(sim_arm_params(w->arm), w->q, &T, J, NULL);
   memcpy(m->tool_p_mm, T.p, sizeof T.p);
-  sim_R_to_quat(T.R, m->tool_q);
+  he_R_to_quat(m->tool_q, T.R);
   for (int r = 0; r < 6; r++) {
     double s = 0;
     for (int c = 0; c < SIM_NJ; c++) s += J[r * 6 + c] * w->qd[c];
@@ -258,7 +258,7 @@ void sim_world_truth(sim_world_t *w, handeye_sim_truth_t *m, int64_t seq, int64_
   sim_tf_t T;
   sim_arm_true_tool(w->arm, &T, NULL, NULL);
   memcpy(m->tool_p_mm, T.p, sizeof T.p);
-  sim_R_to_quat(T.R, m->tool_q);
+  he_R_to_quat(m->tool_q, T.R);
   m->npoints = sim_scene_points(&w->scene, &T, w->pnames, w->pts, MAX_PTS);
   m->point_names = w->pname_ptr;
   m->points_mm = w->pts_ptr;
@@ -269,7 +269,7 @@ void sim_world_truth(sim_world_t *w, handeye_sim_truth_t *m, int64_t seq, int64_
   for (int i = 0; i < 2; i++) {
     const sim_camera_t *c = &w->cam[i];
     memcpy(m->cam_c_mm[i], c->c, sizeof c->c);
-    sim_R_to_quat(c->R, m->cam_q[i]);
+    he_R_to_quat(m->cam_q[i], c->R);
     m->cam_fx_px[i] = c->cfg.fx_px;
     m->cam_fy_px[i] = c->cfg.fy_px;
     m->cam_cx_px[i] = c->cfg.cx_px;

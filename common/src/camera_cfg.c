@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "he/config.h"
+#include "he/geom.h"
 
 #define O(f) offsetof(he_camera_cfg_t, f)
 #define CAM_ENTRIES(S)                                                                        \
@@ -68,59 +69,13 @@ int he_camera_cfg_load(he_camera_cfg_t *out, const char *path, const char *kind,
 }
 #undef O
 
-static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
-static void cross3(const double a[3], const double b[3], double o[3])
-{
-  o[0] = a[1] * b[2] - a[2] * b[1];
-  o[1] = a[2] * b[0] - a[0] * b[2];
-  o[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-/* Rodrigues: R = I + sin(t) K + (1 - cos(t)) K^2 for the rotation vector w (rad). */
-static void rotvec_matrix(const double w[3], double R[9])
-{
-  double t = norm3(w);
-  if (t < 1e-15) {
-    const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-    memcpy(R, I, sizeof I);
-    return;
-  }
-  double k[3] = {w[0] / t, w[1] / t, w[2] / t};
-  double K[9] = {0, -k[2], k[1], k[2], 0, -k[0], -k[1], k[0], 0};
-  double s = sin(t), c = 1 - cos(t);
-  for (int i = 0; i < 3; i++)
-    for (int j = 0; j < 3; j++) {
-      double kk = 0;
-      for (int m = 0; m < 3; m++) kk += K[i * 3 + m] * K[m * 3 + j];
-      R[i * 3 + j] = (i == j) + s * K[i * 3 + j] + c * kk;
-    }
-}
-
 int he_camera_cfg_pose(const he_camera_cfg_t *cfg, double c_mm[3], double R_WC[9])
 {
-  double z[3], x[3], y[3];
-  for (int i = 0; i < 3; i++) z[i] = cfg->look_at_mm[i] - cfg->c_mm[i];
-  double nz = norm3(z);
-  if (nz < 1e-9) return -1;
-  for (int i = 0; i < 3; i++) z[i] /= nz;
-  cross3(z, cfg->up, x);
-  double nx = norm3(x);
-  if (nx < 1e-9) return -1;
-  for (int i = 0; i < 3; i++) x[i] /= nx;
-  cross3(z, x, y);
-  double R0[9] = {x[0], x[1], x[2], y[0], y[1], y[2], z[0], z[1], z[2]};
-
-  /* bump: rotate the camera's axes (columns of R0^T) by B about the centre, then shift.
-   * Axes a' = B a, so rows of R are (B x)^T, (B y)^T, (B z)^T: R = R0 B^T. */
-  double w[3], B[9];
+  double R0[9], w[3];
+  if (he_look_at(R0, cfg->c_mm, cfg->look_at_mm, cfg->up) != 0) return -1;
+  /* the bump: the camera's axes turned about its centre, then shifted */
   for (int i = 0; i < 3; i++) w[i] = cfg->bump_rot_deg[i] * M_PI / 180.0;
-  rotvec_matrix(w, B);
-  for (int i = 0; i < 3; i++)
-    for (int j = 0; j < 3; j++) {
-      double s = 0;
-      for (int m = 0; m < 3; m++) s += R0[i * 3 + m] * B[j * 3 + m];
-      R_WC[i * 3 + j] = s;
-    }
+  he_camera_turn(R_WC, R0, w);
   for (int i = 0; i < 3; i++) c_mm[i] = cfg->c_mm[i] + cfg->bump_mm[i];
   return 0;
 }

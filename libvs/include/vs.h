@@ -87,7 +87,8 @@ int vs_camera_init(vs_camera_t *out, double fx, double fy, double cx, double cy,
 int vs_camera_init_unit(vs_camera_t *out, const double c[3], const double R[9]);
 
 /* Rotation rows of a camera at c looking at look_at with "up" fixing the roll, as
- * config/cameras.ini: z = unit(look_at - c), x = unit(z x up), y = z x x. R out row-major.
+ * config/cameras.ini: z = unit(look_at - c), x = unit(z x up), y = z x x. R out row-major
+ * (he/geom.h's he_look_at with libvs's return codes).
  * Returns 0, VS_E_ARG, VS_E_NONFINITE, or VS_E_DEGENERATE (look_at = c or axis parallel to up). */
 int vs_camera_look_at(double R[9], const double c[3], const double look_at[3], const double up[3]);
 
@@ -382,6 +383,24 @@ typedef struct {
 } vs_geometry_t;
 int vs_skill_error(double e[VS_MAX_ROWS], double *J_opt, int *rows_opt, vs_skill_kind_t kind,
                    const vs_rig_t *rig, const vs_geometry_t *geo, int xcam);
+
+/* The part of a skill's error its regulator can act on, e_c = J J^+ e, and the rest, the
+ * residual r = e - J J^+ e, with J^+ the pseudo-inverse vs_skill_step uses: of J's translation
+ * block (columns 0-2) for POSITION and HOLD (eq. 10: 4 rows, 3 translations, so stereo images
+ * that are not views of one point, e.g. setpoints built in each image, Figure 6, leave a
+ * residual no motion removes), of all of J otherwise, where J J^+ = I (square POSE and GAMMA,
+ * minimum-norm ALIGN*): e_c = e and r = 0 exactly. J: rows*6 row-major (vs_skill_step's J_opt),
+ * e: rows values. Returns 0, VS_E_ARG (NULL, rows not in 1..VS_MAX_ROWS, bad kind),
+ * VS_E_NONFINITE, or VS_E_SINGULAR (the block is rank-deficient: sigma_min <= 1e-12 sigma_max,
+ * or has fewer rows than columns for POSITION/HOLD); on an error *out is zeroed. */
+typedef struct {
+  int rows;               /* number of rows of e, e_c and r */
+  double e_c[VS_MAX_ROWS];/* J J^+ e */
+  double r[VS_MAX_ROWS];  /* e - J J^+ e */
+  double r_norm;          /* |r| */
+} vs_error_split_t;
+int vs_error_split(vs_error_split_t *out, vs_skill_kind_t kind, const double *J, const double *e,
+                   int rows);
 
 /* The images of a geometry (unit-focal, as the cameras of rig would see them): fills the
  * fields of *obs that skill kind reads (the others are zeroed). For simulators and tests.

@@ -161,19 +161,7 @@ int vs_camera_init_unit(vs_camera_t *out, const double c[3], const double R[9]) 
 int vs_camera_look_at(double R[9], const double c[3], const double look_at[3], const double up[3]) {
   if (!R || !c || !look_at || !up) return VS_E_ARG;
   if (!fin3(c) || !fin3(look_at) || !fin3(up)) return VS_E_NONFINITE;
-  V3 z = v3(look_at) - v3(c);
-  if (z.norm() < 1e-12) return VS_E_DEGENERATE;
-  z.normalize();
-  V3 x = z.cross(v3(up));
-  if (x.norm() < 1e-9 * v3(up).norm() || v3(up).norm() == 0) return VS_E_DEGENERATE;
-  x.normalize();
-  V3 y = z.cross(x);
-  M3 Rm;
-  Rm.row(0) = x;
-  Rm.row(1) = y;
-  Rm.row(2) = z;
-  putm3(R, Rm);
-  return VS_OK;
+  return he_look_at(R, c, look_at, up) == 0 ? VS_OK : VS_E_DEGENERATE;
 }
 
 int vs_camera_pixel_to_point(double p[2], const vs_camera_t *cam, double u_px, double v_px) {

@@ -6,6 +6,7 @@
 #endif
 #include <Eigen/Dense>
 #include <cmath>
+#include "he/geom.h"
 #include "vs.h"
 
 namespace vs {
@@ -43,11 +44,11 @@ inline M3 sk(const V3 &v) {
 inline M3 camR(const vs_camera_t &c) { return m3(c.R); }
 inline V3 camC(const vs_camera_t &c) { return v3(c.c); }
 
-// Rodrigues: rotation by angle |r| about r.
+// Exp: rotation by angle |r| about r (he/geom.h).
 inline M3 rotvec(const V3 &r) {
-  double th = r.norm();
-  if (th < 1e-300) return M3::Identity();
-  return Eigen::AngleAxisd(th, r / th).toRotationMatrix();
+  double w[3] = {r.x(), r.y(), r.z()}, R[9];
+  he_so3_exp(R, w);
+  return m3(R);
 }
 
 // eq. 1 with its Jacobian d p / d P (2x3).

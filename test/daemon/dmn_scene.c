@@ -5,17 +5,7 @@
 #include <string.h>
 
 #include "he/camera_cfg.h"
-
-static void rotvec(const double r[3], double R[9])
-{
-  double th = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-  double k[3] = {0, 0, 1};
-  if (th > 0) for (int i = 0; i < 3; i++) k[i] = r[i] / th;
-  double c = cos(th), s = sin(th), v = 1 - c;
-  R[0] = c + k[0] * k[0] * v;        R[1] = k[0] * k[1] * v - k[2] * s; R[2] = k[0] * k[2] * v + k[1] * s;
-  R[3] = k[1] * k[0] * v + k[2] * s; R[4] = c + k[1] * k[1] * v;        R[5] = k[1] * k[2] * v - k[0] * s;
-  R[6] = k[2] * k[0] * v - k[1] * s; R[7] = k[2] * k[1] * v + k[0] * s; R[8] = c + k[2] * k[2] * v;
-}
+#include "he/geom.h"
 
 static void matvec(const double R[9], const double x[3], double y[3])
 {
@@ -37,15 +27,8 @@ int sc_rig_load(vs_rig_t *rig, const char *path, double shift_mm, double rot_deg
       double d = shift_mm / sqrt(3.0);
       c[0] += d; c[1] += d; c[2] -= d;
       /* camera rotated about the vertical: R_new = R Rz^T (rows are camera axes in W) */
-      double Rz[9], Rn[9];
       double r[3] = {0, 0, rot_deg * M_PI / 180.0};
-      rotvec(r, Rz);
-      for (int a = 0; a < 3; a++)
-        for (int b = 0; b < 3; b++) {
-          Rn[3 * a + b] = 0;
-          for (int k = 0; k < 3; k++) Rn[3 * a + b] += R[3 * a + k] * Rz[3 * b + k];
-        }
-      memcpy(R, Rn, sizeof R);
+      he_camera_turn(R, R, r);
     }
     if (vs_camera_init(&rig->cam[i], cfg.fx_px, cfg.fy_px, cfg.cx_px, cfg.cy_px, cfg.k1, cfg.k2,
                        cfg.p1, cfg.p2, c, R) != 0)
@@ -164,7 +147,7 @@ void sc_tool_move(sc_scene_t *s, const double r[3], const double c_in[3], const 
 {
   const double c[3] = {c_in[0], c_in[1], c_in[2]};   /* c_in may be one of the tool points */
   double R[9];
-  rotvec(r, R);
+  he_so3_exp(R, r);
   for (int i = 0; i < s->ntool; i++) {
     double d[3] = {s->tool[i][0] - c[0], s->tool[i][1] - c[1], s->tool[i][2] - c[2]}, y[3];
     matvec(R, d, y);

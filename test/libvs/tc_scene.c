@@ -36,46 +36,15 @@ int tc_rig_load(vs_rig_t *rig, int size[2][2], const char *kind) {
 }
 
 void tc_cam_perturb(vs_camera_t *c, const double dc[3], const double rot[3], double f) {
-  double B[9], R[9];
-  tl_rotvec(B, rot);
-  for (int i = 0; i < 3; i++)
-    for (int j = 0; j < 3; j++) {
-      double s = 0;
-      for (int k = 0; k < 3; k++) s += c->R[3 * i + k] * B[3 * j + k];
-      R[3 * i + j] = s;  /* rows = axes turned by B: R B^T */
-    }
-  memcpy(c->R, R, sizeof R);
+  he_camera_turn(c->R, c->R, rot);
   for (int i = 0; i < 3; i++) c->c[i] += dc[i];
   c->fx *= f;
   c->fy *= f;
 }
 
-void tc_quat_to_R(double R[9], const double q[4]) {
-  double n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-  double w = q[0] / n, x = q[1] / n, y = q[2] / n, z = q[3] / n;
-  R[0] = 1 - 2 * (y * y + z * z); R[1] = 2 * (x * y - w * z);     R[2] = 2 * (x * z + w * y);
-  R[3] = 2 * (x * y + w * z);     R[4] = 1 - 2 * (x * x + z * z); R[5] = 2 * (y * z - w * x);
-  R[6] = 2 * (x * z - w * y);     R[7] = 2 * (y * z + w * x);     R[8] = 1 - 2 * (x * x + y * y);
-}
-
-void tc_R_to_quat(double q[4], const double R[9]) {
-  /* Shepperd: the largest of w, x, y, z first */
-  double t = R[0] + R[4] + R[8], d[4] = {t, R[0] - R[4] - R[8], R[4] - R[0] - R[8], R[8] - R[0] - R[4]};
-  int k = 0;
-  for (int i = 1; i < 4; i++)
-    if (d[i] > d[k]) k = i;
-  double s = sqrt(1 + d[k]) * 2;
-  if (k == 0) { q[0] = s / 4; q[1] = (R[7] - R[5]) / s; q[2] = (R[2] - R[6]) / s; q[3] = (R[3] - R[1]) / s; }
-  if (k == 1) { q[0] = (R[7] - R[5]) / s; q[1] = s / 4; q[2] = (R[1] + R[3]) / s; q[3] = (R[2] + R[6]) / s; }
-  if (k == 2) { q[0] = (R[2] - R[6]) / s; q[1] = (R[1] + R[3]) / s; q[2] = s / 4; q[3] = (R[5] + R[7]) / s; }
-  if (k == 3) { q[0] = (R[3] - R[1]) / s; q[1] = (R[2] + R[6]) / s; q[2] = (R[5] + R[7]) / s; q[3] = s / 4; }
-  if (q[0] < 0)
-    for (int i = 0; i < 4; i++) q[i] = -q[i];
-}
-
 void tc_world(double P[3], const vs_calib_pose_t *pose, const double X[3]) {
   double R[9];
-  tc_quat_to_R(R, pose->q);
+  he_quat_to_R(R, pose->q);
   tl_matvec(P, R, X);
   for (int i = 0; i < 3; i++) P[i] += pose->p_mm[i];
 }
@@ -124,10 +93,7 @@ void tc_rel_rotvec(double r[3], const double Ra[9], const double Rb[9]) {
       for (int k = 0; k < 3; k++) s += Rb[3 * i + k] * Ra[3 * j + k];
       M[3 * i + j] = s;
     }
-  double q[4];
-  tc_R_to_quat(q, M);
-  double sn = sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3]), th = 2 * atan2(sn, q[0]);
-  for (int i = 0; i < 3; i++) r[i] = sn > 1e-15 ? q[1 + i] / sn * th : 0;
+  he_so3_log(r, M);
 }
 
 int tc_path_frames(vs_calib_pose_t *out, int max, const vs_calib_pose_t *start,
@@ -137,15 +103,15 @@ int tc_path_frames(vs_calib_pose_t *out, int max, const vs_calib_pose_t *start,
   for (int k = 0; k <= n; k++) {
     const vs_calib_pose_t *b = k < n ? &poses[k] : start;
     double Ra[9], Rb[9], r[3], d[3];
-    tc_quat_to_R(Ra, a->q);
-    tc_quat_to_R(Rb, b->q);
+    he_quat_to_R(Ra, a->q);
+    he_quat_to_R(Rb, b->q);
     tc_rel_rotvec(r, Ra, Rb);
     for (int i = 0; i < 3; i++) d[i] = b->p_mm[i] - a->p_mm[i];
     double T = fmax(tl_norm(d) / v, tl_norm(r) / w);
     int steps = (int)ceil(T * hz);
     for (int s = 1; s <= steps && m < max; s++) {
       double t = (double)s / steps, rt[3] = {r[0] * t, r[1] * t, r[2] * t}, B[9], R[9];
-      tl_rotvec(B, rt);
+      he_so3_exp(B, rt);
       for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
           double sum = 0;
@@ -153,7 +119,7 @@ int tc_path_frames(vs_calib_pose_t *out, int max, const vs_calib_pose_t *start,
           R[3 * i + j] = sum;
         }
       for (int i = 0; i < 3; i++) out[m].p_mm[i] = a->p_mm[i] + t * d[i];
-      tc_R_to_quat(out[m].q, R);
+      he_R_to_quat(out[m].q, R);
       m++;
     }
     a = b;

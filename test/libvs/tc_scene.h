@@ -35,7 +35,4 @@ int tc_path_frames(vs_calib_pose_t *out, int max, const vs_calib_pose_t *start,
                    const vs_calib_pose_t *poses, int n, double v, double w, double hz);
 /* The rotation vector of Rb Ra^T (rad). */
 void tc_rel_rotvec(double r[3], const double Ra[9], const double Rb[9]);
-/* Quaternion (w, x, y, z) <-> row-major rotation. */
-void tc_quat_to_R(double R[9], const double q[4]);
-void tc_R_to_quat(double q[4], const double R[9]);
 #endif

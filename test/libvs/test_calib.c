@@ -95,7 +95,7 @@ static void pert_c(jcase_t *c, int col, double h) {
 static void pert_rot(jcase_t *c, int col, double h) {
   double d[3] = {0, 0, 0}, E[9], R[9];
   d[col] = h;
-  tl_rotvec(E, d);
+  he_so3_exp(E, d);
   for (int i = 0; i < 3; i++)
     for (int j = 0; j < 3; j++) {
       double s = 0;
@@ -158,7 +158,7 @@ static void place_at_pixel(jcase_t *c, double u, double v, double d) {
   double x = (u - c->cam.cx) / c->cam.fx, y = (v - c->cam.cy) / c->cam.fy, P[3], QX[3], Q[9];
   for (int a = 0; a < 3; a++)
     P[a] = c->cam.c[a] + d * (x * c->cam.R[a] + y * c->cam.R[3 + a] + c->cam.R[6 + a]);
-  tc_quat_to_R(Q, c->pose.q);
+  he_quat_to_R(Q, c->pose.q);
   tl_matvec(QX, Q, c->X);
   for (int a = 0; a < 3; a++) c->pose.p_mm[a] = P[a] - QX[a];
 }
@@ -175,7 +175,7 @@ START_TEST(test_calib__jacobian_blocks_vs_central_differences) {
   check_case(&c);
   /* tiny angles: camera and tool turned by 1e-9 rad */
   double r9[3] = {1e-9, -2e-9, 0.5e-9}, R9[9];
-  tl_rotvec(R9, r9);
+  he_so3_exp(R9, r9);
   c.name = "tiny angles";
   init_cam(&c.cam, 800, 0, 0, 0, 0, c0, R9);
   c.pose = (vs_calib_pose_t){{10, -20, 600}, {1, 0.5e-9, 1e-9, -0.25e-9}};
@@ -200,7 +200,7 @@ START_TEST(test_calib__jacobian_blocks_vs_central_differences) {
   for (int k = 0; k < 50; k++) {
     double rv[3], R[9], ax[3], q[4];
     for (int a = 0; a < 3; a++) rv[a] = tl_uniform(&rng, -0.3, 0.3);
-    tl_rotvec(R, rv);
+    he_so3_exp(R, rv);
     double cc[3] = {tl_uniform(&rng, -50, 50), tl_uniform(&rng, -50, 50), tl_uniform(&rng, -50, 50)};
     c.name = "random";
     init_cam(&c.cam, tl_uniform(&rng, 400, 1500), tl_uniform(&rng, -0.3, 0.3),

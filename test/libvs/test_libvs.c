@@ -316,7 +316,7 @@ START_TEST(test_estimate__sequential_estimators_converge_under_noise) {
     memcpy(Ld, g.line_d[0], sizeof Ld);
     memcpy(Lv, g.line_v[0], sizeof Lv);
     double rv[3] = {0.1, -0.12, 0.05}, Rr[9];
-    tl_rotvec(Rr, rv);
+    he_so3_exp(Rr, rv);
     tl_matvec(Lh, Rr, Lv);
     vs_twist_t lw = {{0, 0, 0}, {0.01, 0.02, -0.01}, {350, 0, 170}};
     double angsum = 0;
@@ -360,7 +360,7 @@ START_TEST(test_estimate__centre_of_rotation_and_tool_offset) {
       rv[i] *= th;
       a[i] = tl_uniform(&r, -500, 500);
     }
-    tl_rotvec(Om, rv);
+    he_so3_exp(Om, rv);
     int np = 3 + n % 4;
     double PF[21], PW[21];
     for (int k = 0; k < np; k++) {

@@ -31,16 +31,6 @@ void tl_cross(double o[3], const double a[3], const double b[3]) {
   memcpy(o, t, sizeof t);
 }
 double tl_norm(const double a[3]) { return sqrt(tl_dot(a, a)); }
-void tl_rotvec(double R[9], const double r[3]) {
-  double th = tl_norm(r);
-  double k[3] = {0, 0, 1};
-  if (th > 0)
-    for (int i = 0; i < 3; i++) k[i] = r[i] / th;
-  double c = cos(th), s = sin(th), v = 1 - c;
-  R[0] = k[0] * k[0] * v + c;        R[1] = k[0] * k[1] * v - k[2] * s; R[2] = k[0] * k[2] * v + k[1] * s;
-  R[3] = k[1] * k[0] * v + k[2] * s; R[4] = k[1] * k[1] * v + c;        R[5] = k[1] * k[2] * v - k[0] * s;
-  R[6] = k[2] * k[0] * v - k[1] * s; R[7] = k[2] * k[1] * v + k[0] * s; R[8] = k[2] * k[2] * v + c;
-}
 void tl_matvec(double o[3], const double R[9], const double v[3]) {
   double t[3];
   for (int i = 0; i < 3; i++) t[i] = R[3 * i] * v[0] + R[3 * i + 1] * v[1] + R[3 * i + 2] * v[2];
@@ -48,14 +38,14 @@ void tl_matvec(double o[3], const double R[9], const double v[3]) {
 }
 void tl_move_point(double X[3], const vs_twist_t *tw, double dt) {
   double r[3] = {tw->w[0] * dt, tw->w[1] * dt, tw->w[2] * dt}, R[9], d[3];
-  tl_rotvec(R, r);
+  he_so3_exp(R, r);
   for (int i = 0; i < 3; i++) d[i] = X[i] - tw->a[i];
   tl_matvec(d, R, d);
   for (int i = 0; i < 3; i++) X[i] = tw->a[i] + d[i] + dt * tw->u[i];
 }
 void tl_move_dir(double V[3], const vs_twist_t *tw, double dt) {
   double r[3] = {tw->w[0] * dt, tw->w[1] * dt, tw->w[2] * dt}, R[9];
-  tl_rotvec(R, r);
+  he_so3_exp(R, r);
   tl_matvec(V, R, V);
 }
 void tl_motion_random(tl_motion_t *m, tl_rng_t *r, const double c[3], double t_max, double rot_max) {
@@ -63,7 +53,7 @@ void tl_motion_random(tl_motion_t *m, tl_rng_t *r, const double c[3], double t_m
   tl_unit(r, k);
   double th = tl_uniform(r, 0, rot_max);
   for (int i = 0; i < 3; i++) k[i] *= th;
-  tl_rotvec(m->R, k);
+  he_so3_exp(m->R, k);
   tl_unit(r, d);
   double t = tl_uniform(r, 0, t_max);
   for (int i = 0; i < 3; i++) {
@@ -95,15 +85,8 @@ void tl_rig_lab(vs_rig_t *rig) {
 }
 void tl_rig_perturb(vs_rig_t *out, const vs_rig_t *in, int cam, const double rot[3], const double shift[3]) {
   *out = *in;
-  double B[9], R[9], c[3];
-  tl_rotvec(B, rot);
-  /* camera axes (rows of R) rotated by B: R' = R B^T */
-  for (int i = 0; i < 3; i++)
-    for (int j = 0; j < 3; j++) {
-      double s = 0;
-      for (int k = 0; k < 3; k++) s += in->cam[cam].R[3 * i + k] * B[3 * j + k];
-      R[3 * i + j] = s;
-    }
+  double R[9], c[3];
+  he_camera_turn(R, in->cam[cam].R, rot);
   for (int i = 0; i < 3; i++) c[i] = in->cam[cam].c[i] + shift[i];
   vs_camera_init_unit(&out->cam[cam], c, R);
 }

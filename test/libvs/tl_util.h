@@ -1,8 +1,10 @@
-/* Helpers of test_libvs: seeded random numbers, small vector math, rigs and scenes. */
+/* Helpers of test_libvs: seeded random numbers, small vector math, rigs and scenes (rotations
+ * are he/geom.h's). */
 #ifndef TL_UTIL_H
 #define TL_UTIL_H
 #include <stdint.h>
 
+#include "he/geom.h"
 #include "vs.h"
 
 typedef struct {
@@ -16,7 +18,6 @@ void tl_unit(tl_rng_t *r, double v[3]);
 double tl_dot(const double a[3], const double b[3]);
 void tl_cross(double o[3], const double a[3], const double b[3]);
 double tl_norm(const double a[3]);
-void tl_rotvec(double R[9], const double r[3]);          /* Rodrigues, row-major */
 void tl_matvec(double o[3], const double R[9], const double v[3]);
 /* rigid motion of a tool by a twist (u, w about a) over dt, exactly: X <- a + R(X - a) + dt u */
 void tl_move_point(double X[3], const vs_twist_t *tw, double dt);

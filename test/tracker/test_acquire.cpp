@@ -18,6 +18,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "he/geom.h"
 #include "he/time.h"
 #include "scene.h"
 #include "trk_acquire.h"
@@ -115,10 +116,9 @@ void nominal(const Off &o, vs_camera_t cams[2])
   }
   vs_camera_t &k = cams[o.cam];
   double n = std::sqrt(o.axis[0] * o.axis[0] + o.axis[1] * o.axis[1] + o.axis[2] * o.axis[2]);
-  double rv[3], B[9], R[9], c[3];
+  double rv[3], R[9], c[3];
   for (int i = 0; i < 3; i++) rv[i] = o.axis[i] / n * o.rot_deg * kPi / 180;
-  sim_rotvec_to_R(rv, B);
-  sim_m3_mul_bt(k.R, B, R);
+  he_camera_turn(R, k.R, rv);
   for (int i = 0; i < 3; i++) c[i] = k.c[i] + o.dp_mm[i];
   ck_assert_int_eq(vs_camera_init(&k, k.fx, k.fy, k.cx, k.cy, k.k1, k.k2, k.p1, k.p2, c, R), 0);
 }

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "he/geom.h"
 #include "vs.h"
 
 static const char *HELP =
@@ -129,26 +130,21 @@ static void rig_make(vs_rig_t *rig, double baseline, double rot_rad) {
   }
 }
 
-static void rotvec(double R[9], const double w[3], double dt) {
-  double r[3] = {w[0] * dt, w[1] * dt, w[2] * dt}, th = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-  double k[3] = {0, 0, 1};
-  if (th > 0)
-    for (int i = 0; i < 3; i++) k[i] = r[i] / th;
-  double c = cos(th), s = sin(th), v = 1 - c;
-  R[0] = k[0] * k[0] * v + c;        R[1] = k[0] * k[1] * v - k[2] * s; R[2] = k[0] * k[2] * v + k[1] * s;
-  R[3] = k[1] * k[0] * v + k[2] * s; R[4] = k[1] * k[1] * v + c;        R[5] = k[1] * k[2] * v - k[0] * s;
-  R[6] = k[2] * k[0] * v - k[1] * s; R[7] = k[2] * k[1] * v + k[0] * s; R[8] = k[2] * k[2] * v + c;
+/* The rotation of the angular velocity w (rad/s) over DT. */
+static void turn_dt(double R[9], const double w[3]) {
+  double r[3] = {w[0] * DT, w[1] * DT, w[2] * DT};
+  he_so3_exp(R, r);
 }
 static void move_point(double X[3], const vs_twist_t *tw) {
   double R[9], d[3];
-  rotvec(R, tw->w, DT);
+  turn_dt(R, tw->w);
   for (int i = 0; i < 3; i++) d[i] = X[i] - tw->a[i];
   for (int i = 0; i < 3; i++)
     X[i] = tw->a[i] + R[3 * i] * d[0] + R[3 * i + 1] * d[1] + R[3 * i + 2] * d[2] + DT * tw->u[i];
 }
 static void move_dir(double V[3], const vs_twist_t *tw) {
   double R[9], d[3] = {V[0], V[1], V[2]};
-  rotvec(R, tw->w, DT);
+  turn_dt(R, tw->w);
   for (int i = 0; i < 3; i++) V[i] = R[3 * i] * d[0] + R[3 * i + 1] * d[1] + R[3 * i + 2] * d[2];
 }
 
