@@ -1,4 +1,5 @@
-/* test_common — the shared process scaffolding: config tables, channel names, command line. */
+/* test_common — the shared process scaffolding: config tables, channel names, command line;
+ * and the geometry core (suite geom, test_geom.c). */
 #include <check.h>
 #include <math.h>
 #include <stdbool.h>
@@ -12,6 +13,7 @@
 #include "he/channels.h"
 #include "he/config.h"
 #include "he/proc.h"
+#include "test_geom.h"
 
 typedef struct {
   int rate;
@@ -195,6 +197,7 @@ int main(void)
   tcase_add_test(tc, test_args__common_options);
   suite_add_tcase(s, tc);
   SRunner *sr = srunner_create(s);
+  srunner_add_suite(sr, geom_suite());
   srunner_run_all(sr, CK_ENV);
   int failed = srunner_ntests_failed(sr);
   srunner_free(sr);

@@ -183,15 +183,11 @@ class Config(unittest.TestCase):
         path = os.path.join(H.ROOT, "config", "cameras.ini")
         nom = demo.nominal_rotations(path)
 
-        def quat(R):                     # rotation matrix -> (w, x, y, z)
-            w = math.sqrt(max(0.0, 1 + R[0][0] + R[1][1] + R[2][2])) / 2
-            return [w, (R[2][1] - R[1][2]) / (4 * w), (R[0][2] - R[2][0]) / (4 * w),
-                    (R[1][0] - R[0][1]) / (4 * w)]
         c1, R1 = nom[1]
-        turn = geom.rotvec_matrix(np.radians([0, 0, 2.5]))
         truth = types.SimpleNamespace(
             cam_c_mm=[list(nom[0][0]), list(np.add(c1, [10, 18, -5]))],
-            cam_q=[quat(nom[0][1]), quat(R1 @ turn.T)])
+            cam_q=[geom.matrix_quat(nom[0][1]),
+                   geom.matrix_quat(geom.camera_turn(R1, np.radians([0, 0, 2.5])))])
         offs = camera_offsets(truth, path)
         self.assertEqual(len(offs), 2)
         self.assertAlmostEqual(offs[0][0], 0.0)

@@ -26,21 +26,13 @@ XVFB = ["xvfb-run", "-a", "-s", "-screen 0 1920x1080x24"]
 from handeye import (ack_t, feature_t, features_t, sim_truth_t, skill_request_t,  # noqa: E402
                      status_t, tracker_command_t)
 import lcm  # noqa: E402
-
-
-def quat_to_R(q):
-    w, x, y, z = q
-    return [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+from hetools import geom  # noqa: E402
 
 
 def project(t, cam, p):
     """Pixel of world point p in TRUE camera cam (the default cameras have no distortion)."""
-    R, c = quat_to_R(t.cam_q[cam]), t.cam_c_mm[cam]
-    d = [p[i] - c[i] for i in range(3)]
-    x, y, z = (sum(R[r][k] * d[k] for k in range(3)) for r in range(3))
-    return (t.cam_fx_px[cam] * x / z + t.cam_cx_px[cam], t.cam_fy_px[cam] * y / z + t.cam_cy_px[cam])
+    return geom.project(geom.quat_matrix(t.cam_q[cam]), t.cam_c_mm[cam], t.cam_fx_px[cam],
+                        t.cam_fy_px[cam], t.cam_cx_px[cam], t.cam_cy_px[cam], p)
 
 
 class Lab:

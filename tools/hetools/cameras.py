@@ -61,8 +61,7 @@ def perturb(src, dst, shift_mm, rot_deg, focal):
         d = sgn * (R[0] + R[1]) / math.sqrt(2.0)
         c2 = np.asarray(c) + shift_mm * d
         axis = sgn * (R[0] - 0.5 * R[1])
-        turn = geom.rotvec_matrix(np.radians(rot_deg) * axis / np.linalg.norm(axis))
-        R2 = R @ turn.T
+        R2 = geom.camera_turn(R, np.radians(rot_deg) * axis / np.linalg.norm(axis))
         intr = dict(intr, fx_px=intr["fx_px"] * focal, fy_px=intr["fy_px"] * focal)
         out.append(section_text(f"nominal.camera{i}", c2, R2, intr))
     # the true cameras as the source has them

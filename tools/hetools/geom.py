@@ -1,8 +1,8 @@
 """The tools' geometry (numpy), the same conventions as libvs (libvs/include/vs.h) and
 config/cameras.ini: rotation matrices row-major with rows x (image right), y (image down),
 z (optical axis) for cameras; unit quaternions (w, x, y, z) as arm_state_t and sim_truth_t
-carry them; rotation vectors in rad. test_system_config checks these against libvs's results
-on shared cases."""
+carry them; rotation vectors in rad. It is common/include/he/geom.h in Python, the same
+formulas: test/common/test_geom.py checks the two against each other on shared cases."""
 import math
 
 import numpy as np
@@ -10,32 +10,91 @@ import numpy as np
 
 def look_at(c, look, up):
     """Rows x, y, z of R (world -> camera) as config/cameras.ini builds them (eq. 1):
-    z = unit(look - c), x = unit(z x up), y = z x x."""
+    z = unit(look - c), x = unit(z x up), y = z x x. ValueError if |look - c| <= 1e-9 mm,
+    |z x up| <= 1e-9 |up| (the axis along up, or up = 0) or an input is not finite."""
     z = np.subtract(look, c).astype(float)
-    z /= np.linalg.norm(z)
+    up = np.asarray(up, float)
+    nz, nu = float(np.linalg.norm(z)), float(np.linalg.norm(up))
+    if not (nz > 1e-9 and math.isfinite(nz) and math.isfinite(nu)):
+        raise ValueError("look_at: the target is at the camera centre, or not finite")
+    z /= nz
     x = np.cross(z, up)
-    x /= np.linalg.norm(x)
+    nx = float(np.linalg.norm(x))
+    if not nx > 1e-9 * nu:
+        raise ValueError("look_at: the optical axis is along up (or up is zero)")
+    x /= nx
     y = np.cross(z, x)
     return np.array([x, y, z])
 
 
-def rotvec_matrix(rv):
-    """Rodrigues: the rotation by |rv| rad about rv."""
-    rv = np.asarray(rv, float)
-    th = float(np.linalg.norm(rv))
-    if th < 1e-15:
-        return np.eye(3)
-    k = rv / th
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + math.sin(th) * K + (1 - math.cos(th)) * K @ K
+def so3_exp(w):
+    """Exp: the rotation by |w| rad about w (Rodrigues), with Taylor terms below 1e-4 rad."""
+    w = np.asarray(w, float)
+    t2 = float(w @ w)
+    t = math.sqrt(t2)
+    if t < 1e-4:
+        a, b = 1 - t2 / 6 * (1 - t2 / 20), 0.5 - t2 / 24 * (1 - t2 / 30)
+    else:
+        h = math.sin(t / 2)
+        a, b = math.sin(t) / t, 2 * h * h / t2
+    K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+    return np.eye(3) * (1 - b * t2) + a * K + b * np.outer(w, w)
+
+
+def so3_log(R):
+    """Log: the rotation vector (rad, angle in [0, pi]) of the rotation R. Beyond pi/2 the axis
+    comes from the symmetric part (at exactly pi either sign is a valid answer)."""
+    R = np.asarray(R, float)
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    c = (R[0, 0] + R[1, 1] + R[2, 2] - 1) / 2
+    nv = float(np.linalg.norm(v))
+    t = math.atan2(nv / 2, c)
+    if c > 0:
+        return v * (t / nv if nv > 0 else 0.5)
+    i = 0 if R[0, 0] >= R[1, 1] and R[0, 0] >= R[2, 2] else (1 if R[1, 1] >= R[2, 2] else 2)
+    d = 1 - c
+    k = np.empty(3)
+    k[i] = math.sqrt(max((R[i, i] - c) / d, 0.0))
+    for j in range(3):
+        if j != i:
+            k[j] = (R[i, j] + R[j, i]) / (2 * d * k[i])
+    s = t / float(np.linalg.norm(k))
+    return -s * k if k @ v < 0 else s * k
 
 
 def quat_matrix(q):
-    """The rotation matrix of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    """The rotation matrix of a quaternion (w, x, y, z), normalised here (not zero)."""
+    w, x, y, z = (float(a) for a in q)
+    s = 2 / (w * w + x * x + y * y + z * z)
+    return np.array([[1 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)],
+                     [s * (x * y + w * z), 1 - s * (x * x + z * z), s * (y * z - w * x)],
+                     [s * (x * z - w * y), s * (y * z + w * x), 1 - s * (x * x + y * y)]])
+
+
+def matrix_quat(R):
+    """The unit quaternion (w, x, y, z) of the rotation R, w >= 0 (Shepperd)."""
+    R = np.asarray(R, float)
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0:
+        s = math.sqrt(tr + 1) * 2
+        o = [s / 4, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = math.sqrt(1 + R[0, 0] - R[1, 1] - R[2, 2]) * 2
+        o = [(R[2, 1] - R[1, 2]) / s, s / 4, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
+    elif R[1, 1] > R[2, 2]:
+        s = math.sqrt(1 + R[1, 1] - R[0, 0] - R[2, 2]) * 2
+        o = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, s / 4, (R[1, 2] + R[2, 1]) / s]
+    else:
+        s = math.sqrt(1 + R[2, 2] - R[0, 0] - R[1, 1]) * 2
+        o = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, s / 4]
+    n = math.sqrt(sum(a * a for a in o))
+    return [a / (-n if o[0] < 0 else n) for a in o]
+
+
+def camera_turn(R, w):
+    """The camera R with its axes turned by the rotation vector w (W, rad) about its centre:
+    R Exp(w)^T (config/cameras.ini's bump_rot_deg)."""
+    return np.asarray(R, float) @ so3_exp(w).T
 
 
 def q_mul(a, b):
@@ -51,12 +110,7 @@ def q_conj(q):
 
 def q_rotvec(q):
     """The rotation vector (rad) of a unit quaternion, angle in [0, pi]."""
-    w, x, y, z = q if q[0] >= 0 else (-q[0], -q[1], -q[2], -q[3])
-    s = math.sqrt(x * x + y * y + z * z)
-    if s < 1e-15:
-        return (2 * x, 2 * y, 2 * z)
-    ang = 2 * math.atan2(s, w)
-    return (x / s * ang, y / s * ang, z / s * ang)
+    return tuple(float(a) for a in so3_log(quat_matrix(q)))
 
 
 def q_slerp(a, b, t):
@@ -76,8 +130,7 @@ def q_slerp(a, b, t):
 
 def rotation_angle_deg(Ra, Rb):
     """The angle (deg) of the rotation between two rotation matrices."""
-    c = (np.trace(np.asarray(Ra) @ np.asarray(Rb).T) - 1.0) / 2.0
-    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+    return math.degrees(float(np.linalg.norm(so3_log(np.asarray(Ra) @ np.asarray(Rb).T))))
 
 
 def project(R, c, fx, fy, cx, cy, p):

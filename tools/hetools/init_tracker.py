@@ -27,7 +27,7 @@ import sys
 import tempfile
 import time
 
-from hetools import channels, command, lcmutil, paths, req, rundir
+from hetools import channels, command, geom, lcmutil, paths, req, rundir
 
 NEIGHBOURS = {"bl": ("br", "tl"), "br": ("bl", "tr"), "tl": ("tr", "bl"), "tr": ("tl", "br")}
 JOG_MM = (0.0, 0.0, 4.0)      # up: seen across both cameras' rays, away from the table
@@ -39,24 +39,11 @@ def log(text):
 
 # ---- the simulator's truth (--from-truth, --score) ------------------------------------------
 
-def quat_to_R(q):
-    """Unit quaternion (w, x, y, z) -> row-major 3x3 rotation (list of rows)."""
-    w, x, y, z = q
-    return [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
-
-
 def project(truth, cam, p):
     """Pixel (u, v) of world point p (mm) in TRUE camera cam (eq. 1 + intrinsics), or None."""
-    R = quat_to_R(truth.cam_q[cam])
-    c = truth.cam_c_mm[cam]
-    d = [p[i] - c[i] for i in range(3)]
-    x, y, z = (sum(R[r][k] * d[k] for k in range(3)) for r in range(3))
-    if z <= 1e-6:
-        return None
-    return (truth.cam_fx_px[cam] * x / z + truth.cam_cx_px[cam],
-            truth.cam_fy_px[cam] * y / z + truth.cam_cy_px[cam])
+    return geom.project(geom.quat_matrix(truth.cam_q[cam]), truth.cam_c_mm[cam],
+                        truth.cam_fx_px[cam], truth.cam_fy_px[cam], truth.cam_cx_px[cam],
+                        truth.cam_cy_px[cam], p)
 
 
 def corner_commands(truth, objects=None, width=640, height=480, margin=12):

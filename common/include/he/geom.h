@@ -1,7 +1,7 @@
 /* he/geom.h — the project's one geometry: rotations (SO(3) exp and log, unit quaternions) and
  * the camera look-at, in C with libm only (library hegeom). libvs, hecommon, the plant, the
  * tools and the tests call these; tools/hetools/geom.py is the same in Python, and
- * test/common/test_geom_py.py checks the two against each other.
+ * test/common/test_geom.py checks the two against each other.
  *
  * Conventions (libvs/include/vs.h, config/cameras.ini): matrices are row-major double[9];
  * rotation vectors are axis * angle in rad; quaternions are (w, x, y, z); a camera's R has rows
