@@ -202,30 +202,18 @@ static int line_obs(vs_line_obs_t *o, vs_point_obs_t *pt, const dmn_skill_t *sk,
   if (!pt) return 0;
   if (ptname && ptname[0]) return point_obs(pt, sk, fs, ptname, missing, why, whylen);
   for (int c = 0; c < 2; c++) {
-    const double *l = o->l[c];
     pt->lost[c] = o->lost[c] || (other && other->lost[c]);
     if (o->lost[c]) continue;
-    if (other && !other->lost[c]) {
-      /* homogeneous intersection l x m */
-      const double *m = other->l[c];
-      double h[3] = {l[1] * m[2] - l[2] * m[1], l[2] * m[0] - l[0] * m[2],
-                     l[0] * m[1] - l[1] * m[0]};
-      if (fabs(h[2]) > 1e-9) {
-        pt->x[c][0] = h[0] / h[2];
-        pt->x[c][1] = h[1] / h[2];
-        continue;
-      }
-    }
+    if (other && !other->lost[c] && vs_line_intersect(pt->x[c], o->l[c], other->l[c]) == 0)
+      continue;
     double p[2];
     int rc = vs_camera_pixel_to_point(p, &sk->rig.cam[c], f->u_px[c], f->v_px[c]);
+    if (rc == 0) rc = vs_line_foot(pt->x[c], o->l[c], p);
     if (rc != 0) {
       snprintf(why, whylen, "feature '%s' camera %d reference point: %s", name, c,
                vs_strerror(rc));
       return FT(BAD_REQUEST);
     }
-    double dist = p[0] * l[0] + p[1] * l[1] + l[2];
-    pt->x[c][0] = p[0] - dist * l[0];
-    pt->x[c][1] = p[1] - dist * l[1];
   }
   return 0;
 }

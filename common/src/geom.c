@@ -53,6 +53,16 @@ void he_so3_log(double w[3], const double R[9])
   for (int j = 0; j < 3; j++) w[j] = s * k[j];
 }
 
+double he_so3_angle(const double Ra[9], const double Rb[9])
+{
+  double M[9], w[3];
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++)
+      M[3 * i + j] = Ra[3 * i] * Rb[3 * j] + Ra[3 * i + 1] * Rb[3 * j + 1] + Ra[3 * i + 2] * Rb[3 * j + 2];
+  he_so3_log(w, M);
+  return sqrt(dot3(w, w));
+}
+
 void he_quat_to_R(double R[9], const double q[4])
 {
   double n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3], s = 2 / n2;

@@ -114,6 +114,16 @@ int vs_camera_pixel_line_to_line(double l[3], const vs_camera_t *cam, double u_r
  * Returns 0, VS_E_ARG, VS_E_NONFINITE, VS_E_DEGENERATE (x0 = x1). */
 int vs_line_from_points(double l[3], const double x0[2], const double x1[2]);
 
+/* The point of the image line l (normal (l[0], l[1]), p . l = 0 on it) nearest p: the foot
+ * x = p - (p . l) n, with l scaled to |n| = 1 first. Any consistent units (unit-focal, or
+ * pixels with l = (n, -d)). Returns 0, VS_E_ARG (NULL, |n| not 1 within 1e-3),
+ * VS_E_NONFINITE. */
+int vs_line_foot(double x[2], const double l[3], const double p[2]);
+
+/* The intersection x of the image lines l and m: the homogeneous l x m, scaled to x_z = 1.
+ * Returns 0, VS_E_ARG, VS_E_NONFINITE, VS_E_DEGENERATE (parallel: |(l x m)_z| <= 1e-9). */
+int vs_line_intersect(double x[2], const double l[3], const double m[3]);
+
 /* ---------------------------------------------------------------------------------------- */
 /* Projection                                                                                */
 /* ---------------------------------------------------------------------------------------- */

@@ -22,9 +22,9 @@ void textf(char *buf, size_t len, const char *fmt, ...) {
 }
 
 M3 quat_R(const double q[4]) {
-  Eigen::Quaterniond qq(q[0], q[1], q[2], q[3]);
-  qq.normalize();
-  return qq.toRotationMatrix();
+  double R[9];
+  he_quat_to_R(R, q);
+  return m3(R);
 }
 
 int project_px(Proj &o, const vs_camera_t &cam, const V3 &P, bool jac) {

@@ -199,10 +199,9 @@ int check_params(char *msg, size_t len, const vs_calib_plan_params_t *p) {
 
 void put_pose(vs_calib_pose_t &o, const Pose &x) {
   put3(o.p_mm, x.p);
-  Eigen::Quaterniond q(x.Q);
-  q.normalize();
-  if (q.w() < 0) q.coeffs() *= -1;
-  o.q[0] = q.w(); o.q[1] = q.x(); o.q[2] = q.y(); o.q[3] = q.z();
+  double R[9];
+  putm3(R, x.Q);
+  he_R_to_quat(o.q, R);
 }
 
 void fill_plan(vs_calib_plan_t *out, const Plan &P, const Try &T, const V3 &d, const V3 &h, double th) {

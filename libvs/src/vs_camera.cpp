@@ -205,6 +205,31 @@ int vs_line_from_points(double l[3], const double x0[2], const double x1[2]) {
   return VS_OK;
 }
 
+int vs_line_foot(double x[2], const double l[3], const double p[2]) {
+  if (!x) return VS_E_ARG;
+  x[0] = x[1] = 0;
+  if (!l || !p) return VS_E_ARG;
+  if (!finv(l, 3) || !fin(p[0]) || !fin(p[1])) return VS_E_NONFINITE;
+  double nn = std::hypot(l[0], l[1]);
+  if (std::fabs(nn - 1) > 1e-3) return VS_E_ARG;
+  double nx = l[0] / nn, ny = l[1] / nn, off = nx * p[0] + ny * p[1] + l[2] / nn;
+  x[0] = p[0] - off * nx;
+  x[1] = p[1] - off * ny;
+  return VS_OK;
+}
+
+int vs_line_intersect(double x[2], const double l[3], const double m[3]) {
+  if (!x) return VS_E_ARG;
+  x[0] = x[1] = 0;
+  if (!l || !m) return VS_E_ARG;
+  if (!finv(l, 3) || !finv(m, 3)) return VS_E_NONFINITE;
+  V3 h = v3(l).cross(v3(m));
+  if (!(std::fabs(h.z()) > 1e-9)) return VS_E_DEGENERATE;
+  x[0] = h.x() / h.z();
+  x[1] = h.y() / h.z();
+  return VS_OK;
+}
+
 int vs_camera_pixel_line_to_line(double l[3], const vs_camera_t *cam, double u_ref_px,
                                  double v_ref_px, double nx, double ny, double d_px) {
   if (!l || !cam) return VS_E_ARG;
@@ -216,9 +241,10 @@ int vs_camera_pixel_line_to_line(double l[3], const vs_camera_t *cam, double u_r
   nx /= nn;
   ny /= nn;
   // reference point projected onto the line, and a second point 4 px along theta = n - pi/2
-  double off = nx * u_ref_px + ny * v_ref_px - d_px;
-  double u0 = u_ref_px - off * nx, v0 = v_ref_px - off * ny;
-  double bx = ny, by = -nx;
+  const double lpx[3] = {nx, ny, -d_px}, ref[2] = {u_ref_px, v_ref_px};
+  double foot[2];
+  if ((rc = vs_line_foot(foot, lpx, ref))) return rc;
+  double u0 = foot[0], v0 = foot[1], bx = ny, by = -nx;
   V2 q0, q1;
   if ((rc = undistort(q0, *cam, u0 - 2 * bx, v0 - 2 * by))) return rc;
   if ((rc = undistort(q1, *cam, u0 + 2 * bx, v0 + 2 * by))) return rc;

@@ -51,6 +51,27 @@ static void exp_by_quat(double R[9], const double w[3])
   he_quat_to_R(R, q);
 }
 
+START_TEST(test_geom__angle_between_rotations)
+{
+  unsigned short seed[3] = {41, 42, 43};
+  for (int n = 0; n < 100; n++) {
+    double k[3], w[3], A[9], B[9], AB[9], t = M_PI * erand48(seed);
+    rand_unit(seed, k);
+    for (int i = 0; i < 3; i++) w[i] = t * k[i];
+    he_so3_exp(B, (double[3]){0.3, -0.1, 0.2});
+    he_so3_exp(A, w);
+    for (int i = 0; i < 3; i++)     /* AB = Exp(w) B: the angle from B is t */
+      for (int j = 0; j < 3; j++)
+        AB[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+    ck_assert_double_eq_tol(he_so3_angle(AB, B), t, 1e-12);
+    ck_assert_double_eq_tol(he_so3_angle(B, AB), t, 1e-12);
+  }
+  double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, R[9];
+  he_so3_exp(R, (double[3]){1e-9, 0, 0});
+  ck_assert_double_eq_tol(he_so3_angle(R, I), 1e-9, 1e-20);
+}
+END_TEST
+
 START_TEST(test_geom__exp_log_round_trip_on_random_rotations)
 {
   unsigned short seed[3] = {1, 2, 3};
@@ -293,6 +314,27 @@ START_TEST(test_geom__error_split_square_singular_and_bad_input)
 }
 END_TEST
 
+START_TEST(test_geom__image_line_foot_and_intersection)
+{
+  /* l: the line y = 0.2 (normal (0, 1), p . l = 0 on it), m: x = y through the origin */
+  const double l[3] = {0, 1, -0.2}, s = sqrt(0.5), m[3] = {s, -s, 0}, p[2] = {0.3, -0.5};
+  double x[2];
+  ck_assert_int_eq(vs_line_foot(x, l, p), VS_OK);
+  ck_assert_double_eq_tol(x[0], 0.3, 1e-15);
+  ck_assert_double_eq_tol(x[1], 0.2, 1e-15);
+  ck_assert_int_eq(vs_line_foot(x, m, p), VS_OK);   /* on m, and p - x along its normal */
+  ck_assert_double_eq_tol(x[0] * m[0] + x[1] * m[1] + m[2], 0, 1e-15);
+  ck_assert_double_eq_tol((p[0] - x[0]) * m[1] - (p[1] - x[1]) * m[0], 0, 1e-15);
+  ck_assert_int_eq(vs_line_intersect(x, l, m), VS_OK);
+  ck_assert_double_eq_tol(x[0], 0.2, 1e-15);
+  ck_assert_double_eq_tol(x[1], 0.2, 1e-15);
+  const double l2[3] = {0, -1, 0.7}, bad[3] = {0, 2, 0};
+  ck_assert_int_eq(vs_line_intersect(x, l, l2), VS_E_DEGENERATE);   /* parallel */
+  ck_assert(x[0] == 0 && x[1] == 0);
+  ck_assert_int_eq(vs_line_foot(x, bad, p), VS_E_ARG);
+}
+END_TEST
+
 Suite *geom_suite(void)
 {
   Suite *s = suite_create("geom");
@@ -301,6 +343,7 @@ Suite *geom_suite(void)
   tcase_add_test(tc, test_geom__tiny_angles_and_zero);
   tcase_add_test(tc, test_geom__angles_near_pi);
   tcase_add_test(tc, test_geom__quaternion_round_trip);
+  tcase_add_test(tc, test_geom__angle_between_rotations);
   suite_add_tcase(s, tc);
   tc = tcase_create("look_at");
   tcase_add_test(tc, test_geom__look_at_is_a_rotation_aimed_at_the_target);
@@ -309,6 +352,9 @@ Suite *geom_suite(void)
   tc = tcase_create("error_split");
   tcase_add_test(tc, test_geom__error_split_against_a_direct_solve);
   tcase_add_test(tc, test_geom__error_split_square_singular_and_bad_input);
+  suite_add_tcase(s, tc);
+  tc = tcase_create("image_lines");
+  tcase_add_test(tc, test_geom__image_line_foot_and_intersection);
   suite_add_tcase(s, tc);
   return s;
 }

@@ -75,13 +75,10 @@ int tc_observe(vs_calib_obs_t *obs, int max, const vs_rig_t *rig, const int size
 
 void tc_cam_error(double *dc_mm, double *rot_deg, double *focal_pct, const vs_camera_t *a,
                   const vs_camera_t *truth) {
-  double d[3], tr = 0;
+  double d[3];
   for (int i = 0; i < 3; i++) d[i] = a->c[i] - truth->c[i];
-  for (int i = 0; i < 3; i++)
-    for (int k = 0; k < 3; k++) tr += a->R[3 * i + k] * truth->R[3 * i + k];  /* trace(R Rt^T) */
-  double cth = (tr - 1) / 2;
   *dc_mm = tl_norm(d);
-  *rot_deg = acos(cth > 1 ? 1 : cth < -1 ? -1 : cth) * 180 / M_PI;
+  *rot_deg = he_so3_angle(a->R, truth->R) * 180 / M_PI;
   *focal_pct = 100 * (a->fx - truth->fx) / truth->fx;
 }
 

@@ -7,6 +7,7 @@
 #include "cal_cli.h"
 #include "cal_obsfile.h"
 #include "cal_out.h"
+#include "he/geom.h"
 #include "vs_calib.h"
 
 typedef struct {
@@ -28,11 +29,10 @@ static double now_ms(void) {
 
 /* translation mm, rotation deg, focal % of a solved camera against the truth */
 static void cam_error(double e[3], const vs_camera_t *s, const vs_camera_t *t) {
-  double d2 = 0, tr = 0;
+  double d2 = 0;
   for (int k = 0; k < 3; k++) d2 += (s->c[k] - t->c[k]) * (s->c[k] - t->c[k]);
-  for (int k = 0; k < 9; k++) tr += s->R[k] * t->R[k];  /* trace(R_s R_t^T) */
   e[0] = sqrt(d2);
-  e[1] = acos(fmax(-1, fmin(1, (tr - 1) / 2))) * 180 / M_PI;
+  e[1] = he_so3_angle(s->R, t->R) * 180 / M_PI;
   e[2] = 100 * (s->fx - t->fx) / t->fx;
 }
 

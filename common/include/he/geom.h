@@ -23,6 +23,9 @@ void he_so3_exp(double R[9], const double w[3]);
  * symmetric part (at exactly pi either sign is a valid answer). R must be a rotation. */
 void he_so3_log(double w[3], const double R[9]);
 
+/* The angle (rad, in [0, pi]) of the rotation between Ra and Rb: |Log(Ra Rb^T)|. */
+double he_so3_angle(const double Ra[9], const double Rb[9]);
+
 /* The rotation of the quaternion q = (w, x, y, z); q need not be unit (it is normalised),
  * must not be zero. */
 void he_quat_to_R(double R[9], const double q[4]);
