@@ -36,15 +36,20 @@ static const double LOOK[][3][3] = {   /* c, look, up */
 
 int main(void)
 {
-  double R[9], w[3], q[4];
-  printf("{\"exp_log\": [\n");
+  double R[9], w[3], q[4], B[9], angle;
+  he_so3_exp(B, W[4]);
+  printf("{\"B\": [");
+  for (int i = 0; i < 9; i++) printf("%s%.17g", i ? ", " : "", B[i]);
+  printf("], \"exp_log\": [\n");
   for (int k = 0; k < NW; k++) {
     he_so3_exp(R, W[k]);
     he_so3_log(w, R);
+    angle = he_so3_angle(R, B);
     printf(" {");
     vec("w", W[k], 3, ", ");
     vec("R", R, 9, ", ");
-    vec("log", w, 3, "}");
+    vec("log", w, 3, ", ");
+    vec("angle_to_B", &angle, 1, "}");
     printf("%s\n", k + 1 < NW ? "," : "");
   }
   printf("], \"quat\": [\n");

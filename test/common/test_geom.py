@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """tools/hetools/geom.py against common/include/he/geom.h: build/test/geom_cases prints the C
-results on fixed inputs (exp and log, quaternions, look-at and camera turn, among them zero,
+results on fixed inputs (exp and log, the angle between rotations, quaternions, look-at and camera turn, among them zero,
 1e-9 rad, near and at pi, and degenerate look-ats); geom.py must give the same within 1e-12
 from the same inputs (the log and the quaternion from the C matrices, so each function is
 compared on identical input)."""
 import json
+import math
 import os
 import subprocess
 import sys
@@ -42,6 +43,8 @@ class Geom(unittest.TestCase):
             R = np.reshape(k["R"], (3, 3))
             self.close(geom.so3_log(R), k["log"], f"log of exp {k['w']}")
             self.close(geom.so3_exp(geom.so3_log(R)), R, f"exp(log(exp {k['w']}))")
+            self.close(math.radians(geom.rotation_angle_deg(R, np.reshape(self.d["B"], (3, 3)))),
+                       k["angle_to_B"], f"angle of exp {k['w']} to B")
 
     def test_geom__quaternions_as_the_c_core(self):
         for k in self.d["quat"]:
