@@ -176,13 +176,11 @@ class Config(unittest.TestCase):
         """The demo's camera offsets: a truth whose camera 0 is the nominal one and camera 1
         the nominal one moved by (10, 18, -5) mm and turned 2.5 deg about z (as
         config/cameras.ini's true.camera1) give 0 / 0 and 21.2 mm / 2.5 deg."""
-        import math
         import types
         import numpy as np
         from hetools import demo, geom
         path = os.path.join(H.ROOT, "config", "cameras.ini")
         nom = demo.nominal_rotations(path)
-
         c1, R1 = nom[1]
         truth = types.SimpleNamespace(
             cam_c_mm=[list(nom[0][0]), list(np.add(c1, [10, 18, -5]))],
