@@ -34,13 +34,6 @@ static inline void sim_m3_mulv(const double A[9], const double b[3], double o[3]
   for (int i = 0; i < 3; i++) t[i] = A[3 * i] * b[0] + A[3 * i + 1] * b[1] + A[3 * i + 2] * b[2];
   memcpy(o, t, sizeof t);
 }
-/* o = A^T b */
-static inline void sim_m3_tmulv(const double A[9], const double b[3], double o[3])
-{
-  double t[3];
-  for (int i = 0; i < 3; i++) t[i] = A[i] * b[0] + A[3 + i] * b[1] + A[6 + i] * b[2];
-  memcpy(o, t, sizeof t);
-}
 /* O = A B */
 static inline void sim_m3_mul(const double A[9], const double B[9], double O[9])
 {
@@ -80,15 +73,6 @@ static inline void sim_tf_mul(const sim_tf_t *A, const sim_tf_t *B, sim_tf_t *O)
   sim_m3_mul(A->R, B->R, t.R);
   sim_m3_mulv(A->R, B->p, t.p);
   sim_v3_add(t.p, A->p, t.p);
-  *O = t;
-}
-static inline void sim_tf_inv(const sim_tf_t *A, sim_tf_t *O)
-{
-  sim_tf_t t;
-  for (int i = 0; i < 3; i++)
-    for (int j = 0; j < 3; j++) t.R[3 * i + j] = A->R[3 * j + i];
-  sim_m3_mulv(t.R, A->p, t.p);
-  sim_v3_scale(-1, t.p, t.p);
   *O = t;
 }
 static inline void sim_tf_apply(const sim_tf_t *T, const double x[3], double o[3])
