@@ -1,7 +1,9 @@
-# common/ (libhecommon): config, channels, camera config, command line (test_common); message
+# common/ (libhecommon, hegeom): config, channels, camera config, command line and the geometry
+# core (test_common, suite geom); message
 # validation (test_validate, also under the sanitizer build); lcm-spy headless and the
 # network-namespace helper (integration); the decode + validate bench and the bench runner.
-handeye_check_test(NAME test_common SOURCES test_common.c LIBS hecommon)
+handeye_check_test(NAME test_common SOURCES test_common.c test_geom.c LIBS hecommon vs)
+target_include_directories(test_common PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 handeye_check_test(NAME test_validate SOURCES test_validate.c LIBS hecommon TIMEOUT 120)
 # The decoders' allocations are measured through a malloc wrapper (see test_validate.c).
 target_link_options(test_validate PRIVATE -Wl,--wrap=malloc)
@@ -40,3 +42,12 @@ set_target_properties(bench_common PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_B
 add_test(NAME bench_runner COMMAND ${CMAKE_SOURCE_DIR}/.venv/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/bench_runner_test.py
   WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(bench_runner PROPERTIES LABELS unit TIMEOUT 60 ENVIRONMENT "${he_test_env}")
+
+# geom_cases + test_geom.py: tools/hetools/geom.py against he/geom.h on shared cases.
+add_executable(geom_cases geom_cases.c)
+target_compile_options(geom_cases PRIVATE ${HANDEYE_WARN})
+target_link_libraries(geom_cases PRIVATE hegeom)
+set_target_properties(geom_cases PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/test)
+add_test(NAME test_geom_py COMMAND ${CMAKE_SOURCE_DIR}/.venv/bin/python
+  ${CMAKE_CURRENT_SOURCE_DIR}/test_geom.py WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(test_geom_py PROPERTIES LABELS unit TIMEOUT 60 ENVIRONMENT "${he_test_env}")

@@ -1,4 +1,5 @@
-/* test_common — the shared process scaffolding: config tables, channel names, command line. */
+/* test_common — the shared process scaffolding: config tables, channel names, command line;
+ * and the geometry core (suite geom, test_geom.c). */
 #include "check_main.h"
 #include <math.h>
 #include <stdbool.h>
@@ -12,6 +13,7 @@
 #include "he/channels.h"
 #include "he/config.h"
 #include "he/proc.h"
+#include "test_geom.h"
 
 typedef struct {
   int rate;
@@ -188,4 +190,5 @@ void he_check_suites(SRunner *sr)
       {"common", "args", test_args__common_options, 0, NULL},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
+  geom_cases_add(sr);
 }
