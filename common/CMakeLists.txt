@@ -1,7 +1,7 @@
 # libhecommon: logging, clocks, channel names, command line, signals, heartbeat, config,
 # message validation. Shared by the three processes and the tests.
 add_library(hecommon STATIC
-  src/log.c src/time.c src/channels.c src/proc.c src/config.c src/camera_cfg.c src/validate.c src/cmdseq.c)
+  src/log.c src/time.c src/channels.c src/proc.c src/loop.c src/config.c src/camera_cfg.c src/validate.c src/cmdseq.c)
 target_include_directories(hecommon PUBLIC include)
 target_compile_options(hecommon PRIVATE ${HANDEYE_WARN})
 target_link_libraries(hecommon PUBLIC handeye_lcmtypes lcm::lcm m)
