@@ -10,6 +10,7 @@
 #include <time.h>
 
 #include "he/log.h"
+#include "he/loop.h"
 
 #define ST(x) HANDEYE_STATUS_T_STATE_##x
 #define FT(x) HANDEYE_STATUS_T_FAULT_##x
@@ -102,14 +103,6 @@ static double period_s(const dmn_ctl_t *ctl) { return 1.0 / ctl->set.c.rate_hz; 
 static int64_t feature_bound_us(const dmn_ctl_t *ctl)
 {
   return (int64_t)(ctl->set.c.feature_stale_frames * 1e6 / ctl->set.c.feature_rate_hz);
-}
-
-/* An input's age at the cycle's due time: the loop's lateness is credited, at most one bound. */
-static int64_t age_at_due(int64_t age, int64_t late_us, int64_t bound)
-{
-  if (age == INT64_MAX) return age;
-  int64_t late = late_us > 0 ? late_us : 0;
-  return age - (late < bound ? late : bound);
 }
 
 static bool is_move(const dmn_step_t *st) { return st->skill == RQ(SKILL_MOVE); }
@@ -607,7 +600,7 @@ static int16_t phase_check(dmn_ctl_t *ctl, const dmn_tick_t *tk, char *why, size
   const int64_t now = tk->mono_us;
   if (!is_move(&ctl->job.eff)) {
     int64_t bound = feature_bound_us(ctl);
-    int64_t age = age_at_due(dmn_features_age_us(&ctl->m.feat, now), tk->late_us, bound);
+    int64_t age = he_loop_age_at_due(dmn_features_age_us(&ctl->m.feat, now), tk->credit_us, bound);
     if (age > bound) {
       snprintf(why, whylen, "features are %.0f ms old (bound %d frames = %.0f ms)", age / 1e3,
                c->feature_stale_frames, bound / 1e3);
@@ -621,7 +614,7 @@ static int16_t phase_check(dmn_ctl_t *ctl, const dmn_tick_t *tk, char *why, size
   }
   if (c->require_arm || is_move(&ctl->job.eff)) {
     int64_t abound = (int64_t)(c->arm_stale_ms * 1e3);
-    int64_t aage = age_at_due(dmn_arm_age_us(&ctl->m.arm, now), tk->late_us, abound);
+    int64_t aage = he_loop_age_at_due(dmn_arm_age_us(&ctl->m.arm, now), tk->credit_us, abound);
     if (aage > abound) {
       snprintf(why, whylen, "arm state is %.0f ms old (bound %.0f ms)",
                aage == INT64_MAX ? INFINITY : aage / 1e3, c->arm_stale_ms);

@@ -36,10 +36,11 @@
 typedef struct {
   int64_t mono_us;               /* monotonic now, us */
   int64_t utime;                 /* wall clock now (replay: the log's), us since the epoch */
-  int64_t late_us;               /* how late the loop ran this cycle after it was due (>= 0):
-                                  * inputs are judged at the due time, the credit capped at one
-                                  * staleness bound (a host that froze every process froze the
-                                  * sources too; a dead tracker still trips within 2 bounds) */
+  int64_t credit_us;             /* the loop's lateness credit for this cycle (he/loop.h, >= 0):
+                                  * inputs are judged at the due time, each input's credit
+                                  * capped at its own staleness bound (a host that froze every
+                                  * process froze the sources too; a dead tracker still trips
+                                  * within 2 bounds) */
 } dmn_tick_t;
 
 typedef struct {

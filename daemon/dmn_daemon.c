@@ -5,13 +5,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/timerfd.h>
 #include <unistd.h>
 
 #include <lcm/eventlog.h>
 
 #include "he/cmdseq.h"
 #include "he/log.h"
+#include "he/loop.h"
 #include "he/time.h"
 #include "he/validate.h"
 
@@ -91,7 +91,6 @@ int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char
 {
   memset(d, 0, sizeof *d);
   d->lcm = lcm;
-  d->timer_fd = -1;
   const char *pf = set->c.channel_prefix;
   struct { char *out; const char *base; } ch[] = {
       {d->ch_features, HE_CHANNEL_FEATURES}, {d->ch_arm, HE_CHANNEL_ARM_STATE},
@@ -115,16 +114,13 @@ int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char
   d->hb_rejected = he_heartbeat_counter(&d->hb, "rejected_messages");
   d->hb_faults = he_heartbeat_counter(&d->hb, "faults");
   d->hb_holds = he_heartbeat_counter(&d->hb, "stale_holds");
+  d->hb_freezes = he_heartbeat_counter(&d->hb, "freezes");
+  d->hb_frozen_ms = he_heartbeat_counter(&d->hb, "frozen_ms");
   d->sub[0] = lcm_subscribe(lcm, d->ch_features, on_features, d);
   d->sub[1] = lcm_subscribe(lcm, d->ch_arm, on_arm, d);
   d->sub[2] = lcm_subscribe(lcm, d->ch_skill, on_skill, d);
   if (!d->sub[0] || !d->sub[1] || !d->sub[2]) {
     snprintf(why, whylen, "cannot subscribe to the input channels");
-    goto fail_sub;
-  }
-  d->timer_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
-  if (d->timer_fd < 0) {
-    snprintf(why, whylen, "timerfd_create: %s", strerror(errno));
     goto fail_sub;
   }
   return 0;
@@ -145,8 +141,6 @@ void dmn_daemon_fini(dmn_daemon_t *d)
   free(d->rq);
   d->rq = NULL;
   d->rq_n = d->rq_cap = 0;
-  if (d->timer_fd >= 0) close(d->timer_fd);
-  d->timer_fd = -1;
   dmn_ctl_fini(&d->ctl);
 }
 
@@ -165,13 +159,16 @@ static void publish(dmn_daemon_t *d)
   if (handeye_status_t_publish(d->lcm, d->ch_status, &o->status) != 0) d->publish_errors++;
 }
 
-void dmn_daemon_cycle(dmn_daemon_t *d)
+/* One cycle now, its inputs judged credit_us earlier (the loop's capped lateness credit). */
+static void daemon_cycle(dmn_daemon_t *d, int64_t credit_us)
 {
-  dmn_tick_t tk = {.mono_us = clock_mono(d), .utime = clock_utime(d), .late_us = d->late_us};
+  dmn_tick_t tk = {.mono_us = clock_mono(d), .utime = clock_utime(d), .credit_us = credit_us};
   dmn_ctl_cycle(&d->ctl, &tk, &d->out);
   publish(d);
   d->cycles++;
 }
+
+void dmn_daemon_cycle(dmn_daemon_t *d) { daemon_cycle(d, 0); }
 
 int dmn_daemon_drain(dmn_daemon_t *d)
 {
@@ -186,7 +183,7 @@ int dmn_daemon_drain(dmn_daemon_t *d)
 
 void dmn_daemon_shutdown(dmn_daemon_t *d)
 {
-  dmn_tick_t tk = {.mono_us = he_mono_us(), .utime = he_utime_now(), .late_us = 0};
+  dmn_tick_t tk = {.mono_us = he_mono_us(), .utime = he_utime_now(), .credit_us = 0};
   dmn_ctl_shutdown(&d->ctl, &tk, &d->out);
   publish(d);
 }
@@ -209,97 +206,112 @@ static void heartbeat(dmn_daemon_t *d)
     snprintf(d->hb.detail, sizeof d->hb.detail, "%s %s, features %.0f ms (%.1f frames) old: "
              "%.160s", dmn_state_name(c->state), dmn_fault_name(c->fault), age / 1e3,
              age / 1e6 * c->set.c.feature_rate_hz, c->message);
-  he_heartbeat_poll(&d->hb);
+  he_heartbeat_publish(&d->hb);
+}
+
+/* ---- the loop: LCM, the control tick, the stale deadline, the heartbeat ----------------- */
+
+static void on_lcm(he_loop_t *l, int fd, void *user)
+{
+  (void)fd;
+  dmn_daemon_t *d = user;
+  if (lcm_handle(d->lcm) != 0) {
+    he_error("lcm_handle failed");
+    he_loop_stop(l, -1);
+  }
+}
+
+/* Everything that arrived before a cycle counts: when the daemon was scheduled late, the newest
+ * FEATURES / ARM_STATE may be queued behind others, and judging staleness on the older ones
+ * would fault for nothing. Returns -1 (the loop stopped) on an LCM error. */
+static int drain_or_stop(dmn_daemon_t *d, he_loop_t *l)
+{
+  if (dmn_daemon_drain(d) >= 0) return 0;
+  he_error("lcm_handle failed");
+  he_loop_stop(l, -1);
+  return -1;
+}
+
+/* The control rate: a late tick is judged at its due time (the loop's capped credit). */
+static void on_tick(he_loop_t *l, const he_loop_fire_t *f, void *user)
+{
+  dmn_daemon_t *d = user;
+  if (drain_or_stop(d, l) < 0) return;
+  if (f->missed > 0) he_debug("control timer overran by %lld periods", (long long)f->missed);
+  daemon_cycle(d, f->credit_us);
 }
 
 /* dmn_ctl_stale_deadline, once per features message (INT64_MAX after its early cycle). */
-static int64_t dmn_daemon_stale_deadline(const dmn_daemon_t *d, int64_t early_for)
+static int64_t stale_deadline(const dmn_daemon_t *d)
 {
-  if (d->ctl.m.feat.received == early_for) return INT64_MAX;
+  if (d->ctl.m.feat.received == d->early_for) return INT64_MAX;
   return dmn_ctl_stale_deadline(&d->ctl);
 }
 
-int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
+/* Wake up when the newest features go stale, not only at the next tick. */
+static void arm_stale_timer(he_loop_t *l, void *user)
 {
-  int64_t period_ns = (int64_t)(1e9 / d->ctl.set.c.rate_hz);
-  struct itimerspec its = {
-      .it_interval = {period_ns / 1000000000, period_ns % 1000000000},
-      .it_value = {period_ns / 1000000000, period_ns % 1000000000}};
-  if (timerfd_settime(d->timer_fd, 0, &its, NULL) != 0) {
-    he_error("timerfd_settime: %s", strerror(errno));
-    dmn_daemon_shutdown(d);
-    return -1;
+  dmn_daemon_t *d = user;
+  he_loop_timer_at(l, d->stale_timer, stale_deadline(d));
+}
+
+/* The features went stale between ticks: whatever arrived first counts, then one cycle now
+ * (it faults STALE_FEATURES: zero twist). */
+static void on_stale(he_loop_t *l, const he_loop_fire_t *f, void *user)
+{
+  (void)f;
+  dmn_daemon_t *d = user;
+  if (drain_or_stop(d, l) < 0) return;
+  if (stale_deadline(d) <= he_loop_now(l)) {
+    d->early_for = d->ctl.m.feat.received;
+    daemon_cycle(d, 0);
   }
-  int rc = 0;
-  int64_t period_us = period_ns / 1000;
-  int64_t due = he_mono_us() + period_us;   /* the timer's next expiry, monotonic us */
-  struct pollfd fds[3] = {{.fd = lcm_get_fileno(d->lcm), .events = POLLIN},
-                          {.fd = d->timer_fd, .events = POLLIN},
-                          {.fd = sigfd, .events = POLLIN}};
-  int64_t early_for = -1;   /* the features (received count) an early stale cycle was run for */
-  while (!he_signals_stop_requested()) {
-    /* wake up when the newest features go stale, not only at the next tick */
-    int64_t dl = dmn_daemon_stale_deadline(d, early_for);
-    int timeout_ms = 1000;
-    if (dl != INT64_MAX) {
-      int64_t w = dl - he_mono_us();
-      timeout_ms = w <= 0 ? 0 : w >= 1000000 ? 1000 : (int)((w + 999) / 1000);
-    }
-    int r = poll(fds, sigfd >= 0 ? 3 : 2, timeout_ms);
-    if (r < 0) {
-      if (errno == EINTR) continue;
-      he_error("poll: %s", strerror(errno));
-      rc = -1;
-      break;
-    }
-    if (sigfd >= 0 && (fds[2].revents & POLLIN)) {
-      he_signals_drain();
-      break;
-    }
-    if (fds[0].revents & POLLIN) {
-      if (lcm_handle(d->lcm) != 0) {
-        he_error("lcm_handle failed");
-        rc = -1;
-        break;
-      }
-    }
-    if (fds[1].revents & POLLIN) {
-      uint64_t expirations;
-      if (read(d->timer_fd, &expirations, sizeof expirations) == (ssize_t)sizeof expirations) {
-        /* everything that arrived before the cycle counts: when the daemon was scheduled late,
-         * the newest FEATURES / ARM_STATE may be queued behind others (poll handles one message
-         * per wake-up), and judging staleness on the older ones would fault for nothing */
-        if (dmn_daemon_drain(d) < 0) {
-          he_error("lcm_handle failed");
-          rc = -1;
-          break;
-        }
-        if (expirations > 1) he_debug("control timer overran by %llu periods",
-                                      (unsigned long long)(expirations - 1));
-        /* late = since the first expiry not served on time: the cycle that should have run */
-        int64_t now = he_mono_us();
-        d->late_us = now > due ? now - due : 0;
-        due += (int64_t)expirations * period_us;
-        if (due < now - 10 * period_us) due = now;        /* resynchronise after a long stop */
-        dmn_daemon_cycle(d);
-        d->late_us = 0;         /* requests handled between cycles are judged at their time */
-        heartbeat(d);
-      }
-    } else if (dl != INT64_MAX && he_mono_us() >= dl) {
-      /* the features went stale between ticks: whatever arrived first counts, then one
-       * cycle now (it faults STALE_FEATURES: zero twist) */
-      if (dmn_daemon_drain(d) < 0) {
-        he_error("lcm_handle failed");
-        rc = -1;
-        break;
-      }
-      if (dmn_daemon_stale_deadline(d, early_for) <= he_mono_us()) {
-        early_for = d->ctl.m.feat.received;
-        d->late_us = 0;
-        dmn_daemon_cycle(d);
-      }
-    }
-  }
+}
+
+static void on_heartbeat(he_loop_t *l, const he_loop_fire_t *f, void *user)
+{
+  (void)f;
+  dmn_daemon_t *d = user;
+  const he_loop_stats_t *st = he_loop_stats(l);
+  d->hb.counter_values[d->hb_freezes] = st->freezes;
+  d->hb.counter_values[d->hb_frozen_ms] = st->frozen_us / 1000;
+  heartbeat(d);
+}
+
+/* The loop's timers: the tick at the control rate (skipping missed periods, its lateness
+ * credited up to the larger staleness bound: dmn_ctl judges each input against its own), the
+ * stale deadline (armed before every wait), the heartbeat. */
+static int add_timers(dmn_daemon_t *d, he_loop_t *l)
+{
+  const dmn_config_t *c = &d->ctl.set.c;
+  int64_t period_us = (int64_t)(1e9 / c->rate_hz) / 1000;
+  int64_t fbound = (int64_t)(c->feature_stale_frames * 1e6 / c->feature_rate_hz);
+  int64_t abound = (int64_t)(c->arm_stale_ms * 1e3);
+  he_loop_timer_cfg_t tick = {.period_us = period_us,
+                              .late_cap_us = fbound > abound ? fbound : abound};
+  he_loop_timer_cfg_t once = {0};
+  he_loop_timer_cfg_t hb = {.period_us = HE_HEARTBEAT_PERIOD_US};
+  int64_t now = he_loop_now(l);
+  if (he_loop_add_timer(l, &tick, now + period_us, on_tick, d) < 0) return -1;
+  d->stale_timer = he_loop_add_timer(l, &once, HE_LOOP_NEVER, on_stale, d);
+  if (d->stale_timer < 0) return -1;
+  if (he_loop_add_timer(l, &hb, now + period_us, on_heartbeat, d) < 0) return -1;
+  he_loop_set_before_wait(l, arm_stale_timer, d);
+  he_loop_set_freeze(l, HE_LOOP_FREEZE_MIN_US, HE_LOOP_FREEZE_CAP_US);
+  return 0;
+}
+
+int dmn_daemon_run(dmn_daemon_t *d)
+{
+  int rc = -1;
+  d->early_for = -1;
+  he_loop_t *l = he_loop_create(NULL);
+  if (!l || he_loop_add_signals(l) != 0 ||
+      he_loop_add_fd(l, lcm_get_fileno(d->lcm), on_lcm, d) != 0 || add_timers(d, l) != 0)
+    he_error("cannot set up the event loop");
+  else
+    rc = he_loop_run(l);
+  he_loop_destroy(l);
   dmn_daemon_shutdown(d);
   he_info("stopped after %lld cycles", (long long)d->cycles);
   return rc;

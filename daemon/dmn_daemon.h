@@ -1,6 +1,7 @@
 /* dmn_daemon.h — handeyed's process around the controller: LCM subscriptions with decoding
  * and validation (he_decode_*), publication of TWIST, STATUS, TRACKER_COMMAND and HEARTBEAT,
- * and the poll() loop over the LCM fd, a timerfd at the control rate and the signal pipe.
+ * and the process on the event loop (he/loop.h): the LCM fd, the control tick, the stale
+ * deadline, the heartbeat, SIGINT/SIGTERM.
  *
  * dmn_daemon_t is caller-owned (large: static or heap); lcm is not owned. */
 #ifndef DMN_DAEMON_H
@@ -19,15 +20,15 @@ typedef struct {
   dmn_ctl_t ctl;
   dmn_ctl_out_t out;
   he_heartbeat_t hb;
-  int hb_rejected, hb_cycles, hb_faults, hb_holds;
+  int hb_rejected, hb_cycles, hb_faults, hb_holds, hb_freezes, hb_frozen_ms;
   char ch_features[HE_CHANNEL_NAME_MAX], ch_arm[HE_CHANNEL_NAME_MAX],
       ch_skill[HE_CHANNEL_NAME_MAX], ch_twist[HE_CHANNEL_NAME_MAX],
       ch_status[HE_CHANNEL_NAME_MAX], ch_tracker[HE_CHANNEL_NAME_MAX],
       ch_ack[HE_CHANNEL_NAME_MAX];
   he_cmdseq_t cmds;              /* requests applied at most once, in order per sender */
-  int64_t late_us;               /* the loop's lateness for the next cycle (dmn_tick_t) */
   lcm_subscription_t *sub[3];
-  int timer_fd;
+  int stale_timer;               /* the loop's timer at dmn_ctl_stale_deadline */
+  int64_t early_for;             /* the features (received count) an early stale cycle ran for */
   int64_t cycles;
   int64_t publish_errors;
 
@@ -38,8 +39,7 @@ typedef struct {
   int rq_n, rq_cap;
 } dmn_daemon_t;
 
-/* Subscribes, creates the timerfd (not armed until dmn_daemon_run). Returns 0, or -1 with a
- * reason in why. */
+/* Subscribes. Returns 0, or -1 with a reason in why. */
 int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char *why,
                     size_t whylen);
 void dmn_daemon_fini(dmn_daemon_t *d);
@@ -52,10 +52,13 @@ void dmn_daemon_cycle(dmn_daemon_t *d);
  * -1 on an LCM error. */
 int dmn_daemon_drain(dmn_daemon_t *d);
 
-/* The loop: poll() over LCM, the timer and sigfd until a signal arrives or LCM fails; then
- * publishes a zero twist and a FAULT_SHUTDOWN STATUS. Returns 0 after a signal, -1 on an
- * LCM error (the zero twist is still sent). */
-int dmn_daemon_run(dmn_daemon_t *d, int sigfd);
+/* The event loop (he/loop.h) until SIGINT/SIGTERM or an LCM error: the control cycle at the
+ * rate (a late one judged at its due time, the lateness credited up to one staleness bound),
+ * an early cycle when the features go stale between ticks, the heartbeat at 4 Hz (counters
+ * cycles, rejected_messages, faults, stale_holds, freezes, frozen_ms); then publishes a zero
+ * twist and a FAULT_SHUTDOWN STATUS. Returns 0 after a signal, -1 on an LCM error or if the
+ * loop cannot be set up (the zero twist is still sent). */
+int dmn_daemon_run(dmn_daemon_t *d);
 
 /* Deterministic replay of the recorded LCM log at path (docs/daemon.md "Replay"), read with
  * lcm_eventlog (the file:// provider stamps messages with the wall clock, not the log's); the
@@ -63,7 +66,7 @@ int dmn_daemon_run(dmn_daemon_t *d, int sigfd);
  * log's: an input takes effect at its recorded arrival time (the logger's stamp), and one
  * control cycle is run at the cycle time (status_t.utime) of every HANDEYE_STATUS the
  * recorded daemon published, after exactly the inputs that arrived before that time; no
- * timerfd, no heartbeat, no shutdown message. Returns the number of cycles run at the end of
+ * event loop, no heartbeat, no shutdown message. Returns the number of cycles run at the end of
  * the log, or -1 with a reason in why. */
 int64_t dmn_daemon_replay(dmn_daemon_t *d, const char *path, char *why, size_t whylen);
 

@@ -94,8 +94,7 @@ int main(int argc, char **argv)
     return 2;
   }
   int rc = 1;
-  int sigfd = he_signals_init();
-  if (sigfd < 0) {
+  if (he_signals_init() < 0) {   /* the replay stops on a signal too */
     he_error("cannot install signal handlers");
     return 1;
   }
@@ -124,7 +123,7 @@ int main(int argc, char **argv)
                  x.replay_out);
     rc = n < 0 || d.publish_errors ? 1 : 0;
   } else {
-    rc = dmn_daemon_run(&d, sigfd) == 0 ? 0 : 1;
+    rc = dmn_daemon_run(&d) == 0 ? 0 : 1;
   }
   dmn_daemon_fini(&d);
 out_lcm:

@@ -98,7 +98,7 @@ static int bench_cycles(const char *name, bool pose)
     dmn_ctl_on_features(&ctl, &m, T, U0 + T);
     sc_arm_state(&sc, &a, U0 + T, i, true, 0);
     dmn_ctl_on_arm(&ctl, &a, T);
-    dmn_tick_t tk = {.mono_us = T, .utime = U0 + T, .late_us = 0};
+    dmn_tick_t tk = {.mono_us = T, .utime = U0 + T, .credit_us = 0};
     dmn_ctl_cycle(&ctl, &tk, &out);
     samples[i] = out.status.compute_us;
     if (out.status.state != HANDEYE_STATUS_T_STATE_RUNNING) {

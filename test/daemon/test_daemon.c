@@ -223,7 +223,7 @@ static void feed(void)
 
 static dmn_tick_t tick_at(void)
 {
-  dmn_tick_t tk = {.mono_us = T, .utime = U0 + T, .late_us = 0};
+  dmn_tick_t tk = {.mono_us = T, .utime = U0 + T, .credit_us = 0};
   return tk;
 }
 

@@ -107,7 +107,11 @@ void he_loop_timer_at(he_loop_t *loop, int id, int64_t due_us);
 int64_t he_loop_timer_due(const he_loop_t *loop, int id);
 
 /* Freeze detection: a stall of at least min_us is a freeze, credited at most cap_us. Off (0, 0)
- * until set. */
+ * until set. The processes use HE_LOOP_FREEZE_MIN_US / HE_LOOP_FREEZE_CAP_US: a stall above
+ * every scheduling delay of a loaded host, and at most one staleness bound of the daemon (a
+ * process stopped for longer has failed, whatever stopped it). */
+#define HE_LOOP_FREEZE_MIN_US 40000
+#define HE_LOOP_FREEZE_CAP_US 250000
 void he_loop_set_freeze(he_loop_t *loop, int64_t min_us, int64_t cap_us);
 
 /* fn runs at the start of every iteration, before the wait (to re-arm deadline timers). */
