@@ -5,16 +5,16 @@
  * HANDEYE_HEARTBEAT at 4 Hz. Runs in real time (or at [sim] speed); headless it runs at
  * headless_speed (0 = as fast as possible). SIGINT/SIGTERM: the arm is brought to rest, then
  * exit 0. */
-#include <errno.h>
 #include <lcm/lcm.h>
+#include <math.h>
 #include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "he/channels.h"
 #include "he/log.h"
+#include "he/loop.h"
 #include "he/proc.h"
 #include "he/time.h"
 #include "he/cmdseq.h"
@@ -99,34 +99,8 @@ static void on_sim_control(const lcm_recv_buf_t *rb, const char *ch, void *user)
   handeye_sim_control_t_decode_cleanup(&m);
 }
 
-/* Handles LCM traffic until the monotonic deadline (us), or only what is pending when
- * deadline <= now. Returns -1 on an LCM error. */
-static int serve_until(lcm_t *lcm, int sigfd, int64_t deadline_us)
-{
-  for (int guard = 0; guard < 1000; guard++) {
-    if (he_signals_stop_requested()) return 0;
-    int64_t left = deadline_us - he_mono_us();
-    if (left < 0) left = 0;
-    struct pollfd fds[2] = {{lcm_get_fileno(lcm), POLLIN, 0}, {sigfd, POLLIN, 0}};
-    struct timespec ts = {left / 1000000, (left % 1000000) * 1000};
-    int r = ppoll(fds, 2, &ts, NULL);
-    if (r < 0) {
-      if (errno == EINTR) continue;
-      return -1;
-    }
-    if (fds[1].revents & POLLIN) he_signals_drain();
-    if (fds[0].revents & POLLIN) {
-      if (lcm_handle(lcm) != 0) return -1;
-      continue;
-    }
-    if (r == 0) return 0;
-  }
-  return 0;
-}
-
-/* behind real time by more than this: the world paused, resume from now (not by racing). Two
- * frame periods at 20 Hz; measured on the shared 2-core CI VM: stalls of 100-250 ms of single
- * processes every few seconds, even at low load. */
+/* behind real time by more than this: the world paused, resume from now (not by racing):
+ * two frame periods at 20 Hz. */
 #define SIM_RESYNC_US 100000
 
 typedef struct {
@@ -134,11 +108,282 @@ typedef struct {
   uint8_t *img[2];
 } frame_t;
 
+/* The process: the world, its buses and what it publishes when. */
+typedef struct {
+  app_t app;
+  sim_world_t *w;
+  const sim_config_t *cfg;
+  lcm_t *lcm, *lcm_img;
+  char ch_twist[HE_CHANNEL_NAME_MAX], ch_ctl[HE_CHANNEL_NAME_MAX], ch_state[HE_CHANNEL_NAME_MAX],
+      ch_truth[HE_CHANNEL_NAME_MAX], ch_img[HE_CHANNEL_NAME_MAX];
+  bool render;
+  frame_t ring[SIM_MAX_DELAY_FRAMES + 1];
+  int64_t next_state, next_truth, next_img;
+  int64_t state_seq, truth_seq, img_seq, last_img_seq, frames_rendered;
+  he_heartbeat_t hb;
+  int c_acc, c_rej, c_busy, c_dm, c_frames, c_ctl, c_ctlrej, c_simms, c_freezes, c_frozen;
+} plant_t;
+
+static int plant_channels(plant_t *p)
+{
+  const char *pf = p->cfg->channel_prefix;
+  if (he_channel_name(p->ch_twist, sizeof p->ch_twist, pf, HE_CHANNEL_TWIST) ||
+      he_channel_name(p->ch_ctl, sizeof p->ch_ctl, pf, HE_CHANNEL_SIM_CONTROL) ||
+      he_channel_name(p->ch_state, sizeof p->ch_state, pf, HE_CHANNEL_ARM_STATE) ||
+      he_channel_name(p->ch_truth, sizeof p->ch_truth, pf, HE_CHANNEL_SIM_TRUTH) ||
+      he_channel_name(p->ch_img, sizeof p->ch_img, pf, HE_CHANNEL_IMAGES) ||
+      he_channel_name(p->app.ch_ack, sizeof p->app.ch_ack, pf, HE_CHANNEL_ACK)) {
+    he_error("configuration: [sim] channel_prefix '%s' is invalid (<= %d of [A-Za-z0-9_])", pf,
+             HE_CHANNEL_PREFIX_MAX);
+    return -1;
+  }
+  return 0;
+}
+
+/* The buses: control and state on url; images on a bus of their own when configured (only
+ * their receivers, the tracker, get 600 KB a frame; publish-only, so this instance never
+ * opens a receive socket). */
+static int plant_lcm(plant_t *p, const char *url)
+{
+  p->lcm = lcm_create(url);
+  if (!p->lcm) {
+    he_error("cannot join LCM at %s", url);
+    return -1;
+  }
+  if (p->cfg->images_lcm_url[0]) {
+    p->lcm_img = lcm_create(p->cfg->images_lcm_url);
+    if (!p->lcm_img) {
+      he_error("cannot join the images LCM URL %s ([sim] images_lcm_url)", p->cfg->images_lcm_url);
+      return -1;
+    }
+  }
+  p->app.lcm = p->lcm;
+  he_cmdseq_init(&p->app.cmds);
+  lcm_subscribe(p->lcm, p->ch_twist, on_twist, &p->app);
+  lcm_subscribe(p->lcm, p->ch_ctl, on_sim_control, &p->app);
+  return 0;
+}
+
+/* The frames rendered but not yet sent ([camera] frame_delay). */
+static int plant_ring(plant_t *p)
+{
+  if (!p->render) return 0;
+  for (int k = 0; k <= SIM_MAX_DELAY_FRAMES; k++)
+    for (int i = 0; i < 2; i++) {
+      const he_camera_cfg_t *c = &sim_world_camera(p->w, i)->cfg;
+      p->ring[k].img[i] = malloc((size_t)c->width * c->height);
+      if (!p->ring[k].img[i]) {
+        he_error("out of memory for the image ring");
+        return -1;
+      }
+    }
+  return 0;
+}
+
+static void plant_heartbeat_init(plant_t *p)
+{
+  he_heartbeat_t *hb = &p->hb;
+  he_heartbeat_init(hb, p->lcm, p->cfg->channel_prefix, "handeye-plant");
+  p->c_acc = he_heartbeat_counter(hb, "twists_accepted");
+  p->c_rej = he_heartbeat_counter(hb, "twists_rejected");
+  p->c_busy = he_heartbeat_counter(hb, "twists_busy");
+  p->c_dm = he_heartbeat_counter(hb, "deadman_trips");
+  p->c_frames = he_heartbeat_counter(hb, "frames");
+  p->c_ctl = he_heartbeat_counter(hb, "sim_controls");
+  p->c_ctlrej = he_heartbeat_counter(hb, "sim_controls_rejected");
+  p->c_simms = he_heartbeat_counter(hb, "sim_time_ms");
+  p->c_freezes = he_heartbeat_counter(hb, "freezes");
+  p->c_frozen = he_heartbeat_counter(hb, "frozen_ms");
+}
+
+/* The oldest frame of the ring, once frame_delay newer ones were rendered. */
+static void publish_delayed_frame(plant_t *p)
+{
+  int64_t k = p->frames_rendered - 1 - p->cfg->frame_delay;
+  if (k < 0) return;
+  frame_t *pub = &p->ring[k % (SIM_MAX_DELAY_FRAMES + 1)];
+  handeye_stereo_image_t si;
+  memset(&si, 0, sizeof si);
+  si.utime = pub->utime;   /* the capture time, however late it is sent */
+  si.seq = p->img_seq;
+  si.source = (char *)p->cfg->source;
+  for (int i = 0; i < 2; i++) {
+    const sim_camera_t *cam = sim_world_camera(p->w, i);
+    handeye_camera_image_t *ci = &si.images[i];
+    ci->camera = (int8_t)i;
+    ci->width = cam->cfg.width;
+    ci->height = cam->cfg.height;
+    ci->stride = cam->cfg.width;
+    ci->pixelformat = HANDEYE_CAMERA_IMAGE_T_FORMAT_GRAY8;
+    ci->size = cam->cfg.width * cam->cfg.height;
+    ci->data = pub->img[i];
+  }
+  handeye_stereo_image_t_publish(p->lcm_img ? p->lcm_img : p->lcm, p->ch_img, &si);
+  p->last_img_seq = p->img_seq++;
+}
+
+/* ARM_STATE, the images and SIM_TRUTH that are due at sim time t. Returns -1 if rendering
+ * failed. */
+static int publish_due(plant_t *p, int64_t t)
+{
+  const sim_config_t *cfg = p->cfg;
+  if (t >= p->next_state) {
+    handeye_arm_state_t m;
+    sim_world_arm_state(p->w, &m, p->state_seq++);
+    handeye_arm_state_t_publish(p->lcm, p->ch_state, &m);
+    p->next_state += 1000000 / cfg->state_hz;
+  }
+  if (p->render && t >= p->next_img) {
+    frame_t *f = &p->ring[p->frames_rendered % (SIM_MAX_DELAY_FRAMES + 1)];
+    f->utime = sim_world_utime(p->w);
+    if (sim_world_render(p->w, 0, f->img[0]) || sim_world_render(p->w, 1, f->img[1])) {
+      he_error("rendering failed");
+      return -1;
+    }
+    p->frames_rendered++;
+    publish_delayed_frame(p);
+    p->next_img += 1000000 / cfg->image_hz;
+  }
+  if (t >= p->next_truth && cfg->publish_truth) {
+    handeye_sim_truth_t m;
+    sim_world_truth(p->w, &m, p->truth_seq++, p->last_img_seq);
+    handeye_sim_truth_t_publish(p->lcm, p->ch_truth, &m);
+    p->next_truth += 1000000 / cfg->truth_hz;
+  }
+  return 0;
+}
+
+static void on_lcm(he_loop_t *l, int fd, void *user)
+{
+  (void)fd;
+  plant_t *p = user;
+  if (lcm_handle(p->lcm) != 0) {
+    he_error("LCM receive failed");
+    he_loop_stop(l, -1);
+  }
+}
+
+/* Every message already waiting: a step sees every twist that arrived before it. */
+static int drain(plant_t *p)
+{
+  struct pollfd fd = {.fd = lcm_get_fileno(p->lcm), .events = POLLIN};
+  while (poll(&fd, 1, 0) > 0 && (fd.revents & POLLIN))
+    if (lcm_handle(p->lcm) != 0) return -1;
+  return 0;
+}
+
+/* One control period of the world, on the loop's step timer (real time / speed). */
+static void on_step(he_loop_t *l, const he_loop_fire_t *f, void *user)
+{
+  plant_t *p = user;
+  if (f->resynced) {
+    /* stalled (suspended, overloaded, a VM whose vCPU was descheduled): do not race through
+     * the backlog, resume from now. Racing would publish frames stamped in the past (the
+     * daemon sees them as stale) and apply the twists of the gap all at once. Message stamps
+     * stay on the wall clock. */
+    sim_world_set_start_utime(p->w, sim_world_utime(p->w) - sim_world_time_us(p->w) + f->late_us);
+    he_warn("fell %.0f ms behind real time: resuming from now", f->late_us / 1e3);
+  }
+  if (drain(p) != 0) {
+    he_error("LCM receive failed");
+    he_loop_stop(l, -1);
+    return;
+  }
+  if (publish_due(p, sim_world_time_us(p->w)) != 0) {
+    he_loop_stop(l, -1);
+    return;
+  }
+  sim_world_advance(p->w);
+}
+
+static void on_heartbeat(he_loop_t *l, const he_loop_fire_t *f, void *user)
+{
+  (void)f;
+  plant_t *p = user;
+  const sim_ctrl_t *ctrl = sim_world_ctrl(p->w);
+  int64_t *v = p->hb.counter_values;
+  int64_t t = sim_world_time_us(p->w);
+  v[p->c_acc] = ctrl->accepted;
+  v[p->c_rej] = ctrl->rejected;
+  v[p->c_busy] = ctrl->busy;
+  v[p->c_dm] = ctrl->deadman_trips;
+  v[p->c_frames] = p->img_seq;
+  v[p->c_ctl] = p->app.sim_controls;
+  v[p->c_ctlrej] = p->app.sim_controls_rejected;
+  v[p->c_simms] = t / 1000;
+  v[p->c_freezes] = he_loop_stats(l)->freezes;
+  v[p->c_frozen] = he_loop_stats(l)->frozen_us / 1000;
+  p->hb.health = ctrl->state == HANDEYE_ARM_STATE_T_STATE_FROZEN ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
+                                                                  : HANDEYE_HEARTBEAT_T_HEALTH_OK;
+  snprintf(p->hb.detail, sizeof p->hb.detail, "state %d mode %d sim %.1f s%s", ctrl->state,
+           ctrl->mode, t / 1e6, p->render ? "" : " headless");
+  he_heartbeat_publish(&p->hb);
+}
+
+/* The world in real time / speed (0: a step on every iteration, as fast as possible) until a
+ * signal (0) or a failure (-1). */
+static int plant_run(plant_t *p, double speed)
+{
+  int rc = -1;
+  he_loop_t *l = he_loop_create(NULL);
+  int64_t period = sim_world_control_period_us(p->w);
+  he_loop_timer_cfg_t step = {.period_us = speed > 0 ? llround((double)period / speed) : 0,
+                              .catch_up = true, .resync_us = speed > 0 ? SIM_RESYNC_US : 0};
+  he_loop_timer_cfg_t hb = {.period_us = HE_HEARTBEAT_PERIOD_US};
+  if (l) {
+    int64_t now = he_loop_now(l);
+    sim_world_set_start_utime(p->w, he_utime_now());
+    he_loop_set_freeze(l, HE_LOOP_FREEZE_MIN_US, HE_LOOP_FREEZE_CAP_US);
+    if (he_loop_add_signals(l) == 0 && he_loop_add_fd(l, lcm_get_fileno(p->lcm), on_lcm, p) == 0 &&
+        he_loop_add_timer(l, &step, now, on_step, p) >= 0 &&
+        he_loop_add_timer(l, &hb, now, on_heartbeat, p) >= 0)
+      rc = he_loop_run(l);
+    else
+      he_error("cannot set up the event loop");
+  }
+  he_loop_destroy(l);
+  return rc;
+}
+
+/* Shutdown: bring the arm to rest (at most 1 s of simulated braking), report it. */
+static void plant_brake(plant_t *p)
+{
+  he_info("stop requested: bringing the arm to rest");
+  handeye_twist_t stop;
+  char err[256];
+  memset(&stop, 0, sizeof stop);
+  stop.mode = HANDEYE_TWIST_T_MODE_STOP;
+  stop.utime = sim_world_utime(p->w);
+  sim_world_twist(p->w, &stop, err, sizeof err);
+  for (int k = 0; k < 1000000 / sim_world_control_period_us(p->w); k++) {
+    sim_world_advance(p->w);
+    double m[SIM_NJ], md[SIM_NJ], mx = 0;
+    sim_arm_link_q(sim_world_arm(p->w), m, md);
+    for (int i = 0; i < SIM_NJ; i++) mx = fabs(md[i]) > mx ? fabs(md[i]) : mx;
+    if (mx < 1e-3) break;
+  }
+  handeye_arm_state_t m;
+  sim_world_arm_state(p->w, &m, p->state_seq++);
+  handeye_arm_state_t_publish(p->lcm, p->ch_state, &m);
+}
+
+static void plant_fini(plant_t *p)
+{
+  for (int k = 0; k <= SIM_MAX_DELAY_FRAMES; k++) {
+    free(p->ring[k].img[0]);
+    free(p->ring[k].img[1]);
+  }
+  if (p->lcm_img) lcm_destroy(p->lcm_img);
+  if (p->lcm) lcm_destroy(p->lcm);
+  sim_world_destroy(p->w);
+}
+
 int main(int argc, char **argv)
 {
   int print_cfg = 0;
   he_args_t args;
-  int r = he_args_parse(&args, argc, argv, "handeye-plant", "config/plant.ini", usage, extra_opt, &print_cfg);
+  int r = he_args_parse(&args, argc, argv, "handeye-plant", "config/plant.ini", usage, extra_opt,
+                        &print_cfg);
   if (r != 0) return r > 0 ? 0 : 2;
   if (print_cfg) {
     sim_config_print();
@@ -146,197 +391,34 @@ int main(int argc, char **argv)
   }
   he_log_init("handeye-plant", HE_LOG_INFO);
 
-  int rc = 1;
   char err[512];
-  static app_t app;
-  frame_t ring[SIM_MAX_DELAY_FRAMES + 1];
-  memset(ring, 0, sizeof ring);
-  lcm_t *lcm = NULL, *lcm_img = NULL;
-  app.w = sim_world_create(args.config_path, args.overrides, args.noverrides, err, sizeof err);
-  if (!app.w) {
+  static plant_t p;
+  p.last_img_seq = -1;
+  p.w = p.app.w = sim_world_create(args.config_path, args.overrides, args.noverrides, err,
+                                   sizeof err);
+  if (!p.w) {
     he_error("configuration: %s", err);
     fprintf(stderr, "handeye-plant: %s\n", err);
     return 2;
   }
-  sim_world_t *w = app.w;
-  const sim_config_t *cfg = sim_world_config(w);
-  char ch_twist[HE_CHANNEL_NAME_MAX], ch_ctl[HE_CHANNEL_NAME_MAX], ch_state[HE_CHANNEL_NAME_MAX],
-      ch_truth[HE_CHANNEL_NAME_MAX], ch_img[HE_CHANNEL_NAME_MAX];
-  const char *pf = cfg->channel_prefix;
-  if (he_channel_name(ch_twist, sizeof ch_twist, pf, HE_CHANNEL_TWIST) ||
-      he_channel_name(ch_ctl, sizeof ch_ctl, pf, HE_CHANNEL_SIM_CONTROL) ||
-      he_channel_name(ch_state, sizeof ch_state, pf, HE_CHANNEL_ARM_STATE) ||
-      he_channel_name(ch_truth, sizeof ch_truth, pf, HE_CHANNEL_SIM_TRUTH) ||
-      he_channel_name(ch_img, sizeof ch_img, pf, HE_CHANNEL_IMAGES) ||
-      he_channel_name(app.ch_ack, sizeof app.ch_ack, pf, HE_CHANNEL_ACK)) {
-    he_error("configuration: [sim] channel_prefix '%s' is invalid (<= %d of [A-Za-z0-9_])", pf,
-             HE_CHANNEL_PREFIX_MAX);
-    goto out_world;
+  p.cfg = sim_world_config(p.w);
+  p.render = !p.cfg->headless;
+  int rc = 1;
+  if (plant_channels(&p) != 0 || plant_lcm(&p, args.lcm_url) != 0 || plant_ring(&p) != 0)
+    goto out;
+  plant_heartbeat_init(&p);
+  double speed = p.cfg->headless ? p.cfg->headless_speed : p.cfg->speed;
+  he_info("started: LCM %s, images on %s, %s, speed %s%g, control %g Hz, physics %d Hz",
+          args.lcm_url, p.lcm_img ? p.cfg->images_lcm_url : "the same bus",
+          p.render ? "rendering" : "headless", speed > 0 ? "" : "max ", speed,
+          p.cfg->ctrl.rate_hz, p.cfg->physics_hz);
+  if (plant_run(&p, speed) == 0) {
+    plant_brake(&p);
+    he_info("stopped after %.1f s simulated, %lld frames", sim_world_time_us(p.w) / 1e6,
+            (long long)p.img_seq);
+    rc = 0;
   }
-  int sigfd = he_signals_init();
-  lcm = lcm_create(args.lcm_url);
-  if (sigfd < 0 || !lcm) {
-    he_error("cannot join LCM at %s", args.lcm_url);
-    goto out_world;
-  }
-  /* images on a bus of their own: only their receivers (the tracker) get 600 KB a frame;
-   * publish-only, so this instance never opens a receive socket */
-  if (cfg->images_lcm_url[0]) {
-    lcm_img = lcm_create(cfg->images_lcm_url);
-    if (!lcm_img) {
-      he_error("cannot join the images LCM URL %s ([sim] images_lcm_url)", cfg->images_lcm_url);
-      goto out_lcm;
-    }
-  }
-  app.lcm = lcm;
-  he_cmdseq_init(&app.cmds);
-  lcm_subscribe(lcm, ch_twist, on_twist, &app);
-  lcm_subscribe(lcm, ch_ctl, on_sim_control, &app);
-
-  const bool render = !cfg->headless;
-  const int W0 = sim_world_camera(w, 0)->cfg.width, H0 = sim_world_camera(w, 0)->cfg.height;
-  const int W1 = sim_world_camera(w, 1)->cfg.width, H1 = sim_world_camera(w, 1)->cfg.height;
-  if (render)
-    for (int k = 0; k <= SIM_MAX_DELAY_FRAMES; k++) {
-      ring[k].img[0] = malloc((size_t)W0 * H0);
-      ring[k].img[1] = malloc((size_t)W1 * H1);
-      if (!ring[k].img[0] || !ring[k].img[1]) {
-        he_error("out of memory for the image ring");
-        goto out_lcm;
-      }
-    }
-
-  he_heartbeat_t hb;
-  he_heartbeat_init(&hb, lcm, pf, "handeye-plant");
-  int c_acc = he_heartbeat_counter(&hb, "twists_accepted");
-  int c_rej = he_heartbeat_counter(&hb, "twists_rejected");
-  int c_busy = he_heartbeat_counter(&hb, "twists_busy");
-  int c_dm = he_heartbeat_counter(&hb, "deadman_trips");
-  int c_frames = he_heartbeat_counter(&hb, "frames");
-  int c_ctl = he_heartbeat_counter(&hb, "sim_controls");
-  int c_ctlrej = he_heartbeat_counter(&hb, "sim_controls_rejected");
-  int c_simms = he_heartbeat_counter(&hb, "sim_time_ms");
-
-  double speed = cfg->headless ? cfg->headless_speed : cfg->speed;
-  he_info("started: LCM %s, images on %s, %s, speed %s%g, control %g Hz, physics %d Hz", args.lcm_url,
-          lcm_img ? cfg->images_lcm_url : "the same bus", render ? "rendering" : "headless", speed > 0 ? "" : "max ", speed, cfg->ctrl.rate_hz,
-          cfg->physics_hz);
-
-  const int64_t period = sim_world_control_period_us(w);
-  int64_t next_state = 0, next_truth = 0, next_img = 0;
-  int64_t state_seq = 0, truth_seq = 0, img_seq = 0, last_img_seq = -1, frames_rendered = 0;
-  int64_t wall0 = he_mono_us();
-  sim_world_set_start_utime(w, he_utime_now());
-  const sim_ctrl_t *ctrl = sim_world_ctrl(w);
-
-  while (!he_signals_stop_requested()) {
-    int64_t t = sim_world_time_us(w);
-    if (t >= next_state) {
-      handeye_arm_state_t m;
-      sim_world_arm_state(w, &m, state_seq++);
-      handeye_arm_state_t_publish(lcm, ch_state, &m);
-      next_state += 1000000 / cfg->state_hz;
-    }
-    if (render && t >= next_img) {
-      frame_t *f = &ring[frames_rendered % (SIM_MAX_DELAY_FRAMES + 1)];
-      f->utime = sim_world_utime(w);
-      if (sim_world_render(w, 0, f->img[0]) || sim_world_render(w, 1, f->img[1])) {
-        he_error("rendering failed");
-        goto out_lcm;
-      }
-      frames_rendered++;
-      int64_t k = frames_rendered - 1 - cfg->frame_delay;
-      if (k >= 0) {
-        frame_t *pub = &ring[k % (SIM_MAX_DELAY_FRAMES + 1)];
-        handeye_stereo_image_t si;
-        memset(&si, 0, sizeof si);
-        si.utime = pub->utime;   /* the capture time, however late it is sent */
-        si.seq = img_seq;
-        si.source = (char *)cfg->source;
-        for (int i = 0; i < 2; i++) {
-          const sim_camera_t *cam = sim_world_camera(w, i);
-          handeye_camera_image_t *ci = &si.images[i];
-          ci->camera = (int8_t)i;
-          ci->width = cam->cfg.width;
-          ci->height = cam->cfg.height;
-          ci->stride = cam->cfg.width;
-          ci->pixelformat = HANDEYE_CAMERA_IMAGE_T_FORMAT_GRAY8;
-          ci->size = cam->cfg.width * cam->cfg.height;
-          ci->data = pub->img[i];
-        }
-        handeye_stereo_image_t_publish(lcm_img ? lcm_img : lcm, ch_img, &si);
-        last_img_seq = img_seq++;
-      }
-      next_img += 1000000 / cfg->image_hz;
-    }
-    if (t >= next_truth && cfg->publish_truth) {
-      handeye_sim_truth_t m;
-      sim_world_truth(w, &m, truth_seq++, last_img_seq);
-      handeye_sim_truth_t_publish(lcm, ch_truth, &m);
-      next_truth += 1000000 / cfg->truth_hz;
-    }
-    hb.counter_values[c_acc] = ctrl->accepted;
-    hb.counter_values[c_rej] = ctrl->rejected;
-    hb.counter_values[c_busy] = ctrl->busy;
-    hb.counter_values[c_dm] = ctrl->deadman_trips;
-    hb.counter_values[c_frames] = img_seq;
-    hb.counter_values[c_ctl] = app.sim_controls;
-    hb.counter_values[c_ctlrej] = app.sim_controls_rejected;
-    hb.counter_values[c_simms] = t / 1000;
-    hb.health = ctrl->state == HANDEYE_ARM_STATE_T_STATE_FROZEN ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
-                                                                 : HANDEYE_HEARTBEAT_T_HEALTH_OK;
-    snprintf(hb.detail, sizeof hb.detail, "state %d mode %d sim %.1f s%s", ctrl->state, ctrl->mode,
-             t / 1e6, render ? "" : " headless");
-    he_heartbeat_poll(&hb);
-
-    sim_world_advance(w);
-    int64_t deadline = speed > 0 ? wall0 + (int64_t)(sim_world_time_us(w) / speed) : 0;
-    if (speed > 0 && he_mono_us() - deadline > SIM_RESYNC_US) {
-      /* stalled (suspended, overloaded, a VM whose vCPU was descheduled): do not race through
-       * the backlog, resume from now. Racing would publish frames stamped in the past (the
-       * daemon sees them as stale) and apply the twists of the gap all at once. */
-      int64_t lag = he_mono_us() - deadline;
-      wall0 += lag;
-      deadline += lag;
-      /* message stamps stay on the wall clock */
-      sim_world_set_start_utime(w, sim_world_utime(w) - sim_world_time_us(w) + lag);
-      he_warn("fell %.0f ms behind real time: resuming from now", lag / 1e3);
-    }
-    if (serve_until(lcm, sigfd, deadline) < 0) {
-      he_error("LCM receive failed");
-      goto out_lcm;
-    }
-  }
-
-  /* shutdown: bring the arm to rest (at most 1 s of simulated braking), report, leave */
-  he_info("stop requested: bringing the arm to rest");
-  {
-    handeye_twist_t stop;
-    memset(&stop, 0, sizeof stop);
-    stop.mode = HANDEYE_TWIST_T_MODE_STOP;
-    stop.utime = sim_world_utime(w);
-    sim_world_twist(w, &stop, err, sizeof err);
-    for (int k = 0; k < 1000000 / period; k++) {
-      sim_world_advance(w);
-      double m[SIM_NJ], md[SIM_NJ], mx = 0;
-      sim_arm_link_q(sim_world_arm(w), m, md);
-      for (int i = 0; i < SIM_NJ; i++) mx = fabs(md[i]) > mx ? fabs(md[i]) : mx;
-      if (mx < 1e-3) break;
-    }
-    handeye_arm_state_t m;
-    sim_world_arm_state(w, &m, state_seq++);
-    handeye_arm_state_t_publish(lcm, ch_state, &m);
-  }
-  he_info("stopped after %.1f s simulated, %lld frames", sim_world_time_us(w) / 1e6, (long long)img_seq);
-  rc = 0;
-out_lcm:
-  for (int k = 0; k <= SIM_MAX_DELAY_FRAMES; k++) {
-    free(ring[k].img[0]);
-    free(ring[k].img[1]);
-  }
-  if (lcm_img) lcm_destroy(lcm_img);
-  lcm_destroy(lcm);
-out_world:
-  sim_world_destroy(w);
+out:
+  plant_fini(&p);
   return rc;
 }

@@ -9,6 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <fcntl.h>
+#include <unistd.h>
 
 #include "he/proc.h"
 #include "he/time.h"
@@ -40,6 +42,7 @@ struct he_loop {
   bool stopped;
   int rc;
   he_loop_stats_t stats;
+  int schedstat_fd;              /* the system clock's /proc/self/schedstat, or -1 */
 };
 
 /* ---- the system's clocks ------------------------------------------------------------- */
@@ -50,16 +53,18 @@ static int64_t sys_mono_us(void *ctx)
   return he_mono_us();
 }
 
-/* The second field of /proc/self/schedstat: ns spent on a run queue, waiting for a CPU. */
+/* The second field of /proc/self/schedstat: ns spent on a run queue, waiting for a CPU. The
+ * file stays open (ctx: its fd); it is read only around a timed wait with freeze detection on. */
 static int64_t sys_run_delay_us(void *ctx)
 {
-  (void)ctx;
-  FILE *f = fopen("/proc/self/schedstat", "r");
-  if (!f) return 0;
+  int *fd = ctx;
+  if (*fd < 0) *fd = open("/proc/self/schedstat", O_RDONLY | O_CLOEXEC);
+  char buf[96];
+  ssize_t n = *fd >= 0 ? pread(*fd, buf, sizeof buf - 1, 0) : -1;
+  if (n <= 0) return 0;
+  buf[n] = 0;
   unsigned long long run_ns = 0, wait_ns = 0;
-  int n = fscanf(f, "%llu %llu", &run_ns, &wait_ns);
-  fclose(f);
-  return n == 2 ? (int64_t)(wait_ns / 1000) : 0;
+  return sscanf(buf, "%llu %llu", &run_ns, &wait_ns) == 2 ? (int64_t)(wait_ns / 1000) : 0;
 }
 
 static int sys_poll(struct pollfd *fds, nfds_t nfds, int64_t timeout_us, void *ctx)
@@ -75,14 +80,24 @@ he_loop_t *he_loop_create(const he_loop_clock_t *clock)
 {
   he_loop_t *l = calloc(1, sizeof *l);
   if (!l) return NULL;
-  if (clock) l->clock = *clock;
+  l->schedstat_fd = -1;
+  if (clock) {
+    l->clock = *clock;
+  } else {
+    l->clock.run_delay_us = sys_run_delay_us;
+    l->clock.ctx = &l->schedstat_fd;
+  }
   if (!l->clock.mono_us) l->clock.mono_us = sys_mono_us;
-  if (!clock || !clock->poll) l->clock.poll = sys_poll;
-  if (!clock) l->clock.run_delay_us = sys_run_delay_us;
+  if (!l->clock.poll) l->clock.poll = sys_poll;
   return l;
 }
 
-void he_loop_destroy(he_loop_t *loop) { free(loop); }
+void he_loop_destroy(he_loop_t *loop)
+{
+  if (!loop) return;
+  if (loop->schedstat_fd >= 0) close(loop->schedstat_fd);
+  free(loop);
+}
 
 int he_loop_add_fd(he_loop_t *loop, int fd, he_loop_fd_fn fn, void *user)
 {
@@ -185,11 +200,13 @@ static int wait_fds(he_loop_t *loop, int64_t asked_until)
 {
   struct pollfd p[HE_LOOP_MAX_FDS];
   for (int i = 0; i < loop->nfd; i++) p[i] = (struct pollfd){.fd = loop->fd[i].fd, .events = POLLIN};
-  int64_t now = he_loop_now(loop), rd0 = run_delay(loop);
+  int64_t now = he_loop_now(loop);
   int64_t timeout = asked_until == HE_LOOP_NEVER ? -1 : asked_until > now ? asked_until - now : 0;
+  bool watch = loop->freeze_min_us > 0 && timeout > 0;
+  int64_t rd0 = watch ? run_delay(loop) : 0;
   int r = loop->clock.poll(p, (nfds_t)loop->nfd, timeout, loop->clock.ctx);
   if (r < 0) return errno == EINTR ? 0 : -1;
-  account_wait(loop, timeout > 0 ? asked_until : HE_LOOP_NEVER, rd0);
+  account_wait(loop, watch ? asked_until : HE_LOOP_NEVER, rd0);
   for (int i = 0; i < loop->nfd && !loop->stopped; i++) {
     if (!(p[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
     if (loop->fd[i].signals) {
