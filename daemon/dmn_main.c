@@ -40,13 +40,7 @@ static int extra_opt(int argc, char **argv, int i, void *user)
     x->check_task = argv[i + 1];
     return 2;
   }
-  if (!strcmp(argv[i], "--replay")) {
-    if (i + 2 >= argc) return 0;
-    x->replay_in = argv[i + 1];
-    x->replay_out = argv[i + 2];
-    return 3;
-  }
-  return 0;
+  return he_args_replay(argc, argv, i, &x->replay_in, &x->replay_out);
 }
 
 static int check_task(const char *path)

@@ -275,6 +275,55 @@ int write_out(const char *path, const std::string &s)
   return ok ? 0 : -1;
 }
 
+// The corners asked for: found (JSON rows in corners, kept in found) or missing (JSON rows in
+// missing, each with its reason on stderr). Returns the number missing.
+int collect_corners(const Inputs &in, const Opts &o, const trk::AcqResult &res,
+                    std::vector<trk::AcqCorner> *found, std::string *corners, std::string *missing)
+{
+  int nmissing = 0;
+  for (const Want &w : wanted(in, o.all_corners)) {
+    const trk::AcqCorner *c = nullptr;
+    for (const trk::AcqCorner &a : res.corners)
+      if (a.name == w.name && a.camera == w.camera && a.usable) c = &a;
+    if (c) {
+      found->push_back(*c);
+      *corners += std::string(corners->empty() ? "\n    " : ",\n    ") + corner_json(*c);
+      continue;
+    }
+    std::string why = missing_reason(in, res, w);
+    fprintf(stderr, "handeye-acquire: %s not found in camera %d: %s\n", w.name.c_str(), w.camera,
+            why.c_str());
+    *missing += std::string(missing->empty() ? "\n    " : ",\n    ") + "{\"name\": " +
+                jstr(w.name) + ", \"camera\": " + std::to_string(w.camera) + ", \"reason\": " +
+                jstr(why) + "}";
+    nmissing++;
+  }
+  if (nmissing)
+    for (const trk::AcqReject &j : res.rejected)
+      fprintf(stderr, "handeye-acquire: camera %d: outline at (%.0f, %.0f) not used: %s\n",
+              j.camera, j.u, j.v, j.reason.c_str());
+  return nmissing;
+}
+
+// The options that need each other. Returns 0, or 2 (printed) when they are wrong.
+int check_opts(const Opts &o)
+{
+  if (o.bad_positions) {
+    fprintf(stderr, "handeye-acquire: --positions is after or before\n");
+    return 2;
+  }
+  if (!o.img[0][0] || !o.img[1][0]) {
+    fprintf(stderr, "handeye-acquire: needs --before IMG0 IMG1 and --after IMG0 IMG1\n%s", usage);
+    return 2;
+  }
+  return 0;
+}
+
+std::string json_list(const std::string &rows)
+{
+  return "[" + rows + (rows.empty() ? "]" : "\n  ]");
+}
+
 }  // namespace
 
 int main(int argc, char **argv)
@@ -285,14 +334,7 @@ int main(int argc, char **argv)
                         extra_opt, &o);
   if (r != 0) return r > 0 ? 0 : 2;
   he_log_init("handeye-acquire", HE_LOG_WARN);
-  if (o.bad_positions) {
-    fprintf(stderr, "handeye-acquire: --positions is after or before\n");
-    return 2;
-  }
-  if (!o.img[0][0] || !o.img[1][0]) {
-    fprintf(stderr, "handeye-acquire: needs --before IMG0 IMG1 and --after IMG0 IMG1\n%s", usage);
-    return 2;
-  }
+  if (check_opts(o) != 0) return 2;
   static Inputs in;
   if (load_inputs(args, o, &in) != 0) return 2;
   int pk = o.before_positions ? 0 : 1;
@@ -306,36 +348,13 @@ int main(int argc, char **argv)
     return 2;
   }
   double seconds = (he_mono_us() - t0) * 1e-6;
-
   std::vector<trk::AcqCorner> found;
-  std::string corners, missing;
-  int nmissing = 0;
-  for (const Want &w : wanted(in, o.all_corners)) {
-    const trk::AcqCorner *c = nullptr;
-    for (const trk::AcqCorner &a : res.corners)
-      if (a.name == w.name && a.camera == w.camera && a.usable) c = &a;
-    if (c) {
-      found.push_back(*c);
-      corners += std::string(corners.empty() ? "\n    " : ",\n    ") + corner_json(*c);
-      continue;
-    }
-    std::string why = missing_reason(in, res, w);
-    fprintf(stderr, "handeye-acquire: %s not found in camera %d: %s\n", w.name.c_str(), w.camera,
-            why.c_str());
-    missing += std::string(missing.empty() ? "\n    " : ",\n    ") + "{\"name\": " +
-               jstr(w.name) + ", \"camera\": " + std::to_string(w.camera) + ", \"reason\": " +
-               jstr(why) + "}";
-    nmissing++;
-  }
-  if (nmissing)
-    for (const trk::AcqReject &j : res.rejected)
-      fprintf(stderr, "handeye-acquire: camera %d: outline at (%.0f, %.0f) not used: %s\n",
-              j.camera, j.u, j.v, j.reason.c_str());
-  std::string truth;
+  std::string corners, missing, truth;
+  int nmissing = collect_corners(in, o, res, &found, &corners, &missing);
   if (o.truth && truth_json(o.truth, found, &truth) != 0) return 2;
-  std::string s = "{\n  \"corners\": [" + corners + (corners.empty() ? "]" : "\n  ]") +
-                  ",\n  \"objects\": " + objects_json(res) + ",\n  \"missing\": [" + missing +
-                  (missing.empty() ? "]" : "\n  ]") + ",\n  \"rejected\": " + rejected_json(res) +
+  std::string s = "{\n  \"corners\": " + json_list(corners) + ",\n  \"objects\": " +
+                  objects_json(res) + ",\n  \"missing\": " + json_list(missing) +
+                  ",\n  \"rejected\": " + rejected_json(res) +
                   ",\n  \"positions\": " + (pk ? "\"after\"" : "\"before\"") +
                   (o.truth ? ",\n  \"truth\": " + truth : std::string()) +
                   ",\n  \"seconds\": " + jnum(seconds, 4) + "\n}\n";

@@ -3,9 +3,6 @@
 // pixels, per-camera status and sigma), placement and setpoints by HANDEYE_TRACKER_COMMAND,
 // HEARTBEAT at 4 Hz with counters frames, dropped, features_lost. See docs/tracker.md.
 #include <lcm/lcm.h>
-#include <poll.h>
-
-#include <cerrno>
 
 #include <algorithm>
 #include <cstdio>
@@ -16,6 +13,7 @@
 #include "he/channels.h"
 #include "he/cmdseq.h"
 #include "he/log.h"
+#include "he/loop.h"
 #include "he/proc.h"
 #include "he/time.h"
 #include "he/validate.h"
@@ -45,7 +43,8 @@ struct App {
   trk::Tracker tracker;
   trk::FrameCheck fc;
   he_heartbeat_t hb;
-  int c_frames = -1, c_dropped = -1, c_lost = -1, c_badcmd = -1, c_missed = -1;
+  int c_frames = -1, c_dropped = -1, c_lost = -1, c_badcmd = -1, c_missed = -1, c_freezes = -1,
+      c_frozen = -1;
   int64_t last_seq = -1;
   std::string ch_features, ch_images, ch_command, ch_ack;
   he_cmdseq_t cmds;               // at-most-once, never-backwards commands (he/cmdseq.h)
@@ -178,13 +177,7 @@ int extra_opt(int argc, char **argv, int i, void *user)
     x->print_config = true;
     return 1;
   }
-  if (!strcmp(argv[i], "--replay")) {
-    if (i + 2 >= argc) return 0;
-    x->replay_in = argv[i + 1];
-    x->replay_out = argv[i + 2];
-    return 3;
-  }
-  return 0;
+  return he_args_replay(argc, argv, i, &x->replay_in, &x->replay_out);
 }
 
 // Images need a large socket buffer (FIELD-NOTES): add recv_buf_size to a udpm URL lacking it.
@@ -196,19 +189,152 @@ std::string image_url(const char *url)
   return u;
 }
 
-// he_lcm_handle_timeout over the bus and, when images have a bus of their own, that one too:
-// every message that is ready is handled (the bus first: commands before the next frame).
-int handle_timeout(lcm_t *lcm, lcm_t *img, int sigfd, int timeout_ms)
+// The channel names under [tracker] channel_prefix. Returns -1 if the prefix is invalid.
+int set_channels(App *a)
 {
-  if (!img) return he_lcm_handle_timeout(lcm, sigfd, timeout_ms);
-  struct pollfd fds[3] = {{lcm_get_fileno(lcm), POLLIN, 0}, {lcm_get_fileno(img), POLLIN, 0},
-                          {sigfd, POLLIN, 0}};
-  int r = poll(fds, sigfd >= 0 ? 3 : 2, timeout_ms);
-  if (r < 0) return errno == EINTR ? 0 : -1;
-  if (sigfd >= 0 && (fds[2].revents & POLLIN)) he_signals_drain();
-  if ((fds[0].revents & POLLIN) && lcm_handle(lcm) != 0) return -1;
-  if ((fds[1].revents & POLLIN) && lcm_handle(img) != 0) return -1;
-  return r > 0 ? 1 : 0;
+  char ch[HE_CHANNEL_NAME_MAX];
+  const char *pre = a->cfg.channel_prefix;
+  if (he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_FEATURES) != 0) {
+    he_error("config: [tracker] channel_prefix '%s' is not valid ([A-Za-z0-9_], <= 32)", pre);
+    return -1;
+  }
+  a->ch_features = ch;
+  he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_IMAGES);
+  a->ch_images = ch;
+  he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_TRACKER_COMMAND);
+  a->ch_command = ch;
+  he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_ACK);
+  a->ch_ack = ch;
+  return 0;
+}
+
+// The buses: the command bus (a replay: the input log, and the output log for FEATURES), and
+// the images' own bus when [tracker] images_lcm_url names one. Returns -1 (logged) on failure.
+int open_buses(App *a, const he_args_t &args, const Extra &x, bool from_lcm, std::string *url,
+               std::string *img_url)
+{
+  *url = x.replay_in ? std::string("file://") + x.replay_in + "?speed=0" : image_url(args.lcm_url);
+  a->lcm = lcm_create(url->c_str());
+  if (!a->lcm) {
+    he_error("cannot %s %s", x.replay_in ? "read the log" : "join LCM at",
+             x.replay_in ? x.replay_in : url->c_str());
+    return -1;
+  }
+  a->out = a->lcm;
+  if (x.replay_in) {
+    a->out = lcm_create((std::string("file://") + x.replay_out + "?mode=w").c_str());
+    if (!a->out) he_error("replay: cannot write the log %s", x.replay_out);
+    return a->out ? 0 : -1;
+  }
+  if (from_lcm && a->cfg.images_lcm_url[0]) {
+    *img_url = image_url(a->cfg.images_lcm_url);
+    a->lcm_img = lcm_create(img_url->c_str());
+    if (!a->lcm_img) {
+      he_error("cannot join the images LCM URL %s ([tracker] images_lcm_url)", img_url->c_str());
+      return -1;
+    }
+  }
+  return 0;
+}
+
+void close_buses(App *a)
+{
+  if (a->out && a->out != a->lcm) lcm_destroy(a->out);
+  if (a->lcm_img) lcm_destroy(a->lcm_img);
+  if (a->lcm) lcm_destroy(a->lcm);
+}
+
+void init_heartbeat(App *a)
+{
+  he_heartbeat_init(&a->hb, a->lcm, a->cfg.channel_prefix, "handeye-tracker");
+  a->c_frames = he_heartbeat_counter(&a->hb, "frames");
+  a->c_dropped = he_heartbeat_counter(&a->hb, "dropped");
+  a->c_lost = he_heartbeat_counter(&a->hb, "features_lost");
+  a->c_badcmd = he_heartbeat_counter(&a->hb, "bad_commands");
+  a->c_missed = he_heartbeat_counter(&a->hb, "seq_gaps");
+  a->c_freezes = he_heartbeat_counter(&a->hb, "freezes");
+  a->c_frozen = he_heartbeat_counter(&a->hb, "frozen_ms");
+}
+
+// Every message of the log in its order, as fast as it can be read: deterministic.
+int run_replay(App *a, const Extra &x)
+{
+  while (!he_signals_stop_requested() && lcm_handle(a->lcm) == 0) {
+  }
+  he_info("replay: %lld frames from %s, %lld dropped, features written to %s",
+          (long long)a->hb.counter_values[a->c_frames], x.replay_in,
+          (long long)a->hb.counter_values[a->c_dropped], x.replay_out);
+  return a->out_errors ? 1 : 0;
+}
+
+// ---------------------------------------------------------------- the live loop
+
+struct Live {
+  App *a;
+  trk::VideoSource *video;        // null: frames come over LCM
+};
+
+void on_bus(he_loop_t *l, int fd, void *user)
+{
+  App *a = static_cast<App *>(user);
+  lcm_t *lcm = a->lcm_img && fd == lcm_get_fileno(a->lcm_img) ? a->lcm_img : a->lcm;
+  if (lcm_handle(lcm) != 0) {
+    he_error("LCM receive failed");
+    he_loop_stop(l, 1);
+  }
+}
+
+void on_heartbeat(he_loop_t *l, const he_loop_fire_t *, void *user)
+{
+  App *a = static_cast<App *>(user);
+  a->hb.counter_values[a->c_freezes] = he_loop_stats(l)->freezes;
+  a->hb.counter_values[a->c_frozen] = he_loop_stats(l)->frozen_us / 1000;
+  he_heartbeat_publish(&a->hb);
+}
+
+// The next pair of the video source, at [tracker] rate_hz.
+void on_frame(he_loop_t *l, const he_loop_fire_t *, void *user)
+{
+  Live *lv = static_cast<Live *>(user);
+  trk::Image img[2];
+  std::string why;
+  int64_t utime = he_utime_now();   // without a frames file: read now
+  int n = lv->video->next(&lv->a->fc, img, &why);
+  if (n == 0) {
+    he_info("source ended after %lld frames", (long long)lv->video->frames());
+    he_loop_stop(l, 0);
+    return;
+  }
+  if (lv->video->timed()) utime = lv->video->utime();
+  if (n < 0) lv->a->drop(why);
+  else lv->a->process(img, utime, lv->video->seq());
+}
+
+// The buses (the command bus first: commands before the next frame), the heartbeat, the video
+// source's frames (catching up by at most two periods), until a signal, the source's end (0) or
+// an LCM error (1).
+int run_live(App *a, trk::VideoSource *video)
+{
+  he_loop_t *l = he_loop_create(nullptr);
+  if (!l) return 1;
+  Live lv{a, video};
+  int64_t now = he_loop_now(l);
+  int64_t period = a->cfg.rate_hz > 0 ? (int64_t)(1e6 / a->cfg.rate_hz) : 0;
+  he_loop_timer_cfg_t hb{}, frame{};
+  hb.period_us = HE_HEARTBEAT_PERIOD_US;
+  frame.period_us = period;
+  frame.catch_up = true;
+  frame.resync_us = 2 * period;
+  he_loop_set_freeze(l, HE_LOOP_FREEZE_MIN_US, HE_LOOP_FREEZE_CAP_US);
+  bool ok = he_loop_add_signals(l) == 0 &&
+            he_loop_add_fd(l, lcm_get_fileno(a->lcm), on_bus, a) == 0 &&
+            (!a->lcm_img || he_loop_add_fd(l, lcm_get_fileno(a->lcm_img), on_bus, a) == 0) &&
+            he_loop_add_timer(l, &hb, now, on_heartbeat, a) >= 0 &&
+            (!video || he_loop_add_timer(l, &frame, now, on_frame, &lv) >= 0);
+  int rc = ok ? he_loop_run(l) : 1;
+  if (!ok) he_error("cannot set up the event loop");
+  he_loop_destroy(l);
+  return rc;
 }
 
 }  // namespace
@@ -236,19 +362,7 @@ int main(int argc, char **argv)
   a.fc.width = a.cfg.width;
   a.fc.height = a.cfg.height;
   a.fc.min_range = a.cfg.min_frame_range;
-  char ch[HE_CHANNEL_NAME_MAX];
-  const char *pre = a.cfg.channel_prefix;
-  if (he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_FEATURES) != 0) {
-    he_error("config: [tracker] channel_prefix '%s' is not valid ([A-Za-z0-9_], <= 32)", pre);
-    return 2;
-  }
-  a.ch_features = ch;
-  he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_IMAGES);
-  a.ch_images = ch;
-  he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_TRACKER_COMMAND);
-  a.ch_command = ch;
-  he_channel_name(ch, sizeof ch, pre, HE_CHANNEL_ACK);
-  a.ch_ack = ch;
+  if (set_channels(&a) != 0) return 2;
   he_cmdseq_init(&a.cmds);
 
   trk::VideoSource video;
@@ -261,96 +375,31 @@ int main(int argc, char **argv)
     he_info("video: %s", video.timed() ? ("seq and capture time of each pair from " +
                                           video.times_path()).c_str()
                                        : "pairs numbered from 1, stamped with the clock when read");
-
-  int sigfd = he_signals_init();
-  std::string url = x.replay_in ? std::string("file://") + x.replay_in + "?speed=0"
-                                : image_url(args.lcm_url);
-  a.lcm = lcm_create(url.c_str());
-  if (sigfd < 0 || !a.lcm) {
-    he_error("cannot %s %s", x.replay_in ? "read the log" : "join LCM at",
-             x.replay_in ? x.replay_in : url.c_str());
+  std::string url, img_url;   // (a replay reads the images from its log)
+  if (he_signals_init() < 0) {
+    he_error("cannot install signal handlers");
     return 1;
   }
-  a.out = a.lcm;
-  if (x.replay_in) {
-    std::string out_url = std::string("file://") + x.replay_out + "?mode=w";
-    a.out = lcm_create(out_url.c_str());
-    if (!a.out) {
-      he_error("replay: cannot write the log %s", x.replay_out);
-      lcm_destroy(a.lcm);
-      return 1;
-    }
+  if (open_buses(&a, args, x, from_lcm, &url, &img_url) != 0) {
+    close_buses(&a);
+    return 1;
   }
-  std::string img_url;   // (a replay reads the images from its log)
-  if (from_lcm && !x.replay_in && a.cfg.images_lcm_url[0]) {
-    img_url = image_url(a.cfg.images_lcm_url);
-    a.lcm_img = lcm_create(img_url.c_str());
-    if (!a.lcm_img) {
-      he_error("cannot join the images LCM URL %s ([tracker] images_lcm_url)", img_url.c_str());
-      lcm_destroy(a.lcm);
-      return 1;
-    }
-  }
-  he_heartbeat_init(&a.hb, a.lcm, pre, "handeye-tracker");
-  a.c_frames = he_heartbeat_counter(&a.hb, "frames");
-  a.c_dropped = he_heartbeat_counter(&a.hb, "dropped");
-  a.c_lost = he_heartbeat_counter(&a.hb, "features_lost");
-  a.c_badcmd = he_heartbeat_counter(&a.hb, "bad_commands");
-  a.c_missed = he_heartbeat_counter(&a.hb, "seq_gaps");
+  init_heartbeat(&a);
   if (from_lcm) lcm_subscribe(a.lcm_img ? a.lcm_img : a.lcm, a.ch_images.c_str(), on_images, &a);
   lcm_subscribe(a.lcm, a.ch_command.c_str(), on_command, &a);
   he_info("started: %d features, source %s%s%s, LCM %s, epipolar search %s", a.tracker.count(),
           from_lcm ? a.ch_images.c_str() : (a.cfg.source == trk::SRC_VIDEO ? "video" : "camera"),
           a.lcm_img ? " on " : "", a.lcm_img ? img_url.c_str() : "", url.c_str(),
           a.tracker.has_cameras() ? a.cfg.cameras_path : "off ([tracker] cameras empty)");
-
+  int rc;
   if (x.replay_in) {
-    // every message of the log in its order, as fast as it can be read: deterministic
-    while (!he_signals_stop_requested() && lcm_handle(a.lcm) == 0) {
-    }
-    he_info("replay: %lld frames from %s, %lld dropped, features written to %s",
-            (long long)a.hb.counter_values[a.c_frames], x.replay_in,
-            (long long)a.hb.counter_values[a.c_dropped], x.replay_out);
-    lcm_destroy(a.out);
-    lcm_destroy(a.lcm);
-    return a.out_errors ? 1 : 0;
+    rc = run_replay(&a, x);
+  } else {
+    rc = run_live(&a, from_lcm ? nullptr : &video);
+    he_heartbeat_publish(&a.hb);
+    he_info("stopping: %lld frames, %lld dropped", (long long)a.hb.counter_values[a.c_frames],
+            (long long)a.hb.counter_values[a.c_dropped]);
   }
-
-  int64_t period = a.cfg.rate_hz > 0 ? (int64_t)(1e6 / a.cfg.rate_hz) : 0;
-  int64_t next_frame = he_mono_us();
-  int rc = 0;
-  while (!he_signals_stop_requested()) {
-    he_heartbeat_poll(&a.hb);
-    int timeout_ms = 100;
-    if (!from_lcm) {
-      int64_t wait = next_frame - he_mono_us();
-      timeout_ms = wait <= 0 ? 0 : (int)std::min<int64_t>(wait / 1000 + 1, 100);
-    }
-    if (handle_timeout(a.lcm, a.lcm_img, sigfd, timeout_ms) < 0) {
-      he_error("LCM receive failed");
-      rc = 1;
-      break;
-    }
-    if (!from_lcm && he_mono_us() >= next_frame) {
-      next_frame += period;
-      if (period == 0 || next_frame < he_mono_us() - period) next_frame = he_mono_us() + period;
-      trk::Image img[2];
-      std::string why;
-      int64_t utime = he_utime_now();   // without a frames file: read now
-      int n = video.next(&a.fc, img, &why);
-      if (n == 0) {
-        he_info("source ended after %lld frames", (long long)video.frames());
-        break;
-      }
-      if (video.timed()) utime = video.utime();
-      if (n < 0) a.drop(why);
-      else a.process(img, utime, video.seq());
-    }
-  }
-  he_heartbeat_publish(&a.hb);
-  he_info("stopping: %lld frames, %lld dropped", (long long)a.hb.counter_values[a.c_frames],
-          (long long)a.hb.counter_values[a.c_dropped]);
-  if (a.lcm_img) lcm_destroy(a.lcm_img);
-  lcm_destroy(a.lcm);
+  close_buses(&a);
   return rc;
 }

@@ -80,6 +80,14 @@ int he_args_parse(he_args_t *args, int argc, char **argv, const char *process,
   return 0;
 }
 
+int he_args_replay(int argc, char **argv, int i, const char **in, const char **out)
+{
+  if (strcmp(argv[i], "--replay") != 0 || i + 2 >= argc) return 0;
+  *in = argv[i + 1];
+  *out = argv[i + 2];
+  return 3;
+}
+
 static int g_sigpipe[2] = {-1, -1};
 static volatile sig_atomic_t g_stop = 0;
 

@@ -26,8 +26,12 @@ typedef struct {
 } he_args_t;
 
 /* Process-specific extra option: called for each argv entry he_args_parse does not know.
- * Returns the number of argv entries consumed (1 or 2), or 0 if the option is unknown. */
+ * Returns the number of argv entries consumed (1 to 3), or 0 if the option is unknown. */
 typedef int (*he_args_extra_fn)(int argc, char **argv, int i, void *user);
+
+/* The --replay IN OUT option of a process's extra parser: returns 3 (IN and OUT set, argv-owned)
+ * if argv[i] is --replay with two values, else 0. */
+int he_args_replay(int argc, char **argv, int i, const char **in, const char **out);
 
 /* Parses the common options. usage is printed by --help (and after an error).
  * Returns 0 to go on, 1 when the process should exit 0 (--help, --version printed),
