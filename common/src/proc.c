@@ -136,8 +136,6 @@ int he_heartbeat_init(he_heartbeat_t *hb, lcm_t *lcm, const char *prefix, const 
     return -1;
   snprintf(hb->process, sizeof hb->process, "%s", process);
   hb->pid = (int32_t)getpid();
-  hb->period_us = HE_HEARTBEAT_PERIOD_US;
-  hb->next_mono_us = he_mono_us();
   hb->health = HANDEYE_HEARTBEAT_T_HEALTH_OK;
   return 0;
 }
@@ -164,15 +162,6 @@ int he_heartbeat_publish(he_heartbeat_t *hb)
   m.counter_names = (char **)hb->counter_names;
   m.counter_values = hb->counter_values;
   return handeye_heartbeat_t_publish(hb->lcm, hb->channel, &m) == 0 ? 0 : -1;
-}
-
-int he_heartbeat_poll(he_heartbeat_t *hb)
-{
-  int64_t now = he_mono_us();
-  if (now < hb->next_mono_us) return 0;
-  hb->next_mono_us += hb->period_us;
-  if (hb->next_mono_us < now) hb->next_mono_us = now + hb->period_us; /* after a stall */
-  return he_heartbeat_publish(hb) == 0 ? 1 : -1;
 }
 
 int he_lcm_handle_timeout(lcm_t *lcm, int signal_fd, int timeout_ms)

@@ -1,5 +1,5 @@
 /* he/proc.h — what every handeye process does the same way: its command line, its signals,
- * its heartbeat.
+ * its heartbeat. The event loop they run on is he/loop.h.
  *
  * Command line (all three executables): --config FILE, --lcm-url URL, --set SECTION.KEY=VALUE
  * (repeatable, overrides a config key), --help, --version; anything else is an error. */
@@ -48,10 +48,11 @@ bool he_signals_stop_requested(void);
 /* Drains the self-pipe; returns the last signal number read (0 if none). */
 int he_signals_drain(void);
 
-/* Heartbeat publisher (HANDEYE_HEARTBEAT every HE_HEARTBEAT_PERIOD_US). Caller-owned struct.
- * 4 Hz: the supervisor calls a process hung after hang_timeout_s without one, and on a lossy
- * network (a datagram in three lost) a 1 Hz heartbeat is missing for 3 s several times an
- * hour; sixteen in a row are not (a 4 s bound at 4 Hz). */
+/* Heartbeat publisher (HANDEYE_HEARTBEAT). Caller-owned struct. Each process publishes it from
+ * a timer of its event loop (he/loop.h) every HE_HEARTBEAT_PERIOD_US: 4 Hz, since the supervisor
+ * calls a process hung after hang_timeout_s without one, and on a lossy network (a datagram in
+ * three lost) a 1 Hz heartbeat is missing for 3 s several times an hour; sixteen in a row are
+ * not (a 4 s bound at 4 Hz). */
 #define HE_HEARTBEAT_PERIOD_US 250000
 #define HE_HB_MAX_COUNTERS 16
 typedef struct {
@@ -60,8 +61,6 @@ typedef struct {
   char process[32];
   int32_t pid;
   int64_t seq;
-  int64_t period_us;
-  int64_t next_mono_us;
   int8_t health;                            /* handeye_heartbeat_t HEALTH_* */
   char detail[256];
   int ncounters;
@@ -73,13 +72,12 @@ typedef struct {
 int he_heartbeat_init(he_heartbeat_t *hb, lcm_t *lcm, const char *prefix, const char *process);
 /* Registers a counter; returns its index, or -1 if full. */
 int he_heartbeat_counter(he_heartbeat_t *hb, const char *name);
-/* Publishes when due (monotonic clock). Returns 1 if it published, 0 if not due, -1 on error. */
-int he_heartbeat_poll(he_heartbeat_t *hb);
 /* Publishes now. Returns 0 or -1. */
 int he_heartbeat_publish(he_heartbeat_t *hb);
 
-/* Runs one lcm_handle if the LCM fd becomes readable within timeout_ms. Returns 1 if a message
- * was handled, 0 on timeout or a signal, -1 on LCM error. Also drains the signal pipe. */
+/* For tests and tools that only receive (the processes run he/loop.h): one lcm_handle if the
+ * LCM fd becomes readable within timeout_ms. Returns 1 if a message was handled, 0 on timeout or
+ * a signal, -1 on LCM error. Also drains the signal pipe. */
 int he_lcm_handle_timeout(lcm_t *lcm, int signal_fd, int timeout_ms);
 
 #ifdef __cplusplus
