@@ -38,12 +38,12 @@ int dmn_ctl_init(dmn_ctl_t *ctl, const dmn_settings_t *set, const char *sender, 
 {
   memset(ctl, 0, sizeof *ctl);
   ctl->set = *set;
-  snprintf(ctl->sender, sizeof ctl->sender, "%s", sender && sender[0] ? sender : "handeyed");
+  snprintf(ctl->sps.sender, sizeof ctl->sps.sender, "%s", sender && sender[0] ? sender : "handeyed");
   ctl->skill = dmn_skill_create(set->cam, set->c.k3, set->c.k4, set->c.z_max, why, whylen);
   if (!ctl->skill) return -1;
-  ctl->state = ST(IDLE);
+  ctl->s.state = ST(IDLE);
   ctl->job.step = -1;
-  snprintf(ctl->message, sizeof ctl->message, "idle");
+  snprintf(ctl->s.message, sizeof ctl->s.message, "idle");
   return 0;
 }
 
@@ -68,7 +68,7 @@ void dmn_ctl_set_latency(dmn_ctl_t *ctl, double latency_ms) { ctl->m.latency_ms 
 
 static bool active(const dmn_ctl_t *ctl)
 {
-  return ctl->state == ST(RUNNING) || ctl->state == ST(CONVERGED);
+  return ctl->s.state == ST(RUNNING) || ctl->s.state == ST(CONVERGED);
 }
 
 __attribute__((format(printf, 4, 5))) static void enter(dmn_ctl_t *ctl, int8_t state,
@@ -76,23 +76,23 @@ __attribute__((format(printf, 4, 5))) static void enter(dmn_ctl_t *ctl, int8_t s
 {
   va_list ap;
   va_start(ap, fmt);
-  vsnprintf(ctl->message, sizeof ctl->message, fmt, ap);
+  vsnprintf(ctl->s.message, sizeof ctl->s.message, fmt, ap);
   va_end(ap);
-  bool changed = state != ctl->state || fault != ctl->fault;
-  ctl->state = state;
-  ctl->fault = fault;
+  bool changed = state != ctl->s.state || fault != ctl->s.fault;
+  ctl->s.state = state;
+  ctl->s.fault = fault;
   ctl->wait.holding = false;
-  if (fault != FT(NONE)) ctl->faults++;
+  if (fault != FT(NONE)) ctl->s.faults++;
   if (changed) {
     if (fault != FT(NONE))
-      he_warn("%s %s: %s", dmn_state_name(state), dmn_fault_name(fault), ctl->message);
+      he_warn("%s %s: %s", dmn_state_name(state), dmn_fault_name(fault), ctl->s.message);
     else
-      he_info("%s: %s", dmn_state_name(state), ctl->message);
+      he_info("%s: %s", dmn_state_name(state), ctl->s.message);
   }
   if (!active(ctl)) {
     ctl->off.pending = ctl->off.waiting = false;
-    memset(ctl->v_mmps, 0, sizeof ctl->v_mmps);
-    memset(ctl->w_radps, 0, sizeof ctl->w_radps);
+    memset(ctl->lim.v_mmps, 0, sizeof ctl->lim.v_mmps);
+    memset(ctl->lim.w_radps, 0, sizeof ctl->lim.w_radps);
   }
 }
 
@@ -120,10 +120,10 @@ static void effective_step(const dmn_ctl_t *ctl, const dmn_step_t *st, dmn_step_
 
 static dmn_sp_state_t *sp_find(dmn_ctl_t *ctl, const char *name, bool create)
 {
-  for (int i = 0; i < ctl->nsp; i++)
-    if (!strcmp(ctl->sp[i].name, name)) return &ctl->sp[i];
-  if (!create || ctl->nsp == DMN_MAX_SETPOINT_NAMES) return NULL;
-  dmn_sp_state_t *s = &ctl->sp[ctl->nsp++];
+  for (int i = 0; i < ctl->sps.n; i++)
+    if (!strcmp(ctl->sps.sp[i].name, name)) return &ctl->sps.sp[i];
+  if (!create || ctl->sps.n == DMN_MAX_SETPOINT_NAMES) return NULL;
+  dmn_sp_state_t *s = &ctl->sps.sp[ctl->sps.n++];
   memset(s, 0, sizeof *s);
   snprintf(s->name, sizeof s->name, "%s", name);
   return s;
@@ -458,7 +458,7 @@ static int set_cameras(dmn_ctl_t *ctl, int32_t id, const char *text)
   he_info("request %d: new calibration in use (camera 0 at (%.1f, %.1f, %.1f) mm, camera 1 at "
           "(%.1f, %.1f, %.1f) mm)", id, cam[0].c_mm[0], cam[0].c_mm[1], cam[0].c_mm[2],
           cam[1].c_mm[0], cam[1].c_mm[1], cam[1].c_mm[2]);
-  snprintf(ctl->message, sizeof ctl->message, "request %d: new calibration in use", id);
+  snprintf(ctl->s.message, sizeof ctl->s.message, "request %d: new calibration in use", id);
   return 0;
 }
 
@@ -476,8 +476,8 @@ int dmn_ctl_on_request(dmn_ctl_t *ctl, const handeye_skill_request_t *m, int64_t
     enter(ctl, ST(IDLE), FT(NONE), "stopped by request %d", m->id);
     return 0;
   case RQ(CMD_CLEAR):
-    if (ctl->state == ST(FAULT) || ctl->state == ST(FAILED) || ctl->state == ST(REJECTED) ||
-        ctl->state == ST(DONE)) {
+    if (ctl->s.state == ST(FAULT) || ctl->s.state == ST(FAILED) || ctl->s.state == ST(REJECTED) ||
+        ctl->s.state == ST(DONE)) {
       ctl->job.id = m->id;
       enter(ctl, ST(IDLE), FT(NONE), "cleared by request %d", m->id);
     }
@@ -518,7 +518,7 @@ static handeye_tracker_command_t *sp_command(dmn_ctl_t *ctl, dmn_ctl_out_t *out,
   handeye_tracker_command_t *c = &out->cmd[out->ncmds++];
   memset(c, 0, sizeof *c);
   c->utime = utime;
-  c->sender = ctl->sender;
+  c->sender = ctl->sps.sender;
   c->seq = seq;
   c->id = (int32_t)(seq & 0x7fffffff);
   c->command = HANDEYE_TRACKER_COMMAND_T_CMD_SET_SETPOINT;
@@ -532,7 +532,7 @@ static handeye_tracker_command_t *sp_command(dmn_ctl_t *ctl, dmn_ctl_out_t *out,
 static bool sp_applied(const dmn_ctl_t *ctl, const dmn_sp_state_t *s)
 {
   return s->final_seq > 0 &&
-         dmn_feature_applied(dmn_features_find(&ctl->m.feat, s->name), ctl->sender, s->final_seq);
+         dmn_feature_applied(dmn_features_find(&ctl->m.feat, s->name), ctl->sps.sender, s->final_seq);
 }
 
 /* Every setpoint of the step applied by the tracker (FEATURES show its command). */
@@ -560,13 +560,13 @@ static int16_t phase_setpoints(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out
                  (double)(ctl->run.ramp_end_mono - ctl->run.ramp_start_mono);
       s->d1 = s->from_d1 + f * (s->to_d1 - s->from_d1);
       s->d2 = s->from_d2 + f * (s->to_d2 - s->from_d2);
-      sp_command(ctl, out, s, ++ctl->cmd_seq, tk->utime);
+      sp_command(ctl, out, s, ++ctl->sps.cmd_seq, tk->utime);
       continue;
     }
     s->d1 = s->to_d1;
     s->d2 = s->to_d2;
     if (s->final_seq == 0) {
-      s->final_seq = ++ctl->cmd_seq;
+      s->final_seq = ++ctl->sps.cmd_seq;
       s->final_sent_mono = now;
     } else if (sp_applied(ctl, s)) {
       continue;
@@ -594,7 +594,7 @@ static bool outside_workspace(const dmn_ctl_t *ctl)
 }
 
 /* Safety triggers checked before the step runs. Returns FAULT_* or NONE with why. */
-static int16_t phase_check(dmn_ctl_t *ctl, const dmn_tick_t *tk, char *why, size_t whylen)
+static int16_t check_inputs(dmn_ctl_t *ctl, const dmn_tick_t *tk, char *why, size_t whylen)
 {
   const dmn_config_t *c = &ctl->set.c;
   const int64_t now = tk->mono_us;
@@ -634,12 +634,12 @@ static int16_t phase_check(dmn_ctl_t *ctl, const dmn_tick_t *tk, char *why, size
   return FT(NONE);
 }
 
-/* ---- phase: hold ------------------------------------------------------------------------ */
+/* ---- phase: check, the stale hold ----------------------------------------------------- */
 
 /* safety.stale_hold_ms: a stale input (features or arm) starts a hold instead of a fault:
  * NONE is returned while it lasts (the cycle commands zero: wait.holding), the stale fault once
  * it ran out (why says so). Any other fault, or none, ends a hold; none resumes the step. */
-static int16_t phase_hold(dmn_ctl_t *ctl, int64_t now, int16_t fault, char *why, size_t whylen)
+static int16_t check_hold(dmn_ctl_t *ctl, int64_t now, int16_t fault, char *why, size_t whylen)
 {
   const dmn_config_t *c = &ctl->set.c;
   dmn_wait_t *w = &ctl->wait;
@@ -660,7 +660,7 @@ static int16_t phase_hold(dmn_ctl_t *ctl, int64_t now, int16_t fault, char *why,
                c->stale_hold_ms);
       return fault;
     }
-    snprintf(ctl->message, sizeof ctl->message, "request %d: holding (zero twist): %.150s; "
+    snprintf(ctl->s.message, sizeof ctl->s.message, "request %d: holding (zero twist): %.150s; "
              "FAULT in %.0f ms without fresh inputs", ctl->job.id, why,
              (double)(hold_us - (now - w->hold_since_mono)) / 1e3);
     return FT(NONE);
@@ -673,7 +673,7 @@ static int16_t phase_hold(dmn_ctl_t *ctl, int64_t now, int16_t fault, char *why,
       double held_ms = (double)(now - w->hold_since_mono) / 1e3;
       he_info("request %d: fresh inputs after a %.0f ms hold (%s): resumed", ctl->job.id,
               held_ms, dmn_fault_name(w->hold_fault));
-      snprintf(ctl->message, sizeof ctl->message, "request %d: resumed after a %.0f ms hold "
+      snprintf(ctl->s.message, sizeof ctl->s.message, "request %d: resumed after a %.0f ms hold "
                "(%s)", ctl->job.id, held_ms, dmn_fault_name(w->hold_fault));
     }
   }
@@ -689,7 +689,7 @@ static void step_done(dmn_ctl_t *ctl, int64_t now)
   if (!j->is_task) {
     if (is_move(&j->eff))
       enter(ctl, ST(DONE), FT(NONE), "request %d: move done", j->id);
-    else if (ctl->state != ST(CONVERGED))
+    else if (ctl->s.state != ST(CONVERGED))
       enter(ctl, ST(CONVERGED), FT(NONE), "request %d: converged, error %.3f px (stereo "
             "residual %.3f px)", j->id, ctl->sk.error_px, ctl->sk.residual_px);
     return;
@@ -715,7 +715,7 @@ static void step_done(dmn_ctl_t *ctl, int64_t now)
           j->task.step[next].name, why);
     return;
   }
-  snprintf(ctl->message, sizeof ctl->message, "task '%s' rep %d/%d step %d/%d '%s' (%s); "
+  snprintf(ctl->s.message, sizeof ctl->s.message, "task '%s' rep %d/%d step %d/%d '%s' (%s); "
            "previous step done: %.2f px in %.1f s", j->task.name, j->rep + 1, j->task.repeat,
            next + 1, j->task.nsteps, j->eff.name, dmn_skill_name(j->eff.skill), done_px, done_s);
 }
@@ -735,7 +735,7 @@ static bool phase_offset(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *ou
     o->pending = false;
     o->waiting = true;
     o->twist.utime = tk->utime;
-    o->twist.seq = ctl->twist_seq++;
+    o->twist.seq = ctl->pub.twist_seq++;
     o->twist.image_utime = ctl->m.feat.valid ? ctl->m.feat.utime : 0;
     o->deadline_mono = tk->mono_us + (int64_t)((o->twist.granularity_s + c->static_wait_s) * 1e6);
     o->copies = 1;
@@ -778,8 +778,8 @@ static void phase_limit(dmn_ctl_t *ctl, double v[3], double w[3])
   double dt = period_s(ctl);
   double dv = stat ? 0 : c->a_max_mmps2 * dt, dw = stat ? 0 : c->alpha_max_radps2 * dt;
   struct { double *x; const double *prev; double max, dmax; } q[2] = {
-      {v, stat ? zero : ctl->v_mmps, c->v_max_mmps, dv},
-      {w, stat ? zero : ctl->w_radps, c->w_max_radps, dw}};
+      {v, stat ? zero : ctl->lim.v_mmps, c->v_max_mmps, dv},
+      {w, stat ? zero : ctl->lim.w_radps, c->w_max_radps, dw}};
   for (int k = 0; k < 2; k++) {
     double n = norm3(q[k].x);
     if (n > q[k].max)
@@ -804,7 +804,7 @@ static void phase_converge(dmn_ctl_t *ctl, int64_t now)
     return;
   }
   ctl->run.within_since_mono = 0;
-  if (ctl->state == ST(CONVERGED))
+  if (ctl->s.state == ST(CONVERGED))
     enter(ctl, ST(RUNNING), FT(NONE), "request %d: error %.3f px left the tolerance",
           ctl->job.id, ctl->sk.error_px);
 }
@@ -824,55 +824,61 @@ static void lost_wait(dmn_ctl_t *ctl, int64_t now, const char *why)
           c->feature_lost_wait_s);
     return;
   }
-  snprintf(ctl->message, sizeof ctl->message, "request %d: waiting for the tracker (zero "
+  snprintf(ctl->s.message, sizeof ctl->s.message, "request %d: waiting for the tracker (zero "
            "twist, %.1f s left): %.180s", ctl->job.id, c->feature_lost_wait_s - waited, why);
 }
 
-/* The skill's cycle, its clamps and the convergence test. Fills tw when it moves. */
-static void phase_skill(dmn_ctl_t *ctl, const dmn_tick_t *tk, handeye_twist_t *tw)
+/* The step's skill starts once the tracker applied the step's setpoints (jump steps). Returns
+ * true when the skill runs this cycle (false: waiting, a fault entered, or the approach move
+ * goes first, next cycle). */
+static bool step_start(dmn_ctl_t *ctl, int64_t now)
+{
+  char why[200];
+  const dmn_job_t *j = &ctl->job;
+  if (waits_for_setpoints(&j->eff) && !setpoints_applied(ctl)) {
+    snprintf(ctl->s.message, sizeof ctl->s.message, "request %d: step '%s': waiting for the "
+             "tracker to apply its setpoints", j->id, j->eff.name);
+    return false;
+  }
+  int rc = skill_start(ctl, why, sizeof why);
+  if (rc == FT(LOST_FEATURE)) {
+    lost_wait(ctl, now, why);
+    return false;
+  }
+  if (rc != 0) {
+    enter(ctl, ST(FAULT), (int16_t)rc, "step '%s' cannot start: %s", j->eff.name, why);
+    return false;
+  }
+  ctl->wait.lost_since_mono = 0;
+  snprintf(ctl->s.message, sizeof ctl->s.message, "request %d: rep %d/%d step %d/%d '%.40s' (%s) "
+           "started", j->id, j->rep + 1, j->task.repeat, j->step + 1, j->task.nsteps,
+           j->eff.name, dmn_skill_name(j->eff.skill));
+  return !ctl->off.pending;
+}
+
+/* The skill's cycle on the newest features: its twist in v, w. Returns false when there is none
+ * this cycle (waiting for the start, a frame or the tracker, or a fault entered). */
+static bool step_skill(dmn_ctl_t *ctl, int64_t now, double v[3], double w[3])
 {
   const dmn_config_t *c = &ctl->set.c;
-  const int64_t now = tk->mono_us;
-  char why[200];
-  if (!ctl->run.skill_started) {
-    if (waits_for_setpoints(&ctl->job.eff) && !setpoints_applied(ctl)) {
-      snprintf(ctl->message, sizeof ctl->message, "request %d: step '%s': waiting for the "
-               "tracker to apply its setpoints", ctl->job.id, ctl->job.eff.name);
-      return;
-    }
-    int rc = skill_start(ctl, why, sizeof why);
-    if (rc == FT(LOST_FEATURE)) {
-      lost_wait(ctl, now, why);
-      return;
-    }
-    if (rc != 0) {
-      enter(ctl, ST(FAULT), (int16_t)rc, "step '%s' cannot start: %s", ctl->job.eff.name, why);
-      return;
-    }
-    ctl->wait.lost_since_mono = 0;
-    const dmn_job_t *j = &ctl->job;
-    snprintf(ctl->message, sizeof ctl->message, "request %d: rep %d/%d step %d/%d '%.40s' (%s) "
-             "started", j->id, j->rep + 1, j->task.repeat, j->step + 1, j->task.nsteps,
-             j->eff.name, dmn_skill_name(j->eff.skill));
-    if (ctl->off.pending) return;      /* the approach move goes first, next cycle */
-  }
+  if (!ctl->run.skill_started && !step_start(ctl, now)) return false;
   /* static mode computes the next move only on a frame captured after the last one ended */
   if (c->mode == DMN_MODE_STATIC && ctl->run.settle_utime > 0 &&
       ctl->m.feat.utime <= ctl->run.settle_utime)
-    return;
+    return false;
   if (ctl->run.ramping && now >= ctl->run.ramp_end_mono) {
     ctl->run.ramping = false;
     dmn_skill_reset_integrator(ctl->skill);
   }
-  dmn_skill_cycle(ctl->skill, &ctl->m.feat, ctl->v_mmps, ctl->w_radps, c->cond_max,
+  dmn_skill_cycle(ctl->skill, &ctl->m.feat, ctl->lim.v_mmps, ctl->lim.w_radps, c->cond_max,
                   c->sigma_min, &ctl->sk);
   if (ctl->sk.fault == FT(LOST_FEATURE)) {
     lost_wait(ctl, now, ctl->sk.why);
-    return;
+    return false;
   }
   if (ctl->sk.fault != FT(NONE)) {
     enter(ctl, ST(FAULT), ctl->sk.fault, "%s", ctl->sk.why);
-    return;
+    return false;
   }
   if (ctl->wait.lost_since_mono) {
     he_info("request %d: servoing again after %.2f s (%s)", ctl->job.id,
@@ -880,39 +886,40 @@ static void phase_skill(dmn_ctl_t *ctl, const dmn_tick_t *tk, handeye_twist_t *t
             ctl->sk.degraded ? "some rows still missing" : "every row observed");
     ctl->wait.lost_since_mono = 0;
   }
-  double v[3], w[3];
-  memcpy(v, ctl->sk.v_mmps, sizeof v);
-  memcpy(w, ctl->sk.w_radps, sizeof w);
+  memcpy(v, ctl->sk.v_mmps, 3 * sizeof *v);
+  memcpy(w, ctl->sk.w_radps, 3 * sizeof *w);
   bool finite = true;
   for (int k = 0; k < 3; k++)
     finite = finite && isfinite(v[k]) && isfinite(w[k]) && isfinite(ctl->sk.a_mm[k]);
-  if (!finite) {
+  if (!finite)
     enter(ctl, ST(FAULT), FT(NONFINITE), "non-finite twist from skill %s",
           dmn_skill_name(ctl->job.eff.skill));
-    return;
-  }
-  phase_limit(ctl, v, w);
-  if (c->mode == DMN_MODE_STATIC) {
+  return finite;
+}
+
+/* The limited twist as the cycle's command: the dynamic twist tw, or in static mode the next
+ * offset move; it is the last commanded twist from now on. */
+static void step_command(dmn_ctl_t *ctl, const double v[3], const double w[3],
+                         handeye_twist_t *tw)
+{
+  if (ctl->set.c.mode == DMN_MODE_STATIC) {
     handeye_twist_t *o = &ctl->off.twist;
     memset(o, 0, sizeof *o);
     o->mode = HANDEYE_TWIST_T_MODE_STATIC;
-    o->granularity_s = c->granularity_s;
-    memcpy(o->v_mmps, v, sizeof v);
-    memcpy(o->w_radps, w, sizeof w);
-    memcpy(o->a_mm, ctl->sk.a_mm, sizeof o->a_mm);
+    o->granularity_s = ctl->set.c.granularity_s;
+    tw = o;
     ctl->off.pending = true;
   } else {
     tw->mode = HANDEYE_TWIST_T_MODE_DYNAMIC;
-    memcpy(tw->v_mmps, v, sizeof v);
-    memcpy(tw->w_radps, w, sizeof w);
-    memcpy(tw->a_mm, ctl->sk.a_mm, sizeof tw->a_mm);
   }
-  memcpy(ctl->v_mmps, v, sizeof v);
-  memcpy(ctl->w_radps, w, sizeof w);
+  memcpy(tw->v_mmps, v, sizeof tw->v_mmps);
+  memcpy(tw->w_radps, w, sizeof tw->w_radps);
+  memcpy(tw->a_mm, ctl->sk.a_mm, sizeof tw->a_mm);
+  memcpy(ctl->lim.v_mmps, v, sizeof ctl->lim.v_mmps);
+  memcpy(ctl->lim.w_radps, w, sizeof ctl->lim.w_radps);
   if (ctl->sk.degraded)
-    snprintf(ctl->message, sizeof ctl->message, "request %d: step '%.40s': servoing on the rows "
-             "observed; missing %.150s", ctl->job.id, ctl->job.eff.name, ctl->sk.missing);
-  phase_converge(ctl, now);
+    snprintf(ctl->s.message, sizeof ctl->s.message, "request %d: step '%.40s': servoing on the "
+             "rows observed; missing %.150s", ctl->job.id, ctl->job.eff.name, ctl->sk.missing);
 }
 
 /* ---- phase: publish --------------------------------------------------------------------- */
@@ -924,11 +931,11 @@ static void fill_status(dmn_ctl_t *ctl, int64_t now_utime, const handeye_twist_t
   const dmn_job_t *j = &ctl->job;
   memset(s, 0, sizeof *s);
   s->utime = now_utime;
-  s->seq = ctl->status_seq++;
+  s->seq = ctl->pub.status_seq++;
   s->image_utime = ctl->m.feat.valid ? ctl->m.feat.utime : 0;
   s->request_id = j->id;
-  s->state = ctl->state;
-  s->fault = ctl->fault;
+  s->state = ctl->s.state;
+  s->fault = ctl->s.fault;
   bool on = j->id > 0 && j->task.nsteps > 0 && j->step >= 0;
   s->skill = on ? j->eff.skill : RQ(SKILL_NONE);
   s->step = on && j->is_task ? j->step : -1;
@@ -942,18 +949,18 @@ static void fill_status(dmn_ctl_t *ctl, int64_t now_utime, const handeye_twist_t
   s->sigma_min = k->sigma_min;
   s->npoints = k->npoints;
   for (int i = 0; i < k->npoints; i++) {
-    ctl->point_names[i] = (char *)k->point_names[i];
-    ctl->point_rows[i] = (double *)k->points_mm[i];
+    ctl->pub.point_names[i] = (char *)k->point_names[i];
+    ctl->pub.point_rows[i] = (double *)k->points_mm[i];
   }
-  s->point_names = ctl->point_names;
-  s->points_mm = ctl->point_rows;
+  s->point_names = ctl->pub.point_names;
+  s->points_mm = ctl->pub.point_rows;
   s->nlines = k->nlines;
   for (int i = 0; i < k->nlines; i++) {
-    ctl->line_names[i] = (char *)k->line_names[i];
-    ctl->line_rows[i] = (double *)k->line_dirs[i];
+    ctl->pub.line_names[i] = (char *)k->line_names[i];
+    ctl->pub.line_rows[i] = (double *)k->line_dirs[i];
   }
-  s->line_names = ctl->line_names;
-  s->line_dirs = ctl->line_rows;
+  s->line_names = ctl->pub.line_names;
+  s->line_dirs = ctl->pub.line_rows;
   memcpy(s->twist_v_mmps, tw->v_mmps, sizeof s->twist_v_mmps);
   memcpy(s->twist_w_radps, tw->w_radps, sizeof s->twist_w_radps);
   s->latency_ms = ctl->m.latency_ms;
@@ -962,7 +969,7 @@ static void fill_status(dmn_ctl_t *ctl, int64_t now_utime, const handeye_twist_t
   s->rejected_arm = ctl->m.rejected_arm;
   s->rejected_requests = ctl->m.rejected_requests;
   s->missing = active(ctl) ? (char *)k->missing : "";
-  s->message = ctl->message;
+  s->message = ctl->s.message;
 }
 
 /* The twist of the cycle: an offset move's (phase_offset chose whether to publish), the
@@ -981,15 +988,15 @@ static void phase_publish(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *o
       tw->image_utime = iu;
       tw->mode = HANDEYE_TWIST_T_MODE_STOP;
       out->publish_twist = true;
-      memset(ctl->v_mmps, 0, sizeof ctl->v_mmps);
-      memset(ctl->w_radps, 0, sizeof ctl->w_radps);
+      memset(ctl->lim.v_mmps, 0, sizeof ctl->lim.v_mmps);
+      memset(ctl->lim.w_radps, 0, sizeof ctl->lim.w_radps);
     }
   } else if (tw->mode == HANDEYE_TWIST_T_MODE_STOP) {
     out->publish_twist = ctl->set.c.mode != DMN_MODE_STATIC;
-    memset(ctl->v_mmps, 0, sizeof ctl->v_mmps);
-    memset(ctl->w_radps, 0, sizeof ctl->w_radps);
+    memset(ctl->lim.v_mmps, 0, sizeof ctl->lim.v_mmps);
+    memset(ctl->lim.w_radps, 0, sizeof ctl->lim.w_radps);
   }
-  if (out->publish_twist && !(moving && offset_cycle)) tw->seq = ctl->twist_seq++;
+  if (out->publish_twist && !(moving && offset_cycle)) tw->seq = ctl->pub.twist_seq++;
   fill_status(ctl, tk->utime, tw, &out->status);
 }
 
@@ -1001,9 +1008,11 @@ static double mono_ns(void)
   return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
 }
 
-void dmn_ctl_cycle(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
+/* ---- the cycle -------------------------------------------------------------------------- */
+
+/* Read: the cycle's outputs start as a zero twist stamped now, on the newest frame. */
+static void phase_read(const dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
 {
-  double t0 = mono_ns();
   handeye_twist_t *tw = &out->twist;
   memset(tw, 0, sizeof *tw);
   out->ncmds = 0;
@@ -1011,30 +1020,56 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
   tw->utime = tk->utime;
   tw->image_utime = ctl->m.feat.valid ? ctl->m.feat.utime : 0;
   tw->mode = HANDEYE_TWIST_T_MODE_STOP;
-  bool offset_cycle = false;
-  if (active(ctl)) {
-    char why[256];
-    int16_t fault = phase_setpoints(ctl, tk, out, why, sizeof why);
-    if (fault == FT(NONE)) fault = phase_check(ctl, tk, why, sizeof why);
-    fault = phase_hold(ctl, tk->mono_us, fault, why, sizeof why);
-    if (fault == FT(TIMEOUT)) {
-      enter(ctl, ST(FAILED), fault, "%s", why);
-    } else if (fault != FT(NONE)) {
-      enter(ctl, ST(FAULT), fault, "%s", why);
-    } else if (!ctl->wait.holding) {
-      int16_t of;
-      offset_cycle = phase_offset(ctl, tk, out, &of, why, sizeof why);
-      if (of != FT(NONE)) {
-        enter(ctl, ST(FAULT), of, "%s", why);
-      } else if (!offset_cycle && is_move(&ctl->job.eff)) {
-        step_done(ctl, tk->mono_us);
-      } else if (!offset_cycle) {
-        phase_skill(ctl, tk, tw);
-        if (ctl->off.pending && active(ctl))   /* static mode: this cycle's move */
-          offset_cycle = phase_offset(ctl, tk, out, &of, why, sizeof why);
-      }
-    }
+}
+
+/* Check: the setpoints (sent, and applied in time), freshness and the other safety triggers,
+ * the stale hold. Returns true when the step may run (no fault entered, no hold). */
+static bool phase_check(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
+{
+  char why[256];
+  int16_t fault = phase_setpoints(ctl, tk, out, why, sizeof why);
+  if (fault == FT(NONE)) fault = check_inputs(ctl, tk, why, sizeof why);
+  fault = check_hold(ctl, tk->mono_us, fault, why, sizeof why);
+  if (fault != FT(NONE)) {
+    enter(ctl, fault == FT(TIMEOUT) ? ST(FAILED) : ST(FAULT), fault, "%s", why);
+    return false;
   }
+  return !ctl->wait.holding;
+}
+
+/* Step, limit: the offset move under way, a move step's end, or the skill's twist clamped and
+ * commanded (then the convergence test). Returns true when the offset move owns the cycle. */
+static bool phase_step(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
+{
+  char why[256];
+  int16_t fault;
+  bool offset = phase_offset(ctl, tk, out, &fault, why, sizeof why);
+  if (fault != FT(NONE)) {
+    enter(ctl, ST(FAULT), fault, "%s", why);
+    return offset;
+  }
+  if (offset) return true;
+  if (is_move(&ctl->job.eff)) {
+    step_done(ctl, tk->mono_us);
+    return false;
+  }
+  double v[3], w[3];
+  if (step_skill(ctl, tk->mono_us, v, w)) {
+    phase_limit(ctl, v, w);
+    step_command(ctl, v, w, &out->twist);
+    phase_converge(ctl, tk->mono_us);
+  }
+  if (ctl->off.pending && active(ctl))   /* static mode: this cycle's move */
+    offset = phase_offset(ctl, tk, out, &fault, why, sizeof why);
+  return offset;
+}
+
+void dmn_ctl_cycle(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
+{
+  double t0 = mono_ns();
+  bool offset_cycle = false;
+  phase_read(ctl, tk, out);
+  if (active(ctl) && phase_check(ctl, tk, out)) offset_cycle = phase_step(ctl, tk, out);
   ctl->m.compute_us = (mono_ns() - t0) / 1e3;
   phase_publish(ctl, tk, out, offset_cycle);
 }

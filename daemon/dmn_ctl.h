@@ -2,10 +2,12 @@
  * in, one control cycle at a time produces the twist, the STATUS and tracker setpoint
  * commands. It owns the state machine, the safety triggers and the clamps.
  *
- * A cycle reads as its phases (dmn_ctl.c): setpoints (send, resend until the tracker applied
- * them), check (freshness, workspace, timeout), hold (stale inputs: zero twist for a while),
- * step (start the skill once its setpoints are applied, run it, or run an open-loop move),
- * limit (speed and acceleration clamps), converge (tolerance for the dwell), publish.
+ * A cycle reads as its phases (dmn_ctl.c): read (the cycle's outputs start as a zero twist on
+ * the newest inputs), check (setpoints sent and resent until the tracker applied them,
+ * freshness, workspace, timeout, the stale hold), step (an open-loop offset move, or the skill:
+ * started once its setpoints are applied, then run on the newest features), limit (speed and
+ * acceleration clamps; then the convergence test), publish (the twist, STATUS). Each phase
+ * keeps its own state in dmn_ctl_t; configuration, state and measurements are separate.
  *
  * States (status_t.STATE_*): IDLE -> RUNNING -> CONVERGED (single skill, within tolerance for
  * the dwell; keeps servoing) | DONE (task or move finished) | FAILED (timeout) | FAULT (a
@@ -113,32 +115,51 @@ typedef struct {
   int64_t lost_since_mono;       /* a needed feature unobserved since then (0 = none) */
 } dmn_wait_t;
 
+/* The state machine. */
 typedef struct {
-  dmn_settings_t set;            /* configuration (copied at init) */
-  dmn_skill_t *skill;
+  int8_t state;                  /* status_t.STATE_* */
+  int16_t fault;                 /* status_t.FAULT_* */
+  char message[DMN_MSG_MAX];
+  int64_t faults;                /* faults entered since the start */
+} dmn_ctl_state_t;
+
+/* The setpoint phase: the tracker setpoints this daemon sets, and its command identity. */
+typedef struct {
   char sender[DMN_NAME_MAX];     /* this daemon's command sender id ("handeyed:<pid>") */
   int64_t cmd_seq;               /* its last command seq */
-  dmn_meas_t m;
-
-  int8_t state;
-  int16_t fault;
-  char message[DMN_MSG_MAX];
-  int64_t faults;
-  dmn_job_t job;
-  dmn_run_t run;
-  dmn_offset_t off;
-  dmn_wait_t wait;
-  int nsp;
+  int n;
   dmn_sp_state_t sp[DMN_MAX_SETPOINT_NAMES];
+} dmn_setpoints_t;
 
-  /* last commanded twist (for the acceleration clamp and the estimator feed-forward) */
+/* The limit phase: the last commanded twist (the acceleration clamp, the estimators'
+ * feed-forward). */
+typedef struct {
   double v_mmps[3], w_radps[3];
+} dmn_limit_t;
+
+/* The publish phase: sequence numbers, and status_t's row pointers into the skill output. */
+typedef struct {
   int64_t twist_seq, status_seq;
-  dmn_skill_out_t sk;            /* last skill output */
   char *point_names[DMN_MAX_POINTS];
   char *line_names[DMN_MAX_LINES];
   double *point_rows[DMN_MAX_POINTS];   /* status_t's double** rows */
   double *line_rows[DMN_MAX_LINES];
+} dmn_publish_t;
+
+typedef struct {
+  dmn_settings_t set;            /* configuration (copied at init; CMD_SET_CAMERAS replaces the
+                                  * cameras) */
+  dmn_meas_t m;                  /* measurements */
+  dmn_ctl_state_t s;             /* state */
+  dmn_job_t job;                 /* the request, its step and the step's progress */
+  dmn_run_t run;
+  dmn_offset_t off;
+  dmn_wait_t wait;               /* holds, lost features (the check phase) */
+  dmn_skill_t *skill;            /* the step phase: the skills and their last output */
+  dmn_skill_out_t sk;
+  dmn_setpoints_t sps;
+  dmn_limit_t lim;
+  dmn_publish_t pub;
 } dmn_ctl_t;
 
 /* Initialises ctl with loaded settings (copied); sender = the id of the tracker commands this

@@ -35,30 +35,29 @@ struct dmn_replay_msg {
 static int64_t clock_mono(const dmn_daemon_t *d) { return d->replay ? d->replay_now : he_mono_us(); }
 static int64_t clock_utime(const dmn_daemon_t *d) { return d->replay ? d->replay_now : he_utime_now(); }
 
-static void on_features(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+/* FEATURES and ARM_STATE: decoded, validated, stored at their arrival on the daemon's clock. */
+static void on_input(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
   dmn_daemon_t *d = user;
-  handeye_features_t m;
+  bool feat = !strcmp(channel, d->ch_features);
+  union {
+    handeye_features_t f;
+    handeye_arm_state_t a;
+  } m;
   char why[256];
-  if (he_decode_features(rbuf->data, rbuf->data_size, &m, why, sizeof why) != 0) {
-    log_reject(channel, ++d->ctl.m.rejected_features, why);
+  int rc = feat ? he_decode_features(rbuf->data, rbuf->data_size, &m.f, why, sizeof why)
+                : he_decode_arm_state(rbuf->data, rbuf->data_size, &m.a, why, sizeof why);
+  if (rc != 0) {
+    log_reject(channel, feat ? ++d->ctl.m.rejected_features : ++d->ctl.m.rejected_arm, why);
     return;
   }
-  dmn_ctl_on_features(&d->ctl, &m, clock_mono(d), clock_utime(d));
-  handeye_features_t_decode_cleanup(&m);
-}
-
-static void on_arm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
-{
-  dmn_daemon_t *d = user;
-  handeye_arm_state_t m;
-  char why[256];
-  if (he_decode_arm_state(rbuf->data, rbuf->data_size, &m, why, sizeof why) != 0) {
-    log_reject(channel, ++d->ctl.m.rejected_arm, why);
-    return;
+  if (feat) {
+    dmn_ctl_on_features(&d->ctl, &m.f, clock_mono(d), clock_utime(d));
+    handeye_features_t_decode_cleanup(&m.f);
+  } else {
+    dmn_ctl_on_arm(&d->ctl, &m.a, clock_mono(d));
+    handeye_arm_state_t_decode_cleanup(&m.a);
   }
-  dmn_ctl_on_arm(&d->ctl, &m, clock_mono(d));
-  handeye_arm_state_t_decode_cleanup(&m);
 }
 
 static void on_skill(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -78,7 +77,7 @@ static void on_skill(const lcm_recv_buf_t *rbuf, const char *channel, void *user
   const char *what = he_cmd_verdict_name(v);
   if (v == HE_CMD_APPLY) {
     if (dmn_ctl_on_request(&d->ctl, &m, clock_mono(d)) != 0) result = HANDEYE_ACK_T_RESULT_REFUSED;
-    what = d->ctl.message;
+    what = d->ctl.s.message;
   }
   if (!d->replay &&
       he_cmd_ack(d->lcm, d->ch_ack, "handeyed", HE_CHANNEL_SKILL, m.sender, m.seq, result, what))
@@ -116,8 +115,8 @@ int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char
   d->hb_holds = he_heartbeat_counter(&d->hb, "stale_holds");
   d->hb_freezes = he_heartbeat_counter(&d->hb, "freezes");
   d->hb_frozen_ms = he_heartbeat_counter(&d->hb, "frozen_ms");
-  d->sub[0] = lcm_subscribe(lcm, d->ch_features, on_features, d);
-  d->sub[1] = lcm_subscribe(lcm, d->ch_arm, on_arm, d);
+  d->sub[0] = lcm_subscribe(lcm, d->ch_features, on_input, d);
+  d->sub[1] = lcm_subscribe(lcm, d->ch_arm, on_input, d);
   d->sub[2] = lcm_subscribe(lcm, d->ch_skill, on_skill, d);
   if (!d->sub[0] || !d->sub[1] || !d->sub[2]) {
     snprintf(why, whylen, "cannot subscribe to the input channels");
@@ -194,18 +193,18 @@ static void heartbeat(dmn_daemon_t *d)
   d->hb.counter_values[d->hb_cycles] = d->cycles;
   d->hb.counter_values[d->hb_rejected] =
       c->m.rejected_features + c->m.rejected_arm + c->m.rejected_requests;
-  d->hb.counter_values[d->hb_faults] = c->faults;
+  d->hb.counter_values[d->hb_faults] = c->s.faults;
   d->hb.counter_values[d->hb_holds] = c->wait.holds;
-  d->hb.health = c->state == HANDEYE_STATUS_T_STATE_FAULT ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
+  d->hb.health = c->s.state == HANDEYE_STATUS_T_STATE_FAULT ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
                                                           : HANDEYE_HEARTBEAT_T_HEALTH_OK;
   int64_t age = dmn_features_age_us(&c->m.feat, he_mono_us());
   if (age == INT64_MAX)
     snprintf(d->hb.detail, sizeof d->hb.detail, "%s %s, no features: %.180s",
-             dmn_state_name(c->state), dmn_fault_name(c->fault), c->message);
+             dmn_state_name(c->s.state), dmn_fault_name(c->s.fault), c->s.message);
   else
     snprintf(d->hb.detail, sizeof d->hb.detail, "%s %s, features %.0f ms (%.1f frames) old: "
-             "%.160s", dmn_state_name(c->state), dmn_fault_name(c->fault), age / 1e3,
-             age / 1e6 * c->set.c.feature_rate_hz, c->message);
+             "%.160s", dmn_state_name(c->s.state), dmn_fault_name(c->s.fault), age / 1e3,
+             age / 1e6 * c->set.c.feature_rate_hz, c->s.message);
   he_heartbeat_publish(&d->hb);
 }
 
@@ -322,7 +321,7 @@ int dmn_daemon_run(dmn_daemon_t *d)
 static void replay_apply(dmn_daemon_t *d, const struct dmn_replay_msg *q)
 {
   static void (*const handler[3])(const lcm_recv_buf_t *, const char *, void *) = {
-      on_features, on_arm, on_skill};
+      on_input, on_input, on_skill};
   const char *ch[3] = {d->ch_features, d->ch_arm, d->ch_skill};
   lcm_recv_buf_t rb = {.data = q->data, .data_size = q->size, .recv_utime = q->t, .lcm = d->lcm};
   d->replay_now = q->t;
@@ -392,10 +391,10 @@ static void replay_adopt_sender(dmn_daemon_t *d, const char *path)
     bool found = !strcmp(e->channel, d->ch_tracker) &&
                  he_decode_tracker_command(e->data, (size_t)e->datalen, &m, why, sizeof why) == 0;
     if (found) {
-      snprintf(d->ctl.sender, sizeof d->ctl.sender, "%s", m.sender);
-      d->ctl.cmd_seq = m.seq - 1;
+      snprintf(d->ctl.sps.sender, sizeof d->ctl.sps.sender, "%s", m.sender);
+      d->ctl.sps.cmd_seq = m.seq - 1;
       he_info("replay: tracker commands as the recorded daemon's (%s, from seq %lld)",
-              d->ctl.sender, (long long)m.seq);
+              d->ctl.sps.sender, (long long)m.seq);
       handeye_tracker_command_t_decode_cleanup(&m);
     }
     lcm_eventlog_free_event(e);

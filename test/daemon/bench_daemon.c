@@ -89,7 +89,7 @@ static int bench_cycles(const char *name, bool pose)
   sc_arm_state(&sc, &a, U0 + T, 0, true, 0);
   dmn_ctl_on_arm(&ctl, &a, T);
   if (dmn_ctl_on_request(&ctl, &q, T) != 0) {
-    fprintf(stderr, "bench_daemon: %s\n", ctl.message);
+    fprintf(stderr, "bench_daemon: %s\n", ctl.s.message);
     return -1;
   }
   int n = 20000;
@@ -102,7 +102,7 @@ static int bench_cycles(const char *name, bool pose)
     dmn_ctl_cycle(&ctl, &tk, &out);
     samples[i] = out.status.compute_us;
     if (out.status.state != HANDEYE_STATUS_T_STATE_RUNNING) {
-      fprintf(stderr, "bench_daemon: %s\n", ctl.message);
+      fprintf(stderr, "bench_daemon: %s\n", ctl.s.message);
       return -1;
     }
     /* a small tremor so that the estimators have work to do */

@@ -286,7 +286,7 @@ static void start_position(void)
 {
   feed();
   handeye_skill_request_t r = position_request(7, "tool.bl", "target.tr");
-  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.s.message);
   tick();
   ck_assert_int_eq(out.status.state, ST(RUNNING));
   ck_assert(twist_moving(&out.twist));
@@ -326,25 +326,25 @@ START_TEST(test_request__refused_lost_stale_singular_and_bad_task)
 {
   handeye_skill_request_t r = position_request(1, "tool.bl", "target.tr");
   ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);          /* nothing received yet */
-  ck_assert_msg(strstr(ctl.message, "no features received"), "%s", ctl.message);
+  ck_assert_msg(strstr(ctl.s.message, "no features received"), "%s", ctl.s.message);
   sc.f[0].status = HANDEYE_FEATURE_T_STATUS_LOST;
   feed();
   ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
-  ck_assert_msg(strstr(ctl.message, "'tool.bl' for role S is lost"), "%s", ctl.message);
+  ck_assert_msg(strstr(ctl.s.message, "'tool.bl' for role S is lost"), "%s", ctl.s.message);
   sc.f[0].status = HANDEYE_FEATURE_T_STATUS_OK;
   feed();
   ctl.set.c.sigma_min = 1e6;                                       /* everything is singular */
   ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
-  ck_assert_msg(strstr(ctl.message, "singular"), "%s", ctl.message);
+  ck_assert_msg(strstr(ctl.s.message, "singular"), "%s", ctl.s.message);
   ctl.set.c.sigma_min = 1e-9;
   handeye_skill_request_t t = position_request(2, "", "");
   t.command = RQ(CMD_TASK);
   t.task_text = "step a\n skill position\n p target.tr\n s tool.bl\n k1 x\n";
   ck_assert_int_eq(dmn_ctl_on_request(&ctl, &t, T), -1);
-  ck_assert_msg(strstr(ctl.message, "task:5: k1"), "%s", ctl.message);
+  ck_assert_msg(strstr(ctl.s.message, "task:5: k1"), "%s", ctl.s.message);
   T += 400000;                                                      /* features now stale */
   ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
-  ck_assert_msg(strstr(ctl.message, "stale"), "%s", ctl.message);
+  ck_assert_msg(strstr(ctl.s.message, "stale"), "%s", ctl.s.message);
   cycle();
   ck_assert(twist_zero(&out.twist));
 }
@@ -395,7 +395,7 @@ START_TEST(test_state__fault_latches_until_request_or_clear)
   ck_assert_int_eq(out.status.fault, FT(NONE));
   /* a new request also leaves the fault */
   T += 400000;
-  ctl.state = ST(FAULT);
+  ctl.s.state = ST(FAULT);
   start_position();
 }
 END_TEST
@@ -582,7 +582,7 @@ START_TEST(test_safety__arm_restarted)
   expect_fault_now(FT(ARM_RESTARTED), "seq 0 after 106");
   arm_seq = 1;
   handeye_skill_request_t r = position_request(8, "tool.bl", "target.tr");
-  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.s.message);
   tick();
   ck_assert_int_eq(out.status.state, ST(RUNNING));
   ck_assert(twist_moving(&out.twist));
@@ -876,7 +876,7 @@ START_TEST(test_task__square_runs_to_done)
   handeye_skill_request_t r = position_request(11, "", "");
   r.command = RQ(CMD_TASK);
   r.task_text = text;
-  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.s.message);
   int last_step = -1, steps_seen = 0;
   double above_z = 0;
   int i;
@@ -920,7 +920,7 @@ START_TEST(test_task__square_over_a_lossy_link)
   handeye_skill_request_t r = position_request(12, "", "");
   r.command = RQ(CMD_TASK);
   r.task_text = text;
-  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.s.message);
   int i, waits = 0, last_step = -1;
   for (i = 0; i < 40000 && out.status.state != ST(DONE); i++) {
     tick();
@@ -951,7 +951,7 @@ START_TEST(test_setpoint__resent_until_applied_then_fault)
   handeye_skill_request_t r = position_request(13, "", "");
   r.command = RQ(CMD_TASK);
   r.task_text = "step a\n skill position\n s tool.sp\n p target.sp\n setpoint target.sp -0.5 1\n";
-  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.s.message);
   lose_cmds_every = 1000000;                 /* the first copy arrives, no other */
   n_cmds_sent = 1;                           /* ... not even the first */
   int64_t seq = 0, t0 = T;
@@ -982,7 +982,7 @@ START_TEST(test_setpoint__resent_until_applied_then_fault)
   feed();
   r.id = 14;
   r.seq = 14;
-  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.s.message);
   lose_cmds_every = 3;
   n_cmds_sent = 1;                           /* copies 1, 2 lost, copy 3 arrives */
   for (int k = 0; k < 3; k++) {
@@ -1014,9 +1014,9 @@ START_TEST(test_cameras__replaced_by_request)
   handeye_skill_request_t r = position_request(20, "", "");
   r.command = RQ(CMD_SET_CAMERAS);
   r.task_text = text;
-  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.s.message);
   ck_assert_double_eq(ctl.set.cam[1].c_mm[0], 1010);
-  ck_assert_msg(strstr(ctl.message, "new calibration in use"), "%s", ctl.message);
+  ck_assert_msg(strstr(ctl.s.message, "new calibration in use"), "%s", ctl.s.message);
   int i;
   for (i = 0; i < 400 && out.status.state != ST(CONVERGED); i++) tick();
   ck_assert_int_eq(out.status.state, ST(CONVERGED));
@@ -1026,7 +1026,7 @@ START_TEST(test_cameras__replaced_by_request)
   memcpy(cm, "fx_px = -27.3", 13);
   r.id = r.seq = 21;
   ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
-  ck_assert_msg(strstr(ctl.message, "fx_px"), "%s", ctl.message);
+  ck_assert_msg(strstr(ctl.s.message, "fx_px"), "%s", ctl.s.message);
   ck_assert_double_eq(ctl.set.cam[1].c_mm[0], 1010);   /* the one in force stays */
 }
 END_TEST
@@ -1041,7 +1041,7 @@ START_TEST(test_move__offset_resent_until_taken_then_done)
   r.move_mm[0] = 5;
   r.move_mm[2] = -3;
   r.move_rot_rad[2] = 0.05;
-  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.message);
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.s.message);
   cycle();
   ck_assert(out.publish_twist);
   ck_assert_int_eq(out.twist.mode, HANDEYE_TWIST_T_MODE_STATIC);
@@ -1078,12 +1078,12 @@ START_TEST(test_move__offset_resent_until_taken_then_done)
   r.id = r.seq = 16;
   r.move_mm[0] = 900;                      /* past workspace_max x = 800 and move_max_mm */
   ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
-  ck_assert_msg(strstr(ctl.message, "move_max_mm") || strstr(ctl.message, "workspace"), "%s",
-                ctl.message);
+  ck_assert_msg(strstr(ctl.s.message, "move_max_mm") || strstr(ctl.s.message, "workspace"), "%s",
+                ctl.s.message);
   r.move_mm[0] = 0;
   r.move_mm[2] = -sc.tool[0][2] - 150;     /* below workspace_min z = -100 */
   ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
-  ck_assert_msg(strstr(ctl.message, "outside the workspace"), "%s", ctl.message);
+  ck_assert_msg(strstr(ctl.s.message, "outside the workspace"), "%s", ctl.s.message);
 }
 END_TEST
 
@@ -1130,7 +1130,7 @@ static void run_kind(int8_t kind)
   r.k1 = 2.0;
   r.tolerance_px = 0.05;
   r.dwell_s = 0.2;
-  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s: %s", dmn_skill_name(kind), ctl.message);
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s: %s", dmn_skill_name(kind), ctl.s.message);
   double held[3];
   memcpy(held, sc.tool[0], sizeof held);
   if (kind == RQ(SKILL_HOLD)) {          /* a push: hold must bring the tool back */
@@ -1198,7 +1198,7 @@ START_TEST(test_skills__pose_with_appendix_b_approach)
   q.approach = 1;
   q.tolerance_px = 0.05;
   q.dwell_s = 0.2;
-  ck_assert_msg(dmn_ctl_on_request(&ctl, &q, T) == 0, "%s", ctl.message);
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &q, T) == 0, "%s", ctl.s.message);
   T += 50000;
   feed();
   cycle();
