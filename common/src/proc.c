@@ -13,6 +13,46 @@
 #include "he/time.h"
 #include "lcmtypes/handeye_heartbeat_t.h"
 
+/* a is option name, as "--opt" or "--opt=value" (keylen: the part before '='). */
+static bool opt_is(const char *a, size_t keylen, const char *name)
+{
+  return keylen == strlen(name) && !strncmp(a, name, keylen);
+}
+
+/* The value of the option argv[*i]: after its '=', else the next entry (*i moves on). NULL,
+ * with the error printed, if there is none. */
+static const char *opt_value(int argc, char **argv, int *i, const char *eq, const char *process,
+                             const char *usage)
+{
+  if (eq) return eq + 1;
+  if (*i + 1 < argc) return argv[++*i];
+  fprintf(stderr, "%s: option %s needs a value\n%s", process, argv[*i], usage);
+  return NULL;
+}
+
+/* --config, --lcm-url or --set (name) with its value. Returns 0, or -1 (printed). */
+static int common_value(he_args_t *args, const char *name, const char *val, const char *process)
+{
+  if (!strcmp(name, "--config")) {
+    args->config_path = val;
+  } else if (!strcmp(name, "--lcm-url")) {
+    if (!*val) {
+      fprintf(stderr, "%s: --lcm-url is empty\n", process);
+      return -1;
+    }
+    args->lcm_url = val;
+  } else if (!strchr(val, '=') || !strchr(val, '.')) {
+    fprintf(stderr, "%s: --set %s: expected SECTION.KEY=VALUE\n", process, val);
+    return -1;
+  } else if (args->noverrides >= HE_MAX_OVERRIDES) {
+    fprintf(stderr, "%s: more than %d --set options\n", process, HE_MAX_OVERRIDES);
+    return -1;
+  } else {
+    args->overrides[args->noverrides++] = val;
+  }
+  return 0;
+}
+
 int he_args_parse(he_args_t *args, int argc, char **argv, const char *process,
                   const char *default_config, const char *usage,
                   he_args_extra_fn extra, void *user)
@@ -21,61 +61,36 @@ int he_args_parse(he_args_t *args, int argc, char **argv, const char *process,
   args->config_path = default_config;
   args->lcm_url = getenv("LCM_DEFAULT_URL");
   if (!args->lcm_url || !*args->lcm_url) args->lcm_url = HE_DEFAULT_LCM_URL;
+  static const char *const with_value[] = {"--config", "--lcm-url", "--set"};
 
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
-    const char *val = NULL;
     /* accept both "--opt value" and "--opt=value" */
     const char *eq = strchr(a, '=');
     size_t keylen = eq ? (size_t)(eq - a) : strlen(a);
-#define OPT(name) (keylen == strlen(name) && !strncmp(a, name, keylen))
-#define NEED_VALUE()                                                        \
-  do {                                                                      \
-    if (eq) val = eq + 1;                                                   \
-    else if (i + 1 < argc) val = argv[++i];                                 \
-    else {                                                                  \
-      fprintf(stderr, "%s: option %s needs a value\n%s", process, a, usage); \
-      return -1;                                                            \
-    }                                                                       \
-  } while (0)
-    if (OPT("--help") || OPT("-h")) {
+    if (opt_is(a, keylen, "--help") || opt_is(a, keylen, "-h")) {
       fputs(usage, stdout);
       return 1;
-    } else if (OPT("--version")) {
+    }
+    if (opt_is(a, keylen, "--version")) {
       printf("%s %s\n", process, HE_VERSION);
       return 1;
-    } else if (OPT("--config")) {
-      NEED_VALUE();
-      args->config_path = val;
-    } else if (OPT("--lcm-url")) {
-      NEED_VALUE();
-      if (!*val) {
-        fprintf(stderr, "%s: --lcm-url is empty\n", process);
-        return -1;
-      }
-      args->lcm_url = val;
-    } else if (OPT("--set")) {
-      NEED_VALUE();
-      if (!strchr(val, '=') || !strchr(val, '.')) {
-        fprintf(stderr, "%s: --set %s: expected SECTION.KEY=VALUE\n", process, val);
-        return -1;
-      }
-      if (args->noverrides >= HE_MAX_OVERRIDES) {
-        fprintf(stderr, "%s: more than %d --set options\n", process, HE_MAX_OVERRIDES);
-        return -1;
-      }
-      args->overrides[args->noverrides++] = val;
-    } else {
-      int used = extra ? extra(argc, argv, i, user) : 0;
-      if (used <= 0) {
-        fprintf(stderr, "%s: unknown option '%s' (see --help)\n", process, a);
-        return -1;
-      }
-      args->nextra++;
-      i += used - 1;
     }
-#undef OPT
-#undef NEED_VALUE
+    const char *name = NULL;
+    for (size_t k = 0; k < sizeof with_value / sizeof *with_value; k++)
+      if (opt_is(a, keylen, with_value[k])) name = with_value[k];
+    if (name) {
+      const char *val = opt_value(argc, argv, &i, eq, process, usage);
+      if (!val || common_value(args, name, val, process) != 0) return -1;
+      continue;
+    }
+    int used = extra ? extra(argc, argv, i, user) : 0;
+    if (used <= 0) {
+      fprintf(stderr, "%s: unknown option '%s' (see --help)\n", process, a);
+      return -1;
+    }
+    args->nextra++;
+    i += used - 1;
   }
   return 0;
 }
