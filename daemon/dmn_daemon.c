@@ -169,16 +169,7 @@ static void daemon_cycle(dmn_daemon_t *d, int64_t credit_us)
 
 void dmn_daemon_cycle(dmn_daemon_t *d) { daemon_cycle(d, 0); }
 
-int dmn_daemon_drain(dmn_daemon_t *d)
-{
-  int n = 0;
-  struct pollfd p = {.fd = lcm_get_fileno(d->lcm), .events = POLLIN};
-  while (poll(&p, 1, 0) > 0 && (p.revents & POLLIN)) {
-    if (lcm_handle(d->lcm) != 0) return -1;
-    n++;
-  }
-  return n;
-}
+int dmn_daemon_drain(dmn_daemon_t *d) { return he_lcm_drain(d->lcm); }
 
 void dmn_daemon_shutdown(dmn_daemon_t *d)
 {
@@ -210,23 +201,13 @@ static void heartbeat(dmn_daemon_t *d)
 
 /* ---- the loop: LCM, the control tick, the stale deadline, the heartbeat ----------------- */
 
-static void on_lcm(he_loop_t *l, int fd, void *user)
-{
-  (void)fd;
-  dmn_daemon_t *d = user;
-  if (lcm_handle(d->lcm) != 0) {
-    he_error("lcm_handle failed");
-    he_loop_stop(l, -1);
-  }
-}
-
 /* Everything that arrived before a cycle counts: when the daemon was scheduled late, the newest
  * FEATURES / ARM_STATE may be queued behind others, and judging staleness on the older ones
  * would fault for nothing. Returns -1 (the loop stopped) on an LCM error. */
 static int drain_or_stop(dmn_daemon_t *d, he_loop_t *l)
 {
   if (dmn_daemon_drain(d) >= 0) return 0;
-  he_error("lcm_handle failed");
+  he_error("LCM receive failed");
   he_loop_stop(l, -1);
   return -1;
 }
@@ -306,7 +287,7 @@ int dmn_daemon_run(dmn_daemon_t *d)
   d->early_for = -1;
   he_loop_t *l = he_loop_create(NULL);
   if (!l || he_loop_add_signals(l) != 0 ||
-      he_loop_add_fd(l, lcm_get_fileno(d->lcm), on_lcm, d) != 0 || add_timers(d, l) != 0)
+      he_loop_add_lcm(l, d->lcm) != 0 || add_timers(d, l) != 0)
     he_error("cannot set up the event loop");
   else
     rc = he_loop_run(l);

@@ -7,7 +7,6 @@
  * exit 0. */
 #include <lcm/lcm.h>
 #include <math.h>
-#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -253,25 +252,6 @@ static int publish_due(plant_t *p, int64_t t)
   return 0;
 }
 
-static void on_lcm(he_loop_t *l, int fd, void *user)
-{
-  (void)fd;
-  plant_t *p = user;
-  if (lcm_handle(p->lcm) != 0) {
-    he_error("LCM receive failed");
-    he_loop_stop(l, -1);
-  }
-}
-
-/* Every message already waiting: a step sees every twist that arrived before it. */
-static int drain(plant_t *p)
-{
-  struct pollfd fd = {.fd = lcm_get_fileno(p->lcm), .events = POLLIN};
-  while (poll(&fd, 1, 0) > 0 && (fd.revents & POLLIN))
-    if (lcm_handle(p->lcm) != 0) return -1;
-  return 0;
-}
-
 /* One control period of the world, on the loop's step timer (real time / speed). */
 static void on_step(he_loop_t *l, const he_loop_fire_t *f, void *user)
 {
@@ -284,7 +264,7 @@ static void on_step(he_loop_t *l, const he_loop_fire_t *f, void *user)
     sim_world_set_start_utime(p->w, sim_world_utime(p->w) - sim_world_time_us(p->w) + f->late_us);
     he_warn("fell %.0f ms behind real time: resuming from now", f->late_us / 1e3);
   }
-  if (drain(p) != 0) {
+  if (he_lcm_drain(p->lcm) < 0) {   /* a step sees every twist that arrived before it */
     he_error("LCM receive failed");
     he_loop_stop(l, -1);
     return;
@@ -334,7 +314,7 @@ static int plant_run(plant_t *p, double speed)
     int64_t now = he_loop_now(l);
     sim_world_set_start_utime(p->w, he_utime_now());
     he_loop_set_freeze(l, HE_LOOP_FREEZE_MIN_US, HE_LOOP_FREEZE_CAP_US);
-    if (he_loop_add_signals(l) == 0 && he_loop_add_fd(l, lcm_get_fileno(p->lcm), on_lcm, p) == 0 &&
+    if (he_loop_add_signals(l) == 0 && he_loop_add_lcm(l, p->lcm) == 0 &&
         he_loop_add_timer(l, &step, now, on_step, p) >= 0 &&
         he_loop_add_timer(l, &hb, now, on_heartbeat, p) >= 0)
       rc = he_loop_run(l);

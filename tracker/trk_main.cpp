@@ -274,16 +274,6 @@ struct Live {
   trk::VideoSource *video;        // null: frames come over LCM
 };
 
-void on_bus(he_loop_t *l, int fd, void *user)
-{
-  App *a = static_cast<App *>(user);
-  lcm_t *lcm = a->lcm_img && fd == lcm_get_fileno(a->lcm_img) ? a->lcm_img : a->lcm;
-  if (lcm_handle(lcm) != 0) {
-    he_error("LCM receive failed");
-    he_loop_stop(l, 1);
-  }
-}
-
 void on_heartbeat(he_loop_t *l, const he_loop_fire_t *, void *user)
 {
   App *a = static_cast<App *>(user);
@@ -327,11 +317,11 @@ int run_live(App *a, trk::VideoSource *video)
   frame.resync_us = 2 * period;
   he_loop_set_freeze(l, HE_LOOP_FREEZE_MIN_US, HE_LOOP_FREEZE_CAP_US);
   bool ok = he_loop_add_signals(l) == 0 &&
-            he_loop_add_fd(l, lcm_get_fileno(a->lcm), on_bus, a) == 0 &&
-            (!a->lcm_img || he_loop_add_fd(l, lcm_get_fileno(a->lcm_img), on_bus, a) == 0) &&
+            he_loop_add_lcm(l, a->lcm) == 0 &&
+            (!a->lcm_img || he_loop_add_lcm(l, a->lcm_img) == 0) &&
             he_loop_add_timer(l, &hb, now, on_heartbeat, a) >= 0 &&
             (!video || he_loop_add_timer(l, &frame, now, on_frame, &lv) >= 0);
-  int rc = ok ? he_loop_run(l) : 1;
+  int rc = ok && he_loop_run(l) == 0 ? 0 : 1;
   if (!ok) he_error("cannot set up the event loop");
   he_loop_destroy(l);
   return rc;

@@ -12,6 +12,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include "he/log.h"
 #include "he/proc.h"
 #include "he/time.h"
 
@@ -104,6 +105,31 @@ int he_loop_add_fd(he_loop_t *loop, int fd, he_loop_fd_fn fn, void *user)
   if (fd < 0 || loop->nfd == HE_LOOP_MAX_FDS) return -1;
   loop->fd[loop->nfd++] = (loop_fd_t){.fd = fd, .fn = fn, .user = user};
   return 0;
+}
+
+static void on_lcm(he_loop_t *loop, int fd, void *user)
+{
+  (void)fd;
+  if (lcm_handle(user) != 0) {
+    he_error("LCM receive failed");
+    he_loop_stop(loop, -1);
+  }
+}
+
+int he_loop_add_lcm(he_loop_t *loop, lcm_t *lcm)
+{
+  return he_loop_add_fd(loop, lcm_get_fileno(lcm), on_lcm, lcm);
+}
+
+int he_lcm_drain(lcm_t *lcm)
+{
+  int n = 0;
+  struct pollfd p = {.fd = lcm_get_fileno(lcm), .events = POLLIN};
+  while (poll(&p, 1, 0) > 0 && (p.revents & POLLIN)) {
+    if (lcm_handle(lcm) != 0) return -1;
+    n++;
+  }
+  return n;
 }
 
 int he_loop_add_signals(he_loop_t *loop)

@@ -34,16 +34,6 @@ static int fake_poll(struct pollfd *fds, nfds_t nfds, int64_t timeout_us, void *
   return 0;
 }
 
-static he_loop_t *fake_loop(fake_t *f)
-{
-  memset(f, 0, sizeof *f);
-  f->now = 1000000;
-  he_loop_clock_t c = {fake_mono, fake_run_delay, fake_poll, f};
-  he_loop_t *l = he_loop_create(&c);
-  ck_assert_ptr_nonnull(l);
-  return l;
-}
-
 #define MAXREC 64
 typedef struct {
   int n;
@@ -53,6 +43,20 @@ typedef struct {
 } rec_t;
 
 static rec_t rec;
+
+/* A loop on the fake clock at 1 s; the record of fires emptied, the loop stopped (rc 7) after
+ * stop_after of them. */
+static he_loop_t *fake_loop(fake_t *f, int stop_after)
+{
+  memset(f, 0, sizeof *f);
+  memset(&rec, 0, sizeof rec);
+  rec.stop_after = stop_after;
+  f->now = 1000000;
+  he_loop_clock_t c = {fake_mono, fake_run_delay, fake_poll, f};
+  he_loop_t *l = he_loop_create(&c);
+  ck_assert_ptr_nonnull(l);
+  return l;
+}
 
 static void on_timer(he_loop_t *l, const he_loop_fire_t *f, void *user)
 {
@@ -66,9 +70,7 @@ static void on_timer(he_loop_t *l, const he_loop_fire_t *f, void *user)
 START_TEST(test_loop__timers_fire_in_order_at_their_period)
 {
   fake_t f;
-  he_loop_t *l = fake_loop(&f);
-  memset(&rec, 0, sizeof rec);
-  rec.stop_after = 9;
+  he_loop_t *l = fake_loop(&f, 9);
   he_loop_timer_cfg_t a = {.period_us = 100000}, b = {.period_us = 250000};
   ck_assert_int_eq(he_loop_add_timer(l, &a, f.now + 100000, on_timer, (void *)1), 0);
   ck_assert_int_eq(he_loop_add_timer(l, &b, f.now + 250000, on_timer, (void *)2), 1);
@@ -92,9 +94,7 @@ END_TEST
 START_TEST(test_loop__lateness_is_recorded_and_credit_capped)
 {
   fake_t f;
-  he_loop_t *l = fake_loop(&f);
-  memset(&rec, 0, sizeof rec);
-  rec.stop_after = 3;
+  he_loop_t *l = fake_loop(&f, 3);
   he_loop_timer_cfg_t a = {.period_us = 100000, .late_cap_us = 30000};
   he_loop_add_timer(l, &a, f.now + 100000, on_timer, NULL);
   f.overshoot_us = 20000;             /* 20 ms late: within the cap */
@@ -129,9 +129,7 @@ END_TEST
 START_TEST(test_loop__catch_up_and_resync)
 {
   fake_t f;
-  he_loop_t *l = fake_loop(&f);
-  memset(&rec, 0, sizeof rec);
-  rec.stop_after = 100;
+  he_loop_t *l = fake_loop(&f, 100);
   he_loop_timer_cfg_t a = {.period_us = 10000, .catch_up = true, .resync_us = 100000};
   he_loop_add_timer(l, &a, f.now + 10000, on_timer, NULL);
   f.overshoot_us = 30000;             /* 30 ms late: three fires back to back catch up */
@@ -160,9 +158,7 @@ END_TEST
 START_TEST(test_loop__a_stall_is_a_freeze_capped_contention_is_not)
 {
   fake_t f;
-  he_loop_t *l = fake_loop(&f);
-  memset(&rec, 0, sizeof rec);
-  rec.stop_after = 100;
+  he_loop_t *l = fake_loop(&f, 100);
   he_loop_set_freeze(l, 40000, 150000);
   he_loop_timer_cfg_t a = {.period_us = 100000, .late_cap_us = 100000};
   he_loop_add_timer(l, &a, f.now + 100000, on_timer, NULL);
@@ -224,7 +220,7 @@ static void on_one_shot(he_loop_t *l, const he_loop_fire_t *f, void *user)
 START_TEST(test_loop__fd_callbacks_run_and_one_shots_fire_once)
 {
   fake_t f;
-  he_loop_t *l = fake_loop(&f);
+  he_loop_t *l = fake_loop(&f, 1000);
   int p[2];
   ck_assert_int_eq(pipe(p), 0);
   fd_calls = one_shots = 0;
@@ -245,7 +241,7 @@ START_TEST(test_loop__fd_callbacks_run_and_one_shots_fire_once)
   he_loop_run_once(l, -1);
   ck_assert_int_eq(one_shots, 2);
   /* an fd callback stops the loop with its rc */
-  he_loop_t *l2 = fake_loop(&f);
+  he_loop_t *l2 = fake_loop(&f, 1000);
   he_loop_add_fd(l2, p[0], on_fd, (void *)1);
   ck_assert_int_eq(write(p[1], "y", 1), 1);
   ck_assert_int_eq(he_loop_run(l2), 3);

@@ -21,6 +21,7 @@
  * The loop is caller-owned through he_loop_create / he_loop_destroy (heap); not thread-safe. */
 #ifndef HE_LOOP_H
 #define HE_LOOP_H
+#include <lcm/lcm.h>
 #include <poll.h>
 #include <stdbool.h>
 #include <stdint.h>
@@ -92,6 +93,14 @@ void he_loop_destroy(he_loop_t *loop);
 
 /* Calls fn whenever fd is readable. Returns 0, or -1 when full. */
 int he_loop_add_fd(he_loop_t *loop, int fd, he_loop_fd_fn fn, void *user);
+
+/* Watches an LCM instance (not owned): one lcm_handle per wake-up that finds it readable; an LCM
+ * error is logged and stops the loop (he_loop_run returns -1). Returns 0, or -1 when full. */
+int he_loop_add_lcm(he_loop_t *loop, lcm_t *lcm);
+
+/* Handles every LCM message already waiting, without blocking (before a cycle that must see
+ * all of them). Returns the number handled, or -1 on an LCM error. */
+int he_lcm_drain(lcm_t *lcm);
 
 /* Installs the SIGINT/SIGTERM handlers (he_signals_init) and watches their pipe: a signal
  * stops the loop (he_loop_run returns 0). Returns 0 or -1. */
