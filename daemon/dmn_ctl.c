@@ -203,6 +203,24 @@ static int check_roles(const dmn_ctl_t *ctl, const dmn_step_t *eff, bool refuse_
   return 0;
 }
 
+/* The offset move to send: one STATIC twist of g seconds that moves the TCP by t_mm and turns
+ * it by r_rad (rotation vector) about a_mm. */
+static void offset_move(dmn_ctl_t *ctl, double g, const double t_mm[3], const double r_rad[3],
+                        const double a_mm[3])
+{
+  handeye_twist_t *tw = &ctl->off.twist;
+  memset(tw, 0, sizeof *tw);
+  tw->mode = HANDEYE_TWIST_T_MODE_STATIC;
+  tw->granularity_s = g;
+  for (int k = 0; k < 3; k++) {
+    tw->v_mmps[k] = t_mm[k] / g;
+    tw->w_radps[k] = r_rad[k] / g;
+    tw->a_mm[k] = a_mm[k];
+  }
+  ctl->off.pending = true;
+  ctl->off.waiting = false;
+}
+
 /* A move step: one STATIC twist of the TCP by move_mm / rotate_rad about it, within the limits,
  * the workspace and the speed limits. Returns 0 or a FAULT_*. */
 static int move_prepare(dmn_ctl_t *ctl, const dmn_step_t *eff, int64_t now, char *why,
@@ -235,17 +253,7 @@ static int move_prepare(dmn_ctl_t *ctl, const dmn_step_t *eff, int64_t now, char
     snprintf(why, whylen, "move would take %.1f s (> 10 s at the speed limits)", g);
     return FT(BAD_REQUEST);
   }
-  handeye_twist_t *tw = &ctl->off.twist;
-  memset(tw, 0, sizeof *tw);
-  tw->mode = HANDEYE_TWIST_T_MODE_STATIC;
-  tw->granularity_s = g;
-  for (int k = 0; k < 3; k++) {
-    tw->v_mmps[k] = eff->move_mm[k] / g;
-    tw->w_radps[k] = eff->rotate_rad[k] / g;
-    tw->a_mm[k] = ctl->m.arm.tool_p_mm[k];
-  }
-  ctl->off.pending = true;
-  ctl->off.waiting = false;
+  offset_move(ctl, g, eff->move_mm, eff->rotate_rad, ctl->m.arm.tool_p_mm);
   return 0;
 }
 
@@ -270,16 +278,7 @@ static int skill_start(dmn_ctl_t *ctl, char *why, size_t whylen)
              "the speed limits)", norm3(t), norm3(r) * 180 / M_PI, g);
     return FT(BAD_REQUEST);
   }
-  handeye_twist_t *tw = &ctl->off.twist;
-  memset(tw, 0, sizeof *tw);
-  tw->mode = HANDEYE_TWIST_T_MODE_STATIC;
-  tw->granularity_s = g;
-  for (int k = 0; k < 3; k++) {
-    tw->v_mmps[k] = t[k] / g;
-    tw->w_radps[k] = r[k] / g;
-    tw->a_mm[k] = a[k];
-  }
-  ctl->off.pending = true;
+  offset_move(ctl, g, t, r, a);
   he_info("request %d: open-loop approach move (%.1f mm, %.2f deg) over %.2f s", ctl->job.id,
           norm3(t), norm3(r) * 180 / M_PI, g);
   return 0;

@@ -23,6 +23,11 @@ static void log_reject(const char *channel, int64_t count, const char *why)
     he_warn("rejected message %lld on %s: %s", (long long)count, channel, why);
 }
 
+/* The HEARTBEAT counters, registered in this order (their indices). */
+enum { HB_CYCLES, HB_REJECTED, HB_FAULTS, HB_HOLDS, HB_FREEZES, HB_FROZEN_MS };
+static const char *const hb_names[] = {"cycles", "rejected_messages", "faults", "stale_holds",
+                                       "freezes", "frozen_ms"};
+
 /* An input read ahead in replay, applied once the log clock reaches it. */
 struct dmn_replay_msg {
   int kind;                      /* 0 features, 1 arm state, 2 request */
@@ -109,12 +114,8 @@ int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char
     snprintf(why, whylen, "heartbeat channel name invalid");
     goto fail_ctl;
   }
-  d->hb_cycles = he_heartbeat_counter(&d->hb, "cycles");
-  d->hb_rejected = he_heartbeat_counter(&d->hb, "rejected_messages");
-  d->hb_faults = he_heartbeat_counter(&d->hb, "faults");
-  d->hb_holds = he_heartbeat_counter(&d->hb, "stale_holds");
-  d->hb_freezes = he_heartbeat_counter(&d->hb, "freezes");
-  d->hb_frozen_ms = he_heartbeat_counter(&d->hb, "frozen_ms");
+  for (size_t i = 0; i < sizeof hb_names / sizeof hb_names[0]; i++)
+    he_heartbeat_counter(&d->hb, hb_names[i]);
   d->sub[0] = lcm_subscribe(lcm, d->ch_features, on_input, d);
   d->sub[1] = lcm_subscribe(lcm, d->ch_arm, on_input, d);
   d->sub[2] = lcm_subscribe(lcm, d->ch_skill, on_skill, d);
@@ -181,11 +182,11 @@ void dmn_daemon_shutdown(dmn_daemon_t *d)
 static void heartbeat(dmn_daemon_t *d)
 {
   const dmn_ctl_t *c = &d->ctl;
-  d->hb.counter_values[d->hb_cycles] = d->cycles;
-  d->hb.counter_values[d->hb_rejected] =
+  d->hb.counter_values[HB_CYCLES] = d->cycles;
+  d->hb.counter_values[HB_REJECTED] =
       c->m.rejected_features + c->m.rejected_arm + c->m.rejected_requests;
-  d->hb.counter_values[d->hb_faults] = c->s.faults;
-  d->hb.counter_values[d->hb_holds] = c->wait.holds;
+  d->hb.counter_values[HB_FAULTS] = c->s.faults;
+  d->hb.counter_values[HB_HOLDS] = c->wait.holds;
   d->hb.health = c->s.state == HANDEYE_STATUS_T_STATE_FAULT ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
                                                           : HANDEYE_HEARTBEAT_T_HEALTH_OK;
   int64_t age = dmn_features_age_us(&c->m.feat, he_mono_us());
@@ -253,8 +254,8 @@ static void on_heartbeat(he_loop_t *l, const he_loop_fire_t *f, void *user)
   (void)f;
   dmn_daemon_t *d = user;
   const he_loop_stats_t *st = he_loop_stats(l);
-  d->hb.counter_values[d->hb_freezes] = st->freezes;
-  d->hb.counter_values[d->hb_frozen_ms] = st->frozen_us / 1000;
+  d->hb.counter_values[HB_FREEZES] = st->freezes;
+  d->hb.counter_values[HB_FROZEN_MS] = st->frozen_us / 1000;
   heartbeat(d);
 }
 

@@ -20,7 +20,6 @@ typedef struct {
   dmn_ctl_t ctl;
   dmn_ctl_out_t out;
   he_heartbeat_t hb;
-  int hb_rejected, hb_cycles, hb_faults, hb_holds, hb_freezes, hb_frozen_ms;
   char ch_features[HE_CHANNEL_NAME_MAX], ch_arm[HE_CHANNEL_NAME_MAX],
       ch_skill[HE_CHANNEL_NAME_MAX], ch_twist[HE_CHANNEL_NAME_MAX],
       ch_status[HE_CHANNEL_NAME_MAX], ch_tracker[HE_CHANNEL_NAME_MAX],

@@ -208,6 +208,21 @@ int set_channels(App *a)
   return 0;
 }
 
+// The video files or cameras of [tracker] source. Returns -1 (logged) if they do not open.
+int open_video(const trk::Config &cfg, trk::VideoSource *video)
+{
+  std::string err;
+  if (video->open(cfg, &err) != 0) {
+    he_error("source: %s", err.c_str());
+    return -1;
+  }
+  if (cfg.source == trk::SRC_VIDEO)
+    he_info("video: %s", video->timed() ? ("seq and capture time of each pair from " +
+                                           video->times_path()).c_str()
+                                        : "pairs numbered from 1, stamped with the clock when read");
+  return 0;
+}
+
 // The buses: the command bus (a replay: the input log, and the output log for FEATURES), and
 // the images' own bus when [tracker] images_lcm_url names one. Returns -1 (logged) on failure.
 int open_buses(App *a, const he_args_t &args, const Extra &x, bool from_lcm, std::string *url,
@@ -357,14 +372,7 @@ int main(int argc, char **argv)
 
   trk::VideoSource video;
   bool from_lcm = a.cfg.source == trk::SRC_LCM || x.replay_in;
-  if (!from_lcm && video.open(a.cfg, &err) != 0) {
-    he_error("source: %s", err.c_str());
-    return 1;
-  }
-  if (!from_lcm && a.cfg.source == trk::SRC_VIDEO)
-    he_info("video: %s", video.timed() ? ("seq and capture time of each pair from " +
-                                          video.times_path()).c_str()
-                                       : "pairs numbered from 1, stamped with the clock when read");
+  if (!from_lcm && open_video(a.cfg, &video) != 0) return 1;
   std::string url, img_url;   // (a replay reads the images from its log)
   if (he_signals_init() < 0) {
     he_error("cannot install signal handlers");

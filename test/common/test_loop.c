@@ -34,6 +34,9 @@ static int fake_poll(struct pollfd *fds, nfds_t nfds, int64_t timeout_us, void *
   return 0;
 }
 
+static fake_t F;                 /* the fixture's clock and loop */
+static he_loop_t *L;
+
 #define MAXREC 64
 typedef struct {
   int n;
@@ -67,14 +70,16 @@ static void on_timer(he_loop_t *l, const he_loop_fire_t *f, void *user)
   if (++rec.n >= rec.stop_after) he_loop_stop(l, 7);
 }
 
+static void setup(void) { L = fake_loop(&F, 1000); }
+static void teardown(void) { he_loop_destroy(L); }
+
 START_TEST(test_loop__timers_fire_in_order_at_their_period)
 {
-  fake_t f;
-  he_loop_t *l = fake_loop(&f, 9);
+  rec.stop_after = 9;
   he_loop_timer_cfg_t a = {.period_us = 100000}, b = {.period_us = 250000};
-  ck_assert_int_eq(he_loop_add_timer(l, &a, f.now + 100000, on_timer, (void *)1), 0);
-  ck_assert_int_eq(he_loop_add_timer(l, &b, f.now + 250000, on_timer, (void *)2), 1);
-  ck_assert_int_eq(he_loop_run(l), 7);
+  ck_assert_int_eq(he_loop_add_timer(L, &a, F.now + 100000, on_timer, (void *)1), 0);
+  ck_assert_int_eq(he_loop_add_timer(L, &b, F.now + 250000, on_timer, (void *)2), 1);
+  ck_assert_int_eq(he_loop_run(L), 7);
   /* due together (0.5 s): the timer added first fires first */
   static const int64_t due[] = {100000, 200000, 250000, 300000, 400000, 500000, 500000, 600000,
                                 700000};
@@ -85,36 +90,34 @@ START_TEST(test_loop__timers_fire_in_order_at_their_period)
     ck_assert_int_eq(rec.f[i].late_us, 0);
     ck_assert_int_eq(rec.f[i].credit_us, 0);
   }
-  ck_assert_int_eq(he_loop_stats(l)->fires, 9);
-  ck_assert_int_eq(he_loop_stats(l)->late_fires, 0);
-  he_loop_destroy(l);
+  ck_assert_int_eq(he_loop_stats(L)->fires, 9);
+  ck_assert_int_eq(he_loop_stats(L)->late_fires, 0);
 }
 END_TEST
 
 START_TEST(test_loop__lateness_is_recorded_and_credit_capped)
 {
-  fake_t f;
-  he_loop_t *l = fake_loop(&f, 3);
+  rec.stop_after = 3;
   he_loop_timer_cfg_t a = {.period_us = 100000, .late_cap_us = 30000};
-  he_loop_add_timer(l, &a, f.now + 100000, on_timer, NULL);
-  f.overshoot_us = 20000;             /* 20 ms late: within the cap */
-  f.runq_us = 20000;
-  ck_assert_int_eq(he_loop_run_once(l, -1), 0);
+  he_loop_add_timer(L, &a, F.now + 100000, on_timer, NULL);
+  F.overshoot_us = 20000;             /* 20 ms late: within the cap */
+  F.runq_us = 20000;
+  ck_assert_int_eq(he_loop_run_once(L, -1), 0);
   ck_assert_int_eq(rec.n, 1);
   ck_assert_int_eq(rec.f[0].late_us, 20000);
   ck_assert_int_eq(rec.f[0].credit_us, 20000);
   ck_assert_int_eq(rec.f[0].missed, 0);
-  f.overshoot_us = 250000;            /* 250 ms late: over the cap */
-  f.runq_us = 250000;
-  ck_assert_int_eq(he_loop_run_once(l, -1), 0);
+  F.overshoot_us = 250000;            /* 250 ms late: over the cap */
+  F.runq_us = 250000;
+  ck_assert_int_eq(he_loop_run_once(L, -1), 0);
   ck_assert_int_eq(rec.n, 2);
   ck_assert_int_eq(rec.f[1].due_us, 1200000);
   ck_assert_int_eq(rec.f[1].late_us, 250000);
   ck_assert_int_eq(rec.f[1].credit_us, 30000);
   ck_assert_int_eq(rec.f[1].missed, 2);           /* 1.3 and 1.4 were skipped */
-  ck_assert_int_eq(he_loop_timer_due(l, 0), 1500000);
-  ck_assert_int_eq(he_loop_stats(l)->late_max_us, 250000);
-  ck_assert_int_eq(he_loop_stats(l)->late_fires, 2);
+  ck_assert_int_eq(he_loop_timer_due(L, 0), 1500000);
+  ck_assert_int_eq(he_loop_stats(L)->late_max_us, 250000);
+  ck_assert_int_eq(he_loop_stats(L)->late_fires, 2);
   /* the credit is never above its cap, whatever the lateness */
   for (int64_t late = 0; late < 2000000; late += 7919) {
     ck_assert_int_le(he_loop_age_at_due(500000, late, 30000), 500000);
@@ -122,80 +125,75 @@ START_TEST(test_loop__lateness_is_recorded_and_credit_capped)
   }
   ck_assert_int_eq(he_loop_age_at_due(INT64_MAX, 10, 30000), INT64_MAX);
   ck_assert_int_eq(he_loop_age_at_due(100, -5, 30000), 100);
-  he_loop_destroy(l);
 }
 END_TEST
 
 START_TEST(test_loop__catch_up_and_resync)
 {
-  fake_t f;
-  he_loop_t *l = fake_loop(&f, 100);
+  rec.stop_after = 100;
   he_loop_timer_cfg_t a = {.period_us = 10000, .catch_up = true, .resync_us = 100000};
-  he_loop_add_timer(l, &a, f.now + 10000, on_timer, NULL);
-  f.overshoot_us = 30000;             /* 30 ms late: three fires back to back catch up */
-  he_loop_run_once(l, -1);
-  f.overshoot_us = 0;
-  he_loop_run_once(l, -1);
-  he_loop_run_once(l, -1);
+  he_loop_add_timer(L, &a, F.now + 10000, on_timer, NULL);
+  F.overshoot_us = 30000;             /* 30 ms late: three fires back to back catch up */
+  he_loop_run_once(L, -1);
+  F.overshoot_us = 0;
+  he_loop_run_once(L, -1);
+  he_loop_run_once(L, -1);
   ck_assert_int_eq(rec.n, 3);
   ck_assert_int_eq(rec.f[1].due_us, 1020000);
   ck_assert_int_eq(rec.f[2].due_us, 1030000);
   ck_assert_int_eq(rec.f[2].late_us, 10000);
   ck_assert(!rec.f[0].resynced);
-  he_loop_run_once(l, -1);            /* on time again */
+  he_loop_run_once(L, -1);            /* on time again */
   ck_assert_int_eq(rec.f[3].late_us, 0);
-  f.overshoot_us = 150000;            /* beyond resync_us: the schedule restarts from now */
-  he_loop_run_once(l, -1);
+  F.overshoot_us = 150000;            /* beyond resync_us: the schedule restarts from now */
+  he_loop_run_once(L, -1);
   ck_assert_int_eq(rec.n, 5);
   ck_assert(rec.f[4].resynced);
   ck_assert_int_eq(rec.f[4].late_us, 150000);
-  ck_assert_int_eq(he_loop_timer_due(l, 0), rec.f[4].now_us + 10000);
-  ck_assert_int_eq(he_loop_stats(l)->resyncs, 1);
-  he_loop_destroy(l);
+  ck_assert_int_eq(he_loop_timer_due(L, 0), rec.f[4].now_us + 10000);
+  ck_assert_int_eq(he_loop_stats(L)->resyncs, 1);
 }
 END_TEST
 
 START_TEST(test_loop__a_stall_is_a_freeze_capped_contention_is_not)
 {
-  fake_t f;
-  he_loop_t *l = fake_loop(&f, 100);
-  he_loop_set_freeze(l, 40000, 150000);
+  rec.stop_after = 100;
+  he_loop_set_freeze(L, 40000, 150000);
   he_loop_timer_cfg_t a = {.period_us = 100000, .late_cap_us = 100000};
-  he_loop_add_timer(l, &a, f.now + 100000, on_timer, NULL);
+  he_loop_add_timer(L, &a, F.now + 100000, on_timer, NULL);
   /* CPU contention: 120 ms late, all of it waiting on the run queue: no freeze */
-  f.overshoot_us = 120000;
-  f.runq_us = 120000;
-  he_loop_run_once(l, -1);
+  F.overshoot_us = 120000;
+  F.runq_us = 120000;
+  he_loop_run_once(L, -1);
   ck_assert_int_eq(rec.f[0].late_us, 120000);
   ck_assert_int_eq(rec.f[0].freeze_us, 0);
-  ck_assert_int_eq(he_loop_stats(l)->freezes, 0);
+  ck_assert_int_eq(he_loop_stats(L)->freezes, 0);
   /* a short stall (20 ms, below freeze_min) with some contention: ordinary lateness */
-  f.overshoot_us = 30000;
-  f.runq_us = 10000;
-  he_loop_run_once(l, -1);
+  F.overshoot_us = 30000;
+  F.runq_us = 10000;
+  he_loop_run_once(L, -1);
   ck_assert_int_eq(rec.f[1].freeze_us, 0);
-  ck_assert_int_eq(he_loop_stats(l)->freezes, 0);
+  ck_assert_int_eq(he_loop_stats(L)->freezes, 0);
   /* a true stall: 90 ms late and never runnable meanwhile: credited in full */
-  f.overshoot_us = 90000;
-  f.runq_us = 0;
-  he_loop_run_once(l, -1);
+  F.overshoot_us = 90000;
+  F.runq_us = 0;
+  he_loop_run_once(L, -1);
   ck_assert_int_eq(rec.f[2].freeze_us, 90000);
-  ck_assert_int_eq(he_loop_stats(l)->freezes, 1);
+  ck_assert_int_eq(he_loop_stats(L)->freezes, 1);
   /* a long stall (400 ms, 50 ms of it on the run queue): credited up to the cap */
-  f.overshoot_us = 400000;
-  f.runq_us = 50000;
-  he_loop_run_once(l, -1);
+  F.overshoot_us = 400000;
+  F.runq_us = 50000;
+  he_loop_run_once(L, -1);
   ck_assert_int_eq(rec.f[3].freeze_us, 150000);
-  ck_assert_int_eq(he_loop_stats(l)->freezes, 2);
-  ck_assert_int_eq(he_loop_stats(l)->frozen_us, 90000 + 150000);
+  ck_assert_int_eq(he_loop_stats(L)->freezes, 2);
+  ck_assert_int_eq(he_loop_stats(L)->frozen_us, 90000 + 150000);
   /* on time again: nothing */
-  f.overshoot_us = 0;
-  f.runq_us = 0;
-  he_loop_run_once(l, -1);
+  F.overshoot_us = 0;
+  F.runq_us = 0;
+  he_loop_run_once(L, -1);
   ck_assert_int_eq(rec.n, 5);
   ck_assert_int_eq(rec.f[4].freeze_us, 0);
   ck_assert_int_eq(rec.f[4].late_us, 0);
-  he_loop_destroy(l);
 }
 END_TEST
 
@@ -283,16 +281,17 @@ END_TEST
 int main(void)
 {
   Suite *s = suite_create("loop");
-  struct { const char *name; const TTest *t; } cases[] = {
-      {"timers", test_loop__timers_fire_in_order_at_their_period},
-      {"lateness", test_loop__lateness_is_recorded_and_credit_capped},
-      {"catch_up", test_loop__catch_up_and_resync},
-      {"freeze", test_loop__a_stall_is_a_freeze_capped_contention_is_not},
-      {"fds", test_loop__fd_callbacks_run_and_one_shots_fire_once},
-      {"signals", test_loop__a_signal_stops_the_loop},
+  struct { const char *name; const TTest *t; bool fake; } cases[] = {
+      {"timers", test_loop__timers_fire_in_order_at_their_period, true},
+      {"lateness", test_loop__lateness_is_recorded_and_credit_capped, true},
+      {"catch_up", test_loop__catch_up_and_resync, true},
+      {"freeze", test_loop__a_stall_is_a_freeze_capped_contention_is_not, true},
+      {"fds", test_loop__fd_callbacks_run_and_one_shots_fire_once, false},
+      {"signals", test_loop__a_signal_stops_the_loop, false},
   };
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
     TCase *tc = tcase_create(cases[i].name);
+    if (cases[i].fake) tcase_add_checked_fixture(tc, setup, teardown);
     tcase_add_test(tc, cases[i].t);
     suite_add_tcase(s, tc);
   }
