@@ -61,13 +61,23 @@ static he_loop_t *fake_loop(fake_t *f, int stop_after)
   return l;
 }
 
+static he_loop_fire_t last_fire;
+
 static void on_timer(he_loop_t *l, const he_loop_fire_t *f, void *user)
 {
+  last_fire = *f;
   if (rec.n < MAXREC) {
     rec.id[rec.n] = (int)(intptr_t)user;
     rec.f[rec.n] = *f;
   }
   if (++rec.n >= rec.stop_after) he_loop_stop(l, 7);
+}
+
+/* One iteration whose wait wakes overshoot_us late (all of it on the run queue: contention). */
+static int late_wait(int64_t overshoot_us)
+{
+  F.overshoot_us = F.runq_us = overshoot_us;
+  return he_loop_run_once(L, -1);
 }
 
 static void setup(void) { L = fake_loop(&F, 1000); }
@@ -100,17 +110,11 @@ START_TEST(test_loop__lateness_is_recorded_and_credit_capped)
   rec.stop_after = 3;
   he_loop_timer_cfg_t a = {.period_us = 100000, .late_cap_us = 30000};
   he_loop_add_timer(L, &a, F.now + 100000, on_timer, NULL);
-  F.overshoot_us = 20000;             /* 20 ms late: within the cap */
-  F.runq_us = 20000;
-  ck_assert_int_eq(he_loop_run_once(L, -1), 0);
-  ck_assert_int_eq(rec.n, 1);
+  ck_assert_int_eq(late_wait(20000), 0);          /* 20 ms late: within the cap */
   ck_assert_int_eq(rec.f[0].late_us, 20000);
   ck_assert_int_eq(rec.f[0].credit_us, 20000);
   ck_assert_int_eq(rec.f[0].missed, 0);
-  F.overshoot_us = 250000;            /* 250 ms late: over the cap */
-  F.runq_us = 250000;
-  ck_assert_int_eq(he_loop_run_once(L, -1), 0);
-  ck_assert_int_eq(rec.n, 2);
+  ck_assert_int_eq(late_wait(250000), 0);         /* 250 ms late: over the cap */
   ck_assert_int_eq(rec.f[1].due_us, 1200000);
   ck_assert_int_eq(rec.f[1].late_us, 250000);
   ck_assert_int_eq(rec.f[1].credit_us, 30000);
@@ -118,6 +122,16 @@ START_TEST(test_loop__lateness_is_recorded_and_credit_capped)
   ck_assert_int_eq(he_loop_timer_due(L, 0), 1500000);
   ck_assert_int_eq(he_loop_stats(L)->late_max_us, 250000);
   ck_assert_int_eq(he_loop_stats(L)->late_fires, 2);
+  /* whatever the lateness, the fire's credit is min(late, cap) */
+  rec.stop_after = 1000;
+  for (int64_t late = 0; late < 1000000; late += 7919) {
+    int n = rec.n;
+    late_wait(late);
+    ck_assert_int_eq(rec.n, n + 1);
+    ck_assert_int_eq(last_fire.late_us, late);
+    ck_assert_int_le(last_fire.credit_us, 30000);
+    ck_assert_int_eq(last_fire.credit_us, late < 30000 ? late : 30000);
+  }
   /* the credit is never above its cap, whatever the lateness */
   for (int64_t late = 0; late < 2000000; late += 7919) {
     ck_assert_int_le(he_loop_age_at_due(500000, late, 30000), 500000);
@@ -161,39 +175,26 @@ START_TEST(test_loop__a_stall_is_a_freeze_capped_contention_is_not)
   he_loop_set_freeze(L, 40000, 150000);
   he_loop_timer_cfg_t a = {.period_us = 100000, .late_cap_us = 100000};
   he_loop_add_timer(L, &a, F.now + 100000, on_timer, NULL);
-  /* CPU contention: 120 ms late, all of it waiting on the run queue: no freeze */
-  F.overshoot_us = 120000;
-  F.runq_us = 120000;
-  he_loop_run_once(L, -1);
-  ck_assert_int_eq(rec.f[0].late_us, 120000);
-  ck_assert_int_eq(rec.f[0].freeze_us, 0);
-  ck_assert_int_eq(he_loop_stats(L)->freezes, 0);
-  /* a short stall (20 ms, below freeze_min) with some contention: ordinary lateness */
-  F.overshoot_us = 30000;
-  F.runq_us = 10000;
-  he_loop_run_once(L, -1);
-  ck_assert_int_eq(rec.f[1].freeze_us, 0);
-  ck_assert_int_eq(he_loop_stats(L)->freezes, 0);
-  /* a true stall: 90 ms late and never runnable meanwhile: credited in full */
-  F.overshoot_us = 90000;
-  F.runq_us = 0;
-  he_loop_run_once(L, -1);
-  ck_assert_int_eq(rec.f[2].freeze_us, 90000);
-  ck_assert_int_eq(he_loop_stats(L)->freezes, 1);
-  /* a long stall (400 ms, 50 ms of it on the run queue): credited up to the cap */
-  F.overshoot_us = 400000;
-  F.runq_us = 50000;
-  he_loop_run_once(L, -1);
-  ck_assert_int_eq(rec.f[3].freeze_us, 150000);
-  ck_assert_int_eq(he_loop_stats(L)->freezes, 2);
+  static const struct {
+    int64_t overshoot_us, runq_us;   /* the wait wakes this late, this much of it runnable */
+    int64_t freeze_us, freezes;      /* the fire's freeze credit, freezes so far */
+  } wait[] = {
+      {120000, 120000, 0, 0},        /* CPU contention, all on the run queue: no freeze */
+      {30000, 10000, 0, 0},          /* a 20 ms stall, below freeze_min: ordinary lateness */
+      {90000, 0, 90000, 1},          /* a true stall, never runnable meanwhile: in full */
+      {400000, 50000, 150000, 2},    /* a 350 ms stall: credited up to the cap */
+      {0, 0, 0, 2},                  /* on time again */
+  };
+  for (int i = 0; i < 5; i++) {
+    F.overshoot_us = wait[i].overshoot_us;
+    F.runq_us = wait[i].runq_us;
+    he_loop_run_once(L, -1);
+    ck_assert_int_eq(rec.n, i + 1);
+    ck_assert_int_eq(rec.f[i].late_us, wait[i].overshoot_us);
+    ck_assert_int_eq(rec.f[i].freeze_us, wait[i].freeze_us);
+    ck_assert_int_eq(he_loop_stats(L)->freezes, wait[i].freezes);
+  }
   ck_assert_int_eq(he_loop_stats(L)->frozen_us, 90000 + 150000);
-  /* on time again: nothing */
-  F.overshoot_us = 0;
-  F.runq_us = 0;
-  he_loop_run_once(L, -1);
-  ck_assert_int_eq(rec.n, 5);
-  ck_assert_int_eq(rec.f[4].freeze_us, 0);
-  ck_assert_int_eq(rec.f[4].late_us, 0);
 }
 END_TEST
 
