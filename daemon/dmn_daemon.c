@@ -1,17 +1,16 @@
 #include "dmn_daemon.h"
 
 #include <errno.h>
-#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/timerfd.h>
 #include <unistd.h>
 
 #include <lcm/eventlog.h>
 
 #include "he/cmdseq.h"
 #include "he/log.h"
+#include "he/loop.h"
 #include "he/time.h"
 #include "he/validate.h"
 
@@ -22,6 +21,11 @@ static void log_reject(const char *channel, int64_t count, const char *why)
   if (count == 1 || count % 100 == 0)
     he_warn("rejected message %lld on %s: %s", (long long)count, channel, why);
 }
+
+/* The HEARTBEAT counters, registered in this order (their indices). */
+enum { HB_CYCLES, HB_REJECTED, HB_FAULTS, HB_HOLDS, HB_FREEZES, HB_FROZEN_MS };
+static const char *const hb_names[] = {"cycles", "rejected_messages", "faults", "stale_holds",
+                                       "freezes", "frozen_ms"};
 
 /* An input read ahead in replay, applied once the log clock reaches it. */
 struct dmn_replay_msg {
@@ -35,30 +39,29 @@ struct dmn_replay_msg {
 static int64_t clock_mono(const dmn_daemon_t *d) { return d->replay ? d->replay_now : he_mono_us(); }
 static int64_t clock_utime(const dmn_daemon_t *d) { return d->replay ? d->replay_now : he_utime_now(); }
 
-static void on_features(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+/* FEATURES and ARM_STATE: decoded, validated, stored at their arrival on the daemon's clock. */
+static void on_input(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
   dmn_daemon_t *d = user;
-  handeye_features_t m;
+  bool feat = !strcmp(channel, d->ch_features);
+  union {
+    handeye_features_t f;
+    handeye_arm_state_t a;
+  } m;
   char why[256];
-  if (he_decode_features(rbuf->data, rbuf->data_size, &m, why, sizeof why) != 0) {
-    log_reject(channel, ++d->ctl.m.rejected_features, why);
+  int rc = feat ? he_decode_features(rbuf->data, rbuf->data_size, &m.f, why, sizeof why)
+                : he_decode_arm_state(rbuf->data, rbuf->data_size, &m.a, why, sizeof why);
+  if (rc != 0) {
+    log_reject(channel, feat ? ++d->ctl.m.rejected_features : ++d->ctl.m.rejected_arm, why);
     return;
   }
-  dmn_ctl_on_features(&d->ctl, &m, clock_mono(d), clock_utime(d));
-  handeye_features_t_decode_cleanup(&m);
-}
-
-static void on_arm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
-{
-  dmn_daemon_t *d = user;
-  handeye_arm_state_t m;
-  char why[256];
-  if (he_decode_arm_state(rbuf->data, rbuf->data_size, &m, why, sizeof why) != 0) {
-    log_reject(channel, ++d->ctl.m.rejected_arm, why);
-    return;
+  if (feat) {
+    dmn_ctl_on_features(&d->ctl, &m.f, clock_mono(d), clock_utime(d));
+    handeye_features_t_decode_cleanup(&m.f);
+  } else {
+    dmn_ctl_on_arm(&d->ctl, &m.a, clock_mono(d));
+    handeye_arm_state_t_decode_cleanup(&m.a);
   }
-  dmn_ctl_on_arm(&d->ctl, &m, clock_mono(d));
-  handeye_arm_state_t_decode_cleanup(&m);
 }
 
 static void on_skill(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -78,7 +81,7 @@ static void on_skill(const lcm_recv_buf_t *rbuf, const char *channel, void *user
   const char *what = he_cmd_verdict_name(v);
   if (v == HE_CMD_APPLY) {
     if (dmn_ctl_on_request(&d->ctl, &m, clock_mono(d)) != 0) result = HANDEYE_ACK_T_RESULT_REFUSED;
-    what = d->ctl.message;
+    what = d->ctl.s.message;
   }
   if (!d->replay &&
       he_cmd_ack(d->lcm, d->ch_ack, "handeyed", HE_CHANNEL_SKILL, m.sender, m.seq, result, what))
@@ -91,7 +94,6 @@ int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char
 {
   memset(d, 0, sizeof *d);
   d->lcm = lcm;
-  d->timer_fd = -1;
   const char *pf = set->c.channel_prefix;
   struct { char *out; const char *base; } ch[] = {
       {d->ch_features, HE_CHANNEL_FEATURES}, {d->ch_arm, HE_CHANNEL_ARM_STATE},
@@ -111,20 +113,13 @@ int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char
     snprintf(why, whylen, "heartbeat channel name invalid");
     goto fail_ctl;
   }
-  d->hb_cycles = he_heartbeat_counter(&d->hb, "cycles");
-  d->hb_rejected = he_heartbeat_counter(&d->hb, "rejected_messages");
-  d->hb_faults = he_heartbeat_counter(&d->hb, "faults");
-  d->hb_holds = he_heartbeat_counter(&d->hb, "stale_holds");
-  d->sub[0] = lcm_subscribe(lcm, d->ch_features, on_features, d);
-  d->sub[1] = lcm_subscribe(lcm, d->ch_arm, on_arm, d);
+  for (size_t i = 0; i < sizeof hb_names / sizeof hb_names[0]; i++)
+    he_heartbeat_counter(&d->hb, hb_names[i]);
+  d->sub[0] = lcm_subscribe(lcm, d->ch_features, on_input, d);
+  d->sub[1] = lcm_subscribe(lcm, d->ch_arm, on_input, d);
   d->sub[2] = lcm_subscribe(lcm, d->ch_skill, on_skill, d);
   if (!d->sub[0] || !d->sub[1] || !d->sub[2]) {
     snprintf(why, whylen, "cannot subscribe to the input channels");
-    goto fail_sub;
-  }
-  d->timer_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
-  if (d->timer_fd < 0) {
-    snprintf(why, whylen, "timerfd_create: %s", strerror(errno));
     goto fail_sub;
   }
   return 0;
@@ -145,8 +140,6 @@ void dmn_daemon_fini(dmn_daemon_t *d)
   free(d->rq);
   d->rq = NULL;
   d->rq_n = d->rq_cap = 0;
-  if (d->timer_fd >= 0) close(d->timer_fd);
-  d->timer_fd = -1;
   dmn_ctl_fini(&d->ctl);
 }
 
@@ -165,28 +158,22 @@ static void publish(dmn_daemon_t *d)
   if (handeye_status_t_publish(d->lcm, d->ch_status, &o->status) != 0) d->publish_errors++;
 }
 
-void dmn_daemon_cycle(dmn_daemon_t *d)
+/* One cycle now, its inputs judged credit_us earlier (the loop's capped lateness credit). */
+static void daemon_cycle(dmn_daemon_t *d, int64_t credit_us)
 {
-  dmn_tick_t tk = {.mono_us = clock_mono(d), .utime = clock_utime(d), .late_us = d->late_us};
+  dmn_tick_t tk = {.mono_us = clock_mono(d), .utime = clock_utime(d), .credit_us = credit_us};
   dmn_ctl_cycle(&d->ctl, &tk, &d->out);
   publish(d);
   d->cycles++;
 }
 
-int dmn_daemon_drain(dmn_daemon_t *d)
-{
-  int n = 0;
-  struct pollfd p = {.fd = lcm_get_fileno(d->lcm), .events = POLLIN};
-  while (poll(&p, 1, 0) > 0 && (p.revents & POLLIN)) {
-    if (lcm_handle(d->lcm) != 0) return -1;
-    n++;
-  }
-  return n;
-}
+void dmn_daemon_cycle(dmn_daemon_t *d) { daemon_cycle(d, 0); }
+
+int dmn_daemon_drain(dmn_daemon_t *d) { return he_lcm_drain(d->lcm); }
 
 void dmn_daemon_shutdown(dmn_daemon_t *d)
 {
-  dmn_tick_t tk = {.mono_us = he_mono_us(), .utime = he_utime_now(), .late_us = 0};
+  dmn_tick_t tk = {.mono_us = he_mono_us(), .utime = he_utime_now(), .credit_us = 0};
   dmn_ctl_shutdown(&d->ctl, &tk, &d->out);
   publish(d);
 }
@@ -194,112 +181,117 @@ void dmn_daemon_shutdown(dmn_daemon_t *d)
 static void heartbeat(dmn_daemon_t *d)
 {
   const dmn_ctl_t *c = &d->ctl;
-  d->hb.counter_values[d->hb_cycles] = d->cycles;
-  d->hb.counter_values[d->hb_rejected] =
+  d->hb.counter_values[HB_CYCLES] = d->cycles;
+  d->hb.counter_values[HB_REJECTED] =
       c->m.rejected_features + c->m.rejected_arm + c->m.rejected_requests;
-  d->hb.counter_values[d->hb_faults] = c->faults;
-  d->hb.counter_values[d->hb_holds] = c->wait.holds;
-  d->hb.health = c->state == HANDEYE_STATUS_T_STATE_FAULT ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
+  d->hb.counter_values[HB_FAULTS] = c->s.faults;
+  d->hb.counter_values[HB_HOLDS] = c->wait.holds;
+  d->hb.health = c->s.state == HANDEYE_STATUS_T_STATE_FAULT ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
                                                           : HANDEYE_HEARTBEAT_T_HEALTH_OK;
   int64_t age = dmn_features_age_us(&c->m.feat, he_mono_us());
   if (age == INT64_MAX)
     snprintf(d->hb.detail, sizeof d->hb.detail, "%s %s, no features: %.180s",
-             dmn_state_name(c->state), dmn_fault_name(c->fault), c->message);
+             dmn_state_name(c->s.state), dmn_fault_name(c->s.fault), c->s.message);
   else
     snprintf(d->hb.detail, sizeof d->hb.detail, "%s %s, features %.0f ms (%.1f frames) old: "
-             "%.160s", dmn_state_name(c->state), dmn_fault_name(c->fault), age / 1e3,
-             age / 1e6 * c->set.c.feature_rate_hz, c->message);
-  he_heartbeat_poll(&d->hb);
+             "%.160s", dmn_state_name(c->s.state), dmn_fault_name(c->s.fault), age / 1e3,
+             age / 1e6 * c->set.c.feature_rate_hz, c->s.message);
+  he_heartbeat_publish(&d->hb);
+}
+
+/* ---- the loop: LCM, the control tick, the stale deadline, the heartbeat ----------------- */
+
+/* Everything that arrived before a cycle counts: when the daemon was scheduled late, the newest
+ * FEATURES / ARM_STATE may be queued behind others, and judging staleness on the older ones
+ * would fault for nothing. Returns -1 (the loop stopped) on an LCM error. */
+static int drain_or_stop(dmn_daemon_t *d, he_loop_t *l)
+{
+  if (dmn_daemon_drain(d) >= 0) return 0;
+  he_error("LCM receive failed");
+  he_loop_stop(l, -1);
+  return -1;
+}
+
+/* The control rate: a late tick is judged at its due time (the loop's capped credit). */
+static void on_tick(he_loop_t *l, const he_loop_fire_t *f, void *user)
+{
+  dmn_daemon_t *d = user;
+  if (drain_or_stop(d, l) < 0) return;
+  if (f->missed > 0) he_debug("control timer overran by %lld periods", (long long)f->missed);
+  daemon_cycle(d, f->credit_us);
 }
 
 /* dmn_ctl_stale_deadline, once per features message (INT64_MAX after its early cycle). */
-static int64_t dmn_daemon_stale_deadline(const dmn_daemon_t *d, int64_t early_for)
+static int64_t stale_deadline(const dmn_daemon_t *d)
 {
-  if (d->ctl.m.feat.received == early_for) return INT64_MAX;
+  if (d->ctl.m.feat.received == d->early_for) return INT64_MAX;
   return dmn_ctl_stale_deadline(&d->ctl);
 }
 
-int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
+/* Wake up when the newest features go stale, not only at the next tick. */
+static void arm_stale_timer(he_loop_t *l, void *user)
 {
-  int64_t period_ns = (int64_t)(1e9 / d->ctl.set.c.rate_hz);
-  struct itimerspec its = {
-      .it_interval = {period_ns / 1000000000, period_ns % 1000000000},
-      .it_value = {period_ns / 1000000000, period_ns % 1000000000}};
-  if (timerfd_settime(d->timer_fd, 0, &its, NULL) != 0) {
-    he_error("timerfd_settime: %s", strerror(errno));
-    dmn_daemon_shutdown(d);
-    return -1;
+  dmn_daemon_t *d = user;
+  he_loop_timer_at(l, d->stale_timer, stale_deadline(d));
+}
+
+/* The features went stale between ticks: whatever arrived first counts, then one cycle now
+ * (it faults STALE_FEATURES: zero twist). */
+static void on_stale(he_loop_t *l, const he_loop_fire_t *f, void *user)
+{
+  (void)f;
+  dmn_daemon_t *d = user;
+  if (drain_or_stop(d, l) < 0) return;
+  if (stale_deadline(d) <= he_loop_now(l)) {
+    d->early_for = d->ctl.m.feat.received;
+    daemon_cycle(d, 0);
   }
-  int rc = 0;
-  int64_t period_us = period_ns / 1000;
-  int64_t due = he_mono_us() + period_us;   /* the timer's next expiry, monotonic us */
-  struct pollfd fds[3] = {{.fd = lcm_get_fileno(d->lcm), .events = POLLIN},
-                          {.fd = d->timer_fd, .events = POLLIN},
-                          {.fd = sigfd, .events = POLLIN}};
-  int64_t early_for = -1;   /* the features (received count) an early stale cycle was run for */
-  while (!he_signals_stop_requested()) {
-    /* wake up when the newest features go stale, not only at the next tick */
-    int64_t dl = dmn_daemon_stale_deadline(d, early_for);
-    int timeout_ms = 1000;
-    if (dl != INT64_MAX) {
-      int64_t w = dl - he_mono_us();
-      timeout_ms = w <= 0 ? 0 : w >= 1000000 ? 1000 : (int)((w + 999) / 1000);
-    }
-    int r = poll(fds, sigfd >= 0 ? 3 : 2, timeout_ms);
-    if (r < 0) {
-      if (errno == EINTR) continue;
-      he_error("poll: %s", strerror(errno));
-      rc = -1;
-      break;
-    }
-    if (sigfd >= 0 && (fds[2].revents & POLLIN)) {
-      he_signals_drain();
-      break;
-    }
-    if (fds[0].revents & POLLIN) {
-      if (lcm_handle(d->lcm) != 0) {
-        he_error("lcm_handle failed");
-        rc = -1;
-        break;
-      }
-    }
-    if (fds[1].revents & POLLIN) {
-      uint64_t expirations;
-      if (read(d->timer_fd, &expirations, sizeof expirations) == (ssize_t)sizeof expirations) {
-        /* everything that arrived before the cycle counts: when the daemon was scheduled late,
-         * the newest FEATURES / ARM_STATE may be queued behind others (poll handles one message
-         * per wake-up), and judging staleness on the older ones would fault for nothing */
-        if (dmn_daemon_drain(d) < 0) {
-          he_error("lcm_handle failed");
-          rc = -1;
-          break;
-        }
-        if (expirations > 1) he_debug("control timer overran by %llu periods",
-                                      (unsigned long long)(expirations - 1));
-        /* late = since the first expiry not served on time: the cycle that should have run */
-        int64_t now = he_mono_us();
-        d->late_us = now > due ? now - due : 0;
-        due += (int64_t)expirations * period_us;
-        if (due < now - 10 * period_us) due = now;        /* resynchronise after a long stop */
-        dmn_daemon_cycle(d);
-        d->late_us = 0;         /* requests handled between cycles are judged at their time */
-        heartbeat(d);
-      }
-    } else if (dl != INT64_MAX && he_mono_us() >= dl) {
-      /* the features went stale between ticks: whatever arrived first counts, then one
-       * cycle now (it faults STALE_FEATURES: zero twist) */
-      if (dmn_daemon_drain(d) < 0) {
-        he_error("lcm_handle failed");
-        rc = -1;
-        break;
-      }
-      if (dmn_daemon_stale_deadline(d, early_for) <= he_mono_us()) {
-        early_for = d->ctl.m.feat.received;
-        d->late_us = 0;
-        dmn_daemon_cycle(d);
-      }
-    }
-  }
+}
+
+static void on_heartbeat(he_loop_t *l, const he_loop_fire_t *f, void *user)
+{
+  (void)f;
+  dmn_daemon_t *d = user;
+  const he_loop_stats_t *st = he_loop_stats(l);
+  d->hb.counter_values[HB_FREEZES] = st->freezes;
+  d->hb.counter_values[HB_FROZEN_MS] = st->frozen_us / 1000;
+  heartbeat(d);
+}
+
+/* The loop's timers: the tick at the control rate (skipping missed periods, its lateness
+ * credited up to the larger staleness bound: dmn_ctl judges each input against its own), the
+ * stale deadline (armed before every wait), the heartbeat. */
+static int add_timers(dmn_daemon_t *d, he_loop_t *l)
+{
+  const dmn_config_t *c = &d->ctl.set.c;
+  int64_t period_us = (int64_t)(1e9 / c->rate_hz) / 1000;
+  int64_t fbound = (int64_t)(c->feature_stale_frames * 1e6 / c->feature_rate_hz);
+  int64_t abound = (int64_t)(c->arm_stale_ms * 1e3);
+  he_loop_timer_cfg_t tick = {.period_us = period_us,
+                              .late_cap_us = fbound > abound ? fbound : abound};
+  he_loop_timer_cfg_t once = {0};
+  he_loop_timer_cfg_t hb = {.period_us = HE_HEARTBEAT_PERIOD_US};
+  int64_t now = he_loop_now(l);
+  if (he_loop_add_timer(l, &tick, now + period_us, on_tick, d) < 0) return -1;
+  d->stale_timer = he_loop_add_timer(l, &once, HE_LOOP_NEVER, on_stale, d);
+  if (d->stale_timer < 0) return -1;
+  if (he_loop_add_timer(l, &hb, now + period_us, on_heartbeat, d) < 0) return -1;
+  he_loop_set_before_wait(l, arm_stale_timer, d);
+  he_loop_set_freeze(l, HE_LOOP_FREEZE_MIN_US, HE_LOOP_FREEZE_CAP_US);
+  return 0;
+}
+
+int dmn_daemon_run(dmn_daemon_t *d)
+{
+  int rc = -1;
+  d->early_for = -1;
+  he_loop_t *l = he_loop_create(NULL);
+  if (!l || he_loop_add_signals(l) != 0 ||
+      he_loop_add_lcm(l, d->lcm) != 0 || add_timers(d, l) != 0)
+    he_error("cannot set up the event loop");
+  else
+    rc = he_loop_run(l);
+  he_loop_destroy(l);
   dmn_daemon_shutdown(d);
   he_info("stopped after %lld cycles", (long long)d->cycles);
   return rc;
@@ -310,7 +302,7 @@ int dmn_daemon_run(dmn_daemon_t *d, int sigfd)
 static void replay_apply(dmn_daemon_t *d, const struct dmn_replay_msg *q)
 {
   static void (*const handler[3])(const lcm_recv_buf_t *, const char *, void *) = {
-      on_features, on_arm, on_skill};
+      on_input, on_input, on_skill};
   const char *ch[3] = {d->ch_features, d->ch_arm, d->ch_skill};
   lcm_recv_buf_t rb = {.data = q->data, .data_size = q->size, .recv_utime = q->t, .lcm = d->lcm};
   d->replay_now = q->t;
@@ -380,10 +372,10 @@ static void replay_adopt_sender(dmn_daemon_t *d, const char *path)
     bool found = !strcmp(e->channel, d->ch_tracker) &&
                  he_decode_tracker_command(e->data, (size_t)e->datalen, &m, why, sizeof why) == 0;
     if (found) {
-      snprintf(d->ctl.sender, sizeof d->ctl.sender, "%s", m.sender);
-      d->ctl.cmd_seq = m.seq - 1;
+      snprintf(d->ctl.sps.sender, sizeof d->ctl.sps.sender, "%s", m.sender);
+      d->ctl.sps.cmd_seq = m.seq - 1;
       he_info("replay: tracker commands as the recorded daemon's (%s, from seq %lld)",
-              d->ctl.sender, (long long)m.seq);
+              d->ctl.sps.sender, (long long)m.seq);
       handeye_tracker_command_t_decode_cleanup(&m);
     }
     lcm_eventlog_free_event(e);

@@ -40,13 +40,7 @@ static int extra_opt(int argc, char **argv, int i, void *user)
     x->check_task = argv[i + 1];
     return 2;
   }
-  if (!strcmp(argv[i], "--replay")) {
-    if (i + 2 >= argc) return 0;
-    x->replay_in = argv[i + 1];
-    x->replay_out = argv[i + 2];
-    return 3;
-  }
-  return 0;
+  return he_args_replay(argc, argv, i, &x->replay_in, &x->replay_out);
 }
 
 static int check_task(const char *path)
@@ -94,8 +88,7 @@ int main(int argc, char **argv)
     return 2;
   }
   int rc = 1;
-  int sigfd = he_signals_init();
-  if (sigfd < 0) {
+  if (he_signals_init() < 0) {   /* the replay stops on a signal too */
     he_error("cannot install signal handlers");
     return 1;
   }
@@ -124,7 +117,7 @@ int main(int argc, char **argv)
                  x.replay_out);
     rc = n < 0 || d.publish_errors ? 1 : 0;
   } else {
-    rc = dmn_daemon_run(&d, sigfd) == 0 ? 0 : 1;
+    rc = dmn_daemon_run(&d) == 0 ? 0 : 1;
   }
   dmn_daemon_fini(&d);
 out_lcm:

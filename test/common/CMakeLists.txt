@@ -4,6 +4,7 @@
 # network-namespace helper (integration); the decode + validate bench and the bench runner.
 handeye_check_test(NAME test_common SOURCES test_common.c test_geom.c LIBS hecommon vs)
 target_include_directories(test_common PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+handeye_check_test(NAME test_loop SOURCES test_loop.c LIBS hecommon)
 handeye_check_test(NAME test_validate SOURCES test_validate.c LIBS hecommon TIMEOUT 120)
 # The decoders' allocations are measured through a malloc wrapper (see test_validate.c).
 target_link_options(test_validate PRIVATE -Wl,--wrap=malloc)

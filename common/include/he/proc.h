@@ -1,5 +1,5 @@
 /* he/proc.h — what every handeye process does the same way: its command line, its signals,
- * its heartbeat.
+ * its heartbeat. The event loop they run on is he/loop.h.
  *
  * Command line (all three executables): --config FILE, --lcm-url URL, --set SECTION.KEY=VALUE
  * (repeatable, overrides a config key), --help, --version; anything else is an error. */
@@ -26,8 +26,12 @@ typedef struct {
 } he_args_t;
 
 /* Process-specific extra option: called for each argv entry he_args_parse does not know.
- * Returns the number of argv entries consumed (1 or 2), or 0 if the option is unknown. */
+ * Returns the number of argv entries consumed (1 to 3), or 0 if the option is unknown. */
 typedef int (*he_args_extra_fn)(int argc, char **argv, int i, void *user);
+
+/* The --replay IN OUT option of a process's extra parser: returns 3 (IN and OUT set, argv-owned)
+ * if argv[i] is --replay with two values, else 0. */
+int he_args_replay(int argc, char **argv, int i, const char **in, const char **out);
 
 /* Parses the common options. usage is printed by --help (and after an error).
  * Returns 0 to go on, 1 when the process should exit 0 (--help, --version printed),
@@ -44,10 +48,11 @@ bool he_signals_stop_requested(void);
 /* Drains the self-pipe; returns the last signal number read (0 if none). */
 int he_signals_drain(void);
 
-/* Heartbeat publisher (HANDEYE_HEARTBEAT every HE_HEARTBEAT_PERIOD_US). Caller-owned struct.
- * 4 Hz: the supervisor calls a process hung after hang_timeout_s without one, and on a lossy
- * network (a datagram in three lost) a 1 Hz heartbeat is missing for 3 s several times an
- * hour; sixteen in a row are not (a 4 s bound at 4 Hz). */
+/* Heartbeat publisher (HANDEYE_HEARTBEAT). Caller-owned struct. Each process publishes it from
+ * a timer of its event loop (he/loop.h) every HE_HEARTBEAT_PERIOD_US: 4 Hz, since the supervisor
+ * calls a process hung after hang_timeout_s without one, and on a lossy network (a datagram in
+ * three lost) a 1 Hz heartbeat is missing for 3 s several times an hour; sixteen in a row are
+ * not (a 4 s bound at 4 Hz). */
 #define HE_HEARTBEAT_PERIOD_US 250000
 #define HE_HB_MAX_COUNTERS 16
 typedef struct {
@@ -56,8 +61,6 @@ typedef struct {
   char process[32];
   int32_t pid;
   int64_t seq;
-  int64_t period_us;
-  int64_t next_mono_us;
   int8_t health;                            /* handeye_heartbeat_t HEALTH_* */
   char detail[256];
   int ncounters;
@@ -69,13 +72,12 @@ typedef struct {
 int he_heartbeat_init(he_heartbeat_t *hb, lcm_t *lcm, const char *prefix, const char *process);
 /* Registers a counter; returns its index, or -1 if full. */
 int he_heartbeat_counter(he_heartbeat_t *hb, const char *name);
-/* Publishes when due (monotonic clock). Returns 1 if it published, 0 if not due, -1 on error. */
-int he_heartbeat_poll(he_heartbeat_t *hb);
 /* Publishes now. Returns 0 or -1. */
 int he_heartbeat_publish(he_heartbeat_t *hb);
 
-/* Runs one lcm_handle if the LCM fd becomes readable within timeout_ms. Returns 1 if a message
- * was handled, 0 on timeout or a signal, -1 on LCM error. Also drains the signal pipe. */
+/* For tests and tools that only receive (the processes run he/loop.h): one lcm_handle if the
+ * LCM fd becomes readable within timeout_ms. Returns 1 if a message was handled, 0 on timeout or
+ * a signal, -1 on LCM error. Also drains the signal pipe. */
 int he_lcm_handle_timeout(lcm_t *lcm, int signal_fd, int timeout_ms);
 
 #ifdef __cplusplus
