@@ -14,7 +14,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "system"))
 import helpers as H  # noqa: E402  (paths, env, up, status, wait_for, ...)
 
-from hetools import paths  # noqa: E402
+from hetools import channels, paths  # noqa: E402
 
 paths.use_types()
 import lcm  # noqa: E402
@@ -66,11 +66,11 @@ class Bus:
         self.feature_times = []   # (receive wall time s, image capture utime) of each FEATURES
         self.feature_msgs = []    # (receive wall time s, features_t), the last 2000
         self.twists = []          # (receive wall time s, twist_t)
-        self.lc.subscribe("HANDEYE_ARM_STATE", self._arm)
-        self.lc.subscribe("HANDEYE_SIM_TRUTH", self._truth)
-        self.lc.subscribe("HANDEYE_STATUS", self._status)
-        self.lc.subscribe("HANDEYE_FEATURES", self._features)
-        self.lc.subscribe("HANDEYE_TWIST", self._twist)
+        self.lc.subscribe(channels.ARM_STATE, self._arm)
+        self.lc.subscribe(channels.SIM_TRUTH, self._truth)
+        self.lc.subscribe(channels.STATUS, self._status)
+        self.lc.subscribe(channels.FEATURES, self._features)
+        self.lc.subscribe(channels.TWIST, self._twist)
         self.run = True
         self.t = threading.Thread(target=self._loop, daemon=True)
         self.t.start()

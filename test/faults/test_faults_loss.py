@@ -18,6 +18,7 @@ import unittest
 
 import fhelpers as F
 from fhelpers import H
+from hetools import channels
 
 PORT = 7806                  # images on 7807
 TRUE_TOL_MM = 1.0
@@ -52,7 +53,7 @@ def log_events(path, channel):
 def last_arm(path):
     """The last ARM_STATE of the recorded log (decoded), or None."""
     last = None
-    for e in log_events(path, "HANDEYE_ARM_STATE"):
+    for e in log_events(path, channels.ARM_STATE):
         last = e
     return F.arm_state_t.decode(last.data) if last else None
 

@@ -34,7 +34,7 @@ from fhelpers import H
 
 import lcm
 from handeye import features_t, status_t, twist_t
-from hetools import testdata
+from hetools import channels, testdata
 
 DATA = os.path.join(H.ROOT, "test", "data")
 TRACKER_TOL_PX = 0.01
@@ -67,8 +67,8 @@ class Playback(unittest.TestCase):
             shutil.copyfileobj(fi, fo)
         out = os.path.join(d, "out.lcmlog")
         run([os.path.join(H.BUILD, "bin", "handeye-tracker"), "--replay", log, out])
-        rec = [features_t.decode(x) for x in events(log, "HANDEYE_FEATURES")]
-        rep = [features_t.decode(x) for x in events(out, "HANDEYE_FEATURES")]
+        rec = [features_t.decode(x) for x in events(log, channels.FEATURES)]
+        rep = [features_t.decode(x) for x in events(out, channels.FEATURES)]
         self.assertGreaterEqual(len(rec), 8)
         self.assertEqual([(m.seq, m.utime) for m in rep], [(m.seq, m.utime) for m in rec])
         worst, tracked, lost = 0.0, 0, 0
@@ -99,14 +99,14 @@ class Playback(unittest.TestCase):
         for s in testdata.DAEMON_SET:
             argv += ["--set", s]
         run(argv)
-        return ([twist_t.decode(x) for x in events(out, "HANDEYE_TWIST")],
-                [status_t.decode(x) for x in events(out, "HANDEYE_STATUS")])
+        return ([twist_t.decode(x) for x in events(out, channels.TWIST)],
+                [status_t.decode(x) for x in events(out, channels.STATUS)])
 
     def test_faults__daemon_replay_reproduces_recorded_twists(self):
         d = H.tmpdir("faults-playback-dmn")
         log = os.path.join(DATA, "daemon.lcmlog")
-        rec_tw = [twist_t.decode(x) for x in events(log, "HANDEYE_TWIST")]
-        rec_st = [status_t.decode(x) for x in events(log, "HANDEYE_STATUS")]
+        rec_tw = [twist_t.decode(x) for x in events(log, channels.TWIST)]
+        rec_st = [status_t.decode(x) for x in events(log, channels.STATUS)]
         tw, st = self.replay_daemon(d, "out1.lcmlog")
         tw2, st2 = self.replay_daemon(d, "out2.lcmlog")
         # deterministic: two replays are identical (but for the measured compute time)
@@ -125,10 +125,10 @@ class Playback(unittest.TestCase):
         from handeye import tracker_command_t
         key = lambda c: (c.command, c.name, c.camera, c.d1, c.d2)  # noqa: E731
         rec_cmd = [key(tracker_command_t.decode(x))
-                   for x in events(log, "HANDEYE_TRACKER_COMMAND")]
+                   for x in events(log, channels.TRACKER_COMMAND)]
         self.assertTrue(rec_cmd)
         self.assertEqual([key(tracker_command_t.decode(x)) for x in
-                          events(os.path.join(d, "out1.lcmlog"), "HANDEYE_TRACKER_COMMAND")],
+                          events(os.path.join(d, "out1.lcmlog"), channels.TRACKER_COMMAND)],
                          rec_cmd)
         moving = [t for t in rec_tw if any(abs(v) > 1.0 for v in t.v_mmps)]
         self.assertGreater(len(moving), 5, "the log has the arm moving")

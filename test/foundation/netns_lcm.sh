@@ -55,8 +55,8 @@ echo "$out"
 [ $rc -ne 97 ] || { echo "netns_lcm: FAIL: no private network namespace (see the error above)"; exit 1; }
 grep -q '^RECV HOST_LEAK' <<<"$out" && { echo "netns_lcm: FAIL: a host message reached the namespace"; exit 1; }
 [ $rc -eq 0 ] || { echo "netns_lcm: FAIL: receiver exited $rc"; exit 1; }
-# every channel of he/channels.h
-want=$(grep -c '^#define HE_CHANNEL_[A-Z_]* *"HANDEYE_' "$root/common/include/he/channels.h")
+# every channel of the list (lcmtypes/channels.txt, he/channels.h is generated from it)
+want=$(grep -c '^[A-Z]' "$root/lcmtypes/channels.txt")
 n=$(grep -c '^RECV HANDEYE_[A-Z_]* ok$' <<<"$out" || true)
 [ "$n" -eq "$want" ] || { echo "netns_lcm: FAIL: $n of $want channels validated"; exit 1; }
 # and on the host, the leak publisher really was sending (so the isolation check meant something)

@@ -1,11 +1,12 @@
 """One valid message of every top-level handeye type, with its channel (for integration tests).
 
 samples(prefix="") -> list of (channel, message object); each message passes he_validate_<type>.
-channels() -> {base name: channel string} parsed from common/include/he/channels.h, so the
-tests use the same names as the C code. Needs the generated Python types (hetools.paths.use_types).
+channels() -> {base name: channel string} of hetools.channels (lcmtypes/channels.txt, the list
+the C names are generated from), so the tests use the same names as the C code. Needs the
+generated Python types (hetools.paths.use_types).
 """
 import os
-import re
+import sys
 import time
 
 ROOT = os.environ.get("HANDEYE_ROOT") or os.path.abspath(
@@ -13,8 +14,9 @@ ROOT = os.environ.get("HANDEYE_ROOT") or os.path.abspath(
 
 
 def channels():
-    text = open(os.path.join(ROOT, "common", "include", "he", "channels.h")).read()
-    return dict(re.findall(r'#define HE_CHANNEL_([A-Z_]+)\s+"([A-Z_]+)"', text))
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    from hetools import channels as hc
+    return {nm: ch for nm, ch, _, _ in hc.read()}
 
 
 def samples(prefix=""):
@@ -104,7 +106,7 @@ def samples(prefix=""):
     out.append((ch["TRACKER_COMMAND"], m))
 
     m = handeye.ack_t()
-    m.utime, m.process, m.channel = now, "he_samples", "HANDEYE_TRACKER_COMMAND"
+    m.utime, m.process, m.channel = now, "he_samples", channels()["TRACKER_COMMAND"]
     m.sender, m.seq, m.result, m.message = "he_samples", 3, handeye.ack_t.RESULT_APPLIED, "ok"
     out.append((ch["ACK"], m))
     return out

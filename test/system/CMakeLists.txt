@@ -11,7 +11,14 @@ function(handeye_py_test name labels timeout)
   handeye_serial_if_realtime(${name} "${labels}")
 endfunction()
 
+# the C side of the channel list, compared with hetools.channels by test_system_names
+add_executable(channels_dump channels_dump.c)
+target_compile_options(channels_dump PRIVATE ${HANDEYE_WARN})
+target_link_libraries(channels_dump PRIVATE hecommon)
+set_target_properties(channels_dump PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/test)
+
 handeye_py_test(test_system_config    "unit;system"        60)
+handeye_py_test(test_system_names     "unit;system"        60)
 handeye_py_test(test_system_plot      "unit;system"        120)
 handeye_py_test(test_system_supervisor "integration;system" 120)
 handeye_py_test(test_system_crashloop "integration;system" 120)

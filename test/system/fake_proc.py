@@ -21,9 +21,11 @@ ROOT = os.environ.get("HANDEYE_ROOT") or os.path.abspath(os.path.join(os.path.di
                                                                         "..", ".."))
 BUILD = os.environ.get("HANDEYE_BUILD") or os.path.join(ROOT, "build")
 sys.path.insert(0, os.path.join(BUILD, "lcmtypes", "python"))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
 
 import lcm                                  # noqa: E402
 from handeye import heartbeat_t             # noqa: E402
+from hetools import channels                # noqa: E402
 
 
 def main():
@@ -68,7 +70,7 @@ def main():
             m.health = 0
             m.detail = "fake"
             m.ncounters = 0
-            lc.publish("HANDEYE_HEARTBEAT", m.encode())
+            lc.publish(channels.HEARTBEAT, m.encode())
             seq += 1
         time.sleep(a.period)
     print(f"{a.name}: stopping on a signal", file=sys.stderr, flush=True)

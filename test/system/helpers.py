@@ -17,6 +17,8 @@ FAKE = os.path.join(ROOT, "test", "system", "fake_proc.py")
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 sys.path.insert(0, os.path.join(BUILD, "lcmtypes", "python"))
 
+from hetools import channels  # noqa: E402
+
 # one stamped line per output line: 2026-12-12T20:56:44.451Z NAME[PID] STREAM: text
 LOG_LINE = re.compile(r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z (?P<name>[A-Za-z0-9_.-]+)"
                       r"\[(?P<pid>\d+|-)\] (?P<stream>out|err|supervisor): ")
@@ -170,5 +172,5 @@ def ack(lc, cmd, process, channel, result=0, message=""):
     a.utime = int(time.time() * 1e6)
     a.process, a.channel = process, channel
     a.sender, a.seq, a.result, a.message = cmd.sender, cmd.seq, result, message
-    lc.publish("HANDEYE_ACK", a.encode())
+    lc.publish(channels.ACK, a.encode())
 

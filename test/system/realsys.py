@@ -9,6 +9,8 @@ import helpers as H
 
 sys.path.insert(0, os.path.join(H.BUILD, "lcmtypes", "python"))
 
+from hetools import channels  # noqa: E402
+
 
 def write_config(d, port, plant_args="", tracker_args=""):
     """config/system.ini as shipped (its staleness bounds included), on `port`, images on
@@ -51,6 +53,6 @@ def last_truth(log_path):
     from handeye import sim_truth_t
     last = None
     for ev in lcm.EventLog(log_path, "r"):
-        if ev.channel == "HANDEYE_SIM_TRUTH":
+        if ev.channel == channels.SIM_TRUTH:
             last = ev.data
     return sim_truth_t.decode(last) if last is not None else None

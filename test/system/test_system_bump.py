@@ -10,6 +10,7 @@ import unittest
 
 import helpers as H
 import realsys
+from hetools import channels
 
 PORT = 7796
 TASK = """let up = -0.5
@@ -46,7 +47,7 @@ class Bump(unittest.TestCase):
         b = s["bump"]
         self.assertEqual(b["at_station"], 3, "bumped after half of the 6 stations")
         self.assertAlmostEqual(b["measured_translation_mm"], 30.0, delta=0.5)
-        self.assertEqual(s["log_counts"].get("HANDEYE_SIM_CONTROL"), 1)
+        self.assertEqual(s["log_counts"].get(channels.SIM_CONTROL), 1)
         for i, st in enumerate(s["stations"]):
             if st["name"].endswith("touch_right"):
                 self.assertEqual(st["measured"], "tool.bl to target.tr")

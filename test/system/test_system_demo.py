@@ -7,6 +7,7 @@ import os
 import unittest
 
 import helpers as H
+from hetools import channels
 
 PORT = 7798  # images on 7799 (config/system.ini: images_port = port + 1)
 
@@ -34,8 +35,8 @@ class Demo(unittest.TestCase):
         self.assertEqual(set(s["processes"]), {"handeye-plant", "handeye-tracker", "handeyed"})
         for n, p in s["processes"].items():
             self.assertEqual((p["state"], p["restarts"]), ("READY", 0), n)
-        self.assertGreaterEqual(s["log_counts"].get("HANDEYE_HEARTBEAT", 0), 6)
-        self.assertEqual(s["log_counts"].get("HANDEYE_SIM_CONTROL"), 1, "the bump was sent")
+        self.assertGreaterEqual(s["log_counts"].get(channels.HEARTBEAT, 0), 6)
+        self.assertEqual(s["log_counts"].get(channels.SIM_CONTROL), 1, "the bump was sent")
         for png in s["plots"]:
             self.assertTrue(os.path.isfile(png), png)
         st = H.status(s["run_dir"])

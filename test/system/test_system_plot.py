@@ -7,6 +7,7 @@ import os
 import unittest
 
 import helpers as H
+from hetools import channels
 
 PNG = b"\x89PNG\r\n\x1a\n"
 T0 = 1_700_000_000_000_000
@@ -25,7 +26,7 @@ def write_log(path, with_motion=True):
                 (-40, 160 - 60 * f)][side]
         hb = heartbeat_t()
         hb.utime, hb.seq, hb.process, hb.pid, hb.detail, hb.ncounters = t, k, "p", 1, "", 0
-        log.write_event(t, "HANDEYE_HEARTBEAT", hb.encode())
+        log.write_event(t, channels.HEARTBEAT, hb.encode())
         n += 1
         if not with_motion:
             continue
@@ -35,14 +36,14 @@ def write_log(path, with_motion=True):
         a.tool_q = [1.0, 0, 0, 0]
         a.tool_v_mmps = [0.0, 64.0, 0.0]
         a.tool_w_radps = [0.0, 0.0, 0.01]
-        log.write_event(t, "HANDEYE_ARM_STATE", a.encode())
+        log.write_event(t, channels.ARM_STATE, a.encode())
         tw = twist_t()
         tw.utime, tw.seq, tw.image_utime, tw.mode = t, k, t, 1
         tw.v_mmps = [0.0, 30.0, 40.0]         # |u| = 50
         tw.w_radps = [0.0, 0.0, 0.0]
         tw.a_mm = [350.0, y, z]
         tw.granularity_s = 0.0
-        log.write_event(t + 1000, "HANDEYE_TWIST", tw.encode())
+        log.write_event(t + 1000, channels.TWIST, tw.encode())
         s = status_t()
         s.utime, s.seq, s.request_id, s.state = t, k, 7, 1
         s.step, s.nsteps, s.step_name = side, 4, f"side{side}"
@@ -51,7 +52,7 @@ def write_log(path, with_motion=True):
         s.error_px = 10 * (1 - f)
         s.npoints = s.nlines = 0
         s.message = ""
-        log.write_event(t + 2000, "HANDEYE_STATUS", s.encode())
+        log.write_event(t + 2000, channels.STATUS, s.encode())
         tr = sim_truth_t()
         tr.utime, tr.seq, tr.image_seq = t, k, k
         tr.tool_p_mm = [351.0, y, z]
@@ -70,9 +71,9 @@ def write_log(path, with_motion=True):
         tr.cam_q = [[1, 0, 0, 0], [1, 0, 0, 0]]
         tr.cam_fx_px = tr.cam_fy_px = [1000.0, 700.0]
         tr.cam_cx_px = tr.cam_cy_px = [319.5, 319.5]
-        log.write_event(t + 3000, "HANDEYE_SIM_TRUTH", tr.encode())
+        log.write_event(t + 3000, channels.SIM_TRUTH, tr.encode())
     if with_motion:
-        log.write_event(T0 + 6_000_000, "HANDEYE_STATUS", b"garbage")
+        log.write_event(T0 + 6_000_000, channels.STATUS, b"garbage")
     log.close()
     return n
 
@@ -96,9 +97,9 @@ class Plot(unittest.TestCase):
         self.check_pngs(out)
         with open(os.path.join(out, "plots.json")) as f:
             s = json.load(f)
-        self.assertEqual(s["counts"]["HANDEYE_ARM_STATE"], 100)
-        self.assertEqual(s["counts"]["HANDEYE_STATUS"], 101)
-        self.assertEqual(s["counts"]["HANDEYE_SIM_TRUTH"], 100)
+        self.assertEqual(s["counts"][channels.ARM_STATE], 100)
+        self.assertEqual(s["counts"][channels.STATUS], 101)
+        self.assertEqual(s["counts"][channels.SIM_TRUTH], 100)
         self.assertEqual(s["arm_tool_range_mm"][0], [350.0, 350.0])
         self.assertAlmostEqual(s["arm_tool_range_mm"][1][0], -40.0)
         self.assertAlmostEqual(s["arm_tool_range_mm"][1][1], 40.0)
@@ -124,7 +125,7 @@ class Plot(unittest.TestCase):
         with open(os.path.join(out, "plots.json")) as f:
             s = json.load(f)
         self.assertIsNone(s["arm_tool_range_mm"])
-        self.assertEqual(s["counts"], {"HANDEYE_HEARTBEAT": 100})
+        self.assertEqual(s["counts"], {channels.HEARTBEAT: 100})
 
     def test_system__plot_rejects_a_non_log(self):
         d = H.tmpdir("plotbad")

@@ -9,6 +9,7 @@ import time
 import unittest
 
 import helpers as H
+from hetools import channels
 
 REC, PLAY = 7784, 7785
 
@@ -46,7 +47,7 @@ class RecordPlay(unittest.TestCase):
         self.assertGreater(os.path.getsize(log), 0, "lcm-logger wrote nothing")
         sent = [heartbeat(i) for i in range(8)]
         for i, data in enumerate(sent):
-            lc.publish("HANDEYE_HEARTBEAT", data)
+            lc.publish(channels.HEARTBEAT, data)
             lc.publish("OTHER_CHANNEL", bytes([i]) * 10)
             time.sleep(0.05)
         out, _ = rec.communicate(timeout=15)
@@ -54,7 +55,7 @@ class RecordPlay(unittest.TestCase):
         self.assertIn(f"wrote {log}", out)
         # the log holds exactly what was sent, in order
         ev = [(e.channel, e.data) for e in lcm.EventLog(log, "r")]
-        hb = [data for ch, data in ev if ch == "HANDEYE_HEARTBEAT"]
+        hb = [data for ch, data in ev if ch == channels.HEARTBEAT]
         self.assertEqual(hb, sent)
         self.assertEqual([data for ch, data in ev if ch == "OTHER_CHANNEL"],
                          [bytes([i]) * 10 for i in range(8)])
@@ -79,7 +80,7 @@ class RecordPlay(unittest.TestCase):
         finally:
             done.set()
             t.join()
-        self.assertEqual([ch for ch, _ in got], ["HANDEYE_HEARTBEAT"] * len(sent))
+        self.assertEqual([ch for ch, _ in got], [channels.HEARTBEAT] * len(sent))
         self.assertEqual([data for _, data in got], sent)
 
     def test_system__play_rejects_bad_input(self):

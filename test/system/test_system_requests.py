@@ -11,13 +11,12 @@ import time
 import unittest
 
 import helpers as H
+from hetools import channels
 
 SKILLS, RUN = 7786, 7787
 
 
-RECEIVER = {"HANDEYE_SKILL": ("skill_request_t", "handeyed"),
-            "HANDEYE_SIM_CONTROL": ("sim_control_t", "handeye-plant"),
-            "HANDEYE_TRACKER_COMMAND": ("tracker_command_t", "handeye-tracker")}
+RECEIVER = {ch: (channels.TYPE[ch], proc) for ch, proc in channels.RECEIVER.items()}
 
 
 class Bus:
@@ -90,7 +89,7 @@ class FakeDaemon:
     def __init__(self, script):
         self.script = script
         self.requests = []
-        self.bus = Bus(RUN, ["HANDEYE_SKILL"], self.on)
+        self.bus = Bus(RUN, [channels.SKILL], self.on)
 
     def on(self, bus, ch, data):
         from handeye import skill_request_t
@@ -101,7 +100,7 @@ class FakeDaemon:
 
     def play(self, req_id):
         for state, step, extra in self.script:
-            self.bus.lc.publish("HANDEYE_STATUS", status(req_id, state, step, 4,
+            self.bus.lc.publish(channels.STATUS, status(req_id, state, step, 4,
                                                          f"station{step}", **extra))
             time.sleep(0.05)
 
@@ -109,7 +108,7 @@ class FakeDaemon:
 class Requests(unittest.TestCase):
     def test_system__skill_requests_publish_named_features(self):
         from handeye import skill_request_t as R
-        bus = Bus(SKILLS, ["HANDEYE_SKILL"])
+        bus = Bus(SKILLS, [channels.SKILL])
         try:
             r = H.handeye("position", "--p", "target.sp", "--s", "tool.sp", "--k1", "0.5",
                           "--tol-px", "0.3", "--dwell", "1", "--id", "42",
@@ -151,7 +150,7 @@ class Requests(unittest.TestCase):
         """Two copies of each lost: the third is answered, and the tool says so; an unanswered
         command fails with exit 3 naming it, after several copies."""
         from handeye import skill_request_t as R
-        bus = Bus(SKILLS, ["HANDEYE_SKILL", "HANDEYE_SIM_CONTROL"], drop_first=2)
+        bus = Bus(SKILLS, [channels.SKILL, channels.SIM_CONTROL], drop_first=2)
         try:
             r = H.handeye("position", "--p", "a", "--s", "b", "--lcm-url", H.url(SKILLS))
             self.assertEqual(r.returncode, 0, r.stderr)
@@ -164,7 +163,7 @@ class Requests(unittest.TestCase):
         self.assertEqual(len(got), 2)
         self.assertEqual(sorted(bus.copies.values()), [3, 3])
         self.assertEqual(R.decode(got[0][1]).command, R.CMD_SKILL)
-        mute = Bus(SKILLS, ["HANDEYE_SKILL"], answer=False)
+        mute = Bus(SKILLS, [channels.SKILL], answer=False)
         try:
             t0 = time.monotonic()
             r = H.handeye("stop", "--lcm-url", H.url(SKILLS))
@@ -197,7 +196,7 @@ class Requests(unittest.TestCase):
 
     def test_system__perturb_publishes_sim_control(self):
         from handeye import sim_control_t as C
-        bus = Bus(SKILLS, ["HANDEYE_SIM_CONTROL"])
+        bus = Bus(SKILLS, [channels.SIM_CONTROL])
         try:
             r = H.handeye("perturb", "move", "--camera", "1", "--dp", "30", "0", "-5",
                           "--rot", "0", "0", "3", "--lcm-url", H.url(SKILLS))

@@ -9,7 +9,7 @@ import time
 import unittest
 
 import helpers as H
-from hetools import demo
+from hetools import channels, demo
 
 PORT = 7791
 W = 90.0                                       # target width tl -> tr, mm
@@ -29,8 +29,8 @@ class FakeSystem:
         import lcm
         self.lc = lcm.LCM(H.url(PORT))
         self.final_state = final_state
-        self.lc.subscribe("HANDEYE_SKILL", self.on_request)
-        self.lc.subscribe("HANDEYE_SIM_CONTROL", self.on_sim_control)
+        self.lc.subscribe(channels.SKILL, self.on_request)
+        self.lc.subscribe(channels.SIM_CONTROL, self.on_sim_control)
         self.requests = []
         self.seen = set()
         self.sim_controls = []
@@ -75,7 +75,7 @@ class FakeSystem:
         t.nlines, t.line_names, t.line_d_mm, t.line_v = 0, [], [], []
         t.cam_c_mm, t.cam_q = [[0.0] * 3] * 2, [[1.0, 0, 0, 0]] * 2
         t.cam_fx_px = t.cam_fy_px = t.cam_cx_px = t.cam_cy_px = [1.0, 1.0]
-        self.lc.publish("HANDEYE_SIM_TRUTH", t.encode())
+        self.lc.publish(channels.SIM_TRUTH, t.encode())
 
     def play(self, req_id):
         from handeye import status_t as S
@@ -85,11 +85,11 @@ class FakeSystem:
                 for state in (S.STATE_RUNNING, S.STATE_RUNNING, S.STATE_CONVERGED):
                     self.truth(tool, where)
                     time.sleep(0.02)
-                    self.lc.publish("HANDEYE_STATUS", R.status(
+                    self.lc.publish(channels.STATUS, R.status(
                         req_id, state, k, len(PLAN), name,
                         msg=f"task 'square' rep {rep}/2 step {k + 1}/4 '{name}'"))
                     time.sleep(0.03)
-        self.lc.publish("HANDEYE_STATUS", R.status(req_id, self.final_state, 3, len(PLAN),
+        self.lc.publish(channels.STATUS, R.status(req_id, self.final_state, 3, len(PLAN),
                                                    "touch_left"))
 
     def close(self):

@@ -6,6 +6,7 @@ import time
 import unittest
 
 import helpers as H
+from hetools import channels
 
 PORT = 7780
 
@@ -23,7 +24,7 @@ class Supervisor(unittest.TestCase):
             hb = heartbeat_t.decode(data)
             heard.setdefault(hb.process, set()).add(hb.pid)
         lc = lcm.LCM(H.url(PORT, images=True))
-        lc.subscribe("HANDEYE_HEARTBEAT", on)
+        lc.subscribe(channels.HEARTBEAT, on)
         p = H.up(cfg, d, "--headless")
         names = ["handeye-plant", "handeye-tracker", "handeyed"]
         try:

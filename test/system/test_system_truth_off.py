@@ -13,6 +13,7 @@ import unittest
 
 import helpers as H
 import realsys
+from hetools import channels
 
 PORT = 7820
 TASK = """task touch
@@ -35,7 +36,7 @@ class Listener:
         self.lc = lcm.LCM(url)
         self.n = 0
         self.last = None
-        self.lc.subscribe("HANDEYE_SIM_TRUTH", self._on)
+        self.lc.subscribe(channels.SIM_TRUTH, self._on)
         self.done = threading.Event()
         self.t = threading.Thread(target=self._pump, daemon=True)
         self.t.start()

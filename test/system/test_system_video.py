@@ -34,7 +34,7 @@ TOL_PX = 0.01                    # as the tracker's log playback (docs/system.md
 MOVES = [((0.0, -25.0, 0.0), 1.0), ((0.0, 12.5, -20.0), 1.0), ((0.0, 12.5, 20.0), 1.0)]
 
 from handeye import feature_t, features_t, sim_truth_t, stereo_image_t, twist_t  # noqa: E402
-from hetools import init_tracker, record  # noqa: E402
+from hetools import channels, init_tracker, record  # noqa: E402
 import lcm  # noqa: E402
 
 
@@ -60,9 +60,9 @@ class Bus:
         self.lc = lcm.LCM(H.url(PORT))
         self.truths, self.features = [], []
         self.twist_seq = 0
-        self.lc.subscribe("HANDEYE_SIM_TRUTH", lambda c, d: self.truths.append(
+        self.lc.subscribe(channels.SIM_TRUTH, lambda c, d: self.truths.append(
             sim_truth_t.decode(d)))
-        self.lc.subscribe("HANDEYE_FEATURES", lambda c, d: self.features.append(
+        self.lc.subscribe(channels.FEATURES, lambda c, d: self.features.append(
             features_t.decode(d)))
 
     def serve(self, seconds, until=None):
@@ -81,7 +81,7 @@ class Bus:
         self.twist_seq += 1
         t.seq, t.image_utime, t.mode = self.twist_seq, 0, mode
         t.v_mmps, t.w_radps, t.a_mm, t.granularity_s = list(v), [0.0] * 3, [0.0] * 3, 0.0
-        self.lc.publish("HANDEYE_TWIST", t.encode())
+        self.lc.publish(channels.TWIST, t.encode())
 
     def move(self, moves):
         """Dynamic twists at 10 Hz along moves (inside the 250 ms dead-man), then STOP."""
@@ -121,7 +121,7 @@ def log_images(path):
     """{seq: (utime, event)} of the HANDEYE_IMAGES in an LCM log, in the log's order."""
     out = {}
     for ev in lcm.EventLog(path, "r"):
-        if ev.channel == "HANDEYE_IMAGES":
+        if ev.channel == channels.IMAGES:
             m = stereo_image_t.decode(ev.data)
             out[m.seq] = (m.utime, ev)
     return out
@@ -129,7 +129,7 @@ def log_images(path):
 
 def log_features(path):
     return [features_t.decode(ev.data) for ev in lcm.EventLog(path, "r")
-            if ev.channel == "HANDEYE_FEATURES"]
+            if ev.channel == channels.FEATURES]
 
 
 def png_pixels(path):
@@ -230,7 +230,7 @@ class Video(unittest.TestCase):
         bus = self.bus
         log_path, rec = os.path.join(d, "images.lcmlog"), os.path.join(d, "rec")
         with open(os.path.join(d, "logger.err"), "w") as err:
-            logger = record.start(log_path, H.url(IMAGES_PORT, True), channels="HANDEYE_IMAGES",
+            logger = record.start(log_path, H.url(IMAGES_PORT, True), channels=channels.IMAGES,
                                   stderr=err)
         try:
             bus.serve(0.5)

@@ -17,6 +17,7 @@ import time
 import unittest
 
 import helpers as H
+from hetools import channels
 
 PORT, IMAGES_PORT = 7830, 7831
 VIEW = os.path.join(H.BUILD, "bin", "handeye-view")
@@ -54,9 +55,9 @@ class Lab:
         self.lost_br = False
         self.seq = 0
         self.next_pub = 0.0
-        self.lc.subscribe("HANDEYE_SIM_TRUTH", self.on_truth)
-        self.lc.subscribe("HANDEYE_TRACKER_COMMAND", self.on_command)
-        self.lc.subscribe("HANDEYE_SKILL", self.on_skill)
+        self.lc.subscribe(channels.SIM_TRUTH, self.on_truth)
+        self.lc.subscribe(channels.TRACKER_COMMAND, self.on_command)
+        self.lc.subscribe(channels.SKILL, self.on_skill)
 
     def on_truth(self, ch, data):
         self.truth = sim_truth_t.decode(data)
@@ -65,19 +66,19 @@ class Lab:
         a = ack_t()
         a.utime, a.process, a.channel = int(time.time() * 1e6), process, channel
         a.sender, a.seq, a.result, a.message = m.sender, m.seq, ack_t.RESULT_APPLIED, ""
-        self.lc.publish("HANDEYE_ACK", a.encode())
+        self.lc.publish(channels.ACK, a.encode())
 
     def on_command(self, ch, data):
         m = tracker_command_t.decode(data)
         self.commands.append((time.monotonic(), m))
         if self.ack_tracker:
-            self.ack(m, "handeye-tracker", "HANDEYE_TRACKER_COMMAND")
+            self.ack(m, "handeye-tracker", channels.TRACKER_COMMAND)
 
     def on_skill(self, ch, data):
         m = skill_request_t.decode(data)
         self.skills.append((time.monotonic(), m))
         if self.ack_daemon:
-            self.ack(m, "handeyed", "HANDEYE_SKILL")
+            self.ack(m, "handeyed", channels.SKILL)
 
     def uv(self, name):
         pts = dict(zip(self.truth.point_names, self.truth.points_mm))
@@ -140,8 +141,8 @@ class Lab:
                 self.lc.handle()
             if self.truth is not None and time.monotonic() >= self.next_pub:
                 self.seq += 1
-                self.lc.publish("HANDEYE_FEATURES", self.features().encode())
-                self.lc.publish("HANDEYE_STATUS", self.status().encode())
+                self.lc.publish(channels.FEATURES, self.features().encode())
+                self.lc.publish(channels.STATUS, self.status().encode())
                 self.next_pub = time.monotonic() + 0.1
             if until and until():
                 return True
@@ -324,11 +325,11 @@ class View(unittest.TestCase):
             self.assertIn("no answer from handeyed to stop", text(logf))
             # garbage on every channel it reads: counted and logged, the window goes on
             other = tracker_command_t()             # another type on HANDEYE_ACK
-            for ch, data in (("HANDEYE_FEATURES", b"\x00" * 7), ("HANDEYE_STATUS", os.urandom(300)),
-                             ("HANDEYE_ACK", lab.features().encode()),
-                             ("HANDEYE_FEATURES", lab.features().encode()[:-5])):
+            for ch, data in ((channels.FEATURES, b"\x00" * 7), (channels.STATUS, os.urandom(300)),
+                             (channels.ACK, lab.features().encode()),
+                             (channels.FEATURES, lab.features().encode()[:-5])):
                 lab.lc.publish(ch, data)
-            lab.lc.publish("HANDEYE_ACK", other.encode())
+            lab.lc.publish(channels.ACK, other.encode())
             lab.serve(1.0)
             self.assertIsNone(p.poll(), text(logf))
             for ch in ("FEATURES", "STATUS", "ACK"):

@@ -1,26 +1,50 @@
-"""LCM channel names (DESIGN.md 2) for the Python tools: the same names as the C header
-common/include/he/channels.h (test_system_config checks that they agree). A system's channel
-prefix goes in front: channels.name(IMAGES, prefix)."""
+"""LCM channel names and their message types for the Python tools, read from lcmtypes/channels.txt:
+the one list, from which CMake generates the C names of common/include/he/channels.h
+(test_system_names checks that C and Python agree). channels.IMAGES == "HANDEYE_IMAGES", one
+name per line of the list; TYPE[IMAGES] == "stereo_image_t" (handeye.stereo_image_t). A
+system's channel prefix goes in front: channels.name(IMAGES, prefix)."""
+import os
+import re
 
-IMAGES = "HANDEYE_IMAGES"                    # handeye.stereo_image_t
-FEATURES = "HANDEYE_FEATURES"                # handeye.features_t
-TWIST = "HANDEYE_TWIST"                      # handeye.twist_t
-ARM_STATE = "HANDEYE_ARM_STATE"              # handeye.arm_state_t
-SKILL = "HANDEYE_SKILL"                      # handeye.skill_request_t
-STATUS = "HANDEYE_STATUS"                    # handeye.status_t
-HEARTBEAT = "HANDEYE_HEARTBEAT"              # handeye.heartbeat_t
-SIM_TRUTH = "HANDEYE_SIM_TRUTH"              # handeye.sim_truth_t
-SIM_CONTROL = "HANDEYE_SIM_CONTROL"          # handeye.sim_control_t
-TRACKER_COMMAND = "HANDEYE_TRACKER_COMMAND"  # handeye.tracker_command_t
-ACK = "HANDEYE_ACK"                          # handeye.ack_t
+from hetools import paths
 
-ALL = (IMAGES, FEATURES, TWIST, ARM_STATE, SKILL, STATUS, HEARTBEAT, SIM_TRUTH, SIM_CONTROL,
-       TRACKER_COMMAND, ACK)
+LIST = os.path.join(paths.ROOT, "lcmtypes", "channels.txt")
+_LINE = re.compile(r"^([A-Z_]+)\s+([A-Z_]+)\s+([a-z0-9_]+)\s+([a-z-]+|-)\s*$")
 
+
+def read(path=LIST):
+    """The list's channels as (NAME, channel, type, ACK-from or None), in file order. Raises
+    ValueError naming the file and line of a line that is not NAME CHANNEL TYPE ACK-FROM."""
+    rows = []
+    with open(path) as f:
+        for n, line in enumerate(f, 1):
+            if not line.strip() or line.startswith("#"):
+                continue
+            m = _LINE.match(line)
+            if not m:
+                raise ValueError(f"{path}:{n}: expected NAME CHANNEL TYPE ACK-FROM: {line.strip()}")
+            rows.append((m[1], m[2], m[3], None if m[4] == "-" else m[4]))
+    return rows
+
+
+_ROWS = read()
+globals().update({nm: ch for nm, ch, _, _ in _ROWS})   # IMAGES = "HANDEYE_IMAGES", ...
+
+ALL = tuple(ch for _, ch, _, _ in _ROWS)
+# The message type of each channel: the name of its class in the generated 'handeye' package.
+TYPE = {ch: t for _, ch, t, _ in _ROWS}
 # The process names that answer commands on ACK (ack_t.process), by the channel they take.
-RECEIVER = {SKILL: "handeyed", TRACKER_COMMAND: "handeye-tracker", SIM_CONTROL: "handeye-plant"}
+RECEIVER = {ch: r for _, ch, _, r in _ROWS if r}
 
 
 def name(base, prefix=""):
     """prefix + base (he_channel_name)."""
     return (prefix or "") + base
+
+
+def message_type(channel, prefix=""):
+    """The generated class of a channel's messages (handeye.stereo_image_t for IMAGES), by its
+    name with or without prefix. KeyError for a channel not in the list."""
+    from hetools import lcmutil
+    base = channel[len(prefix):] if prefix and channel.startswith(prefix) else channel
+    return getattr(lcmutil.types(), TYPE[base])

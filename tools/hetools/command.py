@@ -12,7 +12,10 @@ import time
 
 from hetools import channels, lcmutil
 
-RESULT_NAMES = {0: "applied", 1: "duplicate", 2: "superseded", 3: "refused"}
+
+def result_name(result):
+    """ack_t.RESULT_* by number, in lower case ('applied', 'refused'), from the generated type."""
+    return lcmutil.const_names("ack_t", "RESULT_").get(result, f"result {result}").lower()
 
 
 class CommandError(RuntimeError):

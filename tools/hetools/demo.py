@@ -266,7 +266,7 @@ class TaskRun:
         self.bump_due = False
         self.total = None
         self.t_last = None
-        self.sub = lc.subscribe(prefix + "HANDEYE_SIM_TRUTH", self._on_truth)
+        self.sub = lc.subscribe(channels.name(channels.SIM_TRUTH, prefix), self._on_truth)
         self.cm = req.commander(lc, prefix, ack_timeout_s)
 
     def _on_truth(self, channel, data):

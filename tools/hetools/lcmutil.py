@@ -4,7 +4,7 @@ import os
 import sys
 import time
 
-from hetools import paths, rundir
+from hetools import channels, paths, rundir
 
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_NO_ANSWER = 0, 1, 2, 3
@@ -17,20 +17,21 @@ def types():
     return handeye
 
 
-def _names(prefix):
-    st = types().status_t
-    return {getattr(st, k): k[len(prefix):] for k in dir(st) if k.startswith(prefix)}
+def const_names(type_name, prefix):
+    """{value: NAME} of the constants PREFIX_NAME of a generated type ('status_t', 'STATE_')."""
+    t = getattr(types(), type_name)
+    return {getattr(t, k): k[len(prefix):] for k in dir(t) if k.startswith(prefix)}
 
 
 def state_name(state):
     """status_t.STATE_* by number ('RUNNING'), from the generated type."""
-    return _names("STATE_").get(state, f"state {state}")
+    return const_names("status_t", "STATE_").get(state, f"state {state}")
 
 
 def fault_name(fault):
     """status_t.FAULT_* by number, in words ('stale features'; '' for none)."""
-    return "" if fault == 0 else _names("FAULT_").get(fault, f"fault {fault}").lower().replace(
-        "_", " ")
+    return "" if fault == 0 else const_names("status_t", "FAULT_").get(
+        fault, f"fault {fault}").lower().replace("_", " ")
 
 
 def connect(url):
@@ -98,7 +99,7 @@ class Follower:
         self.t_step = {}            # step -> monotonic time it was first seen
         self.printed = (None, None)
         self.t_print = 0.0
-        self.sub = lc.subscribe(prefix + "HANDEYE_STATUS", self._on)
+        self.sub = lc.subscribe(channels.name(channels.STATUS, prefix), self._on)
 
     def _on(self, channel, data):
         try:

@@ -142,6 +142,6 @@ def main(argv):
         print(f"handeye perturb: {e}", file=sys.stderr)
         return 3 if "no answer" in str(e) else 1
     print(f"perturb {a.what}: sim_control_t id {m.id} command {m.command} "
-          f"{command.RESULT_NAMES.get(ack.result)} by {ack.process} on "
+          f"{command.result_name(ack.result)} by {ack.process} on "
           f"{prefix}HANDEYE_SIM_CONTROL ({url})")
     return 0

@@ -19,7 +19,7 @@ import math
 import os
 import sys
 
-from hetools import lcmutil
+from hetools import channels, lcmutil
 
 CHANNELS = ("ARM_STATE", "TWIST", "STATUS", "SIM_TRUTH")
 
@@ -44,10 +44,10 @@ def read_log(path, prefix=""):
     """Reads the channels the plots need. Returns (data dict, counts, notes)."""
     import lcm
     h = lcmutil.types()
-    dec = {prefix + "HANDEYE_ARM_STATE": ("ARM_STATE", h.arm_state_t),
-           prefix + "HANDEYE_TWIST": ("TWIST", h.twist_t),
-           prefix + "HANDEYE_STATUS": ("STATUS", h.status_t),
-           prefix + "HANDEYE_SIM_TRUTH": ("SIM_TRUTH", h.sim_truth_t)}
+    dec = {channels.name(channels.ARM_STATE, prefix): ("ARM_STATE", h.arm_state_t),
+           channels.name(channels.TWIST, prefix): ("TWIST", h.twist_t),
+           channels.name(channels.STATUS, prefix): ("STATUS", h.status_t),
+           channels.name(channels.SIM_TRUTH, prefix): ("SIM_TRUTH", h.sim_truth_t)}
     data = {k: Series() for k in CHANNELS}
     data["TARGET_POINTS"] = {}
     counts, bad = {}, {}

@@ -10,7 +10,7 @@ import json
 import sys
 import time
 
-from hetools import paths, rundir
+from hetools import channels, paths, rundir
 
 
 def table_ok(st):
@@ -32,7 +32,7 @@ def heartbeats(url, seconds, prefix=""):
         seen[(hb.process, hb.pid)] = (time.monotonic(), hb)
 
     lc = lcm.LCM(url)
-    lc.subscribe(prefix + "HANDEYE_HEARTBEAT", on)
+    lc.subscribe(channels.name(channels.HEARTBEAT, prefix), on)
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         lc.handle_timeout(100)

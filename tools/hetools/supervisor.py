@@ -24,7 +24,7 @@ import subprocess
 import sys
 import time
 
-from hetools import paths, rundir, sysconfig
+from hetools import channels, paths, rundir, sysconfig
 
 EXIT_OK, EXIT_REQUIRED, EXIT_CONFIG, EXIT_HOST = 0, 1, 2, 3
 
@@ -212,7 +212,7 @@ class Supervisor:
         except Exception as e:    # the binding raises a bare RuntimeError
             self.event(f"cannot join LCM at {cfg.lcm_url_images}: {e}", "error")
             return EXIT_HOST
-        self.lc.subscribe(cfg.channel("HANDEYE_HEARTBEAT"), self.on_heartbeat)
+        self.lc.subscribe(cfg.channel(channels.HEARTBEAT), self.on_heartbeat)
         # signals: handlers set flags; the wakeup fd breaks select()
         r, w = os.pipe()
         for fd in (r, w):

@@ -29,7 +29,7 @@ import sys
 import tempfile
 import time
 
-from hetools import lcmutil, paths, record
+from hetools import channels, lcmutil, paths, record
 
 DAEMON_CHANNELS = "HANDEYE_(FEATURES|ARM_STATE|SKILL|TWIST|STATUS|TRACKER_COMMAND)"
 TRACKER_CHANNELS = "HANDEYE_(TRACKER_COMMAND|IMAGES|FEATURES)"
@@ -73,21 +73,21 @@ def cut_tracker(evs, frames):
     """The window from the first TRACKER_COMMAND to the FEATURES of the frames-th frame after
     the last command; None (with why) when the logger and the tracker disagree on it."""
     h = lcmutil.types()
-    i0 = next((i for i, e in enumerate(evs) if e[1] == "HANDEYE_TRACKER_COMMAND"), None)
+    i0 = next((i for i, e in enumerate(evs) if e[1] == channels.TRACKER_COMMAND), None)
     if i0 is None:
         return None, "no TRACKER_COMMAND in the log"
-    last_cmd = max(i for i, e in enumerate(evs) if e[1] == "HANDEYE_TRACKER_COMMAND")
-    if any(e[1] == "HANDEYE_IMAGES" for e in evs[i0:last_cmd]):
+    last_cmd = max(i for i, e in enumerate(evs) if e[1] == channels.TRACKER_COMMAND)
+    if any(e[1] == channels.IMAGES for e in evs[i0:last_cmd]):
         return None, "a frame arrived in the middle of the commands"
     imgs = [(i, h.stereo_image_t.decode(e[2]).seq) for i, e in enumerate(evs)
-            if e[1] == "HANDEYE_IMAGES" and i > last_cmd][:frames]
+            if e[1] == channels.IMAGES and i > last_cmd][:frames]
     if len(imgs) < frames:
         return None, f"only {len(imgs)} frames after the commands"
     seqs = [s for _, s in imgs]
     if seqs != list(range(seqs[0], seqs[0] + frames)):
         return None, f"the logger lost frames: seqs {seqs}"
     feats = {h.features_t.decode(e[2]).seq: i for i, e in enumerate(evs)
-             if e[1] == "HANDEYE_FEATURES"}
+             if e[1] == channels.FEATURES}
     missing = [s for s in seqs if s not in feats]
     if missing:
         return None, f"the tracker published no FEATURES for frames {missing}"
@@ -96,7 +96,7 @@ def cut_tracker(evs, frames):
     for e in evs[i0:end + 1]:
         # FEATURES of the frame before the commands (published after they arrived) are not
         # part of the window
-        if e[1] == "HANDEYE_FEATURES" and h.features_t.decode(e[2]).seq not in seqs:
+        if e[1] == channels.FEATURES and h.features_t.decode(e[2]).seq not in seqs:
             continue
         keep.append(e)
     return keep, f"frames {seqs[0]}..{seqs[-1]}"

@@ -1,4 +1,4 @@
-/* he/channels.h — LCM channel names (DESIGN.md §2), in one place.
+/* he/channels.h — LCM channel names, from the one list lcmtypes/channels.txt.
  *
  * A config may set a prefix so two systems share one network: the channel used is
  * prefix + base name, e.g. "LAB2_" + "HANDEYE_TWIST". */
@@ -6,21 +6,14 @@
 #define HE_CHANNELS_H
 #include <stddef.h>
 
+/* The channel names, HE_CHANNEL_IMAGES "HANDEYE_IMAGES" ... HE_CHANNEL_ACK, and
+ * HE_CHANNEL_LIST(X), X(NAME, "channel", type) per channel with its message type handeye_<type>:
+ * generated from lcmtypes/channels.txt, the list the Python tools read too (hetools.channels). */
+#include "lcmtypes/handeye_channels.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-#define HE_CHANNEL_IMAGES          "HANDEYE_IMAGES"          /* handeye_stereo_image_t */
-#define HE_CHANNEL_FEATURES        "HANDEYE_FEATURES"        /* handeye_features_t */
-#define HE_CHANNEL_TWIST           "HANDEYE_TWIST"           /* handeye_twist_t */
-#define HE_CHANNEL_ARM_STATE       "HANDEYE_ARM_STATE"       /* handeye_arm_state_t */
-#define HE_CHANNEL_SKILL           "HANDEYE_SKILL"           /* handeye_skill_request_t */
-#define HE_CHANNEL_STATUS          "HANDEYE_STATUS"          /* handeye_status_t */
-#define HE_CHANNEL_HEARTBEAT       "HANDEYE_HEARTBEAT"       /* handeye_heartbeat_t */
-#define HE_CHANNEL_SIM_TRUTH       "HANDEYE_SIM_TRUTH"       /* handeye_sim_truth_t */
-#define HE_CHANNEL_SIM_CONTROL     "HANDEYE_SIM_CONTROL"     /* handeye_sim_control_t */
-#define HE_CHANNEL_TRACKER_COMMAND "HANDEYE_TRACKER_COMMAND" /* handeye_tracker_command_t */
-#define HE_CHANNEL_ACK             "HANDEYE_ACK"             /* handeye_ack_t */
 
 #define HE_CHANNEL_PREFIX_MAX 32
 #define HE_CHANNEL_NAME_MAX   64

@@ -200,7 +200,7 @@ def send(r, h, a, success, what, on_status=None, lc=None):
         print(f"request {r.id}: {e}", file=sys.stderr)
         return lcmutil.EXIT_NO_ANSWER if "no answer" in str(e) else lcmutil.EXIT_FAILED
     extra = f" after {cm.copies[-1]} copies" if cm.copies and cm.copies[-1] > 1 else ""
-    print(f"request {r.id}: {what} {command.RESULT_NAMES.get(ack.result, ack.result)} by "
+    print(f"request {r.id}: {what} {command.result_name(ack.result)} by "
           f"{ack.process}{extra} on {prefix}HANDEYE_SKILL ({url})")
     if not wait:
         return 0
