@@ -88,22 +88,11 @@ void dmn_config_print(void) { he_cfg_print(table, NTABLE); }
 int dmn_settings_load(dmn_settings_t *out, const char *path, const char *const *overrides,
                       int noverrides, char *err, size_t errlen)
 {
-  const char *mine[64], *cams[64];
-  int nmine = 0, ncams = 0;
+  /* handeyed.ini, and the camera file's nominal cameras */
+  he_cfg_file_ov_t ov[2] = {{.sections = NULL}, {.sections = "nominal.camera0 nominal.camera1"}};
   memset(out, 0, sizeof *out);
-  for (int i = 0; i < noverrides; i++) {
-    if (!strncmp(overrides[i], "nominal.", 8)) {
-      if (strncmp(overrides[i], "nominal.camera0.", 16) && strncmp(overrides[i], "nominal.camera1.", 16)) {
-        snprintf(err, errlen, "--set %s: unknown section (cameras are nominal.camera0 and "
-                 "nominal.camera1)", overrides[i]);
-        return -1;
-      }
-      if (ncams < 64) cams[ncams++] = overrides[i];
-    } else if (nmine < 64) {
-      mine[nmine++] = overrides[i];
-    }
-  }
-  if (he_cfg_load(table, NTABLE, &out->c, path, mine, nmine, NULL, NULL, err, errlen) != 0)
+  if (he_cfg_overrides_split(overrides, noverrides, ov, 2, err, errlen) != 0) return -1;
+  if (he_cfg_load(table, NTABLE, &out->c, path, ov[0].ov, ov[0].n, NULL, NULL, err, errlen) != 0)
     return -1;
   const dmn_config_t *c = &out->c;
   const char *where = path ? path : "(defaults)";
@@ -139,7 +128,7 @@ int dmn_settings_load(dmn_settings_t *out, const char *path, const char *const *
   }
   for (int i = 0; i < 2; i++) {
     char cerr[512];
-    if (he_camera_cfg_load(&out->cam[i], out->cameras_path, "nominal", i, cams, ncams, cerr,
+    if (he_camera_cfg_load(&out->cam[i], out->cameras_path, "nominal", i, ov[1].ov, ov[1].n, cerr,
                            sizeof cerr) != 0) {
       snprintf(err, errlen, "%s (camera file named by %s [daemon] cameras)", cerr, where);
       return -1;

@@ -100,30 +100,17 @@ static const he_cfg_entry_t table[] = {
 };
 #undef O
 
-static bool mine(const char *ov)
-{
-  static const char *secs[] = {"sim.", "arm.", "control.", "camera."};
-  for (size_t i = 0; i < sizeof secs / sizeof secs[0]; i++)
-    if (!strncmp(ov, secs[i], strlen(secs[i]))) return true;
-  return false;
-}
-
 int sim_config_load(sim_config_t *c, const char *path, const char *const *overrides,
                     int noverrides, char *err, size_t errlen)
 {
   memset(c, 0, sizeof *c);
-  const char *ovs[64] = {NULL};
-  int n = 0;
-  for (int i = 0; i < noverrides && n < 64; i++) {
-    if (mine(overrides[i])) ovs[n++] = overrides[i];
-    else if (strncmp(overrides[i], "true.camera", 11) && strncmp(overrides[i], "scene.", 6) &&
-             strncmp(overrides[i], "object.", 7)) {
-      snprintf(err, errlen, "--set %s: unknown section (plant.ini: sim, arm, control, camera; "
-               "cameras: true.cameraN; scene: scene, object.NAME)", overrides[i]);
-      return -1;
-    }
-  }
-  if (he_cfg_load(table, sizeof table / sizeof table[0], c, path, ovs, n, NULL, NULL, err, errlen) != 0)
+  /* plant.ini, the camera file's true cameras (sim_camera_load), the scene (sim_scene_load) */
+  he_cfg_file_ov_t ov[3] = {{.sections = "sim arm control camera"},
+                            {.sections = "true.camera0 true.camera1"},
+                            {.sections = "scene object.*"}};
+  if (he_cfg_overrides_split(overrides, noverrides, ov, 3, err, errlen) != 0) return -1;
+  if (he_cfg_load(table, sizeof table / sizeof table[0], c, path, ov[0].ov, ov[0].n, NULL, NULL,
+                  err, errlen) != 0)
     return -1;
   const double d2r = M_PI / 180;
   if (c->physics_hz % (int)c->ctrl.rate_hz != 0 || c->ctrl.rate_hz != (int)c->ctrl.rate_hz) {

@@ -130,19 +130,21 @@ int sim_scene_load(sim_scene_t *s, const char *path, const char *const *override
        NULL, "image background, grey levels"},
   };
   load_ctx_t ctx = {.s = s};
-  const char *mine[64] = {NULL};
-  int nmine = 0;
-  for (int i = 0; i < noverrides && nmine < 64; i++)
-    if (!strncmp(overrides[i], "scene.", 6)) mine[nmine++] = overrides[i];
+  const char *mine[HE_CFG_MAX_OVERRIDES], *objs[HE_CFG_MAX_OVERRIDES];
+  int nmine = he_cfg_overrides_pick(overrides, noverrides, "scene", mine, HE_CFG_MAX_OVERRIDES);
+  int nobjs = he_cfg_overrides_pick(overrides, noverrides, "object.*", objs, HE_CFG_MAX_OVERRIDES);
+  if (nmine < 0 || nobjs < 0) {
+    snprintf(err, errlen, "--set: more than %d overrides of the scene", HE_CFG_MAX_OVERRIDES);
+    return -1;
+  }
   if (he_cfg_load(table, 1, s, path, mine, nmine, other, &ctx, err, errlen) != 0) return -1;
   /* object overrides: object.NAME.KEY=VALUE */
-  for (int i = 0; i < noverrides; i++) {
-    if (strncmp(overrides[i], "object.", 7)) continue;
+  for (int i = 0; i < nobjs; i++) {
     char buf[256], why[200];
-    snprintf(buf, sizeof buf, "%s", overrides[i] + 7);
+    snprintf(buf, sizeof buf, "%s", objs[i] + 7);
     char *eq = strchr(buf, '='), *dot = strchr(buf, '.');
     if (!eq || !dot || dot > eq) {
-      snprintf(err, errlen, "--set %s: expected object.NAME.KEY=VALUE", overrides[i]);
+      snprintf(err, errlen, "--set %s: expected object.NAME.KEY=VALUE", objs[i]);
       return -1;
     }
     *eq = *dot = '\0';
@@ -153,11 +155,11 @@ int sim_scene_load(sim_scene_t *s, const char *path, const char *const *override
     for (k = 0; k < K_COUNT; k++)
       if (!strcmp(dot + 1, obj_keys[k])) break;
     if (o < 0 || k == K_COUNT) {
-      snprintf(err, errlen, "--set %s: unknown %s", overrides[i], o < 0 ? "object" : "key");
+      snprintf(err, errlen, "--set %s: unknown %s", objs[i], o < 0 ? "object" : "key");
       return -1;
     }
     if (set_key(&s->obj[o], k, eq + 1, why, sizeof why) != 0) {
-      snprintf(err, errlen, "--set %s: %s", overrides[i], why);
+      snprintf(err, errlen, "--set %s: %s", objs[i], why);
       return -1;
     }
     ctx.seen[o] |= 1u << k;

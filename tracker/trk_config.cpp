@@ -297,18 +297,14 @@ int other_cb(void *user, const char *section, const char *key, const char *value
 int split_overrides(const char *const *overrides, int n, std::vector<const char *> *mine,
                     std::vector<const char *> *cams, std::string *err)
 {
-  for (int i = 0; i < n; i++) {
-    const char *o = overrides[i];
-    if (strncmp(o, "nominal.", 8) != 0) {
-      mine->push_back(o);
-    } else if (strncmp(o, "nominal.camera0.", 16) && strncmp(o, "nominal.camera1.", 16)) {
-      *err = std::string("--set ") + o + ": unknown section (cameras are nominal.camera0 and "
-                                         "nominal.camera1)";
-      return -1;
-    } else {
-      cams->push_back(o);
-    }
+  he_cfg_file_ov_t ov[2] = {{NULL, {}, 0}, {"nominal.camera0 nominal.camera1", {}, 0}};
+  char e[512];
+  if (he_cfg_overrides_split(overrides, n, ov, 2, e, sizeof e) != 0) {
+    *err = e;
+    return -1;
   }
+  mine->assign(ov[0].ov, ov[0].ov + ov[0].n);
+  cams->assign(ov[1].ov, ov[1].ov + ov[1].n);
   return 0;
 }
 

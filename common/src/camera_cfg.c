@@ -56,11 +56,12 @@ int he_camera_cfg_load(he_camera_cfg_t *out, const char *path, const char *kind,
   if (!is_true) n -= 2;
 
   /* keep only the overrides for this section */
-  const char *mine[64];
-  int nmine = 0;
-  size_t ls = strlen(sec);
-  for (int i = 0; i < noverrides && nmine < 64; i++)
-    if (!strncmp(overrides[i], sec, ls) && overrides[i][ls] == '.') mine[nmine++] = overrides[i];
+  const char *mine[HE_CFG_MAX_OVERRIDES];
+  int nmine = he_cfg_overrides_pick(overrides, noverrides, sec, mine, HE_CFG_MAX_OVERRIDES);
+  if (nmine < 0) {
+    snprintf(err, errlen, "--set: more than %d overrides of [%s]", HE_CFG_MAX_OVERRIDES, sec);
+    return -1;
+  }
 
   memset(out, 0, sizeof *out);
   if (he_cfg_load(table, n, out, path, mine, nmine, skip_other, NULL, err, errlen) != 0) return -1;

@@ -8,9 +8,8 @@
 #include <string.h>
 #include <strings.h>
 
-/* The file format is the subset of INI that Python's configparser reads the same way (with
- * inline_comment_prefixes=("#", ";")): [section], key = value, full-line comments starting
- * with # or ;, inline comments after whitespace. Keys appear once per section. */
+/* The file format (also of tools/hetools/ini.py): [section], key = value, full-line comments
+ * starting with # or ;, inline comments after whitespace. Keys appear once per section. */
 
 #define MAX_LINE 1024
 
@@ -343,4 +342,81 @@ void he_cfg_print(const he_cfg_entry_t *table, size_t n)
     if (e->type == HE_CFG_ENUM) printf(" {%s}", e->choices);
     printf(" default %s  %s\n", e->def ? e->def : "(required)", e->help ? e->help : "");
   }
+}
+
+/* The section of an override "section.key=value" (up to the last dot before '=', without
+ * surrounding blanks): its start in *start and its length, or -1 if there is none. */
+static int override_section(const char *ov, int *start)
+{
+  const char *eq = strchr(ov, '=');
+  int dot = -1;
+  for (const char *c = ov; eq && c < eq; c++)
+    if (*c == '.') dot = (int)(c - ov);
+  int s = 0;
+  while (s < dot && isspace((unsigned char)ov[s])) s++;
+  int e = dot;
+  while (e > s && isspace((unsigned char)ov[e - 1])) e--;
+  *start = s;
+  return e > s ? e - s : -1;
+}
+
+/* Whether the section sec (len chars) is one of the space-separated names of list. */
+static bool section_in(const char *sec, int len, const char *list)
+{
+  for (const char *p = list; *p;) {
+    while (*p == ' ') p++;
+    size_t w = strcspn(p, " ");
+    if (w == 0) break;
+    bool any = p[w - 1] == '*';
+    size_t m = any ? w - 1 : w;
+    if ((any ? (size_t)len > m : (size_t)len == m) && !strncmp(sec, p, m)) return true;
+    p += w;
+  }
+  return false;
+}
+
+int he_cfg_overrides_split(const char *const *overrides, int noverrides, he_cfg_file_ov_t *files,
+                           int nfiles, char *err, size_t errlen)
+{
+  for (int f = 0; f < nfiles; f++) files[f].n = 0;
+  for (int i = 0; i < noverrides; i++) {
+    const char *ov = overrides[i];
+    int s0, len = override_section(ov, &s0);
+    if (len < 0) {
+      snprintf(err, errlen, "--set %s: expected SECTION.KEY=VALUE", ov);
+      return -1;
+    }
+    he_cfg_file_ov_t *to = NULL;
+    for (int f = 0; f < nfiles && !to; f++)
+      if (files[f].sections && section_in(ov + s0, len, files[f].sections)) to = &files[f];
+    for (int f = 0; f < nfiles && !to; f++)
+      if (!files[f].sections) to = &files[f];
+    if (!to) {
+      int w = snprintf(err, errlen, "--set %s: unknown section (known:", ov);
+      for (int f = 0; f < nfiles && w >= 0 && (size_t)w < errlen; f++)
+        w += snprintf(err + w, errlen - w, "%s %s", f ? "," : "", files[f].sections);
+      if (w >= 0 && (size_t)w < errlen) snprintf(err + w, errlen - w, ")");
+      return -1;
+    }
+    if (to->n >= HE_CFG_MAX_OVERRIDES) {
+      snprintf(err, errlen, "--set %s: more than %d overrides for one file", ov,
+               HE_CFG_MAX_OVERRIDES);
+      return -1;
+    }
+    to->ov[to->n++] = ov;
+  }
+  return 0;
+}
+
+int he_cfg_overrides_pick(const char *const *overrides, int noverrides, const char *sections,
+                          const char **out, int nmax)
+{
+  int k = 0;
+  for (int i = 0; i < noverrides; i++) {
+    int s0, len = override_section(overrides[i], &s0);
+    if (len < 0 || !section_in(overrides[i] + s0, len, sections)) continue;
+    if (k >= nmax) return -1;
+    out[k++] = overrides[i];
+  }
+  return k;
 }

@@ -177,6 +177,84 @@ START_TEST(test_camera_cfg__default_file_loads_and_poses)
 }
 END_TEST
 
+/* --set ownership: each override goes to the file that names its section, the rest to the
+ * catch-all; without a catch-all an unknown section is an error that lists the known ones */
+START_TEST(test_config__overrides_go_to_their_file)
+{
+  char err[256];
+  const char *ov[] = {"sim.headless=true", "true.camera1.bump_mm=1,2,3", "object.plate.width_mm=9",
+                      "scene.background=50", " camera . noise_sigma = 1", "true.camera0.k1=0.1"};
+  he_cfg_file_ov_t plant[3] = {{.sections = "sim arm control camera"},
+                               {.sections = "true.camera0 true.camera1"},
+                               {.sections = "scene object.*"}};
+  ck_assert_int_eq(he_cfg_overrides_split(ov, 6, plant, 3, err, sizeof err), 0);
+  ck_assert_int_eq(plant[0].n, 2);
+  ck_assert_ptr_eq(plant[0].ov[0], ov[0]);
+  ck_assert_ptr_eq(plant[0].ov[1], ov[4]);
+  ck_assert_int_eq(plant[1].n, 2);
+  ck_assert_ptr_eq(plant[1].ov[0], ov[1]);
+  ck_assert_ptr_eq(plant[1].ov[1], ov[5]);
+  ck_assert_int_eq(plant[2].n, 2);
+  ck_assert_ptr_eq(plant[2].ov[0], ov[2]);
+
+  const char *unknown[] = {"sim.headless=true", "true.camera2.fx_px=500"};
+  ck_assert_int_eq(he_cfg_overrides_split(unknown, 2, plant, 3, err, sizeof err), -1);
+  ck_assert_str_eq(err, "--set true.camera2.fx_px=500: unknown section (known: sim arm control "
+                        "camera, true.camera0 true.camera1, scene object.*)");
+  const char *bare[] = {"object.width_mm=3"};   /* "object.*" needs a name after the dot */
+  ck_assert_int_eq(he_cfg_overrides_split(bare, 1, plant, 3, err, sizeof err), -1);
+  ck_assert_ptr_nonnull(strstr(err, "unknown section"));
+  const char *malformed[] = {"headless=true"};
+  ck_assert_int_eq(he_cfg_overrides_split(malformed, 1, plant, 3, err, sizeof err), -1);
+  ck_assert_str_eq(err, "--set headless=true: expected SECTION.KEY=VALUE");
+
+  /* the daemon's split: the camera file's nominal cameras, everything else handeyed.ini's */
+  const char *dov[] = {"safety.arm_stale_ms=350", "nominal.camera1.fx_px=800", "nominal.camera7.x=1"};
+  he_cfg_file_ov_t dmn[2] = {{.sections = NULL}, {.sections = "nominal.camera0 nominal.camera1"}};
+  ck_assert_int_eq(he_cfg_overrides_split(dov, 3, dmn, 2, err, sizeof err), 0);
+  ck_assert_int_eq(dmn[0].n, 2);
+  ck_assert_ptr_eq(dmn[0].ov[1], dov[2]);  /* and he_cfg_load then names its unknown section */
+  ck_assert_int_eq(dmn[1].n, 1);
+  ck_assert_ptr_eq(dmn[1].ov[0], dov[1]);
+
+  /* more than HE_CFG_MAX_OVERRIDES for one file */
+  const char *many[HE_CFG_MAX_OVERRIDES + 1];
+  for (int i = 0; i <= HE_CFG_MAX_OVERRIDES; i++) many[i] = "sim.headless=true";
+  ck_assert_int_eq(he_cfg_overrides_split(many, HE_CFG_MAX_OVERRIDES, plant, 3, err, sizeof err), 0);
+  ck_assert_int_eq(he_cfg_overrides_split(many, HE_CFG_MAX_OVERRIDES + 1, plant, 3, err, sizeof err), -1);
+}
+END_TEST
+
+START_TEST(test_config__overrides_pick_by_section)
+{
+  const char *ov[] = {"scene.background=50", "object.plate.width_mm=9", "scenery.x=1",
+                      "object.tool.height_mm=4", "true.camera1.k1=0", "true.camera10.k1=0"};
+  const char *out[4];
+  ck_assert_int_eq(he_cfg_overrides_pick(ov, 6, "scene", out, 4), 1);
+  ck_assert_ptr_eq(out[0], ov[0]);
+  ck_assert_int_eq(he_cfg_overrides_pick(ov, 6, "object.*", out, 4), 2);
+  ck_assert_ptr_eq(out[1], ov[3]);
+  ck_assert_int_eq(he_cfg_overrides_pick(ov, 6, "true.camera1", out, 4), 1);
+  ck_assert_ptr_eq(out[0], ov[4]);
+  ck_assert_int_eq(he_cfg_overrides_pick(ov, 6, "nominal.camera0", out, 4), 0);
+  ck_assert_int_eq(he_cfg_overrides_pick(ov, 6, "scene object.* true.camera1", out, 3), -1);
+}
+END_TEST
+
+/* the generated list: every channel once, each HE_CHANNEL_<NAME> the list's channel */
+START_TEST(test_channels__list_names_every_channel)
+{
+  int n = 0;
+#define CHECK(nm, ch, type)                                  \
+  ck_assert_str_eq(HE_CHANNEL_##nm, ch);                     \
+  ck_assert_str_eq(ch, "HANDEYE_" #nm);                      \
+  n++;
+  HE_CHANNEL_LIST(CHECK)
+#undef CHECK
+  ck_assert_int_eq(n, 11);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("common");
@@ -184,9 +262,12 @@ int main(void)
   tcase_add_test(tc, test_config__loads_values_and_defaults);
   tcase_add_test(tc, test_config__errors_name_file_line_and_key);
   tcase_add_test(tc, test_config__overrides_win_and_are_checked);
+  tcase_add_test(tc, test_config__overrides_go_to_their_file);
+  tcase_add_test(tc, test_config__overrides_pick_by_section);
   suite_add_tcase(s, tc);
   tc = tcase_create("channels");
   tcase_add_test(tc, test_channels__prefix_is_checked);
+  tcase_add_test(tc, test_channels__list_names_every_channel);
   suite_add_tcase(s, tc);
   tc = tcase_create("camera_cfg");
   tcase_add_test(tc, test_camera_cfg__default_file_loads_and_poses);

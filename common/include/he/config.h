@@ -1,5 +1,5 @@
-/* he/config.h — table-driven configuration (INI files under config/, read also by tools/ in
- * Python's configparser).
+/* he/config.h — table-driven configuration (INI files under config/, read also by the Python
+ * tools with tools/hetools/ini.py, the same syntax).
  *
  * A process describes its keys in a table of {section, key, type, min, max, default, offset};
  * he_cfg_load() fills the caller's struct from the defaults, then the file, then the
@@ -58,6 +58,32 @@ int he_cfg_parse_doubles(const char *text, double *out, size_t n);
 int he_cfg_parse_double(const char *text, double *out);
 int he_cfg_parse_int(const char *text, int *out);
 int he_cfg_parse_bool(const char *text, bool *out);
+
+/* --set ownership: which of a process's config files an override "section.key=value" belongs
+ * to is decided by its section, by the two functions below only. A file's sections are a
+ * space-separated list of names; a name ending in '*' stands for every section that begins with
+ * the rest ("object.*": object.plate, object.tool). */
+#define HE_CFG_MAX_OVERRIDES 64
+
+typedef struct {
+  const char *sections;                  /* in: the file's sections; NULL: every section that
+                                            no other file of the split names */
+  const char *ov[HE_CFG_MAX_OVERRIDES];  /* out: its overrides, in command-line order (the
+                                            caller's strings, not copied) */
+  int n;                                 /* out: how many */
+} he_cfg_file_ov_t;
+
+/* Sorts the overrides into files[0..nfiles-1]: each goes to the first file whose sections name
+ * its section, else to the file with sections NULL. Returns 0, or -1 with err naming the
+ * override: not SECTION.KEY=VALUE, a section no file takes ("--set x.y=1: unknown section
+ * (known: ...)"), or more than HE_CFG_MAX_OVERRIDES for one file. */
+int he_cfg_overrides_split(const char *const *overrides, int noverrides, he_cfg_file_ov_t *files,
+                           int nfiles, char *err, size_t errlen);
+
+/* Copies into out (at most nmax) the overrides whose section is one of sections (as above), in
+ * order. Returns how many, or -1 if more than nmax match. */
+int he_cfg_overrides_pick(const char *const *overrides, int noverrides, const char *sections,
+                          const char **out, int nmax);
 
 /* Prints the table as documentation (key, type, range, default, help) to stdout. */
 void he_cfg_print(const he_cfg_entry_t *table, size_t n);
