@@ -85,30 +85,6 @@ static const he_cfg_entry_t table[] = {
 
 void dmn_config_print(void) { he_cfg_print(table, NTABLE); }
 
-/* --set overrides: nominal.camera0/1.* go to the camera file, the rest to this table. */
-typedef struct {
-  const char *mine[64], *cams[64];
-  int nmine, ncams;
-} overrides_t;
-
-static int overrides_split(overrides_t *o, const char *const *overrides, int noverrides, char *err,
-                           size_t errlen)
-{
-  for (int i = 0; i < noverrides; i++) {
-    if (!strncmp(overrides[i], "nominal.", 8)) {
-      if (strncmp(overrides[i], "nominal.camera0.", 16) && strncmp(overrides[i], "nominal.camera1.", 16)) {
-        snprintf(err, errlen, "--set %s: unknown section (cameras are nominal.camera0 and "
-                 "nominal.camera1)", overrides[i]);
-        return -1;
-      }
-      if (o->ncams < 64) o->cams[o->ncams++] = overrides[i];
-    } else if (o->nmine < 64) {
-      o->mine[o->nmine++] = overrides[i];
-    }
-  }
-  return 0;
-}
-
 static bool prefix_char_ok(char ch)
 {
   return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_';
@@ -155,12 +131,12 @@ static int cameras_path(dmn_settings_t *out, const char *path, const char *where
   return 0;
 }
 
-static int cameras_load(dmn_settings_t *out, const overrides_t *o, const char *where, char *err,
-                        size_t errlen)
+static int cameras_load(dmn_settings_t *out, const he_cfg_file_ov_t *o, const char *where,
+                        char *err, size_t errlen)
 {
   for (int i = 0; i < 2; i++) {
     char cerr[512];
-    if (he_camera_cfg_load(&out->cam[i], out->cameras_path, "nominal", i, o->cams, o->ncams, cerr,
+    if (he_camera_cfg_load(&out->cam[i], out->cameras_path, "nominal", i, o->ov, o->n, cerr,
                            sizeof cerr) != 0) {
       snprintf(err, errlen, "%s (camera file named by %s [daemon] cameras)", cerr, where);
       return -1;
@@ -178,13 +154,14 @@ static int cameras_load(dmn_settings_t *out, const overrides_t *o, const char *w
 int dmn_settings_load(dmn_settings_t *out, const char *path, const char *const *overrides,
                       int noverrides, char *err, size_t errlen)
 {
-  overrides_t o = {.nmine = 0, .ncams = 0};
+  /* handeyed.ini, and the camera file's nominal cameras */
+  he_cfg_file_ov_t ov[2] = {{.sections = NULL}, {.sections = "nominal.camera0 nominal.camera1"}};
   memset(out, 0, sizeof *out);
-  if (overrides_split(&o, overrides, noverrides, err, errlen) != 0) return -1;
-  if (he_cfg_load(table, NTABLE, &out->c, path, o.mine, o.nmine, NULL, NULL, err, errlen) != 0)
+  if (he_cfg_overrides_split(overrides, noverrides, ov, 2, err, errlen) != 0) return -1;
+  if (he_cfg_load(table, NTABLE, &out->c, path, ov[0].ov, ov[0].n, NULL, NULL, err, errlen) != 0)
     return -1;
   const char *where = path ? path : "(defaults)";
   if (config_check(&out->c, where, err, errlen) != 0) return -1;
   if (cameras_path(out, path, where, err, errlen) != 0) return -1;
-  return cameras_load(out, &o, where, err, errlen);
+  return cameras_load(out, &ov[1], where, err, errlen);
 }
