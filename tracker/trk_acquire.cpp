@@ -729,42 +729,49 @@ cv::Mat as_mat(const Image &im)
   return cv::Mat(im.height, im.width, CV_8UC1, const_cast<uint8_t *>(im.data), (size_t)im.stride);
 }
 
-// Dominant edge directions around (x, y) from the gradient in an annulus: two orientations
-// (mod pi) at least 20 deg apart, then for each the side of the corner its edge lies on.
-bool local_arms(const Image &img, double x, double y, double *a1, double *a2)
+// The gradient of a square patch about a point (x, y), pixel (i, j) of the patch at image
+// (x0 + i, y0 + j); r is the outer radius of the annulus the arms are read in, px.
+struct GradPatch {
+  cv::Mat gx, gy;
+  int x0, y0, r;
+  double x, y;
+};
+
+// The two dominant edge orientations (mod pi) of the annulus 3..r px as histogram bins of
+// 5 deg, at least 20 deg apart, the weaker at least 0.2 of the stronger.
+bool arm_bins(const GradPatch &g, int *p1, int *p2)
 {
-  cv::Mat m = as_mat(img);
-  int r = 12, x0 = (int)std::lround(x) - r - 1, y0 = (int)std::lround(y) - r - 1;
-  if (x0 < 1 || y0 < 1 || x0 + 2 * r + 3 >= img.width || y0 + 2 * r + 3 >= img.height) return false;
-  cv::Mat roi = m(cv::Rect(x0, y0, 2 * r + 3, 2 * r + 3)), gx, gy;
-  cv::Sobel(roi, gx, CV_32F, 1, 0);
-  cv::Sobel(roi, gy, CV_32F, 0, 1);
   double hist[36] = {};
-  for (int j = 0; j < roi.rows; j++)
-    for (int i = 0; i < roi.cols; i++) {
-      double dx = x0 + i - x, dy = y0 + j - y, rr = std::hypot(dx, dy);
-      if (rr < 3 || rr > r) continue;
-      double g1 = gx.at<float>(j, i), g2 = gy.at<float>(j, i), mag = std::hypot(g1, g2);
+  for (int j = 0; j < g.gx.rows; j++)
+    for (int i = 0; i < g.gx.cols; i++) {
+      double dx = g.x0 + i - g.x, dy = g.y0 + j - g.y, rr = std::hypot(dx, dy);
+      if (rr < 3 || rr > g.r) continue;
+      double g1 = g.gx.at<float>(j, i), g2 = g.gy.at<float>(j, i), mag = std::hypot(g1, g2);
       double th = std::atan2(g2, g1) + kPi / 2;  // edge direction, mod pi
       int b = ((int)std::floor(th / kPi * 36) % 36 + 36) % 36;
       hist[b] += mag;
     }
   double sm[36];
   for (int b = 0; b < 36; b++) sm[b] = hist[(b + 35) % 36] + 2 * hist[b] + hist[(b + 1) % 36];
-  int p1 = (int)(std::max_element(sm, sm + 36) - sm), p2 = -1;
+  *p1 = (int)(std::max_element(sm, sm + 36) - sm), *p2 = -1;
   for (int b = 0; b < 36; b++) {
-    int d = std::abs(b - p1);
-    if (std::min(d, 36 - d) >= 4 && (p2 < 0 || sm[b] > sm[p2])) p2 = b;
+    int d = std::abs(b - *p1);
+    if (std::min(d, 36 - d) >= 4 && (*p2 < 0 || sm[b] > sm[*p2])) *p2 = b;
   }
-  if (p2 < 0 || sm[p2] < 0.2 * sm[p1]) return false;
-  // each edge runs from the corner one way: the side whose pixels (within 30 deg of the ray,
-  // 5..12 px out) carry the gradient of that orientation
-  double th[2] = {(p1 + 0.5) * kPi / 36, (p2 + 0.5) * kPi / 36}, s[2][2] = {{0, 0}, {0, 0}};
-  for (int j = 0; j < roi.rows; j++)
-    for (int i = 0; i < roi.cols; i++) {
-      double dx = x0 + i - x, dy = y0 + j - y, rr = std::hypot(dx, dy);
-      if (rr < 5 || rr > r) continue;
-      double g1 = gx.at<float>(j, i), g2 = gy.at<float>(j, i), mag = std::hypot(g1, g2);
+  return *p2 >= 0 && !(sm[*p2] < 0.2 * sm[*p1]);
+}
+
+// Each edge runs from the corner one way: the side whose pixels (within 30 deg of the ray,
+// 5..r px out) carry the gradient of that orientation. th: the two orientations (mod pi) in,
+// the arms' directions out.
+void arm_sides(const GradPatch &g, double th[2])
+{
+  double s[2][2] = {{0, 0}, {0, 0}};
+  for (int j = 0; j < g.gx.rows; j++)
+    for (int i = 0; i < g.gx.cols; i++) {
+      double dx = g.x0 + i - g.x, dy = g.y0 + j - g.y, rr = std::hypot(dx, dy);
+      if (rr < 5 || rr > g.r) continue;
+      double g1 = g.gx.at<float>(j, i), g2 = g.gy.at<float>(j, i), mag = std::hypot(g1, g2);
       double ph = std::atan2(g2, g1) + kPi / 2, psi = std::atan2(dy, dx);
       for (int k = 0; k < 2; k++) {
         if (std::fabs(std::remainder(ph - th[k], kPi)) > 15 * kPi / 180) continue;
@@ -772,9 +779,27 @@ bool local_arms(const Image &img, double x, double y, double *a1, double *a2)
         if (std::fabs(wrap(psi - th[k] - kPi)) < 30 * kPi / 180) s[k][1] += mag;
       }
     }
-  double out[2];
-  for (int k = 0; k < 2; k++) out[k] = s[k][0] >= s[k][1] ? th[k] : th[k] + kPi;
-  *a1 = wrap(out[0]), *a2 = wrap(out[1]);
+  for (int k = 0; k < 2; k++) th[k] = s[k][0] >= s[k][1] ? th[k] : th[k] + kPi;
+}
+
+// Dominant edge directions around (x, y) from the gradient in an annulus: two orientations
+// (mod pi) at least 20 deg apart, then for each the side of the corner its edge lies on.
+bool local_arms(const Image &img, double x, double y, double *a1, double *a2)
+{
+  cv::Mat m = as_mat(img);
+  GradPatch g;
+  g.r = 12, g.x = x, g.y = y;
+  g.x0 = (int)std::lround(x) - g.r - 1, g.y0 = (int)std::lround(y) - g.r - 1;
+  int side = 2 * g.r + 3;
+  if (g.x0 < 1 || g.y0 < 1 || g.x0 + side >= img.width || g.y0 + side >= img.height) return false;
+  cv::Mat roi = m(cv::Rect(g.x0, g.y0, side, side));
+  cv::Sobel(roi, g.gx, CV_32F, 1, 0);
+  cv::Sobel(roi, g.gy, CV_32F, 0, 1);
+  int p1, p2;
+  if (!arm_bins(g, &p1, &p2)) return false;
+  double th[2] = {(p1 + 0.5) * kPi / 36, (p2 + 0.5) * kPi / 36};
+  arm_sides(g, th);
+  *a1 = wrap(th[0]), *a2 = wrap(th[1]);
   return true;
 }
 

@@ -26,8 +26,7 @@ const he_cfg_entry_t kTable[] = {
     {"tracker", "video0", HE_CFG_STRING, 0, 0, "", F(video0), 256, nullptr,
      "source = video: camera 0's video file or folder of images (sorted by name)"},
     {"tracker", "video1", HE_CFG_STRING, 0, 0, "", F(video1), 256, nullptr,
-     "source = video: camera 1's video file or folder of images (two folders beside a "
-     "frames.txt: its seq and capture time per pair)"},
+     "source = video: camera 1's video file or folder of images (two folders beside a frames.txt: its seq and capture time per pair)"},
     {"tracker", "camera0", HE_CFG_INT, 0, 63, "0", F(camera0), 0, nullptr,
      "source = camera: device index of camera 0"},
     {"tracker", "camera1", HE_CFG_INT, 0, 63, "1", F(camera1), 0, nullptr,
@@ -43,8 +42,7 @@ const he_cfg_entry_t kTable[] = {
     {"tracker", "min_frame_range", HE_CFG_DOUBLE, 0, 255, "10", F(min_frame_range), 0, nullptr,
      "a frame whose max - min grey is below this is blank (dropped), grey levels"},
     {"tracker", "cameras", HE_CFG_STRING, 0, 0, "", F(cameras), 256, nullptr,
-     "camera file with [nominal.camera0/1], relative to this file's folder, for the epipolar "
-     "search of a corner lost in one camera (\"\" = none)"},
+     "camera file with [nominal.camera0/1], relative to this file's folder, for the epipolar search of a corner lost in one camera (\"\" = none)"},
     {"edge", "segment_length_px", HE_CFG_DOUBLE, 6, 200, "20", F(segment_length_px), 0, nullptr,
      "edge segment length, px"},
     {"edge", "search_px", HE_CFG_DOUBLE, 2, 100, "10", F(search_px), 0, nullptr,
@@ -57,19 +55,18 @@ const he_cfg_entry_t kTable[] = {
      "segments start this far from the corner along each arm, px"},
     {"corner", "min_angle_deg", HE_CFG_DOUBLE, 1, 89, "20", F(min_angle_deg), 0, nullptr,
      "corner arms at least this far from parallel, deg"},
-    {"corner", "max_angle_change_deg", HE_CFG_DOUBLE, 1, 90, "15", F(max_angle_change_deg), 0,
-     nullptr, "largest rotation of an edge (and change of a corner's angle) per frame, deg"},
+    {"corner", "max_angle_change_deg", HE_CFG_DOUBLE, 1, 90, "15", F(max_angle_change_deg), 0, nullptr,
+     "largest rotation of an edge (and change of a corner's angle) per frame, deg"},
     {"line", "length_px", HE_CFG_DOUBLE, 10, 400, "60", F(line_length_px), 0, nullptr,
      "default length of a long line feature's segment, px"},
     {"track", "predictor", HE_CFG_BOOL, 0, 0, "true", F(predictor), 0, nullptr,
      "constant-velocity prediction of every primitive on the frames' capture times"},
     {"track", "max_jump_px", HE_CFG_DOUBLE, 1, 1000, "100", F(max_jump_px), 0, nullptr,
      "largest predicted displacement from the last good position, px"},
-    {"track", "reacquire_search_px", HE_CFG_DOUBLE, 2, 200, "30", F(reacquire_search_px), 0,
-     nullptr, "search half-width of a window while lost, px"},
+    {"track", "reacquire_search_px", HE_CFG_DOUBLE, 2, 200, "30", F(reacquire_search_px), 0, nullptr,
+     "search half-width of a window while lost, px"},
     {"track", "predict_hold_s", HE_CFG_DOUBLE, 0, 60, "1", F(predict_hold_s), 0, nullptr,
-     "a lost primitive's velocity, and a derived feature's predicted input, are used this long "
-     "after its last good frame, s"},
+     "a lost primitive's velocity, and a derived feature's predicted input, are used this long after its last good frame, s"},
     {"track", "predicted_sigma_px", HE_CFG_DOUBLE, 0, 100, "1", F(predicted_sigma_px), 0, nullptr,
      "1-sigma added (in quadrature) to a corner predicted from its siblings, px"},
     {"track", "epipolar_band_px", HE_CFG_DOUBLE, 2, 200, "40", F(epipolar_band_px), 0, nullptr,
@@ -104,8 +101,8 @@ const he_cfg_entry_t kTable[] = {
      "acquisition: targets whose centroids are this close in u are ordered by area, px"},
     {"acquire", "epipolar_px", HE_CFG_DOUBLE, 1, 500, "20", F(acq_epipolar_px), 0, nullptr,
      "acquisition: expected spread of the epipolar offsets between plates, px"},
-    {"acquire", "max_epipolar_px", HE_CFG_DOUBLE, 1, 2000, "150", F(acq_max_epipolar_px), 0,
-     nullptr, "acquisition: largest epipolar distance of a stereo match (nominal calibration), px"},
+    {"acquire", "max_epipolar_px", HE_CFG_DOUBLE, 1, 2000, "150", F(acq_max_epipolar_px), 0, nullptr,
+     "acquisition: largest epipolar distance of a stereo match (nominal calibration), px"},
 };
 #undef F
 constexpr size_t kTableN = sizeof kTable / sizeof kTable[0];
@@ -147,6 +144,17 @@ bool object_name_ok(const std::string &n)
   return true;
 }
 
+// value as a number in [lo, hi] into *v; else why says so ("'x' is not a number in [lo, hi]"
+// and the unit, when given).
+bool number_in(const char *value, double lo, double hi, const char *unit, double *v, char *why,
+               size_t whylen)
+{
+  if (he_cfg_parse_double(value, v) == 0 && !(*v < lo) && !(*v > hi)) return true;
+  snprintf(why, whylen, "'%s' is not a number in [%g, %g]%s%s", value, lo, hi, unit ? " " : "",
+           unit ? unit : "");
+  return false;
+}
+
 int acquire_cb(Loader *L, const char *section, const char *key, const char *value, int line,
                char *why, size_t whylen)
 {
@@ -181,13 +189,99 @@ int acquire_cb(Loader *L, const char *section, const char *key, const char *valu
     return -1;
   }
   double v;
-  if (he_cfg_parse_double(value, &v) != 0 || v < -180 || v > 180) {
-    snprintf(why, whylen, "'%s' is not a number in [-180, 180] (deg)", value);
-    return -1;
-  }
+  if (!number_in(value, -180, 180, "(deg)", &v, why, whylen)) return -1;
   r.has_roll = true;
   r.roll_deg = v;
   return 0;
+}
+
+// The [feature NAME] section a key belongs to (a new one at its first key), or nullptr with
+// why set.
+Pending *feature_section(Loader *L, const char *section, int line, char *why, size_t whylen)
+{
+  std::string name = section + 8;
+  while (!name.empty() && name[0] == ' ') name.erase(0, 1);
+  if (name.empty() || name.size() > 63 || name.find(' ') != std::string::npos) {
+    snprintf(why, whylen, "feature name must be 1..63 characters without spaces");
+    return nullptr;
+  }
+  if (L->feats.empty() || L->feats.back().name != name) {
+    for (auto &f : L->feats)
+      if (f.name == name) {
+        snprintf(why, whylen, "feature '%s' defined twice (first at line %d)", name.c_str(),
+                 f.line);
+        return nullptr;
+      }
+    L->feats.emplace_back();
+    L->feats.back().name = name;
+    L->feats.back().line = line;
+  }
+  return &L->feats.back();
+}
+
+int feature_type(Pending *f, const char *value, int line, char *why, size_t whylen)
+{
+  if (strcmp(value, "corner") && strcmp(value, "line") && strcmp(value, "setpoint") &&
+      strcmp(value, "line2")) {
+    snprintf(why, whylen, "'%s' is not one of corner|line|setpoint|line2", value);
+    return -1;
+  }
+  f->type = value;
+  f->type_line = line;
+  return 0;
+}
+
+int feature_cameras(Pending *f, const char *value, char *why, size_t whylen)
+{
+  if (!strcmp(value, "0,1") || !strcmp(value, "0, 1") || !strcmp(value, "both")) {
+    f->cams[0] = f->cams[1] = true;
+  } else if (!strcmp(value, "0")) {
+    f->cams[0] = true, f->cams[1] = false;
+  } else if (!strcmp(value, "1")) {
+    f->cams[0] = false, f->cams[1] = true;
+  } else {
+    snprintf(why, whylen, "'%s' is not 0, 1 or 0,1", value);
+    return -1;
+  }
+  return 0;
+}
+
+int feature_init(Pending *f, int cam, const char *value, char *why, size_t whylen)
+{
+  if (he_cfg_parse_doubles(value, f->init[cam], 4) != 0) {
+    snprintf(why, whylen, "'%s' is not 4 numbers (corner: u v arm1_deg arm2_deg; line: u0 v0 "
+                          "u1 v1)", value);
+    return -1;
+  }
+  for (int i = 0; i < 4; i++)
+    if (std::fabs(f->init[cam][i]) > 1e5) {
+      snprintf(why, whylen, "value %g out of range", f->init[cam][i]);
+      return -1;
+    }
+  f->has_init[cam] = true;
+  return 0;
+}
+
+// One key of a [feature NAME] section, its repetition already checked.
+int feature_key(Pending *f, const std::string &k, const char *value, int line, char *why,
+                size_t whylen)
+{
+  if (k == "type") return feature_type(f, value, line, why, whylen);
+  if (k == "cameras") return feature_cameras(f, value, why, whylen);
+  if (k == "init0" || k == "init1") return feature_init(f, k[4] - '0', value, why, whylen);
+  if (k == "c1" || k == "c2" || k == "p1" || k == "p2") {
+    int i = k[1] - '1';
+    f->ref[i] = value;
+    f->ref_line[i] = line;
+    return 0;
+  }
+  if (k == "d1" || k == "d2")
+    return number_in(value, -100, 100, nullptr, k == "d1" ? &f->d1 : &f->d2, why, whylen) ? 0
+                                                                                          : -1;
+  if (k == "length_px") return number_in(value, 10, 400, nullptr, &f->length, why, whylen) ? 0 : -1;
+  snprintf(why, whylen, "unknown key (feature keys: type, cameras, init0, init1, c1, c2, p1, "
+                        "p2, d1, d2, length_px)");
+  return -1;
 }
 
 int other_cb(void *user, const char *section, const char *key, const char *value, int line,
@@ -201,96 +295,16 @@ int other_cb(void *user, const char *section, const char *key, const char *value
                           "acquire, 'feature NAME', 'acquire NAME')");
     return -1;
   }
-  std::string name = section + 8;
-  while (!name.empty() && name[0] == ' ') name.erase(0, 1);
-  if (name.empty() || name.size() > 63 || name.find(' ') != std::string::npos) {
-    snprintf(why, whylen, "feature name must be 1..63 characters without spaces");
-    return -1;
-  }
-  if (L->feats.empty() || L->feats.back().name != name) {
-    for (auto &f : L->feats)
-      if (f.name == name) {
-        snprintf(why, whylen, "feature '%s' defined twice (first at line %d)", name.c_str(),
-                 f.line);
-        return -1;
-      }
-    L->feats.emplace_back();
-    L->feats.back().name = name;
-    L->feats.back().line = line;
-  }
-  Pending &f = L->feats.back();
+  Pending *f = feature_section(L, section, line, why, whylen);
+  if (!f) return -1;
   std::string k = key;
-  for (auto &kl : f.keys)
+  for (auto &kl : f->keys)
     if (kl.first == k) {
       snprintf(why, whylen, "given twice (also at line %d)", kl.second);
       return -1;
     }
-  f.keys.emplace_back(k, line);
-  if (k == "type") {
-    if (strcmp(value, "corner") && strcmp(value, "line") && strcmp(value, "setpoint") &&
-        strcmp(value, "line2")) {
-      snprintf(why, whylen, "'%s' is not one of corner|line|setpoint|line2", value);
-      return -1;
-    }
-    f.type = value;
-    f.type_line = line;
-    return 0;
-  }
-  if (k == "cameras") {
-    if (!strcmp(value, "0,1") || !strcmp(value, "0, 1") || !strcmp(value, "both")) {
-      f.cams[0] = f.cams[1] = true;
-    } else if (!strcmp(value, "0")) {
-      f.cams[0] = true, f.cams[1] = false;
-    } else if (!strcmp(value, "1")) {
-      f.cams[0] = false, f.cams[1] = true;
-    } else {
-      snprintf(why, whylen, "'%s' is not 0, 1 or 0,1", value);
-      return -1;
-    }
-    return 0;
-  }
-  if (k == "init0" || k == "init1") {
-    int cam = k[4] - '0';
-    if (he_cfg_parse_doubles(value, f.init[cam], 4) != 0) {
-      snprintf(why, whylen, "'%s' is not 4 numbers (corner: u v arm1_deg arm2_deg; line: u0 v0 "
-                            "u1 v1)", value);
-      return -1;
-    }
-    for (int i = 0; i < 4; i++)
-      if (std::fabs(f.init[cam][i]) > 1e5) {
-        snprintf(why, whylen, "value %g out of range", f.init[cam][i]);
-        return -1;
-      }
-    f.has_init[cam] = true;
-    return 0;
-  }
-  if (k == "c1" || k == "c2" || k == "p1" || k == "p2") {
-    int i = k[1] - '1';
-    f.ref[i] = value;
-    f.ref_line[i] = line;
-    return 0;
-  }
-  if (k == "d1" || k == "d2") {
-    double v;
-    if (he_cfg_parse_double(value, &v) != 0 || std::fabs(v) > 100) {
-      snprintf(why, whylen, "'%s' is not a number in [-100, 100]", value);
-      return -1;
-    }
-    (k == "d1" ? f.d1 : f.d2) = v;
-    return 0;
-  }
-  if (k == "length_px") {
-    double v;
-    if (he_cfg_parse_double(value, &v) != 0 || v < 10 || v > 400) {
-      snprintf(why, whylen, "'%s' is not a number in [10, 400]", value);
-      return -1;
-    }
-    f.length = v;
-    return 0;
-  }
-  snprintf(why, whylen, "unknown key (feature keys: type, cameras, init0, init1, c1, c2, p1, "
-                        "p2, d1, d2, length_px)");
-  return -1;
+  f->keys.emplace_back(k, line);
+  return feature_key(f, k, value, line, why, whylen);
 }
 
 // The command line's overrides: those of nominal.camera0/1 are the camera file's.
@@ -400,12 +414,19 @@ std::vector<std::string> split_names(const char *text)
   return out;
 }
 
+// "path:line: [section] key: msg" into *err. Returns -1.
+int fail_at(std::string *err, const std::string &path, int line, const std::string &sec,
+            const char *key, const std::string &msg)
+{
+  *err = path + ":" + std::to_string(line) + ": [" + sec + "] " + key + ": " + msg;
+  return -1;
+}
+
 // [acquire]: object names, and the [acquire NAME] sections naming one of them.
 int check_acquire(const Loader &L, const char *path, Config *cfg, std::string *err)
 {
   auto at = [&](int line, const std::string &sec, const char *key, const std::string &msg) {
-    *err = L.path + ":" + std::to_string(line) + ": [" + sec + "] " + key + ": " + msg;
-    return -1;
+    return fail_at(err, L.path, line, sec, key, msg);
   };
   std::string tool = cfg->acq_tool;
   if (!tool.empty() && !object_name_ok(tool))
@@ -433,6 +454,88 @@ int check_acquire(const Loader &L, const char *path, Config *cfg, std::string *e
                 "'" + r.name + "' is neither the [acquire] tool nor one of its targets");
     snprintf(cfg->acq_roll_name[cfg->acq_nroll], sizeof cfg->acq_roll_name[0], "%s", r.name.c_str());
     cfg->acq_roll_deg[cfg->acq_nroll++] = r.roll_deg;
+  }
+  return 0;
+}
+
+int feature_kind(const std::string &type)
+{
+  return type == "corner" ? KIND_CORNER
+         : type == "line" ? KIND_LINE
+         : type == "setpoint" ? KIND_SETPOINT
+                              : KIND_LINE2;
+}
+
+// The keys of a [feature NAME] that depend on its type: references for derived features only,
+// initial positions for tracked ones only, offsets for setpoints only.
+int check_feature_keys(const Pending &f, int kind, const std::string &path, std::string *err)
+{
+  std::string sec = "feature " + f.name;
+  bool derived = kind == KIND_SETPOINT || kind == KIND_LINE2;
+  const char *r1 = kind == KIND_SETPOINT ? "c1" : "p1", *r2 = kind == KIND_SETPOINT ? "c2" : "p2";
+  if (derived) {
+    if (f.ref[0].empty() || f.ref[1].empty())
+      return fail_at(err, path, f.type_line, sec, f.ref[0].empty() ? r1 : r2, "missing");
+    if (f.has_init[0] || f.has_init[1])
+      return fail_at(err, path, f.type_line, sec, "init0",
+                     "a derived feature has no initial position");
+  } else if (!f.ref[0].empty() || !f.ref[1].empty()) {
+    return fail_at(err, path, f.ref_line[f.ref[0].empty() ? 1 : 0], sec,
+                   f.ref[0].empty() ? "c2" : "c1",
+                   "only setpoints and line2 features name other features");
+  }
+  if (kind != KIND_SETPOINT && (f.d1 != 0 || f.d2 != 0))
+    return fail_at(err, path, f.type_line, sec, "d1", "only setpoints have d1, d2");
+  return 0;
+}
+
+// One [feature NAME] into the tracker, with its initial positions.
+int add_feature(const Pending &f, const std::string &path, Tracker *tracker, std::string *err)
+{
+  std::string sec = "feature " + f.name;
+  if (f.type.empty())
+    return fail_at(err, path, f.line, sec, "type", "missing (corner|line|setpoint|line2)");
+  int kind = feature_kind(f.type);
+  if (check_feature_keys(f, kind, path, err) != 0) return -1;
+  std::string why;
+  int i = tracker->add(f.name, kind, &why);
+  if (i < 0) return fail_at(err, path, f.line, sec, "type", why);
+  Feature *ft = tracker->get(i);
+  ft->in_cam[0] = f.cams[0];
+  ft->in_cam[1] = f.cams[1];
+  ft->ref[0] = f.ref[0];
+  ft->ref[1] = f.ref[1];
+  ft->d1 = f.d1;
+  ft->d2 = f.d2;
+  for (int cam = 0; cam < 2; cam++) {
+    if (!f.has_init[cam]) continue;
+    const double *v = f.init[cam];
+    std::string key = "init" + std::to_string(cam);
+    int r = kind == KIND_CORNER
+                ? tracker->init_corner(f.name, cam, v[0], v[1], v[2] * kDeg, v[3] * kDeg, &why)
+                : tracker->init_line(f.name, cam, v[0], v[1], v[2], v[3], &why);
+    if (r != 0) return fail_at(err, path, f.type_line, sec, key.c_str(), why);
+    if (kind == KIND_LINE && f.length > 0) ft->cam[cam].length = f.length;
+  }
+  return 0;
+}
+
+// The features a setpoint (two corners) or a line2 (two corners or setpoints) names.
+int check_refs(const Pending &f, const std::string &path, Tracker *tracker, std::string *err)
+{
+  bool setpoint = f.type == "setpoint";
+  for (int k = 0; k < 2; k++) {
+    const char *key = setpoint ? (k ? "c2" : "c1") : (k ? "p2" : "p1");
+    int i = tracker->find(f.ref[k]);
+    if (i < 0)
+      return fail_at(err, path, f.ref_line[k], "feature " + f.name, key,
+                     "no feature '" + f.ref[k] + "'");
+    int rk = tracker->get(i)->kind;
+    if (setpoint ? rk != KIND_CORNER : (rk != KIND_CORNER && rk != KIND_SETPOINT))
+      return fail_at(err, path, f.ref_line[k], "feature " + f.name, key,
+                     "'" + f.ref[k] + "' is a " + kind_name(rk) + "; " +
+                         (setpoint ? "a setpoint needs two corners"
+                                   : "a line2 needs two corners or setpoints"));
   }
   return 0;
 }
@@ -496,72 +599,17 @@ int config_load(const char *path, const char *const *overrides, int noverrides, 
     *err = buf;
     return -1;
   }
-  auto at = [&](int line, const std::string &sec, const char *key, const std::string &msg) {
-    *err = L.path + ":" + std::to_string(line) + ": [" + sec + "] " + key + ": " + msg;
-    return -1;
-  };
   if (cfg->weak_inlier_frac > cfg->ok_inlier_frac)
-    return at(0, "track", "weak_inlier_frac", "must not exceed ok_inlier_frac");
+    return fail_at(err, L.path, 0, "track", "weak_inlier_frac", "must not exceed ok_inlier_frac");
   if (cfg->source == SRC_VIDEO && (!cfg->video0[0] || !cfg->video1[0]))
-    return at(0, "tracker", "video0", "source = video needs video0 and video1");
+    return fail_at(err, L.path, 0, "tracker", "video0", "source = video needs video0 and video1");
   if (check_acquire(L, path, cfg, err) != 0) return -1;
   *tracker = Tracker(cfg->track_params());
-  for (const Pending &f : L.feats) {
-    std::string sec = "feature " + f.name;
-    if (f.type.empty()) return at(f.line, sec, "type", "missing (corner|line|setpoint|line2)");
-    int kind = f.type == "corner" ? KIND_CORNER
-               : f.type == "line"   ? KIND_LINE
-               : f.type == "setpoint" ? KIND_SETPOINT
-                                      : KIND_LINE2;
-    bool derived = kind == KIND_SETPOINT || kind == KIND_LINE2;
-    const char *r1 = kind == KIND_SETPOINT ? "c1" : "p1", *r2 = kind == KIND_SETPOINT ? "c2" : "p2";
-    if (derived) {
-      if (f.ref[0].empty() || f.ref[1].empty())
-        return at(f.type_line, sec, f.ref[0].empty() ? r1 : r2, "missing");
-      if (f.has_init[0] || f.has_init[1])
-        return at(f.type_line, sec, "init0", "a derived feature has no initial position");
-    } else if (!f.ref[0].empty() || !f.ref[1].empty()) {
-      return at(f.ref_line[f.ref[0].empty() ? 1 : 0], sec, f.ref[0].empty() ? "c2" : "c1",
-                "only setpoints and line2 features name other features");
-    }
-    if (kind != KIND_SETPOINT && (f.d1 != 0 || f.d2 != 0))
-      return at(f.type_line, sec, "d1", "only setpoints have d1, d2");
-    std::string why;
-    int i = tracker->add(f.name, kind, &why);
-    if (i < 0) return at(f.line, sec, "type", why);
-    Feature *ft = tracker->get(i);
-    ft->in_cam[0] = f.cams[0];
-    ft->in_cam[1] = f.cams[1];
-    ft->ref[0] = f.ref[0];
-    ft->ref[1] = f.ref[1];
-    ft->d1 = f.d1;
-    ft->d2 = f.d2;
-    for (int cam = 0; cam < 2; cam++) {
-      if (!f.has_init[cam]) continue;
-      const double *v = f.init[cam];
-      std::string key = "init" + std::to_string(cam);
-      int r = kind == KIND_CORNER
-                  ? tracker->init_corner(f.name, cam, v[0], v[1], v[2] * kDeg, v[3] * kDeg, &why)
-                  : tracker->init_line(f.name, cam, v[0], v[1], v[2], v[3], &why);
-      if (r != 0) return at(f.type_line, sec, key.c_str(), why);
-      if (kind == KIND_LINE && f.length > 0) ft->cam[cam].length = f.length;
-    }
-  }
-  for (const Pending &f : L.feats) {
-    if (f.type != "setpoint" && f.type != "line2") continue;
-    for (int k = 0; k < 2; k++) {
-      const char *key = f.type == "setpoint" ? (k ? "c2" : "c1") : (k ? "p2" : "p1");
-      int i = tracker->find(f.ref[k]);
-      if (i < 0)
-        return at(f.ref_line[k], "feature " + f.name, key, "no feature '" + f.ref[k] + "'");
-      int rk = tracker->get(i)->kind;
-      if (f.type == "setpoint" ? rk != KIND_CORNER : (rk != KIND_CORNER && rk != KIND_SETPOINT))
-        return at(f.ref_line[k], "feature " + f.name, key,
-                  "'" + f.ref[k] + "' is a " + kind_name(rk) + "; " +
-                      (f.type == "setpoint" ? "a setpoint needs two corners"
-                                            : "a line2 needs two corners or setpoints"));
-    }
-  }
+  for (const Pending &f : L.feats)
+    if (add_feature(f, L.path, tracker, err) != 0) return -1;
+  for (const Pending &f : L.feats)
+    if ((f.type == "setpoint" || f.type == "line2") && check_refs(f, L.path, tracker, err) != 0)
+      return -1;
   std::string why;
   if (tracker->resolve(&why) != 0) {
     *err = L.path + ": " + why;

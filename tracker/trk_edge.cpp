@@ -119,6 +119,156 @@ double crossing(const View &v, const Sample &sm, double A, double B)
   return sm.kb + 0.5 - sum;
 }
 
+// One segment fit in (s, l) coordinates: the predicted edge, the search window and the
+// margins kept from the image border.
+struct Scan {
+  View v;
+  double tx, ty;        // predicted direction in the image frame
+  double cs, cl;        // predicted point
+  double slope;         // ds/dl of the predicted edge, |slope| <= 1
+  int pol_s;            // grey change along +s (0 = unknown)
+  int hw;               // half-width of the pass-1 area window
+  double wpad;          // padding of the pass-2/3 windows
+  int R;                // pass-1 search half-width along s
+  int margin;           // samples kept this far from the image border
+  int l0, l1;           // rows (or columns) scanned, inclusive
+
+  Scan(const Image &img, const EdgeParams &p, double cx, double cy, double theta, int polarity,
+       double search_px)
+      : v{img, std::fabs(std::sin(theta)) >= std::fabs(std::cos(theta))}
+  {
+    tx = std::cos(theta), ty = std::sin(theta);
+    cs = v.rows ? cx : cy, cl = v.rows ? cy : cx;
+    double ts = v.rows ? tx : ty, tl = v.rows ? ty : tx;
+    slope = ts / tl;
+    double ns_sign = v.rows ? -ty : tx;  // s-component of n = (-ty, tx)
+    int ns = ns_sign >= 0 ? 1 : -1;
+    pol_s = polarity * ns;
+    double search = search_px > 0 ? search_px : p.search_px;
+    double blur = std::max(0.0, std::min(p.blur_px, 5.0));
+    hw = 2 + (int)std::ceil(2.5 * blur);
+    wpad = 0.25 + 2.5 * blur;
+    R = (int)std::ceil(search / std::fabs(tl)) + 1;
+    margin = hw + kLevelPx + 3;
+    double half = 0.5 * std::min(p.length_px, (double)kMaxSamples - 2) * std::fabs(tl);
+    l0 = std::max((int)std::ceil(cl - half), 0);
+    l1 = std::min((int)std::floor(cl + half), v.lmax() - 1);
+  }
+};
+
+// Derivative across the edge at (k, l): two pixels each side.
+int grad(const View &v, int k, int l)
+{
+  return v.get(k + 1, l) + v.get(k + 2, l) - v.get(k - 1, l) - v.get(k - 2, l);
+}
+
+// Pass 1: the strongest derivative in each row of the search window. Fills sm and the sign
+// of each derivative in gsg; *nrows counts the rows scanned. Returns the samples found.
+int scan_rows(const Scan &sc, const EdgeParams &p, Sample *sm, int *gsg, int *nrows)
+{
+  const View &v = sc.v;
+  int n = 0;
+  *nrows = 0;
+  for (int l = sc.l0; l <= sc.l1 && n < kMaxSamples; l++) {
+    (*nrows)++;
+    double sp = sc.cs + (l - sc.cl) * sc.slope;
+    if (!std::isfinite(sp) || std::fabs(sp) > 1e6) continue;
+    int kc = (int)std::lround(sp);
+    int ka = std::max(kc - sc.R, sc.margin), kb = std::min(kc + sc.R, v.smax() - 1 - sc.margin);
+    int best = 0, bk = -1;
+    for (int k = ka; k <= kb; k++) {
+      int g = grad(v, k, l);
+      int score = sc.pol_s ? sc.pol_s * g : std::abs(g);
+      if (score > best) best = score, bk = k;
+    }
+    if (bk < 0 || best < p.min_contrast) continue;
+    sm[n] = {l, bk - sc.hw, bk + sc.hw, 0.0};
+    gsg[n] = grad(v, bk, l) > 0 ? 1 : -1;
+    n++;
+  }
+  return n;
+}
+
+// Polarity not given: takes the majority sign into *pol_s and keeps only the samples of that
+// sign. Returns the samples kept.
+int keep_majority(Sample *sm, const int *gsg, int n, int *pol_s)
+{
+  int sum = 0;
+  for (int i = 0; i < n; i++) sum += gsg[i];
+  *pol_s = sum >= 0 ? 1 : -1;
+  int m = 0;
+  for (int i = 0; i < n; i++)
+    if (gsg[i] == *pol_s) sm[m++] = sm[i];
+  return m;
+}
+
+// Passes 2, 3: the smallest window holding the fitted line's crossing of each row; rows whose
+// derivative there has the wrong sign or is weak (occluded, past the end of the edge) are
+// dropped. Returns the samples kept.
+int resample(const Scan &sc, const EdgeParams &p, const LineFit &f, Sample *sm)
+{
+  const View &v = sc.v;
+  int m = 0;
+  double hb = 0.5 * std::fabs(f.b);
+  for (int l = sc.l0; l <= sc.l1 && m < kMaxSamples; l++) {
+    double s = f.a + f.b * (l - f.lm);
+    if (!std::isfinite(s) || std::fabs(s) > 1e6) continue;
+    int k = (int)std::lround(s);
+    int ka = (int)std::lround(s - hb - sc.wpad), kb = (int)std::lround(s + hb + sc.wpad);
+    if (ka < sc.margin - 1 || kb > v.smax() - sc.margin) continue;
+    if (sc.pol_s * grad(v, k, l) < p.min_contrast) continue;
+    sm[m++] = {l, ka, kb, 0.0};
+  }
+  return m;
+}
+
+// Three passes of levels, area-rule crossings and a robust line fit, the window narrowed to
+// the fitted line between passes. Returns false where the edge is lost.
+bool fit_passes(const Scan &sc, const EdgeParams &p, Sample *sm, int n, LineFit *f, double *A,
+                double *B)
+{
+  bool inl[kMaxSamples];
+  for (int pass = 0; pass < 3; pass++) {
+    if (!levels(sc.v, sm, n, A, B) || (*B - *A) * sc.pol_s < p.min_contrast) return false;
+    for (int i = 0; i < n; i++) sm[i].s = crossing(sc.v, sm[i], *A, *B);
+    if (!fit_line(sm, n, inl, f, pass == 0 ? sc.slope : f->b)) return false;
+    if (pass == 2) break;
+    n = resample(sc, p, *f, sm);
+    if (n < 3) return false;
+  }
+  return true;
+}
+
+// The fitted line back in the image frame, with its uncertainty.
+void to_image(const Scan &sc, const LineFit &f, double A, double B, double cx, double cy,
+              EdgeFit *out)
+{
+  bool rows = sc.v.rows;
+  double nb = std::sqrt(1.0 + f.b * f.b);
+  double ux = rows ? f.b / nb : 1.0 / nb, uy = rows ? 1.0 / nb : f.b / nb;
+  if (ux * sc.tx + uy * sc.ty < 0) ux = -ux, uy = -uy;
+  double sq = f.a + f.b * (sc.cl - f.lm);
+  double qx = rows ? sq : sc.cl, qy = rows ? sc.cl : sq;
+  double along = (cx - qx) * ux + (cy - qy) * uy;
+  out->px = qx + along * ux;
+  out->py = qy + along * uy;
+  out->tx = ux;
+  out->ty = uy;
+  double nsx = rows ? -uy : ux;  // s-component of the fitted normal n = (-uy, ux)
+  out->polarity = sc.pol_s * (nsx >= 0 ? 1 : -1);
+  out->contrast = std::fabs(B - A);
+  out->ninliers = f.ninl;
+  out->rms_px = f.rms;
+  double rms = std::max(f.rms, 0.01);
+  double dl = sc.cl - f.lm;
+  double sig_s = rms * std::sqrt(1.0 / f.ninl + dl * dl / f.sxx);
+  out->sigma_d_px = sig_s / nb;  // offset across the line = offset along s * cos
+  out->sigma_theta = rms / std::sqrt(f.sxx) / (1.0 + f.b * f.b);
+  out->found = std::isfinite(out->px) && std::isfinite(out->py) && std::isfinite(out->tx) &&
+               std::isfinite(out->ty) && std::isfinite(out->sigma_d_px) &&
+               std::isfinite(out->sigma_theta);
+}
+
 EdgeFit fit_one(const Image &img, const EdgeParams &p, double cx, double cy, double theta,
                 int polarity, double search_px)
 {
@@ -126,113 +276,21 @@ EdgeFit fit_one(const Image &img, const EdgeParams &p, double cx, double cy, dou
   if (!img.data || img.width < 16 || img.height < 16 || !std::isfinite(cx) || !std::isfinite(cy) ||
       !std::isfinite(theta))
     return out;
-  double tx = std::cos(theta), ty = std::sin(theta);
-  View v{img, std::fabs(ty) >= std::fabs(tx)};
-  double cs = v.rows ? cx : cy, cl = v.rows ? cy : cx;
-  double ts = v.rows ? tx : ty, tl = v.rows ? ty : tx;
-  double slope = ts / tl;                       // ds/dl of the predicted edge, |slope| <= 1
-  double ns_sign = v.rows ? -ty : tx;           // s-component of n = (-ty, tx)
-  int ns = ns_sign >= 0 ? 1 : -1;
-  int pol_s = polarity * ns;                    // grey change along +s (0 = unknown)
-  double search = search_px > 0 ? search_px : p.search_px;
-  double blur = std::max(0.0, std::min(p.blur_px, 5.0));
-  int hw = 2 + (int)std::ceil(2.5 * blur);
-  double wpad = 0.25 + 2.5 * blur;
-  int R = (int)std::ceil(search / std::fabs(tl)) + 1;
-  int margin = hw + kLevelPx + 3;
-  double half = 0.5 * std::min(p.length_px, (double)kMaxSamples - 2) * std::fabs(tl);
-  int l0 = std::max((int)std::ceil(cl - half), 0);
-  int l1 = std::min((int)std::floor(cl + half), v.lmax() - 1);
-
-  // pass 1: strongest derivative in each row of the search window
+  Scan sc(img, p, cx, cy, theta, polarity, search_px);
   Sample sm[kMaxSamples];
   int gsg[kMaxSamples];
-  int n = 0, nrows = 0;
-  for (int l = l0; l <= l1 && n < kMaxSamples; l++) {
-    nrows++;
-    double sp = cs + (l - cl) * slope;
-    if (!std::isfinite(sp) || std::fabs(sp) > 1e6) continue;
-    int kc = (int)std::lround(sp);
-    int ka = std::max(kc - R, margin), kb = std::min(kc + R, v.smax() - 1 - margin);
-    int best = 0, bk = -1;
-    for (int k = ka; k <= kb; k++) {
-      int g = v.get(k + 1, l) + v.get(k + 2, l) - v.get(k - 1, l) - v.get(k - 2, l);
-      int score = pol_s ? pol_s * g : std::abs(g);
-      if (score > best) best = score, bk = k;
-    }
-    if (bk < 0 || best < p.min_contrast) continue;
-    int g = v.get(bk + 1, l) + v.get(bk + 2, l) - v.get(bk - 1, l) - v.get(bk - 2, l);
-    sm[n] = {l, bk - hw, bk + hw, 0.0};
-    gsg[n] = g > 0 ? 1 : -1;
-    n++;
-  }
-  out.nsamples = nrows;
+  int n = scan_rows(sc, p, sm, gsg, &out.nsamples);
   if (n < 3) return out;
-  if (!pol_s) {  // take the majority sign, drop the rest
-    int sum = 0;
-    for (int i = 0; i < n; i++) sum += gsg[i];
-    pol_s = sum >= 0 ? 1 : -1;
-    int m = 0;
-    for (int i = 0; i < n; i++)
-      if (gsg[i] == pol_s) sm[m++] = sm[i];
-    n = m;
+  if (!sc.pol_s) {
+    n = keep_majority(sm, gsg, n, &sc.pol_s);
     if (n < 3) return out;
   }
-
   double A, B;
-  bool inl[kMaxSamples];
   LineFit f;
-  for (int pass = 0; pass < 3; pass++) {
-    if (!levels(v, sm, n, &A, &B) || (B - A) * pol_s < p.min_contrast) return out;
-    for (int i = 0; i < n; i++) sm[i].s = crossing(v, sm[i], A, B);
-    if (!fit_line(sm, n, inl, &f, pass == 0 ? slope : f.b)) return out;
-    if (pass == 2) break;
-    // passes 2, 3: the smallest window holding the fitted line's crossing of each row; rows
-    // whose derivative there has the wrong sign or is weak (occluded, past the end of the
-    // edge) are dropped
-    int m = 0;
-    double hb = 0.5 * std::fabs(f.b);
-    for (int l = l0; l <= l1 && m < kMaxSamples; l++) {
-      double s = f.a + f.b * (l - f.lm);
-      if (!std::isfinite(s) || std::fabs(s) > 1e6) continue;
-      int k = (int)std::lround(s);
-      int ka = (int)std::lround(s - hb - wpad), kb = (int)std::lround(s + hb + wpad);
-      if (ka < margin - 1 || kb > v.smax() - margin) continue;
-      int g = v.get(k + 1, l) + v.get(k + 2, l) - v.get(k - 1, l) - v.get(k - 2, l);
-      if (pol_s * g < p.min_contrast) continue;
-      sm[m++] = {l, ka, kb, 0.0};
-    }
-    n = m;
-    if (n < 3) return out;
-  }
-
+  if (!fit_passes(sc, p, sm, n, &f, &A, &B)) return out;
   // a fit that turned too far found another edge (a corner's other arm, clutter)
-  if (std::fabs(std::atan(f.b) - std::atan(slope)) > p.max_turn_rad) return out;
-
-  // back to the image frame
-  double nb = std::sqrt(1.0 + f.b * f.b);
-  double ux = v.rows ? f.b / nb : 1.0 / nb, uy = v.rows ? 1.0 / nb : f.b / nb;
-  if (ux * tx + uy * ty < 0) ux = -ux, uy = -uy;
-  double sq = f.a + f.b * (cl - f.lm);
-  double qx = v.rows ? sq : cl, qy = v.rows ? cl : sq;
-  double along = (cx - qx) * ux + (cy - qy) * uy;
-  out.px = qx + along * ux;
-  out.py = qy + along * uy;
-  out.tx = ux;
-  out.ty = uy;
-  double nsx = v.rows ? -uy : ux;  // s-component of the fitted normal n = (-uy, ux)
-  out.polarity = pol_s * (nsx >= 0 ? 1 : -1);
-  out.contrast = std::fabs(B - A);
-  out.ninliers = f.ninl;
-  out.rms_px = f.rms;
-  double rms = std::max(f.rms, 0.01);
-  double dl = cl - f.lm;
-  double sig_s = rms * std::sqrt(1.0 / f.ninl + dl * dl / f.sxx);
-  out.sigma_d_px = sig_s / nb;               // offset across the line = offset along s * cos
-  out.sigma_theta = rms / std::sqrt(f.sxx) / (1.0 + f.b * f.b);
-  out.found = std::isfinite(out.px) && std::isfinite(out.py) && std::isfinite(out.tx) &&
-              std::isfinite(out.ty) && std::isfinite(out.sigma_d_px) &&
-              std::isfinite(out.sigma_theta);
+  if (std::fabs(std::atan(f.b) - std::atan(sc.slope)) > p.max_turn_rad) return out;
+  to_image(sc, f, A, B, cx, cy, &out);
   return out;
 }
 

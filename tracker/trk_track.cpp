@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 
 namespace trk {
 namespace {
@@ -123,15 +124,46 @@ int Tracker::resolve(std::string *err)
   return 0;
 }
 
+namespace {
+
+// camera is 0 or 1; else err says what could not be placed.
+bool camera_ok(int camera, int kind, std::string *err)
+{
+  if (camera == 0 || camera == 1) return true;
+  *err = std::string("camera must be 0 or 1 to place a ") + kind_name(kind);
+  return false;
+}
+
+// Every coordinate finite and within 1e5 px.
+bool coords_ok(std::initializer_list<double> v)
+{
+  for (double x : v)
+    if (!std::isfinite(x) || std::fabs(x) > 1e5) return false;
+  return true;
+}
+
+}  // namespace
+
+int Tracker::place(const std::string &name, int kind, int camera, const CamState &c,
+                   std::string *err)
+{
+  int i = find(name);
+  if (i < 0 && (i = add(name, kind, err)) < 0) return -1;
+  Feature &f = feats_[i];
+  if (f.kind != kind) {
+    *err = "feature '" + name + "' is a " + kind_name(f.kind) + ", not a " + kind_name(kind);
+    return -1;
+  }
+  f.in_cam[camera] = true;
+  f.cam[camera] = c;
+  return 0;
+}
+
 int Tracker::init_corner(const std::string &name, int camera, double x, double y, double a1,
                          double a2, std::string *err)
 {
-  if (camera != 0 && camera != 1) {
-    *err = "camera must be 0 or 1 to place a corner";
-    return -1;
-  }
-  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(a1) || !std::isfinite(a2) ||
-      std::fabs(x) > 1e5 || std::fabs(y) > 1e5) {
+  if (!camera_ok(camera, KIND_CORNER, err)) return -1;
+  if (!coords_ok({x, y}) || !std::isfinite(a1) || !std::isfinite(a2)) {
     *err = "corner position or angles not finite";
     return -1;
   }
@@ -142,31 +174,18 @@ int Tracker::init_corner(const std::string &name, int camera, double x, double y
            " deg apart: must be between min_angle_deg and 180 - min_angle_deg";
     return -1;
   }
-  int i = find(name);
-  if (i < 0 && (i = add(name, KIND_CORNER, err)) < 0) return -1;
-  Feature &f = feats_[i];
-  if (f.kind != KIND_CORNER) {
-    *err = "feature '" + name + "' is a " + kind_name(f.kind) + ", not a corner";
-    return -1;
-  }
-  f.in_cam[camera] = true;
   CamState c;
   c.placed = true;
   c.fresh = true;
   c.x = x, c.y = y, c.ang[0] = wrap(a1), c.ang[1] = wrap(a2);
-  f.cam[camera] = c;
-  return 0;
+  return place(name, KIND_CORNER, camera, c, err);
 }
 
 int Tracker::init_line(const std::string &name, int camera, double x0, double y0, double x1,
                        double y1, std::string *err)
 {
-  if (camera != 0 && camera != 1) {
-    *err = "camera must be 0 or 1 to place a line";
-    return -1;
-  }
-  if (!std::isfinite(x0) || !std::isfinite(y0) || !std::isfinite(x1) || !std::isfinite(y1) ||
-      std::fabs(x0) > 1e5 || std::fabs(y0) > 1e5 || std::fabs(x1) > 1e5 || std::fabs(y1) > 1e5) {
+  if (!camera_ok(camera, KIND_LINE, err)) return -1;
+  if (!coords_ok({x0, y0, x1, y1})) {
     *err = "line end points not finite";
     return -1;
   }
@@ -175,14 +194,6 @@ int Tracker::init_line(const std::string &name, int camera, double x0, double y0
     *err = "line segment shorter than 8 px";
     return -1;
   }
-  int i = find(name);
-  if (i < 0 && (i = add(name, KIND_LINE, err)) < 0) return -1;
-  Feature &f = feats_[i];
-  if (f.kind != KIND_LINE) {
-    *err = "feature '" + name + "' is a " + kind_name(f.kind) + ", not a line";
-    return -1;
-  }
-  f.in_cam[camera] = true;
   CamState c;
   c.placed = true;
   c.fresh = true;
@@ -190,8 +201,7 @@ int Tracker::init_line(const std::string &name, int camera, double x0, double y0
   c.ang[0] = std::atan2(y1 - y0, x1 - x0);
   c.tx = std::cos(c.ang[0]), c.ty = std::sin(c.ang[0]);
   c.length = std::min(len, 400.0);
-  f.cam[camera] = c;
-  return 0;
+  return place(name, KIND_LINE, camera, c, err);
 }
 
 int Tracker::set_setpoint(const std::string &name, double d1, double d2, std::string *err)
@@ -652,26 +662,16 @@ int Tracker::path_windows(const CamState &c, Window *w, int max) const
   return n;
 }
 
-// Windows along the epipolar line, in this camera, of the corner's position in the other
-// camera (nominal calibration): centres every epipolar_band_px along the line inside the
-// image, searched +-epipolar_band_px. near_only: the one nearest (nx, ny) and its neighbours
-// (if within a band of it); else kEpipolarWindows per frame in turn, nearest to (nx, ny)
-// first. Returns the count (0 without cameras or without the corner in the other camera).
-int Tracker::epipolar_windows(int fi, int cam, const Image &img, double nx, double ny,
-                              bool near_only, const double ang[2], Window *w, int max) const
+namespace {
+
+// Centres every B px along the epipolar line in camera ci of the ray d from the other camera
+// co's centre (the ray sampled from 50 mm to 20 m), inside img, with their distances to
+// (nx, ny). Returns the count (at most kMaxEpipolar).
+int epipolar_centres(const vs_camera_t &co, const vs_camera_t &ci, const double d[3],
+                     const Image &img, double B, double nx, double ny, double *cx, double *cy,
+                     double *dist)
 {
-  const Feature &f = feats_[fi];
-  int other = 1 - cam;
-  if (!have_rig_ || max < 1 || !f.in_cam[other] || !good(f.cam[other])) return 0;
-  const vs_camera_t &co = rig_.cam[other], &ci = rig_.cam[cam];
-  double p[2];
-  if (vs_camera_pixel_to_point(p, &co, f.cam[other].x, f.cam[other].y) != 0) return 0;
-  double d[3];
-  for (int i = 0; i < 3; i++) d[i] = co.R[i] * p[0] + co.R[3 + i] * p[1] + co.R[6 + i];
-  // the ray sampled from 50 mm to 20 m in front of the other camera
   const int kDepths = 48;
-  double B = p_.epipolar_band_px;
-  double cx[kMaxEpipolar], cy[kMaxEpipolar], dist[kMaxEpipolar];
   int nc = 0;
   double lu = 0, lv = 0, arc = 0, next = 0;  // arc length walked, and of the next centre, px
   bool have_last = false;
@@ -691,6 +691,30 @@ int Tracker::epipolar_windows(int fi, int cam, const Image &img, double nx, doub
     arc += len;
     lu = u, lv = v, have_last = true;
   }
+  return nc;
+}
+
+}  // namespace
+
+// Windows along the epipolar line, in this camera, of the corner's position in the other
+// camera (nominal calibration): centres every epipolar_band_px along the line inside the
+// image, searched +-epipolar_band_px. near_only: the one nearest (nx, ny) and its neighbours
+// (if within a band of it); else kEpipolarWindows per frame in turn, nearest to (nx, ny)
+// first. Returns the count (0 without cameras or without the corner in the other camera).
+int Tracker::epipolar_windows(int fi, int cam, const Image &img, double nx, double ny,
+                              bool near_only, const double ang[2], Window *w, int max) const
+{
+  const Feature &f = feats_[fi];
+  int other = 1 - cam;
+  if (!have_rig_ || max < 1 || !f.in_cam[other] || !good(f.cam[other])) return 0;
+  const vs_camera_t &co = rig_.cam[other], &ci = rig_.cam[cam];
+  double p[2];
+  if (vs_camera_pixel_to_point(p, &co, f.cam[other].x, f.cam[other].y) != 0) return 0;
+  double d[3];
+  for (int i = 0; i < 3; i++) d[i] = co.R[i] * p[0] + co.R[3 + i] * p[1] + co.R[6 + i];
+  double B = p_.epipolar_band_px;
+  double cx[kMaxEpipolar], cy[kMaxEpipolar], dist[kMaxEpipolar];
+  int nc = epipolar_centres(co, ci, d, img, B, nx, ny, cx, cy, dist);
   if (nc == 0) return 0;
   int order[kMaxEpipolar];
   for (int i = 0; i < nc; i++) order[i] = i;
@@ -953,15 +977,10 @@ void Tracker::process(const Image img[2])
   process(img, now_ + (int64_t)std::llround(p_.frame_period_s * 1e6));
 }
 
-void Tracker::process(const Image img[2], int64_t utime)
+// The primitives tracked in the previous frame (or just placed), at their predictions;
+// just_failed marks those not found.
+void Tracker::track_all(const Image img[2], bool just_failed[][2])
 {
-  if (groups_dirty_) group_siblings();
-  now_ = utime;
-  bool just_failed[kMaxFeatures][2] = {};
-  prev_.resize(2 * feats_.size());
-  for (size_t i = 0; i < feats_.size(); i++)
-    for (int k = 0; k < 2; k++) prev_[2 * i + k] = feats_[i].cam[k];
-  // the primitives tracked in the previous frame (or just placed), at their predictions
   for (int i = 0; i < (int)feats_.size(); i++)
     for (int k = 0; k < 2; k++) {
       Feature &f = feats_[i];
@@ -980,8 +999,11 @@ void Tracker::process(const Image img[2], int64_t utime)
       bool found = f.kind == KIND_CORNER ? track_corner(img[k], &c) : track_line(img[k], &c, false);
       just_failed[i][k] = !found;
     }
-  check_siblings(img, just_failed);
-  // the lost ones, knowing where their siblings and their other camera's view are now
+}
+
+// The lost ones, knowing where their siblings and their other camera's view are now.
+void Tracker::search_lost(const Image img[2], bool just_failed[][2])
+{
   for (int i = 0; i < (int)feats_.size(); i++)
     for (int k = 0; k < 2; k++) {
       Feature &f = feats_[i];
@@ -991,17 +1013,36 @@ void Tracker::process(const Image img[2], int64_t utime)
       else if (f.kind == KIND_LINE && (p_.predictor || !just_failed[i][k]))
         track_line(img[k], &c, true);
     }
-  for (int i = 0; i < (int)feats_.size(); i++)
-    for (int k = 0; k < 2; k++)
-      if (feats_[i].kind == KIND_CORNER && feats_[i].in_cam[k] && good(feats_[i].cam[k]))
-        snapshot_siblings(i, k);
-  for (int pass = 0; pass < 2; pass++)  // setpoints first: line2 may use them
+}
+
+// The derived features from this frame's primitives: setpoints first, line2 may use them.
+void Tracker::derive_all()
+{
+  for (int pass = 0; pass < 2; pass++)
     for (auto &f : feats_)
       for (int k = 0; k < 2; k++) {
         if (f.iref[0] < 0 || f.iref[1] < 0) continue;
         if ((pass == 0 && f.kind == KIND_SETPOINT) || (pass == 1 && f.kind == KIND_LINE2))
           derive(&f, k);
       }
+}
+
+void Tracker::process(const Image img[2], int64_t utime)
+{
+  if (groups_dirty_) group_siblings();
+  now_ = utime;
+  bool just_failed[kMaxFeatures][2] = {};
+  prev_.resize(2 * feats_.size());
+  for (size_t i = 0; i < feats_.size(); i++)
+    for (int k = 0; k < 2; k++) prev_[2 * i + k] = feats_[i].cam[k];
+  track_all(img, just_failed);
+  check_siblings(img, just_failed);
+  search_lost(img, just_failed);
+  for (int i = 0; i < (int)feats_.size(); i++)
+    for (int k = 0; k < 2; k++)
+      if (feats_[i].kind == KIND_CORNER && feats_[i].in_cam[k] && good(feats_[i].cam[k]))
+        snapshot_siblings(i, k);
+  derive_all();
 }
 
 int Tracker::fill(handeye_features_t *msg, handeye_feature_t *storage) const

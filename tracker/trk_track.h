@@ -199,6 +199,10 @@ class Tracker {
   bool track_line(const Image &img, CamState *c, bool lost_search);
   bool predicted_input(int fi, int cam, double *x, double *y, double *sigma) const;
   void derive(Feature *f, int cam);
+  int place(const std::string &name, int kind, int camera, const CamState &c, std::string *err);
+  void track_all(const Image img[2], bool just_failed[][2]);
+  void search_lost(const Image img[2], bool just_failed[][2]);
+  void derive_all();
   TrackParams p_;
   std::vector<Feature> feats_;
   bool groups_dirty_ = true;
