@@ -43,26 +43,25 @@ static int cmp_d(const void *a, const void *b)
   return x < y ? -1 : x > y;
 }
 
-int main(int argc, char **argv)
+/* 1. real-time factor, headless: 20 s simulated, twists at 10 Hz, back and forth */
+static void bench_realtime(void)
 {
-  he_log_init("bench_plant", HE_LOG_ERROR);
   char why[256];
-
-  /* 1. real-time factor, headless: 20 s simulated, twists at 10 Hz, back and forth */
-  {
-    sim_world_t *w = world("camera.noise_sigma=0");
-    int64_t t0 = he_mono_us();
-    for (int k = 0; k < 200; k++) {
-      handeye_twist_t t = dyn((k / 20) % 2 ? -50 : 50);
-      sim_world_twist(w, &t, why, sizeof why);
-      for (int j = 0; j < 10; j++) sim_world_advance(w);
-    }
-    double wall = (he_mono_us() - t0) / 1e6;
-    printf("BENCH plant.realtime_factor_headless %.1f x\n", 20.0 / wall);
-    sim_world_destroy(w);
+  sim_world_t *w = world("camera.noise_sigma=0");
+  int64_t t0 = he_mono_us();
+  for (int k = 0; k < 200; k++) {
+    handeye_twist_t t = dyn((k / 20) % 2 ? -50 : 50);
+    sim_world_twist(w, &t, why, sizeof why);
+    for (int j = 0; j < 10; j++) sim_world_advance(w);
   }
+  double wall = (he_mono_us() - t0) / 1e6;
+  printf("BENCH plant.realtime_factor_headless %.1f x\n", 20.0 / wall);
+  sim_world_destroy(w);
+}
 
-  /* 2. render time of one stereo pair (default noise 2, and noise 0) */
+/* 2. render time of one stereo pair (default noise 2, and noise 0) */
+static void bench_render(void)
+{
   for (int pass = 0; pass < 2; pass++) {
     sim_world_t *w = world(pass ? "camera.noise_sigma=0" : "camera.noise_sigma=2");
     uint8_t *img = malloc(640 * 480);
@@ -78,76 +77,95 @@ int main(int argc, char **argv)
     free(img);
     sim_world_destroy(w);
   }
+}
 
-  /* 3. CPU use of the process itself at 20 Hz rendering, real time, 5 s */
-  {
-    char exe[4096];
-    snprintf(exe, sizeof exe, "%s", argv[0]);
-    char *slash = strrchr(exe, '/');
-    if (slash) strcpy(slash, "/../bin/handeye-plant");
-    else snprintf(exe, sizeof exe, "build/bin/handeye-plant");
-    pid_t pid = fork();
-    if (pid == 0) {
-      int devnull = open("/dev/null", 1);
-      if (devnull >= 0) dup2(devnull, 2);
-      execl(exe, exe, "--lcm-url", "udpm://239.255.76.67:7738?ttl=0", (char *)NULL);
-      _exit(127);
-    }
-    sleep(5);
-    kill(pid, SIGTERM);
-    int st;
-    struct rusage ru;
-    wait4(pid, &st, 0, &ru);
-    double cpu = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec / 1e6 + ru.ru_stime.tv_sec + ru.ru_stime.tv_usec / 1e6;
-    if (WIFEXITED(st) && WEXITSTATUS(st) == 0)
-      printf("BENCH plant.cpu_percent_at_20hz_rendering %.1f %%\n", cpu / 5.0 * 100);
-    else
-      fprintf(stderr, "bench_plant: %s did not run (status %d)\n", exe, st);
-    (void)argc;
+/* 3. CPU use of the process itself at 20 Hz rendering, real time, 5 s; argv0: this bench, the
+ * plant is ../bin/handeye-plant beside it */
+static void bench_cpu(const char *argv0)
+{
+  char exe[4096];
+  snprintf(exe, sizeof exe, "%s", argv0);
+  char *slash = strrchr(exe, '/');
+  if (slash) strcpy(slash, "/../bin/handeye-plant");
+  else snprintf(exe, sizeof exe, "build/bin/handeye-plant");
+  pid_t pid = fork();
+  if (pid == 0) {
+    int devnull = open("/dev/null", 1);
+    if (devnull >= 0) dup2(devnull, 2);
+    execl(exe, exe, "--lcm-url", "udpm://239.255.76.67:7738?ttl=0", (char *)NULL);
+    _exit(127);
   }
+  sleep(5);
+  kill(pid, SIGTERM);
+  int st;
+  struct rusage ru;
+  wait4(pid, &st, 0, &ru);
+  double cpu = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec / 1e6 + ru.ru_stime.tv_sec + ru.ru_stime.tv_usec / 1e6;
+  if (WIFEXITED(st) && WEXITSTATUS(st) == 0)
+    printf("BENCH plant.cpu_percent_at_20hz_rendering %.1f %%\n", cpu / 5.0 * 100);
+  else
+    fprintf(stderr, "bench_plant: %s did not run (status %d)\n", exe, st);
+}
 
-  /* 4. tracking of a 5 cm/s twist: position error against the ideal line after the ramp */
-  {
-    sim_world_t *w = world("camera.noise_sigma=0");
-    handeye_twist_t t = dyn(-50);
-    sim_tf_t A, T;
-    double max_e = 0, sum2 = 0;
-    int n = 0;
-    for (int k = 0; k < 20; k++) {
-      sim_world_twist(w, &t, why, sizeof why);
-      for (int j = 0; j < 10; j++) {
-        sim_world_advance(w);
-        if (k == 5 && j == 0) sim_world_tool_true(w, &A);
-        if (k > 5 || (k == 5 && j > 0)) {
-          sim_world_tool_true(w, &T);
-          double dt = (double)(k - 5) * 0.1 + j * 0.01;
-          double ideal[3] = {A.p[0], A.p[1] - 50 * dt, A.p[2]}, d[3];
-          sim_v3_sub(T.p, ideal, d);
-          double e = sim_v3_norm(d);
-          max_e = e > max_e ? e : max_e;
-          sum2 += e * e;
-          n++;
-        }
+/* 4. tracking of a 5 cm/s twist: position error against the ideal line after the ramp */
+static void bench_track(sim_world_t *w)
+{
+  char why[256];
+  handeye_twist_t t = dyn(-50);
+  sim_tf_t A, T;
+  double max_e = 0, sum2 = 0;
+  int n = 0;
+  for (int k = 0; k < 20; k++) {
+    sim_world_twist(w, &t, why, sizeof why);
+    for (int j = 0; j < 10; j++) {
+      sim_world_advance(w);
+      if (k == 5 && j == 0) sim_world_tool_true(w, &A);
+      if (k > 5 || (k == 5 && j > 0)) {
+        sim_world_tool_true(w, &T);
+        double dt = (double)(k - 5) * 0.1 + j * 0.01;
+        double ideal[3] = {A.p[0], A.p[1] - 50 * dt, A.p[2]}, d[3];
+        sim_v3_sub(T.p, ideal, d);
+        double e = sim_v3_norm(d);
+        max_e = e > max_e ? e : max_e;
+        sum2 += e * e;
+        n++;
       }
     }
-    sim_world_tool_true(w, &T);
-    double vy = (T.p[1] - A.p[1]) / 1.49;   /* 149 control periods */
-    printf("BENCH plant.track_5cmps_pos_err_max %.4f mm\n", max_e);
-    printf("BENCH plant.track_5cmps_pos_err_rms %.4f mm\n", sqrt(sum2 / n));
-    printf("BENCH plant.track_5cmps_vel_err %.3f %%\n", fabs(vy + 50) / 50 * 100);
-    /* 5. dead-man: stop sending */
-    int64_t last = sim_world_ctrl(w)->last_twist_us, trip = -1, rest = -1;
-    while (sim_world_time_us(w) < last + 1000000) {
-      int64_t now = sim_world_time_us(w);
-      sim_world_advance(w);
-      double v[3], om[3];
-      sim_arm_true_tool(sim_world_arm(w), &T, v, om);
-      if (trip < 0 && sim_world_ctrl(w)->state == HANDEYE_ARM_STATE_T_STATE_DEADMAN) trip = now;
-      if (trip >= 0 && rest < 0 && sim_v3_norm(v) < 0.5) rest = sim_world_time_us(w);
-    }
-    printf("BENCH plant.deadman_trip_ms %.1f ms\n", (trip - last) / 1e3);
-    printf("BENCH plant.deadman_stop_ms %.1f ms\n", (rest - last) / 1e3);
-    sim_world_destroy(w);
   }
+  sim_world_tool_true(w, &T);
+  double vy = (T.p[1] - A.p[1]) / 1.49;   /* 149 control periods */
+  printf("BENCH plant.track_5cmps_pos_err_max %.4f mm\n", max_e);
+  printf("BENCH plant.track_5cmps_pos_err_rms %.4f mm\n", sqrt(sum2 / n));
+  printf("BENCH plant.track_5cmps_vel_err %.3f %%\n", fabs(vy + 50) / 50 * 100);
+}
+
+/* 5. dead-man: stop sending (after bench_track on w) */
+static void bench_deadman(sim_world_t *w)
+{
+  sim_tf_t T;
+  int64_t last = sim_world_ctrl(w)->last_twist_us, trip = -1, rest = -1;
+  while (sim_world_time_us(w) < last + 1000000) {
+    int64_t now = sim_world_time_us(w);
+    sim_world_advance(w);
+    double v[3], om[3];
+    sim_arm_true_tool(sim_world_arm(w), &T, v, om);
+    if (trip < 0 && sim_world_ctrl(w)->state == HANDEYE_ARM_STATE_T_STATE_DEADMAN) trip = now;
+    if (trip >= 0 && rest < 0 && sim_v3_norm(v) < 0.5) rest = sim_world_time_us(w);
+  }
+  printf("BENCH plant.deadman_trip_ms %.1f ms\n", (trip - last) / 1e3);
+  printf("BENCH plant.deadman_stop_ms %.1f ms\n", (rest - last) / 1e3);
+}
+
+int main(int argc, char **argv)
+{
+  (void)argc;
+  he_log_init("bench_plant", HE_LOG_ERROR);
+  bench_realtime();
+  bench_render();
+  bench_cpu(argv[0]);
+  sim_world_t *w = world("camera.noise_sigma=0");
+  bench_track(w);
+  bench_deadman(w);
+  sim_world_destroy(w);
   return 0;
 }

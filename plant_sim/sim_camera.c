@@ -96,18 +96,10 @@ static int by_depth_desc(const void *a, const void *b)
   return da < db ? 1 : (da > db ? -1 : 0);
 }
 
-int sim_camera_render(const sim_camera_t *cam, const sim_scene_t *scene, const sim_tf_t *T_WT,
-                      const sim_render_params_t *rp, float *work, uint8_t *img, uint64_t *rng)
+/* Painter's order: the faces seen from the front, farthest first. Returns the count. */
+static int paint_order(const sim_camera_t *cam, const sim_scene_t *scene, const sim_tf_t *T_WT,
+                       draw_t order[SIM_MAX_OBJECTS])
 {
-  int W = cam->cfg.width, H = cam->cfg.height;
-  int rc = hr_f32_fill(work, W, H, W, scene->background);
-  if (rc) return rc;
-  bool distorted = cam->cfg.k1 != 0 || cam->cfg.k2 != 0 || cam->cfg.p1 != 0 || cam->cfg.p2 != 0;
-  int sub = distorted ? (rp->subdiv > 1 ? rp->subdiv : 1) : 1;
-  if (sub > 64) sub = 64;
-
-  /* painter's order: farthest face first */
-  draw_t order[SIM_MAX_OBJECTS];
   int n = 0;
   for (int i = 0; i < scene->nobj; i++) {
     sim_tf_t T;
@@ -120,30 +112,29 @@ int sim_camera_render(const sim_camera_t *cam, const sim_scene_t *scene, const s
     n++;
   }
   qsort(order, (size_t)n, sizeof order[0], by_depth_desc);
+  return n;
+}
 
-  double xy[2 * 4 * 64];
-  for (int k = 0; k < n; k++) {
-    int i = order[k].obj;
-    double c[4][3];
-    sim_scene_corners(scene, i, T_WT, c);
-    int nv = 0;
-    bool ok = true;
-    for (int e = 0; e < 4 && ok; e++)
-      for (int s = 0; s < sub; s++) {
-        double t = (double)s / sub, X[3];
-        for (int d = 0; d < 3; d++) X[d] = c[e][d] + t * (c[(e + 1) % 4][d] - c[e][d]);
-        if (sim_camera_project(cam, X, xy + 2 * nv) != 0) {
-          ok = false;
-          break;
-        }
-        nv++;
-      }
-    if (!ok) continue;
-    double g = scene->background + rp->contrast * (scene->obj[i].grey - scene->background);
-    rc = hr_f32_polygon(work, W, H, W, xy, nv, g);
-    if (rc) return rc;
-  }
-  if (rp->blur_sigma_px > 0 && (rc = hr_f32_blur(work, W, H, W, rp->blur_sigma_px))) return rc;
+/* Object i's outline in pixels, each side cut in sub pieces (distortion bends them). Returns
+ * the vertex count, or -1 if a vertex does not project. */
+static int project_face(const sim_camera_t *cam, const sim_scene_t *scene, int i,
+                        const sim_tf_t *T_WT, int sub, double *xy)
+{
+  double c[4][3];
+  sim_scene_corners(scene, i, T_WT, c);
+  int nv = 0;
+  for (int e = 0; e < 4; e++)
+    for (int s = 0; s < sub; s++) {
+      double t = (double)s / sub, X[3];
+      for (int d = 0; d < 3; d++) X[d] = c[e][d] + t * (c[(e + 1) % 4][d] - c[e][d]);
+      if (sim_camera_project(cam, X, xy + 2 * nv) != 0) return -1;
+      nv++;
+    }
+  return nv;
+}
+
+static void paint_occlusions(const sim_camera_t *cam, float *work, int W, int H)
+{
   for (int k = 0; k < cam->nocc; k++) {
     const sim_occlusion_t *o = &cam->occ[k];
     int x0 = o->x < 0 ? 0 : o->x, y0 = o->y < 0 ? 0 : o->y;
@@ -151,6 +142,30 @@ int sim_camera_render(const sim_camera_t *cam, const sim_scene_t *scene, const s
     for (int y = y0; y < y1; y++)
       for (int x = x0; x < x1; x++) work[y * W + x] = (float)o->grey;
   }
+}
+
+int sim_camera_render(const sim_camera_t *cam, const sim_scene_t *scene, const sim_tf_t *T_WT,
+                      const sim_render_params_t *rp, float *work, uint8_t *img, uint64_t *rng)
+{
+  int W = cam->cfg.width, H = cam->cfg.height;
+  int rc = hr_f32_fill(work, W, H, W, scene->background);
+  if (rc) return rc;
+  bool distorted = cam->cfg.k1 != 0 || cam->cfg.k2 != 0 || cam->cfg.p1 != 0 || cam->cfg.p2 != 0;
+  int sub = distorted ? (rp->subdiv > 1 ? rp->subdiv : 1) : 1;
+  if (sub > 64) sub = 64;
+  draw_t order[SIM_MAX_OBJECTS];
+  int n = paint_order(cam, scene, T_WT, order);
+  double xy[2 * 4 * 64];
+  for (int k = 0; k < n; k++) {
+    int i = order[k].obj;
+    int nv = project_face(cam, scene, i, T_WT, sub, xy);
+    if (nv < 0) continue;
+    double g = scene->background + rp->contrast * (scene->obj[i].grey - scene->background);
+    rc = hr_f32_polygon(work, W, H, W, xy, nv, g);
+    if (rc) return rc;
+  }
+  if (rp->blur_sigma_px > 0 && (rc = hr_f32_blur(work, W, H, W, rp->blur_sigma_px))) return rc;
+  paint_occlusions(cam, work, W, H);
   if (rp->noise_sigma > 0) add_noise(work, W * H, rp->noise_sigma, rng);
   return hr_f32_to_gray8(work, W, H, W, img, W);
 }

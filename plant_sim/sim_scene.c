@@ -48,45 +48,59 @@ static int find_or_add(sim_scene_t *s, const char *name, char *why, size_t whyle
   return s->nobj++;
 }
 
-static int set_key(sim_object_t *o, int k, const char *value, char *why, size_t whylen)
+static int set_attach(sim_object_t *o, const char *value, char *why, size_t whylen)
+{
+  if (!strcmp(value, "world")) o->attach = SIM_ATTACH_WORLD;
+  else if (!strcmp(value, "tool")) o->attach = SIM_ATTACH_TOOL;
+  else {
+    snprintf(why, whylen, "'%s' is not world or tool", value);
+    return -1;
+  }
+  return 0;
+}
+
+/* width_mm, height_mm, thickness_mm in (0, 2000] mm; grey in [0, 255]. */
+static int set_number(sim_object_t *o, int k, const char *value, char *why, size_t whylen)
 {
   double v;
-  switch (k) {
-  case K_ATTACH:
-    if (!strcmp(value, "world")) o->attach = SIM_ATTACH_WORLD;
-    else if (!strcmp(value, "tool")) o->attach = SIM_ATTACH_TOOL;
-    else {
-      snprintf(why, whylen, "'%s' is not world or tool", value);
-      return -1;
-    }
-    return 0;
-  case K_WIDTH: case K_HEIGHT: case K_THICK: case K_GREY:
-    if (he_cfg_parse_double(value, &v) != 0) {
-      snprintf(why, whylen, "'%s' is not a number", value);
-      return -1;
-    }
-    if (k == K_GREY ? (v < 0 || v > 255) : (v <= 0 || v > 2000)) {
-      snprintf(why, whylen, "%g is out of range %s", v, k == K_GREY ? "[0, 255]" : "(0, 2000] mm");
-      return -1;
-    }
-    if (k == K_WIDTH) o->width_mm = v;
-    else if (k == K_HEIGHT) o->height_mm = v;
-    else if (k == K_THICK) o->thickness_mm = v;
-    else o->grey = v;
-    return 0;
-  case K_ORIGIN: case K_RPY: {
-    double *dst = k == K_ORIGIN ? o->origin_mm : o->rpy_deg;
-    if (he_cfg_parse_doubles(value, dst, 3) != 0) {
-      snprintf(why, whylen, "'%s' is not three numbers", value);
-      return -1;
-    }
-    for (int i = 0; i < 3; i++)
-      if (!(dst[i] > -1e5 && dst[i] < 1e5)) {
-        snprintf(why, whylen, "value %g out of range", dst[i]);
-        return -1;
-      }
-    return 0;
+  if (he_cfg_parse_double(value, &v) != 0) {
+    snprintf(why, whylen, "'%s' is not a number", value);
+    return -1;
   }
+  if (k == K_GREY ? (v < 0 || v > 255) : (v <= 0 || v > 2000)) {
+    snprintf(why, whylen, "%g is out of range %s", v, k == K_GREY ? "[0, 255]" : "(0, 2000] mm");
+    return -1;
+  }
+  if (k == K_WIDTH) o->width_mm = v;
+  else if (k == K_HEIGHT) o->height_mm = v;
+  else if (k == K_THICK) o->thickness_mm = v;
+  else o->grey = v;
+  return 0;
+}
+
+/* origin_mm, rpy_deg: three numbers, each within 1e5. */
+static int set_vec3(sim_object_t *o, int k, const char *value, char *why, size_t whylen)
+{
+  double *dst = k == K_ORIGIN ? o->origin_mm : o->rpy_deg;
+  if (he_cfg_parse_doubles(value, dst, 3) != 0) {
+    snprintf(why, whylen, "'%s' is not three numbers", value);
+    return -1;
+  }
+  for (int i = 0; i < 3; i++)
+    if (!(dst[i] > -1e5 && dst[i] < 1e5)) {
+      snprintf(why, whylen, "value %g out of range", dst[i]);
+      return -1;
+    }
+  return 0;
+}
+
+static int set_key(sim_object_t *o, int k, const char *value, char *why, size_t whylen)
+{
+  switch (k) {
+  case K_ATTACH: return set_attach(o, value, why, whylen);
+  case K_WIDTH: case K_HEIGHT: case K_THICK: case K_GREY:
+    return set_number(o, k, value, why, whylen);
+  case K_ORIGIN: case K_RPY: return set_vec3(o, k, value, why, whylen);
   case K_NAMED:
     if (he_cfg_parse_bool(value, &o->named) != 0) {
       snprintf(why, whylen, "'%s' is not a boolean", value);
@@ -211,19 +225,27 @@ int sim_scene_point(const sim_scene_t *s, const char *name, const sim_tf_t *T_WT
   return -1;
 }
 
+/* The first named object from *i on, its corners c in W. Returns false when none is left. */
+static bool next_named(const sim_scene_t *s, const sim_tf_t *T_WT, int *i, double c[4][3])
+{
+  for (; *i < s->nobj; (*i)++)
+    if (s->obj[*i].named) {
+      sim_scene_corners(s, *i, T_WT, c);
+      return true;
+    }
+  return false;
+}
+
 int sim_scene_points(const sim_scene_t *s, const sim_tf_t *T_WT, char names[][SIM_FULLNAME_MAX],
                      double p[][3], int max)
 {
   int n = 0;
-  for (int i = 0; i < s->nobj; i++) {
-    if (!s->obj[i].named) continue;
-    double c[4][3];
-    sim_scene_corners(s, i, T_WT, c);
+  double c[4][3];
+  for (int i = 0; next_named(s, T_WT, &i, c); i++)
     for (int k = 0; k < 4 && n < max; k++, n++) {
       snprintf(names[n], SIM_FULLNAME_MAX, "%s.%s", s->obj[i].name, corner_names[k]);
       memcpy(p[n], c[k], sizeof c[k]);
     }
-  }
   return n;
 }
 
@@ -231,16 +253,13 @@ int sim_scene_lines(const sim_scene_t *s, const sim_tf_t *T_WT, char names[][SIM
                     double d[][3], double v[][3], int max)
 {
   int n = 0;
-  for (int i = 0; i < s->nobj; i++) {
-    if (!s->obj[i].named) continue;
-    double c[4][3];
-    sim_scene_corners(s, i, T_WT, c);
+  double c[4][3];
+  for (int i = 0; next_named(s, T_WT, &i, c); i++)
     for (int k = 0; k < 4 && n < max; k++, n++) {
       snprintf(names[n], SIM_FULLNAME_MAX, "%s.%s", s->obj[i].name, edges[k].name);
       memcpy(d[n], c[edges[k].a], sizeof d[n]);
       sim_v3_sub(c[edges[k].b], c[edges[k].a], v[n]);
       sim_v3_scale(1 / sim_v3_norm(v[n]), v[n], v[n]);
     }
-  }
   return n;
 }

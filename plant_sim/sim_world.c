@@ -116,9 +116,39 @@ int sim_world_twist(sim_world_t *w, const handeye_twist_t *t, char *why, size_t 
   return sim_ctrl_twist(&w->ctrl, t, w->t_us, why, whylen);
 }
 
-int sim_world_sim_control(sim_world_t *w, const handeye_sim_control_t *m, char *why, size_t whylen)
+/* CMD_OCCLUDE on camera cam (-1 = both). */
+static int occlude(sim_world_t *w, const handeye_sim_control_t *m, int cam, char *why,
+                   size_t whylen)
 {
-  if (he_validate_sim_control(m, why, whylen) != 0) return -1;
+  bool sane = true;
+  for (int k = 0; k < 4; k++) sane = sane && m->rect_px[k] > -100000 && m->rect_px[k] < 100000;
+  if (!sane || m->rect_px[2] <= 0 || m->rect_px[3] <= 0 || !(m->value >= 0 && m->value <= 255)) {
+    snprintf(why, whylen, "occlusion needs |rect_px| < 100000, width, height > 0 and value (grey) in [0, 255]");
+    return -1;
+  }
+  for (int i = 0; i < 2; i++) {
+    if (cam != -1 && cam != i) continue;
+    if (w->cam[i].nocc >= SIM_MAX_OCCLUSIONS) {
+      snprintf(why, whylen, "camera %d already has %d occlusions", i, SIM_MAX_OCCLUSIONS);
+      return -1;
+    }
+  }
+  for (int i = 0; i < 2; i++) {
+    if (cam != -1 && cam != i) continue;
+    sim_occlusion_t *o = &w->cam[i].occ[w->cam[i].nocc++];
+    o->x = m->rect_px[0]; o->y = m->rect_px[1]; o->w = m->rect_px[2]; o->h = m->rect_px[3];
+    o->grey = m->value;
+  }
+  he_info("occlusion %dx%d at (%d, %d) on camera %d", m->rect_px[2], m->rect_px[3], m->rect_px[0],
+          m->rect_px[1], cam);
+  return 0;
+}
+
+/* The commands on the cameras: MOVE_CAMERA (camera 0 or 1), RESET_CAMERAS, OCCLUDE and
+ * CLEAR_OCCLUSION (0, 1 or -1 = both). */
+static int camera_command(sim_world_t *w, const handeye_sim_control_t *m, char *why,
+                          size_t whylen)
+{
   int cam = m->camera;
   bool one = cam == 0 || cam == 1, any = one || cam == -1;
   switch (m->command) {
@@ -132,84 +162,85 @@ int sim_world_sim_control(sim_world_t *w, const handeye_sim_control_t *m, char *
     for (int i = 0; i < 2; i++) sim_camera_reset(&w->cam[i]);
     he_info("cameras back at their configured true poses");
     return 0;
-  case HANDEYE_SIM_CONTROL_T_CMD_OCCLUDE: {
+  case HANDEYE_SIM_CONTROL_T_CMD_OCCLUDE:
     if (!any) break;
-    bool sane = true;
-    for (int k = 0; k < 4; k++) sane = sane && m->rect_px[k] > -100000 && m->rect_px[k] < 100000;
-    if (!sane || m->rect_px[2] <= 0 || m->rect_px[3] <= 0 || !(m->value >= 0 && m->value <= 255)) {
-      snprintf(why, whylen, "occlusion needs |rect_px| < 100000, width, height > 0 and value (grey) in [0, 255]");
-      return -1;
-    }
-    for (int i = 0; i < 2; i++) {
-      if (cam != -1 && cam != i) continue;
-      if (w->cam[i].nocc >= SIM_MAX_OCCLUSIONS) {
-        snprintf(why, whylen, "camera %d already has %d occlusions", i, SIM_MAX_OCCLUSIONS);
-        return -1;
-      }
-    }
-    for (int i = 0; i < 2; i++) {
-      if (cam != -1 && cam != i) continue;
-      sim_occlusion_t *o = &w->cam[i].occ[w->cam[i].nocc++];
-      o->x = m->rect_px[0]; o->y = m->rect_px[1]; o->w = m->rect_px[2]; o->h = m->rect_px[3];
-      o->grey = m->value;
-    }
-    he_info("occlusion %dx%d at (%d, %d) on camera %d", m->rect_px[2], m->rect_px[3], m->rect_px[0],
-            m->rect_px[1], cam);
-    return 0;
-  }
+    return occlude(w, m, cam, why, whylen);
   case HANDEYE_SIM_CONTROL_T_CMD_CLEAR_OCCLUSION:
     if (!any) break;
     for (int i = 0; i < 2; i++)
       if (cam == -1 || cam == i) w->cam[i].nocc = 0;
     he_info("occlusions cleared on camera %d", cam);
     return 0;
+  }
+  snprintf(why, whylen, "command %d: camera %d is not allowed", m->command, cam);
+  return -1;
+}
+
+/* v in [0, hi]; else why says "<what> v outside [0, hi] <unit>". */
+static bool value_ok(double v, double hi, const char *what, const char *unit, char *why,
+                     size_t whylen)
+{
+  if (v >= 0 && v <= hi) return true;
+  snprintf(why, whylen, "%s %g outside [0, %g] %s", what, v, hi, unit);
+  return false;
+}
+
+/* The commands on the arm and the images: SET_NOISE, FREEZE_ARM, UNFREEZE_ARM, SET_BACKLASH,
+ * SET_DELAY, SET_TRUTH. */
+static int setting_command(sim_world_t *w, const handeye_sim_control_t *m, char *why,
+                           size_t whylen)
+{
+  double v = m->value;
+  switch (m->command) {
   case HANDEYE_SIM_CONTROL_T_CMD_SET_NOISE:
-    if (!(m->value >= 0 && m->value <= 100)) {
-      snprintf(why, whylen, "noise sigma %g outside [0, 100] grey levels", m->value);
-      return -1;
-    }
-    w->cfg.render.noise_sigma = m->value;
-    he_info("image noise sigma %.2f", m->value);
+    if (!value_ok(v, 100, "noise sigma", "grey levels", why, whylen)) return -1;
+    w->cfg.render.noise_sigma = v;
+    he_info("image noise sigma %.2f", v);
     return 0;
   case HANDEYE_SIM_CONTROL_T_CMD_FREEZE_ARM:
-    if (!(m->value >= 0 && m->value <= 3600)) {
-      snprintf(why, whylen, "freeze time %g outside [0, 3600] s", m->value);
-      return -1;
-    }
+    if (!value_ok(v, 3600, "freeze time", "s", why, whylen)) return -1;
     sim_arm_set_frozen(w->arm, true);
-    w->freeze_until_us = m->value > 0 ? w->t_us + (int64_t)(m->value * 1e6) : 0;
-    he_warn("arm frozen (%s)", m->value > 0 ? "for a while" : "until unfreeze");
+    w->freeze_until_us = v > 0 ? w->t_us + (int64_t)(v * 1e6) : 0;
+    he_warn("arm frozen (%s)", v > 0 ? "for a while" : "until unfreeze");
     return 0;
   case HANDEYE_SIM_CONTROL_T_CMD_UNFREEZE_ARM:
     sim_arm_set_frozen(w->arm, false);
     he_info("arm unfrozen");
     return 0;
   case HANDEYE_SIM_CONTROL_T_CMD_SET_BACKLASH:
-    if (!(m->value >= 0 && m->value <= 0.2)) {
-      snprintf(why, whylen, "backlash %g outside [0, 0.2] rad", m->value);
-      return -1;
-    }
-    sim_arm_set_backlash(w->arm, m->value);
-    he_info("joint backlash %.4f rad", m->value);
+    if (!value_ok(v, 0.2, "backlash", "rad", why, whylen)) return -1;
+    sim_arm_set_backlash(w->arm, v);
+    he_info("joint backlash %.4f rad", v);
     return 0;
   case HANDEYE_SIM_CONTROL_T_CMD_SET_DELAY:
-    if (!(m->value >= 0 && m->value <= SIM_MAX_DELAY_FRAMES) || m->value != (int)m->value) {
-      snprintf(why, whylen, "delay %g is not an integer in [0, %d] frames", m->value, SIM_MAX_DELAY_FRAMES);
+    if (!(v >= 0 && v <= SIM_MAX_DELAY_FRAMES) || v != (int)v) {
+      snprintf(why, whylen, "delay %g is not an integer in [0, %d] frames", v, SIM_MAX_DELAY_FRAMES);
       return -1;
     }
-    w->cfg.frame_delay = (int)m->value;
+    w->cfg.frame_delay = (int)v;
     he_info("extra image delay %d frames", w->cfg.frame_delay);
     return 0;
   case HANDEYE_SIM_CONTROL_T_CMD_SET_TRUTH:
-    w->cfg.publish_truth = m->value != 0;
+    w->cfg.publish_truth = v != 0;
     he_info("HANDEYE_SIM_TRUTH %s", w->cfg.publish_truth ? "on" : "off");
     return 0;
-  default:
-    snprintf(why, whylen, "unknown command %d", m->command);
-    return -1;
   }
-  snprintf(why, whylen, "command %d: camera %d is not allowed", m->command, cam);
+  snprintf(why, whylen, "unknown command %d", m->command);
   return -1;
+}
+
+int sim_world_sim_control(sim_world_t *w, const handeye_sim_control_t *m, char *why, size_t whylen)
+{
+  if (he_validate_sim_control(m, why, whylen) != 0) return -1;
+  switch (m->command) {
+  case HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA:
+  case HANDEYE_SIM_CONTROL_T_CMD_RESET_CAMERAS:
+  case HANDEYE_SIM_CONTROL_T_CMD_OCCLUDE:
+  case HANDEYE_SIM_CONTROL_T_CMD_CLEAR_OCCLUSION:
+    return camera_command(w, m, why, whylen);
+  default:
+    return setting_command(w, m, why, whylen);
+  }
 }
 
 void sim_world_tool_reported(sim_world_t *w, sim_tf_t *T_WT)
