@@ -123,15 +123,21 @@ int Bus::take_image(handeye_stereo_image_t *out, std::string *why)
   return 1;
 }
 
+template <typename T>
+bool Bus::decode(const lcm_recv_buf_t *rb, int (*fn)(const void *, size_t, T *, char *, size_t),
+                 const char *channel, T *m)
+{
+  char w[256];
+  if (fn(rb->data, rb->data_size, m, w, sizeof w) == HE_OK) return true;
+  bad(std::string("bad ") + channel + " message: " + w);
+  return false;
+}
+
 void Bus::on_features(const lcm_recv_buf_t *rb, const char *, void *user)
 {
   Bus *b = static_cast<Bus *>(user);
   handeye_features_t m;
-  char w[256];
-  if (he_decode_features(rb->data, rb->data_size, &m, w, sizeof w) != HE_OK) {
-    b->bad(std::string("bad HANDEYE_FEATURES message: ") + w);
-    return;
-  }
+  if (!b->decode(rb, he_decode_features, "HANDEYE_FEATURES", &m)) return;
   std::vector<FeatView> next;
   for (int i = 0; i < m.nfeatures; i++) {
     const handeye_feature_t &f = m.features[i];
@@ -160,11 +166,7 @@ void Bus::on_status(const lcm_recv_buf_t *rb, const char *, void *user)
 {
   Bus *b = static_cast<Bus *>(user);
   handeye_status_t m;
-  char w[256];
-  if (he_decode_status(rb->data, rb->data_size, &m, w, sizeof w) != HE_OK) {
-    b->bad(std::string("bad HANDEYE_STATUS message: ") + w);
-    return;
-  }
+  if (!b->decode(rb, he_decode_status, "HANDEYE_STATUS", &m)) return;
   StatusView &s = b->status_;
   s.have = true;
   s.state = m.state, s.fault = m.fault, s.skill = m.skill, s.step = m.step, s.nsteps = m.nsteps;
@@ -180,11 +182,7 @@ void Bus::on_ack_msg(const lcm_recv_buf_t *rb, const char *, void *user)
 {
   Bus *b = static_cast<Bus *>(user);
   handeye_ack_t m;
-  char w[256];
-  if (he_decode_ack(rb->data, rb->data_size, &m, w, sizeof w) != HE_OK) {
-    b->bad(std::string("bad HANDEYE_ACK message: ") + w);
-    return;
-  }
+  if (!b->decode(rb, he_decode_ack, "HANDEYE_ACK", &m)) return;
   if (b->on_ack_) b->on_ack_(m);
   handeye_ack_t_decode_cleanup(&m);
 }

@@ -84,6 +84,11 @@ class Bus {
   static void on_status(const lcm_recv_buf_t *rb, const char *ch, void *user);
   static void on_ack_msg(const lcm_recv_buf_t *rb, const char *ch, void *user);
   void bad(const std::string &why);
+  // Decodes rb with fn (he/validate.h) into m; a bad message is counted and kept as "bad
+  // <channel> message: <why>". Returns false then.
+  template <typename T>
+  bool decode(const lcm_recv_buf_t *rb, int (*fn)(const void *, size_t, T *, char *, size_t),
+              const char *channel, T *m);
 
   lcm_t *lcm_ = nullptr, *img_ = nullptr;
   std::string prefix_;

@@ -240,18 +240,31 @@ void hold(App *a)
               "hold (S = " + s + ")");
 }
 
+// Qt's key codes for Return, Enter, Escape and Backspace as their ASCII codes; the rest in
+// 8 bits.
+int ascii_key(int k)
+{
+  if (k == 0x1000004 || k == 0x1000005 || (k & 0xff) == 10) return 13;
+  if (k == 0x1000000) return 27;
+  if (k == 0x1000003) return 8;
+  return k & 0xff;
+}
+
+// A key while a feature name is typed: Return takes it, Escape drops it.
+void type_key(App *a, int k)
+{
+  if (k == 13) a->typing = false, a->pick.next_name = a->typed;
+  else if (k == 27) a->typing = false;
+  else if (k == 8 && !a->typed.empty()) a->typed.pop_back();
+  else if (k > ' ' && k < 127 && a->typed.size() < 63) a->typed += (char)k;
+}
+
 void key(App *a, int k)
 {
-  if (k == 0x1000004 || k == 0x1000005 || (k & 0xff) == 10) k = 13;   // Qt's Return, Enter
-  else if (k == 0x1000000) k = 27;                                    // Escape
-  else if (k == 0x1000003) k = 8;                                     // Backspace
-  else k &= 0xff;
+  k = ascii_key(k);
   a->dirty = true;
   if (a->typing) {
-    if (k == 13) a->typing = false, a->pick.next_name = a->typed;
-    else if (k == 27) a->typing = false;
-    else if (k == 8 && !a->typed.empty()) a->typed.pop_back();
-    else if (k > ' ' && k < 127 && a->typed.size() < 63) a->typed += (char)k;
+    type_key(a, k);
     return;
   }
   switch (k) {
