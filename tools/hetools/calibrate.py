@@ -201,8 +201,7 @@ def parse(argv):
     ap = argparse.ArgumentParser(prog="tools/handeye calibrate", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     req.add_bus_args(ap)
-    ap.add_argument("--cameras", default=os.path.join(paths.ROOT, "config", "cameras.ini"),
-                    help="the nominal calibration to start from (default config/cameras.ini)")
+    req.add_cameras_arg(ap, "the nominal calibration to start from")
     ap.add_argument("--out", default=os.path.join(paths.BUILD, "calib", "cameras.ini"),
                     help="the calibrated cameras file to write (default build/calib/cameras.ini)")
     ap.add_argument("--intrinsics", action="store_true",

@@ -440,8 +440,7 @@ def parse_args(argv):
                     help="output directory (default build/demo)")
     ap.add_argument("--run-dir", help="the supervisor's run directory (default "
                                       "build/run/demo-<time>, linked as build/run/latest)")
-    ap.add_argument("--cameras", default=os.path.join(paths.ROOT, "config", "cameras.ini"),
-                    help="the daemon's nominal calibration (default config/cameras.ini)")
+    req.add_cameras_arg(ap, "the daemon's nominal calibration")
     ap.add_argument("--tracker-config", default=os.path.join(paths.ROOT, "config", "tracker.ini"),
                     help="the tracker's config (its corners and [acquire] names)")
     ap.add_argument("--from-truth", action="store_true",

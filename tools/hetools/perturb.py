@@ -38,6 +38,24 @@ def _nonneg(text):
     return v
 
 
+# WHAT: the sim_control_t command and its fields from the parsed arguments (the rest stay at
+# camera -1 and zeros)
+COMMANDS = {
+    "move": ("CMD_MOVE_CAMERA", lambda a: dict(camera=a.camera, dp_mm=list(a.dp),
+                                               drot_rad=[math.radians(x) for x in a.rot])),
+    "reset": ("CMD_RESET_CAMERAS", lambda a: {}),
+    "occlude": ("CMD_OCCLUDE", lambda a: dict(camera=a.camera, rect_px=list(a.rect),
+                                              value=a.grey)),
+    "clear": ("CMD_CLEAR_OCCLUSION", lambda a: dict(camera=a.camera)),
+    "noise": ("CMD_SET_NOISE", lambda a: dict(value=a.sigma)),
+    "freeze": ("CMD_FREEZE_ARM", lambda a: dict(value=a.seconds)),
+    "unfreeze": ("CMD_UNFREEZE_ARM", lambda a: {}),
+    "backlash": ("CMD_SET_BACKLASH", lambda a: dict(value=math.radians(a.deg))),
+    "delay": ("CMD_SET_DELAY", lambda a: dict(value=float(a.frames))),
+    "truth": ("CMD_SET_TRUTH", lambda a: dict(value=1.0 if a.state == "on" else 0.0)),
+}
+
+
 def build(h, a):
     """The sim_control_t for the parsed arguments a."""
     C = h.sim_control_t
@@ -49,38 +67,10 @@ def build(h, a):
     m.drot_rad = [0.0, 0.0, 0.0]
     m.rect_px = [0, 0, 0, 0]
     m.value = 0.0
-    if a.what == "move":
-        m.command = C.CMD_MOVE_CAMERA
-        m.camera = a.camera
-        m.dp_mm = list(a.dp)
-        m.drot_rad = [math.radians(x) for x in a.rot]
-    elif a.what == "reset":
-        m.command = C.CMD_RESET_CAMERAS
-    elif a.what == "occlude":
-        m.command = C.CMD_OCCLUDE
-        m.camera = a.camera
-        m.rect_px = list(a.rect)
-        m.value = a.grey
-    elif a.what == "clear":
-        m.command = C.CMD_CLEAR_OCCLUSION
-        m.camera = a.camera
-    elif a.what == "noise":
-        m.command = C.CMD_SET_NOISE
-        m.value = a.sigma
-    elif a.what == "freeze":
-        m.command = C.CMD_FREEZE_ARM
-        m.value = a.seconds
-    elif a.what == "unfreeze":
-        m.command = C.CMD_UNFREEZE_ARM
-    elif a.what == "backlash":
-        m.command = C.CMD_SET_BACKLASH
-        m.value = math.radians(a.deg)
-    elif a.what == "delay":
-        m.command = C.CMD_SET_DELAY
-        m.value = float(a.frames)
-    elif a.what == "truth":
-        m.command = C.CMD_SET_TRUTH
-        m.value = 1.0 if a.state == "on" else 0.0
+    name, fields = COMMANDS[a.what]
+    m.command = getattr(C, name)
+    for k, v in fields(a).items():
+        setattr(m, k, v)
     return m
 
 

@@ -113,6 +113,16 @@ def _note(ax, text):
             color="0.35", wrap=True)
 
 
+def _save(plt, fig, title, path, grid=()):
+    """Grids the axes in grid, titles the figure and writes it to path (PNG, 100 dpi)."""
+    for ax in grid:
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def plot_path(plt, data, out, title):
     fig, axes = plt.subplots(1, 2, figsize=(11, 5))
     arm, truth, tgt = data["ARM_STATE"], data["SIM_TRUTH"], data["TARGET_POINTS"]
@@ -139,10 +149,7 @@ def plot_path(plt, data, out, title):
         ax.grid(True, alpha=0.3)
     axes[0].set_title("x/y projection")
     axes[1].set_title("y/z projection")
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "path.png"), dpi=100)
-    plt.close(fig)
+    _save(plt, fig, title, os.path.join(out, "path.png"))
 
 
 def plot_motion(plt, data, out, title):
@@ -167,8 +174,7 @@ def plot_motion(plt, data, out, title):
         a1b.legend(fontsize=8, loc="upper right")
     else:
         _note(a1, "no TWIST or ARM_STATE in this log: no velocities")
-    a1.set_ylabel("mm/s")
-    a1.set_title("velocity magnitudes")
+    a1.set(ylabel="mm/s", title="velocity magnitudes")
     if arm or truth:
         for k, name in enumerate("xyz"):
             if arm:
@@ -179,15 +185,8 @@ def plot_motion(plt, data, out, title):
         a2.legend(fontsize=8, ncol=3)
     else:
         _note(a2, "no ARM_STATE or SIM_TRUTH in this log: no positions")
-    a2.set_ylabel("mm (world)")
-    a2.set_xlabel("time (s)")
-    a2.set_title("Cartesian positions of the tool")
-    for ax in (a1, a2):
-        ax.grid(True, alpha=0.3)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "motion.png"), dpi=100)
-    plt.close(fig)
+    a2.set(ylabel="mm (world)", xlabel="time (s)", title="Cartesian positions of the tool")
+    _save(plt, fig, title, os.path.join(out, "motion.png"), grid=(a1, a2))
 
 
 def plot_error(plt, data, out, title):
@@ -211,14 +210,8 @@ def plot_error(plt, data, out, title):
         ax2.legend(fontsize=8, loc="upper right")
     else:
         _note(ax, "no STATUS in this log: no error norm")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("|e|")
-    ax.set_title("error norm (STATUS)")
-    ax.grid(True, alpha=0.3)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "error.png"), dpi=100)
-    plt.close(fig)
+    ax.set(xlabel="time (s)", ylabel="|e|", title="error norm (STATUS)")
+    _save(plt, fig, title, os.path.join(out, "error.png"), grid=(ax,))
 
 
 def plot_truth(plt, data, out, title):
@@ -238,17 +231,9 @@ def plot_truth(plt, data, out, title):
     else:
         _note(a1, "no SIM_TRUTH in this log: no true positions")
         _note(a2, "no SIM_TRUTH in this log")
-    a1.set_ylabel("mm (world)")
-    a1.set_title("true tool position (SIM_TRUTH)")
-    a2.set_ylabel("mm")
-    a2.set_xlabel("time (s)")
-    a2.set_title("closest true tool corner to a true target corner")
-    for ax in (a1, a2):
-        ax.grid(True, alpha=0.3)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "truth.png"), dpi=100)
-    plt.close(fig)
+    a1.set(ylabel="mm (world)", title="true tool position (SIM_TRUTH)")
+    a2.set(ylabel="mm", xlabel="time (s)", title="closest true tool corner to a true target corner")
+    _save(plt, fig, title, os.path.join(out, "truth.png"), grid=(a1, a2))
 
 
 def summary(data, counts, notes, path):

@@ -443,36 +443,58 @@ class Supervisor:
     # ---- the loop --------------------------------------------------------------------------
     def tick(self, now):
         for c in self.children:
-            pol = c.spec.policy
             if self.shutting_down and c.state != STOPPING:
                 continue
-            if c.state == STARTING:
-                if not c.spec.heartbeat and now - c.t_start >= 0.5:
-                    c.state, c.t_ready, c.message = READY, now, "running (no heartbeat)"
-                    self.event(f"{c.spec.name} pid {c.pid} running (no heartbeat configured)")
-                elif c.spec.heartbeat and now - c.t_start > pol.ready_timeout_s:
-                    self.begin_stop(c, "notready", f"no heartbeat within "
-                                                   f"{pol.ready_timeout_s:g} s of the start")
-            elif c.state == READY:
-                if c.spec.heartbeat and now - c.t_hb > pol.hang_timeout_s:
-                    self.begin_stop(c, "hang", f"hung: no heartbeat for {now - c.t_hb:.1f} s")
-                elif c.streak and now - c.t_ready > pol.backoff_reset_s:
-                    c.streak = 0
-            elif c.state == STOPPING:
-                if not c.t_kill and (self.kill_now or now - c.t_stop > pol.stop_grace_s):
-                    c.t_kill = now
-                    victims = self.kill_tree(c)
-                    c.write_line("supervisor", f"SIGKILL to process group {c.pid} and "
-                                               f"descendants {sorted(victims)}")
-                    self.event(f"{c.spec.name} pid {c.pid} did not stop within "
-                               f"{pol.stop_grace_s:g} s: SIGKILL", "warn")
-            elif c.state == BACKOFF and not self.shutting_down:
-                if now >= c.t_restart:
-                    c.restarts += 1
-                    self.spawn(c)
+            self.tick_child(c, now)
         if self.shutting_down:
             return
-        # start sequence: each enabled process once the previous one is ready (or down)
+        self.start_sequence()
+        if self.headless and self.required_down():
+            return
+        if self.duration is not None and now - self.t_loop > self.duration:
+            self.begin_shutdown(f"--duration {self.duration:g} s elapsed")
+
+    def tick_child(self, c, now):
+        """One child's timers: ready, heartbeat, stop grace, restart."""
+        if c.state == STARTING:
+            self.tick_starting(c, now)
+        elif c.state == READY:
+            self.tick_ready(c, now)
+        elif c.state == STOPPING:
+            self.tick_stopping(c, now)
+        elif c.state == BACKOFF and not self.shutting_down:
+            if now >= c.t_restart:
+                c.restarts += 1
+                self.spawn(c)
+
+    def tick_starting(self, c, now):
+        pol = c.spec.policy
+        if not c.spec.heartbeat and now - c.t_start >= 0.5:
+            c.state, c.t_ready, c.message = READY, now, "running (no heartbeat)"
+            self.event(f"{c.spec.name} pid {c.pid} running (no heartbeat configured)")
+        elif c.spec.heartbeat and now - c.t_start > pol.ready_timeout_s:
+            self.begin_stop(c, "notready", f"no heartbeat within "
+                                           f"{pol.ready_timeout_s:g} s of the start")
+
+    def tick_ready(self, c, now):
+        pol = c.spec.policy
+        if c.spec.heartbeat and now - c.t_hb > pol.hang_timeout_s:
+            self.begin_stop(c, "hang", f"hung: no heartbeat for {now - c.t_hb:.1f} s")
+        elif c.streak and now - c.t_ready > pol.backoff_reset_s:
+            c.streak = 0
+
+    def tick_stopping(self, c, now):
+        pol = c.spec.policy
+        if not c.t_kill and (self.kill_now or now - c.t_stop > pol.stop_grace_s):
+            c.t_kill = now
+            victims = self.kill_tree(c)
+            c.write_line("supervisor", f"SIGKILL to process group {c.pid} and "
+                                       f"descendants {sorted(victims)}")
+            self.event(f"{c.spec.name} pid {c.pid} did not stop within "
+                       f"{pol.stop_grace_s:g} s: SIGKILL", "warn")
+
+    def start_sequence(self):
+        """Starts each enabled process once the previous one is ready (or down)."""
         while self.seq_i < len(self.seq):
             c = self.seq[self.seq_i]
             if c.state == STOPPED and not c.running and c not in self.order:
@@ -481,15 +503,16 @@ class Supervisor:
                 self.seq_i += 1
                 continue
             break
-        if self.headless:
-            for c in self.children:
-                if c.spec.required and c.spec.enabled and c.state in (FAILED, EXITED):
-                    self.exit_code = EXIT_REQUIRED
-                    self.begin_shutdown(f"required process {c.spec.name} cannot be kept up: "
-                                        f"{c.message}")
-                    return
-        if self.duration is not None and now - self.t_loop > self.duration:
-            self.begin_shutdown(f"--duration {self.duration:g} s elapsed")
+
+    def required_down(self):
+        """Headless: a required process that cannot be kept up shuts the system down (True)."""
+        for c in self.children:
+            if c.spec.required and c.spec.enabled and c.state in (FAILED, EXITED):
+                self.exit_code = EXIT_REQUIRED
+                self.begin_shutdown(f"required process {c.spec.name} cannot be kept up: "
+                                    f"{c.message}")
+                return True
+        return False
 
     def begin_shutdown(self, reason):
         if self.shutting_down:

@@ -102,6 +102,78 @@ def cut_tracker(evs, frames):
     return keep, f"frames {seqs[0]}..{seqs[-1]}"
 
 
+def start_system(port, run_dir, out):
+    """The supervisor with config/system.ini on its own port, output to out."""
+    env = dict(os.environ, PYTHONPATH=os.path.join(paths.ROOT, "tools"))
+    dargs = "--lcm-url {lcm_url}" + "".join(f" --set {x}" for x in DAEMON_SET)
+    return subprocess.Popen([sys.executable, "-m", "hetools", "up", "--headless", "--port",
+                             str(port), "--run-dir", run_dir,
+                             # images on the bus, so that one logger sees them in order with
+                             # the commands and FEATURES
+                             "--set", "lcm.images_port=0",
+                             "--set", f"process.handeyed.args={dargs}"], stdout=out,
+                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env)
+
+
+def wait_ready(sup, run_dir):
+    """Until every enabled process is READY (40 s at most)."""
+    from hetools import rundir
+    end = time.monotonic() + 40
+    while time.monotonic() < end:
+        st = rundir.read_status(run_dir)
+        if st and all(p["state"] == "READY" for p in st["processes"] if p["enabled"]):
+            return
+        if sup.poll() is not None:
+            raise RuntimeError(f"the supervisor exited {sup.returncode}")
+        time.sleep(0.2)
+    raise RuntimeError("the system did not come up in 40 s")
+
+
+def record_tracker(a, url, tmp):
+    """The tracker's log: the corners re-placed while the arm moves, then a few frames."""
+    goals = [("target.tr", "tool.bl"), ("target.tl", "tool.br")]
+    for attempt in range(a.tries):
+        p, s_ = goals[attempt % 2]
+        tool("position", "--lcm-url", url, "--p", p, "--s", s_)
+        time.sleep(0.7)
+        tlog = os.path.join(tmp, f"tracker{attempt}.lcmlog")
+        lg = record.start(tlog, url, TRACKER_CHANNELS)
+        try:
+            time.sleep(0.5)
+            tool("init-tracker", "--lcm-url", url)
+            time.sleep(0.2 + a.frames / 20.0 + 0.5)
+        finally:
+            record.stop(lg)
+        tool("stop", "--lcm-url", url)
+        keep, why = cut_tracker(events(tlog), a.frames)
+        if keep is not None:
+            cut = os.path.join(tmp, "tracker.lcmlog")
+            write(cut, keep)
+            dst = os.path.join(a.out, "tracker.lcmlog.gz")
+            with open(cut, "rb") as fi, gzip.GzipFile(dst, "wb", mtime=0) as fo:
+                shutil.copyfileobj(fi, fo)
+            log(f"tracker.lcmlog.gz: {why}, {os.path.getsize(dst)} bytes")
+            return
+        log(f"tracker window refused ({why}); again")
+    raise RuntimeError(f"no usable tracker window in {a.tries} tries")
+
+
+def record_daemon(a, url, tmp):
+    """The daemon's log: config/tasks/point.task to DONE (from where the arm stopped): its
+    setpoint change goes out as TRACKER_COMMAND, the tool corner goes above target.tr."""
+    dlog = os.path.join(tmp, "daemon.lcmlog")
+    lg = record.start(dlog, url, DAEMON_CHANNELS)
+    try:
+        time.sleep(0.5)
+        tool("run", "--lcm-url", url, os.path.join(paths.ROOT, "config", "tasks", "point.task"),
+             "--wait-timeout", "60")
+        time.sleep(0.5)
+    finally:
+        record.stop(lg)
+    shutil.copyfile(dlog, os.path.join(a.out, "daemon.lcmlog"))
+    log(f"daemon.lcmlog: {os.path.getsize(dlog)} bytes")
+
+
 def main(argv):
     ap = argparse.ArgumentParser(prog="tools/handeye record-testdata", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -116,74 +188,17 @@ def main(argv):
     run_dir = os.path.join(tmp, "run")
     os.makedirs(run_dir)
     out = open(os.path.join(tmp, "up.out"), "w")
-    env = dict(os.environ, PYTHONPATH=os.path.join(paths.ROOT, "tools"))
-    dargs = "--lcm-url {lcm_url}" + "".join(f" --set {x}" for x in DAEMON_SET)
-    sup = subprocess.Popen([sys.executable, "-m", "hetools", "up", "--headless", "--port",
-                            str(a.port), "--run-dir", run_dir,
-                            # images on the bus, so that one logger sees them in order with
-                            # the commands and FEATURES
-                            "--set", "lcm.images_port=0",
-                            "--set", f"process.handeyed.args={dargs}"], stdout=out,
-                           stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env)
+    sup = start_system(a.port, run_dir, out)
     rc = 1
-    lg = None
     try:
-        from hetools import rundir
-        end = time.monotonic() + 40
-        while time.monotonic() < end:
-            st = rundir.read_status(run_dir)
-            if st and all(p["state"] == "READY" for p in st["processes"] if p["enabled"]):
-                break
-            if sup.poll() is not None:
-                raise RuntimeError(f"the supervisor exited {sup.returncode}")
-            time.sleep(0.2)
-        else:
-            raise RuntimeError("the system did not come up in 40 s")
+        wait_ready(sup, run_dir)
         log(tool("init-tracker", "--lcm-url", url).strip())
         time.sleep(1.0)
-
-        # the tracker's log: the corners re-placed while the arm moves, then a few frames
-        goals = [("target.tr", "tool.bl"), ("target.tl", "tool.br")]
-        for attempt in range(a.tries):
-            p, s_ = goals[attempt % 2]
-            tool("position", "--lcm-url", url, "--p", p, "--s", s_)
-            time.sleep(0.7)
-            tlog = os.path.join(tmp, f"tracker{attempt}.lcmlog")
-            lg = record.start(tlog, url, TRACKER_CHANNELS)
-            time.sleep(0.5)
-            tool("init-tracker", "--lcm-url", url)
-            time.sleep(0.2 + a.frames / 20.0 + 0.5)
-            record.stop(lg)
-            tool("stop", "--lcm-url", url)
-            keep, why = cut_tracker(events(tlog), a.frames)
-            if keep is not None:
-                cut = os.path.join(tmp, "tracker.lcmlog")
-                write(cut, keep)
-                dst = os.path.join(a.out, "tracker.lcmlog.gz")
-                with open(cut, "rb") as fi, gzip.GzipFile(dst, "wb", mtime=0) as fo:
-                    shutil.copyfileobj(fi, fo)
-                log(f"tracker.lcmlog.gz: {why}, {os.path.getsize(dst)} bytes")
-                break
-            log(f"tracker window refused ({why}); again")
-        else:
-            raise RuntimeError(f"no usable tracker window in {a.tries} tries")
+        record_tracker(a, url, tmp)
         time.sleep(0.5)
-
-        # the daemon's log: config/tasks/point.task to DONE (from where the arm stopped): its
-        # setpoint change goes out as TRACKER_COMMAND, the tool corner goes above target.tr
-        dlog = os.path.join(tmp, "daemon.lcmlog")
-        lg = record.start(dlog, url, DAEMON_CHANNELS)
-        time.sleep(0.5)
-        tool("run", "--lcm-url", url, os.path.join(paths.ROOT, "config", "tasks", "point.task"),
-             "--wait-timeout", "60")
-        time.sleep(0.5)
-        record.stop(lg)
-        shutil.copyfile(dlog, os.path.join(a.out, "daemon.lcmlog"))
-        log(f"daemon.lcmlog: {os.path.getsize(dlog)} bytes")
+        record_daemon(a, url, tmp)
         rc = 0
     finally:
-        if lg is not None:
-            record.stop(lg)
         if sup.poll() is None:
             sup.terminate()
             try:

@@ -8,10 +8,11 @@ on HANDEYE_ACK (hetools.command); no answer within --ack-timeout exits 3, a refu
 (or a task or move is DONE), 1 on FAULT, REJECTED or FAILED, 3 when STATUS stops answering.
 """
 import argparse
+import os
 import re
 import sys
 
-from hetools import channels, command, lcmutil, rundir
+from hetools import channels, command, lcmutil, paths, rundir
 
 NAME_RE = re.compile(r"^[A-Za-z0-9_.:-]{1,63}$")
 
@@ -48,21 +49,23 @@ def _name(text):
     return text
 
 
-def _nonneg(text):
+def _parse(text, conv, what):
+    """conv(text), or an argparse error "'text' is not <what>"."""
     try:
-        v = float(text)
+        return conv(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+        raise argparse.ArgumentTypeError(f"'{text}' is not {what}") from None
+
+
+def _nonneg(text):
+    v = _parse(text, float, "a number")
     if not (v >= 0 and v < float("inf")):
         raise argparse.ArgumentTypeError(f"{text} must be finite and >= 0")
     return v
 
 
 def _id(text):
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+    v = _parse(text, int, "an integer")
     if not 0 < v < 2 ** 31:
         raise argparse.ArgumentTypeError(f"{v}: a request id must be in 1..2^31-1")
     return v
@@ -72,6 +75,12 @@ def add_bus_args(ap):
     ap.add_argument("--lcm-url", help="LCM URL (default: the running supervisor's, else "
                                       "$LCM_DEFAULT_URL, else config/system.ini's)")
     ap.add_argument("--prefix", help="channel prefix (default: the system's)")
+
+
+def add_cameras_arg(ap, what):
+    """--cameras FILE, default config/cameras.ini; what says which calibration it is."""
+    ap.add_argument("--cameras", default=os.path.join(paths.ROOT, "config", "cameras.ini"),
+                    help=f"{what} (default config/cameras.ini)")
 
 
 def add_wait_args(ap, default_wait=False, default_timeout=120.0):
