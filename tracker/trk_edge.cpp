@@ -17,6 +17,11 @@ struct View {
   int smax() const { return rows ? img.width : img.height; }
   int lmax() const { return rows ? img.height : img.width; }
   int get(int s, int l) const { return rows ? img.at(s, l) : img.at(l, s); }
+  // derivative across the edge at (k, l): two pixels each side
+  int grad(int k, int l) const
+  {
+    return get(k + 1, l) + get(k + 2, l) - get(k - 1, l) - get(k - 2, l);
+  }
 };
 
 struct Sample {
@@ -156,12 +161,6 @@ struct Scan {
   }
 };
 
-// Derivative across the edge at (k, l): two pixels each side.
-int grad(const View &v, int k, int l)
-{
-  return v.get(k + 1, l) + v.get(k + 2, l) - v.get(k - 1, l) - v.get(k - 2, l);
-}
-
 // Pass 1: the strongest derivative in each row of the search window. Fills sm and the sign
 // of each derivative in gsg; *nrows counts the rows scanned. Returns the samples found.
 int scan_rows(const Scan &sc, const EdgeParams &p, Sample *sm, int *gsg, int *nrows)
@@ -177,13 +176,13 @@ int scan_rows(const Scan &sc, const EdgeParams &p, Sample *sm, int *gsg, int *nr
     int ka = std::max(kc - sc.R, sc.margin), kb = std::min(kc + sc.R, v.smax() - 1 - sc.margin);
     int best = 0, bk = -1;
     for (int k = ka; k <= kb; k++) {
-      int g = grad(v, k, l);
+      int g = v.grad(k, l);
       int score = sc.pol_s ? sc.pol_s * g : std::abs(g);
       if (score > best) best = score, bk = k;
     }
     if (bk < 0 || best < p.min_contrast) continue;
     sm[n] = {l, bk - sc.hw, bk + sc.hw, 0.0};
-    gsg[n] = grad(v, bk, l) > 0 ? 1 : -1;
+    gsg[n] = v.grad(bk, l) > 0 ? 1 : -1;
     n++;
   }
   return n;
@@ -216,7 +215,7 @@ int resample(const Scan &sc, const EdgeParams &p, const LineFit &f, Sample *sm)
     int k = (int)std::lround(s);
     int ka = (int)std::lround(s - hb - sc.wpad), kb = (int)std::lround(s + hb + sc.wpad);
     if (ka < sc.margin - 1 || kb > v.smax() - sc.margin) continue;
-    if (sc.pol_s * grad(v, k, l) < p.min_contrast) continue;
+    if (sc.pol_s * v.grad(k, l) < p.min_contrast) continue;
     sm[m++] = {l, ka, kb, 0.0};
   }
   return m;
