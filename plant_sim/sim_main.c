@@ -116,6 +116,7 @@ typedef struct {
   char ch_twist[HE_CHANNEL_NAME_MAX], ch_ctl[HE_CHANNEL_NAME_MAX], ch_state[HE_CHANNEL_NAME_MAX],
       ch_truth[HE_CHANNEL_NAME_MAX], ch_img[HE_CHANNEL_NAME_MAX];
   bool render;
+  bool wall_clock;   /* real time (speed 1): message stamps follow the wall clock */
   frame_t ring[SIM_MAX_DELAY_FRAMES + 1];
   int64_t next_state, next_truth, next_img;
   int64_t state_seq, truth_seq, img_seq, last_img_seq, frames_rendered;
@@ -264,6 +265,17 @@ static void on_step(he_loop_t *l, const he_loop_fire_t *f, void *user)
     sim_world_set_start_utime(p->w, sim_world_utime(p->w) - sim_world_time_us(p->w) + f->late_us);
     he_warn("fell %.0f ms behind real time: resuming from now", f->late_us / 1e3);
   }
+  if (p->wall_clock) {
+    /* A paused virtual machine can step the wall clock on resume while the monotonic clock
+     * (the loop's) saw no gap: stamps would then lag the wall clock for good, and every frame
+     * would be stale to the daemon. A camera stamps with the wall clock; so does the plant. */
+    int64_t drift = he_utime_now() - sim_world_utime(p->w);
+    if (drift > SIM_RESYNC_US || drift < -SIM_RESYNC_US) {
+      sim_world_set_start_utime(p->w, sim_world_utime(p->w) - sim_world_time_us(p->w) + drift);
+      he_warn("wall clock stepped %.0f ms against the simulation clock: stamps follow it",
+              drift / 1e3);
+    }
+  }
   if (he_lcm_drain(p->lcm) < 0) {   /* a step sees every twist that arrived before it */
     he_error("LCM receive failed");
     he_loop_stop(l, -1);
@@ -307,6 +319,7 @@ static int plant_run(plant_t *p, double speed)
   int rc = -1;
   he_loop_t *l = he_loop_create(NULL);
   int64_t period = sim_world_control_period_us(p->w);
+  p->wall_clock = speed == 1.0;
   he_loop_timer_cfg_t step = {.period_us = speed > 0 ? llround((double)period / speed) : 0,
                               .catch_up = true, .resync_us = speed > 0 ? SIM_RESYNC_US : 0};
   he_loop_timer_cfg_t hb = {.period_us = HE_HEARTBEAT_PERIOD_US};
