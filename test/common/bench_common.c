@@ -31,6 +31,41 @@ static double median(double *v, int n)
 #define RUNS_MAX 5000
 static double t[RUNS_MAX];
 
+/* One decode + cleanup of buf[0..len); returns he_decode_<type>'s code (why: the reason). */
+typedef int (*decode_fn)(const void *buf, size_t len, char *why, size_t whylen);
+
+static int dec_features(const void *buf, size_t len, char *why, size_t whylen)
+{
+  handeye_features_t o;
+  int rc = he_decode_features(buf, len, &o, why, whylen);
+  if (rc == 0) handeye_features_t_decode_cleanup(&o);
+  return rc;
+}
+
+static int dec_stereo(const void *buf, size_t len, char *why, size_t whylen)
+{
+  handeye_stereo_image_t o;
+  int rc = he_decode_stereo_image(buf, len, &o, why, whylen);
+  if (rc == 0) handeye_stereo_image_t_decode_cleanup(&o);
+  return rc;
+}
+
+/* Times runs decodes of buf[0..len) into t[]. Returns 0, or 1 (the reason printed) when one
+ * fails. */
+static int time_decodes(decode_fn dec, const void *buf, int len, int runs, const char *what)
+{
+  char why[256];
+  for (int r = 0; r < runs; r++) {
+    double t0 = now_us();
+    if (dec(buf, (size_t)len, why, sizeof why) != 0) {
+      fprintf(stderr, "bench_common: %s decode failed: %s\n", what, why);
+      return 1;
+    }
+    t[r] = now_us() - t0;
+  }
+  return 0;
+}
+
 static int bench_features(void)
 {
   enum { N = 32 };
@@ -55,18 +90,8 @@ static int bench_features(void)
   int len = handeye_features_t_encoded_size(&m);
   void *buf = malloc((size_t)len);
   handeye_features_t_encode(buf, 0, len, &m);
-  char why[256];
   int runs = RUNS_MAX;
-  for (int r = 0; r < runs; r++) {
-    handeye_features_t o;
-    double t0 = now_us();
-    if (he_decode_features(buf, (size_t)len, &o, why, sizeof why) != 0) {
-      fprintf(stderr, "bench_common: features decode failed: %s\n", why);
-      return 1;
-    }
-    handeye_features_t_decode_cleanup(&o);
-    t[r] = now_us() - t0;
-  }
+  if (time_decodes(dec_features, buf, len, runs, "features") != 0) return 1;
   printf("BENCH common.decode_validate_features32_us_median %.2f us\n", median(t, runs));
   printf("BENCH common.features32_payload_bytes %d bytes\n", len);
   free(buf);
@@ -88,18 +113,8 @@ static int bench_stereo(void)
   int len = handeye_stereo_image_t_encoded_size(&m);
   void *buf = malloc((size_t)len);
   handeye_stereo_image_t_encode(buf, 0, len, &m);
-  char why[256];
   int runs = 1000;
-  for (int r = 0; r < runs; r++) {
-    handeye_stereo_image_t o;
-    double t0 = now_us();
-    if (he_decode_stereo_image(buf, (size_t)len, &o, why, sizeof why) != 0) {
-      fprintf(stderr, "bench_common: stereo decode failed: %s\n", why);
-      return 1;
-    }
-    handeye_stereo_image_t_decode_cleanup(&o);
-    t[r] = now_us() - t0;
-  }
+  if (time_decodes(dec_stereo, buf, len, runs, "stereo") != 0) return 1;
   printf("BENCH common.decode_validate_stereo640x480_us_median %.1f us\n", median(t, runs));
   free(buf);
   free(px[0]);

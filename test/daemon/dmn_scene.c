@@ -163,6 +163,16 @@ void sc_robot_step(sc_scene_t *s, const double v[3], const double w[3], const do
   sc_tool_move(s, r, a, t);
 }
 
+void sc_pose_request(handeye_skill_request_t *q)
+{
+  q->skill = HANDEYE_SKILL_REQUEST_T_SKILL_POSE;
+  q->p = "target.p";
+  q->s = "target.s";
+  q->t = "target.t";
+  q->l = "tool.l";
+  q->m = "tool.m";
+}
+
 void sc_arm_state(const sc_scene_t *s, handeye_arm_state_t *m, int64_t utime, int64_t seq,
                   bool move_done, int64_t last_twist_utime)
 {

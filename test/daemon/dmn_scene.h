@@ -8,6 +8,7 @@
 
 #include "lcmtypes/handeye_arm_state_t.h"
 #include "lcmtypes/handeye_features_t.h"
+#include "lcmtypes/handeye_skill_request_t.h"
 #include "lcmtypes/handeye_twist_t.h"
 #include "vs.h"
 
@@ -74,6 +75,10 @@ void sc_tool_move(sc_scene_t *s, const double r[3], const double c[3], const dou
  * corner named tool_point. s->rig is left as it is (load it first). Returns 0, or -1 when a
  * name does not fit. */
 int sc_pose_lab(sc_scene_t *s, const double r[3], const double t[3], const char *tool_point);
+
+/* q asks for the pose skill on sc_pose_lab's names: p, s, t = target.p, target.s, target.t;
+ * l, m = tool.l, tool.m (the rest of q as it is). */
+void sc_pose_request(handeye_skill_request_t *q);
 
 /* An arm state with the tool origin at tool point 0. */
 void sc_arm_state(const sc_scene_t *s, handeye_arm_state_t *m, int64_t utime, int64_t seq,

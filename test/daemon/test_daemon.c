@@ -684,30 +684,26 @@ START_TEST(test_safety__stale_hold_arm_then_lost_feature)
 }
 END_TEST
 
-START_TEST(test_safety__workspace)
-{
-  start_position();
-  sc.tool[0][2] = 800;             /* above workspace_max_mm z = 700 */
-  feed();
-  expect_fault_now(FT(WORKSPACE), "outside the workspace");
-}
-END_TEST
+/* A position task, then one feature update past a safety bound: FAULT now, zero twist. */
+static void sf_workspace(void) { sc.tool[0][2] = 800; }  /* above workspace_max_mm z = 700 */
+static void sf_singular(void) { ctl.set.c.sigma_min = 1e6; }
+static void sf_ill_conditioned(void) { ctl.set.c.cond_max = 1.0001; }
+static const struct {
+  void (*set)(void);
+  int16_t fault;
+  const char *why;
+} safety_bounds[] = {
+    {sf_workspace, FT(WORKSPACE), "outside the workspace"},
+    {sf_singular, FT(SINGULAR), "singular"},
+    {sf_ill_conditioned, FT(ILL_CONDITIONED), "cond(J)"},
+};
 
-START_TEST(test_safety__singular)
+START_TEST(test_safety__bound_faults)
 {
   start_position();
-  ctl.set.c.sigma_min = 1e6;
+  safety_bounds[_i].set();
   feed();
-  expect_fault_now(FT(SINGULAR), "singular");
-}
-END_TEST
-
-START_TEST(test_safety__ill_conditioned)
-{
-  start_position();
-  ctl.set.c.cond_max = 1.0001;
-  feed();
-  expect_fault_now(FT(ILL_CONDITIONED), "cond(J)");
+  expect_fault_now(safety_bounds[_i].fault, safety_bounds[_i].why);
 }
 END_TEST
 
@@ -1173,12 +1169,7 @@ START_TEST(test_skills__pose_with_appendix_b_approach)
   sc_tool_move(&sc, r, sc.tool[0], t);
   feed();
   handeye_skill_request_t q = position_request(31, "", "");
-  q.skill = RQ(SKILL_POSE);
-  q.p = "target.p";
-  q.s = "target.s";
-  q.t = "target.t";
-  q.l = "tool.l";
-  q.m = "tool.m";
+  sc_pose_request(&q);
   q.approach = 1;
   q.tolerance_px = 0.05;
   q.dwell_s = 0.2;
@@ -1284,6 +1275,8 @@ static const he_check_opts_t mq_opts = {mq_setup, mq_teardown, 0};
 #define CTL (&ctl_opts)
 #define CTL_TEARDOWN (&ctl_teardown_opts)
 #define CTL_LOOP5 (&ctl_loop5_opts)
+static const he_check_opts_t ctl_loop_bounds_opts = {ctl_setup, ctl_teardown, HE_NCASES(safety_bounds)};
+#define CTL_LOOP_BOUNDS (&ctl_loop_bounds_opts)
 #define MQ (&mq_opts)
 
 static void mq_round(void)
@@ -1368,9 +1361,7 @@ void he_check_suites(SRunner *sr)
       {"daemon", "safety_hold_resumes", test_safety__stale_hold_resumes_on_fresh_features, 30, CTL_TEARDOWN},
       {"daemon", "safety_hold_runs_out", test_safety__stale_hold_runs_out_and_latches, 30, CTL_TEARDOWN},
       {"daemon", "safety_hold_arm_lost", test_safety__stale_hold_arm_then_lost_feature, 30, CTL_TEARDOWN},
-      {"daemon", "safety_workspace", test_safety__workspace, 30, CTL},
-      {"daemon", "safety_singular", test_safety__singular, 30, CTL},
-      {"daemon", "safety_ill_conditioned", test_safety__ill_conditioned, 30, CTL},
+      {"daemon", "safety_bounds", test_safety__bound_faults, 30, CTL_LOOP_BOUNDS},
       {"daemon", "safety_nonfinite", test_safety__nonfinite, 30, CTL},
       {"daemon", "safety_shutdown", test_safety__shutdown, 30, CTL},
       {"daemon", "safety_malformed_request", test_safety__malformed_request_stops, 30, CTL},

@@ -458,22 +458,30 @@ END_TEST
 static const char *ovloop[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
                                "safety.feature_stale_frames=20", "safety.arm_stale_ms=1000"};
 
+/* The daemon started on port (ovloop), three world ticks, then r with k1 2.5, tolerance 0.02 px,
+ * dwell 0.3 s: CONVERGED within max_ticks ticks of 50 ms. Returns the ticks it took. */
+static int run_to_converged(int port, handeye_skill_request_t *r, int max_ticks)
+{
+  start_daemon(port, ovloop, 4);
+  for (int i = 0; i < 3; i++) world_tick(50000, true);
+  r->k1 = 2.5;
+  r->tolerance_px = 0.02;
+  r->dwell_s = 0.3;
+  request(r);
+  int i;
+  for (i = 0; i < max_ticks && status.state != ST(CONVERGED); i++) world_tick(50000, true);
+  ck_assert_msg(status.state == ST(CONVERGED), "state %d after %d ticks: %s (error %.3f px)",
+                status.state, i, status.message, status.error_px);
+  return i;
+}
+
 static double converge_position(int port, double shift_mm, double rot_deg)
 {
   position_scene(shift_mm, rot_deg);
-  start_daemon(port, ovloop, 4);
-  for (int i = 0; i < 3; i++) world_tick(50000, true);
   handeye_skill_request_t r = skill(2, RQ(SKILL_POSITION));
   r.p = "target.tr";
   r.s = "tool.bl";
-  r.k1 = 2.5;
-  r.tolerance_px = 0.02;
-  r.dwell_s = 0.3;
-  request(&r);
-  int i;
-  for (i = 0; i < 200 && status.state != ST(CONVERGED); i++) world_tick(50000, true);
-  ck_assert_msg(status.state == ST(CONVERGED), "state %d after %d ticks: %s (error %.3f px)",
-                status.state, i, status.message, status.error_px);
+  int i = run_to_converged(port, &r, 200);
   double d = sc_dist(sc.tool[0], sc.target[0]);
   fprintf(stderr, "position (camera 1 off by %.0f mm, %.0f deg): %.4f mm after %.2f s\n",
           shift_mm, rot_deg, d, i * 0.05);
@@ -526,22 +534,9 @@ static void converge_pose(int port, double shift_mm, double rot_deg, double *pos
                           double *ang_deg)
 {
   pose_scene(shift_mm, rot_deg);
-  start_daemon(port, ovloop, 4);
-  for (int i = 0; i < 3; i++) world_tick(50000, true);
   handeye_skill_request_t r = skill(3, RQ(SKILL_POSE));
-  r.p = "target.p";
-  r.s = "target.s";
-  r.t = "target.t";
-  r.l = "tool.l";
-  r.m = "tool.m";
-  r.k1 = 2.5;
-  r.tolerance_px = 0.02;
-  r.dwell_s = 0.3;
-  request(&r);
-  int i;
-  for (i = 0; i < 300 && status.state != ST(CONVERGED); i++) world_tick(50000, true);
-  ck_assert_msg(status.state == ST(CONVERGED), "state %d after %d ticks: %s (error %.3f px)",
-                status.state, i, status.message, status.error_px);
+  sc_pose_request(&r);
+  int i = run_to_converged(port, &r, 300);
   double B0[3], C0[3];
   for (int k = 0; k < 3; k++) {
     B0[k] = A0[k] + dL[k];

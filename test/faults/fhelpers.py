@@ -190,29 +190,52 @@ try:
     os.nice(-5)
 except OSError:
     pass
+
+
+def run_delay_s():
+    try:
+        with open("/proc/self/schedstat") as f:
+            return int(f.read().split()[1]) / 1e9
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
 parent = os.getppid()
 while os.getppid() == parent:          # ends with the test, whatever happens to it
-    t0 = time.time()
+    t0, q0 = time.time(), run_delay_s()
     time.sleep(0.005)
-    dt = time.time() - t0 - 0.005
-    if dt > 0.04:
-        print(f"{t0:.4f} {dt:.4f}", flush=True)
+    stall = time.time() - t0 - 0.005 - (run_delay_s() - q0)
+    if stall >= MIN_S:
+        print(f"{t0:.4f} {stall:.4f}", flush=True)
 """
+
+# The freeze rule of the processes' loop (he/loop.h): a stall is a wait that ends later than
+# asked, less the time spent runnable on a run queue (/proc/self/schedstat), so CPU contention
+# is never a freeze; a stall of at least HE_LOOP_FREEZE_MIN_US is a freeze, credited at most
+# HE_LOOP_FREEZE_CAP_US. The processes' own HEARTBEAT counters (`frozen_ms`) follow that rule
+# but count whole runs, not the span a stop time is judged in, so the fault tests use this
+# sleeper with the same rule, and cap the credit within one judged span at FREEZE_TOTAL_CAP_S.
+FREEZE_MIN_S = 0.040
+FREEZE_CAP_S = 0.250
+FREEZE_TOTAL_CAP_S = 0.5
 
 
 class FreezeWatch:
-    """A separate sleeper process (5 ms sleeps) that reports the host's freezes: gaps of more
-    than 40 ms in its own wake-ups. A virtual machine can stall every process at the same
-    moment; the simulated arm does not move while that lasts (plant_sim resumes from the
-    present), so a stop time is judged less the frozen time within it."""
+    """A separate sleeper process (5 ms sleeps) that reports the host's freezes: its wake-ups
+    later than asked by at least FREEZE_MIN_S beyond its own time on a run queue. A virtual
+    machine can stall every process at the same moment; the simulated arm does not move while
+    that lasts (plant_sim resumes from the present), so a stop time is judged less the frozen
+    time within it: each freeze credited at most FREEZE_CAP_S, all of them together at most
+    FREEZE_TOTAL_CAP_S."""
 
     def __init__(self):
-        self.p = subprocess.Popen([sys.executable, "-c", _SLEEPER], stdout=subprocess.PIPE,
+        code = _SLEEPER.replace("MIN_S", repr(FREEZE_MIN_S))
+        self.p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
                                   text=True)
         self.freezes = None
 
     def stop(self):
-        """Ends the sleeper; returns [(wall start s, duration s)]."""
+        """Ends the sleeper; returns [(wall start s, stall s)], the stalls uncapped."""
         if self.freezes is None:
             self.p.terminate()
             out, _ = self.p.communicate(timeout=5)
@@ -221,8 +244,19 @@ class FreezeWatch:
         return self.freezes
 
     def frozen_within(self, t0, t1):
-        """Seconds of [t0, t1] (wall clock) that the host was frozen."""
-        return sum(max(0.0, min(t1, ts + d) - max(t0, ts)) for ts, d in self.stop())
+        """The freeze credit of [t0, t1] (wall clock) in s: the capped freezes' overlap with
+        it, at most FREEZE_TOTAL_CAP_S."""
+        return frozen_credit(self.stop(), t0, t1)
+
+
+def frozen_credit(freezes, t0, t1):
+    """The credit of freezes [(wall start s, stall s)] within [t0, t1]: each stall capped at
+    FREEZE_CAP_S, then its overlap with the span; the sum capped at FREEZE_TOTAL_CAP_S."""
+    total = 0.0
+    for ts, d in freezes:
+        d = min(d, FREEZE_CAP_S)
+        total += max(0.0, min(t1, ts + d) - max(t0, ts))
+    return min(total, FREEZE_TOTAL_CAP_S)
 
 
 def speed(m):

@@ -60,6 +60,20 @@ static vs_calib_problem_t problem(const vs_rig_t *start, const vs_calib_pose_t *
   return p;
 }
 
+/* The true rig's observations of TC_X_T from poses[0..np) (noise_px, rng) into g_obs: the
+ * problem from the nominal rig. */
+static vs_calib_problem_t observed(const vs_calib_pose_t *poses, int np, double noise_px, tl_rng_t *rng) {
+  int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, poses, np, TC_X_T, TC_NPOINT, noise_px, rng);
+  return problem(&g_nom, poses, np, g_obs, no);
+}
+
+/* vs_calib_solve refuses p as unobservable; its verdict printed after what. */
+static void expect_refused(vs_calib_result_t *res, const vs_calib_problem_t *p, const vs_calib_options_t *o,
+                           const char *what) {
+  ck_assert_int_eq(vs_calib_solve(res, p, o), VS_E_UNOBSERVABLE);
+  fprintf(stderr, "%s: %s\n", what, res->verdict);
+}
+
 static double max_abs_diff(const double *a, const double *b, int n) {
   double m = 0;
   for (int k = 0; k < n; k++) m = fmax(m, fabs(a[k] - b[k]));
@@ -442,8 +456,7 @@ static void covariance_scatter(bool intrinsics) {
   for (int seed = 1; seed <= 40; seed++) {
     tl_rng_t rng;
     tl_seed(&rng, (uint64_t)seed * 1000003);  /* streams far apart: no shared draws */
-    int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, pl.pose, pl.npose, TC_X_T, TC_NPOINT, NOISE_PX, &rng);
-    vs_calib_problem_t p = problem(&g_nom, pl.pose, pl.npose, g_obs, no);
+    vs_calib_problem_t p = observed(pl.pose, pl.npose, NOISE_PX, &rng);
     vs_calib_result_t res;
     ck_assert_int_eq(vs_calib_solve(&res, &p, &o), 0);
     for (int i = 0; i < 2; i++) {
@@ -525,13 +538,11 @@ START_TEST(test_calib__poses_on_one_line_refused) {
   }
   tl_rng_t rng;
   tl_seed(&rng, 3000009);
-  int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, g_poses, np, TC_X_T, TC_NPOINT, NOISE_PX, &rng);
-  vs_calib_problem_t p = problem(&g_nom, g_poses, np, g_obs, no);
+  vs_calib_problem_t p = observed(g_poses, np, NOISE_PX, &rng);
   vs_calib_options_t o;
   vs_calib_options_default(&o);
   vs_calib_result_t res;
-  ck_assert_int_eq(vs_calib_solve(&res, &p, &o), VS_E_UNOBSERVABLE);
-  fprintf(stderr, "one line: %s\n", res.verdict);
+  expect_refused(&res, &p, &o, "one line");
   ck_assert_ptr_nonnull(strstr(res.verdict, "tool point offsets are not separable from camera 0 position"));
   ck_assert_ptr_nonnull(strstr(res.verdict, "camera 1 position"));
   ck_assert_ptr_nonnull(strstr(res.verdict, "the poses do not rotate the tool"));
@@ -547,17 +558,14 @@ START_TEST(test_calib__too_few_poses_refused) {
   plan_home(&pl, &pp);
   tl_rng_t rng;
   tl_seed(&rng, 4000012);
-  int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, pl.pose, 5, TC_X_T, TC_NPOINT, NOISE_PX, &rng);
-  vs_calib_problem_t p = problem(&g_nom, pl.pose, 5, g_obs, no);
+  vs_calib_problem_t p = observed(pl.pose, 5, NOISE_PX, &rng);
   vs_calib_options_t o;
   vs_calib_options_default(&o);
   vs_calib_result_t res;
-  ck_assert_int_eq(vs_calib_solve(&res, &p, &o), VS_E_UNOBSERVABLE);
-  fprintf(stderr, "too few: %s\n", res.verdict);
+  expect_refused(&res, &p, &o, "too few");
   ck_assert_ptr_nonnull(strstr(res.verdict, "too few poses: 5 < 6 needed"));
   /* the same 5 poses with a sixth are solved */
-  no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, pl.pose, 6, TC_X_T, TC_NPOINT, NOISE_PX, &rng);
-  p = problem(&g_nom, pl.pose, 6, g_obs, no);
+  p = observed(pl.pose, 6, NOISE_PX, &rng);
   ck_assert_int_eq(vs_calib_solve(&res, &p, &o), 0);
 }
 END_TEST
@@ -574,15 +582,13 @@ START_TEST(test_calib__no_depth_variation_refused_with_intrinsics) {
   }
   tl_rng_t rng;
   tl_seed(&rng, 5000015);
-  int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, g_poses, np, TC_X_T, TC_NPOINT, 0, &rng);
-  vs_calib_problem_t p = problem(&g_nom, g_poses, np, g_obs, no);
+  vs_calib_problem_t p = observed(g_poses, np, 0, &rng);
   vs_calib_options_t o;
   vs_calib_options_default(&o);
   o.intrinsics = true;
   o.fix_tool = true;
   vs_calib_result_t res;
-  ck_assert_int_eq(vs_calib_solve(&res, &p, &o), VS_E_UNOBSERVABLE);
-  fprintf(stderr, "no depth: %s\n", res.verdict);
+  expect_refused(&res, &p, &o, "no depth");
   ck_assert_ptr_nonnull(strstr(res.verdict, "focal length"));
   ck_assert_ptr_nonnull(strstr(res.verdict, "not separable"));
   /* without the intrinsics the same poses determine the cameras */

@@ -9,6 +9,7 @@
 
 #include "he/log.h"
 #include "he/validate.h"
+#include "sim_control.h"
 #include "sim_world.h"
 
 /* Before any test forks (check_main.h). */
@@ -460,11 +461,7 @@ END_TEST
 START_TEST(test_ctrl__freeze_and_backlash)
 {
   sim_world_t *w = make_world(NULL, 0);
-  handeye_sim_control_t c;
-  memset(&c, 0, sizeof c);
-  c.sender = "test";
-  c.seq = 1;
-  c.command = HANDEYE_SIM_CONTROL_T_CMD_FREEZE_ARM;
+  handeye_sim_control_t c = tp_sim_control("test", HANDEYE_SIM_CONTROL_T_CMD_FREEZE_ARM, 0);
   c.value = 0.5;
   char why[256];
   ck_assert_int_eq(sim_world_sim_control(w, &c, why, sizeof why), 0);
@@ -742,12 +739,7 @@ START_TEST(test_render__moved_camera_moves_image)
   sim_camera_t *cm = sim_world_camera(w, 1);
   double X[3] = {350, 45, 144}, before[2], after[2];   /* target.tr */
   sim_camera_project(cm, X, before);
-  handeye_sim_control_t c;
-  memset(&c, 0, sizeof c);
-  c.sender = "test";
-  c.seq = 1;
-  c.command = HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA;
-  c.camera = 1;
+  handeye_sim_control_t c = tp_sim_control("test", HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA, 1);
   c.dp_mm[1] = 15;
   c.drot_rad[2] = -0.02;
   c.drot_rad[0] = 0.01;
@@ -840,21 +832,19 @@ END_TEST
 START_TEST(test_config__errors_name_the_key)
 {
   char err[512];
-  const char *bad1[] = {"control.deadman_ms=5"};
-  ck_assert_ptr_null(sim_world_create(CFG, bad1, 1, err, sizeof err));
-  ck_assert_msg(strstr(err, "deadman_ms") != NULL, "%s", err);
-  const char *bad2[] = {"arm.nonsense=1"};
-  ck_assert_ptr_null(sim_world_create(CFG, bad2, 1, err, sizeof err));
-  ck_assert_msg(strstr(err, "nonsense") != NULL, "%s", err);
-  const char *bad3[] = {"object.target.width_mm=-3"};
-  ck_assert_ptr_null(sim_world_create(CFG, bad3, 1, err, sizeof err));
-  ck_assert_msg(strstr(err, "width_mm") != NULL, "%s", err);
-  const char *bad4[] = {"arm.home_deg=0,0,0,0,0,175"};
-  ck_assert_ptr_null(sim_world_create(CFG, bad4, 1, err, sizeof err));
-  ck_assert_msg(strstr(err, "joint 6") != NULL, "%s", err);
-  const char *bad5[] = {"control.rate_hz=300"};
-  ck_assert_ptr_null(sim_world_create(CFG, bad5, 1, err, sizeof err));
-  ck_assert_msg(strstr(err, "rate_hz") != NULL, "%s", err);
+  static const struct {
+    const char *set, *why;   /* one --set, and what the error must name */
+  } bad[] = {
+      {"control.deadman_ms=5", "deadman_ms"},
+      {"arm.nonsense=1", "nonsense"},
+      {"object.target.width_mm=-3", "width_mm"},
+      {"arm.home_deg=0,0,0,0,0,175", "joint 6"},
+      {"control.rate_hz=300", "rate_hz"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    ck_assert_msg(sim_world_create(CFG, &bad[i].set, 1, err, sizeof err) == NULL, "%s accepted", bad[i].set);
+    ck_assert_msg(strstr(err, bad[i].why) != NULL, "%s: %s", bad[i].set, err);
+  }
 }
 END_TEST
 

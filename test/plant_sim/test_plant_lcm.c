@@ -20,6 +20,7 @@
 #include "lcmtypes/handeye_sim_truth_t.h"
 #include "lcmtypes/handeye_stereo_image_t.h"
 #include "lcmtypes/handeye_twist_t.h"
+#include "sim_control.h"
 
 #define URL(port) "udpm://239.255.76.67:" #port "?ttl=0"
 #define RECV "&recv_buf_size=4194304"
@@ -188,12 +189,7 @@ START_TEST(test_lcm__publishes_images_truth_state_heartbeat)
 
   /* SIM_CONTROL: move camera 1 by 10 mm along y; the truth follows */
   double y0 = s.cam1_c[1];
-  handeye_sim_control_t c;
-  memset(&c, 0, sizeof c);
-  c.sender = "test_plant_lcm";
-  c.seq = 1;
-  c.command = HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA;
-  c.camera = 1;
+  handeye_sim_control_t c = tp_sim_control("test_plant_lcm", HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA, 1);
   c.dp_mm[1] = 10;
   handeye_sim_control_t_publish(lcm, "HANDEYE_SIM_CONTROL", &c);
   listen_for(lcm, 0.3);

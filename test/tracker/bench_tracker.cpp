@@ -72,20 +72,14 @@ bool holds(double speed, bool predictor)
   trk::TrackParams p;
   p.predictor = predictor;
   trk::Tracker t(p);
-  const double R = 150;
-  double phi = 0;
-  Rect r = draw_circle_start(sc, R);
-  place(&t, "tl", 0, r, 0);
+  CirclePath path(sc, 150, 0.6);
+  place(&t, "tl", 0, path.r, 0);
   t.get(0)->in_cam[1] = false;
   trk::Image im[2] = {sc.view(), sc.view()};
   t.process(im);
   int ramp = predictor ? 10 : 0;  // with the predictor the speed is reached over 10 frames
   for (int f = 1; f <= 60; f++) {
-    double v = ramp ? speed * std::min(1.0, (double)f / ramp) : speed;
-    phi += v / R;
-    r.cx = 320 + R * std::cos(phi);
-    r.cy = 240 + 0.6 * R * std::sin(phi);
-    sc.draw(r);
+    const Rect &r = path.step(sc, f, speed, ramp);
     t.process(im);
     double xy[8];
     r.corners(xy);

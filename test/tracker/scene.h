@@ -60,14 +60,27 @@ struct EllipsePath {
   void advance(double speed) { phi += speed / std::hypot(150 * std::sin(phi), 100 * std::cos(phi)); }
 };
 
-// The rectangle of the speed tests, drawn into sc: its centre R px right of the image centre
-// (it then moves on the circle of radius R).
-inline Rect draw_circle_start(Scene &sc, double R)
-{
-  Rect r{320 + R, 240, 90, 94, 0.2};
-  sc.draw(r);
-  return r;
-}
+// The motion of the speed tests: the rectangle's centre on a circle of radius R about the image
+// centre (its y scaled by ys), starting R px right of it (drawn into sc on construction), at
+// `speed` px per frame, reached over `ramp` frames (0: from the first frame).
+struct CirclePath {
+  double R, ys, phi = 0;
+  Rect r;
+  CirclePath(Scene &sc, double R_, double ys_ = 1.0) : R(R_), ys(ys_), r{320 + R_, 240, 90, 94, 0.2}
+  {
+    sc.draw(r);
+  }
+  // Advances to frame f (1, 2, ...) and draws the rectangle there into sc.
+  const Rect &step(Scene &sc, int f, double speed, int ramp)
+  {
+    double v = ramp ? speed * std::fmin(1.0, (double)f / ramp) : speed;
+    phi += v / R;
+    r.cx = 320 + R * std::cos(phi);
+    r.cy = 240 + ys * R * std::sin(phi);
+    sc.draw(r);
+    return r;
+  }
+};
 
 // Writes text to path; false if the file cannot be written.
 inline bool write_text(const char *path, const char *text)

@@ -170,19 +170,13 @@ static int run_motion(double speed, int ramp, bool predictor, int frames, double
   trk::TrackParams p;
   p.predictor = predictor;
   trk::Tracker t(p);
-  const double R = 120;
-  double phi = 0;
-  Rect r = draw_circle_start(sc, R);
-  int i = place_corner(&t, "tl", r, 0, 0.7, -0.6, 0.02);
+  CirclePath path(sc, 120);
+  int i = place_corner(&t, "tl", path.r, 0, 0.7, -0.6, 0.02);
   track(&t, sc);
   int lost = 0;
   *maxe = 0;
   for (int f = 1; f <= frames; f++) {
-    double v = ramp ? speed * std::min(1.0, (double)f / ramp) : speed;
-    phi += v / R;
-    r.cx = 320 + R * std::cos(phi);
-    r.cy = 240 + R * std::sin(phi);
-    sc.draw(r);
+    const Rect &r = path.step(sc, f, speed, ramp);
     track(&t, sc);
     if (t.get(i)->cam[0].status == trk::ST_LOST) {
       lost++;
@@ -889,29 +883,40 @@ START_TEST(test_tracker__gaps_tracked_on_first_frame_after)
 }
 END_TEST
 
-// A straight run at 10 px/frame (200 px/s) with 8 frames missing: 90 px between two frames,
-// beyond every search window; only a prediction over the time elapsed finds it there. The
-// velocity is in px/s of capture time.
-START_TEST(test_tracker__prediction_spans_the_time_of_a_gap)
+// The corner tl of a rectangle (rotation rot) moving (dx, dy) px per frame until frame f_stop,
+// then at rest, over frames 0..30 at 20 Hz with frames gap_lo..gap_hi missing: never lost,
+// within 0.5 px on every frame; with check_v, from frame 2 on its velocity within 4 px/s of
+// the true one (px/s of capture time).
+static void run_gap(double rot, double dx, double dy, int f_stop, int gap_lo, int gap_hi, bool check_v)
 {
   Scene sc;
   sc.noise = 2.0;
   trk::Tracker t;
-  Rect r{150, 200, 90, 94, 0.3};
+  Rect r{150, 200, 90, 94, rot};
   int i = -1;
   for (int f = 0; f <= 30; f++) {
-    r.cx = 150 + 8.0 * f, r.cy = 200 + 6.0 * f;  // 10 px/frame
-    if (f > 10 && f <= 18) continue;               // frames 11..18 missing
+    int g = std::min(f, f_stop);
+    r.cx = 150 + dx * g, r.cy = 200 + dy * g;
+    if (f >= gap_lo && f <= gap_hi) continue;
     sc.draw(r);
     if (f == 0) i = place_corner(&t, "tl", r, 0, 0.5, -0.5, 0.0);
     track_at(&t, sc, f);
     const trk::CamState &c = t.get(i)->cam[0];
     ck_assert_msg(c.status != trk::ST_LOST, "frame %d lost", f);
     ck_assert_msg(corner_err(t, i, r, 0) < 0.5, "frame %d: %.3f px off", f, corner_err(t, i, r, 0));
-    if (f >= 2)
-      ck_assert_msg(std::fabs(c.vx - 160) < 4 && std::fabs(c.vy - 120) < 4,
-                    "frame %d: velocity (%.1f, %.1f) px/s, want (160, 120)", f, c.vx, c.vy);
+    if (check_v && f >= 2)
+      ck_assert_msg(std::fabs(c.vx - 20 * dx) < 4 && std::fabs(c.vy - 20 * dy) < 4,
+                    "frame %d: velocity (%.1f, %.1f) px/s, want (%.0f, %.0f)", f, c.vx, c.vy,
+                    20 * dx, 20 * dy);
   }
+}
+
+// A straight run at 10 px/frame (200 px/s) with 8 frames missing: 90 px between two frames,
+// beyond every search window; only a prediction over the time elapsed finds it there. The
+// velocity is in px/s of capture time.
+START_TEST(test_tracker__prediction_spans_the_time_of_a_gap)
+{
+  run_gap(0.3, 8.0, 6.0, 30, 11, 18, true);  // 10 px/frame, frames 11..18 missing
 }
 END_TEST
 
@@ -920,21 +925,7 @@ END_TEST
 // seen, on the first frame after the gap.
 START_TEST(test_tracker__object_stopped_during_a_gap)
 {
-  Scene sc;
-  sc.noise = 2.0;
-  trk::Tracker t;
-  Rect r{150, 200, 90, 94, 0.2};
-  int i = -1;
-  for (int f = 0; f <= 30; f++) {
-    if (f <= 10) r.cx = 150 + 6.0 * f, r.cy = 200 + 4.0 * f;   // 7 px/frame, then at rest
-    if (f > 10 && f <= 22) continue;                              // frames 11..22 missing
-    sc.draw(r);
-    if (f == 0) i = place_corner(&t, "tl", r, 0, 0.5, -0.5, 0.0);
-    track_at(&t, sc, f);
-    const trk::CamState &c = t.get(i)->cam[0];
-    ck_assert_msg(c.status != trk::ST_LOST, "frame %d lost", f);
-    ck_assert_msg(corner_err(t, i, r, 0) < 0.5, "frame %d: %.3f px off", f, corner_err(t, i, r, 0));
-  }
+  run_gap(0.2, 6.0, 4.0, 10, 11, 22, false);  // 7 px/frame, then at rest; frames 11..22 missing
 }
 END_TEST
 
