@@ -28,7 +28,7 @@ class FreezeCredit(unittest.TestCase):
 
     def test_faults__freeze_credit_total_is_capped(self):
         many = [(10.0 + i, 0.2) for i in range(10)]
-        self.assertAlmostEqual(F.frozen_credit(many, 9.0, 12.5), 3 * 0.2)
+        self.assertAlmostEqual(F.frozen_credit(many, 9.0, 11.5), 2 * 0.2)
         self.assertAlmostEqual(F.frozen_credit(many, 9.0, 30.0), F.FREEZE_TOTAL_CAP_S)
 
     def test_faults__freeze_watch_does_not_count_contention(self):
