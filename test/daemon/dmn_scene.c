@@ -163,6 +163,19 @@ void sc_robot_step(sc_scene_t *s, const double v[3], const double w[3], const do
   sc_tool_move(s, r, a, t);
 }
 
+int sc_position_lab(sc_scene_t *s, const char *cameras_path, double shift_mm, double rot_deg,
+                    const double tool[3], const double target[3])
+{
+  memset(s, 0, sizeof *s);
+  int rc = sc_rig_load(&s->rig, cameras_path, shift_mm, rot_deg);
+  s->ntool = s->ntarget = 1;
+  memcpy(s->tool[0], tool, sizeof s->tool[0]);
+  memcpy(s->target[0], target, sizeof s->target[0]);
+  sc_add_point(s, "tool.bl", true, 0);
+  sc_add_point(s, "target.tr", false, 0);
+  return rc;
+}
+
 void sc_pose_request(handeye_skill_request_t *q)
 {
   q->skill = HANDEYE_SKILL_REQUEST_T_SKILL_POSE;

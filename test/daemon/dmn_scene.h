@@ -76,6 +76,12 @@ void sc_tool_move(sc_scene_t *s, const double r[3], const double c[3], const dou
  * name does not fit. */
 int sc_pose_lab(sc_scene_t *s, const double r[3], const double t[3], const char *tool_point);
 
+/* The position scene: s cleared, its rig loaded from cameras_path (shift_mm, rot_deg as
+ * sc_rig_load), one tool point tool.bl at tool and one target point target.tr at target.
+ * Returns sc_rig_load's code. */
+int sc_position_lab(sc_scene_t *s, const char *cameras_path, double shift_mm, double rot_deg,
+                    const double tool[3], const double target[3]);
+
 /* q asks for the pose skill on sc_pose_lab's names: p, s, t = target.p, target.s, target.t;
  * l, m = tool.l, tool.m (the rest of q as it is). */
 void sc_pose_request(handeye_skill_request_t *q);

@@ -1249,14 +1249,8 @@ static void mq_setup(void)
   ck_assert_msg(dmn_daemon_init(&dd, &set, mq, err, sizeof err) == 0, "%s", err);
   sub_twist = handeye_twist_t_subscribe(mq, "HANDEYE_TWIST", on_twist, NULL);
   sub_status = handeye_status_t_subscribe(mq, "HANDEYE_STATUS", on_status, NULL);
-  memset(&sc, 0, sizeof sc);
-  ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", 0, 0), 0);
-  sc.ntool = 1;
-  sc.tool[0][0] = 350; sc.tool[0][1] = 40; sc.tool[0][2] = 200;
-  sc.ntarget = 1;
-  sc.target[0][0] = 350; sc.target[0][1] = 0; sc.target[0][2] = 150;
-  sc_add_point(&sc, "tool.bl", true, 0);
-  sc_add_point(&sc, "target.tr", false, 0);
+  const double tool[3] = {350, 40, 200}, target[3] = {350, 0, 150};
+  ck_assert_int_eq(sc_position_lab(&sc, "config/cameras.ini", 0, 0, tool, target), 0);
   n_twist = n_status = 0;
 }
 

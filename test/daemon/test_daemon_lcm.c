@@ -219,14 +219,8 @@ static bool zero(const handeye_twist_t *tw)
 
 static void position_scene(double shift_mm, double rot_deg)
 {
-  memset(&sc, 0, sizeof sc);
-  ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", shift_mm, rot_deg), 0);
-  sc.ntool = 1;
-  sc.tool[0][0] = 360; sc.tool[0][1] = 25; sc.tool[0][2] = 175;
-  sc.ntarget = 1;
-  sc.target[0][0] = 350; sc.target[0][1] = 5; sc.target[0][2] = 150;
-  sc_add_point(&sc, "tool.bl", true, 0);
-  sc_add_point(&sc, "target.tr", false, 0);
+  const double tool[3] = {360, 25, 175}, target[3] = {350, 5, 150};
+  ck_assert_int_eq(sc_position_lab(&sc, "config/cameras.ini", shift_mm, rot_deg, tool, target), 0);
   fseq = aseq = 0;
   world_last_mono = 0;
   last_pub_mono = max_pub_gap_us = 0;
@@ -255,6 +249,14 @@ static void run_position(void)
  * stop them */
 static const char *ov20wide[] = {"control.rate_hz=20", "control.feature_rate_hz=20",
                                  "safety.feature_stale_frames=20", "safety.arm_stale_ms=1000"};
+
+/* The position scene, the daemon on port (ov20wide), the position skill running. */
+static void run_position_on(int port)
+{
+  position_scene(0, 0);
+  start_daemon(port, ov20wide, 4);
+  run_position();
+}
 
 /* the staleness test: a 3-frame feature bound at 20 Hz (150 ms) and a 20 Hz cycle; the arm
  * bound is wide so that only the features can go stale */
@@ -334,9 +336,7 @@ END_TEST
 
 START_TEST(test_lcm__lost_feature_stops)
 {
-  position_scene(0, 0);
-  start_daemon(7762, ov20wide, 4);
-  run_position();
+  run_position_on(7762);
   sc.f[1].status = HANDEYE_FEATURE_T_STATUS_LOST;
   int first = ntwists;
   world_tick(50000, true);
@@ -357,9 +357,7 @@ END_TEST
 
 START_TEST(test_lcm__sigterm_leaves_zero_twist_last)
 {
-  position_scene(0, 0);
-  start_daemon(7763, ov20wide, 4);
-  run_position();
+  run_position_on(7763);
   for (int i = 0; i < 14; i++) world_tick(50000, true);   /* past the second heartbeat */
   ck_assert_int_ge(nheartbeats, 2);
   ck_assert_msg(strstr(hb_detail, "RUNNING NONE, features") && strstr(hb_detail, "frames) old"),

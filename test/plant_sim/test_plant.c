@@ -668,22 +668,26 @@ static double check_render_corners(sim_world_t *w, int cam)
   return worst;
 }
 
+/* check_render_corners on both cameras of a world made with ov[0..nov); prints the worst
+ * errors after what. */
+static void check_render_world(const char **ov, int nov, const char *what)
+{
+  sim_world_t *w = make_world(ov, nov);
+  double e0 = check_render_corners(w, 0), e1 = check_render_corners(w, 1);
+  fprintf(stderr, "%s vs true projection: worst %.4f px (camera 0), %.4f px (camera 1)\n", what, e0, e1);
+  sim_world_destroy(w);
+}
+
 START_TEST(test_render__corners_match_true_projection)
 {
-  sim_world_t *w = make_world(NULL, 0);
-  double e0 = check_render_corners(w, 0), e1 = check_render_corners(w, 1);
-  fprintf(stderr, "rendered corners vs true projection: worst %.4f px (camera 0), %.4f px (camera 1)\n", e0, e1);
-  sim_world_destroy(w);
+  check_render_world(NULL, 0, "rendered corners");
 }
 END_TEST
 
 START_TEST(test_render__blur_keeps_edges)
 {
   const char *ov[] = {"camera.blur_sigma_px=1"};
-  sim_world_t *w = make_world(ov, 1);
-  double e0 = check_render_corners(w, 0), e1 = check_render_corners(w, 1);
-  fprintf(stderr, "blurred (sigma 1 px) corners vs true projection: worst %.4f px, %.4f px\n", e0, e1);
-  sim_world_destroy(w);
+  check_render_world(ov, 1, "blurred (sigma 1 px) corners");
 }
 END_TEST
 
