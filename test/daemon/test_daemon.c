@@ -233,6 +233,17 @@ static void cycle(void)
   dmn_ctl_cycle(&ctl, &tk, &out);
 }
 
+/* dt_us on: the features (frames), an arm state (move_done, last_twist_utime), one cycle. */
+static void step_arm(int64_t dt_us, bool frames, bool move_done, int64_t last_twist_utime)
+{
+  T += dt_us;
+  if (frames) feed_features();
+  handeye_arm_state_t a;
+  sc_arm_state(&sc, &a, U0 + T, arm_seq++, move_done, last_twist_utime);
+  dmn_ctl_on_arm(&ctl, &a, T);
+  cycle();
+}
+
 static bool twist_zero(const handeye_twist_t *tw)
 {
   return tw->mode == HANDEYE_TWIST_T_MODE_STOP && tw->v_mmps[0] == 0 && tw->v_mmps[1] == 0 &&
@@ -783,37 +794,20 @@ START_TEST(test_static__waits_for_move_done)
   int64_t sent = out.twist.utime;
   handeye_twist_t first = out.twist;
   for (int i = 0; i < 4; i++) {    /* the move is under way: no new command */
-    T += 50000;
-    feed_features();
-    handeye_arm_state_t a;
-    sc_arm_state(&sc, &a, U0 + T, arm_seq++, false, sent);
-    dmn_ctl_on_arm(&ctl, &a, T);
-    cycle();
+    step_arm(50000, true, false, sent);
     ck_assert(!out.publish_twist);
     ck_assert_int_eq(out.status.state, ST(RUNNING));
   }
   /* the arm moves by v x granularity and reports move_done */
   sc_robot_step(&sc, first.v_mmps, first.w_radps, first.a_mm, first.granularity_s);
-  T += 50000;
-  handeye_arm_state_t a;
-  sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, sent);
-  dmn_ctl_on_arm(&ctl, &a, T);
-  cycle();
+  step_arm(50000, false, true, sent);
   ck_assert(!out.publish_twist);   /* needs a frame taken after the move */
-  T += 50000;
-  feed_features();
-  sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, sent);
-  dmn_ctl_on_arm(&ctl, &a, T);
-  cycle();
+  step_arm(50000, true, true, sent);
   ck_assert(out.publish_twist);
   ck_assert_int_eq(out.twist.mode, HANDEYE_TWIST_T_MODE_STATIC);
   ck_assert_int_gt(out.twist.utime, sent);
   /* no move_done in time: fault */
-  T += (int64_t)((set.c.static_wait_s + set.c.granularity_s) * 1e6) + 100000;
-  feed_features();
-  sc_arm_state(&sc, &a, U0 + T, arm_seq++, false, sent);
-  dmn_ctl_on_arm(&ctl, &a, T);
-  cycle();
+  step_arm((int64_t)((set.c.static_wait_s + set.c.granularity_s) * 1e6) + 100000, true, false, sent);
   ck_assert_int_eq(out.status.state, ST(FAULT));
   ck_assert(twist_zero(&out.twist));
 }
@@ -834,12 +828,7 @@ START_TEST(test_static__closed_loop_converges)
   int64_t last_sent = 0;
   int moves = 0, i;
   for (i = 0; i < 600 && out.status.state != ST(CONVERGED); i++) {
-    T += 100000;
-    feed_features();
-    handeye_arm_state_t a;
-    sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, last_sent);
-    dmn_ctl_on_arm(&ctl, &a, T);
-    cycle();
+    step_arm(100000, true, true, last_sent);
     ck_assert_msg(out.status.state == ST(RUNNING) || out.status.state == ST(CONVERGED), "%s",
                   out.status.message);
     if (out.publish_twist && out.twist.mode == HANDEYE_TWIST_T_MODE_STATIC) {
@@ -1047,26 +1036,16 @@ START_TEST(test_move__offset_resent_until_taken_then_done)
   ck_assert_double_eq_tol(first.v_mmps[2] * g, -3, 1e-9);
   ck_assert_double_eq_tol(first.w_radps[2] * g, 0.05, 1e-9);
   ck_assert_double_eq_tol(first.a_mm[0], sc.tool[0][0], 1e-9);   /* about the TCP */
-  handeye_arm_state_t a;
   for (int k = 0; k < 3; k++) {            /* arm states that never saw it: copies */
-    T += 50000;
-    sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, 0);
-    dmn_ctl_on_arm(&ctl, &a, T);
-    cycle();
+    step_arm(50000, false, true, 0);
     ck_assert(out.publish_twist);
     ck_assert_int_eq(out.twist.utime, first.utime);
     ck_assert_int_eq(out.twist.seq, first.seq);
   }
-  T += 50000;                              /* taken, under way: nothing more */
-  sc_arm_state(&sc, &a, U0 + T, arm_seq++, false, first.utime);
-  dmn_ctl_on_arm(&ctl, &a, T);
-  cycle();
+  step_arm(50000, false, false, first.utime);   /* taken, under way: nothing more */
   ck_assert(!out.publish_twist);
   ck_assert_int_eq(out.status.state, ST(RUNNING));
-  T += 50000;
-  sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, first.utime);
-  dmn_ctl_on_arm(&ctl, &a, T);
-  cycle();
+  step_arm(50000, false, true, first.utime);
   ck_assert_msg(out.status.state == ST(DONE), "%s", out.status.message);
   ck_assert(twist_zero(&out.twist));
   /* refusals */
@@ -1197,12 +1176,7 @@ START_TEST(test_skills__pose_with_appendix_b_approach)
   ck_assert_msg(pos < 0.5 && ang < 0.1, "after the approach: %.3f mm, %.3f deg", pos, ang);
   /* move done: the closed loop takes over */
   for (int i = 0; i < 200 && out.status.state != ST(CONVERGED); i++) {
-    T += 50000;
-    feed_features();
-    handeye_arm_state_t a;
-    sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, sent);
-    dmn_ctl_on_arm(&ctl, &a, T);
-    cycle();
+    step_arm(50000, true, true, sent);
     ck_assert_msg(out.status.state == ST(RUNNING) || out.status.state == ST(CONVERGED), "%s",
                   out.status.message);
     if (out.publish_twist && out.twist.mode == HANDEYE_TWIST_T_MODE_DYNAMIC)
