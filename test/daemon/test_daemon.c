@@ -846,16 +846,21 @@ START_TEST(test_static__closed_loop_converges)
 }
 END_TEST
 
-START_TEST(test_task__square_runs_to_done)
+/* config/tasks/square.task's text (static storage). */
+static char *square_task(void)
 {
-  char err[512];
   static char text[65536];
   FILE *f = fopen("config/tasks/square.task", "r");
   ck_assert_ptr_nonnull(f);
   size_t n = fread(text, 1, sizeof text - 1, f);
   fclose(f);
   text[n] = '\0';
-  (void)err;
+  return text;
+}
+
+START_TEST(test_task__square_runs_to_done)
+{
+  char *text = square_task();
   /* the tool at the right of the target, its bottom edge 90 mm long like the target's top */
   feed();
   handeye_skill_request_t r = position_request(11, "", "");
@@ -893,12 +898,7 @@ END_TEST
  * step on the previous step's setpoint, and ends at the same place. */
 START_TEST(test_task__square_over_a_lossy_link)
 {
-  static char text[65536];
-  FILE *f = fopen("config/tasks/square.task", "r");
-  ck_assert_ptr_nonnull(f);
-  size_t n = fread(text, 1, sizeof text - 1, f);
-  fclose(f);
-  text[n] = '\0';
+  char *text = square_task();
   lose_cmds_every = 3;
   lose_frames_every = 2;
   feed();
