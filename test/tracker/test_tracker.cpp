@@ -92,25 +92,27 @@ double corner_rms(double sigma, double *maxe, int *lost)
 
 }  // namespace
 
-START_TEST(test_edge__corner_accuracy_zero_noise)
+// corner_rms at noise sigma (what: printed with the figures): never lost, the RMS error at
+// most max_rms px and the largest at most max_err px.
+static void check_corner_accuracy(double sigma, const char *what, double max_rms, double max_err)
 {
   double maxe;
   int lost;
-  double rms = corner_rms(0.0, &maxe, &lost);
-  printf("corner sigma 0: rms %.4f max %.4f px\n", rms, maxe);
+  double rms = corner_rms(sigma, &maxe, &lost);
+  printf("%s: rms %.4f max %.4f px\n", what, rms, maxe);
   ck_assert_int_eq(lost, 0);
-  ck_assert_msg(rms <= 0.05 && maxe <= 0.05, "rms %.4f max %.4f", rms, maxe);
+  ck_assert_msg(rms <= max_rms && maxe <= max_err, "rms %.4f max %.4f", rms, maxe);
+}
+
+START_TEST(test_edge__corner_accuracy_zero_noise)
+{
+  check_corner_accuracy(0.0, "corner sigma 0", 0.05, 0.05);
 }
 END_TEST
 
 START_TEST(test_edge__corner_accuracy_noise5)
 {
-  double maxe;
-  int lost;
-  double rms = corner_rms(5.0, &maxe, &lost);
-  printf("corner sigma 5 contrast 60: rms %.4f max %.4f px\n", rms, maxe);
-  ck_assert_int_eq(lost, 0);
-  ck_assert_msg(rms <= 0.1, "rms %.4f", rms);
+  check_corner_accuracy(5.0, "corner sigma 5 contrast 60", 0.1, INFINITY);  // the RMS only
 }
 END_TEST
 
@@ -585,6 +587,21 @@ static cv::Mat footage_frame(Scene &sc, int f, double dx, double dy)
   return cv::Mat(480, 640, CV_8UC1, sc.img.data());
 }
 
+// Opens vs on the video source (v0, v1): first with v1 = missing, refused with an error that
+// contains want_err, then with v1, opened.
+static void open_video(trk::VideoSource *vs, const std::string &v0, const std::string &v1,
+                       const std::string &missing, const char *want_err)
+{
+  trk::Config cfg;
+  cfg.source = trk::SRC_VIDEO;
+  snprintf(cfg.video0, sizeof cfg.video0, "%s", v0.c_str());
+  snprintf(cfg.video1, sizeof cfg.video1, "%s", missing.c_str());
+  std::string err;
+  ck_assert_msg(vs->open(cfg, &err) != 0 && err.find(want_err) != std::string::npos, "%s", err.c_str());
+  snprintf(cfg.video1, sizeof cfg.video1, "%s", v1.c_str());
+  ck_assert_msg(vs->open(cfg, &err) == 0, "%s", err.c_str());
+}
+
 // Recorded footage: two folders of PNGs through the video source into the tracker.
 START_TEST(test_source__image_folders)
 {
@@ -601,15 +618,8 @@ START_TEST(test_source__image_folders)
     ck_assert(cv::imwrite(dir + "/cam0" + name, m));
     ck_assert(cv::imwrite(dir + "/cam1" + name, f == 3 ? m(cv::Rect(0, 0, 320, 240)) : m));
   }
-  trk::Config cfg;
-  cfg.source = trk::SRC_VIDEO;
-  snprintf(cfg.video0, sizeof cfg.video0, "%s/cam0", dir.c_str());
-  snprintf(cfg.video1, sizeof cfg.video1, "%s/nope", dir.c_str());
   trk::VideoSource vs;
-  std::string err;
-  ck_assert(vs.open(cfg, &err) != 0 && err.find("does not exist") != std::string::npos);
-  snprintf(cfg.video1, sizeof cfg.video1, "%s/cam1", dir.c_str());
-  ck_assert_msg(vs.open(cfg, &err) == 0, "%s", err.c_str());
+  open_video(&vs, dir + "/cam0", dir + "/cam1", dir + "/nope", "does not exist");
   trk::Tracker t;
   Rect r{300, 240, 90, 94, 0.1};   // frame 0 of footage_frame
   int i = place_corner(&t, "tl", r, 0, 0.5, 0.5, 0);
@@ -653,15 +663,8 @@ START_TEST(test_source__video_files)
   }
   w0.release();
   w1.release();
-  trk::Config cfg;
-  cfg.source = trk::SRC_VIDEO;
-  snprintf(cfg.video0, sizeof cfg.video0, "%s", f0.c_str());
-  snprintf(cfg.video1, sizeof cfg.video1, "%s", "build-tmp-no-such-video.avi");
   trk::VideoSource vs;
-  std::string err;
-  ck_assert(vs.open(cfg, &err) != 0 && err.find("build-tmp-no-such-video.avi") != std::string::npos);
-  snprintf(cfg.video1, sizeof cfg.video1, "%s", f1.c_str());
-  ck_assert_msg(vs.open(cfg, &err) == 0, "%s", err.c_str());
+  open_video(&vs, f0, f1, "build-tmp-no-such-video.avi", "build-tmp-no-such-video.avi");
   trk::Tracker t;
   Rect r{300, 240, 90, 94, 0.1};   // frame 0 of footage_frame
   int i = place_corner(&t, "tl", r, 0, -0.7, 0.4, 0.01);
