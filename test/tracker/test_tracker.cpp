@@ -587,6 +587,22 @@ static cv::Mat footage_frame(Scene &sc, int f, double dx, double dy)
   return cv::Mat(480, 640, CV_8UC1, sc.img.data());
 }
 
+// dir cleared, then frames 0..n-1 of the footage (footage_frame, 3 px per frame along x) as
+// PNGs named name_fmt % frame in each of dir's folders.
+static void write_footage(const std::string &dir, std::initializer_list<const char *> folders,
+                          const char *name_fmt, int n)
+{
+  std::filesystem::remove_all(dir);
+  for (const char *folder : folders) std::filesystem::create_directories(dir + folder);
+  Scene sc;
+  for (int f = 0; f < n; f++) {
+    cv::Mat m = footage_frame(sc, f, 3, 0);
+    char name[64];
+    snprintf(name, sizeof name, name_fmt, f);
+    for (const char *folder : folders) ck_assert(cv::imwrite(dir + folder + name, m));
+  }
+}
+
 // Opens vs on the video source (v0, v1): first with v1 = missing, refused with an error that
 // contains want_err, then with v1, opened.
 static void open_video(trk::VideoSource *vs, const std::string &v0, const std::string &v1,
@@ -605,19 +621,11 @@ static void open_video(trk::VideoSource *vs, const std::string &v0, const std::s
 // Recorded footage: two folders of PNGs through the video source into the tracker.
 START_TEST(test_source__image_folders)
 {
-  namespace fs = std::filesystem;
   std::string dir = "build-tmp-test-tracker-frames";
-  fs::remove_all(dir);
-  fs::create_directories(dir + "/cam0");
-  fs::create_directories(dir + "/cam1");
-  Scene sc;
-  for (int f = 0; f < 6; f++) {
-    cv::Mat m = footage_frame(sc, f, 3, 0);
-    char name[64];
-    snprintf(name, sizeof name, "/f%03d.png", f);
-    ck_assert(cv::imwrite(dir + "/cam0" + name, m));
-    ck_assert(cv::imwrite(dir + "/cam1" + name, f == 3 ? m(cv::Rect(0, 0, 320, 240)) : m));
-  }
+  write_footage(dir, {"/cam0", "/cam1"}, "/f%03d.png", 6);
+  Scene sc;   // camera 1's frame 3 of the wrong size
+  cv::Mat m3 = footage_frame(sc, 3, 3, 0);
+  ck_assert(cv::imwrite(dir + "/cam1/f003.png", m3(cv::Rect(0, 0, 320, 240))));
   trk::VideoSource vs;
   open_video(&vs, dir + "/cam0", dir + "/cam1", dir + "/nope", "does not exist");
   trk::Tracker t;
@@ -644,7 +652,7 @@ START_TEST(test_source__image_folders)
   std::string why;
   ck_assert_int_eq(vs.next(&fc, img, &why), 0);  // end of the recording
   ck_assert(good == 5 && bad == 1);
-  fs::remove_all(dir);
+  std::filesystem::remove_all(dir);
 }
 END_TEST
 
@@ -692,18 +700,7 @@ START_TEST(test_source__frames_file)
 {
   namespace fs = std::filesystem;
   std::string dir = "build-tmp-test-tracker-timed";
-  fs::remove_all(dir);
-  fs::create_directories(dir + "/rec/cam0");
-  fs::create_directories(dir + "/rec/cam1");
-  fs::create_directories(dir + "/other/cam1");
-  Scene sc;
-  for (int f = 0; f < 4; f++) {
-    cv::Mat m = footage_frame(sc, f, 3, 0);
-    char name[64];
-    snprintf(name, sizeof name, "/%06d.png", f);
-    for (const char *cam : {"/rec/cam0", "/rec/cam1", "/other/cam1"})
-      ck_assert(cv::imwrite(dir + cam + name, m));
-  }
+  write_footage(dir, {"/rec/cam0", "/rec/cam1", "/other/cam1"}, "/%06d.png", 4);
   auto write = [&](const std::string &text) {
     FILE *f = fopen((dir + "/rec/frames.txt").c_str(), "w");
     ck_assert(f);
