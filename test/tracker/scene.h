@@ -32,6 +32,13 @@ struct Scene {
   std::vector<uint8_t> img;
   uint64_t rng = 1;
   Scene(int w_ = 640, int h_ = 480) : w(w_), h(h_), f((size_t)w_ * h_), img((size_t)w_ * h_) {}
+  // A 640 x 480 scene with Gaussian noise of sigma grey levels.
+  static Scene noisy(double sigma)
+  {
+    Scene sc;
+    sc.noise = sigma;
+    return sc;
+  }
   void begin() { hr_f32_fill(f.data(), w, h, w, bg); }
   void poly(const double *xy, int n, double grey) { hr_f32_polygon(f.data(), w, h, w, xy, n, grey); }
   void rect(const Rect &r) { double xy[8]; r.corners(xy); poly(xy, 4, fg); }

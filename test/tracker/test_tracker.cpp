@@ -216,8 +216,7 @@ END_TEST
 
 START_TEST(test_corner__occlusion_lost_then_reacquired)
 {
-  Scene sc;
-  sc.noise = 2.0;
+  Scene sc = Scene::noisy(2.0);
   trk::Tracker t;
   Rect r{300, 250, 90, 94, 0.15};
   double xy[8];
@@ -889,8 +888,7 @@ END_TEST
 // the true one (px/s of capture time).
 static void run_gap(double rot, double dx, double dy, int f_stop, int gap_lo, int gap_hi, bool check_v)
 {
-  Scene sc;
-  sc.noise = 2.0;
+  Scene sc = Scene::noisy(2.0);
   trk::Tracker t;
   Rect r{150, 200, 90, 94, rot};
   int i = -1;
@@ -935,8 +933,7 @@ END_TEST
 // and never reported away from the truth.
 START_TEST(test_tracker__touching_corner_reacquired)
 {
-  Scene sc;
-  sc.noise = 2.0;
+  Scene sc = Scene::noisy(2.0);
   sc.bg = 40;
   trk::Tracker t;
   Rect tool{250, 200, 90, 94, 0.0}, target{250 + 90, 200 + 94, 90, 94, 0.0};
@@ -985,8 +982,7 @@ END_TEST
 // the truth.
 START_TEST(test_tracker__corner_leaves_image_and_returns)
 {
-  Scene sc;
-  sc.noise = 2.0;
+  Scene sc = Scene::noisy(2.0);
   trk::Tracker t;
   const char *names[4] = {"tool.tl", "tool.tr", "tool.br", "tool.bl"};
   int idx[4];
@@ -1235,8 +1231,7 @@ END_TEST
 // reaches it every frame and must never take it; the true corner coming back is taken.
 START_TEST(test_tracker__checks_reject_wrong_corner)
 {
-  Scene sc;
-  sc.noise = 2.0;
+  Scene sc = Scene::noisy(2.0);
   trk::Tracker t;
   Rect a{300, 250, 90, 94, 0.1};
   int i = -1;
@@ -1270,8 +1265,7 @@ END_TEST
 // is re-placed along the predicted line and the line stays tracked, exact.
 START_TEST(test_tracker__line_replaced_along_itself)
 {
-  Scene sc;
-  sc.noise = 2.0;
+  Scene sc = Scene::noisy(2.0);
   trk::Tracker t;
   double th = 0.3, tx = std::cos(th), ty = std::sin(th), nx = -ty, ny = tx;
   std::string err;
