@@ -45,6 +45,19 @@ static void plan_home(vs_calib_plan_t *pl, vs_calib_plan_params_t *pp) {
   ck_assert_msg(rc == 0, "plan: %s: %s", vs_strerror(rc), msg);
 }
 
+/* g_poses[0..np) at TC_HOME. Returns np. */
+static int home_poses(int np) {
+  for (int k = 0; k < np; k++) g_poses[k] = TC_HOME;
+  return np;
+}
+
+/* lab_setup, then the home plan (plan_home) in *pl. */
+static void lab_plan(vs_calib_plan_t *pl) {
+  lab_setup();
+  vs_calib_plan_params_t pp;
+  plan_home(pl, &pp);
+}
+
 static vs_calib_problem_t problem(const vs_rig_t *start, const vs_calib_pose_t *poses, int np,
                                   const vs_calib_obs_t *obs, int no) {
   vs_calib_problem_t p;
@@ -209,8 +222,7 @@ START_TEST(test_calib__jacobian_blocks_vs_central_differences) {
   place_at_pixel(&c, 90, 60, 700);
   check_case(&c);
   /* seeded random cameras, poses and points */
-  tl_rng_t rng;
-  tl_seed(&rng, 11);
+  tl_rng_t rng = tl_seeded(11);
   for (int k = 0; k < 50; k++) {
     double rv[3], R[9], ax[3], q[4];
     for (int a = 0; a < 3; a++) rv[a] = tl_uniform(&rng, -0.3, 0.3);
@@ -335,8 +347,7 @@ static void known_answer(bool intrinsics) {
   vs_calib_plan_t pl;
   vs_calib_plan_params_t pp;
   plan_home(&pl, &pp);
-  tl_rng_t rng;
-  tl_seed(&rng, 1);
+  tl_rng_t rng = tl_seeded(1);
   int no = tc_observe(g_obs, MAX_OBS, &tru, g_size, pl.pose, pl.npose, X, TC_NPOINT, 0, &rng);
   vs_calib_problem_t p = problem(&g_tru, pl.pose, pl.npose, g_obs, no);
   p.rig = start_rig(&START_B, intrinsics);
@@ -391,8 +402,7 @@ static void lab_three_starts(bool intrinsics, bool path) {
   if (path) np = tc_path_frames(g_poses, MAX_POSES, &TC_HOME, pl.pose, pl.npose, 50, 0.35, 20);
   double X[TC_NPOINT][3];
   true_tool(X);
-  tl_rng_t rng;
-  tl_seed(&rng, 1000003);
+  tl_rng_t rng = tl_seeded(1000003);
   int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, g_poses, np, X, TC_NPOINT, NOISE_PX, &rng);
   vs_rig_t starts[3] = {g_nom, start_rig(&START_B, intrinsics), start_rig(&START_C, intrinsics)};
   char names[3][128] = {"shipped nominal"};
@@ -490,12 +500,9 @@ END_TEST
 /* A few 20 px errors (a tracker that jumped to another edge) do not break the solution; the same
  * data with the robust loss and the rejection switched off is broken by them. */
 START_TEST(test_calib__outliers_do_not_break_the_solution) {
-  lab_setup();
   vs_calib_plan_t pl;
-  vs_calib_plan_params_t pp;
-  plan_home(&pl, &pp);
-  tl_rng_t rng;
-  tl_seed(&rng, 2000006);
+  lab_plan(&pl);
+  tl_rng_t rng = tl_seeded(2000006);
   int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, pl.pose, pl.npose, TC_X_T, TC_NPOINT, NOISE_PX, &rng);
   const int bad[6] = {5, 23, 47, 80, 121, 170};
   for (int k = 0; k < 6; k++) {
@@ -531,13 +538,9 @@ END_TEST
  * positions trade off exactly (X + d, c + d). */
 START_TEST(test_calib__poses_on_one_line_refused) {
   lab_setup();
-  int np = 10;
-  for (int k = 0; k < np; k++) {
-    g_poses[k] = TC_HOME;
-    g_poses[k].p_mm[1] -= 8.0 * k;  /* along -y, no rotation */
-  }
-  tl_rng_t rng;
-  tl_seed(&rng, 3000009);
+  int np = home_poses(10);
+  for (int k = 0; k < np; k++) g_poses[k].p_mm[1] -= 8.0 * k;  /* along -y, no rotation */
+  tl_rng_t rng = tl_seeded(3000009);
   vs_calib_problem_t p = observed(g_poses, np, NOISE_PX, &rng);
   vs_calib_options_t o;
   vs_calib_options_default(&o);
@@ -552,12 +555,9 @@ START_TEST(test_calib__poses_on_one_line_refused) {
 END_TEST
 
 START_TEST(test_calib__too_few_poses_refused) {
-  lab_setup();
   vs_calib_plan_t pl;
-  vs_calib_plan_params_t pp;
-  plan_home(&pl, &pp);
-  tl_rng_t rng;
-  tl_seed(&rng, 4000012);
+  lab_plan(&pl);
+  tl_rng_t rng = tl_seeded(4000012);
   vs_calib_problem_t p = observed(pl.pose, 5, NOISE_PX, &rng);
   vs_calib_options_t o;
   vs_calib_options_default(&o);
@@ -574,14 +574,12 @@ END_TEST
  * points at one depth. With the intrinsics free, focal length and distance trade off. */
 START_TEST(test_calib__no_depth_variation_refused_with_intrinsics) {
   lab_setup();
-  int np = 12;
+  int np = home_poses(12);
   for (int k = 0; k < np; k++) {
-    g_poses[k] = TC_HOME;
     g_poses[k].p_mm[1] -= 6.0 * (k % 4);
     g_poses[k].p_mm[2] -= 6.0 * (k / 4);
   }
-  tl_rng_t rng;
-  tl_seed(&rng, 5000015);
+  tl_rng_t rng = tl_seeded(5000015);
   vs_calib_problem_t p = observed(g_poses, np, 0, &rng);
   vs_calib_options_t o;
   vs_calib_options_default(&o);
@@ -598,12 +596,9 @@ START_TEST(test_calib__no_depth_variation_refused_with_intrinsics) {
 END_TEST
 
 START_TEST(test_calib__bad_arguments) {
-  lab_setup();
   vs_calib_plan_t pl;
-  vs_calib_plan_params_t pp;
-  plan_home(&pl, &pp);
-  tl_rng_t rng;
-  tl_seed(&rng, 6000018);
+  lab_plan(&pl);
+  tl_rng_t rng = tl_seeded(6000018);
   int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, pl.pose, pl.npose, TC_X_T, TC_NPOINT, 0, &rng);
   vs_calib_options_t o;
   vs_calib_options_default(&o);
@@ -861,8 +856,7 @@ START_TEST(test_calib__cli_writes_a_file_that_reloads_to_the_solution) {
   vs_calib_plan_t pl;
   vs_calib_plan_params_t pp;
   plan_home(&pl, &pp);
-  tl_rng_t rng;
-  tl_seed(&rng, 7000021);
+  tl_rng_t rng = tl_seeded(7000021);
   int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, pl.pose, pl.npose, TC_X_T, TC_NPOINT, NOISE_PX, &rng);
   write_obsfile(tpath("lab.obs"), pl.pose, pl.npose, g_obs, no);
   const char *args[] = {tpath("lab.obs"), "--cameras", cameras_ini(), "--truth", cameras_ini(),
@@ -963,8 +957,7 @@ START_TEST(test_calib__cli_ill_conditioned_exit_1_writes_nothing) {
     g_poses[k] = TC_HOME;
     g_poses[k].p_mm[0] -= 8.0 * k;  /* along -x only, no rotation */
   }
-  tl_rng_t rng;
-  tl_seed(&rng, 8000024);
+  tl_rng_t rng = tl_seeded(8000024);
   int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, g_poses, np, TC_X_T, TC_NPOINT, NOISE_PX, &rng);
   write_obsfile(tpath("line.obs"), g_poses, np, g_obs, no);
   const char *args[] = {tpath("line.obs"), "--cameras", cameras_ini(), "--out", tpath("never.ini"),

@@ -27,13 +27,6 @@ static vs_rig_t lab_rig(void) {
   return rig;
 }
 
-/* A generator seeded with seed (tl_seed). */
-static tl_rng_t seeded(uint64_t seed) {
-  tl_rng_t r;
-  tl_seed(&r, seed);
-  return r;
-}
-
 START_TEST(test_camera__pixel_point_roundtrip_with_distortion) {
   double c[3] = {0, 0, 0}, R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   vs_camera_t cam;
@@ -493,7 +486,7 @@ START_TEST(test_skill__closed_loop_exact_calibration_converges) {
   vs_rig_t rig = lab_rig();
   for (int ki = 0; ki < NKINDS; ki++) {
     vs_skill_kind_t k = KINDS[ki];
-    tl_rng_t r = seeded(500 + ki);
+    tl_rng_t r = tl_seeded(500 + ki);
     for (int n = 0; n < 50; n++) {
       robot_t rb;
       goal_for(&rb.g, k);
@@ -676,7 +669,7 @@ START_TEST(test_skill__closed_loop_calibration_error_follows_stability_analysis)
   vs_rig_t rig = lab_rig();
   for (int ki = 0; ki < NKINDS; ki++) {
     vs_skill_kind_t k = KINDS[ki];
-    tl_rng_t r = seeded(900 + ki);
+    tl_rng_t r = tl_seeded(900 + ki);
     int nstable = 0, nunstable = 0, ndiverged = 0;
     for (int n = 0; n < 180; n++) {
       double rot[3], sh[3];

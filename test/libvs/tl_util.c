@@ -4,6 +4,12 @@
 #include <string.h>
 
 void tl_seed(tl_rng_t *r, uint64_t seed) { r->s = seed * 0x9E3779B97F4A7C15ull + 12345; }
+
+tl_rng_t tl_seeded(uint64_t seed) {
+  tl_rng_t r;
+  tl_seed(&r, seed);
+  return r;
+}
 static uint64_t next(tl_rng_t *r) {  /* splitmix64 */
   uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;

@@ -11,6 +11,8 @@ typedef struct {
   uint64_t s;
 } tl_rng_t;
 void tl_seed(tl_rng_t *r, uint64_t seed);
+/* A generator seeded with seed (tl_seed). */
+tl_rng_t tl_seeded(uint64_t seed);
 double tl_uniform(tl_rng_t *r, double lo, double hi);
 double tl_gauss(tl_rng_t *r);
 void tl_unit(tl_rng_t *r, double v[3]);
