@@ -233,6 +233,17 @@ static void cycle(void)
   dmn_ctl_cycle(&ctl, &tk, &out);
 }
 
+/* dt_us on: the features (frames), an arm state (move_done, last_twist_utime), one cycle. */
+static void step_arm(int64_t dt_us, bool frames, bool move_done, int64_t last_twist_utime)
+{
+  T += dt_us;
+  if (frames) feed_features();
+  handeye_arm_state_t a;
+  sc_arm_state(&sc, &a, U0 + T, arm_seq++, move_done, last_twist_utime);
+  dmn_ctl_on_arm(&ctl, &a, T);
+  cycle();
+}
+
 static bool twist_zero(const handeye_twist_t *tw)
 {
   return tw->mode == HANDEYE_TWIST_T_MODE_STOP && tw->v_mmps[0] == 0 && tw->v_mmps[1] == 0 &&
@@ -684,30 +695,26 @@ START_TEST(test_safety__stale_hold_arm_then_lost_feature)
 }
 END_TEST
 
-START_TEST(test_safety__workspace)
-{
-  start_position();
-  sc.tool[0][2] = 800;             /* above workspace_max_mm z = 700 */
-  feed();
-  expect_fault_now(FT(WORKSPACE), "outside the workspace");
-}
-END_TEST
+/* A position task, then one feature update past a safety bound: FAULT now, zero twist. */
+static void sf_workspace(void) { sc.tool[0][2] = 800; }  /* above workspace_max_mm z = 700 */
+static void sf_singular(void) { ctl.set.c.sigma_min = 1e6; }
+static void sf_ill_conditioned(void) { ctl.set.c.cond_max = 1.0001; }
+static const struct {
+  void (*set)(void);
+  int16_t fault;
+  const char *why;
+} safety_bounds[] = {
+    {sf_workspace, FT(WORKSPACE), "outside the workspace"},
+    {sf_singular, FT(SINGULAR), "singular"},
+    {sf_ill_conditioned, FT(ILL_CONDITIONED), "cond(J)"},
+};
 
-START_TEST(test_safety__singular)
+START_TEST(test_safety__bound_faults)
 {
   start_position();
-  ctl.set.c.sigma_min = 1e6;
+  safety_bounds[_i].set();
   feed();
-  expect_fault_now(FT(SINGULAR), "singular");
-}
-END_TEST
-
-START_TEST(test_safety__ill_conditioned)
-{
-  start_position();
-  ctl.set.c.cond_max = 1.0001;
-  feed();
-  expect_fault_now(FT(ILL_CONDITIONED), "cond(J)");
+  expect_fault_now(safety_bounds[_i].fault, safety_bounds[_i].why);
 }
 END_TEST
 
@@ -787,37 +794,20 @@ START_TEST(test_static__waits_for_move_done)
   int64_t sent = out.twist.utime;
   handeye_twist_t first = out.twist;
   for (int i = 0; i < 4; i++) {    /* the move is under way: no new command */
-    T += 50000;
-    feed_features();
-    handeye_arm_state_t a;
-    sc_arm_state(&sc, &a, U0 + T, arm_seq++, false, sent);
-    dmn_ctl_on_arm(&ctl, &a, T);
-    cycle();
+    step_arm(50000, true, false, sent);
     ck_assert(!out.publish_twist);
     ck_assert_int_eq(out.status.state, ST(RUNNING));
   }
   /* the arm moves by v x granularity and reports move_done */
   sc_robot_step(&sc, first.v_mmps, first.w_radps, first.a_mm, first.granularity_s);
-  T += 50000;
-  handeye_arm_state_t a;
-  sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, sent);
-  dmn_ctl_on_arm(&ctl, &a, T);
-  cycle();
+  step_arm(50000, false, true, sent);
   ck_assert(!out.publish_twist);   /* needs a frame taken after the move */
-  T += 50000;
-  feed_features();
-  sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, sent);
-  dmn_ctl_on_arm(&ctl, &a, T);
-  cycle();
+  step_arm(50000, true, true, sent);
   ck_assert(out.publish_twist);
   ck_assert_int_eq(out.twist.mode, HANDEYE_TWIST_T_MODE_STATIC);
   ck_assert_int_gt(out.twist.utime, sent);
   /* no move_done in time: fault */
-  T += (int64_t)((set.c.static_wait_s + set.c.granularity_s) * 1e6) + 100000;
-  feed_features();
-  sc_arm_state(&sc, &a, U0 + T, arm_seq++, false, sent);
-  dmn_ctl_on_arm(&ctl, &a, T);
-  cycle();
+  step_arm((int64_t)((set.c.static_wait_s + set.c.granularity_s) * 1e6) + 100000, true, false, sent);
   ck_assert_int_eq(out.status.state, ST(FAULT));
   ck_assert(twist_zero(&out.twist));
 }
@@ -838,12 +828,7 @@ START_TEST(test_static__closed_loop_converges)
   int64_t last_sent = 0;
   int moves = 0, i;
   for (i = 0; i < 600 && out.status.state != ST(CONVERGED); i++) {
-    T += 100000;
-    feed_features();
-    handeye_arm_state_t a;
-    sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, last_sent);
-    dmn_ctl_on_arm(&ctl, &a, T);
-    cycle();
+    step_arm(100000, true, true, last_sent);
     ck_assert_msg(out.status.state == ST(RUNNING) || out.status.state == ST(CONVERGED), "%s",
                   out.status.message);
     if (out.publish_twist && out.twist.mode == HANDEYE_TWIST_T_MODE_STATIC) {
@@ -861,16 +846,21 @@ START_TEST(test_static__closed_loop_converges)
 }
 END_TEST
 
-START_TEST(test_task__square_runs_to_done)
+/* config/tasks/square.task's text (static storage). */
+static char *square_task(void)
 {
-  char err[512];
   static char text[65536];
   FILE *f = fopen("config/tasks/square.task", "r");
   ck_assert_ptr_nonnull(f);
   size_t n = fread(text, 1, sizeof text - 1, f);
   fclose(f);
   text[n] = '\0';
-  (void)err;
+  return text;
+}
+
+START_TEST(test_task__square_runs_to_done)
+{
+  char *text = square_task();
   /* the tool at the right of the target, its bottom edge 90 mm long like the target's top */
   feed();
   handeye_skill_request_t r = position_request(11, "", "");
@@ -908,12 +898,7 @@ END_TEST
  * step on the previous step's setpoint, and ends at the same place. */
 START_TEST(test_task__square_over_a_lossy_link)
 {
-  static char text[65536];
-  FILE *f = fopen("config/tasks/square.task", "r");
-  ck_assert_ptr_nonnull(f);
-  size_t n = fread(text, 1, sizeof text - 1, f);
-  fclose(f);
-  text[n] = '\0';
+  char *text = square_task();
   lose_cmds_every = 3;
   lose_frames_every = 2;
   feed();
@@ -1051,26 +1036,16 @@ START_TEST(test_move__offset_resent_until_taken_then_done)
   ck_assert_double_eq_tol(first.v_mmps[2] * g, -3, 1e-9);
   ck_assert_double_eq_tol(first.w_radps[2] * g, 0.05, 1e-9);
   ck_assert_double_eq_tol(first.a_mm[0], sc.tool[0][0], 1e-9);   /* about the TCP */
-  handeye_arm_state_t a;
   for (int k = 0; k < 3; k++) {            /* arm states that never saw it: copies */
-    T += 50000;
-    sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, 0);
-    dmn_ctl_on_arm(&ctl, &a, T);
-    cycle();
+    step_arm(50000, false, true, 0);
     ck_assert(out.publish_twist);
     ck_assert_int_eq(out.twist.utime, first.utime);
     ck_assert_int_eq(out.twist.seq, first.seq);
   }
-  T += 50000;                              /* taken, under way: nothing more */
-  sc_arm_state(&sc, &a, U0 + T, arm_seq++, false, first.utime);
-  dmn_ctl_on_arm(&ctl, &a, T);
-  cycle();
+  step_arm(50000, false, false, first.utime);   /* taken, under way: nothing more */
   ck_assert(!out.publish_twist);
   ck_assert_int_eq(out.status.state, ST(RUNNING));
-  T += 50000;
-  sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, first.utime);
-  dmn_ctl_on_arm(&ctl, &a, T);
-  cycle();
+  step_arm(50000, false, true, first.utime);
   ck_assert_msg(out.status.state == ST(DONE), "%s", out.status.message);
   ck_assert(twist_zero(&out.twist));
   /* refusals */
@@ -1173,12 +1148,7 @@ START_TEST(test_skills__pose_with_appendix_b_approach)
   sc_tool_move(&sc, r, sc.tool[0], t);
   feed();
   handeye_skill_request_t q = position_request(31, "", "");
-  q.skill = RQ(SKILL_POSE);
-  q.p = "target.p";
-  q.s = "target.s";
-  q.t = "target.t";
-  q.l = "tool.l";
-  q.m = "tool.m";
+  sc_pose_request(&q);
   q.approach = 1;
   q.tolerance_px = 0.05;
   q.dwell_s = 0.2;
@@ -1206,12 +1176,7 @@ START_TEST(test_skills__pose_with_appendix_b_approach)
   ck_assert_msg(pos < 0.5 && ang < 0.1, "after the approach: %.3f mm, %.3f deg", pos, ang);
   /* move done: the closed loop takes over */
   for (int i = 0; i < 200 && out.status.state != ST(CONVERGED); i++) {
-    T += 50000;
-    feed_features();
-    handeye_arm_state_t a;
-    sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, sent);
-    dmn_ctl_on_arm(&ctl, &a, T);
-    cycle();
+    step_arm(50000, true, true, sent);
     ck_assert_msg(out.status.state == ST(RUNNING) || out.status.state == ST(CONVERGED), "%s",
                   out.status.message);
     if (out.publish_twist && out.twist.mode == HANDEYE_TWIST_T_MODE_DYNAMIC)
@@ -1258,14 +1223,8 @@ static void mq_setup(void)
   ck_assert_msg(dmn_daemon_init(&dd, &set, mq, err, sizeof err) == 0, "%s", err);
   sub_twist = handeye_twist_t_subscribe(mq, "HANDEYE_TWIST", on_twist, NULL);
   sub_status = handeye_status_t_subscribe(mq, "HANDEYE_STATUS", on_status, NULL);
-  memset(&sc, 0, sizeof sc);
-  ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", 0, 0), 0);
-  sc.ntool = 1;
-  sc.tool[0][0] = 350; sc.tool[0][1] = 40; sc.tool[0][2] = 200;
-  sc.ntarget = 1;
-  sc.target[0][0] = 350; sc.target[0][1] = 0; sc.target[0][2] = 150;
-  sc_add_point(&sc, "tool.bl", true, 0);
-  sc_add_point(&sc, "target.tr", false, 0);
+  const double tool[3] = {350, 40, 200}, target[3] = {350, 0, 150};
+  ck_assert_int_eq(sc_position_lab(&sc, "config/cameras.ini", 0, 0, tool, target), 0);
   n_twist = n_status = 0;
 }
 
@@ -1284,6 +1243,8 @@ static const he_check_opts_t mq_opts = {mq_setup, mq_teardown, 0};
 #define CTL (&ctl_opts)
 #define CTL_TEARDOWN (&ctl_teardown_opts)
 #define CTL_LOOP5 (&ctl_loop5_opts)
+static const he_check_opts_t ctl_loop_bounds_opts = {ctl_setup, ctl_teardown, HE_NCASES(safety_bounds)};
+#define CTL_LOOP_BOUNDS (&ctl_loop_bounds_opts)
 #define MQ (&mq_opts)
 
 static void mq_round(void)
@@ -1368,9 +1329,7 @@ void he_check_suites(SRunner *sr)
       {"daemon", "safety_hold_resumes", test_safety__stale_hold_resumes_on_fresh_features, 30, CTL_TEARDOWN},
       {"daemon", "safety_hold_runs_out", test_safety__stale_hold_runs_out_and_latches, 30, CTL_TEARDOWN},
       {"daemon", "safety_hold_arm_lost", test_safety__stale_hold_arm_then_lost_feature, 30, CTL_TEARDOWN},
-      {"daemon", "safety_workspace", test_safety__workspace, 30, CTL},
-      {"daemon", "safety_singular", test_safety__singular, 30, CTL},
-      {"daemon", "safety_ill_conditioned", test_safety__ill_conditioned, 30, CTL},
+      {"daemon", "safety_bounds", test_safety__bound_faults, 30, CTL_LOOP_BOUNDS},
       {"daemon", "safety_nonfinite", test_safety__nonfinite, 30, CTL},
       {"daemon", "safety_shutdown", test_safety__shutdown, 30, CTL},
       {"daemon", "safety_malformed_request", test_safety__malformed_request_stops, 30, CTL},

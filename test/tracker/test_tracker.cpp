@@ -92,25 +92,27 @@ double corner_rms(double sigma, double *maxe, int *lost)
 
 }  // namespace
 
-START_TEST(test_edge__corner_accuracy_zero_noise)
+// corner_rms at noise sigma (what: printed with the figures): never lost, the RMS error at
+// most max_rms px and the largest at most max_err px.
+static void check_corner_accuracy(double sigma, const char *what, double max_rms, double max_err)
 {
   double maxe;
   int lost;
-  double rms = corner_rms(0.0, &maxe, &lost);
-  printf("corner sigma 0: rms %.4f max %.4f px\n", rms, maxe);
+  double rms = corner_rms(sigma, &maxe, &lost);
+  printf("%s: rms %.4f max %.4f px\n", what, rms, maxe);
   ck_assert_int_eq(lost, 0);
-  ck_assert_msg(rms <= 0.05 && maxe <= 0.05, "rms %.4f max %.4f", rms, maxe);
+  ck_assert_msg(rms <= max_rms && maxe <= max_err, "rms %.4f max %.4f", rms, maxe);
+}
+
+START_TEST(test_edge__corner_accuracy_zero_noise)
+{
+  check_corner_accuracy(0.0, "corner sigma 0", 0.05, 0.05);
 }
 END_TEST
 
 START_TEST(test_edge__corner_accuracy_noise5)
 {
-  double maxe;
-  int lost;
-  double rms = corner_rms(5.0, &maxe, &lost);
-  printf("corner sigma 5 contrast 60: rms %.4f max %.4f px\n", rms, maxe);
-  ck_assert_int_eq(lost, 0);
-  ck_assert_msg(rms <= 0.1, "rms %.4f", rms);
+  check_corner_accuracy(5.0, "corner sigma 5 contrast 60", 0.1, INFINITY);  // the RMS only
 }
 END_TEST
 
@@ -170,19 +172,13 @@ static int run_motion(double speed, int ramp, bool predictor, int frames, double
   trk::TrackParams p;
   p.predictor = predictor;
   trk::Tracker t(p);
-  const double R = 120;
-  double phi = 0;
-  Rect r = draw_circle_start(sc, R);
-  int i = place_corner(&t, "tl", r, 0, 0.7, -0.6, 0.02);
+  CirclePath path(sc, 120);
+  int i = place_corner(&t, "tl", path.r, 0, 0.7, -0.6, 0.02);
   track(&t, sc);
   int lost = 0;
   *maxe = 0;
   for (int f = 1; f <= frames; f++) {
-    double v = ramp ? speed * std::min(1.0, (double)f / ramp) : speed;
-    phi += v / R;
-    r.cx = 320 + R * std::cos(phi);
-    r.cy = 240 + R * std::sin(phi);
-    sc.draw(r);
+    const Rect &r = path.step(sc, f, speed, ramp);
     track(&t, sc);
     if (t.get(i)->cam[0].status == trk::ST_LOST) {
       lost++;
@@ -220,8 +216,7 @@ END_TEST
 
 START_TEST(test_corner__occlusion_lost_then_reacquired)
 {
-  Scene sc;
-  sc.noise = 2.0;
+  Scene sc = Scene::noisy(2.0);
   trk::Tracker t;
   Rect r{300, 250, 90, 94, 0.15};
   double xy[8];
@@ -591,31 +586,47 @@ static cv::Mat footage_frame(Scene &sc, int f, double dx, double dy)
   return cv::Mat(480, 640, CV_8UC1, sc.img.data());
 }
 
+// dir cleared, then frames 0..n-1 of the footage (footage_frame, 3 px per frame along x) as
+// PNGs named name_fmt % frame in each of dir's folders.
+static void write_footage(const std::string &dir, std::initializer_list<const char *> folders,
+                          const char *name_fmt, int n)
+{
+  std::filesystem::remove_all(dir);
+  for (const char *folder : folders) std::filesystem::create_directories(dir + folder);
+  Scene sc;
+  for (int f = 0; f < n; f++) {
+    cv::Mat m = footage_frame(sc, f, 3, 0);
+    char name[64];
+    snprintf(name, sizeof name, name_fmt, f);
+    for (const char *folder : folders) ck_assert(cv::imwrite(dir + folder + name, m));
+  }
+}
+
+// Opens vs on the video source (v0, v1): first with v1 = missing, refused with an error that
+// contains want_err, then with v1, opened.
+static void open_video(trk::VideoSource *vs, const std::string &v0, const std::string &v1,
+                       const std::string &missing, const char *want_err)
+{
+  trk::Config cfg;
+  cfg.source = trk::SRC_VIDEO;
+  snprintf(cfg.video0, sizeof cfg.video0, "%s", v0.c_str());
+  snprintf(cfg.video1, sizeof cfg.video1, "%s", missing.c_str());
+  std::string err;
+  ck_assert_msg(vs->open(cfg, &err) != 0 && err.find(want_err) != std::string::npos, "%s", err.c_str());
+  snprintf(cfg.video1, sizeof cfg.video1, "%s", v1.c_str());
+  ck_assert_msg(vs->open(cfg, &err) == 0, "%s", err.c_str());
+}
+
 // Recorded footage: two folders of PNGs through the video source into the tracker.
 START_TEST(test_source__image_folders)
 {
-  namespace fs = std::filesystem;
   std::string dir = "build-tmp-test-tracker-frames";
-  fs::remove_all(dir);
-  fs::create_directories(dir + "/cam0");
-  fs::create_directories(dir + "/cam1");
-  Scene sc;
-  for (int f = 0; f < 6; f++) {
-    cv::Mat m = footage_frame(sc, f, 3, 0);
-    char name[64];
-    snprintf(name, sizeof name, "/f%03d.png", f);
-    ck_assert(cv::imwrite(dir + "/cam0" + name, m));
-    ck_assert(cv::imwrite(dir + "/cam1" + name, f == 3 ? m(cv::Rect(0, 0, 320, 240)) : m));
-  }
-  trk::Config cfg;
-  cfg.source = trk::SRC_VIDEO;
-  snprintf(cfg.video0, sizeof cfg.video0, "%s/cam0", dir.c_str());
-  snprintf(cfg.video1, sizeof cfg.video1, "%s/nope", dir.c_str());
+  write_footage(dir, {"/cam0", "/cam1"}, "/f%03d.png", 6);
+  Scene sc;   // camera 1's frame 3 of the wrong size
+  cv::Mat m3 = footage_frame(sc, 3, 3, 0);
+  ck_assert(cv::imwrite(dir + "/cam1/f003.png", m3(cv::Rect(0, 0, 320, 240))));
   trk::VideoSource vs;
-  std::string err;
-  ck_assert(vs.open(cfg, &err) != 0 && err.find("does not exist") != std::string::npos);
-  snprintf(cfg.video1, sizeof cfg.video1, "%s/cam1", dir.c_str());
-  ck_assert_msg(vs.open(cfg, &err) == 0, "%s", err.c_str());
+  open_video(&vs, dir + "/cam0", dir + "/cam1", dir + "/nope", "does not exist");
   trk::Tracker t;
   Rect r{300, 240, 90, 94, 0.1};   // frame 0 of footage_frame
   int i = place_corner(&t, "tl", r, 0, 0.5, 0.5, 0);
@@ -640,7 +651,7 @@ START_TEST(test_source__image_folders)
   std::string why;
   ck_assert_int_eq(vs.next(&fc, img, &why), 0);  // end of the recording
   ck_assert(good == 5 && bad == 1);
-  fs::remove_all(dir);
+  std::filesystem::remove_all(dir);
 }
 END_TEST
 
@@ -659,15 +670,8 @@ START_TEST(test_source__video_files)
   }
   w0.release();
   w1.release();
-  trk::Config cfg;
-  cfg.source = trk::SRC_VIDEO;
-  snprintf(cfg.video0, sizeof cfg.video0, "%s", f0.c_str());
-  snprintf(cfg.video1, sizeof cfg.video1, "%s", "build-tmp-no-such-video.avi");
   trk::VideoSource vs;
-  std::string err;
-  ck_assert(vs.open(cfg, &err) != 0 && err.find("build-tmp-no-such-video.avi") != std::string::npos);
-  snprintf(cfg.video1, sizeof cfg.video1, "%s", f1.c_str());
-  ck_assert_msg(vs.open(cfg, &err) == 0, "%s", err.c_str());
+  open_video(&vs, f0, f1, "build-tmp-no-such-video.avi", "build-tmp-no-such-video.avi");
   trk::Tracker t;
   Rect r{300, 240, 90, 94, 0.1};   // frame 0 of footage_frame
   int i = place_corner(&t, "tl", r, 0, -0.7, 0.4, 0.01);
@@ -695,18 +699,7 @@ START_TEST(test_source__frames_file)
 {
   namespace fs = std::filesystem;
   std::string dir = "build-tmp-test-tracker-timed";
-  fs::remove_all(dir);
-  fs::create_directories(dir + "/rec/cam0");
-  fs::create_directories(dir + "/rec/cam1");
-  fs::create_directories(dir + "/other/cam1");
-  Scene sc;
-  for (int f = 0; f < 4; f++) {
-    cv::Mat m = footage_frame(sc, f, 3, 0);
-    char name[64];
-    snprintf(name, sizeof name, "/%06d.png", f);
-    for (const char *cam : {"/rec/cam0", "/rec/cam1", "/other/cam1"})
-      ck_assert(cv::imwrite(dir + cam + name, m));
-  }
+  write_footage(dir, {"/rec/cam0", "/rec/cam1", "/other/cam1"}, "/%06d.png", 4);
   auto write = [&](const std::string &text) {
     FILE *f = fopen((dir + "/rec/frames.txt").c_str(), "w");
     ck_assert(f);
@@ -889,29 +882,39 @@ START_TEST(test_tracker__gaps_tracked_on_first_frame_after)
 }
 END_TEST
 
-// A straight run at 10 px/frame (200 px/s) with 8 frames missing: 90 px between two frames,
-// beyond every search window; only a prediction over the time elapsed finds it there. The
-// velocity is in px/s of capture time.
-START_TEST(test_tracker__prediction_spans_the_time_of_a_gap)
+// The corner tl of a rectangle (rotation rot) moving (dx, dy) px per frame until frame f_stop,
+// then at rest, over frames 0..30 at 20 Hz with frames gap_lo..gap_hi missing: never lost,
+// within 0.5 px on every frame; with check_v, from frame 2 on its velocity within 4 px/s of
+// the true one (px/s of capture time).
+static void run_gap(double rot, double dx, double dy, int f_stop, int gap_lo, int gap_hi, bool check_v)
 {
-  Scene sc;
-  sc.noise = 2.0;
+  Scene sc = Scene::noisy(2.0);
   trk::Tracker t;
-  Rect r{150, 200, 90, 94, 0.3};
+  Rect r{150, 200, 90, 94, rot};
   int i = -1;
   for (int f = 0; f <= 30; f++) {
-    r.cx = 150 + 8.0 * f, r.cy = 200 + 6.0 * f;  // 10 px/frame
-    if (f > 10 && f <= 18) continue;               // frames 11..18 missing
+    int g = std::min(f, f_stop);
+    r.cx = 150 + dx * g, r.cy = 200 + dy * g;
+    if (f >= gap_lo && f <= gap_hi) continue;
     sc.draw(r);
     if (f == 0) i = place_corner(&t, "tl", r, 0, 0.5, -0.5, 0.0);
     track_at(&t, sc, f);
     const trk::CamState &c = t.get(i)->cam[0];
     ck_assert_msg(c.status != trk::ST_LOST, "frame %d lost", f);
     ck_assert_msg(corner_err(t, i, r, 0) < 0.5, "frame %d: %.3f px off", f, corner_err(t, i, r, 0));
-    if (f >= 2)
-      ck_assert_msg(std::fabs(c.vx - 160) < 4 && std::fabs(c.vy - 120) < 4,
-                    "frame %d: velocity (%.1f, %.1f) px/s, want (160, 120)", f, c.vx, c.vy);
+    if (check_v && f >= 2)
+      ck_assert_msg(std::fabs(c.vx - 20 * dx) < 4 && std::fabs(c.vy - 20 * dy) < 4,
+                    "frame %d: velocity (%.1f, %.1f) px/s, want (%.0f, %.0f)", f, c.vx, c.vy,
+                    20 * dx, 20 * dy);
   }
+}
+
+// A straight run at 10 px/frame (200 px/s) with 8 frames missing: 90 px between two frames,
+// beyond every search window; only a prediction over the time elapsed finds it there. The
+// velocity is in px/s of capture time.
+START_TEST(test_tracker__prediction_spans_the_time_of_a_gap)
+{
+  run_gap(0.3, 8.0, 6.0, 30, 11, 18, true);  // 10 px/frame, frames 11..18 missing
 }
 END_TEST
 
@@ -920,21 +923,7 @@ END_TEST
 // seen, on the first frame after the gap.
 START_TEST(test_tracker__object_stopped_during_a_gap)
 {
-  Scene sc;
-  sc.noise = 2.0;
-  trk::Tracker t;
-  Rect r{150, 200, 90, 94, 0.2};
-  int i = -1;
-  for (int f = 0; f <= 30; f++) {
-    if (f <= 10) r.cx = 150 + 6.0 * f, r.cy = 200 + 4.0 * f;   // 7 px/frame, then at rest
-    if (f > 10 && f <= 22) continue;                              // frames 11..22 missing
-    sc.draw(r);
-    if (f == 0) i = place_corner(&t, "tl", r, 0, 0.5, -0.5, 0.0);
-    track_at(&t, sc, f);
-    const trk::CamState &c = t.get(i)->cam[0];
-    ck_assert_msg(c.status != trk::ST_LOST, "frame %d lost", f);
-    ck_assert_msg(corner_err(t, i, r, 0) < 0.5, "frame %d: %.3f px off", f, corner_err(t, i, r, 0));
-  }
+  run_gap(0.2, 6.0, 4.0, 10, 11, 22, false);  // 7 px/frame, then at rest; frames 11..22 missing
 }
 END_TEST
 
@@ -944,8 +933,7 @@ END_TEST
 // and never reported away from the truth.
 START_TEST(test_tracker__touching_corner_reacquired)
 {
-  Scene sc;
-  sc.noise = 2.0;
+  Scene sc = Scene::noisy(2.0);
   sc.bg = 40;
   trk::Tracker t;
   Rect tool{250, 200, 90, 94, 0.0}, target{250 + 90, 200 + 94, 90, 94, 0.0};
@@ -994,8 +982,7 @@ END_TEST
 // the truth.
 START_TEST(test_tracker__corner_leaves_image_and_returns)
 {
-  Scene sc;
-  sc.noise = 2.0;
+  Scene sc = Scene::noisy(2.0);
   trk::Tracker t;
   const char *names[4] = {"tool.tl", "tool.tr", "tool.br", "tool.bl"};
   int idx[4];
@@ -1244,8 +1231,7 @@ END_TEST
 // reaches it every frame and must never take it; the true corner coming back is taken.
 START_TEST(test_tracker__checks_reject_wrong_corner)
 {
-  Scene sc;
-  sc.noise = 2.0;
+  Scene sc = Scene::noisy(2.0);
   trk::Tracker t;
   Rect a{300, 250, 90, 94, 0.1};
   int i = -1;
@@ -1279,8 +1265,7 @@ END_TEST
 // is re-placed along the predicted line and the line stays tracked, exact.
 START_TEST(test_tracker__line_replaced_along_itself)
 {
-  Scene sc;
-  sc.noise = 2.0;
+  Scene sc = Scene::noisy(2.0);
   trk::Tracker t;
   double th = 0.3, tx = std::cos(th), ty = std::sin(th), nx = -ty, ny = tx;
   std::string err;
