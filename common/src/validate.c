@@ -227,13 +227,25 @@ static int chk_null(why_t *w, const char *type, const void *m)
   return 0;
 }
 
+/* The opening checks of a validator: `m` is not NULL and, for a stamped type, utime and seq are
+ * not negative; for a command, utime is not negative and sender and seq identify it. Declares
+ * the reason buffer `w` from the validator's why/whylen. */
+#define OPEN_STAMPED(type)      \
+  why_t w = {why, whylen};      \
+  TRY(chk_null(&w, type, m));   \
+  TRY(chk_stamp(&w, type, m->utime, m->seq))
+
+#define OPEN_COMMAND(type)                        \
+  why_t w = {why, whylen};                        \
+  TRY(chk_null(&w, type, m));                     \
+  TRY(chk_nonneg(&w, type ".utime", m->utime));   \
+  TRY(chk_sender_seq(&w, type, m->sender, m->seq))
+
 /* ---- per type --------------------------------------------------------------------------- */
 
 int he_validate_stereo_image(const handeye_stereo_image_t *m, char *why, size_t whylen)
 {
-  why_t w = {why, whylen};
-  TRY(chk_null(&w, "stereo_image_t", m));
-  TRY(chk_stamp(&w, "stereo_image_t", m->utime, m->seq));
+  OPEN_STAMPED("stereo_image_t");
   TRY(chk_str(&w, "stereo_image_t.source", m->source, HE_NAME_MAX, false));
   for (int i = 0; i < 2; i++) {
     const handeye_camera_image_t *im = &m->images[i];
@@ -331,9 +343,7 @@ static int chk_feature_cmd(why_t *w, const handeye_feature_t *ft, int i)
 
 int he_validate_features(const handeye_features_t *m, char *why, size_t whylen)
 {
-  why_t w = {why, whylen};
-  TRY(chk_null(&w, "features_t", m));
-  TRY(chk_stamp(&w, "features_t", m->utime, m->seq));
+  OPEN_STAMPED("features_t");
   TRY(chk_nonneg(&w, "features_t.process_us", m->process_us));
   TRY(chk_count(&w, "features_t.nfeatures", m->nfeatures, HANDEYE_FEATURES_T_MAX_FEATURES, m->features));
   for (int i = 0; i < m->nfeatures; i++) {
@@ -348,9 +358,7 @@ int he_validate_features(const handeye_features_t *m, char *why, size_t whylen)
 
 int he_validate_twist(const handeye_twist_t *m, char *why, size_t whylen)
 {
-  why_t w = {why, whylen};
-  TRY(chk_null(&w, "twist_t", m));
-  TRY(chk_stamp(&w, "twist_t", m->utime, m->seq));
+  OPEN_STAMPED("twist_t");
   TRY(chk_nonneg(&w, "twist_t.image_utime", m->image_utime));
   TRY(chk_range(&w, "twist_t.mode", m->mode, HANDEYE_TWIST_T_MODE_STOP, HANDEYE_TWIST_T_MODE_STATIC));
   TRY(chk_finite_arr(&w, "twist_t.v_mmps", m->v_mmps, 3));
@@ -373,9 +381,7 @@ int he_validate_twist(const handeye_twist_t *m, char *why, size_t whylen)
 
 int he_validate_arm_state(const handeye_arm_state_t *m, char *why, size_t whylen)
 {
-  why_t w = {why, whylen};
-  TRY(chk_null(&w, "arm_state_t", m));
-  TRY(chk_stamp(&w, "arm_state_t", m->utime, m->seq));
+  OPEN_STAMPED("arm_state_t");
   TRY(chk_counts(&w, "arm_state_t.njoints", m->njoints, HANDEYE_ARM_STATE_T_MAX_JOINTS, (const void *[]){m->q_rad, m->qd_radps}, 2));
   TRY(chk_finite_arr(&w, "arm_state_t.q_rad", m->q_rad, m->njoints));
   TRY(chk_finite_arr(&w, "arm_state_t.qd_radps", m->qd_radps, m->njoints));
@@ -396,10 +402,7 @@ int he_validate_arm_state(const handeye_arm_state_t *m, char *why, size_t whylen
 
 int he_validate_skill_request(const handeye_skill_request_t *m, char *why, size_t whylen)
 {
-  why_t w = {why, whylen};
-  TRY(chk_null(&w, "skill_request_t", m));
-  TRY(chk_nonneg(&w, "skill_request_t.utime", m->utime));
-  TRY(chk_sender_seq(&w, "skill_request_t", m->sender, m->seq));
+  OPEN_COMMAND("skill_request_t");
   if (m->id <= 0) return fail(&w, HE_EINVAL, "skill_request_t.id = %d must be > 0", (int)m->id);
   TRY(chk_range(&w, "skill_request_t.command", m->command, HANDEYE_SKILL_REQUEST_T_CMD_SKILL,
                 HANDEYE_SKILL_REQUEST_T_CMD_SET_CAMERAS));
@@ -435,9 +438,7 @@ int he_validate_skill_request(const handeye_skill_request_t *m, char *why, size_
 
 int he_validate_status(const handeye_status_t *m, char *why, size_t whylen)
 {
-  why_t w = {why, whylen};
-  TRY(chk_null(&w, "status_t", m));
-  TRY(chk_stamp(&w, "status_t", m->utime, m->seq));
+  OPEN_STAMPED("status_t");
   TRY(chk_nonneg(&w, "status_t.image_utime", m->image_utime));
   TRY(chk_nonneg(&w, "status_t.request_id", m->request_id));
   TRY(chk_range(&w, "status_t.state", m->state, HANDEYE_STATUS_T_STATE_IDLE, HANDEYE_STATUS_T_STATE_FAILED));
@@ -472,9 +473,7 @@ int he_validate_status(const handeye_status_t *m, char *why, size_t whylen)
 
 int he_validate_heartbeat(const handeye_heartbeat_t *m, char *why, size_t whylen)
 {
-  why_t w = {why, whylen};
-  TRY(chk_null(&w, "heartbeat_t", m));
-  TRY(chk_stamp(&w, "heartbeat_t", m->utime, m->seq));
+  OPEN_STAMPED("heartbeat_t");
   TRY(chk_str(&w, "heartbeat_t.process", m->process, HE_NAME_MAX, true));
   if (m->pid <= 0) return fail(&w, HE_EINVAL, "heartbeat_t.pid = %d must be > 0", (int)m->pid);
   TRY(chk_range(&w, "heartbeat_t.health", m->health, HANDEYE_HEARTBEAT_T_HEALTH_OK, HANDEYE_HEARTBEAT_T_HEALTH_ERROR));
@@ -486,9 +485,7 @@ int he_validate_heartbeat(const handeye_heartbeat_t *m, char *why, size_t whylen
 
 int he_validate_sim_truth(const handeye_sim_truth_t *m, char *why, size_t whylen)
 {
-  why_t w = {why, whylen};
-  TRY(chk_null(&w, "sim_truth_t", m));
-  TRY(chk_stamp(&w, "sim_truth_t", m->utime, m->seq));
+  OPEN_STAMPED("sim_truth_t");
   TRY(chk_range(&w, "sim_truth_t.image_seq", m->image_seq, -1, INT64_MAX));
   TRY(chk_finite_arr(&w, "sim_truth_t.tool_p_mm", m->tool_p_mm, 3));
   TRY(chk_finite_arr(&w, "sim_truth_t.tool_q", m->tool_q, 4));
@@ -526,10 +523,7 @@ int he_validate_sim_truth(const handeye_sim_truth_t *m, char *why, size_t whylen
 
 int he_validate_sim_control(const handeye_sim_control_t *m, char *why, size_t whylen)
 {
-  why_t w = {why, whylen};
-  TRY(chk_null(&w, "sim_control_t", m));
-  TRY(chk_nonneg(&w, "sim_control_t.utime", m->utime));
-  TRY(chk_sender_seq(&w, "sim_control_t", m->sender, m->seq));
+  OPEN_COMMAND("sim_control_t");
   TRY(chk_range(&w, "sim_control_t.command", m->command, HANDEYE_SIM_CONTROL_T_CMD_MOVE_CAMERA,
                 HANDEYE_SIM_CONTROL_T_CMD_SET_TRUTH));
   TRY(chk_range(&w, "sim_control_t.camera", m->camera, -1, 1));
@@ -568,10 +562,7 @@ int he_validate_sim_control(const handeye_sim_control_t *m, char *why, size_t wh
 
 int he_validate_tracker_command(const handeye_tracker_command_t *m, char *why, size_t whylen)
 {
-  why_t w = {why, whylen};
-  TRY(chk_null(&w, "tracker_command_t", m));
-  TRY(chk_nonneg(&w, "tracker_command_t.utime", m->utime));
-  TRY(chk_sender_seq(&w, "tracker_command_t", m->sender, m->seq));
+  OPEN_COMMAND("tracker_command_t");
   TRY(chk_range(&w, "tracker_command_t.command", m->command, HANDEYE_TRACKER_COMMAND_T_CMD_INIT_CORNER,
                 HANDEYE_TRACKER_COMMAND_T_CMD_REMOVE));
   TRY(chk_str(&w, "tracker_command_t.name", m->name, HE_NAME_MAX, true));
@@ -721,6 +712,16 @@ static void w_end(wire_t *c)
 /* Wire sizes of the fixed-size fields. */
 enum { I8 = 1, I16 = 2, I32 = 4, I64 = 8, F64 = 8, STRMIN = 5 };
 
+/* A count field, then that many names and then that many rows of row_bytes each (LCM arrays
+ * sharing one length field: names[%d] and their rows). */
+static void w_named_rows(wire_t *c, const char *count, int32_t max, const char *names, size_t row_bytes,
+                         const char *rows)
+{
+  int32_t n = w_count(c, count, max, STRMIN + row_bytes);
+  w_strings(c, names, n, HE_NAME_MAX);
+  w_skip(c, (size_t)n * row_bytes, rows);
+}
+
 static void scan_stereo_image(wire_t *c)
 {
   w_hash(c, __handeye_stereo_image_t_get_hash());
@@ -783,12 +784,8 @@ static void scan_status(wire_t *c)
   int32_t ne = w_count(c, "nerror", HANDEYE_STATUS_T_MAX_ERROR, F64);
   w_skip(c, (size_t)ne * F64, "error");
   w_skip(c, 4 * F64, "error_norm..sigma_min");
-  int32_t np = w_count(c, "npoints", HANDEYE_STATUS_T_MAX_POINTS, STRMIN + 3 * F64);
-  w_strings(c, "point_names[%d]", np, HE_NAME_MAX);
-  w_skip(c, (size_t)np * 3 * F64, "points_mm");
-  int32_t nl = w_count(c, "nlines", HANDEYE_STATUS_T_MAX_LINES, STRMIN + 3 * F64);
-  w_strings(c, "line_names[%d]", nl, HE_NAME_MAX);
-  w_skip(c, (size_t)nl * 3 * F64, "line_dirs");
+  w_named_rows(c, "npoints", HANDEYE_STATUS_T_MAX_POINTS, "point_names[%d]", 3 * F64, "points_mm");
+  w_named_rows(c, "nlines", HANDEYE_STATUS_T_MAX_LINES, "line_names[%d]", 3 * F64, "line_dirs");
   w_skip(c, 8 * F64 + 3 * I64, "twist_v_mmps..rejected_requests");
   w_string(c, "missing", HE_TEXT_MAX);
   w_string(c, "message", HE_TEXT_MAX);
@@ -801,21 +798,15 @@ static void scan_heartbeat(wire_t *c)
   w_string(c, "process", HE_NAME_MAX);
   w_skip(c, I32 + I8, "pid/health");
   w_string(c, "detail", HE_TEXT_MAX);
-  int32_t n = w_count(c, "ncounters", HANDEYE_HEARTBEAT_T_MAX_COUNTERS, STRMIN + I64);
-  w_strings(c, "counter_names[%d]", n, HE_NAME_MAX);
-  w_skip(c, (size_t)n * I64, "counter_values");
+  w_named_rows(c, "ncounters", HANDEYE_HEARTBEAT_T_MAX_COUNTERS, "counter_names[%d]", I64, "counter_values");
 }
 
 static void scan_sim_truth(wire_t *c)
 {
   w_hash(c, __handeye_sim_truth_t_get_hash());
   w_skip(c, 3 * I64 + 7 * F64, "utime..tool_q");
-  int32_t np = w_count(c, "npoints", HANDEYE_SIM_TRUTH_T_MAX_POINTS, STRMIN + 3 * F64);
-  w_strings(c, "point_names[%d]", np, HE_NAME_MAX);
-  w_skip(c, (size_t)np * 3 * F64, "points_mm");
-  int32_t nl = w_count(c, "nlines", HANDEYE_SIM_TRUTH_T_MAX_LINES, STRMIN + 6 * F64);
-  w_strings(c, "line_names[%d]", nl, HE_NAME_MAX);
-  w_skip(c, (size_t)nl * 6 * F64, "line_d_mm/line_v");
+  w_named_rows(c, "npoints", HANDEYE_SIM_TRUTH_T_MAX_POINTS, "point_names[%d]", 3 * F64, "points_mm");
+  w_named_rows(c, "nlines", HANDEYE_SIM_TRUTH_T_MAX_LINES, "line_names[%d]", 6 * F64, "line_d_mm/line_v");
   w_skip(c, (6 + 8 + 8) * F64, "cam_c_mm..cam_cy_px");
 }
 
