@@ -38,6 +38,23 @@ typedef struct {
   const char *help;       /* one line, with the unit */
 } he_cfg_entry_t;
 
+/* Table rows for a field of struct T whose key is the field's name: the offset, and for STRING
+ * and VEC the size, are taken from T; min, max and the default as in he_cfg_entry_t (BOOL's
+ * default is the word true or false). Used as initialisers of he_cfg_entry_t. */
+#define HE_CFG_ROW_INT(T, sec, field, min, max, def, help) \
+  {sec, #field, HE_CFG_INT, min, max, def, offsetof(T, field), 0, NULL, help}
+#define HE_CFG_ROW_DOUBLE(T, sec, field, min, max, def, help) \
+  {sec, #field, HE_CFG_DOUBLE, min, max, def, offsetof(T, field), 0, NULL, help}
+#define HE_CFG_ROW_BOOL(T, sec, field, def, help) /* def: true or false */ \
+  {sec, #field, HE_CFG_BOOL, 0, 0, #def, offsetof(T, field), 0, NULL, help}
+#define HE_CFG_ROW_STRING(T, sec, field, def, help) \
+  {sec, #field, HE_CFG_STRING, 0, 0, def, offsetof(T, field), sizeof(((T *)0)->field), NULL, help}
+#define HE_CFG_ROW_VEC(T, sec, field, min, max, def, help)                    \
+  {sec, #field, HE_CFG_VEC, min, max, def, offsetof(T, field),                 \
+   sizeof(((T *)0)->field) / sizeof(((T *)0)->field[0]), NULL, help}
+#define HE_CFG_ROW_ENUM(T, sec, field, choices, def, help) \
+  {sec, #field, HE_CFG_ENUM, 0, 0, def, offsetof(T, field), 0, choices, help}
+
 /* Called for a key of a section the table does not know. Return 0 if taken, or -1 and write
  * a reason into why (size whylen) to reject it. */
 typedef int (*he_cfg_other_fn)(void *user, const char *section, const char *key,
