@@ -923,6 +923,17 @@ static void step_command(dmn_ctl_t *ctl, const double v[3], const double w[3],
 
 /* ---- phase: publish --------------------------------------------------------------------- */
 
+/* status_t's named rows (char ** and double **) pointing into the skill's output arrays: n
+ * names and rows of 3. */
+static void status_rows(char **names, double **rows, const char *const *src_names,
+                        const double (*src_rows)[3], int n)
+{
+  for (int i = 0; i < n; i++) {
+    names[i] = (char *)src_names[i];
+    rows[i] = (double *)src_rows[i];
+  }
+}
+
 static void fill_status(dmn_ctl_t *ctl, int64_t now_utime, const handeye_twist_t *tw,
                         handeye_status_t *s)
 {
@@ -947,19 +958,13 @@ static void fill_status(dmn_ctl_t *ctl, int64_t now_utime, const handeye_twist_t
   s->cond_j = k->cond_j;
   s->sigma_min = k->sigma_min;
   s->npoints = k->npoints;
-  for (int i = 0; i < k->npoints; i++) {
-    ctl->pub.point_names[i] = (char *)k->point_names[i];
-    ctl->pub.point_rows[i] = (double *)k->points_mm[i];
-  }
   s->point_names = ctl->pub.point_names;
   s->points_mm = ctl->pub.point_rows;
+  status_rows(s->point_names, s->points_mm, k->point_names, k->points_mm, k->npoints);
   s->nlines = k->nlines;
-  for (int i = 0; i < k->nlines; i++) {
-    ctl->pub.line_names[i] = (char *)k->line_names[i];
-    ctl->pub.line_rows[i] = (double *)k->line_dirs[i];
-  }
   s->line_names = ctl->pub.line_names;
   s->line_dirs = ctl->pub.line_rows;
+  status_rows(s->line_names, s->line_dirs, k->line_names, k->line_dirs, k->nlines);
   memcpy(s->twist_v_mmps, tw->v_mmps, sizeof s->twist_v_mmps);
   memcpy(s->twist_w_radps, tw->w_radps, sizeof s->twist_w_radps);
   s->latency_ms = ctl->m.latency_ms;

@@ -1,6 +1,7 @@
 #include "dmn_skill.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -151,27 +152,49 @@ static void note_missing(char *list, size_t n, const char *name, int cam)
 
 /* A point observation: converted where the tracker sees it, lost[] where it does not (a
  * feature missing from the frame is lost in both cameras). */
-static int point_obs(vs_point_obs_t *o, const dmn_skill_t *sk, const dmn_features_t *fs,
-                     const char *name, char *missing, char *why, size_t whylen)
+/* Whether camera c sees f; if not, marks it lost and notes it in missing. */
+static bool seen_in(const dmn_feature_t *f, int c, unsigned char lost[2], const char *name,
+                    char *missing)
 {
-  const dmn_feature_t *f = dmn_features_find(fs, name);
-  if (f && f->kind != HANDEYE_FEATURE_T_KIND_POINT) {
-    snprintf(why, whylen, "feature '%s' is not a point", name);
+  if (dmn_feature_seen(f, c)) return true;
+  lost[c] = 1;
+  note_missing(missing, sizeof ((dmn_skill_out_t *)0)->missing, name, c);
+  return false;
+}
+
+/* The feature `name` of `kind` in unit focal where camera c sees it: out[c] is a point's x[c]
+ * (2) or a line's l[c] (3), lost[c] where it is not seen. *fp is the feature, NULL when the
+ * frame lacks it; a feature of another kind is a bad request. */
+static int feature_obs(const dmn_feature_t **fp, double *const out[2], unsigned char lost[2],
+                       int kind, const dmn_skill_t *sk, const dmn_features_t *fs,
+                       const char *name, char *missing, char *why, size_t whylen)
+{
+  const dmn_feature_t *f = *fp = dmn_features_find(fs, name);
+  bool point = kind == HANDEYE_FEATURE_T_KIND_POINT;
+  if (f && f->kind != kind) {
+    snprintf(why, whylen, "feature '%s' is not a %s", name, point ? "point" : "line");
     return FT(BAD_REQUEST);
   }
   for (int c = 0; c < 2; c++) {
-    if (!dmn_feature_seen(f, c)) {
-      o->lost[c] = 1;
-      note_missing(missing, sizeof ((dmn_skill_out_t *)0)->missing, name, c);
-      continue;
-    }
-    int rc = vs_camera_pixel_to_point(o->x[c], &sk->rig.cam[c], f->u_px[c], f->v_px[c]);
+    if (!seen_in(f, c, lost, name, missing)) continue;
+    const vs_camera_t *cam = &sk->rig.cam[c];
+    int rc = point ? vs_camera_pixel_to_point(out[c], cam, f->u_px[c], f->v_px[c])
+                   : vs_camera_pixel_line_to_line(out[c], cam, f->u_px[c], f->v_px[c],
+                                                  f->nx[c], f->ny[c], f->d_px[c]);
     if (rc != 0) {
       snprintf(why, whylen, "feature '%s' camera %d: %s", name, c, vs_strerror(rc));
       return rc == VS_E_NONFINITE ? FT(NONFINITE) : FT(BAD_REQUEST);
     }
   }
   return 0;
+}
+
+static int point_obs(vs_point_obs_t *o, const dmn_skill_t *sk, const dmn_features_t *fs,
+                     const char *name, char *missing, char *why, size_t whylen)
+{
+  const dmn_feature_t *f;
+  return feature_obs(&f, (double *const[2]){o->x[0], o->x[1]}, o->lost,
+                     HANDEYE_FEATURE_T_KIND_POINT, sk, fs, name, missing, why, whylen);
 }
 
 /* A line observation and the images of a point on it: the named point if given, else the
@@ -181,24 +204,10 @@ static int line_obs(vs_line_obs_t *o, vs_point_obs_t *pt, const dmn_skill_t *sk,
                     const dmn_features_t *fs, const char *name, const char *ptname,
                     const vs_line_obs_t *other, char *missing, char *why, size_t whylen)
 {
-  const dmn_feature_t *f = dmn_features_find(fs, name);
-  if (f && f->kind != HANDEYE_FEATURE_T_KIND_LINE) {
-    snprintf(why, whylen, "feature '%s' is not a line", name);
-    return FT(BAD_REQUEST);
-  }
-  for (int c = 0; c < 2; c++) {
-    if (!dmn_feature_seen(f, c)) {
-      o->lost[c] = 1;
-      note_missing(missing, sizeof ((dmn_skill_out_t *)0)->missing, name, c);
-      continue;
-    }
-    int rc = vs_camera_pixel_line_to_line(o->l[c], &sk->rig.cam[c], f->u_px[c], f->v_px[c],
-                                          f->nx[c], f->ny[c], f->d_px[c]);
-    if (rc != 0) {
-      snprintf(why, whylen, "feature '%s' camera %d: %s", name, c, vs_strerror(rc));
-      return rc == VS_E_NONFINITE ? FT(NONFINITE) : FT(BAD_REQUEST);
-    }
-  }
+  const dmn_feature_t *f;
+  int rc = feature_obs(&f, (double *const[2]){o->l[0], o->l[1]}, o->lost,
+                       HANDEYE_FEATURE_T_KIND_LINE, sk, fs, name, missing, why, whylen);
+  if (rc != 0) return rc;
   if (!pt) return 0;
   if (ptname && ptname[0]) return point_obs(pt, sk, fs, ptname, missing, why, whylen);
   for (int c = 0; c < 2; c++) {
@@ -207,7 +216,7 @@ static int line_obs(vs_line_obs_t *o, vs_point_obs_t *pt, const dmn_skill_t *sk,
     if (other && !other->lost[c] && vs_line_intersect(pt->x[c], o->l[c], other->l[c]) == 0)
       continue;
     double p[2];
-    int rc = vs_camera_pixel_to_point(p, &sk->rig.cam[c], f->u_px[c], f->v_px[c]);
+    rc = vs_camera_pixel_to_point(p, &sk->rig.cam[c], f->u_px[c], f->v_px[c]);
     if (rc == 0) rc = vs_line_foot(pt->x[c], o->l[c], p);
     if (rc != 0) {
       snprintf(why, whylen, "feature '%s' camera %d reference point: %s", name, c,
