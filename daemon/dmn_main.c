@@ -69,10 +69,9 @@ int main(int argc, char **argv)
 {
   he_args_t args;
   extra_t x = {0};
-  int r = he_args_parse(&args, argc, argv, "handeyed", "config/handeyed.ini", usage, extra_opt,
-                        &x);
-  if (r != 0) return r > 0 ? 0 : 2;
-  he_log_init("handeyed", HE_LOG_INFO);
+  int st = he_main_start(&args, argc, argv, "handeyed", "config/handeyed.ini", usage, extra_opt,
+                         &x, HE_LOG_INFO);
+  if (st >= 0) return st;
   if (x.help_config) {
     dmn_config_print();
     return 0;

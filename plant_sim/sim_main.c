@@ -362,14 +362,13 @@ int main(int argc, char **argv)
 {
   int print_cfg = 0;
   he_args_t args;
-  int r = he_args_parse(&args, argc, argv, "handeye-plant", "config/plant.ini", usage, extra_opt,
-                        &print_cfg);
-  if (r != 0) return r > 0 ? 0 : 2;
+  int st = he_main_start(&args, argc, argv, "handeye-plant", "config/plant.ini", usage,
+                         extra_opt, &print_cfg, HE_LOG_INFO);
+  if (st >= 0) return st;
   if (print_cfg) {
     sim_config_print();
     return 0;
   }
-  he_log_init("handeye-plant", HE_LOG_INFO);
 
   char err[512];
   static plant_t p;

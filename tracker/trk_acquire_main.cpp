@@ -328,14 +328,13 @@ std::string json_list(const std::string &rows)
 
 int main(int argc, char **argv)
 {
+  static Inputs in;  // cameras, images and the tracker: large, so static storage
   he_args_t args;
   Opts o;
-  int r = he_args_parse(&args, argc, argv, "handeye-acquire", "config/tracker.ini", usage,
-                        extra_opt, &o);
-  if (r != 0) return r > 0 ? 0 : 2;
-  he_log_init("handeye-acquire", HE_LOG_WARN);
+  int st = he_main_start(&args, argc, argv, "handeye-acquire", "config/tracker.ini", usage,
+                         extra_opt, &o, HE_LOG_WARN);
+  if (st >= 0) return st;
   if (check_opts(o) != 0) return 2;
-  static Inputs in;
   if (load_inputs(args, o, &in) != 0) return 2;
   int pk = o.before_positions ? 0 : 1;
   trk::Image prim[2] = {view(in.mat[pk][0]), view(in.mat[pk][1])};

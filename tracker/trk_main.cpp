@@ -348,14 +348,13 @@ int main(int argc, char **argv)
 {
   he_args_t args;
   Extra x;
-  int r = he_args_parse(&args, argc, argv, "handeye-tracker", "config/tracker.ini", usage,
-                        extra_opt, &x);
-  if (r != 0) return r > 0 ? 0 : 2;
+  int st = he_main_start(&args, argc, argv, "handeye-tracker", "config/tracker.ini", usage,
+                         extra_opt, &x, HE_LOG_INFO);
+  if (st >= 0) return st;
   if (x.print_config) {
     trk::config_print();
     return 0;
   }
-  he_log_init("handeye-tracker", HE_LOG_INFO);
 
   static App a;  // large (feature storage); one per process
   std::string err;

@@ -95,6 +95,16 @@ int he_args_parse(he_args_t *args, int argc, char **argv, const char *process,
   return 0;
 }
 
+int he_main_start(he_args_t *args, int argc, char **argv, const char *process,
+                  const char *default_config, const char *usage, he_args_extra_fn extra,
+                  void *user, he_log_level_t level)
+{
+  int r = he_args_parse(args, argc, argv, process, default_config, usage, extra, user);
+  if (r != 0) return r > 0 ? 0 : 2;
+  he_log_init(process, level);
+  return -1;
+}
+
 int he_args_replay(int argc, char **argv, int i, const char **in, const char **out)
 {
   if (strcmp(argv[i], "--replay") != 0 || i + 2 >= argc) return 0;

@@ -9,6 +9,8 @@
 #include <stdint.h>
 #include <lcm/lcm.h>
 
+#include "he/log.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -39,6 +41,12 @@ int he_args_replay(int argc, char **argv, int i, const char **in, const char **o
 int he_args_parse(he_args_t *args, int argc, char **argv, const char *process,
                   const char *default_config, const char *usage,
                   he_args_extra_fn extra, void *user);
+
+/* The start of a process's main: he_args_parse, then he_log_init(process, level). Returns -1
+ * to go on, else the status main returns (0 after --help or --version, 2 on a bad option). */
+int he_main_start(he_args_t *args, int argc, char **argv, const char *process,
+                  const char *default_config, const char *usage, he_args_extra_fn extra,
+                  void *user, he_log_level_t level);
 
 /* Installs SIGINT/SIGTERM handlers that write to a self-pipe (and SIGPIPE ignored). Returns the
  * read end of the pipe (non-blocking) to put in poll(), or -1 on failure. Call once. */
