@@ -20,24 +20,22 @@ endforeach()
 list(LENGTH names n_types)
 set(HANDEYE_LCM_TYPE_COUNT ${n_types} CACHE INTERNAL "number of handeye LCM types")
 
-add_custom_command(
-  OUTPUT ${c_srcs} ${c_hdrs}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${gen}/c/lcmtypes
-  COMMAND ${LCM_GEN} --c --c-cpath ${gen}/c --c-hpath ${gen}/c/lcmtypes --cinclude lcmtypes ${HANDEYE_LCM_FILES}
-  DEPENDS ${HANDEYE_LCM_FILES}
-  COMMENT "lcm-gen: C types")
-add_custom_command(
-  OUTPUT ${cpp_hdrs}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${gen}/cpp
-  COMMAND ${LCM_GEN} --cpp --cpp-std c++11 --cpp-hpath ${gen}/cpp ${HANDEYE_LCM_FILES}
-  DEPENDS ${HANDEYE_LCM_FILES}
-  COMMENT "lcm-gen: C++ types")
-add_custom_command(
-  OUTPUT ${py_srcs}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${gen}/python
-  COMMAND ${LCM_GEN} --python --ppath ${gen}/python ${HANDEYE_LCM_FILES}
-  DEPENDS ${HANDEYE_LCM_FILES}
-  COMMENT "lcm-gen: Python types")
+# One language's lcm-gen run: the files it writes (a list variable's name), the folder it writes
+# into, the comment's language name, then lcm-gen's options for that language.
+function(handeye_lcm_gen outputs dir lang)
+  add_custom_command(
+    OUTPUT ${${outputs}}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${dir}
+    COMMAND ${LCM_GEN} ${ARGN} ${HANDEYE_LCM_FILES}
+    DEPENDS ${HANDEYE_LCM_FILES}
+    COMMENT "lcm-gen: ${lang} types")
+endfunction()
+
+set(c_outputs ${c_srcs} ${c_hdrs})
+handeye_lcm_gen(c_outputs ${gen}/c/lcmtypes C
+  --c --c-cpath ${gen}/c --c-hpath ${gen}/c/lcmtypes --cinclude lcmtypes)
+handeye_lcm_gen(cpp_hdrs ${gen}/cpp C++ --cpp --cpp-std c++11 --cpp-hpath ${gen}/cpp)
+handeye_lcm_gen(py_srcs ${gen}/python Python --python --ppath ${gen}/python)
 
 # The channel list (channels.txt: NAME channel type ACK-from) -> lcmtypes/handeye_channels.h,
 # at configure time (a change to the list re-runs CMake): HE_CHANNEL_<NAME> "channel" and
@@ -86,12 +84,7 @@ if(HANDEYE_JAVA)
   find_package(Java 1.8 REQUIRED COMPONENTS Development)
   include(UseJava)
   set(LCM_JAR /usr/share/java/lcm.jar)
-  add_custom_command(
-    OUTPUT ${java_srcs}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${gen}/java
-    COMMAND ${LCM_GEN} --java --jpath ${gen}/java ${HANDEYE_LCM_FILES}
-    DEPENDS ${HANDEYE_LCM_FILES}
-    COMMENT "lcm-gen: Java types")
+  handeye_lcm_gen(java_srcs ${gen}/java Java --java --jpath ${gen}/java)
   set(CMAKE_JAVA_COMPILE_FLAGS -nowarn)
   add_jar(handeye_lcmtypes_jar SOURCES ${java_srcs} INCLUDE_JARS ${LCM_JAR}
     OUTPUT_NAME handeye_lcmtypes OUTPUT_DIR ${CMAKE_BINARY_DIR}/share/java)

@@ -158,20 +158,21 @@ static void json_camera(FILE *f, const job_t *j, int i) {
   char b[32];
   fputs("     ", f);
   for (int k = 0; k < 8; k++) fprintf(f, "\"%s\": %s, ", keys[k], cal_g(b, vals[k]));
-  fputs("\n     \"c_mm\": ", f);
-  cal_json_vec(f, c->c, 3);
-  fputs(", \"R\": ", f);
-  cal_json_vec(f, c->R, 9);
-  fputs(",\n     \"look_at_mm\": ", f);
-  cal_json_vec(f, look, 3);
-  fputs(", \"up\": ", f);
-  cal_json_vec(f, up, 3);
-  fputs(",\n     \"sigma\": {\"c_camera_mm\": ", f);
-  cal_json_vec(f, g->c_C_mm, 3);
-  fputs(", \"c_W_mm\": ", f);
-  cal_json_vec(f, g->c_W_mm, 3);
-  fputs(", \"rot_deg\": ", f);
-  cal_json_vec(f, rot_deg, 3);
+  const struct {
+    const char *before; /* separator and key */
+    const double *v;
+    int n;
+  } vecs[] = {{"\n     \"c_mm\": ", c->c, 3},
+              {", \"R\": ", c->R, 9},
+              {",\n     \"look_at_mm\": ", look, 3},
+              {", \"up\": ", up, 3},
+              {",\n     \"sigma\": {\"c_camera_mm\": ", g->c_C_mm, 3},
+              {", \"c_W_mm\": ", g->c_W_mm, 3},
+              {", \"rot_deg\": ", rot_deg, 3}};
+  for (size_t k = 0; k < sizeof vecs / sizeof vecs[0]; k++) {
+    fputs(vecs[k].before, f);
+    cal_json_vec(f, vecs[k].v, vecs[k].n);
+  }
   fprintf(f, ", \"fx_px\": %.6g, \"fy_px\": %.6g, \"cx_px\": %.6g, \"cy_px\": %.6g, \"k1\": %.6g}",
           g->fx_px, g->fy_px, g->cx_px, g->cy_px, g->k1);
   if (j->a->truth) {
