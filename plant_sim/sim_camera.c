@@ -57,10 +57,12 @@ int sim_camera_project(const sim_camera_t *cam, const double X[3], double uv[2])
   return 0;
 }
 
-/* Image noise: hr_f32_noise draws a Box-Muller pair per pixel, ~17 ms for a stereo pair at
- * 640x480 (measured, bench_plant), more than half of the 20 Hz budget. plant_sim instead draws
+/* Image noise: hr_f32_noise draws a Box-Muller pair (a log, a sqrt, a sin and a cos) per pixel,
+ * a large part of the 20 Hz frame budget for a stereo pair at 640x480. plant_sim instead draws
  * from a table of 2^16 standard normal samples (made once with hr_randn) with a xorshift index:
- * ~1 ns per pixel, and at sigma <= 10 grey levels indistinguishable after quantisation. */
+ * a shift and a load per pixel, and at sigma <= 10 grey levels indistinguishable after
+ * quantisation. bench_plant's plant.render_stereo_ms_median with and without noise (`make
+ * bench`, build/bench.json) shows what it costs. */
 #define NOISE_TABLE_BITS 16
 static float noise_table[1 << NOISE_TABLE_BITS];
 static int noise_table_ready;

@@ -86,7 +86,8 @@ void scaled(MX &Js, VX &scale, const Eval &E) {
 namespace {
 
 // A stalled iteration (no step lowers the cost) is a minimum when the gradient's largest cosine
-// is below this: measured stalls at minima 2e-9..4e-8 (the cost's rounding floor).
+// is below this: at a minimum the cosine stalls at the cost's rounding floor, orders of magnitude
+// below 1e-6, while a stall away from one leaves it far above.
 const double GTOL = 1e-6;
 
 double huber_rho(double e, double d) { return e <= d ? 0.5 * e * e : d * (e - 0.5 * d); }

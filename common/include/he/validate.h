@@ -19,8 +19,9 @@
  *   HE_EINVAL   a count above the type's MAX_* or a string above its bound (found before any
  *               allocation), then everything he_validate_<type>() checks.
  * Nothing is allocated for a payload that fails the walk; the decoder allocates only what the
- * payload really holds. Cost: ~6 us for a features_t of 32 features, ~0.2 ms for a 640x480
- * stereo_image_t (mostly the decoder's copy of the pixels); bench_common measures it.
+ * payload really holds. Cost: one pass over the fields, and for a stereo_image_t mostly the
+ * decoder's copy of the pixels; bench_common's common.decode_validate_* figures (`make bench`,
+ * build/bench.json) time it.
  * The reason names the field as "<type>.<field>[index]", e.g. "twist_t.v_mmps[1] is nan",
  * "features_t.features[3].name is longer than 63 chars". Validation also checks: utime, seq and
  * counters >= 0; quaternions and line directions unit within 1e-3; names (HE_NAME_MAX fields)

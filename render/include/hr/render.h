@@ -15,9 +15,9 @@
  *
  * Two canvases: float (hr_f32_*: compose a whole scene, blur, add noise, then quantise once with
  * hr_f32_to_gray8) and GRAY8 (hr_gray8_*: compose directly, rounding after each polygon).
- * Speed (measured -O2, one core of the shared 2-core build machine, 640x480): background + 4
- * quadrilaterals 0.6-0.7 ms, a full-image polygon ~1 ms, blur sigma 1 px 4-5 ms, noise 5-7 ms,
- * float -> GRAY8 0.4 ms; bench_tracker prints BENCH render.* figures.
+ * Cost: a polygon's, the pixels its edges cross plus the area of its bounding box (coverage is a
+ * difference array summed along each row of the box); blur, noise and quantising, the whole
+ * image. bench_tracker's render.* figures (`make bench`, build/bench.json) time a 640x480 scene.
  *
  * Functions that act return 0, or a negative HR_E* code. Buffers are caller-owned. */
 #ifndef HR_RENDER_H
