@@ -42,7 +42,8 @@ int he_camera_cfg_load(he_camera_cfg_t *out, const char *path, const char *kind,
 {
   bool is_true = kind && !strcmp(kind, "true");
   if (!kind || (!is_true && strcmp(kind, "nominal")) || index < 0 || index > 1) {
-    snprintf(err, errlen, "camera kind must be nominal or true and index 0 or 1");
+    snprintf(err, errlen, "camera kind '%s' index %d: the kind must be nominal or true and the "
+             "index 0 or 1", kind ? kind : "(null)", index);
     return -1;
   }
   char sec[32];

@@ -123,8 +123,10 @@ static void rig_make(vs_rig_t *rig, double baseline, double rot_rad) {
     double a = -sgn * rot_rad; /* positive: axis turned toward the other camera */
     /* rows x_i, y_i, z_i: rotation about the camera (= world) y axis */
     double R[9] = {cos(a), 0, -sin(a), 0, 1, 0, sin(a), 0, cos(a)};
-    if (vs_camera_init_unit(&rig->cam[i], c, R)) {
-      fprintf(stderr, "paper-tables: bad camera\n");
+    int rc = vs_camera_init_unit(&rig->cam[i], c, R);
+    if (rc != 0) {
+      fprintf(stderr, "paper-tables: camera %d (baseline %g mm, rotation %g rad): %s\n", i,
+              baseline, rot_rad, vs_strerror(rc));
       exit(1);
     }
   }
