@@ -38,7 +38,7 @@ FRAMES_FILE = "frames.txt"
 CAMS = ("cam0", "cam1")
 MAX_FRAMES = 1000000       # NNNNNN: names sort as the pairs were taken
 QUEUE_FRAMES = 100         # pairs received but not yet written (~60 MB at 640x480)
-ZLIB_LEVEL = 1             # ~5 ms per 640x480 image; higher levels gain a few % for 3-10x the time
+ZLIB_LEVEL = 1             # the fastest level: higher ones shrink the files little for several times the time
 
 
 class RecordError(Exception):

@@ -100,7 +100,8 @@ void Bus::bad(const std::string &why)
   last_bad_ = why;
 }
 
-// Only the newest payload is kept: decoding (~0.2 ms) waits until the window draws.
+// Only the newest payload is kept: decoding waits until the window draws, so pictures the
+// window would never show are not decoded.
 void Bus::on_images(const lcm_recv_buf_t *rb, const char *, void *user)
 {
   Bus *b = static_cast<Bus *>(user);
