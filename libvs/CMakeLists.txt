@@ -13,8 +13,16 @@ set_target_properties(vs PROPERTIES POSITION_INDEPENDENT_CODE ON LINKER_LANGUAGE
 # C users link a C++ static library: pull the C++ runtime in for them.
 target_link_libraries(vs PUBLIC stdc++)
 
+# bench_baseline: the baselines every bench (make bench) prints beside its timing figures, one
+# library for them all (C header, C++ inside), at libvs's optimisation level.
+add_library(bench_baseline STATIC bench/bench_baseline.cpp)
+target_include_directories(bench_baseline PUBLIC bench)
+target_compile_options(bench_baseline PRIVATE ${HANDEYE_WARN} $<$<CONFIG:Debug>:-O2>)
+target_link_libraries(bench_baseline PRIVATE Eigen3::Eigen PUBLIC stdc++)
+set_target_properties(bench_baseline PROPERTIES LINKER_LANGUAGE CXX)
+
 # bench_libvs: per-cycle compute time per skill (make bench).
 add_executable(bench_libvs bench/bench_libvs.c)
 target_compile_options(bench_libvs PRIVATE ${HANDEYE_WARN})
-target_link_libraries(bench_libvs PRIVATE vs m)
+target_link_libraries(bench_libvs PRIVATE vs bench_baseline m)
 set_target_properties(bench_libvs PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

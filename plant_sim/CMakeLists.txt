@@ -11,5 +11,5 @@ target_link_libraries(handeye-plant PRIVATE handeye_plant)
 
 add_executable(bench_plant bench_plant.c)
 target_compile_options(bench_plant PRIVATE ${HANDEYE_WARN})
-target_link_libraries(bench_plant PRIVATE handeye_plant)
+target_link_libraries(bench_plant PRIVATE handeye_plant bench_baseline)
 set_target_properties(bench_plant PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

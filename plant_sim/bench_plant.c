@@ -12,6 +12,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include "bench_baseline.h"
 #include "he/log.h"
 #include "he/time.h"
 #include "sim_world.h"
@@ -62,6 +63,7 @@ static void bench_realtime(void)
 /* 2. render time of one stereo pair (default noise 2, and noise 0) */
 static void bench_render(void)
 {
+  if (bench_baseline_memcpy_640x480(2) < 0) exit(1);
   for (int pass = 0; pass < 2; pass++) {
     sim_world_t *w = world(pass ? "camera.noise_sigma=0" : "camera.noise_sigma=2");
     uint8_t *img = malloc(640 * 480);
@@ -73,7 +75,8 @@ static void bench_render(void)
       ms[k] = (he_mono_us() - t0) / 1e3;
     }
     qsort(ms, 60, sizeof ms[0], cmp_d);
-    printf("BENCH plant.render_stereo_ms_median%s %.2f ms\n", pass ? "_no_noise" : "", ms[30]);
+    printf("BENCH plant.render_stereo_ms_median%s %.2f ms baseline=" BENCH_BASE_MEMCPY_STEREO "\n",
+           pass ? "_no_noise" : "", ms[30]);
     free(img);
     sim_world_destroy(w);
   }

@@ -7,6 +7,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench_baseline.h"
 #include "vs.h"
 
 #define NCYC 100000
@@ -46,6 +47,7 @@ int main(void) {
   const vs_skill_kind_t kinds[] = {VS_SKILL_POSITION, VS_SKILL_POSE, VS_SKILL_ALIGN, VS_SKILL_GAMMA};
   const char *names[] = {"position", "pose", "align", "gamma"};
   int failed = 0;
+  bench_baseline_qr16x6();
   for (int k = 0; k < 4; k++) {
     vs_skill_params_t p;
     vs_skill_params_default(&p);
@@ -69,8 +71,10 @@ int main(void) {
       if (rc) bad++;
     }
     qsort(t, NCYC, sizeof t[0], cmp);
-    printf("BENCH vs.%s_cycle_us_median %.2f us\n", names[k], t[NCYC / 2]);
-    printf("BENCH vs.%s_cycle_us_p99 %.2f us\n", names[k], t[NCYC * 99 / 100]);
+    printf("BENCH vs.%s_cycle_us_median %.2f us baseline=" BENCH_BASE_QR16X6 "\n",
+           names[k], t[NCYC / 2]);
+    printf("BENCH vs.%s_cycle_us_p99 %.2f us baseline=" BENCH_BASE_QR16X6 "\n",
+           names[k], t[NCYC * 99 / 100]);
     if (bad) {
       fprintf(stderr, "bench_libvs: error: %s: %d of %d cycles returned an error: the timing "
               "is not of a working cycle\n", names[k], bad, NCYC);

@@ -36,7 +36,7 @@ endif()
 # Benchmark of decode + validate (run by 'make bench' / tools/handeye bench).
 add_executable(bench_common bench_common.c)
 target_compile_options(bench_common PRIVATE ${HANDEYE_WARN})
-target_link_libraries(bench_common PRIVATE hecommon)
+target_link_libraries(bench_common PRIVATE hecommon bench_baseline)
 set_target_properties(bench_common PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 
 # The bench runner (tools/handeye bench) against fake benches.

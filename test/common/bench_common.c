@@ -7,6 +7,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench_baseline.h"
 #include "he/validate.h"
 
 static double now_us(void)
@@ -67,7 +68,9 @@ static int bench_features(void)
     handeye_features_t_decode_cleanup(&o);
     t[r] = now_us() - t0;
   }
-  printf("BENCH common.decode_validate_features32_us_median %.2f us\n", median(t, runs));
+  printf("BENCH common.decode_validate_features32_us_median %.2f us"
+         " baseline=" BENCH_BASE_QR16X6 "\n",
+         median(t, runs));
   printf("BENCH common.features32_payload_bytes %d bytes\n", len);
   free(buf);
   return 0;
@@ -100,7 +103,8 @@ static int bench_stereo(void)
     handeye_stereo_image_t_decode_cleanup(&o);
     t[r] = now_us() - t0;
   }
-  printf("BENCH common.decode_validate_stereo640x480_us_median %.1f us\n", median(t, runs));
+  printf("BENCH common.decode_validate_stereo640x480_us_median %.1f us"
+         " baseline=" BENCH_BASE_MEMCPY_STEREO "\n", median(t, runs));
   free(buf);
   free(px[0]);
   free(px[1]);
@@ -109,6 +113,8 @@ static int bench_stereo(void)
 
 int main(void)
 {
+  bench_baseline_qr16x6();
+  if (bench_baseline_memcpy_640x480(2) < 0) return 1;
   if (bench_features() || bench_stereo()) return 1;
   return 0;
 }

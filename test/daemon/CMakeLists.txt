@@ -9,6 +9,6 @@ add_dependencies(test_daemon_lcm handeyed)
 
 add_executable(bench_daemon bench_daemon.c)
 target_compile_options(bench_daemon PRIVATE ${HANDEYE_WARN})
-target_link_libraries(bench_daemon PRIVATE dmn dmn_scene)
+target_link_libraries(bench_daemon PRIVATE dmn dmn_scene bench_baseline)
 set_target_properties(bench_daemon PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 add_dependencies(bench_daemon handeyed)

@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "bench_baseline.h"
 #include "dmn_config.h"
 #include "dmn_ctl.h"
 #include "dmn_scene.h"
@@ -94,8 +95,10 @@ static int bench_cycles(const char *name, bool pose)
     sc_robot_step(&sc, dv, w0, A, 0.001);
     T += 50000;
   }
-  printf("BENCH daemon.cycle_%s_us_median %.2f us\n", name, pct(samples, n, 0.5));
-  printf("BENCH daemon.cycle_%s_us_p99 %.2f us\n", name, pct(samples, n, 0.99));
+  printf("BENCH daemon.cycle_%s_us_median %.2f us baseline=" BENCH_BASE_QR16X6 "\n",
+         name, pct(samples, n, 0.5));
+  printf("BENCH daemon.cycle_%s_us_p99 %.2f us baseline=" BENCH_BASE_QR16X6 "\n",
+         name, pct(samples, n, 0.99));
   dmn_ctl_fini(&ctl);
   return 0;
 }
@@ -208,6 +211,7 @@ static int bench_process(void)
 int main(void)
 {
   he_log_init("bench_daemon", HE_LOG_WARN);
+  bench_baseline_qr16x6();
   if (bench_cycles("position", false) != 0) return 1;
   if (bench_cycles("pose", true) != 0) return 1;
   if (bench_process() != 0) return 1;

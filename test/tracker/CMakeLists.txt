@@ -8,7 +8,7 @@ add_dependencies(test_tracker_lcm handeye-tracker)
 add_executable(bench_tracker bench_tracker.cpp)
 target_compile_options(bench_tracker PRIVATE ${HANDEYE_WARN})
 target_include_directories(bench_tracker PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(bench_tracker PRIVATE trkcore hrender)
+target_link_libraries(bench_tracker PRIVATE trkcore hrender bench_baseline)
 set_target_properties(bench_tracker PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 
 # the acquisition from images: the shipped scenes rendered by plant_sim's own renderer

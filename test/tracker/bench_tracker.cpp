@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_baseline.h"
 #include "he/camera_cfg.h"
 #include "scene.h"
 #include "trk_track.h"
@@ -228,6 +229,8 @@ double max_speed(bool predictor)
 
 int main()
 {
+  bench_baseline_qr16x6();
+  if (bench_baseline_memcpy_640x480(1) < 0) return 1;
   // the report's load: per camera the target's tl, tr and the tool's bl, br (4 corners = 8
   // segments), two cameras; 40 pre-rendered frames of slow motion with noise 2, cycled
   const int nf = 40;
@@ -277,10 +280,13 @@ int main()
       for (int k = 0; k < 2; k++) lost += t.get(j)->cam[k].status == trk::ST_LOST;
   }
   std::sort(us.begin(), us.end());
-  printf("BENCH tracker.stereo_frame_8corners_us_median %.1f us\n", us[us.size() / 2]);
-  printf("BENCH tracker.stereo_frame_8corners_us_p99 %.1f us\n", us[us.size() * 99 / 100]);
+  printf("BENCH tracker.stereo_frame_8corners_us_median %.1f us baseline=" BENCH_BASE_QR16X6 "\n",
+         us[us.size() / 2]);
+  printf("BENCH tracker.stereo_frame_8corners_us_p99 %.1f us baseline=" BENCH_BASE_QR16X6 "\n",
+         us[us.size() * 99 / 100]);
   printf("BENCH tracker.stereo_frame_8corners_lost %d count\n", lost);
-  printf("BENCH tracker.stereo_frame_8corners_lost_in_one_camera_us_median %.1f us\n",
+  printf("BENCH tracker.stereo_frame_8corners_lost_in_one_camera_us_median %.1f us"
+         " baseline=" BENCH_BASE_QR16X6 "\n",
          one_camera_lost_us(&t, frames[0], 4000 % nf));
   for (double s : {0.0, 5.0, 10.0}) {
     double ms;
@@ -310,7 +316,9 @@ int main()
   printf("BENCH tracker.reacquire_frames_after_occlusion %d frames\n",
          first_ok < 0 ? occ.frames - occ.occ1 + 1 : first_ok - occ.occ1);
   for (int n : {2, 4, 8}) printf("BENCH tracker.gap_tracking_%d_missing_lost %d count\n", n, gap_lost(n));
-  printf("BENCH render.scene_640x480_ms %.3f ms\n", t_render / (2 * nf) / 1000);
-  printf("BENCH render.noise_quantise_640x480_ms %.3f ms\n", t_noise / (2 * nf) / 1000);
+  printf("BENCH render.scene_640x480_ms %.3f ms baseline=" BENCH_BASE_MEMCPY_IMAGE "\n",
+         t_render / (2 * nf) / 1000);
+  printf("BENCH render.noise_quantise_640x480_ms %.3f ms baseline=" BENCH_BASE_MEMCPY_IMAGE "\n",
+         t_noise / (2 * nf) / 1000);
   return 0;
 }
