@@ -7,6 +7,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench_baseline.h"
 #include "he/validate.h"
 
 static double now_us(void)
@@ -92,7 +93,8 @@ static int bench_features(void)
   handeye_features_t_encode(buf, 0, len, &m);
   int runs = RUNS_MAX;
   if (time_decodes(dec_features, buf, len, runs, "features") != 0) return 1;
-  printf("BENCH common.decode_validate_features32_us_median %.2f us\n", median(t, runs));
+  printf("BENCH common.decode_validate_features32_us_median %.2f us baseline=" BENCH_BASE_QR16X6 "\n",
+         median(t, runs));
   printf("BENCH common.features32_payload_bytes %d bytes\n", len);
   free(buf);
   return 0;
@@ -115,7 +117,8 @@ static int bench_stereo(void)
   handeye_stereo_image_t_encode(buf, 0, len, &m);
   int runs = 1000;
   if (time_decodes(dec_stereo, buf, len, runs, "stereo") != 0) return 1;
-  printf("BENCH common.decode_validate_stereo640x480_us_median %.1f us\n", median(t, runs));
+  printf("BENCH common.decode_validate_stereo640x480_us_median %.1f us baseline=" BENCH_BASE_MEMCPY_STEREO
+         "\n", median(t, runs));
   free(buf);
   free(px[0]);
   free(px[1]);
@@ -124,6 +127,8 @@ static int bench_stereo(void)
 
 int main(void)
 {
+  bench_baseline_qr16x6();
+  if (bench_baseline_memcpy_640x480(2) < 0) return 1;
   if (bench_features() || bench_stereo()) return 1;
   return 0;
 }
