@@ -4,7 +4,9 @@ test: --json with 3 seeds; no control cycle returned an error (failed_cycles 0);
 of Table 1 (RMS 3-D position error) and Table 2 (RMS position and line angle errors) within
 a factor of the report's value (RATIO_LO..RATIO_HI: the report's own runs are one draw of the
 noise); and the trend the report's Table 1 shows in every target column: camera 1 rotated
-+5 degrees gives a larger error than no rotation, and -5 degrees a smaller one."""
++5 degrees gives a larger error than no rotation, and -5 degrees a smaller one. And
+docs/figures/paper-tables.txt, which docs/libvs.md includes, is what paper-tables prints now
+(rewrite it with 'make figures' when the numbers change)."""
 import json
 import os
 import subprocess
@@ -13,6 +15,8 @@ import unittest
 BUILD = os.environ.get("HANDEYE_BUILD", os.path.join(os.path.dirname(__file__), "..", "..",
                                                      "build"))
 EXE = os.path.join(BUILD, "bin", "paper-tables")
+ROOT = os.environ.get("HANDEYE_ROOT", os.path.join(os.path.dirname(__file__), "..", ".."))
+FIGURES = os.path.join(ROOT, "docs", "figures", "paper-tables.txt")
 RATIO_LO, RATIO_HI = 0.25, 2.0
 
 
@@ -28,6 +32,14 @@ class PaperTables(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.d = tables()
+
+    def test_tables__docs_figures_are_current(self):
+        r = subprocess.run([EXE], capture_output=True, text=True, timeout=120)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(FIGURES) as f:
+            header, blank, body = f.read().split("\n", 2)
+        self.assertIn("make figures", header)
+        self.assertEqual(body, r.stdout, f"{FIGURES} is out of date: run 'make figures'")
 
     def test_tables__no_control_cycle_failed(self):
         self.assertEqual(self.d["failed_cycles"], 0)
