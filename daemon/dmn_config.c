@@ -15,6 +15,8 @@ static const he_cfg_entry_t table[] = {
         "control rate, Hz (at most feature_rate_hz)"),
     HE_CFG_ROW_DOUBLE(T, "control", feature_rate_hz, 1, 100, "20",
         "tracker frame rate, Hz (sets the frame period of the staleness bound)"),
+    HE_CFG_ROW_ENUM(T, "control", trigger, "frame|timer", "frame",
+        "what starts a cycle: a fresh frame (at most at rate_hz) or the rate_hz timer"),
     HE_CFG_ROW_ENUM(T, "control", mode, "dynamic|static", "dynamic",
         "motion mode: dynamic velocities or static offset moves"),
     HE_CFG_ROW_DOUBLE(T, "control", granularity_s, 0.01, 5, "0.3",

@@ -13,13 +13,16 @@
 #define DMN_PATH_MAX 512
 
 typedef enum { DMN_MODE_DYNAMIC = 0, DMN_MODE_STATIC = 1 } dmn_mode_t;
+/* What starts a control cycle: a fresh FEATURES frame (the timer as the watchdog) or the timer. */
+typedef enum { DMN_TRIGGER_FRAME = 0, DMN_TRIGGER_TIMER = 1 } dmn_trigger_t;
 
 typedef struct {
   /* [daemon] */
   char channel_prefix[33];     /* "" = none */
   char cameras[DMN_PATH_MAX];  /* camera file, relative to the config file's folder */
   /* [control] */
-  double rate_hz;              /* control rate (timerfd), Hz */
+  double rate_hz;              /* control rate, Hz */
+  int trigger;                 /* dmn_trigger_t */
   double feature_rate_hz;      /* expected tracker frame rate, Hz (bounds rate_hz) */
   int mode;                    /* dmn_mode_t */
   double granularity_s;        /* static mode: offset = velocity x granularity */

@@ -58,6 +58,8 @@ static void on_input(const lcm_recv_buf_t *rbuf, const char *channel, void *user
   if (feat) {
     dmn_ctl_on_features(&d->ctl, &m.f, clock_mono(d), clock_utime(d));
     handeye_features_t_decode_cleanup(&m.f);
+    if (d->loop && d->ctl.set.c.trigger == DMN_TRIGGER_FRAME)
+      he_loop_timer_at(d->loop, d->frame_timer, he_loop_now(d->loop));
   } else {
     dmn_ctl_on_arm(&d->ctl, &m.a, clock_mono(d));
     handeye_arm_state_t_decode_cleanup(&m.a);
@@ -109,6 +111,7 @@ int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char
   snprintf(sender, sizeof sender, "handeyed:%d", (int)getpid());
   he_cmdseq_init(&d->cmds);
   if (dmn_ctl_init(&d->ctl, set, sender, why, whylen) != 0) return -1;
+  dmn_gate_init(&d->gate, &d->ctl.set.c);
   if (he_heartbeat_init(&d->hb, lcm, pf, "handeyed") != 0) {
     snprintf(why, whylen, "heartbeat channel name invalid");
     goto fail_ctl;
@@ -199,6 +202,40 @@ static void heartbeat(dmn_daemon_t *d)
   he_heartbeat_publish(&d->hb);
 }
 
+/* ---- the frame trigger ------------------------------------------------------------------ */
+
+void dmn_gate_init(dmn_gate_t *g, const dmn_config_t *c)
+{
+  g->period_us = (int64_t)(1e9 / c->rate_hz) / 1000;
+  g->slack_us = (int64_t)(1e6 / c->feature_rate_hz) / 2;
+  if (g->slack_us > g->period_us / 2) g->slack_us = g->period_us / 2;
+  g->next_us = INT64_MIN;
+  g->last_cycle_us = INT64_MIN;
+  g->used_utime = 0;
+}
+
+bool dmn_gate_frame(const dmn_gate_t *g, int64_t now_us, int64_t frame_utime)
+{
+  return frame_utime > g->used_utime && now_us >= g->next_us;
+}
+
+bool dmn_gate_tick(const dmn_gate_t *g, int64_t due_us)
+{
+  return g->last_cycle_us == INT64_MIN ||
+         g->last_cycle_us <= due_us - g->period_us - g->slack_us;
+}
+
+/* The next frame cycle one period after this one's slot (so that the long-run rate stays at
+ * most rate_hz), or after now when the slot fell behind. */
+void dmn_gate_cycled(dmn_gate_t *g, int64_t now_us, int64_t frame_utime)
+{
+  int64_t slot = g->next_us == INT64_MIN ? INT64_MIN : g->next_us + g->period_us;
+  int64_t soon = now_us + g->period_us - g->slack_us;
+  g->next_us = slot > soon ? slot : soon;
+  g->last_cycle_us = now_us;
+  if (frame_utime > g->used_utime) g->used_utime = frame_utime;
+}
+
 /* ---- the loop: LCM, the control tick, the stale deadline, the heartbeat ----------------- */
 
 /* Everything that arrived before a cycle counts: when the daemon was scheduled late, the newest
@@ -218,7 +255,22 @@ static void on_tick(he_loop_t *l, const he_loop_fire_t *f, void *user)
   dmn_daemon_t *d = user;
   if (drain_or_stop(d, l) < 0) return;
   if (f->missed > 0) he_debug("control timer overran by %lld periods", (long long)f->missed);
+  if (d->ctl.set.c.trigger == DMN_TRIGGER_FRAME && !dmn_gate_tick(&d->gate, f->due_us)) return;
   daemon_cycle(d, f->credit_us);
+}
+
+/* A FEATURES frame arrived: whatever else arrived counts, then one cycle if the newest frame is
+ * fresh and the control rate allows it. */
+static void on_frame(he_loop_t *l, const he_loop_fire_t *f, void *user)
+{
+  (void)f;
+  dmn_daemon_t *d = user;
+  if (drain_or_stop(d, l) < 0) return;
+  const dmn_features_t *fs = &d->ctl.m.feat;
+  int64_t now = clock_mono(d);
+  if (!fs->valid || !dmn_gate_frame(&d->gate, now, fs->utime)) return;
+  dmn_gate_cycled(&d->gate, now, fs->utime);
+  daemon_cycle(d, 0);
 }
 
 /* dmn_ctl_stale_deadline, once per features message (INT64_MAX after its early cycle). */
@@ -275,6 +327,8 @@ static int add_timers(dmn_daemon_t *d, he_loop_t *l)
   if (he_loop_add_timer(l, &tick, now + period_us, on_tick, d) < 0) return -1;
   d->stale_timer = he_loop_add_timer(l, &once, HE_LOOP_NEVER, on_stale, d);
   if (d->stale_timer < 0) return -1;
+  d->frame_timer = he_loop_add_timer(l, &once, HE_LOOP_NEVER, on_frame, d);
+  if (d->frame_timer < 0) return -1;
   if (he_loop_add_timer(l, &hb, now + period_us, on_heartbeat, d) < 0) return -1;
   he_loop_set_before_wait(l, arm_stale_timer, d);
   he_loop_set_freeze(l, HE_LOOP_FREEZE_MIN_US, HE_LOOP_FREEZE_CAP_US);
@@ -285,12 +339,16 @@ int dmn_daemon_run(dmn_daemon_t *d)
 {
   int rc = -1;
   d->early_for = -1;
+  dmn_gate_init(&d->gate, &d->ctl.set.c);
   he_loop_t *l = he_loop_create(NULL);
   if (!l || he_loop_add_signals(l) != 0 ||
-      he_loop_add_lcm(l, d->lcm) != 0 || add_timers(d, l) != 0)
+      he_loop_add_lcm(l, d->lcm) != 0 || add_timers(d, l) != 0) {
     he_error("cannot set up the event loop");
-  else
+  } else {
+    d->loop = l;
     rc = he_loop_run(l);
+  }
+  d->loop = NULL;
   he_loop_destroy(l);
   dmn_daemon_shutdown(d);
   he_info("stopped after %lld cycles", (long long)d->cycles);

@@ -15,6 +15,26 @@
 #include "he/cmdseq.h"
 #include "he/proc.h"
 
+/* The frame trigger ([control] trigger = frame): a cycle per fresh frame (captured after the
+ * frame the last frame cycle used), at most one per control period on average, a frame up to
+ * slack_us early counted on time; the tick (the watchdog) runs the cycle only when no frame
+ * ran one in the last period + slack. Only frame cycles count here. */
+typedef struct {
+  int64_t period_us;             /* 1 / rate_hz */
+  int64_t slack_us;              /* half a frame period: the jitter of a frame's arrival */
+  int64_t next_us;               /* a frame before this is not cycled on (monotonic us) */
+  int64_t last_cycle_us;         /* monotonic time of the last frame cycle (INT64_MIN: none) */
+  int64_t used_utime;            /* capture time of the frame the last frame cycle used */
+} dmn_gate_t;
+
+void dmn_gate_init(dmn_gate_t *g, const dmn_config_t *c);
+/* A frame captured at frame_utime is newest at now_us: true if a cycle runs on it now. */
+bool dmn_gate_frame(const dmn_gate_t *g, int64_t now_us, int64_t frame_utime);
+/* The tick due at due_us: true if it runs the cycle (the watchdog: no cycle ran lately). */
+bool dmn_gate_tick(const dmn_gate_t *g, int64_t due_us);
+/* A frame cycle runs at now_us on the frame captured at frame_utime. */
+void dmn_gate_cycled(dmn_gate_t *g, int64_t now_us, int64_t frame_utime);
+
 typedef struct {
   lcm_t *lcm;                    /* not owned */
   dmn_ctl_t ctl;
@@ -27,6 +47,9 @@ typedef struct {
   he_cmdseq_t cmds;              /* requests applied at most once, in order per sender */
   lcm_subscription_t *sub[3];
   int stale_timer;               /* the loop's timer at dmn_ctl_stale_deadline */
+  int frame_timer;               /* the loop's timer armed now by a FEATURES arrival */
+  struct he_loop *loop;          /* while dmn_daemon_run runs (NULL: no frame trigger) */
+  dmn_gate_t gate;
   int64_t early_for;             /* the features (received count) an early stale cycle ran for */
   int64_t cycles;
   int64_t publish_errors;
@@ -51,8 +74,10 @@ void dmn_daemon_cycle(dmn_daemon_t *d);
  * -1 on an LCM error. */
 int dmn_daemon_drain(dmn_daemon_t *d);
 
-/* The event loop (he/loop.h) until SIGINT/SIGTERM or an LCM error: the control cycle at the
- * rate (a late one judged at its due time, the lateness credited up to one staleness bound),
+/* The event loop (he/loop.h) until SIGINT/SIGTERM or an LCM error: the control cycle on each
+ * fresh FEATURES frame at most at the rate (dmn_gate_t; [control] trigger = frame), and at the
+ * rate's tick when no frame ran one (trigger = timer: at every tick; a late tick judged at its
+ * due time, the lateness credited up to one staleness bound),
  * an early cycle when the features go stale between ticks, the heartbeat at 4 Hz (counters
  * cycles, rejected_messages, faults, stale_holds, freezes, frozen_ms); then publishes a zero
  * twist and a FAULT_SHUTDOWN STATUS. Returns 0 after a signal, -1 on an LCM error or if the

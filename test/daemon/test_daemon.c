@@ -1187,6 +1187,77 @@ START_TEST(test_skills__pose_with_appendix_b_approach)
 }
 END_TEST
 
+/* ---- the frame trigger (dmn_gate_t) --------------------------------------------------- */
+
+/* Frames at feature_hz (each jittered by up to +-jitter_ms, deterministic; each also
+ * published again dup_ms later with its capture time: not fresh) from 0 to silent_ms, then
+ * from resume_ms to the end; the watchdog ticks at rate_hz from 10 ms on. Counted: the frame
+ * cycles and the tick cycles over end_ms. */
+typedef struct {
+  const char *what;
+  double feature_hz, rate_hz;
+  int jitter_ms, dup_ms, silent_ms, resume_ms, end_ms;
+  int frame_cycles, tick_cycles;
+} gate_case_t;
+
+static const gate_case_t gate_cases[] = {
+    {"20/10: every second frame", 20, 10, 0, 0, 2000, 2000, 2000, 20, 0},
+    {"20/10, frames +-10 ms late/early", 20, 10, 10, 0, 2000, 2000, 2000, 20, 0},
+    {"20/20: every frame", 20, 20, 0, 0, 2000, 2000, 2000, 40, 0},
+    {"30/10, +-5 ms: every third frame", 30, 10, 5, 0, 2000, 2000, 2000, 21, 0},
+    {"5/5, a copy of each frame 100 ms later", 5, 5, 0, 100, 2000, 2000, 2000, 10, 0},
+    {"20/10, silent after 500 ms: the watchdog ticks", 20, 10, 0, 0, 501, 2000, 1600, 6, 9},
+    {"20/10, silent 500-1000 ms, then frames again", 20, 10, 0, 0, 501, 1000, 1501, 12, 3},
+};
+
+static int64_t gate_jitter(uint32_t *lcg, int jitter_ms)
+{
+  *lcg = *lcg * 1664525u + 1013904223u;
+  return jitter_ms ? ((int64_t)(*lcg >> 8) % (2 * jitter_ms + 1) - jitter_ms) * 1000 : 0;
+}
+
+START_TEST(test_gate__cycle_per_fresh_frame_at_most_at_the_rate)
+{
+  const gate_case_t *gc = &gate_cases[_i];
+  dmn_config_t c = {.rate_hz = gc->rate_hz, .feature_rate_hz = gc->feature_hz};
+  dmn_gate_t g;
+  dmn_gate_init(&g, &c);
+  int64_t fp = (int64_t)(1e6 / gc->feature_hz), tp = (int64_t)(1e6 / gc->rate_hz);
+  int64_t end = gc->end_ms * 1000LL, next_frame = 0, next_tick = 10000, copy_at = INT64_MAX;
+  int64_t copy_utime = 0;
+  uint32_t lcg = 1;
+  int frames = 0, ticks = 0, fresh = 0;
+  while (next_frame < end || next_tick < end) {
+    if (next_tick <= next_frame && next_tick <= copy_at) {
+      if (dmn_gate_tick(&g, next_tick)) ticks++;
+      next_tick += tp;
+      continue;
+    }
+    bool copy = copy_at < next_frame;
+    int64_t t = copy ? copy_at : next_frame + gate_jitter(&lcg, gc->jitter_ms);
+    int64_t utime = copy ? copy_utime : 1000000 + next_frame;
+    if (copy) {
+      copy_at = INT64_MAX;
+    } else {
+      fresh++;
+      if (gc->dup_ms) copy_at = t + gc->dup_ms * 1000LL, copy_utime = utime;
+      next_frame += fp;
+      if (next_frame >= gc->silent_ms * 1000LL && next_frame < gc->resume_ms * 1000LL)
+        next_frame = gc->resume_ms * 1000LL;
+    }
+    if (dmn_gate_frame(&g, t, utime)) {
+      ck_assert_msg(!copy, "%s: a cycle on a copy of a frame already used", gc->what);
+      dmn_gate_cycled(&g, t, utime);
+      frames++;
+    }
+  }
+  ck_assert_msg(frames == gc->frame_cycles && ticks == gc->tick_cycles,
+                "%s: %d frame cycles, %d tick cycles (%d fresh frames); expected %d, %d",
+                gc->what, frames, ticks, fresh, gc->frame_cycles, gc->tick_cycles);
+  ck_assert_int_le(frames, gc->end_ms * gc->rate_hz / 1000 + 1);
+}
+END_TEST
+
 /* ---- the LCM side over memq:// --------------------------------------------------------- */
 
 static dmn_daemon_t dd;
@@ -1240,6 +1311,7 @@ static const he_check_opts_t ctl_opts = {ctl_setup, ctl_teardown, 0};
 static const he_check_opts_t ctl_teardown_opts = {NULL, ctl_teardown, 0};
 static const he_check_opts_t ctl_loop5_opts = {ctl_setup, ctl_teardown, 5};
 static const he_check_opts_t mq_opts = {mq_setup, mq_teardown, 0};
+static const he_check_opts_t gate_opts = {NULL, NULL, HE_NCASES(gate_cases)};
 #define CTL (&ctl_opts)
 #define CTL_TEARDOWN (&ctl_teardown_opts)
 #define CTL_LOOP5 (&ctl_loop5_opts)
@@ -1305,6 +1377,7 @@ void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
       {"daemon", "task_files", test_task__parses_shipped_files, 30, NULL},
+      {"daemon", "gate_frames", test_gate__cycle_per_fresh_frame_at_most_at_the_rate, 30, &gate_opts},
       {"daemon", "task_malformed", test_task__rejects_malformed_with_line_numbers, 30, NULL},
       {"daemon", "task_variables", test_task__variables_and_flipped_sign, 30, NULL},
       {"daemon", "config_shipped", test_config__loads_shipped_file_and_cameras, 30, NULL},

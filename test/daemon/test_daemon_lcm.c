@@ -1,7 +1,8 @@
-/* test_daemon_lcm — the real build/bin/handeyed over real LCM (udpm, ttl=0, ports 7761-7770),
+/* test_daemon_lcm — the real build/bin/handeyed over real LCM (udpm, ttl=0, ports 7761-7772),
  * with scripted feature and arm-state publishers and a small integrator robot in the test:
- * staleness and loss stop the arm in time, SIGTERM leaves a zero twist last, garbage is
- * counted, and the closed loop converges (exact and wrong calibration). */
+ * staleness and loss stop the arm in time (frame and timer trigger), a cycle runs at once on
+ * every second frame at 20/10 Hz, SIGTERM leaves a zero twist last, garbage is counted, and
+ * the closed loop converges (exact and wrong calibration). */
 #include "check_main.h"
 #include <errno.h>
 #include <lcm/lcm.h>
@@ -271,7 +272,7 @@ static const char *ovstale[] = {"control.rate_hz=" STR(STALE_RATE_HZ),
 static const double stale_ms = 1000.0 * STALE_FRAMES / STALE_RATE_HZ;
 static const double period_ms = 1000.0 / STALE_RATE_HZ;
 
-START_TEST(test_lcm__stale_features_stop_within_one_period)
+static void stale_features_stop(int port, const char *const *ov, int nov)
 {
   /* With a 150 ms bound, a stall of this test's own publisher before the silence faults the
    * daemon, rightly. That is a failure of the set-up, not of the daemon: it is retried, but
@@ -280,7 +281,7 @@ START_TEST(test_lcm__stale_features_stop_within_one_period)
   bool ok = false;
   for (int attempt = 1; attempt <= 4 && !ok; attempt++) {
     position_scene(0, 0);
-    start_daemon(7761, ovstale, 3);
+    start_daemon(port, ov, nov);
     ok = try_position();
     if (ok) break;
     bool justified = status.state == ST(FAULT) && status.fault == FT(STALE_FEATURES) &&
@@ -330,6 +331,59 @@ START_TEST(test_lcm__stale_features_stop_within_one_period)
   for (int i = z; i < ntwists; i++) ck_assert(zero(&twists[i].tw));
   ck_assert_int_eq(status.state, ST(FAULT));
   ck_assert_int_eq(status.fault, FT(STALE_FEATURES));
+  ck_assert_int_eq(WEXITSTATUS(stop_daemon()), 0);
+}
+
+/* [control] trigger = frame (the default): the timer is the watchdog of the silence */
+START_TEST(test_lcm__stale_features_stop_within_one_period)
+{
+  stale_features_stop(7761, ovstale, 3);
+}
+END_TEST
+
+/* trigger = timer: the cycle at the rate, as the watchdog's */
+START_TEST(test_lcm__stale_features_stop_within_one_period_timer)
+{
+  static const char *ov[] = {"control.rate_hz=" STR(STALE_RATE_HZ),
+                             "control.feature_rate_hz=" STR(STALE_RATE_HZ),
+                             "safety.feature_stale_frames=" STR(STALE_FRAMES),
+                             "control.trigger=timer"};
+  stale_features_stop(7771, ov, 4);
+}
+END_TEST
+
+/* trigger = frame at 20/10 Hz: a cycle on every second frame, run at once (its STATUS utime a
+ * under 5 ms after the frame's capture at the median, where the timer's phase would give 0-50 ms). */
+static int64_t cycle_gap_us[256];
+static int ncycle_gaps;
+
+static int cmp_i64(const void *a, const void *b)
+{
+  int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+  return (x > y) - (x < y);
+}
+
+START_TEST(test_lcm__frame_trigger_cycles_on_every_second_frame)
+{
+  position_scene(0, 0);
+  start_daemon(7772, NULL, 0);
+  for (int i = 0; i < 5; i++) world_tick(50000, true);
+  int n0 = nstatus;
+  ncycle_gaps = 0;
+  for (int i = 0; i < 40; i++) {
+    int before = nstatus;
+    world_tick(50000, true);
+    if (nstatus > before && ncycle_gaps < 256)
+      cycle_gap_us[ncycle_gaps++] = status.utime - last_feature_utime;
+  }
+  int cycles = nstatus - n0;
+  ck_assert_int_gt(ncycle_gaps, 0);
+  qsort(cycle_gap_us, (size_t)ncycle_gaps, sizeof cycle_gap_us[0], cmp_i64);
+  double median_ms = cycle_gap_us[ncycle_gaps / 2] / 1e3;
+  fprintf(stderr, "frame trigger: %d cycles on 40 frames at 20 Hz, capture -> cycle median "
+          "%.2f ms\n", cycles, median_ms);
+  ck_assert_msg(cycles >= 18 && cycles <= 22, "%d cycles on 40 frames (10 Hz of 20 Hz)", cycles);
+  ck_assert_msg(median_ms < 5, "cycles %.2f ms after the frame at the median", median_ms);
   ck_assert_int_eq(WEXITSTATUS(stop_daemon()), 0);
 }
 END_TEST
@@ -634,6 +688,8 @@ void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
       {"daemon_lcm", "stale", test_lcm__stale_features_stop_within_one_period, 60, TEARDOWN},
+      {"daemon_lcm", "stale_timer", test_lcm__stale_features_stop_within_one_period_timer, 60, TEARDOWN},
+      {"daemon_lcm", "frame_trigger", test_lcm__frame_trigger_cycles_on_every_second_frame, 60, TEARDOWN},
       {"daemon_lcm", "lost", test_lcm__lost_feature_stops, 60, TEARDOWN},
       {"daemon_lcm", "sigterm", test_lcm__sigterm_leaves_zero_twist_last, 60, TEARDOWN},
       {"daemon_lcm", "garbage", test_lcm__garbage_on_every_channel_counted, 60, TEARDOWN},

@@ -25,7 +25,7 @@ class Demo(unittest.TestCase):
             self.assertIn(k, s)
         self.assertIs(s["completed"], False)
         self.assertEqual(s["stations"], [])
-        self.assertEqual(set(s["latency_ms"]), {"p50", "p99"})
+        self.assertEqual(set(s["latency_ms"]), {"p50", "p95", "p99"})
         self.assertEqual(set(s["camera_offset"]), {"translation_mm", "rotation_deg"})
         # the true camera 1 of config/cameras.ini: >= 2 cm and >= 2 deg off
         self.assertGreaterEqual(s["camera_offset"]["translation_mm"], 20.0)

@@ -20,7 +20,7 @@
       {"completed": bool, "camera_offset": {"translation_mm", "rotation_deg"},
        "acquisition": {"source", "seconds", "max_corner_error_px", "corners"},
        "stations": [{"name", "true_error_mm", "move_time_s", "converged_s", "measured"}...],
-       "latency_ms": {"p50", "p99"}, ...}
+       "latency_ms": {"p50", "p95", "p99"}, ...}
     "completed" is true only when STATUS said DONE for the task's request id.
 
 SIM_TRUTH is used only to score: nothing in the control path reads it.
@@ -572,7 +572,8 @@ def run_task(lc, cfg, a, h, summary, notes):
     wait_at_rest(lc, prefix, h, notes)
     summary["completed"] = code == lcmutil.EXIT_OK
     summary["stations"] = tr.stations
-    summary["latency_ms"] = {"p50": percentile(tr.latency, 50), "p99": percentile(tr.latency, 99)}
+    summary["latency_ms"] = {"p50": percentile(tr.latency, 50), "p95": percentile(tr.latency, 95),
+                             "p99": percentile(tr.latency, 99)}
     if a.bump:
         summary["bump"]["at_station"] = tr.bumped_at
     log(f"task: {msg}")
@@ -701,7 +702,7 @@ def main(argv):
     log_path = os.path.join(a.out, "demo.lcmlog")
     notes = []
     summary = {"completed": False, "camera_offset": {"translation_mm": None, "rotation_deg": None},
-               "stations": [], "latency_ms": {"p50": None, "p99": None}}
+               "stations": [], "latency_ms": {"p50": None, "p95": None, "p99": None}}
     if a.bump:
         summary["bump"] = {"camera": a.bump_camera, "translation_mm": math.hypot(*BUMP_DP_MM),
                            "rotation_deg": math.hypot(*BUMP_ROT_DEG), "at_station": None}
