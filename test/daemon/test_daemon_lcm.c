@@ -352,8 +352,9 @@ START_TEST(test_lcm__stale_features_stop_within_one_period_timer)
 }
 END_TEST
 
-/* trigger = frame at 20/10 Hz: a cycle on every second frame, run at once (its STATUS utime a
- * under 5 ms after the frame's capture at the median, where the timer's phase would give 0-50 ms). */
+/* trigger = frame at 20/10 Hz: a cycle on every second frame, run at once (its STATUS utime
+ * under 5 ms after the frame's capture at the median, where the timer's phase would give
+ * anything in 0-50 ms). */
 static int64_t cycle_gap_us[256];
 static int ncycle_gaps;
 
