@@ -339,6 +339,7 @@ int dmn_daemon_run(dmn_daemon_t *d)
 {
   int rc = -1;
   d->early_for = -1;
+  dmn_gate_init(&d->gate, &d->ctl.set.c);
   he_loop_t *l = he_loop_create(NULL);
   if (!l || he_loop_add_signals(l) != 0 ||
       he_loop_add_lcm(l, d->lcm) != 0 || add_timers(d, l) != 0) {

@@ -257,15 +257,24 @@ static int publish_due(plant_t *p, int64_t t)
 static void on_step(he_loop_t *l, const he_loop_fire_t *f, void *user)
 {
   plant_t *p = user;
-  /* Stalled (suspended, overloaded, a VM whose vCPU was descheduled): do not race through the
-   * backlog, resume from now. Racing would publish frames stamped in the past (the daemon sees
-   * them as stale) and apply the twists of the gap all at once. In real time the stamps follow
-   * the wall clock, as a camera's do: that also covers a paused VM that resumes with the wall
-   * clock stepped while the loop's monotonic clock saw no gap. */
-  int64_t behind = p->wall_clock ? he_utime_now() - sim_world_utime(p->w) : f->late_us;
-  if (f->resynced || (p->wall_clock && llabs(behind) > SIM_RESYNC_US)) {
-    sim_world_set_start_utime(p->w, sim_world_utime(p->w) - sim_world_time_us(p->w) + behind);
-    he_warn("fell %.0f ms behind real time: resuming from now", behind / 1e3);
+  if (f->resynced) {
+    /* stalled (suspended, overloaded, a VM whose vCPU was descheduled): do not race through
+     * the backlog, resume from now. Racing would publish frames stamped in the past (the
+     * daemon sees them as stale) and apply the twists of the gap all at once. Message stamps
+     * stay on the wall clock. */
+    sim_world_set_start_utime(p->w, sim_world_utime(p->w) - sim_world_time_us(p->w) + f->late_us);
+    he_warn("fell %.0f ms behind real time: resuming from now", f->late_us / 1e3);
+  }
+  if (p->wall_clock) {
+    /* A paused virtual machine can step the wall clock on resume while the monotonic clock
+     * (the loop's) saw no gap: stamps would then lag the wall clock for good, and every frame
+     * would be stale to the daemon. A camera stamps with the wall clock; so does the plant. */
+    int64_t drift = he_utime_now() - sim_world_utime(p->w);
+    if (drift > SIM_RESYNC_US || drift < -SIM_RESYNC_US) {
+      sim_world_set_start_utime(p->w, sim_world_utime(p->w) - sim_world_time_us(p->w) + drift);
+      he_warn("wall clock stepped %.0f ms against the simulation clock: stamps follow it",
+              drift / 1e3);
+    }
   }
   if (he_lcm_drain(p->lcm) < 0) {   /* a step sees every twist that arrived before it */
     he_error("LCM receive failed");
