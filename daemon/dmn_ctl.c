@@ -81,7 +81,7 @@ __attribute__((format(printf, 4, 5))) static void enter(dmn_ctl_t *ctl, int8_t s
   bool changed = state != ctl->s.state || fault != ctl->s.fault;
   ctl->s.state = state;
   ctl->s.fault = fault;
-  ctl->wait.holding = false;
+  if (state != ST(RUNNING)) ctl->wait.holding = false;   /* a step's start may hold */
   if (fault != FT(NONE)) ctl->s.faults++;
   if (changed) {
     if (fault != FT(NONE))
@@ -291,6 +291,28 @@ static bool waits_for_setpoints(const dmn_step_t *eff)
   return eff->nsetpoints > 0 && !(eff->ramp_s > 0);
 }
 
+/* A request that finds an input stale by past_us beyond its bound: with safety.stale_hold_ms
+ * and past_us within it, the request is taken and waits in the hold that began when the input
+ * went stale (the check phase resumes it on fresh inputs, or latches the fault when the hold
+ * runs out), as a running step would; a lossy link does not refuse a request for one late
+ * frame. Returns true when held. */
+static bool hold_at_start(dmn_ctl_t *ctl, int16_t fault, int64_t past_us, int64_t now,
+                          const char *why)
+{
+  double hold_ms = ctl->set.c.stale_hold_ms;
+  if (!(hold_ms > 0) || past_us > (int64_t)(hold_ms * 1e3)) return false;
+  dmn_wait_t *w = &ctl->wait;
+  if (!w->holding) {
+    w->holding = true;
+    w->hold_since_mono = now - past_us;
+    w->hold_fault = fault;
+    w->holds++;
+  }
+  he_warn("request %d: HOLD %s at the start: %s; zero twist, FAULT %.0f ms after the bound "
+          "without fresh inputs", ctl->job.id, dmn_fault_name(fault), why, hold_ms);
+  return true;
+}
+
 /* Checks a step against the current inputs and begins it at now. refuse_lost: a new request
  * (a role feature lost in both cameras is refused; a single skill without setpoints starts at
  * once, so that a singular start is refused too). Returns 0, or a FAULT_* with why. */
@@ -305,6 +327,7 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, bool re
   memset(&ctl->sk, 0, sizeof ctl->sk);
   ctl->off.pending = ctl->off.waiting = false;
   ctl->wait.lost_since_mono = 0;
+  ctl->wait.holding = false;
   ctl->run.start_mono = now;
   ctl->run.ramp_start_mono = now;
   ctl->run.ramp_end_mono = now + (eff.ramp_s > 0 ? (int64_t)(eff.ramp_s * 1e6) : 0);
@@ -313,11 +336,12 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, bool re
     ctl->job.eff = eff;
     return move_prepare(ctl, &eff, now, why, whylen);
   }
-  int64_t age = dmn_features_age_us(&ctl->m.feat, now);
-  if (age > feature_bound_us(ctl)) {
+  int64_t age = dmn_features_age_us(&ctl->m.feat, now), bound = feature_bound_us(ctl);
+  if (age > bound) {
     snprintf(why, whylen, ctl->m.feat.valid ? "features are stale (%.0f ms old)"
                                             : "no features received yet", (double)age / 1e3);
-    return FT(STALE_FEATURES);
+    if (!ctl->m.feat.valid || !hold_at_start(ctl, FT(STALE_FEATURES), age - bound, now, why))
+      return FT(STALE_FEATURES);
   }
   if ((rc = check_roles(ctl, &eff, refuse_lost, why, whylen))) return rc;
   for (int i = 0; i < eff.nsetpoints; i++)
@@ -326,9 +350,11 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, bool re
       return FT(BAD_REQUEST);
     }
   const dmn_config_t *c = &ctl->set.c;
-  if (c->require_arm && dmn_arm_age_us(&ctl->m.arm, now) > (int64_t)(c->arm_stale_ms * 1e3)) {
+  int64_t aage = dmn_arm_age_us(&ctl->m.arm, now), abound = (int64_t)(c->arm_stale_ms * 1e3);
+  if (c->require_arm && aage > abound) {
     snprintf(why, whylen, ctl->m.arm.valid ? "arm state is stale" : "no arm state received yet");
-    return FT(STALE_ARM);
+    if (!ctl->m.arm.valid || !hold_at_start(ctl, FT(STALE_ARM), aage - abound, now, why))
+      return FT(STALE_ARM);
   }
   /* setpoint changes: ramp from the value in force (a jump the first time) */
   for (int i = 0; i < eff.nsetpoints; i++) {

@@ -665,6 +665,47 @@ START_TEST(test_safety__stale_hold_runs_out_and_latches)
 }
 END_TEST
 
+/* A request that finds the features stale within the hold is taken and held (zero twist) from
+ * when they went stale, and resumes on fresh ones; past bound + hold it is refused. */
+START_TEST(test_safety__stale_hold_takes_a_request)
+{
+  ctl_setup_with(hold200, 1);
+  feed();
+  int64_t last = T;
+  T = last + 150000 + 120000;             /* 120 ms past the 150 ms bound, within the hold */
+  feed_arm();
+  handeye_skill_request_t r = position_request(8, "tool.bl", "target.tr");
+  ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.s.message);
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  ck_assert(out.publish_twist && twist_zero(&out.twist));
+  ck_assert_msg(strstr(out.status.message, "holding"), "%s", out.status.message);
+  ck_assert_int_eq(ctl.wait.holds, 1);
+  T = last + 150000 + 190000;             /* the hold began at the bound: 10 ms left */
+  feed_arm();
+  cycle();
+  ck_assert_msg(strstr(out.status.message, "FAULT in 10 ms"), "%s", out.status.message);
+  tick();                                 /* fresh features: the skill starts moving */
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  ck_assert(twist_moving(&out.twist));
+  int i;
+  for (i = 0; i < 400 && out.status.state != ST(CONVERGED); i++) tick();
+  ck_assert_int_eq(out.status.state, ST(CONVERGED));
+  ck_assert_int_eq(ctl.wait.holds, 1);
+  handeye_skill_request_t stop = position_request(9, "", "");
+  stop.command = RQ(CMD_STOP);
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &stop, T), 0);
+  last = T - 50000;
+  T = last + 150000 + 210000;             /* past bound + hold: refused */
+  feed_arm();
+  r.id = 10;
+  ck_assert_int_eq(dmn_ctl_on_request(&ctl, &r, T), -1);
+  ck_assert_msg(strstr(ctl.s.message, "features are stale"), "%s", ctl.s.message);
+  cycle();
+  ck_assert(twist_zero(&out.twist));
+}
+END_TEST
+
 /* The hold covers the arm state too; another fault during a hold is not swallowed by it. */
 START_TEST(test_safety__stale_hold_arm_then_lost_feature)
 {
@@ -1402,6 +1443,7 @@ void he_check_suites(SRunner *sr)
       {"daemon", "safety_hold_resumes", test_safety__stale_hold_resumes_on_fresh_features, 30, CTL_TEARDOWN},
       {"daemon", "safety_hold_runs_out", test_safety__stale_hold_runs_out_and_latches, 30, CTL_TEARDOWN},
       {"daemon", "safety_hold_arm_lost", test_safety__stale_hold_arm_then_lost_feature, 30, CTL_TEARDOWN},
+      {"daemon", "safety_hold_request", test_safety__stale_hold_takes_a_request, 30, CTL_TEARDOWN},
       {"daemon", "safety_bounds", test_safety__bound_faults, 30, CTL_LOOP_BOUNDS},
       {"daemon", "safety_nonfinite", test_safety__nonfinite, 30, CTL},
       {"daemon", "safety_shutdown", test_safety__shutdown, 30, CTL},
