@@ -84,6 +84,7 @@ class StopLost(unittest.TestCase):
             stop = threading.Thread(target=send_stop, args=(cm, sent))
             stop.start()
             time.sleep(BLACKOUT_S)
+            t_open = time.time()          # nothing arrives between this and the flush
             nft("flush", "chain", "ip", "blk", "in")
             t_back = time.time()
             stop.join(15)
@@ -93,7 +94,9 @@ class StopLost(unittest.TestCase):
                   f"{sent['t_ack'] - t_back:.2f} s after it")
             self.assertGreater(sent["copies"], 3, "copies lost in the blackout")
             self.assertLess(sent["t0"], t_cut + 0.5)
-            first = H.wait_for(lambda: next((m for (rx, m) in list(bus.arm) if rx > t_back),
+            # the arm at the link's return: the first ARM_STATE through it (100 Hz, so within
+            # 10 ms; the daemon's first twist needs a rendered, tracked frame first)
+            first = H.wait_for(lambda: next((m for (rx, m) in list(bus.arm) if rx > t_open),
                                             None), 5, "ARM_STATE after the blackout")
             v = F.speed(a)
             went = math.dist(a.tool_p_mm, first.tool_p_mm)
@@ -102,7 +105,14 @@ class StopLost(unittest.TestCase):
                   f"target)")
             # the bound is short of the target: an arm that kept going would pass it
             self.assertGreater(gap0, v * STOP_BOUND_S + 10.0, "the target too near to tell")
-            self.assertTrue(F.at_rest(first), f"moving after the blackout: {F.speed(first):.1f}")
+            # at rest, unless it already took a twist sent after the return (the daemon
+            # resuming from its hold before the STOP arrived: bounded below by the drift)
+            u = first.last_twist_utime / 1e6
+            print(f"MEASURED stop_lost.speed_at_return_mmps {F.speed(first):.1f} (its last "
+                  f"twist {u - t_open:+.3f} s from the return)")
+            self.assertTrue(F.at_rest(first) or u >= t_open - 0.05,
+                            f"moving after the blackout: {F.speed(first):.1f} mm/s on a twist "
+                            f"from {u - t_cut:.3f} s after the cut")
             self.assertLessEqual(went, v * STOP_BOUND_S)
             # the last twist it took: one from before the cut, or one sent after the link's
             # return (the daemon's zero), never one from inside the blackout
@@ -116,7 +126,7 @@ class StopLost(unittest.TestCase):
                     st.state == F.status_t.STATE_IDLE else None
             H.wait_for(idle, 5, "the daemon IDLE (the STOP applied)")
             time.sleep(1.0)
-            # between the link's return and the STOP's arrival (< 50 ms: a copy every 50 ms)
+            # between the link's return and the STOP's arrival (< 10 ms: a copy every 10 ms)
             # the daemon may resume from rest (its stale hold): at most a cycle or two of it
             later = [m for (rx, m) in list(bus.arm) if rx > t_back]
             drift = max(math.dist(first.tool_p_mm, m.tool_p_mm) for m in later)

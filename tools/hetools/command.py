@@ -29,14 +29,15 @@ class Commander:
     first pause before a copy and its cap (doubling in between); timeout_s: the default time
     to wait for an answer."""
 
-    def __init__(self, lc, prefix="", name="tool", timeout_s=3.0, first_s=0.05, max_s=0.4):
+    def __init__(self, lc, prefix="", name="tool", timeout_s=3.0, first_s=0.05, max_s=0.4,
+                 urgent_s=0.01):
         self.h = lcmutil.types()
         self.lc = lc
         self.prefix = prefix or ""
         self.sender = f"{name}:{os.getpid()}:{random.randrange(16 ** 4):04x}"[:63]
         self.seq = 0
         self.timeout_s = timeout_s
-        self.first_s, self.max_s = first_s, max_s
+        self.first_s, self.max_s, self.urgent_s = first_s, max_s, urgent_s
         self.acks = {}              # seq -> ack_t received for this sender
         self.copies = []            # copies published per command, in order
         self.sub = lc.subscribe(channels.name(channels.ACK, self.prefix), self._on_ack)
@@ -64,7 +65,8 @@ class Commander:
         """Publishes msg on channel (a base name; the prefix is added) until its ACK comes.
         Returns the ack_t (result applied, duplicate or superseded); raises CommandError when
         it is refused or unanswered after timeout_s. urgent (STOP): no backoff, a copy every
-        first_s, so that it lands within first_s of a link coming back."""
+        urgent_s (10 ms), so that it lands within urgent_s of a link coming back, before the
+        first frame after it can move the arm."""
         return self.send_all([(channel, msg, what)], timeout_s, process, urgent)[0]
 
     def send_all(self, items, timeout_s=None, process=None, urgent=False):
@@ -72,13 +74,13 @@ class Commander:
         republished until answered. Returns their ack_t in order; raises CommandError naming
         the first one refused or unanswered."""
         timeout_s = self.timeout_s if timeout_s is None else timeout_s
-        cap = self.first_s if urgent else self.max_s
+        first, cap = (self.urgent_s, self.urgent_s) if urgent else (self.first_s, self.max_s)
         todo = []
         for ch, msg, what in items:
             seq = self.stamp(msg)
             todo.append({"ch": channels.name(ch, self.prefix), "data": msg.encode(), "seq": seq,
                          "what": what, "proc": process or channels.RECEIVER.get(ch),
-                         "copies": 0, "next": 0.0, "pause": self.first_s})
+                         "copies": 0, "next": 0.0, "pause": first})
         t0 = time.monotonic()
         while True:
             now = time.monotonic()
