@@ -193,6 +193,30 @@ class Config(unittest.TestCase):
         self.assertAlmostEqual(offs[1][0], (10 ** 2 + 18 ** 2 + 5 ** 2) ** 0.5, places=6)
         self.assertAlmostEqual(offs[1][1], 2.5, places=5)
 
+    def test_system__supervisor_lcm_receive_error_is_one_event(self):
+        """An LCM receive error (the bus's socket gone) is logged once as an error event and
+        does not raise out of the supervision loop."""
+        import collections
+        import io
+        from hetools import supervisor
+
+        class DeadBus:
+            calls = 0
+
+            def handle_timeout(self, ms):
+                DeadBus.calls += 1
+                raise OSError(9, "Bad file descriptor")
+        sv = object.__new__(supervisor.Supervisor)
+        sv.lc, sv.lcm_error, sv.tty, sv.dirty = DeadBus(), None, False, False
+        sv.events, sv.slog, sv.out = collections.deque(maxlen=10), io.StringIO(), io.StringIO()
+        sv.handle_lcm()
+        sv.handle_lcm()
+        self.assertEqual(DeadBus.calls, 2)
+        errors = [e for e in sv.events if "LCM receive failed" in e]
+        self.assertEqual(len(errors), 1, list(sv.events))
+        self.assertIn("supervisor error", errors[0])
+        self.assertIn("Bad file descriptor", sv.lcm_error)
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)

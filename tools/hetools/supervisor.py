@@ -168,6 +168,7 @@ class Supervisor:
         self.t_status = self.t_display = self.t_proc = 0.0
         self.dirty = True
         self.hb_rejected = 0
+        self.lcm_error = None         # the first LCM receive error, if any
         self.slog = open(os.path.join(run_dir, "supervisor.log"), "a", buffering=1)
         self.lc = None
         self.sock = None
@@ -807,9 +808,7 @@ class Supervisor:
                 continue
             for fd in ready:
                 if fd == lcm_fd:
-                    for _ in range(50):
-                        if self.lc.handle_timeout(0) <= 0:
-                            break
+                    self.handle_lcm()
                 elif fd == self.sig_r:
                     try:
                         while os.read(self.sig_r, 512):
@@ -820,6 +819,20 @@ class Supervisor:
                     self.handle_control()
                 elif fd in self.by_fd:
                     self.drain(self.by_fd[fd])
+
+    def handle_lcm(self):
+        """Up to 50 queued LCM messages. A receive error (the bus's socket gone, as when a
+        test's network namespace is torn down under a running system) is an event, once, and
+        does not end the supervision of the processes."""
+        try:
+            for _ in range(50):
+                if self.lc.handle_timeout(0) <= 0:
+                    break
+        except OSError as e:
+            if self.lcm_error is None:
+                self.lcm_error = str(e)
+                self.event(f"LCM receive failed: {e}; heartbeats are not read", "error")
+            time.sleep(0.05)
 
     def finish(self):
         # last resort: nothing of ours survives the supervisor
