@@ -6,7 +6,9 @@ a factor of the report's value (RATIO_LO..RATIO_HI: the report's own runs are on
 noise); and the trend the report's Table 1 shows in every target column: camera 1 rotated
 +5 degrees gives a larger error than no rotation, and -5 degrees a smaller one. And
 docs/figures/paper-tables.txt, which docs/libvs.md includes, is what paper-tables prints now
-(rewrite it with 'make figures' when the numbers change)."""
+(rewrite it with 'make figures' when the numbers change), as is
+docs/figures/paper-sensitivity.txt ('tools/handeye tables --sensitivity': each alternative to a
+choice the report leaves open against the defaults)."""
 import json
 import os
 import subprocess
@@ -17,6 +19,7 @@ BUILD = os.environ.get("HANDEYE_BUILD", os.path.join(os.path.dirname(__file__), 
 EXE = os.path.join(BUILD, "bin", "paper-tables")
 ROOT = os.environ.get("HANDEYE_ROOT", os.path.join(os.path.dirname(__file__), "..", ".."))
 FIGURES = os.path.join(ROOT, "docs", "figures", "paper-tables.txt")
+SENSITIVITY = os.path.join(ROOT, "docs", "figures", "paper-sensitivity.txt")
 RATIO_LO, RATIO_HI = 0.25, 2.0
 
 
@@ -40,6 +43,16 @@ class PaperTables(unittest.TestCase):
             header, blank, body = f.read().split("\n", 2)
         self.assertIn("make figures", header)
         self.assertEqual(body, r.stdout, f"{FIGURES} is out of date: run 'make figures'")
+
+    def test_tables__docs_sensitivity_is_current(self):
+        r = subprocess.run([os.path.join(ROOT, "tools", "handeye"), "tables", "--sensitivity"],
+                           capture_output=True, text=True, timeout=300)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(len([ln for ln in r.stdout.splitlines() if ln.startswith("| `")]), 6)
+        with open(SENSITIVITY) as f:
+            header, blank, body = f.read().split("\n", 2)
+        self.assertIn("make figures", header)
+        self.assertEqual(body, r.stdout, f"{SENSITIVITY} is out of date: run 'make figures'")
 
     def test_tables__no_control_cycle_failed(self):
         self.assertEqual(self.d["failed_cycles"], 0)
