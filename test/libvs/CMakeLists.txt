@@ -13,3 +13,12 @@ add_test(NAME test_paper_tables COMMAND ${CMAKE_SOURCE_DIR}/.venv/bin/python
   ${CMAKE_CURRENT_SOURCE_DIR}/test_paper_tables.py WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(test_paper_tables PROPERTIES LABELS unit TIMEOUT 120
   ENVIRONMENT "HANDEYE_ROOT=${CMAKE_SOURCE_DIR};HANDEYE_BUILD=${CMAKE_BINARY_DIR}")
+# calib-accuracy: the calibration's accuracy over noise realisations (docs/figures/calib-accuracy.txt
+# by 'make figures'); test_calib_accuracy checks the file is current and the figures within bounds.
+add_executable(calib-accuracy calib_accuracy.c tc_scene.c tl_util.c)
+target_link_libraries(calib-accuracy PRIVATE vs hecommon m)
+target_include_directories(calib-accuracy PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_test(NAME test_calib_accuracy COMMAND ${CMAKE_SOURCE_DIR}/.venv/bin/python
+  ${CMAKE_CURRENT_SOURCE_DIR}/test_calib_accuracy.py WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(test_calib_accuracy PROPERTIES LABELS unit TIMEOUT 300
+  ENVIRONMENT "HANDEYE_ROOT=${CMAKE_SOURCE_DIR};HANDEYE_BUILD=${CMAKE_BINARY_DIR}")
