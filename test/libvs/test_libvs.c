@@ -562,6 +562,141 @@ START_TEST(test_skill__gamma_alignment_rows_decay_at_k1_align) {
 }
 END_TEST
 
+/* The integral (k2) and derivative (kd) terms of q = -J^+ (k1 e + k2 z + kd de/dt). With an
+ * exact calibration and a square, invertible J near the goal (gamma with k1_align unset = pose,
+ * 6 rows, 6 DOF), each row follows the scalar recurrence of the law on an integrator robot:
+ *   z_{n+1} = z_n + dt e_n,  d_n = (e_n - e_{n-1}) / dt (0 in the first cycle),
+ *   e_{n+1} = e_n - dt (k1 e_n + k2 z_{n+1} + kd d_n).
+ * Checked over 8 cycles for kd alone, k2 alone and both: a law that ignored either term would
+ * follow the recurrence without it, which differs by more than the tolerance (asserted too). */
+static double gain_recurrence(double k1, double k2, double kd, double dt, int steps)
+{
+  double e = 1, eprev = 1, z = 0;
+  for (int n = 0; n < steps; n++) {
+    z += dt * e;
+    double d = n ? (e - eprev) / dt : 0;
+    eprev = e;
+    e -= dt * (k1 * e + k2 * z + kd * d);
+  }
+  return e;
+}
+
+START_TEST(test_skill__integral_and_derivative_terms_follow_the_law) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  const double dt = 0.1, k1 = 1.0;
+  const double gains[][2] = {{0.0, 0.3}, {0.8, 0.0}, {0.8, 0.3}};   /* (k2, kd) */
+  const int steps = 8;
+  for (int c = 0; c < 3; c++) {
+    double k2 = gains[c][0], kd = gains[c][1];
+    double want = gain_recurrence(k1, k2, kd, dt, steps);
+    double without = gain_recurrence(k1, kd > 0 ? k2 : 0, kd > 0 ? 0 : kd, dt, steps);
+    ck_assert_msg(fabs(want - without) > 0.02, "k2 %g kd %g: the term is not visible in %d "
+                  "cycles (%.4f vs %.4f)", k2, kd, steps, want, without);
+    tl_rng_t r;
+    tl_seed(&r, 1400 + c);
+    robot_t rb;
+    goal_for(&rb.g, VS_SKILL_GAMMA);
+    tl_motion_t m;
+    tl_motion_random(&m, &r, rb.g.target[0], 2, 0.01);   /* near the goal: the linear regime */
+    tl_motion_point(rb.g.tool, &m);
+    for (int j = 0; j < 2; j++) {
+      tl_motion_point(rb.g.line_d[j], &m);
+      tl_motion_dir(rb.g.line_v[j], &m);
+    }
+    vs_skill_params_t p;
+    vs_skill_params_default(&p);
+    p.k1 = k1;
+    p.k2 = k2;
+    p.kd = kd;
+    p.v_max = 200;
+    p.w_max = 2;
+    int err;
+    vs_skill_t *sk = vs_skill_create(VS_SKILL_GAMMA, &rig, &p, &err);
+    ck_assert_ptr_nonnull(sk);
+    double e0[VS_MAX_ROWS] = {0}, en[VS_MAX_ROWS] = {0};
+    vs_twist_t prev;
+    for (int n = 0; n <= steps; n++) {
+      vs_obs_t o = {0};
+      ck_assert_int_eq(vs_observe(&o, &rig, &rb.g, VS_SKILL_GAMMA), 0);
+      vs_skill_out_t out;
+      ck_assert_int_eq(vs_skill_step(&out, NULL, sk, &o, n ? &prev : NULL, dt), 0);
+      memcpy(n ? en : e0, out.e, sizeof e0);
+      if (n == steps) break;
+      robot_apply(&rb, &out.twist, dt);
+      prev = out.twist;
+    }
+    vs_skill_destroy(sk);
+    for (int j = 0; j < 6; j++) {
+      double got = en[j] / e0[j];
+      ck_assert_msg(fabs(e0[j]) > 1e-5, "row %d starts at %g (too near the goal)", j, e0[j]);
+      ck_assert_msg(fabs(got - want) < 0.005, "k2 %g kd %g: row %d at %.4f of its start after %d "
+                    "cycles, not the law's %.4f (without the term: %.4f)", k2, kd, j, got, steps,
+                    want, without);
+    }
+  }
+}
+END_TEST
+
+/* A trajectory: the target moves at a constant speed v (a ramped setpoint of 5.2). The law on
+ * an integrator robot is a type-1 loop with k2 = 0: the tool trails the target by the steady
+ * lag |v| / k1 (the discrete loop has the same: x = x - dt k1 x - dt v gives x = -v / k1). With
+ * k2 > 0 it is a type-2 loop, which has no steady lag for a constant J; here J changes along
+ * the 300 mm path, z has to follow J v / k2, and what is left is e = d(J v)/dt / k2: a lag that
+ * falls as 1 / k2. Here |v| = 10 mm/s along (2, 1, 0) for 30 s, k1 = 1: without the integrator
+ * 10 mm (asserted within 5 %); with k2 = 0.3 below 15 % of that, and with k2 = 1 below half of
+ * the k2 = 0.3 lag (the transient, roots of z^2 - (2 - k1 dt - k2 dt^2) z + 1 - k1 dt = 0 of
+ * modulus 0.95, is gone by then); then the target stops and the tool comes within 0.5 mm of it
+ * in 20 s every time. */
+static double ramp_lag(double k2, double *final_mm)
+{
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  robot_t rb;
+  goal_for(&rb.g, VS_SKILL_POSITION);
+  const double dt = 0.1, vel[3] = {10 / sqrt(1.25), 5 / sqrt(1.25), 0};
+  vs_skill_params_t p;
+  vs_skill_params_default(&p);
+  p.k1 = 1.0;
+  p.k2 = k2;
+  int err;
+  vs_skill_t *sk = vs_skill_create(VS_SKILL_POSITION, &rig, &p, &err);
+  ck_assert_ptr_nonnull(sk);
+  vs_twist_t prev;
+  double lag = 0;
+  for (int n = 0; n < 500; n++) {
+    vs_obs_t o = {0};
+    ck_assert_int_eq(vs_observe(&o, &rig, &rb.g, VS_SKILL_POSITION), 0);
+    vs_skill_out_t out;
+    ck_assert_int_eq(vs_skill_step(&out, NULL, sk, &o, n ? &prev : NULL, dt), 0);
+    robot_apply(&rb, &out.twist, dt);
+    prev = out.twist;
+    if (n < 300)
+      for (int i = 0; i < 3; i++) rb.g.target[0][i] += vel[i] * dt;
+    double d[3];
+    for (int i = 0; i < 3; i++) d[i] = rb.g.tool[i] - rb.g.target[0][i];
+    if (n == 299) lag = tl_norm(d);
+    *final_mm = tl_norm(d);
+  }
+  vs_skill_destroy(sk);
+  return lag;
+}
+
+START_TEST(test_skill__ramp_lag_with_and_without_the_integrator) {
+  double fin0, fin3, fin10;
+  double lag0 = ramp_lag(0.0, &fin0), lag3 = ramp_lag(0.3, &fin3), lag10 = ramp_lag(1.0, &fin10);
+  const double expect0 = 10.0 / 1.0;                            /* |v| / k1 */
+  fprintf(stderr, "ramp lag at 10 mm/s: k2 0: %.3f mm, k2 0.3: %.3f mm, k2 1: %.3f mm\n", lag0,
+          lag3, lag10);
+  ck_assert_msg(fabs(lag0 - expect0) < 0.05 * expect0, "k2 = 0: lag %.3f mm, not v / k1 = %.3f",
+                lag0, expect0);
+  ck_assert_msg(lag3 < 0.15 * expect0, "k2 = 0.3: lag %.3f mm after 30 s of the ramp", lag3);
+  ck_assert_msg(lag10 < 0.5 * lag3, "k2 = 1: lag %.3f mm, k2 = 0.3: %.3f mm", lag10, lag3);
+  ck_assert_msg(fin0 < 0.5 && fin3 < 0.5 && fin10 < 0.5, "final errors %.3f, %.3f, %.3f mm",
+                fin0, fin3, fin10);
+}
+END_TEST
+
 /* Partial observations (lost[]): a point seen by one camera is corrected only across that
  * camera's ray; a skill with a camera's rows missing moves only in the directions the observed
  * rows see, at lost_gain, and says which rows it used; nothing observed is VS_E_UNOBSERVED, as
@@ -1114,6 +1249,8 @@ void he_check_suites(SRunner *sr)
       {"libvs", "skill_exact", test_skill__closed_loop_exact_calibration_converges, 60, NULL},
       {"libvs", "skill_calerr", test_skill__closed_loop_calibration_error_follows_stability_analysis, 60, NULL},
       {"libvs", "skill_gamma", test_skill__gamma_alignment_rows_decay_at_k1_align, 60, NULL},
+      {"libvs", "skill_k2_kd", test_skill__integral_and_derivative_terms_follow_the_law, 60, NULL},
+      {"libvs", "skill_ramp_lag", test_skill__ramp_lag_with_and_without_the_integrator, 60, NULL},
       {"libvs", "skill_partial", test_skill__partial_observations, 60, NULL},
       {"libvs", "singular_codes", test_singular__codes_and_zero_twist, 60, NULL},
       {"libvs", "singular_clamp", test_singular__clamp_and_anti_windup, 60, NULL},
