@@ -17,6 +17,7 @@ handeye_py_test(test_system_sigint    "integration;system" 120)
 handeye_py_test(test_system_recordplay "integration;system" 120)
 handeye_py_test(test_system_requests  "integration;system" 120)
 handeye_py_test(test_system_stations  "integration;system" 120)
+handeye_py_test(test_system_trajectory "integration;system" 700)
 handeye_py_test(test_system_netns     "integration;system" 120)
 handeye_py_test(test_system_demo      "integration;system" 180)
 # the real system under the supervisor: skills to < 1 mm / 1 deg TRUE error, a camera bumped
