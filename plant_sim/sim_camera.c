@@ -57,34 +57,6 @@ int sim_camera_project(const sim_camera_t *cam, const double X[3], double uv[2])
   return 0;
 }
 
-/* Image noise: hr_f32_noise draws a Box-Muller pair (a log, a sqrt, a sin and a cos) per pixel,
- * a large part of the 20 Hz frame budget for a stereo pair at 640x480. plant_sim instead draws
- * from a table of 2^16 standard normal samples (made once with hr_randn) with a xorshift index:
- * a shift and a load per pixel, and at sigma <= 10 grey levels indistinguishable after
- * quantisation. bench_plant's plant.render_stereo_ms_median with and without noise (`make
- * bench`, build/bench.json) shows what it costs. */
-#define NOISE_TABLE_BITS 16
-static float noise_table[1 << NOISE_TABLE_BITS];
-static int noise_table_ready;
-
-static void add_noise(float *img, int n, double sigma, uint64_t *rng)
-{
-  if (!noise_table_ready) {
-    uint64_t seed = 0x5EEDull;
-    for (int i = 0; i < (1 << NOISE_TABLE_BITS); i++) noise_table[i] = (float)hr_randn(&seed);
-    noise_table_ready = 1;
-  }
-  uint64_t x = *rng | 1;
-  float s = (float)sigma;
-  for (int i = 0; i < n; i++) {
-    x ^= x << 13;
-    x ^= x >> 7;
-    x ^= x << 17;
-    img[i] += s * noise_table[x >> (64 - NOISE_TABLE_BITS)];
-  }
-  *rng = x;
-}
-
 typedef struct {
   int obj;
   double depth;
@@ -166,6 +138,6 @@ int sim_camera_render(const sim_camera_t *cam, const sim_scene_t *scene, const s
   }
   if (rp->blur_sigma_px > 0 && (rc = hr_f32_blur(work, W, H, W, rp->blur_sigma_px))) return rc;
   paint_occlusions(cam, work, W, H);
-  if (rp->noise_sigma > 0) add_noise(work, W * H, rp->noise_sigma, rng);
+  if (rp->noise_sigma > 0 && (rc = hr_f32_noise(work, W, H, W, rp->noise_sigma, rng))) return rc;
   return hr_f32_to_gray8(work, W, H, W, img, W);
 }

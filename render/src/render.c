@@ -14,6 +14,9 @@
 #include <stdbool.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 /* G(t) = ∫_0^t clamp(s, 0, 1) ds */
 static double ramp_int(double t)
@@ -277,25 +280,111 @@ double hr_randn(uint64_t *rng)
   return sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2);
 }
 
+/* Image noise: counter-based, so every pixel's draw is a function of (frame key, pixel index)
+ * alone: pixels independent of each other and of the order they are visited in, and one call
+ * independent of the next (a new key). The hash is wyrand's (a 64 x 64 -> 128 bit product of a
+ * Weyl counter, high ^ low half), which passes BigCrush and PractRand as a stream. Its 8 bytes
+ * are 8 independent uniforms on 0..255 (mean 127.5, variance (256^2 - 1) / 12 = 5461.25), and
+ * their sum is the Irwin-Hall approximation of a normal: mean 1020, variance 8 x 5461.25 =
+ * 43690 exactly, range +-4.88 sd, excess kurtosis -0.15. A Box-Muller pair per pixel (a log,
+ * a sqrt, a sine and a cosine) costs ten times as much; a table of normal samples repeats
+ * itself and is a cache miss per pixel. The byte sum is one SSE2 psadbw per hash. */
+#define NOISE_WEYL 0xa0761d6478bd642full
+#define NOISE_WYMUL 0xe7037ed1a0b428dbull
+#define NOISE_SUM_MEAN 1020
+#define NOISE_SUM_VAR 43690.0
+
+static inline uint64_t noise_hash(uint64_t c)
+{
+  __uint128_t t = (__uint128_t)c * (c ^ NOISE_WYMUL);
+  return (uint64_t)(t >> 64) ^ (uint64_t)t;
+}
+
+static inline int noise_byte_sum(uint64_t h)
+{
+  uint64_t t = (h & 0x00FF00FF00FF00FFull) + ((h >> 8) & 0x00FF00FF00FF00FFull);
+  t = (t & 0x0000FFFF0000FFFFull) + ((t >> 16) & 0x0000FFFF0000FFFFull);
+  return (int)((uint32_t)t + (uint32_t)(t >> 32));
+}
+
+/* Adds the noise of row pixels [i0, n) whose counters follow *c, scale s per sum unit. */
+static void noise_row_tail(float *row, int i0, int n, float s, uint64_t *c)
+{
+  for (int i = i0; i < n; i++)
+    row[i] += s * (float)(noise_byte_sum(noise_hash(*c += NOISE_WEYL)) - NOISE_SUM_MEAN);
+}
+
+#ifdef __SSE2__
+/* Four pixels at a time; the same sums and the same float operations as noise_row_tail. */
+static void noise_row(float *row, int n, float s, uint64_t *c)
+{
+  const __m128i zero = _mm_setzero_si128(), mean = _mm_set1_epi32(NOISE_SUM_MEAN);
+  const __m128 vs = _mm_set1_ps(s);
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    uint64_t h0 = noise_hash(*c += NOISE_WEYL), h1 = noise_hash(*c += NOISE_WEYL);
+    uint64_t h2 = noise_hash(*c += NOISE_WEYL), h3 = noise_hash(*c += NOISE_WEYL);
+    /* psadbw: the byte sum of each 64-bit half, in its low 16 bits */
+    __m128i s01 = _mm_sad_epu8(_mm_set_epi64x((long long)h1, (long long)h0), zero);
+    __m128i s23 = _mm_sad_epu8(_mm_set_epi64x((long long)h3, (long long)h2), zero);
+    __m128i sums = _mm_castps_si128(_mm_shuffle_ps(_mm_castsi128_ps(s01), _mm_castsi128_ps(s23),
+                                                   _MM_SHUFFLE(2, 0, 2, 0)));
+    __m128 z = _mm_mul_ps(vs, _mm_cvtepi32_ps(_mm_sub_epi32(sums, mean)));
+    _mm_storeu_ps(row + i, _mm_add_ps(_mm_loadu_ps(row + i), z));
+  }
+  noise_row_tail(row, i, n, s, c);
+}
+#else
+static void noise_row(float *row, int n, float s, uint64_t *c)
+{
+  noise_row_tail(row, 0, n, s, c);
+}
+#endif
+
 int hr_f32_noise(float *img, int width, int height, int stride, double sigma_grey, uint64_t *rng)
 {
   if (!dims_ok(img, width, height, stride) || !rng || !isfinite(sigma_grey) || sigma_grey < 0.0)
     return HR_EINVAL;
   if (sigma_grey == 0.0) return HR_OK;
-  /* Box-Muller, both outputs of each pair used */
-  size_t total = (size_t)width * (size_t)height, k = 0;
-  while (k < total) {
-    double u1 = ((double)(splitmix64(rng) >> 11) + 1.0) * (1.0 / 9007199254740992.0);
-    double u2 = (double)(splitmix64(rng) >> 11) * (1.0 / 9007199254740992.0);
-    double r = sigma_grey * sqrt(-2.0 * log(u1)), sn, cs;
-    sincos(6.283185307179586 * u2, &sn, &cs);
-    for (int h = 0; h < 2 && k < total; h++, k++) {
-      size_t j = k / (size_t)width, i = k % (size_t)width;
-      img[j * (size_t)stride + i] += (float)(r * (h ? sn : cs));
-    }
-  }
+  /* the frame's key; pixel k = j width + i draws hash(key + (k + 1) NOISE_WEYL) */
+  uint64_t c = splitmix64(rng);
+  float s = (float)(sigma_grey / sqrt(NOISE_SUM_VAR));
+  for (int j = 0; j < height; j++) noise_row(img + (size_t)j * (size_t)stride, width, s, &c);
   return HR_OK;
 }
+
+/* Quantising: clamp to [0, 255] (NaN to 0), then round half up, floor(v + 0.5), as q8. */
+static void gray8_row_tail(const float *src, uint8_t *dst, int i0, int n)
+{
+  for (int i = i0; i < n; i++) dst[i] = q8(src[i]);
+}
+
+#ifdef __SSE2__
+/* Sixteen pixels at a time. maxps(v, 0) is 0 for a NaN v; trunc(v) and v - trunc(v) are exact
+ * in float for 0 <= v <= 255, so adding (fraction >= 0.5) rounds exactly as q8 does. */
+static void gray8_row(const float *src, uint8_t *dst, int n)
+{
+  const __m128 zero = _mm_setzero_ps(), top = _mm_set1_ps(255.0f), half = _mm_set1_ps(0.5f);
+  int i = 0;
+  for (; i + 16 <= n; i += 16) {
+    __m128i r[4];
+    for (int q = 0; q < 4; q++) {
+      __m128 v = _mm_min_ps(_mm_max_ps(_mm_loadu_ps(src + i + 4 * q), zero), top);
+      __m128i t = _mm_cvttps_epi32(v);
+      __m128 up = _mm_cmpge_ps(_mm_sub_ps(v, _mm_cvtepi32_ps(t)), half);
+      r[q] = _mm_sub_epi32(t, _mm_castps_si128(up));   /* the mask is -1 where rounding up */
+    }
+    __m128i lo = _mm_packs_epi32(r[0], r[1]), hi = _mm_packs_epi32(r[2], r[3]);
+    _mm_storeu_si128((__m128i *)(dst + i), _mm_packus_epi16(lo, hi));
+  }
+  gray8_row_tail(src, dst, i, n);
+}
+#else
+static void gray8_row(const float *src, uint8_t *dst, int n)
+{
+  gray8_row_tail(src, dst, 0, n);
+}
+#endif
 
 int hr_f32_to_gray8(const float *img, int width, int height, int stride, uint8_t *out,
                     int out_stride)
@@ -303,9 +392,7 @@ int hr_f32_to_gray8(const float *img, int width, int height, int stride, uint8_t
   if (!dims_ok(img, width, height, stride) || !dims_ok(out, width, height, out_stride))
     return HR_EINVAL;
   for (int j = 0; j < height; j++)
-    for (int i = 0; i < width; i++)
-      out[(size_t)j * (size_t)out_stride + (size_t)i] =
-          q8(img[(size_t)j * (size_t)stride + (size_t)i]);
+    gray8_row(img + (size_t)j * (size_t)stride, out + (size_t)j * (size_t)out_stride, width);
   return HR_OK;
 }
 

@@ -49,10 +49,16 @@ int hr_f32_polygon(float *img, int width, int height, int stride, const double *
 /* Separable Gaussian blur, sigma in px (0 = no-op, <0 error), kernel radius ceil(3.5 sigma),
  * borders replicated. Allocates a scratch of width x height floats per call. */
 int hr_f32_blur(float *img, int width, int height, int stride, double sigma_px);
-/* Adds N(0, sigma^2) noise, sigma in grey levels (0 = no-op). *rng is the caller's RNG state
- * (any value as a seed; updated so successive calls continue the stream). */
+/* Adds zero-mean noise of variance sigma^2 to each pixel, sigma in grey levels (0 = no-op): the
+ * Irwin-Hall approximation of a normal, the sum of 8 uniform bytes scaled to unit variance (the
+ * variance is exact; range +-4.88 sigma, excess kurtosis -0.15). Counter-based: pixel (i, j)
+ * draws the hash of (frame key + j width + i), so pixels are independent of each other and the
+ * result does not depend on the stride. *rng is the caller's RNG state (any value as a seed);
+ * each call takes its frame key from it and advances it by one step, so successive calls give
+ * independent frames and equal states give equal images. */
 int hr_f32_noise(float *img, int width, int height, int stride, double sigma_grey, uint64_t *rng);
-/* Rounds to the nearest integer and clamps to 0..255 into out (row stride out_stride bytes). */
+/* Clamps to 0..255 and rounds half up (floor(v + 0.5)) into out (row stride out_stride bytes);
+ * NaN gives 0. */
 int hr_f32_to_gray8(const float *img, int width, int height, int stride, uint8_t *out,
                     int out_stride);
 
@@ -65,7 +71,8 @@ int hr_gray8_blur(uint8_t *img, int width, int height, int stride, double sigma_
 int hr_gray8_noise(uint8_t *img, int width, int height, int stride, double sigma_grey,
                    uint64_t *rng);
 
-/* One standard normal sample from the RNG state (splitmix64 + Box-Muller). */
+/* One standard normal sample from the RNG state (splitmix64 + Box-Muller), advancing it by two
+ * steps. */
 double hr_randn(uint64_t *rng);
 
 #ifdef __cplusplus
