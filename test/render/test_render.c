@@ -1,4 +1,5 @@
-/* Check runner for render/ (hrender): exact coverage, edge positions, compositing, blur, noise,
+/* Check runner for render/ (hrender): exact coverage, edge positions, compositing, blur, noise
+ * statistics (mean, variance, shape, independence per pixel and per frame), quantising,
  * argument checks. */
 #include "check_main.h"
 #include <math.h>
@@ -190,6 +191,194 @@ START_TEST(test_render__blur_and_noise)
 }
 END_TEST
 
+/* ---------------- noise and quantising ----------------
+ * The noise tests draw full 640x480 frames, N = 307200 samples, on a zero float canvas (the
+ * noise itself, before quantising). Each estimate is held to 5 of its standard errors, so a
+ * correct generator fails a bound with probability < 1e-6: the mean (se sigma / sqrt N), the
+ * variance (se sigma^2 sqrt((2 + excess kurtosis) / N), at most sigma^2 sqrt(2 / N)), a
+ * correlation coefficient of M pairs (se 1 / sqrt M). */
+enum { NW = 640, NH = 480, NN = NW * NH };
+static float nz_a[NN], nz_b[NN];
+
+static void noise_frame(float *f, double sigma, uint64_t *rng)
+{
+  memset(f, 0, NN * sizeof *f);
+  ck_assert_int_eq(hr_f32_noise(f, NW, NH, NW, sigma, rng), HR_OK);
+}
+
+/* Correlation coefficient of x[k] and y[k + lag] over the pairs k in [0, n - lag) whose
+ * column (k mod NW) is below NW - lag_col (so a horizontal lag does not wrap rows). */
+static double corr(const float *x, const float *y, int lag, int lag_col, int *pairs)
+{
+  double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  int m = 0;
+  for (int k = 0; k + lag < NN; k++) {
+    if (k % NW >= NW - lag_col) continue;
+    double a = x[k], b = y[k + lag];
+    sx += a, sy += b, sxx += a * a, syy += b * b, sxy += a * b;
+    m++;
+  }
+  *pairs = m;
+  double cxy = sxy - sx * sy / m, cxx = sxx - sx * sx / m, cyy = syy - sy * sy / m;
+  return cxy / sqrt(cxx * cyy);
+}
+
+START_TEST(test_render__noise_mean_variance_shape)
+{
+  const double sigmas[] = {5.0, 1.7};
+  for (int q = 0; q < 2; q++) {
+    double sigma = sigmas[q];
+    uint64_t rng = 7 + (uint64_t)q;
+    noise_frame(nz_a, sigma, &rng);
+    double m = 0, m2 = 0, m4 = 0, worst = 0;
+    for (int k = 0; k < NN; k++) m += nz_a[k];
+    m /= NN;
+    for (int k = 0; k < NN; k++) {
+      double d = nz_a[k] - m;
+      m2 += d * d;
+      m4 += d * d * d * d;
+      worst = fabs(nz_a[k]) > worst ? fabs(nz_a[k]) : worst;
+    }
+    m2 /= NN - 1;
+    m4 /= NN;
+    double kurt = m4 / (m2 * m2);
+    ck_assert_msg(fabs(m) < 5 * sigma / sqrt(NN), "sigma %g: mean %.5f", sigma, m);
+    ck_assert_msg(fabs(m2 - sigma * sigma) < 5 * sigma * sigma * sqrt(2.0 / NN),
+                  "sigma %g: variance %.5f, want %.5f", sigma, m2, sigma * sigma);
+    /* the documented shape: the sum of 8 uniform bytes, kurtosis 3 - 1.2 / 8 = 2.85 (se of the
+     * estimate sqrt(24 / N) < 0.009), never beyond 1020 / sqrt(43690) = 4.88 sd */
+    ck_assert_msg(fabs(kurt - 2.85) < 0.045, "sigma %g: kurtosis %.4f, want 2.85", sigma, kurt);
+    ck_assert_msg(worst <= 4.8799 * sigma, "sigma %g: a sample at %.3f sd", sigma, worst / sigma);
+  }
+}
+END_TEST
+
+START_TEST(test_render__noise_uncorrelated)
+{
+  uint64_t rng = 12345, other = 12346;
+  noise_frame(nz_a, 3.0, &rng);
+  noise_frame(nz_b, 3.0, &rng);   /* the next frame of the same stream */
+  int m;
+  double bound;
+  double r = corr(nz_a, nz_a, 1, 1, &m);
+  bound = 5 / sqrt(m);
+  ck_assert_msg(fabs(r) < bound, "horizontal neighbours: r = %.5f (bound %.5f)", r, bound);
+  r = corr(nz_a, nz_a, NW, 0, &m);
+  bound = 5 / sqrt(m);
+  ck_assert_msg(fabs(r) < bound, "vertical neighbours: r = %.5f (bound %.5f)", r, bound);
+  r = corr(nz_a, nz_a, NW + 1, 1, &m);
+  ck_assert_msg(fabs(r) < 5 / sqrt(m), "diagonal neighbours: r = %.5f", r);
+  r = corr(nz_a, nz_b, 0, 0, &m);
+  bound = 5 / sqrt(m);
+  ck_assert_msg(fabs(r) < bound, "successive frames, same pixel: r = %.5f (bound %.5f)", r, bound);
+  r = corr(nz_a, nz_b, 1, 1, &m);
+  ck_assert_msg(fabs(r) < 5 / sqrt(m), "successive frames, next pixel: r = %.5f", r);
+  /* a neighbouring seed: its own frames, not a shifted copy of this stream's */
+  noise_frame(nz_b, 3.0, &other);
+  for (int lag = 0; lag <= 2; lag++) {
+    r = corr(nz_a, nz_b, lag, lag, &m);
+    ck_assert_msg(fabs(r) < 5 / sqrt(m), "seeds 12345 and 12346, lag %d: r = %.5f", lag, r);
+  }
+}
+END_TEST
+
+START_TEST(test_render__noise_repeatable_and_per_pixel)
+{
+  /* equal states give equal frames; a call advances the state one splitmix64 step */
+  uint64_t s1 = 99, s2 = 99;
+  noise_frame(nz_a, 2.0, &s1);
+  noise_frame(nz_b, 2.0, &s2);
+  ck_assert(memcmp(nz_a, nz_b, sizeof nz_a) == 0);
+  ck_assert(s1 == 99 + 0x9E3779B97F4A7C15ull);
+  noise_frame(nz_b, 2.0, &s2);
+  ck_assert(memcmp(nz_a, nz_b, sizeof nz_a) != 0);
+  /* a pixel's draw depends on its index j width + i only: the same width in a strided buffer
+   * (a width that leaves a tail after the 4-pixel blocks) gives the same values and leaves the
+   * padding alone */
+  enum { w = 637, h = 11, st = 650 };
+  static float dense[w * h], strided[st * h];
+  uint64_t a = 5, b = 5;
+  memset(dense, 0, sizeof dense);
+  for (int k = 0; k < st * h; k++) strided[k] = -1000.0f;
+  for (int j = 0; j < h; j++)
+    for (int i = 0; i < w; i++) strided[j * st + i] = 0.0f;
+  ck_assert_int_eq(hr_f32_noise(dense, w, h, w, 4.0, &a), HR_OK);
+  ck_assert_int_eq(hr_f32_noise(strided, w, h, st, 4.0, &b), HR_OK);
+  for (int j = 0; j < h; j++) {
+    for (int i = 0; i < w; i++) ck_assert(strided[j * st + i] == dense[j * w + i]);
+    for (int i = w; i < st; i++) ck_assert(strided[j * st + i] == -1000.0f);
+  }
+  /* sigma 0: nothing drawn, the state kept */
+  uint64_t s0 = 3;
+  ck_assert_int_eq(hr_f32_noise(dense, w, h, w, 0.0, &s0), HR_OK);
+  ck_assert(s0 == 3);
+}
+END_TEST
+
+/* floor(v + 0.5) clamped to 0..255 in double, NaN -> 0: the quantiser's definition */
+static uint8_t q_ref(float v)
+{
+  if (isnan(v)) return 0;
+  double r = floor((double)v + 0.5);
+  return (uint8_t)(r < 0 ? 0 : (r > 255 ? 255 : r));
+}
+
+START_TEST(test_render__quantise_rounds_and_clamps)
+{
+  const float cases[][2] = {
+      {-1.0f, 0},        {NAN, 0},          {-INFINITY, 0},   {INFINITY, 255}, {-0.0f, 0},
+      {0.49999997f, 0},  {0.5f, 1},         {1.4999999f, 1},  {1.5f, 2},       {2.5f, 3},
+      {127.49999f, 127}, {127.5f, 128},     {254.49998f, 254}, {254.5f, 255},  {255.0f, 255},
+      {255.4f, 255},     {300.0f, 255},     {1e30f, 255},     {-1e30f, 0},     {0.0f, 0},
+  };
+  const int nc = (int)(sizeof cases / sizeof cases[0]);
+  /* each case at every position of a 37-pixel row (two 16-pixel blocks and a tail of 5) */
+  enum { w = 37, st = 40 };
+  static float f[w];
+  static uint8_t out[2 * st];
+  for (int c = 0; c < nc; c++)
+    for (int pos = 0; pos < w; pos++) {
+      for (int i = 0; i < w; i++) f[i] = (float)(i * 7 % 256);
+      f[pos] = cases[c][0];
+      memset(out, 0xAB, sizeof out);
+      ck_assert_int_eq(hr_f32_to_gray8(f, w, 1, w, out, st), HR_OK);
+      ck_assert_msg(out[pos] == (uint8_t)cases[c][1], "%.9g at %d -> %d, want %d",
+                    (double)cases[c][0], pos, out[pos], (int)cases[c][1]);
+      for (int i = w; i < 2 * st; i++) ck_assert_int_eq(out[i], 0xAB);   /* past the row */
+    }
+  /* a dense sweep of the range and of values a float ulp either side of each half level */
+  static float sweep[NN];
+  static uint8_t qs[NN];
+  for (int k = 0; k < NN; k++) {
+    float half = (float)(k % 600) * 0.5f - 20.0f;
+    sweep[k] = k % 3 == 0 ? nextafterf(half, -1e9f) : (k % 3 == 1 ? half : nextafterf(half, 1e9f));
+  }
+  ck_assert_int_eq(hr_f32_to_gray8(sweep, NW, NH, NW, qs, NW), HR_OK);
+  for (int k = 0; k < NN; k++)
+    ck_assert_msg(qs[k] == q_ref(sweep[k]), "%.9g -> %d, want %d", (double)sweep[k], qs[k],
+                  q_ref(sweep[k]));
+}
+END_TEST
+
+START_TEST(test_render__quantised_noise_statistics)
+{
+  /* on a flat grey 128, sigma 3: the GRAY8 frame's mean stays 128 and its variance is sigma^2 +
+   * 1/12 (rounding adds a uniform error of variance 1/12 when sigma >> 1 level) */
+  static uint8_t g[NN];
+  uint64_t rng = 2024;
+  for (int k = 0; k < NN; k++) nz_a[k] = 128.0f;
+  ck_assert_int_eq(hr_f32_noise(nz_a, NW, NH, NW, 3.0, &rng), HR_OK);
+  ck_assert_int_eq(hr_f32_to_gray8(nz_a, NW, NH, NW, g, NW), HR_OK);
+  double m = 0, v = 0, want = 9.0 + 1.0 / 12;
+  for (int k = 0; k < NN; k++) m += g[k];
+  m /= NN;
+  for (int k = 0; k < NN; k++) v += (g[k] - m) * (g[k] - m);
+  v /= NN - 1;
+  ck_assert_msg(fabs(m - 128.0) < 5 * sqrt(want / NN), "mean %.4f", m);
+  ck_assert_msg(fabs(v - want) < 5 * want * sqrt(2.0 / NN), "variance %.4f, want %.4f", v, want);
+}
+END_TEST
+
 START_TEST(test_render__bad_arguments)
 {
   static uint8_t img[W * H];
@@ -223,6 +412,12 @@ void he_check_suites(SRunner *sr)
       {"render", "edge_position_exact", test_render__edge_position_exact, 0, NULL},
       {"render", "later_polygons_occlude", test_render__later_polygons_occlude, 0, NULL},
       {"render", "blur_and_noise", test_render__blur_and_noise, 0, NULL},
+      {"render", "noise_mean_variance_shape", test_render__noise_mean_variance_shape, 0, NULL},
+      {"render", "noise_uncorrelated", test_render__noise_uncorrelated, 0, NULL},
+      {"render", "noise_repeatable_and_per_pixel", test_render__noise_repeatable_and_per_pixel, 0,
+       NULL},
+      {"render", "quantise_rounds_and_clamps", test_render__quantise_rounds_and_clamps, 0, NULL},
+      {"render", "quantised_noise_statistics", test_render__quantised_noise_statistics, 0, NULL},
       {"render", "bad_arguments", test_render__bad_arguments, 0, NULL},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
