@@ -2,7 +2,8 @@
 // (16 edge segments = 8 corners over two 640x480 images), corner RMS at noise 0/5/10, the
 // largest image speed tracked without loss with and without the predictor, frames lost over a
 // long fast run (16 px/frame) and without the predictor (8 px/frame), frames from the end of an
-// occlusion to ok, frames lost across gaps of missing frames, render times.
+// occlusion to ok, frames lost across gaps of missing frames (the renderer's own figures:
+// test/render/bench_render.c).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -224,7 +225,6 @@ double max_speed(bool predictor)
 int main()
 {
   bench_baseline_qr16x6();
-  if (bench_baseline_memcpy_640x480(1) < 0) return 1;
   // the report's load: per camera the target's tl, tr and the tool's bl, br (4 corners = 8
   // segments), two cameras; 40 pre-rendered frames of slow motion with noise 2, cycled
   const int nf = 40;
@@ -235,7 +235,6 @@ int main()
     *tool = Rect{320.0 + 3 * std::sin(f * 0.157) + 20 * k, 150 + 2 * std::cos(f * 0.157),
                  90.0 - 20 * k, 94.0 - 20 * k, -0.05};
   };
-  double t_render = 0, t_noise = 0;
   for (int f = 0; f < nf; f++)
     for (int k = 0; k < 2; k++) {
       Scene &s = frames[k][f];
@@ -243,15 +242,10 @@ int main()
       s.rng = 1000 + f * 2 + k;
       Rect a, b;
       scene_at(k, f, &a, &b);
-      double t0 = now_us();
       s.begin();
       s.rect(a);
       s.rect(b);
-      double t1 = now_us();
       s.finish();
-      double t2 = now_us();
-      t_render += t1 - t0;
-      t_noise += t2 - t1;
     }
   trk::Tracker t;
   Rect a, b;
@@ -310,9 +304,5 @@ int main()
   printf("BENCH tracker.reacquire_frames_after_occlusion %d frames\n",
          first_ok < 0 ? occ.frames - occ.occ1 + 1 : first_ok - occ.occ1);
   for (int n : {2, 4, 8}) printf("BENCH tracker.gap_tracking_%d_missing_lost %d count\n", n, gap_lost(n));
-  printf("BENCH render.scene_640x480_ms %.3f ms baseline=" BENCH_BASE_MEMCPY_IMAGE "\n",
-         t_render / (2 * nf) / 1000);
-  printf("BENCH render.noise_quantise_640x480_ms %.3f ms baseline=" BENCH_BASE_MEMCPY_IMAGE "\n",
-         t_noise / (2 * nf) / 1000);
   return 0;
 }
