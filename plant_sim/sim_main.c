@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "he/channels.h"
 #include "he/log.h"
@@ -19,6 +20,7 @@
 #include "he/cmdseq.h"
 #include "he/validate.h"
 #include "lcmtypes/handeye_stereo_image_t.h"
+#include "sim_budget.h"
 #include "sim_world.h"
 
 static const char usage[] =
@@ -120,8 +122,10 @@ typedef struct {
   frame_t ring[SIM_MAX_DELAY_FRAMES + 1];
   int64_t next_state, next_truth, next_img;
   int64_t state_seq, truth_seq, img_seq, last_img_seq, frames_rendered;
+  sim_budget_t budget;   /* render + publish against the frame period */
   he_heartbeat_t hb;
   int c_acc, c_rej, c_busy, c_dm, c_frames, c_ctl, c_ctlrej, c_simms, c_freezes, c_frozen;
+  int c_late, c_over;
 } plant_t;
 
 static int plant_channels(plant_t *p)
@@ -194,6 +198,8 @@ static void plant_heartbeat_init(plant_t *p)
   p->c_simms = he_heartbeat_counter(hb, "sim_time_ms");
   p->c_freezes = he_heartbeat_counter(hb, "freezes");
   p->c_frozen = he_heartbeat_counter(hb, "frozen_ms");
+  p->c_late = he_heartbeat_counter(hb, "frames_late");
+  p->c_over = he_heartbeat_counter(hb, "frames_over_budget");
 }
 
 /* The oldest frame of the ring, once frame_delay newer ones were rendered. */
@@ -222,6 +228,36 @@ static void publish_delayed_frame(plant_t *p)
   p->last_img_seq = p->img_seq++;
 }
 
+/* CPU time of this thread, us. */
+static int64_t cpu_us(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* Renders the stereo frame of now into the ring and publishes the one due (frame_delay), timed
+ * against the frame period. Returns -1 if rendering failed. */
+static int render_frame(plant_t *p)
+{
+  int64_t wall0 = he_mono_us(), cpu0 = cpu_us();
+  frame_t *f = &p->ring[p->frames_rendered % (SIM_MAX_DELAY_FRAMES + 1)];
+  f->utime = sim_world_utime(p->w);
+  if (sim_world_render(p->w, 0, f->img[0]) || sim_world_render(p->w, 1, f->img[1])) {
+    he_error("rendering failed");
+    return -1;
+  }
+  p->frames_rendered++;
+  publish_delayed_frame(p);
+  int64_t wall1 = he_mono_us();
+  if (sim_budget_frame(&p->budget, wall1 - wall0, cpu_us() - cpu0, wall1)) {
+    char msg[512];
+    sim_budget_warning(&p->budget, msg, sizeof msg);
+    he_warn("%s", msg);
+  }
+  return 0;
+}
+
 /* ARM_STATE, the images and SIM_TRUTH that are due at sim time t. Returns -1 if rendering
  * failed. */
 static int publish_due(plant_t *p, int64_t t)
@@ -234,14 +270,7 @@ static int publish_due(plant_t *p, int64_t t)
     p->next_state += 1000000 / cfg->state_hz;
   }
   if (p->render && t >= p->next_img) {
-    frame_t *f = &p->ring[p->frames_rendered % (SIM_MAX_DELAY_FRAMES + 1)];
-    f->utime = sim_world_utime(p->w);
-    if (sim_world_render(p->w, 0, f->img[0]) || sim_world_render(p->w, 1, f->img[1])) {
-      he_error("rendering failed");
-      return -1;
-    }
-    p->frames_rendered++;
-    publish_delayed_frame(p);
+    if (render_frame(p) != 0) return -1;
     p->next_img += 1000000 / cfg->image_hz;
   }
   if (t >= p->next_truth && cfg->publish_truth) {
@@ -305,6 +334,8 @@ static void on_heartbeat(he_loop_t *l, const he_loop_fire_t *f, void *user)
   v[p->c_simms] = t / 1000;
   v[p->c_freezes] = he_loop_stats(l)->freezes;
   v[p->c_frozen] = he_loop_stats(l)->frozen_us / 1000;
+  v[p->c_late] = p->budget.late;
+  v[p->c_over] = p->budget.over;
   p->hb.health = ctrl->state == HANDEYE_ARM_STATE_T_STATE_FROZEN ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
                                                                   : HANDEYE_HEARTBEAT_T_HEALTH_OK;
   snprintf(p->hb.detail, sizeof p->hb.detail, "state %d mode %d sim %.1f s%s", ctrl->state,
@@ -400,14 +431,16 @@ int main(int argc, char **argv)
     goto out;
   plant_heartbeat_init(&p);
   double speed = p.cfg->headless ? p.cfg->headless_speed : p.cfg->speed;
+  if (p.render) sim_budget_init(&p.budget, p.cfg->image_hz, speed, SIM_BUDGET_WARN_EVERY_US);
   he_info("started: LCM %s, images on %s, %s, speed %s%g, control %g Hz, physics %d Hz",
           args.lcm_url, p.lcm_img ? p.cfg->images_lcm_url : "the same bus",
           p.render ? "rendering" : "headless", speed > 0 ? "" : "max ", speed,
           p.cfg->ctrl.rate_hz, p.cfg->physics_hz);
   if (plant_run(&p, speed) == 0) {
     plant_brake(&p);
-    he_info("stopped after %.1f s simulated, %lld frames", sim_world_time_us(p.w) / 1e6,
-            (long long)p.img_seq);
+    he_info("stopped after %.1f s simulated, %lld frames (%lld late, %lld over budget)",
+            sim_world_time_us(p.w) / 1e6, (long long)p.img_seq, (long long)p.budget.late,
+            (long long)p.budget.over);
     rc = 0;
   }
 out:

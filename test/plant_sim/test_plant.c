@@ -1,6 +1,6 @@
 /* Unit tests of plant_sim (in-process, no LCM): arm kinematics against ODE, the resolved-rate
- * controller, the dead-man and validation, the scene, and the rendered images against the true
- * camera projection. The default configuration (config/plant.ini) is used, with image noise 0. */
+ * controller, the dead-man and validation, the scene, the rendered images against the true
+ * camera projection, and the frame budget's decision. The default configuration (config/plant.ini) is used, with image noise 0. */
 #include "check_main.h"
 #include <math.h>
 #include <stdio.h>
@@ -9,6 +9,7 @@
 
 #include "he/log.h"
 #include "he/validate.h"
+#include "sim_budget.h"
 #include "sim_control.h"
 #include "sim_world.h"
 
@@ -833,6 +834,71 @@ START_TEST(test_scene__other_scene_as_data)
 }
 END_TEST
 
+/* ---------------- frame budget ---------------- */
+
+START_TEST(test_budget__fits_or_warns_once_per_interval)
+{
+  sim_budget_t b;
+  char msg[512];
+  sim_budget_init(&b, 100, 1.0, 10000000);   /* 100 Hz: 10 ms a frame, a warning per 10 s */
+  ck_assert_int_eq(b.period_us, 10000);
+  int64_t t = 1000000;
+  /* frames that fit: counted, nothing late, no warning */
+  for (int k = 0; k < 50; k++, t += 10000) ck_assert(!sim_budget_frame(&b, 3000, 2500, t));
+  ck_assert(b.frames == 50 && b.late == 0 && b.over == 0);
+  /* exactly the period still fits */
+  ck_assert(!sim_budget_frame(&b, 10000, 10000, t));
+  /* late on the wall clock but not over budget (the CPU was elsewhere): counted, not warned */
+  ck_assert(!sim_budget_frame(&b, 40000, 4000, t += 10000));
+  ck_assert(b.late == 1 && b.over == 0);
+  /* over budget: the first warns at once, naming the rate, the period and the time */
+  ck_assert(sim_budget_frame(&b, 12500, 12000, t += 10000));
+  const int64_t warned_at = t;
+  sim_budget_warning(&b, msg, sizeof msg);
+  ck_assert_msg(strstr(msg, "image_hz = 100") && strstr(msg, "12.0 ms of CPU") &&
+                    strstr(msg, "12.5 ms wall") && strstr(msg, "10.0 ms frame period") &&
+                    strstr(msg, "cannot render at this rate"),
+                "%s", msg);
+  /* the next ones within 10 s are counted but not warned; the worst of them is kept */
+  for (int k = 0; k < 20; k++) {
+    t += 12000;
+    ck_assert(!sim_budget_frame(&b, 13000, k == 7 ? 19000 : 12500, t));
+  }
+  ck_assert_msg(b.over == 21 && b.late == 22 && b.frames == 73, "over %lld late %lld frames %lld",
+                (long long)b.over, (long long)b.late, (long long)b.frames);
+  /* 10 s after the first warning: the second, with the count and the worst since */
+  ck_assert(!sim_budget_frame(&b, 13000, 12500, warned_at + 10000000 - 1));
+  t = warned_at + 10000000;
+  ck_assert(sim_budget_frame(&b, 13000, 12500, t));
+  sim_budget_warning(&b, msg, sizeof msg);
+  ck_assert_msg(strstr(msg, "19.0 ms of CPU") && strstr(msg, "22 frames over budget since the last"),
+                "%s", msg);
+  /* after the warning the worst is reset: a new interval */
+  ck_assert(!sim_budget_frame(&b, 11000, 10500, t + 1));
+  ck_assert(b.worst_cpu_us == 10500);
+}
+END_TEST
+
+START_TEST(test_budget__period_follows_rate_and_speed)
+{
+  sim_budget_t b;
+  /* 20 Hz in real time: 50 ms; a 12 ms frame fits */
+  sim_budget_init(&b, 20, 1.0, 0);
+  ck_assert_int_eq(b.period_us, 50000);
+  ck_assert(!sim_budget_frame(&b, 12000, 12000, 0));
+  /* 20 Hz at speed 4: 12.5 ms of real time a frame; 12 ms fits, 13 ms does not */
+  sim_budget_init(&b, 20, 4.0, 0);
+  ck_assert_int_eq(b.period_us, 12500);
+  ck_assert(!sim_budget_frame(&b, 12000, 12000, 0));
+  ck_assert(sim_budget_frame(&b, 13000, 13000, 1));
+  /* warn_every 0: every over-budget frame warns */
+  ck_assert(sim_budget_frame(&b, 13000, 13000, 1));
+  /* 30 Hz: 33333 us, rounded */
+  sim_budget_init(&b, 30, 1.0, 0);
+  ck_assert_int_eq(b.period_us, 33333);
+}
+END_TEST
+
 START_TEST(test_config__errors_name_the_key)
 {
   char err[512];
@@ -874,6 +940,8 @@ void he_check_suites(SRunner *sr)
       {"render", "distortion_follows_model", test_render__distortion_follows_model, 60, NULL},
       {"render", "moved_camera_moves_image", test_render__moved_camera_moves_image, 60, NULL},
       {"render", "noise_has_configured_sigma", test_render__noise_has_configured_sigma, 60, NULL},
+      {"budget", "fits_or_warns_once_per_interval", test_budget__fits_or_warns_once_per_interval, 60, NULL},
+      {"budget", "period_follows_rate_and_speed", test_budget__period_follows_rate_and_speed, 60, NULL},
       {"config", "errors_name_the_key", test_config__errors_name_the_key, 60, NULL},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
