@@ -286,9 +286,12 @@ double hr_randn(uint64_t *rng)
  * Weyl counter, high ^ low half), which passes BigCrush and PractRand as a stream. Its 8 bytes
  * are 8 independent uniforms on 0..255 (mean 127.5, variance (256^2 - 1) / 12 = 5461.25), and
  * their sum is the Irwin-Hall approximation of a normal: mean 1020, variance 8 x 5461.25 =
- * 43690 exactly, range +-4.88 sd, excess kurtosis -0.15. A Box-Muller pair per pixel (a log,
- * a sqrt, a sine and a cosine) costs ten times as much; a table of normal samples repeats
- * itself and is a cache miss per pixel. The byte sum is one SSE2 psadbw per hash. */
+ * 43690 exactly, range +-4.88 sd, excess kurtosis -0.15. A Box-Muller pair per two pixels (a
+ * log, a sqrt, a sine and a cosine) costs over ten times as much; a table of normal samples
+ * repeats itself and is a cache miss per pixel. The byte sums are one SSE2 psadbw per two
+ * pixels. The frame key is a splitmix64 output of the caller's state, not the state itself:
+ * wyrand's outputs at nearby counters are correlated, and seeds 1 and 2 must not give related
+ * frames. */
 #define NOISE_WEYL 0xa0761d6478bd642full
 #define NOISE_WYMUL 0xe7037ed1a0b428dbull
 #define NOISE_SUM_MEAN 1020
