@@ -109,9 +109,9 @@ struct App {
 void on_images(const lcm_recv_buf_t *rbuf, const char *, void *user)
 {
   App *a = static_cast<App *>(user);
-  handeye_stereo_image_t m;
+  handeye_stereo_image_t m;  // a view into rbuf: the pixels are tracked where they were received
   char why[256];
-  if (he_decode_stereo_image(rbuf->data, rbuf->data_size, &m, why, sizeof why) != HE_OK) {
+  if (he_view_stereo_image(rbuf->data, rbuf->data_size, &m, why, sizeof why) != HE_OK) {
     a->drop(std::string("bad HANDEYE_IMAGES message: ") + why);
     return;
   }
@@ -119,7 +119,6 @@ void on_images(const lcm_recv_buf_t *rbuf, const char *, void *user)
   std::string bad = trk::frame_check_stereo(&a->fc, &m, img);
   if (bad.empty()) a->process(img, m.utime, m.seq);
   else a->drop(bad);
-  handeye_stereo_image_t_decode_cleanup(&m);
 }
 
 void on_command(const lcm_recv_buf_t *rbuf, const char *, void *user)

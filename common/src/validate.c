@@ -626,44 +626,58 @@ static void w_skip_i(wire_t *c, size_t n, const char *field, int idx)
 
 static void w_skip(wire_t *c, size_t n, const char *field) { w_skip_i(c, n, field, -1); }
 
-static int32_t w_i32(wire_t *c, const char *field, int idx)
+/* The next n bytes (field, with its %d filled from idx), or NULL when they are not there. */
+static const uint8_t *w_bytes(wire_t *c, size_t n, const char *field, int idx)
 {
   size_t at = c->pos;
-  w_skip_i(c, 4, field, idx);
-  if (!w_ok(c)) return 0;
-  const uint8_t *b = c->p + at;
-  return (int32_t)(((uint32_t)b[0] << 24) | ((uint32_t)b[1] << 16) | ((uint32_t)b[2] << 8) | (uint32_t)b[3]);
+  w_skip_i(c, n, field, idx);
+  return w_ok(c) ? c->p + at : NULL;
 }
 
-/* A string: int32 length including the NUL, then the bytes. */
-static void w_string_i(wire_t *c, const char *field, int idx, size_t max)
+/* Big-endian integers of n bytes (n <= 8); 0 when cut short. */
+static uint64_t w_uint(wire_t *c, size_t n, const char *field, int idx)
+{
+  const uint8_t *b = w_bytes(c, n, field, idx);
+  uint64_t v = 0;
+  for (size_t k = 0; b && k < n; k++) v = (v << 8) | b[k];
+  return v;
+}
+
+static int8_t w_i8(wire_t *c, const char *field, int idx) { return (int8_t)w_uint(c, 1, field, idx); }
+static int32_t w_i32(wire_t *c, const char *field, int idx) { return (int32_t)w_uint(c, 4, field, idx); }
+static int64_t w_i64(wire_t *c, const char *field, int idx) { return (int64_t)w_uint(c, 8, field, idx); }
+
+/* A string: int32 length including the NUL, then the bytes. Returns the string in place (NUL
+ * terminated), or NULL once the walk failed. */
+static const char *w_string_i(wire_t *c, const char *field, int idx, size_t max)
 {
   char b[96];
   int32_t n = w_i32(c, field, idx);
-  if (!w_ok(c)) return;
+  if (!w_ok(c)) return NULL;
   if (n < 1) {
     c->rc = fail(c->w, HE_EDECODE, "%s.%s: bad string length field %d", c->type, fld(b, sizeof b, field, idx), (int)n);
-    return;
+    return NULL;
   }
   if ((size_t)n > c->len - c->pos) {
     c->rc = fail(c->w, HE_EDECODE, "%s.%s: string length field %d exceeds the %zu bytes left", c->type,
                  fld(b, sizeof b, field, idx), (int)n, c->len - c->pos);
-    return;
+    return NULL;
   }
   const uint8_t *s = c->p + c->pos;
   if (s[n - 1] != 0 || memchr(s, 0, (size_t)n - 1)) {
     c->rc = fail(c->w, HE_EDECODE, "%s.%s: string is not NUL-terminated or holds a NUL", c->type,
                  fld(b, sizeof b, field, idx));
-    return;
+    return NULL;
   }
   if ((size_t)n - 1 > max) {
     c->rc = fail(c->w, HE_EINVAL, "%s.%s is longer than %zu chars", c->type, fld(b, sizeof b, field, idx), max);
-    return;
+    return NULL;
   }
   c->pos += (size_t)n;
+  return (const char *)s;
 }
 
-static void w_string(wire_t *c, const char *field, size_t max) { w_string_i(c, field, -1, max); }
+static const char *w_string(wire_t *c, const char *field, size_t max) { return w_string_i(c, field, -1, max); }
 
 /* n strings of an array; field holds a %d for the index. */
 static void w_strings(wire_t *c, const char *field, int32_t n, size_t max)
@@ -695,11 +709,8 @@ static int32_t w_count(wire_t *c, const char *field, int32_t max, size_t min_ele
 
 static void w_hash(wire_t *c, int64_t want)
 {
-  w_skip(c, 8, "fingerprint");
-  if (!w_ok(c)) return;
-  uint64_t h = 0;
-  for (int i = 0; i < 8; i++) h = (h << 8) | c->p[i];
-  if ((int64_t)h != want)
+  uint64_t h = w_uint(c, 8, "fingerprint", -1);
+  if (w_ok(c) && (int64_t)h != want)
     c->rc = fail(c->w, HE_EDECODE, "%s: wrong fingerprint 0x%016" PRIx64 " (not a %s)", c->type, h, c->type);
 }
 
@@ -722,16 +733,30 @@ static void w_named_rows(wire_t *c, const char *count, int32_t max, const char *
   w_skip(c, (size_t)n * row_bytes, rows);
 }
 
-static void scan_stereo_image(wire_t *c)
+/* Reads a stereo_image_t in place: m's fields from the payload, m->source and the images' data
+ * pointing into it (the pixels are not copied). On a failed walk m is partly filled. */
+static void read_stereo_image(wire_t *c, handeye_stereo_image_t *m)
 {
   w_hash(c, __handeye_stereo_image_t_get_hash());
-  w_skip(c, 2 * I64, "utime/seq");
-  w_string(c, "source", HE_NAME_MAX);
+  m->utime = w_i64(c, "utime", -1);
+  m->seq = w_i64(c, "seq", -1);
+  m->source = (char *)w_string(c, "source", HE_NAME_MAX);
   for (int i = 0; i < 2 && w_ok(c); i++) {
-    w_skip_i(c, I8 + 3 * I32 + I8, "images[%d].camera..pixelformat", i);
-    int32_t size = w_count(c, i ? "images[1].size" : "images[0].size", INT32_MAX, 1);
-    w_skip_i(c, (size_t)size, "images[%d].data", i);
+    handeye_camera_image_t *im = &m->images[i];
+    im->camera = w_i8(c, "images[%d].camera", i);
+    im->width = w_i32(c, "images[%d].width", i);
+    im->height = w_i32(c, "images[%d].height", i);
+    im->stride = w_i32(c, "images[%d].stride", i);
+    im->pixelformat = w_i8(c, "images[%d].pixelformat", i);
+    im->size = w_count(c, i ? "images[1].size" : "images[0].size", INT32_MAX, 1);
+    im->data = (uint8_t *)w_bytes(c, (size_t)im->size, "images[%d].data", i);
   }
+}
+
+static void scan_stereo_image(wire_t *c)
+{
+  handeye_stereo_image_t m;
+  read_stereo_image(c, &m);
 }
 
 static void scan_features(wire_t *c)
@@ -839,15 +864,23 @@ static void scan_ack(wire_t *c)
   w_string(c, "message", HE_TEXT_MAX);
 }
 
+/* The opening of every decoder: an output to fill (zeroed here) and a payload that exists and
+ * whose length fits the LCM decoder's int. */
+static int chk_payload(why_t *w, const char *type, void *out, size_t outsz, const void *buf, size_t len)
+{
+  if (!out) return fail(w, HE_EINVAL, "%s: output is NULL", type);
+  memset(out, 0, outsz);
+  if (!buf && len) return fail(w, HE_EDECODE, "%s: payload is NULL", type);
+  if (len > (size_t)INT_MAX) return fail(w, HE_EDECODE, "%s: payload of %zu bytes is too large", type, len);
+  return 0;
+}
+
 /* Pre-scan, decode (which then cannot fail), validate; on any failure nothing is left to free. */
 #define HE_DEFINE_DECODE(nm, type)                                                                   \
   int he_decode_##nm(const void *buf, size_t len, handeye_##type *out, char *why, size_t whylen)    \
   {                                                                                                     \
     why_t w = {why, whylen};                                                                            \
-    if (!out) return fail(&w, HE_EINVAL, #type ": output is NULL");                                     \
-    memset(out, 0, sizeof *out);                                                                        \
-    if (!buf && len) return fail(&w, HE_EDECODE, #type ": payload is NULL");                            \
-    if (len > (size_t)INT_MAX) return fail(&w, HE_EDECODE, #type ": payload of %zu bytes is too large", len); \
+    TRY(chk_payload(&w, #type, out, sizeof *out, buf, len));                                            \
     wire_t c = {buf, len, 0, 0, &w, #type};                                                            \
     scan_##nm(&c);                                                                                   \
     w_end(&c);                                                                                          \
@@ -877,3 +910,15 @@ HE_DEFINE_DECODE(sim_truth, sim_truth_t)
 HE_DEFINE_DECODE(sim_control, sim_control_t)
 HE_DEFINE_DECODE(tracker_command, tracker_command_t)
 HE_DEFINE_DECODE(ack, ack_t)
+
+int he_view_stereo_image(const void *buf, size_t len, handeye_stereo_image_t *out, char *why, size_t whylen)
+{
+  why_t w = {why, whylen};
+  TRY(chk_payload(&w, "stereo_image_t", out, sizeof *out, buf, len));
+  wire_t c = {buf, len, 0, 0, &w, "stereo_image_t"};
+  read_stereo_image(&c, out);
+  w_end(&c);
+  int rc = c.rc ? c.rc : he_validate_stereo_image(out, why, whylen);
+  if (rc) memset(out, 0, sizeof *out);
+  return rc;
+}

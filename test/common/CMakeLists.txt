@@ -1,6 +1,7 @@
 # common/ (libhecommon, hegeom): config, channels, camera config, command line and the geometry
 # core (test_common, suite geom); message
-# validation (test_validate, also under the sanitizer build); lcm-spy headless and the
+# validation (test_validate, and test_stereo_view for the in-place image decoder, both also under
+# the sanitizer build); lcm-spy headless and the
 # network-namespace helper (integration); the decode + validate bench and the bench runner.
 handeye_check_test(NAME test_common SOURCES test_common.c test_geom.c LIBS hecommon vs)
 target_include_directories(test_common PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -8,6 +9,8 @@ handeye_check_test(NAME test_loop SOURCES test_loop.c LIBS hecommon)
 handeye_check_test(NAME test_validate SOURCES test_validate.c LIBS hecommon TIMEOUT 120)
 # The decoders' allocations are measured through a malloc wrapper (see test_validate.c).
 target_link_options(test_validate PRIVATE -Wl,--wrap=malloc)
+handeye_check_test(NAME test_stereo_view SOURCES test_stereo_view.c LIBS hecommon TIMEOUT 120)
+target_link_options(test_stereo_view PRIVATE -Wl,--wrap=malloc)
 
 # An LCM receiver that validates every handeye channel (used by the integration tests).
 add_executable(recv_validate recv_validate.c)

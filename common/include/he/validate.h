@@ -20,8 +20,8 @@
  *               allocation), then everything he_validate_<type>() checks.
  * Nothing is allocated for a payload that fails the walk; the decoder allocates only what the
  * payload really holds. Cost: one pass over the fields, and for a stereo_image_t mostly the
- * decoder's copy of the pixels; bench_common's common.decode_validate_* figures (`make bench`,
- * build/bench.json) time it.
+ * decoder's copy of the pixels, which he_view_stereo_image() avoids; bench_common's
+ * common.decode_validate_* figures (`make bench`, build/bench.json) time it.
  * The reason names the field as "<type>.<field>[index]", e.g. "twist_t.v_mmps[1] is nan",
  * "features_t.features[3].name is longer than 63 chars". Validation also checks: utime, seq and
  * counters >= 0; quaternions and line directions unit within 1e-3; names (HE_NAME_MAX fields)
@@ -85,6 +85,15 @@ int he_decode_sim_truth(const void *buf, size_t len, handeye_sim_truth_t *out, c
 int he_decode_sim_control(const void *buf, size_t len, handeye_sim_control_t *out, char *why, size_t whylen);
 int he_decode_tracker_command(const void *buf, size_t len, handeye_tracker_command_t *out, char *why, size_t whylen);
 int he_decode_ack(const void *buf, size_t len, handeye_ack_t *out, char *why, size_t whylen);
+
+/* Decodes a stereo_image_t payload in place, without copying the pixels: the walk of
+ * he_decode_stereo_image() (fingerprint, every length against the len bytes of buf, no trailing
+ * bytes), then he_validate_stereo_image(), with the same codes and reasons. On success
+ * out->source and out->images[i].data point into buf (the source's NUL included); nothing is
+ * allocated, *out is valid as long as buf is, and it must never be passed to
+ * handeye_stereo_image_t_decode_cleanup(). The pointers are not const only because the LCM
+ * struct's are: nothing may write through them. On failure *out is zeroed. */
+int he_view_stereo_image(const void *buf, size_t len, handeye_stereo_image_t *out, char *why, size_t whylen);
 
 #ifdef __cplusplus
 }
