@@ -8,7 +8,9 @@
  * mirroring the .lcm layout, checking the fingerprint, every length against the bytes that
  * remain, every count against its MAX_* and every string's terminator. Only a payload that passed
  * is handed to handeye_<type>_decode(), which then cannot fail, and the decoded struct is then
- * validated (finite numbers, enums, strings, structure). */
+ * validated (finite numbers, enums, strings, structure). A stereo_image_t's walk also reads its
+ * fields, so he_view_stereo_image() stops there: the struct points into the payload and the
+ * decoder's copy of 600 KB of pixels per pair is never made. */
 #include "he/validate.h"
 
 #include <inttypes.h>
