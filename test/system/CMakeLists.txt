@@ -10,6 +10,7 @@ set_target_properties(channels_dump PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_
 handeye_py_test(test_system_config    "unit;system"        60)
 handeye_py_test(test_system_names     "unit;system"        60)
 handeye_py_test(test_system_plot      "unit;system"        120)
+handeye_py_test(test_system_timing    "unit;system"        60)
 handeye_py_test(test_system_supervisor "integration;system" 120)
 handeye_py_test(test_system_crashloop "integration;system" 120)
 handeye_py_test(test_system_hang      "integration;system" 120)

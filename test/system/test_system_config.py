@@ -32,11 +32,18 @@ class Config(unittest.TestCase):
         self.assertEqual(cfg.lcm_url, "udpm://239.255.76.67:7667?ttl=0")
         # images on a port of their own: only the tracker receives them
         self.assertEqual(cfg.images_url, "udpm://239.255.76.67:7668?ttl=0&recv_buf_size=4194304")
-        extra = {"handeye-plant": ["--set", "sim.images_lcm_url=" + cfg.images_url],
-                 "handeye-tracker": ["--set", "tracker.images_lcm_url=" + cfg.images_url],
+        # [rates] 20/10 after each process's own args
+        extra = {"handeye-plant": ["--set", "sim.images_lcm_url=" + cfg.images_url,
+                                   "--set", "sim.image_hz=20", "--set", "sim.state_hz=20",
+                                   "--set", "sim.truth_hz=20"],
+                 "handeye-tracker": ["--set", "tracker.images_lcm_url=" + cfg.images_url,
+                                     "--set", "tracker.rate_hz=20"],
                  "handeyed": ["--set", "safety.feature_stale_frames=6",
                               "--set", "safety.arm_stale_ms=350",
-                              "--set", "safety.stale_hold_ms=2000"]}
+                              "--set", "safety.stale_hold_ms=2000",
+                              "--set", "control.feature_rate_hz=20",
+                              "--set", "control.rate_hz=10"]}
+        self.assertEqual(cfg.rates, {"feature": 20, "control": 10})
         for p in cfg.processes:
             self.assertEqual(p.argv[0], os.path.join(sysconfig.paths.BIN, p.name))
             url = cfg.lcm_url_images if p.name == "handeye-tracker" else cfg.lcm_url

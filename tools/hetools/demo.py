@@ -19,9 +19,16 @@
  8. writes build/demo/summary.json:
       {"completed": bool, "camera_offset": {"translation_mm", "rotation_deg"},
        "acquisition": {"source", "seconds", "max_corner_error_px", "corners"},
-       "stations": [{"name", "true_error_mm", "move_time_s", "converged_s", "measured"}...],
-       "latency_ms": {"p50", "p95", "p99"}, ...}
-    "completed" is true only when STATUS said DONE for the task's request id.
+       "stations": [{"name", "true_error_mm", "move_time_s", "converged_s", "overshoot_mm",
+                     "measured"}...],
+       "latency_ms": {"p50", "p95", "p99", "split": {"capture_to_features", "tracking",
+                      "features_to_twist", "capture_to_twist"}},
+       "host_stalls": {"count", "worst_ms", "by_process"}, "rates": {...}, ...}
+    "completed" is true only when STATUS said DONE for the task's request id. latency_ms p50,
+    p95, p99 are STATUS.latency_ms (capture -> TWIST as the daemon measures it); the split and
+    host_stalls come from the log of the task's span (hetools.timing says how).
+    overshoot_mm: how far the tool went past where the station's move ended, along the move
+    (ARM_STATE tool positions from the step's start to CONVERGED; hetools.timing.overshoot_mm).
 
 SIM_TRUTH is used only to score: nothing in the control path reads it.
 Exit 0 when the system came up, was recorded and went down cleanly and the task either
@@ -41,7 +48,7 @@ import sys
 import time
 
 from hetools import (cameras, channels, command, geom, lcmutil, paths, plot, record, req,
-                     rundir, sysconfig)
+                     rundir, sysconfig, timing)
 
 TOLERANCE_MM = 1.0      # report §5.2: corners touch within 1 mm at every station
 MOVE_TIME_S = 3.0       # report §5.2: each point-to-point move in <= 3 s
@@ -99,14 +106,7 @@ def camera_offsets(truth, cameras_path):
     return out
 
 
-def percentile(xs, q):
-    if not xs:
-        return None
-    s = sorted(xs)
-    k = (len(s) - 1) * q / 100.0
-    f = math.floor(k)
-    c = min(f + 1, len(s) - 1)
-    return s[f] + (s[c] - s[f]) * (k - f)
+percentile = timing.percentile
 
 
 # ---- the system --------------------------------------------------------------------------
@@ -114,7 +114,7 @@ def percentile(xs, q):
 class System:
     """The supervisor as a child process ('tools/handeye up --headless')."""
 
-    def __init__(self, cfg_path, port, out_dir, run_dir=None):
+    def __init__(self, cfg_path, port, out_dir, run_dir=None, overrides=()):
         stamp = time.strftime("%Y%m%d-%H%M%S")
         self.run_dir = run_dir or os.path.join(rundir.RUN_ROOT, f"demo-{stamp}")
         self.out_path = os.path.join(out_dir, "supervisor.out")
@@ -122,6 +122,8 @@ class System:
                 "--config", cfg_path]
         if port:
             argv += ["--port", str(port)]
+        for o in overrides:
+            argv += ["--set", o]
         self.out = open(self.out_path, "w")
         env = dict(os.environ, PYTHONPATH=os.path.join(paths.ROOT, "tools"))
         self.p = subprocess.Popen(argv, stdout=self.out, stderr=subprocess.STDOUT,
@@ -249,7 +251,9 @@ class TaskRun:
     STATUS first says CONVERGED in that visit, or, if the daemon moves on without saying so,
     when the step changes. The move time is the time from the step's start until the tool
     arrived: CONVERGED minus the step's dwell (the daemon says CONVERGED once the error has
-    stayed within tolerance for the dwell); `converged_s` is the time to CONVERGED."""
+    stayed within tolerance for the dwell); `converged_s` is the time to CONVERGED;
+    `overshoot_mm` how far the tool (ARM_STATE) went past where it was at CONVERGED, along the
+    move from where it was at the step's start."""
 
     def __init__(self, lc, prefix, text, timeout_s, ack_timeout_s, bump, bump_camera):
         self.h = lcmutil.types()
@@ -265,8 +269,11 @@ class TaskRun:
         self.bumped_at = None
         self.bump_due = False
         self.total = None
-        self.t_last = None
+        self.t_first = self.t_last = None
+        self.tool_p = None         # the last ARM_STATE tool position, mm
+        self.path = []             # the tool positions of the visit so far
         self.sub = lc.subscribe(channels.name(channels.SIM_TRUTH, prefix), self._on_truth)
+        self.sub_arm = lc.subscribe(channels.name(channels.ARM_STATE, prefix), self._on_arm)
         self.cm = req.commander(lc, prefix, ack_timeout_s)
 
     def _on_truth(self, channel, data):
@@ -274,6 +281,14 @@ class TaskRun:
             self.truth = self.h.sim_truth_t.decode(data)
         except Exception:
             pass
+
+    def _on_arm(self, channel, data):
+        try:
+            self.tool_p = tuple(self.h.arm_state_t.decode(data).tool_p_mm)
+        except Exception:
+            return
+        if self.visit is not None and not self.visit[3]:
+            self.path.append(self.tool_p)
 
     def measure(self, now, converged=False):
         v = self.visit
@@ -287,16 +302,20 @@ class TaskRun:
             err, what = station_error(pts, v[1])
         conv = now - v[2]
         move = max(0.0, conv - self.dwell.get(v[1], 0.0)) if converged else conv
+        over = timing.overshoot_mm(self.path)
         self.stations.append({"name": name, "true_error_mm": err, "move_time_s": round(move, 3),
-                              "converged_s": round(conv, 3), "measured": what})
+                              "converged_s": round(conv, 3),
+                              "overshoot_mm": None if over is None else round(over, 3),
+                              "measured": what})
         e = f"{err:.2f} mm" if err is not None else "n/a"
+        o = f", overshoot {over:.2f} mm" if over is not None else ""
         judge = ""
         if err is not None and "approximate" not in what:
             ok = err <= TOLERANCE_MM and move <= MOVE_TIME_S
             judge = "" if ok else (f"  (outside the report's targets: {TOLERANCE_MM:g} mm, "
                                    f"{MOVE_TIME_S:g} s)")
         print(f"\ndemo: station {len(self.stations)} '{name}': true error {e} ({what}), move "
-              f"{move:.2f} s{judge}", flush=True)
+              f"{move:.2f} s{o}{judge}", flush=True)
         if (self.bump and self.bumped_at is None and self.total
                 and len(self.stations) >= max(1, self.total // 2)):
             self.bumped_at = len(self.stations)   # sent from idle(), outside this handler
@@ -310,6 +329,8 @@ class TaskRun:
     def on_status(self, st):
         now = st.utime / 1e6           # the daemon's cycle time: not our receive delays
         self.t_last = now
+        if self.t_first is None:
+            self.t_first = now
         if st.latency_ms > 0:
             self.latency.append(st.latency_ms)
         if st.nsteps > 0 and self.total is None:
@@ -321,6 +342,7 @@ class TaskRun:
         if self.visit is None or st.step != self.visit[0]:
             self.measure(now, converged=True)  # a task steps on once converged
             self.visit = [st.step, st.step_name, now, False]
+            self.path = [self.tool_p] if self.tool_p is not None else []
         if st.state == self.h.status_t.STATE_CONVERGED:
             self.measure(now, converged=True)
 
@@ -332,7 +354,7 @@ class TaskRun:
         try:
             req.deliver(self.cm, r, "task", timeout_s=self.ack_timeout_s)
         except command.CommandError as e:
-            self.lc.unsubscribe(self.sub)
+            self.unsubscribe()
             return lcmutil.EXIT_NO_ANSWER, str(e), False
         log(f"task sent as request {r.id} ({self.cm.copies[-1]} copies)")
         try:
@@ -344,8 +366,18 @@ class TaskRun:
             req.send_stop(self.cm, self.h, "task did not complete")
         if code == lcmutil.EXIT_OK and self.t_last is not None:
             self.measure(self.t_last, converged=True)  # the last station, if DONE came first
-        self.lc.unsubscribe(self.sub)
+        self.unsubscribe()
         return code, msg, f.last is not None
+
+    def unsubscribe(self):
+        self.lc.unsubscribe(self.sub)
+        self.lc.unsubscribe(self.sub_arm)
+
+    def window(self):
+        """(first, last) STATUS utime of the task, us, or None before any STATUS."""
+        if self.t_first is None:
+            return None
+        return int(self.t_first * 1e6), int(self.t_last * 1e6)
 
 
 def send_bump(cm, h, camera):
@@ -423,6 +455,10 @@ def parse_args(argv):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--config", default=sysconfig.DEFAULT_CONFIG, help="system config")
     ap.add_argument("--port", type=int, help="LCM port (default: the config's)")
+    ap.add_argument("--rates", metavar="F/C",
+                    help="the config's [rates]: every process at the feature (frame) rate F Hz, "
+                         "the daemon at the control rate C Hz, e.g. 100/50 or 60/30 (C <= F, "
+                         "both 1..100; default: config/system.ini's, 20/10)")
     ap.add_argument("--task", default=os.path.join(paths.ROOT, "config", "tasks", "square.task"),
                     help="task file (default config/tasks/square.task)")
     ap.add_argument("--bump", action="store_true",
@@ -574,6 +610,7 @@ def run_task(lc, cfg, a, h, summary, notes):
     summary["stations"] = tr.stations
     summary["latency_ms"] = {"p50": percentile(tr.latency, 50), "p95": percentile(tr.latency, 95),
                              "p99": percentile(tr.latency, 99)}
+    summary["task_span_utime"] = tr.window()
     if a.bump:
         summary["bump"]["at_station"] = tr.bumped_at
     log(f"task: {msg}")
@@ -676,6 +713,30 @@ def plot_log(a, cfg, log_path, summary, notes):
     return True
 
 
+def report_timing(log_path, cfg, summary, notes):
+    """The latency split and the host stalls of the task's span of the log (the whole log when
+    no task ran) into the summary, and printed."""
+    if not os.path.exists(log_path):
+        return
+    span = summary.get("task_span_utime")
+    t = timing.analyse(log_path, cfg.channel_prefix, tuple(span) if span else None)
+    summary["latency_ms"]["split"] = sp = t["latency_split"]
+    summary["host_stalls"] = hs = t["host_stalls"]
+
+    def fig(key):
+        v = sp[key]
+        if v["p50"] is None:
+            return f"{key.replace('_', ' ')} n/a"
+        return (f"{key.replace('_', ' ')} p50 {v['p50']:.1f} p95 {v['p95']:.1f} "
+                f"p99 {v['p99']:.1f}")
+    log("latency, ms (FEATURES at the recorder's receive time): " + "; ".join(
+        fig(k) for k in ("capture_to_features", "tracking", "features_to_twist",
+                         "capture_to_twist")))
+    log(f"host stalls in the same span: {hs['count']}, worst {hs['worst_ms']} ms")
+    if sp["capture_to_twist"]["n"] == 0:
+        notes.append("no TWIST computed from a frame in the log: no latency split")
+
+
 def stop_system(sysm, notes):
     rc, left = sysm.stop()
     log(f"system stopped: supervisor exit {rc}"
@@ -690,7 +751,9 @@ def stop_system(sysm, notes):
 def main(argv):
     a = parse_args(argv)
     try:
-        cfg = sysconfig.load(a.config, port=a.port)
+        rates = sysconfig.parse_rates(a.rates) if a.rates else None
+        overrides = sysconfig.rate_overrides(*rates) if rates else []
+        cfg = sysconfig.load(a.config, overrides, port=a.port)
         sysconfig.check_executables(cfg)
     except sysconfig.ConfigError as e:
         sys.exit(f"handeye demo: {e}")
@@ -702,13 +765,16 @@ def main(argv):
     log_path = os.path.join(a.out, "demo.lcmlog")
     notes = []
     summary = {"completed": False, "camera_offset": {"translation_mm": None, "rotation_deg": None},
-               "stations": [], "latency_ms": {"p50": None, "p95": None, "p99": None}}
+               "stations": [], "latency_ms": {"p50": None, "p95": None, "p99": None},
+               "rates": cfg.rates and {"feature_hz": cfg.rates["feature"],
+                                       "control_hz": cfg.rates["control"]}}
     if a.bump:
         summary["bump"] = {"camera": a.bump_camera, "translation_mm": math.hypot(*BUMP_DP_MM),
                            "rotation_deg": math.hypot(*BUMP_ROT_DEG), "at_station": None}
     t_start = time.monotonic()
-    log(f"starting the system ({cfg.path}, LCM {cfg.lcm_url})")
-    sysm = System(cfg.path, a.port, a.out, a.run_dir and os.path.abspath(a.run_dir))
+    log(f"starting the system ({cfg.path}, LCM {cfg.lcm_url}" + (
+        f", rates {cfg.rates['feature']}/{cfg.rates['control']} Hz)" if cfg.rates else ")"))
+    sysm = System(cfg.path, a.port, a.out, a.run_dir and os.path.abspath(a.run_dir), overrides)
     clean = False
     try:
         ok, what = sysm.wait_ready(a.ready_timeout)
@@ -723,6 +789,7 @@ def main(argv):
     finally:
         clean = stop_system(sysm, notes) and clean
     clean = plot_log(a, cfg, log_path, summary, notes) and clean
+    report_timing(log_path, cfg, summary, notes)
     if a.strict:
         why = strict_failures(summary, a.max_move_s)
         notes += [f"strict: {w}" for w in why]

@@ -861,6 +861,10 @@ def main(argv):
     ap.add_argument("--port", type=int, help="LCM port for the whole system (overrides [lcm] port)")
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                     help="override a config key, e.g. process.handeyed.restart=never (repeatable)")
+    ap.add_argument("--rates", metavar="F/C",
+                    help="[rates] of the config: every process at the feature (frame) rate F "
+                         "Hz, the daemon at the control rate C Hz (e.g. 100/50; C <= F, both "
+                         "1..100)")
     ap.add_argument("--headless", action="store_true",
                     help="no table redraw; exit 1 when a required process cannot be kept up")
     ap.add_argument("--only", action="append", metavar="NAME|@GROUP",
@@ -884,6 +888,8 @@ def main(argv):
                   "--port for a second system", file=sys.stderr)
             return EXIT_HOST
     try:
+        if a.rates:
+            a.set = a.set + sysconfig.rate_overrides(*sysconfig.parse_rates(a.rates))
         cfg = sysconfig.load(a.config, a.set, a.port)
     except sysconfig.ConfigError as e:
         print(f"handeye up: {e}", file=sys.stderr)

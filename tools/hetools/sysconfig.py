@@ -28,6 +28,20 @@ PROCESS_KEYS = {"command", "args", "env", "cwd", "order", "group", "images", "re
                 "heartbeat", "enabled", "wait_ready", "nice"} | PER_PROCESS
 
 
+# [rates]: the rate keys of each program a system config runs (by its command's file name),
+# and which rate each takes: 'feature' = feature_hz, the frame rate (images, arm state,
+# features), 'control' = control_hz, the daemon's control rate. The daemon's staleness bound is
+# in frame periods (safety.feature_stale_frames), so it follows feature_hz.
+RATE_KEYS = {
+    "handeye-plant": (("sim.image_hz", "feature"), ("sim.state_hz", "feature"),
+                      ("sim.truth_hz", "feature")),
+    "handeye-tracker": (("tracker.rate_hz", "feature"),),
+    "handeyed": (("control.feature_rate_hz", "feature"), ("control.rate_hz", "control")),
+}
+MAX_RATE_HZ = 100
+RATE_SECTION_KEYS = {"feature_hz", "control_hz"}
+
+
 class ConfigError(Exception):
     """A bad system config or override; the message names what was wrong."""
 
@@ -112,6 +126,7 @@ class SystemConfig:
         self.foreign_check_s = 1.5
         self.policy = Policy()
         self.processes = []        # ProcessSpec, in start order
+        self.rates = None          # {"feature": Hz, "control": Hz} of [rates], or None
 
     @property
     def lcm_url(self):
@@ -158,6 +173,44 @@ def split_override(text):
     if not section or not key:
         raise ConfigError(f"--set {text}: expected SECTION.KEY=VALUE")
     return section, key.strip(), value.strip()
+
+
+def parse_rates(text):
+    """'100/50' -> (100, 50): the feature (frame) rate and the control rate, Hz. Both are whole
+    numbers in 1..MAX_RATE_HZ and the control rate is at most the feature rate (a cycle needs
+    a fresh frame). Raises ConfigError naming what was wrong."""
+    m = re.match(r"^\s*(\d+)\s*/\s*(\d+)\s*$", text or "")
+    if not m:
+        raise ConfigError(f"--rates {text}: expected FEATURE_HZ/CONTROL_HZ, e.g. 100/50")
+    feature, control = int(m[1]), int(m[2])
+    for what, v in (("feature", feature), ("control", control)):
+        if not 1 <= v <= MAX_RATE_HZ:
+            raise ConfigError(f"--rates {text}: the {what} rate {v} Hz is outside "
+                              f"1..{MAX_RATE_HZ} Hz")
+    if control > feature:
+        raise ConfigError(f"--rates {text}: the control rate {control} Hz is above the feature "
+                          f"rate {feature} Hz")
+    return feature, control
+
+
+def rate_overrides(feature_hz, control_hz):
+    """The overrides of [rates] for load() or 'tools/handeye up --set' ('--rates F/C')."""
+    return [f"rates.feature_hz={feature_hz}", f"rates.control_hz={control_hz}"]
+
+
+def _apply_rates(cfg, s):
+    """[rates]: appends '--set KEY=RATE' for each of RATE_KEYS to the args of every process
+    that runs one of their programs. Raises IniError naming the key of a bad rate."""
+    ini.check_keys(s, RATE_SECTION_KEYS)
+    rate = {"feature": ini.get_int(s, "feature_hz", 20, 1, MAX_RATE_HZ),
+            "control": ini.get_int(s, "control_hz", 10, 1, MAX_RATE_HZ)}
+    if rate["control"] > rate["feature"]:
+        raise s.error("control_hz", f"{rate['control']} Hz is above feature_hz "
+                                    f"{rate['feature']} Hz (a control cycle needs a fresh frame)")
+    cfg.rates = rate
+    for p in cfg.processes:
+        for key, which in RATE_KEYS.get(os.path.basename(p.argv[0]), ()):
+            p.argv += ["--set", f"{key}={rate[which]}"]
 
 
 def load(path=None, overrides=(), port=None, run_dir=""):
@@ -220,15 +273,17 @@ def _build(path, secs, port, run_dir):
     subst = {"root": paths.ROOT, "build": paths.BUILD, "bin": paths.BIN,
              "config_dir": os.path.dirname(os.path.abspath(path)), "run_dir": run_dir}
     for idx, (name, s) in enumerate(secs.items()):
-        if name in ("lcm", "supervisor"):
+        if name in ("lcm", "supervisor", "rates"):
             continue
         if not name.startswith("process."):
             raise ini.IniError(f"{s.path}:{s.line}: unknown section [{name}] "
-                               "(known: [lcm], [supervisor], [process.NAME])")
+                               "(known: [lcm], [supervisor], [rates], [process.NAME])")
         cfg.processes.append(_process(cfg, name[len("process."):], s, idx, subst))
     if not cfg.processes:
         raise ConfigError(f"{path}: no [process.NAME] section: nothing to supervise")
     cfg.processes.sort(key=lambda p: (p.order, p.index))
+    if "rates" in secs:
+        _apply_rates(cfg, secs["rates"])
     return cfg
 
 
