@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """tools/handeye demo with the processes that exist: the system comes up under the supervisor,
 is recorded, plotted, and shut down with nothing left; summary.json has the issue's schema and
-says completed = false unless a task really ran. Port 7798 (images 7799)."""
+says completed = false unless a task really ran, with the latency split, the host stalls and
+the rates of the run. Port 7798 (images 7799)."""
 import json
 import os
 import unittest
@@ -25,7 +26,17 @@ class Demo(unittest.TestCase):
             self.assertIn(k, s)
         self.assertIs(s["completed"], False)
         self.assertEqual(s["stations"], [])
-        self.assertEqual(set(s["latency_ms"]), {"p50", "p95", "p99"})
+        self.assertEqual(set(s["latency_ms"]), {"p50", "p95", "p99", "split"})
+        # no task: the split and the stalls of the whole log, the frames of the recording in it
+        split = s["latency_ms"]["split"]
+        self.assertEqual(set(split), {"capture_to_features", "tracking", "features_to_twist",
+                                      "capture_to_twist"})
+        self.assertGreater(split["capture_to_features"]["n"], 0)
+        self.assertGreater(split["capture_to_features"]["p50"], 0)
+        self.assertEqual(set(s["host_stalls"]), {"count", "worst_ms", "by_process"})
+        self.assertEqual(set(s["host_stalls"]["by_process"]),
+                         {"handeye-plant", "handeye-tracker", "handeyed"})
+        self.assertEqual(s["rates"], {"feature_hz": 20, "control_hz": 10})
         self.assertEqual(set(s["camera_offset"]), {"translation_mm", "rotation_deg"})
         # the true camera 1 of config/cameras.ini: >= 2 cm and >= 2 deg off
         self.assertGreaterEqual(s["camera_offset"]["translation_mm"], 20.0)
