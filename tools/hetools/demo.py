@@ -748,15 +748,26 @@ def stop_system(sysm, notes):
     return rc == 0 and not left
 
 
-def main(argv):
-    a = parse_args(argv)
+def load_config(a):
+    """(the system config with --rates applied, the supervisor's --set overrides for them);
+    exits with the error of a bad config or --rates."""
     try:
-        rates = sysconfig.parse_rates(a.rates) if a.rates else None
-        overrides = sysconfig.rate_overrides(*rates) if rates else []
+        overrides = sysconfig.rate_overrides(*sysconfig.parse_rates(a.rates)) if a.rates else []
         cfg = sysconfig.load(a.config, overrides, port=a.port)
         sysconfig.check_executables(cfg)
     except sysconfig.ConfigError as e:
         sys.exit(f"handeye demo: {e}")
+    return cfg, overrides
+
+
+def rates_text(cfg):
+    """', rates F/C Hz' of the config's [rates], or ''."""
+    return f", rates {cfg.rates['feature']}/{cfg.rates['control']} Hz" if cfg.rates else ""
+
+
+def main(argv):
+    a = parse_args(argv)
+    cfg, overrides = load_config(a)
     pid = None if a.run_dir else rundir.supervisor_pid(rundir.resolve())
     if pid:
         sys.exit(f"handeye demo: a system is already running (supervisor pid {pid}, "
@@ -766,14 +777,12 @@ def main(argv):
     notes = []
     summary = {"completed": False, "camera_offset": {"translation_mm": None, "rotation_deg": None},
                "stations": [], "latency_ms": {"p50": None, "p95": None, "p99": None},
-               "rates": cfg.rates and {"feature_hz": cfg.rates["feature"],
-                                       "control_hz": cfg.rates["control"]}}
+               "rates": cfg.rates and {f"{k}_hz": v for k, v in cfg.rates.items()}}
     if a.bump:
         summary["bump"] = {"camera": a.bump_camera, "translation_mm": math.hypot(*BUMP_DP_MM),
                            "rotation_deg": math.hypot(*BUMP_ROT_DEG), "at_station": None}
     t_start = time.monotonic()
-    log(f"starting the system ({cfg.path}, LCM {cfg.lcm_url}" + (
-        f", rates {cfg.rates['feature']}/{cfg.rates['control']} Hz)" if cfg.rates else ")"))
+    log(f"starting the system ({cfg.path}, LCM {cfg.lcm_url}{rates_text(cfg)})")
     sysm = System(cfg.path, a.port, a.out, a.run_dir and os.path.abspath(a.run_dir), overrides)
     clean = False
     try:
