@@ -732,7 +732,9 @@ def report_timing(log_path, cfg, summary, notes):
     log("latency, ms (FEATURES at the recorder's receive time): " + "; ".join(
         fig(k) for k in ("capture_to_features", "tracking", "features_to_twist",
                          "capture_to_twist")))
-    log(f"host stalls in the same span: {hs['count']}, worst {hs['worst_ms']} ms")
+    p99 = sp["capture_to_twist"]["p99"]
+    log(f"host stalls in the same span: {hs['count']}, worst {hs['worst_ms']} ms"
+        + (f" (beside capture to twist p99 {p99:.1f} ms)" if p99 is not None else ""))
     if sp["capture_to_twist"]["n"] == 0:
         notes.append("no TWIST computed from a frame in the log: no latency split")
 
