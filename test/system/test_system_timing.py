@@ -151,6 +151,40 @@ class Overshoot(unittest.TestCase):
         self.assertEqual([s["move_time_s"] for s in tr.stations], [1.5, 0.4])
         self.assertEqual(tr.window(), (1_000_000, 4_000_000))
 
+    def test_demo__wait_at_rest_wants_rest_for_the_hold(self):
+        """One still ARM_STATE between moving ones is not rest: the wait ends hold_s after the
+        last moving one, and notes it when the arm never stays still that long."""
+        import threading
+        import time
+        import lcm
+        from hetools import lcmutil
+        h = lcmutil.types()
+
+        def publish(lc, pattern, stop):
+            for still in pattern:
+                if stop.is_set():
+                    return
+                m = h.arm_state_t()
+                m.tool_v_mmps = [0.0, 0.0, 0.0] if still else [5.0, 0.0, 0.0]
+                m.qd_radps = [0.0] * 6
+                lc.publish(channels.ARM_STATE, m.encode())
+                time.sleep(0.02)
+        for pattern, want_note in (([False, True] * 15 + [True] * 40, False),
+                                   ([False, True] * 60, True)):
+            lc = lcm.LCM("memq://")
+            stop = threading.Event()
+            t = threading.Thread(target=publish, args=(lc, pattern, stop))
+            notes = []
+            t0 = time.monotonic()
+            t.start()
+            demo.wait_at_rest(lc, "", h, notes, timeout_s=1.5, hold_s=0.3)
+            waited = time.monotonic() - t0
+            stop.set()
+            t.join()
+            self.assertEqual(bool(notes), want_note, notes)
+            if not want_note:   # 30 alternating messages (0.6 s) first, then 0.3 s still
+                self.assertGreaterEqual(waited, 0.85, waited)
+
 
 class Rates(unittest.TestCase):
     def test_rates__parse(self):

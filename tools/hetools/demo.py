@@ -556,25 +556,36 @@ def calibrate(cfg, a, summary, notes):
     return out
 
 
-def wait_at_rest(lc, prefix, h, notes, timeout_s=3.0):
-    """After the task: waits (at most timeout_s) for an ARM_STATE with the arm at rest (tool
-    < 0.5 mm/s, every joint < 1e-3 rad/s), so that the system is not stopped, nor its log
-    ended, while the arm still settles (on a lossy link a lost zero twist leaves it to the
-    dead-man). Notes it when the arm does not come to rest."""
-    box = {}
+REST_HOLD_S = 0.3   # at rest this long without a moving ARM_STATE: longer than the dead-man
+
+
+def wait_at_rest(lc, prefix, h, notes, timeout_s=3.0, hold_s=REST_HOLD_S):
+    """After the task: waits (at most timeout_s) until every ARM_STATE for hold_s has the arm at
+    rest (tool < 0.5 mm/s, every joint < 1e-3 rad/s), so that the system is not stopped, nor
+    its log ended, while the arm still settles (on a lossy link a lost zero twist leaves it to
+    the dead-man, and one still message between two moving ones is not rest). Notes it when
+    the arm does not come to rest."""
+    box = {"since": None}
 
     def on(channel, data):
         m = h.arm_state_t.decode(data)
         v = math.sqrt(sum(x * x for x in m.tool_v_mmps))
-        if v < 0.5 and all(abs(q) < 1e-3 for q in m.qd_radps):
-            box["rest"] = True
+        still = v < 0.5 and all(abs(q) < 1e-3 for q in m.qd_radps)
+        if not still:
+            box["since"] = None
+        elif box["since"] is None:
+            box["since"] = time.monotonic()
     sub = lc.subscribe(channels.name(channels.ARM_STATE, prefix), on)
     end = time.monotonic() + timeout_s
-    while "rest" not in box and time.monotonic() < end:
+
+    def rested():
+        return box["since"] is not None and time.monotonic() - box["since"] >= hold_s
+    while not rested() and time.monotonic() < end:
         lc.handle_timeout(50)
     lc.unsubscribe(sub)
-    if "rest" not in box:
-        notes.append(f"the arm was not at rest within {timeout_s:g} s of the task's end")
+    if not rested():
+        notes.append(f"the arm was not at rest for {hold_s:g} s within {timeout_s:g} s of the "
+                     "task's end")
 
 
 def run_task(lc, cfg, a, h, summary, notes):
