@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "bench_baseline.h"
+#include "crb.h"
 #include "he/camera_cfg.h"
 #include "scene.h"
 #include "trk_track.h"
@@ -33,14 +34,20 @@ void place(trk::Tracker *t, const std::string &name, int cam, const Rect &r, int
   t->init_corner(name, cam, xy[2 * k] + 0.5, xy[2 * k + 1] - 0.5, a1, a2, &err);
 }
 
-double corner_rms(double sigma, double *mean_sigma)
+// The corner RMS error over 100 random rectangles (4 corners each) at noise sigma; the RMS of
+// the reported sigma in *mean_sigma and the Cramér–Rao bound of the same corners (crb.h) in
+// *crb.
+double corner_rms(double sigma, double *mean_sigma, double *crb)
 {
   Scene sc;
   sc.noise = sigma;
   sc.rng = 4242;
   uint64_t r = 17;
-  double se = 0, ss = 0;
+  double se = 0, ss = 0, sb = 0;
   int n = 0;
+  trk::TrackParams tp;
+  CrbSegment g;
+  g.length_px = tp.edge.length_px, g.gap_px = tp.corner_gap_px, g.search_px = tp.edge.search_px;
   for (int trial = 0; trial < 100; trial++) {
     Rect R{320 + 12 * hr_randn(&r), 240 + 9 * hr_randn(&r), 90 + hr_randn(&r), 94 + hr_randn(&r),
            0.6 * hr_randn(&r)};
@@ -59,10 +66,14 @@ double corner_rms(double sigma, double *mean_sigma)
       double e2 = c.status == trk::ST_LOST ? 100.0 : std::pow(c.x - xy[2 * k], 2) + std::pow(c.y - xy[2 * k + 1], 2);
       se += e2;  // a lost corner counts as 10 px
       ss += c.sigma * c.sigma;
+      double a1, a2;
+      corner_arms(xy, k, &a1, &a2);
+      sb += crb_corner_mse(xy[2 * k], xy[2 * k + 1], a1, a2, sc.bg, sc.fg, sigma, g);
       n++;
     }
   }
   *mean_sigma = std::sqrt(ss / n);
+  *crb = std::sqrt(sb / n);
   return std::sqrt(se / n);
 }
 
@@ -283,9 +294,12 @@ int main()
          " baseline=" BENCH_BASE_QR16X6 "\n",
          one_camera_lost_us(&t, frames[0], 4000 % nf));
   for (double s : {0.0, 5.0, 10.0}) {
-    double ms;
-    printf("BENCH tracker.corner_rms_sigma%g_contrast60 %.4f px\n", s, corner_rms(s, &ms));
+    double ms, crb, rms = corner_rms(s, &ms, &crb);
+    printf("BENCH tracker.corner_rms_sigma%g_contrast60 %.4f px\n", s, rms);
     printf("BENCH tracker.corner_reported_sigma_rms_sigma%g %.4f px\n", s, ms);
+    if (s == 0) continue;  // (the bound of quantisation alone: no noise to measure it against)
+    printf("BENCH tracker.corner_crb_sigma%g_px %.4f px\n", s, crb);
+    printf("BENCH tracker.corner_rms_over_crb_sigma%g %.3f ratio\n", s, rms / crb);
   }
   printf("BENCH tracker.max_speed_no_predictor %.0f px/s\n", max_speed(false));
   printf("BENCH tracker.max_speed_predictor %.0f px/s\n", max_speed(true));
