@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 namespace trk {
 namespace {
@@ -12,15 +13,24 @@ constexpr int kLevelPx = 3;        // pixels averaged per side for the grey leve
 
 // Image accessed in (s, l) coordinates: s along the scan (across the edge), l along the edge.
 struct View {
-  const Image &img;
+  const uint8_t *base;
+  std::ptrdiff_t ds, dl;  // pointer steps of +1 in s and in l
+  int smax_, lmax_;
   bool rows;  // true: s = x, l = y
-  int smax() const { return rows ? img.width : img.height; }
-  int lmax() const { return rows ? img.height : img.width; }
-  int get(int s, int l) const { return rows ? img.at(s, l) : img.at(l, s); }
+  View(const Image &img, bool rows_)
+      : base(img.data), ds(rows_ ? 1 : img.stride), dl(rows_ ? img.stride : 1),
+        smax_(rows_ ? img.width : img.height), lmax_(rows_ ? img.height : img.width), rows(rows_)
+  {
+  }
+  int smax() const { return smax_; }
+  int lmax() const { return lmax_; }
+  const uint8_t *at(int s, int l) const { return base + s * ds + l * dl; }
+  int get(int s, int l) const { return *at(s, l); }
   // derivative across the edge at (k, l): two pixels each side
   int grad(int k, int l) const
   {
-    return get(k + 1, l) + get(k + 2, l) - get(k - 1, l) - get(k - 2, l);
+    const uint8_t *q = at(k, l);
+    return q[ds] + q[2 * ds] - q[-ds] - q[-2 * ds];
   }
 };
 
@@ -30,16 +40,42 @@ struct Sample {
   double s;    // sub-pixel crossing
 };
 
+// x rounded to the nearest integer, halves up (|x| <= 1e6): lround without the library call.
+int round_px(double x)
+{
+  double y = x + 0.5;
+  int t = (int)y;
+  return t - (t > y);
+}
+
+// The median (the element of rank n / 2) of v[0..n-1]; may reorder v. Up to 32 values, by
+// counting ranks over a fixed-size copy (no data-dependent branches in the inner loop, which
+// the compiler vectorises): faster than a selection for the ~20 rows of a segment.
 double median_of(double *v, int n)
 {
-  std::nth_element(v, v + n / 2, v + n);
-  return v[n / 2];
+  constexpr int kSmall = 32;
+  if (n > kSmall) {
+    std::nth_element(v, v + n / 2, v + n);
+    return v[n / 2];
+  }
+  double w[kSmall];
+  for (int j = 0; j < kSmall; j++) w[j] = j < n ? v[j] : HUGE_VAL;
+  int k = n / 2;
+  for (int i = 0; i < n; i++) {
+    double x = w[i];
+    int below = 0;  // values before x in the sorted order (ties broken by index)
+    for (int j = 0; j < kSmall; j++) below += (w[j] < x) | ((w[j] == x) & (j < i));
+    if (below == k) return x;
+  }
+  return v[0];  // (not reached: some value has rank k)
 }
 
 struct LineFit {
   double a = 0, b = 0, lm = 0;  // s = a + b (l - lm)
   int ninl = 0;
   double rms = 0, sxx = 0;
+  bool pixel = false;             // refined on the pixels (pixel_refine): caa, cab, cbb hold
+  double caa = 0, cab = 0, cbb = 0;  // the covariance of (a, b) then, px^2, px, 1
 };
 
 // Robust least squares of s on l over samples; marks outliers in inl. Starts from the
@@ -103,10 +139,8 @@ bool levels(const View &v, const Sample *sm, int n, double *A, double *B)
   double as[kMaxSamples], bs[kMaxSamples];
   for (int i = 0; i < n; i++) {
     int a = 0, b = 0;
-    for (int m = 1; m <= kLevelPx; m++) {
-      a += v.get(sm[i].ka - m, sm[i].l);
-      b += v.get(sm[i].kb + m, sm[i].l);
-    }
+    const uint8_t *qa = v.at(sm[i].ka, sm[i].l), *qb = v.at(sm[i].kb, sm[i].l);
+    for (int m = 1; m <= kLevelPx; m++) a += qa[-m * v.ds], b += qb[m * v.ds];
     as[i] = a / (double)kLevelPx;
     bs[i] = b / (double)kLevelPx;
   }
@@ -119,9 +153,10 @@ bool levels(const View &v, const Sample *sm, int n, double *A, double *B)
 // Area rule (trk_edge.h) in the window ka..kb.
 double crossing(const View &v, const Sample &sm, double A, double B)
 {
-  double sum = 0, inv = 1.0 / (B - A);
-  for (int m = sm.ka; m <= sm.kb; m++) sum += (v.get(m, sm.l) - A) * inv;
-  return sm.kb + 0.5 - sum;
+  int sum = 0;
+  const uint8_t *q = v.at(sm.ka, sm.l);
+  for (int m = sm.ka; m <= sm.kb; m++, q += v.ds) sum += *q;
+  return sm.kb + 0.5 - (sum - (sm.kb - sm.ka + 1) * A) / (B - A);
 }
 
 // One segment fit in (s, l) coordinates: the predicted edge, the search window and the
@@ -140,7 +175,7 @@ struct Scan {
 
   Scan(const Image &img, const EdgeParams &p, double cx, double cy, double theta, int polarity,
        double search_px)
-      : v{img, std::fabs(std::sin(theta)) >= std::fabs(std::cos(theta))}
+      : v(img, std::fabs(std::sin(theta)) >= std::fabs(std::cos(theta)))
   {
     tx = std::cos(theta), ty = std::sin(theta);
     cs = v.rows ? cx : cy, cl = v.rows ? cy : cx;
@@ -172,13 +207,17 @@ int scan_rows(const Scan &sc, const EdgeParams &p, Sample *sm, int *gsg, int *nr
     (*nrows)++;
     double sp = sc.cs + (l - sc.cl) * sc.slope;
     if (!std::isfinite(sp) || std::fabs(sp) > 1e6) continue;
-    int kc = (int)std::lround(sp);
+    int kc = round_px(sp);
     int ka = std::max(kc - sc.R, sc.margin), kb = std::min(kc + sc.R, v.smax() - 1 - sc.margin);
     int best = 0, bk = -1;
-    for (int k = ka; k <= kb; k++) {
-      int g = v.grad(k, l);
+    const std::ptrdiff_t ds = v.ds;
+    const uint8_t *q = v.at(ka + 3, l);  // the pixel entering the derivative's reach
+    int m2 = q[-5 * ds], m1 = q[-4 * ds], c0 = q[-3 * ds], p1 = q[-2 * ds], p2 = q[-ds];
+    for (int k = ka; k <= kb; k++, q += ds) {
+      int g = p1 + p2 - m1 - m2;  // v.grad(k, l), each pixel read once
       int score = sc.pol_s ? sc.pol_s * g : std::abs(g);
       if (score > best) best = score, bk = k;
+      m2 = m1, m1 = c0, c0 = p1, p1 = p2, p2 = *q;
     }
     if (bk < 0 || best < p.min_contrast) continue;
     sm[n] = {l, bk - sc.hw, bk + sc.hw, 0.0};
@@ -212,8 +251,8 @@ int resample(const Scan &sc, const EdgeParams &p, const LineFit &f, Sample *sm)
   for (int l = sc.l0; l <= sc.l1 && m < kMaxSamples; l++) {
     double s = f.a + f.b * (l - f.lm);
     if (!std::isfinite(s) || std::fabs(s) > 1e6) continue;
-    int k = (int)std::lround(s);
-    int ka = (int)std::lround(s - hb - sc.wpad), kb = (int)std::lround(s + hb + sc.wpad);
+    int k = round_px(s);
+    int ka = round_px(s - hb - sc.wpad), kb = round_px(s + hb + sc.wpad);
     if (ka < sc.margin - 1 || kb > v.smax() - sc.margin) continue;
     if (sc.pol_s * v.grad(k, l) < p.min_contrast) continue;
     sm[m++] = {l, ka, kb, 0.0};
@@ -221,20 +260,97 @@ int resample(const Scan &sc, const EdgeParams &p, const LineFit &f, Sample *sm)
   return m;
 }
 
-// Three passes of levels, area-rule crossings and a robust line fit, the window narrowed to
-// the fitted line between passes. Returns false where the edge is lost.
+// The integral of clamp(t, 0, 1) from 0 to z.
+double clamp_integral(double z) { return z <= 0 ? 0.0 : z < 1 ? 0.5 * z * z : z - 0.5; }
+
+// Normal equations of one Gauss–Newton step of the pixel model (pixel_refine) at s = a + b dl:
+// JtJ (aa, ab, bb) and Jtr (a, b) summed over the pixels the line crosses in the inlier rows;
+// *se the squared residuals, *m the pixels. False if a row's pixels leave the margins.
+struct Normal {
+  double aa = 0, ab = 0, bb = 0, ra = 0, rb = 0, se = 0;
+  int m = 0;
+};
+
+void pixel_normal(const Scan &sc, const Sample *sm, int n, const bool *inl, double lm, double a,
+                  double b, double A, double C, Normal *ne)
+{
+  const View &v = sc.v;
+  for (int i = 0; i < n; i++) {
+    if (!inl[i]) continue;
+    double dl = sm[i].l - lm;
+    double s0 = a + b * (dl - 0.5), s1 = a + b * (dl + 0.5);
+    double lo = std::min(s0, s1), hi = std::max(s0, s1), w = hi - lo;
+    int k0 = round_px(lo), k1 = round_px(hi);
+    if (k0 < sc.margin || k1 > v.smax() - 1 - sc.margin) continue;
+    const uint8_t *q = v.at(k0, sm[i].l);
+    for (int k = k0; k <= k1; k++, q += v.ds) {
+      // c: the pixel's fraction on the +s side; h: the row's fraction of the line in it;
+      // at: the line's mean dl in it
+      double h = 1, c, at = dl;
+      if (w < 1e-6) {
+        c = std::min(std::max(k + 0.5 - lo, 0.0), 1.0);
+      } else {
+        double e0 = std::max(lo, k - 0.5), e1 = std::min(hi, k + 0.5);
+        h = std::max(e1 - e0, 0.0) / w;
+        c = (clamp_integral(k + 0.5 - lo) - clamp_integral(k + 0.5 - hi)) / w;
+        at = (0.5 * (e0 + e1) - a) / b;
+      }
+      double r = *q - (A + C * c), ja = -C * h, jb = ja * at;
+      ne->aa += ja * ja, ne->ab += ja * jb, ne->bb += jb * jb;
+      ne->ra += ja * r, ne->rb += jb * r, ne->se += r * r;
+      ne->m++;
+    }
+  }
+}
+
+// The line refined on the pixels it crosses: Gauss–Newton on (a, b) of the exact-coverage
+// model p = A + (B - A) c(a, b), c the area of the pixel on the +s side of the line, over the
+// inlier rows. Every pixel enters with the weight its information carries (the maximum
+// likelihood estimate under Gaussian noise), where the area rule weights every pixel of its
+// window alike. Keeps *f (false) if the steps do not settle within 0.5 px of it.
+bool pixel_refine(const Scan &sc, const Sample *sm, int n, const bool *inl, double A, double B,
+                  LineFit *f)
+{
+  double a = f->a, b = f->b;
+  Normal ne;
+  for (int it = 0; it < 4; it++) {
+    ne = Normal();
+    pixel_normal(sc, sm, n, inl, f->lm, a, b, A, B - A, &ne);
+    double det = ne.aa * ne.bb - ne.ab * ne.ab;
+    if (ne.m < 4 || !(det > 1e-12 * ne.aa * ne.bb)) return false;
+    double da = (ne.bb * ne.ra - ne.ab * ne.rb) / det, db = (ne.aa * ne.rb - ne.ab * ne.ra) / det;
+    a += da, b += db;
+    if (!std::isfinite(a) || !std::isfinite(b) || std::fabs(a - f->a) > 0.5 ||
+        std::fabs(b - f->b) > 0.1)
+      return false;
+    if (std::fabs(da) < 1e-4 && std::fabs(db) < 1e-5) break;
+  }
+  double var = ne.se / std::max(ne.m - 2, 1);
+  double det = ne.aa * ne.bb - ne.ab * ne.ab;
+  f->a = a, f->b = b, f->pixel = true;
+  f->caa = var * ne.bb / det, f->cab = -var * ne.ab / det, f->cbb = var * ne.aa / det;
+  return true;
+}
+
+// Passes of levels, area-rule crossings and a robust line fit, the window narrowed to the
+// fitted line between passes: three, or two and the refinement on the pixels (pixel_refine)
+// when the images are not blurred (its model is the unblurred edge). Returns false where the
+// edge is lost.
 bool fit_passes(const Scan &sc, const EdgeParams &p, Sample *sm, int n, LineFit *f, double *A,
                 double *B)
 {
   bool inl[kMaxSamples];
-  for (int pass = 0; pass < 3; pass++) {
-    if (!levels(sc.v, sm, n, A, B) || (*B - *A) * sc.pol_s < p.min_contrast) return false;
+  bool pixel = p.pixel_fit && p.blur_px <= 0;
+  int passes = pixel ? 2 : 3;
+  for (int pass = 0; pass < passes; pass++) {
+    if ((pass == 0 || !pixel) && (!levels(sc.v, sm, n, A, B) || (*B - *A) * sc.pol_s < p.min_contrast)) return false;
     for (int i = 0; i < n; i++) sm[i].s = crossing(sc.v, sm[i], *A, *B);
     if (!fit_line(sm, n, inl, f, pass == 0 ? sc.slope : f->b)) return false;
-    if (pass == 2) break;
+    if (pass == passes - 1) break;
     n = resample(sc, p, *f, sm);
     if (n < 3) return false;
   }
+  if (pixel) pixel_refine(sc, sm, n, inl, *A, *B, f);
   return true;
 }
 
@@ -260,9 +376,11 @@ void to_image(const Scan &sc, const LineFit &f, double A, double B, double cx, d
   out->rms_px = f.rms;
   double rms = std::max(f.rms, 0.01);
   double dl = sc.cl - f.lm;
-  double sig_s = rms * std::sqrt(1.0 / f.ninl + dl * dl / f.sxx);
-  out->sigma_d_px = sig_s / nb;  // offset across the line = offset along s * cos
-  out->sigma_theta = rms / std::sqrt(f.sxx) / (1.0 + f.b * f.b);
+  double var_s = rms * rms * (1.0 / f.ninl + dl * dl / f.sxx), var_b = rms * rms / f.sxx;
+  if (f.pixel)
+    var_s = std::max(f.caa + 2 * dl * f.cab + dl * dl * f.cbb, 1e-4 / f.ninl), var_b = f.cbb;
+  out->sigma_d_px = std::sqrt(var_s) / nb;  // offset across the line = offset along s * cos
+  out->sigma_theta = std::sqrt(var_b) / (1.0 + f.b * f.b);
   out->found = std::isfinite(out->px) && std::isfinite(out->py) && std::isfinite(out->tx) &&
                std::isfinite(out->ty) && std::isfinite(out->sigma_d_px) &&
                std::isfinite(out->sigma_theta);
@@ -284,7 +402,7 @@ EdgeFit fit_one(const Image &img, const EdgeParams &p, double cx, double cy, dou
     n = keep_majority(sm, gsg, n, &sc.pol_s);
     if (n < 3) return out;
   }
-  double A, B;
+  double A = 0, B = 0;
   LineFit f;
   if (!fit_passes(sc, p, sm, n, &f, &A, &B)) return out;
   // a fit that turned too far found another edge (a corner's other arm, clutter)

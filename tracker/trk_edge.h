@@ -37,6 +37,7 @@ struct EdgeParams {
   double blur_px = 0.0;        // expected blur sigma of the images: widens the area-rule window
   double max_turn_rad = 0.26;  // a fit turned further than this from the prediction is rejected
   double min_contrast = 20.0;  // grey levels: weaker edges are not found
+  bool pixel_fit = true;       // unblurred images (blur_px = 0): the line refined on its pixels
 };
 
 struct EdgeFit {
