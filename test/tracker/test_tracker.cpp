@@ -14,6 +14,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "he/camera_cfg.h"
+#include "crb.h"
 #include "he/validate.h"
 #include "scene.h"
 #include "trk_config.h"
@@ -56,38 +57,99 @@ double corner_err(const trk::Tracker &t, int i, const Rect &r, int k)
   return std::hypot(c.x - xy[2 * k], c.y - xy[2 * k + 1]);
 }
 
-// RMS corner error over 40 random rectangles x 4 corners, contrast 60, noise sigma.
-double corner_rms(double sigma, double *maxe, int *lost)
+// RMS corner error over 40 random rectangles x 4 corners, contrast 60, noise sigma (the scene
+// blurred by blur px and tracked with edge params ep when given); the Cramér–Rao bound of the
+// same corners (crb.h) in *crb and every corner (x, y; 0, 0 when lost) in xy[320] when not
+// null.
+double corner_rms(double sigma, double *maxe, int *lost, double *crb = nullptr,
+                  double *xy_out = nullptr, const trk::EdgeParams *ep = nullptr, double blur = 0)
 {
   Scene sc;
   sc.noise = sigma;
   sc.rng = 12345;
+  sc.blur = blur;
   uint64_t r = 99;
-  double se = 0;
+  double se = 0, sb = 0;
   int n = 0;
+  trk::TrackParams tp;
+  if (ep) tp.edge = *ep;
+  CrbSegment g;
+  g.length_px = tp.edge.length_px, g.gap_px = tp.corner_gap_px, g.search_px = tp.edge.search_px;
   *maxe = 0;
   *lost = 0;
   for (int trial = 0; trial < 40; trial++) {
     Rect R{320 + 12 * hr_randn(&r), 240 + 9 * hr_randn(&r), 90 + hr_randn(&r),
            94 + hr_randn(&r), 0.6 * hr_randn(&r)};
     sc.draw(R);
-    trk::Tracker t;
+    trk::Tracker t(tp);
     for (int k = 0; k < 4; k++)
       place_corner(&t, "c" + std::to_string(k), R, k, 1.5 * hr_randn(&r), 1.5 * hr_randn(&r),
                    0.03 * hr_randn(&r));
     for (int it = 0; it < 3; it++) track(&t, sc);  // converge from the offset placement
     for (int k = 0; k < 4; k++) {
-      if (t.get(k)->cam[0].status == trk::ST_LOST) {
+      const trk::CamState &c = t.get(k)->cam[0];
+      bool ok = c.status != trk::ST_LOST;
+      if (xy_out) xy_out[8 * trial + 2 * k] = ok ? c.x : 0, xy_out[8 * trial + 2 * k + 1] = ok ? c.y : 0;
+      if (!ok) {
         (*lost)++;
         continue;
       }
+      double xy[8], a1, a2;
+      R.corners(xy);
+      corner_arms(xy, k, &a1, &a2);
+      sb += crb_corner_mse(xy[2 * k], xy[2 * k + 1], a1, a2, sc.bg, sc.fg, sigma, g);
       double e = corner_err(t, k, R, k);
       se += e * e;
       n++;
       *maxe = std::max(*maxe, e);
     }
   }
+  if (crb) *crb = n ? std::sqrt(sb / n) : 0;
   return n ? std::sqrt(se / n) : 1e9;
+}
+
+// The pixels' values I = A + (B - A) c of the edge through (px, py) at angle a moved by d
+// along its normal, c the exact coverage of its +n side by the renderer (hr_polygon_coverage
+// of a large quad), in a w x w buffer.
+std::vector<double> edge_pixels(double px, double py, double a, double d, double A, double B, int w)
+{
+  double ux = std::cos(a), uy = std::sin(a), nx = -uy, ny = ux, L = 4.0 * w;
+  double ox = px + d * nx, oy = py + d * ny;
+  double q[8] = {ox - L * ux, oy - L * uy, ox + L * ux, oy + L * uy,
+                 ox + L * ux + L * nx, oy + L * uy + L * ny, ox - L * ux + L * nx, oy - L * uy + L * ny};
+  std::vector<double> cov((size_t)w * w, 0.0);
+  ck_assert_int_eq(hr_polygon_coverage(cov.data(), w, w, q, 4), 0);
+  for (double &c : cov) c = A + (B - A) * c;
+  return cov;
+}
+
+// Fisher information of (d, theta, A, B) (4 x 4, row-major) by central differences of the
+// rendered pixels over the segment's pixels pix.
+void numeric_fisher(double px, double py, double a, double A, double B, double sigma,
+                    const std::vector<CrbPixel> &pix, int w, double F[16])
+{
+  const double h = 1e-6;
+  std::vector<double> dp = edge_pixels(px, py, a, h, A, B, w), dm = edge_pixels(px, py, a, -h, A, B, w),
+                      tp = edge_pixels(px, py, a + h, 0, A, B, w), tm = edge_pixels(px, py, a - h, 0, A, B, w),
+                      c0 = edge_pixels(px, py, a, 0, 0, 1, w);
+  std::fill(F, F + 16, 0.0);
+  for (const CrbPixel &q : pix) {
+    ck_assert(q.x >= 0 && q.x < w && q.y >= 0 && q.y < w);
+    size_t i = (size_t)q.y * w + q.x;
+    double g[4] = {(dp[i] - dm[i]) / (2 * h), (tp[i] - tm[i]) / (2 * h), 1 - c0[i], c0[i]};
+    for (int r = 0; r < 4; r++)
+      for (int k = 0; k < 4; k++) F[r * 4 + k] += g[r] * g[k] / (sigma * sigma);
+  }
+}
+
+// The (d, theta) block of the inverse of the numeric Fisher information: the bound on the
+// covariance of the arm's offset and direction at the corner.
+void numeric_line_cov(double px, double py, double a, const CrbSegment &g, int w, double C2[4])
+{
+  double F[16], C[16];
+  numeric_fisher(px, py, a, 100, 160, 5.0, crb_segment_pixels(px, py, a, g), w, F);
+  ck_assert(crb_invert(F, 4, C));
+  C2[0] = C[0], C2[1] = C[1], C2[2] = C[4], C2[3] = C[5];
 }
 
 }  // namespace
@@ -113,6 +175,106 @@ END_TEST
 START_TEST(test_edge__corner_accuracy_noise5)
 {
   check_corner_accuracy(5.0, "corner sigma 5 contrast 60", 0.1, INFINITY);  // the RMS only
+}
+END_TEST
+
+// The pixel refinement (unblurred images) against the area rule alone: the same corners within
+// the noise, both exact without noise; with blurred images (blur_px > 0) the refinement is off
+// and the corners are the area rule's, bit for bit.
+START_TEST(test_edge__pixel_fit_matches_area_rule)
+{
+  trk::EdgeParams on, off;
+  off.pixel_fit = false;
+  for (double sigma : {0.0, 2.0}) {
+    double xa[320], xb[320], maxe;
+    int lost_a, lost_b;
+    double rms_a = corner_rms(sigma, &maxe, &lost_a, nullptr, xa, &on);
+    double rms_b = corner_rms(sigma, &maxe, &lost_b, nullptr, xb, &off);
+    ck_assert_int_eq(lost_a, 0);
+    ck_assert_int_eq(lost_b, 0);
+    double dmax = 0;
+    for (int i = 0; i < 160; i++) dmax = std::max(dmax, std::hypot(xa[2 * i] - xb[2 * i], xa[2 * i + 1] - xb[2 * i + 1]));
+    printf("sigma %g: rms pixel fit %.4f, area rule %.4f, largest difference %.4f px\n", sigma,
+           rms_a, rms_b, dmax);
+    ck_assert_msg(dmax <= (sigma == 0 ? 0.01 : 0.12), "corners %.4f px apart", dmax);
+    if (sigma == 0) ck_assert(rms_a <= 0.01 && rms_b <= 0.01);
+  }
+  on.blur_px = off.blur_px = 1.0;
+  double xa[320], xb[320], maxe;
+  int lost_a, lost_b;
+  corner_rms(2.0, &maxe, &lost_a, nullptr, xa, &on, 1.0);
+  corner_rms(2.0, &maxe, &lost_b, nullptr, xb, &off, 1.0);
+  ck_assert_int_eq(lost_a, 0);
+  ck_assert_int_eq(lost_b, 0);
+  ck_assert(std::memcmp(xa, xb, sizeof xa) == 0);
+}
+END_TEST
+
+// At noise 5 the corners' RMS error is within 1.2 times the Cramér–Rao bound of their
+// segments' pixels (crb.h): the estimator is near the physical limit of its pixels.
+START_TEST(test_edge__corner_rms_near_cramer_rao_bound)
+{
+  double maxe, crb;
+  int lost;
+  double rms = corner_rms(5.0, &maxe, &lost, &crb);
+  printf("corner sigma 5: rms %.4f px, Cramér–Rao bound %.4f px, ratio %.3f\n", rms, crb, rms / crb);
+  ck_assert_int_eq(lost, 0);
+  ck_assert(crb > 0.03 && crb < 0.1);  // sigma / contrast / sqrt(rows) in size
+  ck_assert_msg(rms <= 1.2 * crb, "rms %.4f > 1.2 x bound %.4f", rms, crb);
+}
+END_TEST
+
+// The bound's Fisher information (chords and coverages, crb.h) against central differences of
+// the renderer's exact coverage over the same pixels, on edges at several angles and sub-pixel
+// positions; the corner's bound against the intersection's numeric Jacobian applied to the two
+// arms' numeric covariances.
+START_TEST(test_crb__fisher_matches_numeric)
+{
+  const int w = 96;
+  CrbSegment g;
+  const double cases[][4] = {{48.3, 47.6, 0.0, 1.5708}, {47.81, 48.27, 0.3, 1.9},
+                             {48.5, 48.5, 0.7854, 2.3562}, {48.13, 47.92, 1.2, -0.45},
+                             {47.66, 48.41, 2.0, 3.3}, {48.02, 48.77, -1.0, 0.62}};
+  for (const auto &c : cases) {
+    double px = c[0], py = c[1];
+    for (int k = 0; k < 2; k++) {
+      double a = c[2 + k], Fa[16], Fn[16];
+      std::vector<CrbPixel> pix = crb_segment_pixels(px, py, a, g);
+      crb_edge_fisher(px, py, a, 100, 160, 5.0, pix, Fa);
+      numeric_fisher(px, py, a, 100, 160, 5.0, pix, w, Fn);
+      for (int i = 0; i < 16; i++) {
+        double scale = std::sqrt(std::fabs(Fn[(i / 4) * 5] * Fn[(i % 4) * 5]));
+        ck_assert_msg(std::fabs(Fa[i] - Fn[i]) <= 1e-5 * scale, "case (%g, %g, %g): F[%d] %.9g vs %.9g",
+                      px, py, a, i, Fa[i], Fn[i]);
+      }
+    }
+    // corner: (x, y) as a function of (d1, theta1, d2, theta2), numeric Jacobian
+    double a1 = c[2], a2 = c[3], C1[4], C2[4];
+    numeric_line_cov(px, py, a1, g, w, C1);
+    numeric_line_cov(px, py, a2, g, w, C2);
+    auto corner = [&](const double q[4], double *x, double *y) {
+      double t1x = std::cos(a1 + q[1]), t1y = std::sin(a1 + q[1]);
+      double t2x = std::cos(a2 + q[3]), t2y = std::sin(a2 + q[3]);
+      ck_assert(trk::line_intersect(px - q[0] * t1y, py + q[0] * t1x, t1x, t1y, px - q[2] * t2y,
+                                    py + q[2] * t2x, t2x, t2y, x, y));
+    };
+    double J[2][4];
+    for (int j = 0; j < 4; j++) {
+      double qp[4] = {0, 0, 0, 0}, qm[4] = {0, 0, 0, 0}, xp, yp, xm, ym;
+      qp[j] = 1e-6, qm[j] = -1e-6;
+      corner(qp, &xp, &yp);
+      corner(qm, &xm, &ym);
+      J[0][j] = (xp - xm) / 2e-6, J[1][j] = (yp - ym) / 2e-6;
+    }
+    double trace = 0;
+    for (int r = 0; r < 2; r++)  // J blockdiag(C1, C2) J^T, diagonal
+      for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++)
+          trace += J[r][i] * C1[2 * i + j] * J[r][j] + J[r][2 + i] * C2[2 * i + j] * J[r][2 + j];
+    double mse = crb_corner_mse(px, py, a1, a2, 100, 160, std::sqrt(25.0 - 1.0 / 12.0), g);
+    ck_assert_msg(std::fabs(mse - trace) <= 1e-4 * trace, "corner (%g, %g): %.9g vs numeric %.9g",
+                  px, py, mse, trace);
+  }
 }
 END_TEST
 
@@ -1302,7 +1464,10 @@ void he_check_suites(SRunner *sr)
   const he_check_case_t cases[] = {
       {"edge", "corner_accuracy_zero_noise", test_edge__corner_accuracy_zero_noise, 60, NULL},
       {"edge", "corner_accuracy_noise5", test_edge__corner_accuracy_noise5, 60, NULL},
+      {"edge", "pixel_fit_matches_area_rule", test_edge__pixel_fit_matches_area_rule, 120, NULL},
+      {"edge", "corner_rms_near_cramer_rao_bound", test_edge__corner_rms_near_cramer_rao_bound, 60, NULL},
       {"edge", "line_angle_and_offset", test_edge__line_angle_and_offset, 60, NULL},
+      {"crb", "fisher_matches_numeric", test_crb__fisher_matches_numeric, 60, NULL},
       {"corner", "lock_200pxps_without_predictor", test_corner__lock_200pxps_without_predictor, 60, NULL},
       {"corner", "lock_400pxps_with_predictor", test_corner__lock_400pxps_with_predictor, 60, NULL},
       {"corner", "occlusion_lost_then_reacquired", test_corner__occlusion_lost_then_reacquired, 60, NULL},
