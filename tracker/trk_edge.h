@@ -17,6 +17,13 @@
 // derivative maximum; two more passes use the smallest window that holds the fitted line's
 // crossing of the row, widened by 0.25 + 2.5 blur_px on each side (every pixel in the window
 // adds its noise, only the partly covered ones carry the position).
+//
+// Unblurred images (blur_px = 0, pixel_fit): the third pass is replaced by a refinement on the
+// pixels: Gauss–Newton on the line of the exact-coverage model p = A + (B - A) c, c the area of
+// the pixel on the B side, over the pixels the line crosses in the inlier rows (the grey levels
+// from the first pass). It weights every pixel by the information it carries, the maximum
+// likelihood estimate under Gaussian noise, and so approaches the Cramér–Rao bound of the
+// segment's pixels (docs/tracker.md); the fit's sigma is then its covariance.
 #ifndef TRK_EDGE_H
 #define TRK_EDGE_H
 #include <cstddef>
