@@ -295,9 +295,16 @@ int main()
          one_camera_lost_us(&t, frames[0], 4000 % nf));
   for (double s : {0.0, 5.0, 10.0}) {
     double ms, crb, rms = corner_rms(s, &ms, &crb);
-    printf("BENCH tracker.corner_rms_sigma%g_contrast60 %.4f px\n", s, rms);
+    if (s == 0) {  // (the bound of quantisation alone: no noise to read the RMS against)
+      printf("BENCH tracker.corner_rms_sigma0_contrast60 %.4f px\n", rms);
+      printf("BENCH tracker.corner_reported_sigma_rms_sigma0 %.4f px\n", ms);
+      continue;
+    }
+    // the bound is the RMS line's baseline: the table's ratio column is RMS / bound
+    printf("BASELINE base.corner_crb_sigma%g_px %.4f px\n", s, crb);
+    printf("BENCH tracker.corner_rms_sigma%g_contrast60 %.4f px baseline=base.corner_crb_sigma%g_px\n",
+           s, rms, s);
     printf("BENCH tracker.corner_reported_sigma_rms_sigma%g %.4f px\n", s, ms);
-    if (s == 0) continue;  // (the bound of quantisation alone: no noise to measure it against)
     printf("BENCH tracker.corner_crb_sigma%g_px %.4f px\n", s, crb);
     printf("BENCH tracker.corner_rms_over_crb_sigma%g %.3f ratio\n", s, rms / crb);
   }
