@@ -264,8 +264,8 @@ int resample(const Scan &sc, const EdgeParams &p, const LineFit &f, Sample *sm)
 double clamp_integral(double z) { return z <= 0 ? 0.0 : z < 1 ? 0.5 * z * z : z - 0.5; }
 
 // Normal equations of one Gauss–Newton step of the pixel model (pixel_refine) at s = a + b dl:
-// JtJ (aa, ab, bb) and Jtr (a, b) summed over the pixels the line crosses in the inlier rows;
-// *se the squared residuals, *m the pixels. False if a row's pixels leave the margins.
+// JtJ (aa, ab, bb) and Jtr (ra, rb) summed over the pixels the line crosses in the inlier rows
+// (rows whose pixels leave the margins skipped); se the squared residuals, m the pixels.
 struct Normal {
   double aa = 0, ab = 0, bb = 0, ra = 0, rb = 0, se = 0;
   int m = 0;
@@ -343,7 +343,11 @@ bool fit_passes(const Scan &sc, const EdgeParams &p, Sample *sm, int n, LineFit 
   bool pixel = p.pixel_fit && p.blur_px <= 0;
   int passes = pixel ? 2 : 3;
   for (int pass = 0; pass < passes; pass++) {
-    if ((pass == 0 || !pixel) && (!levels(sc.v, sm, n, A, B) || (*B - *A) * sc.pol_s < p.min_contrast)) return false;
+    // with the refinement the first pass's grey levels serve every pass: the narrower
+    // windows' level pixels are no better, and each median pair costs as much as a pass
+    bool need_levels = pass == 0 || !pixel;
+    if (need_levels && (!levels(sc.v, sm, n, A, B) || (*B - *A) * sc.pol_s < p.min_contrast))
+      return false;
     for (int i = 0; i < n; i++) sm[i].s = crossing(sc.v, sm[i], *A, *B);
     if (!fit_line(sm, n, inl, f, pass == 0 ? sc.slope : f->b)) return false;
     if (pass == passes - 1) break;

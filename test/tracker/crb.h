@@ -52,14 +52,16 @@ inline std::vector<CrbPixel> crb_segment_pixels(double px, double py, double a, 
 }
 
 // Area of pixel (i, j) on the side n.(x - p) > d of a line (unit normal n).
-inline double crb_halfplane_coverage(int i, int j, double px, double py, double nx, double ny, double d)
+inline double crb_halfplane_coverage(int i, int j, double px, double py, double nx, double ny,
+                                     double d)
 {
   double vx[4] = {i - 0.5, i + 0.5, i + 0.5, i - 0.5}, vy[4] = {j - 0.5, j - 0.5, j + 0.5, j + 0.5};
   double cx[8], cy[8];
   int m = 0;
   for (int k = 0; k < 4; k++) {  // Sutherland–Hodgman against one plane
     int k1 = (k + 1) % 4;
-    double f0 = nx * (vx[k] - px) + ny * (vy[k] - py) - d, f1 = nx * (vx[k1] - px) + ny * (vy[k1] - py) - d;
+    double f0 = nx * (vx[k] - px) + ny * (vy[k] - py) - d;
+    double f1 = nx * (vx[k1] - px) + ny * (vy[k1] - py) - d;
     if (f0 > 0) cx[m] = vx[k], cy[m] = vy[k], m++;
     if ((f0 > 0) != (f1 > 0)) {
       double s = f0 / (f0 - f1);
@@ -73,7 +75,8 @@ inline double crb_halfplane_coverage(int i, int j, double px, double py, double 
 
 // The chord of the line p + t u (|u| = 1) in pixel (i, j): its length L and the integral M of t
 // over it (0, 0 when the line misses the pixel).
-inline void crb_chord(int i, int j, double px, double py, double ux, double uy, double *L, double *M)
+inline void crb_chord(int i, int j, double px, double py, double ux, double uy, double *L,
+                      double *M)
 {
   double t0 = -1e300, t1 = 1e300;
   const double lo[2] = {i - 0.5 - px, j - 0.5 - py}, u[2] = {ux, uy};
