@@ -140,7 +140,7 @@ def record_tracker(a, url, tmp):
         lg = record.start(tlog, url, TRACKER_CHANNELS)
         try:
             time.sleep(0.5)
-            tool("init-tracker", "--lcm-url", url)
+            tool("init-tracker", "--lcm-url", url, "--images-url", url)
             time.sleep(0.2 + a.frames / 20.0 + 0.5)
         finally:
             record.stop(lg)
@@ -192,7 +192,8 @@ def main(argv):
     rc = 1
     try:
         wait_ready(sup, run_dir)
-        log(tool("init-tracker", "--lcm-url", url).strip())
+        # the images are on the bus (lcm.images_port=0), not where config/system.ini puts them
+        log(tool("init-tracker", "--lcm-url", url, "--images-url", url).strip())
         time.sleep(1.0)
         record_tracker(a, url, tmp)
         time.sleep(0.5)
