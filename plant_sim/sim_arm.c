@@ -4,6 +4,7 @@
 #include <stdlib.h>
 
 #include "he/log.h"
+#include "sim_ode.h"
 
 #define MM 1e-3          /* mm -> m */
 #define BACKLASH_SLACK 0.002   /* rad the motor may lead the link beyond the band */
@@ -124,26 +125,6 @@ int sim_arm_ik(const sim_arm_params_t *p, const sim_tf_t *T_goal, const double q
 
 static int ode_users;
 
-static void set_body_pose(dBodyID b, const sim_tf_t *T)
-{
-  dMatrix3 R;
-  for (int i = 0; i < 3; i++) {
-    for (int j = 0; j < 3; j++) R[4 * i + j] = T->R[3 * i + j];
-    R[4 * i + 3] = 0;
-  }
-  dBodySetRotation(b, R);
-  dBodySetPosition(b, T->p[0] * MM, T->p[1] * MM, T->p[2] * MM);
-}
-
-static void get_body_pose(dBodyID b, sim_tf_t *T)
-{
-  const dReal *R = dBodyGetRotation(b), *x = dBodyGetPosition(b);
-  for (int i = 0; i < 3; i++) {
-    for (int j = 0; j < 3; j++) T->R[3 * i + j] = R[4 * i + j];
-    T->p[i] = x[i] / MM;
-  }
-}
-
 static bool params_ok(sim_arm_params_t *p)
 {
   for (int i = 0; i < SIM_NJ; i++) {
@@ -205,7 +186,7 @@ sim_arm_t *sim_arm_create(const sim_arm_params_t *params)
     dBodySetMass(a->body[i], &mass);
     sim_tf_t B;
     sim_tf_mul(&link_tf[i], &a->body0[i], &B);
-    set_body_pose(a->body[i], &B);
+    sim_ode_body_set_pose(a->body[i], &B);
   }
   for (int k = 0; k < 3; k++) a->tcp_in_last[k] = p->tool0_mm[k] - a->body0[SIM_NJ - 1].p[k];
 
@@ -235,8 +216,8 @@ sim_arm_t *sim_arm_create(const sim_arm_params_t *params)
     a->m[i] = p->home_rad[i];
     /* reference for hinge_angle */
     sim_tf_t C, P;
-    get_body_pose(a->body[i], &C);
-    if (i) get_body_pose(a->body[i - 1], &P);
+    sim_ode_body_pose(a->body[i], &C);
+    if (i) sim_ode_body_pose(a->body[i - 1], &P);
     else sim_tf_identity(&P);
     double Pt[9];
     for (int r2 = 0; r2 < 3; r2++)
@@ -252,8 +233,8 @@ sim_arm_t *sim_arm_create(const sim_arm_params_t *params)
 static double hinge_angle(const sim_arm_t *a, int i)
 {
   sim_tf_t C, P;
-  get_body_pose(a->body[i], &C);
-  if (i) get_body_pose(a->body[i - 1], &P);
+  sim_ode_body_pose(a->body[i], &C);
+  if (i) sim_ode_body_pose(a->body[i - 1], &P);
   else sim_m3_identity(P.R);
   double rel[9], D[9];
   double Pt[9];
@@ -276,6 +257,7 @@ void sim_arm_destroy(sim_arm_t *a)
 }
 
 const sim_arm_params_t *sim_arm_params(const sim_arm_t *a) { return &a->p; }
+dWorldID sim_arm_world(const sim_arm_t *a) { return a->world; }
 
 void sim_arm_command(sim_arm_t *a, const double qd[SIM_NJ])
 {
@@ -339,7 +321,7 @@ void sim_arm_true_tool(const sim_arm_t *a, sim_tf_t *T_WT, double v_mmps[3], dou
 {
   sim_tf_t B;
   dBodyID b = a->body[SIM_NJ - 1];
-  get_body_pose(b, &B);
+  sim_ode_body_pose(b, &B);
   /* the body's axes were W's at q = 0, like the tool's */
   memcpy(T_WT->R, B.R, sizeof B.R);
   sim_tf_apply(&B, a->tcp_in_last, T_WT->p);
@@ -356,7 +338,7 @@ void sim_arm_true_tool(const sim_arm_t *a, sim_tf_t *T_WT, double v_mmps[3], dou
 
 void sim_arm_body_pose(const sim_arm_t *a, int i, sim_tf_t *ode, sim_tf_t *fk)
 {
-  if (ode) get_body_pose(a->body[i], ode);
+  if (ode) sim_ode_body_pose(a->body[i], ode);
   if (fk) {
     double q[SIM_NJ];
     sim_tf_t link_tf[SIM_NJ];

@@ -14,6 +14,7 @@
  * 0.002 rad when a motor saturates). */
 #ifndef SIM_ARM_H
 #define SIM_ARM_H
+#include <ode/ode.h>
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -61,6 +62,9 @@ typedef struct sim_arm sim_arm_t;
 sim_arm_t *sim_arm_create(const sim_arm_params_t *p);
 void sim_arm_destroy(sim_arm_t *a);   /* NULL does nothing */
 const sim_arm_params_t *sim_arm_params(const sim_arm_t *a);
+/* The arm's ODE world (metres, gravity set), for other bodies to share (sim_blocks): they move
+ * in sim_arm_step's dWorldStep. Owned by the arm. */
+dWorldID sim_arm_world(const sim_arm_t *a);
 
 /* Sets the commanded motor rates (rad/s), held until the next call; clamped to vmax. */
 void sim_arm_command(sim_arm_t *a, const double qd_radps[SIM_NJ]);

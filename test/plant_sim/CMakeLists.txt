@@ -2,3 +2,4 @@ handeye_check_test(NAME test_plant SOURCES test_plant.c LIBS handeye_plant TIMEO
 handeye_check_test(NAME test_plant_lcm SOURCES test_plant_lcm.c LIBS hecommon handeye_lcmtypes
   LABELS integration TIMEOUT 120)
 add_dependencies(test_plant_lcm handeye-plant)
+handeye_check_test(NAME test_blocks SOURCES test_blocks.c LIBS handeye_plant TIMEOUT 120)
