@@ -257,7 +257,7 @@ void sim_arm_destroy(sim_arm_t *a)
 }
 
 const sim_arm_params_t *sim_arm_params(const sim_arm_t *a) { return &a->p; }
-dWorldID sim_arm_world(const sim_arm_t *a) { return a->world; }
+struct dxWorld *sim_arm_world(const sim_arm_t *a) { return a->world; }
 
 void sim_arm_command(sim_arm_t *a, const double qd[SIM_NJ])
 {

@@ -14,7 +14,6 @@
  * 0.002 rad when a motor saturates). */
 #ifndef SIM_ARM_H
 #define SIM_ARM_H
-#include <ode/ode.h>
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -62,9 +61,11 @@ typedef struct sim_arm sim_arm_t;
 sim_arm_t *sim_arm_create(const sim_arm_params_t *p);
 void sim_arm_destroy(sim_arm_t *a);   /* NULL does nothing */
 const sim_arm_params_t *sim_arm_params(const sim_arm_t *a);
-/* The arm's ODE world (metres, gravity set), for other bodies to share (sim_blocks): they move
- * in sim_arm_step's dWorldStep. Owned by the arm. */
-dWorldID sim_arm_world(const sim_arm_t *a);
+/* The arm's ODE world (a dWorldID: metres, gravity set), for other bodies to share (sim_blocks):
+ * they move in sim_arm_step's dWorldStep. Owned by the arm. ODE's handle type is declared, not
+ * included, so that C++ may include this header inside extern "C". */
+struct dxWorld;
+struct dxWorld *sim_arm_world(const sim_arm_t *a);
 
 /* Sets the commanded motor rates (rad/s), held until the next call; clamped to vmax. */
 void sim_arm_command(sim_arm_t *a, const double qd_radps[SIM_NJ]);

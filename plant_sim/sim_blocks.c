@@ -248,7 +248,7 @@ static void make_gripper(sim_blocks_t *b, const sim_tf_t *T_WG0)
   }
 }
 
-sim_blocks_t *sim_blocks_create(dWorldID world, const sim_blocks_scene_t *s,
+sim_blocks_t *sim_blocks_create(struct dxWorld *world, const sim_blocks_scene_t *s,
                                 const sim_gripper_params_t *g, const sim_tf_t *T_WG0)
 {
   if (!scene_ok(s) || (g && !gripper_ok(g))) return NULL;

@@ -12,10 +12,11 @@
  *
  * The world is the caller's (dWorldID, gravity and its own bodies set by the caller, e.g. the
  * arm's world); this module adds its bodies, geoms, a space and a contact joint group, and
- * removes them in sim_blocks_destroy. ODE must be initialised (dInitODE2) by the caller. */
+ * removes them in sim_blocks_destroy. ODE must be initialised (dInitODE2) by the caller. The
+ * world is ODE's dWorldID, struct dxWorld *, declared here, not included (C++ may include this
+ * header inside extern "C"). */
 #ifndef SIM_BLOCKS_H
 #define SIM_BLOCKS_H
-#include <ode/ode.h>
 #include <stdbool.h>
 #include <stddef.h>
 
@@ -68,11 +69,12 @@ typedef struct {
 } sim_gripper_state_t;
 
 typedef struct sim_blocks sim_blocks_t;
+struct dxWorld;
 
 /* Builds the blocks of s at their start poses and, when g is not NULL, the gripper fully open
  * with its frame at T_WG0 (mm). Returns NULL on an invalid set (a message is logged).
  * Copies s and g. Owner destroys. */
-sim_blocks_t *sim_blocks_create(dWorldID world, const sim_blocks_scene_t *s,
+sim_blocks_t *sim_blocks_create(struct dxWorld *world, const sim_blocks_scene_t *s,
                                 const sim_gripper_params_t *g, const sim_tf_t *T_WG0);
 void sim_blocks_destroy(sim_blocks_t *b);   /* NULL does nothing; before the world's destruction */
 
