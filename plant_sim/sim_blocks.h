@@ -6,15 +6,15 @@
  * Frames and units: world W (mm, rad; ODE runs in metres inside this module). A block's frame B
  * has its origin at the centre of its bottom face and its axes along the block's edges (x, y, z
  * = size_mm[0], [1], [2]; z up when it rests on its bottom face). The gripper frame G has its
- * origin between the fingertips (on the fingers' inner faces' bottom edge midpoints' centre),
- * the fingers closing along y of G and reaching up along +z of G from the tips to the palm: at
- * the arm's q = 0 pose it is the tool frame (docs/plant_sim.md, "Blocks and gripper").
+ * origin midway between the fingers' inner faces, level with the fingertips; the fingers close
+ * along y of G and reach up along +z of G from the tips to the palm: at the arm's q = 0 pose it
+ * is the tool frame (docs/plant_sim.md, "Blocks and gripper").
  *
- * The world is the caller's (dWorldID, gravity and its own bodies set by the caller, e.g. the
- * arm's world); this module adds its bodies, geoms, a space and a contact joint group, and
- * removes them in sim_blocks_destroy. ODE must be initialised (dInitODE2) by the caller. The
- * world is ODE's dWorldID, struct dxWorld *, declared here, not included (C++ may include this
- * header inside extern "C"). */
+ * The world is the caller's (gravity and its own bodies set by the caller, e.g. the arm's
+ * world); this module adds its bodies, geoms, a space and a contact joint group, and removes
+ * them in sim_blocks_destroy. ODE must be initialised (dInitODE2) by the caller. The world is
+ * ODE's dWorldID, struct dxWorld *, declared here rather than included, so that C++ may include
+ * this header inside extern "C". */
 #ifndef SIM_BLOCKS_H
 #define SIM_BLOCKS_H
 #include <stdbool.h>
