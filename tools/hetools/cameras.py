@@ -21,9 +21,11 @@ def vec(sec, key):
     return [float(x) for x in str(sec.items[key]).replace(",", " ").split()]
 
 
-def nominal(path):
-    """[(c, R, intrinsics dict)] of the [nominal.camera0/1] sections of path."""
-    secs = ini.load(path)
+def nominal(path, text=None):
+    """[(c, R, intrinsics dict)] of the [nominal.camera0/1] sections of path (or of text, a
+    cameras file's contents, that path names in errors). Raises ini.IniError, KeyError,
+    ValueError."""
+    secs = ini.load(path) if text is None else ini.parse(text, path)
     out = []
     for i in (0, 1):
         s = secs[f"nominal.camera{i}"]

@@ -139,3 +139,50 @@ def project(R, c, fx, fy, cx, cy, p):
     if z <= 1e-6:
         return None
     return (fx * x / z + cx, fy * y / z + cy)
+
+
+def pixel_to_point(fx, fy, cx, cy, dist, u, v):
+    """Appendix A as libvs's vs_camera_pixel_to_point: pixel (u, v) -> the undistorted
+    unit-focal (x/z, y/z), dist = (k1, k2, p1, p2) of OpenCV's model (fixed-point iteration).
+    ValueError if the undistortion does not converge."""
+    k1, k2, p1, p2 = dist
+    xd, yd = (u - cx) / fx, (v - cy) / fy
+    if not (k1 or k2 or p1 or p2):
+        return xd, yd
+
+    def terms(x, y):           # radial factor and tangential offsets at (x, y)
+        r2 = x * x + y * y
+        return (1 + k1 * r2 + k2 * r2 * r2, 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
+                p1 * (r2 + 2 * y * y) + 2 * p2 * x * y)
+    x, y = xd, yd
+    for _ in range(50):
+        rad, dx, dy = terms(x, y)
+        if not abs(rad) > 1e-6:
+            raise ValueError("pixel_to_point: the undistortion does not converge")
+        x, y = (xd - dx) / rad, (yd - dy) / rad
+    rad, dx, dy = terms(x, y)
+    if not math.hypot(x * rad + dx - xd, y * rad + dy - yd) <= 1e-10 * (1 + math.hypot(xd, yd)):
+        raise ValueError("pixel_to_point: the undistortion does not converge")
+    return x, y
+
+
+def triangulate(cams, xs):
+    """Closed-form triangulation (eq. 14-16) as libvs's vs_point_triangulate: the point P (W,
+    mm) whose images in the cameras cams = [(R, c)] (R rows x, y, z: world -> camera) are the
+    unit-focal xs = [(x, y)], least squares A P = b. ValueError if the rays are parallel
+    (cond(A) > 1e8) or the point is behind a camera."""
+    A, b = [], []
+    for (R, c), (x, y) in zip(cams, xs):
+        R, c = np.asarray(R, float), np.asarray(c, float)
+        for row in (R[2] * x - R[0], R[2] * y - R[1]):
+            A.append(row)
+            b.append(row @ c)
+    A, b = np.array(A), np.array(b)
+    s = np.linalg.svd(A, compute_uv=False)
+    if not (s[-1] > 0 and s[0] / s[-1] < 1e8):
+        raise ValueError("triangulate: the point is on the camera baseline")
+    P = np.linalg.lstsq(A, b, rcond=None)[0]
+    for R, c in cams:
+        if not (np.asarray(R)[2] @ (P - np.asarray(c, float))) > 1e-9:
+            raise ValueError("triangulate: the point is behind a camera")
+    return P
