@@ -354,6 +354,29 @@ class Plot(unittest.TestCase):
         cp = corner.CornerPaths(data["raw"], paths.DEFAULT_CAMERAS, plot.DEFAULT_TRACKER)
         self.assertGreater(cp.image_minus_truth()["median_mm"], 5.0)
 
+    def test_system__plot_undistorts_and_triangulates(self):
+        """geom.pixel_to_point inverts OpenCV's distortion (k1, k2, p1, p2), and triangulate
+        finds the point back from its two images; both refuse what libvs refuses."""
+        k = (-0.2, 0.05, 1e-3, -5e-4)
+        for x, y in ((0.0, 0.0), (0.2, -0.15), (-0.3, 0.25)):
+            r2 = x * x + y * y
+            rad = 1 + k[0] * r2 + k[1] * r2 * r2
+            xd = x * rad + 2 * k[2] * x * y + k[3] * (r2 + 2 * x * x)
+            yd = y * rad + k[2] * (r2 + 2 * y * y) + 2 * k[3] * x * y
+            got = geom.pixel_to_point(1000.0, 990.0, 320.0, 240.0, k, 1000 * xd + 320,
+                                      990 * yd + 240)
+            self.assertAlmostEqual(got[0], x, places=9)
+            self.assertAlmostEqual(got[1], y, places=9)
+        with self.assertRaises(ValueError):     # radial factor through zero
+            geom.pixel_to_point(1.0, 1.0, 0.0, 0.0, (-1.0, 0.0, 0.0, 0.0), 3.0, 3.0)
+        rig = [(R, c) for c, R, _ in cameras.nominal(paths.DEFAULT_CAMERAS)]
+        P = (340.0, 20.0, 150.0)
+        xs = [geom.project(R, c, 1.0, 1.0, 0.0, 0.0, P) for R, c in rig]
+        got = geom.triangulate(rig, xs)
+        self.assertLess(math.dist(got, P), 1e-9)
+        with self.assertRaises(ValueError):     # behind both cameras
+            geom.triangulate([(-R, c) for R, c in rig], xs)
+
     def test_system__plot_rejects_a_non_log(self):
         d = H.tmpdir("plotbad")
         p = os.path.join(d, "x.lcmlog")

@@ -177,11 +177,10 @@ def triangulate(cams, xs):
         for row in (R[2] * x - R[0], R[2] * y - R[1]):
             A.append(row)
             b.append(row @ c)
-    A, b = np.array(A), np.array(b)
-    s = np.linalg.svd(A, compute_uv=False)
+    U, s, Vt = np.linalg.svd(np.array(A), full_matrices=False)
     if not (s[-1] > 0 and s[0] / s[-1] < 1e8):
         raise ValueError("triangulate: the point is on the camera baseline")
-    P = np.linalg.lstsq(A, b, rcond=None)[0]
+    P = Vt.T @ ((U.T @ np.array(b)) / s)     # eq. 16: A# b
     for R, c in cams:
         if not (np.asarray(R)[2] @ (P - np.asarray(c, float))) > 1e-9:
             raise ValueError("triangulate: the point is behind a camera")

@@ -149,10 +149,15 @@ def _save(plt, fig, title, path, grid=(), drawn=None):
 
 
 def _segments(ax, path, fx, fy, fmt, label, **kw):
-    """Draws a corner.Path segment by segment (a station change is a break, not motion);
-    fx, fy: index range -> x, y values. One legend entry."""
-    for n, (s, e) in enumerate(path.segments()):
-        ax.plot(fx(s, e), fy(s, e), fmt, label=label if n == 0 else None, **kw)
+    """Draws a corner.Path as one curve broken between its segments (a station change is a
+    break, not motion); fx, fy: index range -> x, y values."""
+    if not path:
+        return
+    xs, ys = [], []
+    for s, e in path.segments():
+        xs += list(fx(s, e)) + [math.nan]
+        ys += list(fy(s, e)) + [math.nan]
+    ax.plot(xs, ys, fmt, label=label, **kw)
 
 
 def _tool_names(cp):
