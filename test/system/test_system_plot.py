@@ -261,12 +261,12 @@ class Plot(unittest.TestCase):
         self.assertIsNone(s["arm_tool_range_mm"])
         self.assertEqual(s["counts"], {channels.HEARTBEAT: 100})
 
-    def corner_plot(self, name, **kw):
+    def corner_plot(self, name, args=(), **kw):
         d = H.tmpdir(name)
         log = os.path.join(d, "corner.lcmlog")
         speed = write_corner_log(log, **kw)
         out = os.path.join(d, "figs")
-        r = H.handeye("plot", log, "-o", out)
+        r = H.handeye("plot", log, "-o", out, *args)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         self.check_pngs(out)
         with open(os.path.join(out, "plots.json")) as f:
@@ -334,6 +334,19 @@ class Plot(unittest.TestCase):
         self.assertIn("tool.sp, images", s["drawn"]["path.png"])
         self.assertFalse([x for x in s["drawn"]["path.png"] + s["drawn"]["motion.png"]
                           if "SIM_TRUTH" in x])
+
+    def test_system__plot_setpoint_definition_checked(self):
+        """A tracker config whose tool.sp is not what the images show (c1, c2 swapped): the
+        images still give the path, the truth of tool.sp is not made up."""
+        d = H.tmpdir("plotspdef")
+        trk = os.path.join(d, "tracker.ini")
+        with open(trk, "w") as f:
+            f.write("[feature tool.sp]\ntype = setpoint\nc1 = tool.br\nc2 = tool.bl\n")
+        _, _, s, r = self.corner_plot("plotspdef", args=("--tracker-config", trk))
+        self.assertEqual(s["corner"]["image"]["samples"], N)
+        self.assertIsNone(s["corner"]["truth"])
+        self.assertIn("note: tool.sp: the images do not agree with the setpoint definition",
+                      r.stdout)
 
     def test_system__plot_corner_with_the_logged_calibration(self):
         """Images taken by cameras 30 mm and 3 deg away from config/cameras.ini's, which the

@@ -156,6 +156,20 @@ def true_setpoint(c1, c2, d, rig):
         return None
 
 
+def setpoint_agrees(f, c1, c2, d, tol_px=0.5):
+    """Whether the setpoint feature f is where its definition (c1, c2 features, d = (d1, d2))
+    puts it in every camera where all three are tracked (STATUS_OK), within tol_px."""
+    d1, d2 = d
+    for i in (0, 1):
+        if f.status[i] or c1.status[i] or c2.status[i]:
+            continue
+        ex, ey = c2.u_px[i] - c1.u_px[i], c2.v_px[i] - c1.v_px[i]
+        u, v = c1.u_px[i] + d2 * ex - d1 * ey, c1.v_px[i] + d2 * ey + d1 * ex
+        if math.hypot(u - f.u_px[i], v - f.v_px[i]) > tol_px:
+            return False
+    return True
+
+
 class Roles:
     """What the daemon servoed on each frame: STATUS by the capture time of the features it
     used (image_utime), with the names of the request's last STATUS that named points."""
@@ -208,7 +222,7 @@ class CornerPaths:
         self.commanded = ([], [], [])          # t, |corner velocity| mm/s, |w| deg/s
         self.cameras_used = [{"t_s": 0.0, "from": cameras_path}]
         self.tools, self.target_names = set(), set()
-        self.missing = set()
+        self.missing, self.mismatch = set(), set()
         self.rig = Timeline(rig_of(cameras.nominal(cameras_path)))
         try:
             self.sp_defs = setpoint_defs(tracker_path)
@@ -256,16 +270,24 @@ class CornerPaths:
             self.notes.append(f"{what} not understood ({e}): its calibration is not used")
 
     def _setpoints(self, m):
-        """{setpoint name: (d1, d2) or None} the tracker had applied to frame m."""
+        """{setpoint name: (d1, d2) or None} the tracker had applied to frame m (None: not in
+        the log, or the frame's images do not agree with the definition)."""
         out = {}
+        feats = {f.name: f for f in m.features}
         for f in m.features:
             if f.name not in self.sp_defs:
                 continue
             if not f.cmd_sender:
-                out[f.name] = self.sp_defs[f.name][2:]
+                d = self.sp_defs[f.name][2:]
             else:
                 c = self.tc.get((f.cmd_sender, f.cmd_seq))
-                out[f.name] = (c.d1, c.d2) if c else None
+                d = (c.d1, c.d2) if c else None
+            c1, c2 = (feats.get(n) for n in self.sp_defs[f.name][:2])
+            if d is not None and c1 is not None and c2 is not None and \
+                    not setpoint_agrees(f, c1, c2, d):
+                self.mismatch.add(f.name)
+                d = None
+            out[f.name] = d
         return out
 
     def _frame(self, t, m):
@@ -345,6 +367,10 @@ class CornerPaths:
             self.notes.append("no truth for " + ", ".join(sorted(self.missing)) + " (not in "
                               "SIM_TRUTH, not a setpoint of the tracker config, or its d1, d2 "
                               "not in the log)")
+        if self.mismatch:
+            self.notes.append(", ".join(sorted(self.mismatch)) + ": the images do not agree "
+                              "with the setpoint definition of the tracker config (the frames "
+                              "where they differ have no truth)")
         if raw["SIM_TRUTH"] == [] and self.image:
             self.notes.append("no SIM_TRUTH: the corner is drawn from the images only")
 
