@@ -27,22 +27,36 @@ import numpy as np
 
 from hetools import cameras, geom, ini
 
-# skill_request_t.SKILL_* -> (index of the tool point, indices of the targets) in
-# STATUS.point_names (libvs's point slots P, S, T, tool, L_d, M_d, those the skill uses)
+# skill_request_t.SKILL_* -> (index of the tool point, indices of the targets, number of
+# points) in STATUS.point_names (libvs's point slots P, S, T, tool, L_d, M_d that it uses)
 SKILL_ROLES = {
-    1: (1, (0,)),          # position: P, S
-    2: (3, (0, 1, 2)),     # pose: P, S, T, L_d, M_d
-    3: (2, (0, 1)),        # align: P, S, L_d
-    4: (2, (0,)),          # align-point: P, S, X, L_d
-    5: (3, (0, 1, 2)),     # gamma: P, S, T, L_d, M_d
-    6: (1, ()),            # hold: (P), S
+    "POSITION": (1, (0,), 2),          # P, S
+    "POSE": (3, (0, 1, 2), 5),         # P, S, T, L_d, M_d
+    "ALIGN": (2, (0, 1), 3),           # P, S, L_d
+    "ALIGN_POINT": (2, (0,), 4),       # P, S, X, L_d
+    "GAMMA": (3, (0, 1, 2), 5),        # P, S, T, L_d, M_d
+    "HOLD": (1, (), 2),                # (P), S
 }
-NPOINTS = {1: 2, 2: 5, 3: 3, 4: 4, 5: 5, 6: 2}
-SERVOING = (1, 2)          # status_t.STATE_RUNNING, STATE_CONVERGED
-APPLIED = (0, 1)           # ack_t.RESULT_APPLIED, RESULT_DUPLICATE
-CMD_SET_CAMERAS = 6        # skill_request_t.CMD_SET_CAMERAS
-CMD_SET_SETPOINT = 3       # tracker_command_t.CMD_SET_SETPOINT
-POINT, LOST = 0, 2         # feature_t.KIND_POINT, STATUS_LOST
+
+
+class K:
+    """The message constants used here, from the generated types (K.load() first)."""
+
+    @classmethod
+    def load(cls):
+        if hasattr(cls, "roles"):
+            return
+        from hetools import lcmutil
+        h = lcmutil.types()
+        cls.roles = {getattr(h.skill_request_t, "SKILL_" + k): v for k, v in SKILL_ROLES.items()}
+        cls.servoing = (h.status_t.STATE_RUNNING, h.status_t.STATE_CONVERGED)
+        cls.applied = (h.ack_t.RESULT_APPLIED, h.ack_t.RESULT_DUPLICATE)
+        cls.set_cameras = h.skill_request_t.CMD_SET_CAMERAS
+        cls.set_setpoint = h.tracker_command_t.CMD_SET_SETPOINT
+        cls.point, cls.ok, cls.lost = (h.feature_t.KIND_POINT, h.feature_t.STATUS_OK,
+                                       h.feature_t.STATUS_LOST)
+
+
 # SIM_TRUTH's image_seq names the frame rendered from that state unless the frame's capture
 # time is further off than this (a restarted process counts its seq from 0 again)
 FRAME_MATCH_US = 500_000
@@ -122,7 +136,7 @@ def setpoint_defs(path):
 
 def image_point(f, rig):
     """The triangulated position of the point feature f in the calibration rig, or None."""
-    if f.kind != POINT or LOST in f.status:
+    if f.kind != K.point or K.lost in f.status:
         return None
     try:
         xs = [geom.pixel_to_point(fx, fy, cx, cy, d, f.u_px[i], f.v_px[i])
@@ -161,7 +175,7 @@ def setpoint_agrees(f, c1, c2, d, tol_px=0.5):
     puts it in every camera where all three are tracked (STATUS_OK), within tol_px."""
     d1, d2 = d
     for i in (0, 1):
-        if f.status[i] or c1.status[i] or c2.status[i]:
+        if K.ok != f.status[i] or K.ok != c1.status[i] or K.ok != c2.status[i]:
             continue
         ex, ey = c2.u_px[i] - c1.u_px[i], c2.v_px[i] - c1.v_px[i]
         u, v = c1.u_px[i] + d2 * ex - d1 * ey, c1.v_px[i] + d2 * ey + d1 * ex
@@ -184,8 +198,9 @@ class Roles:
                 last[(m.request_id, m.skill)] = names
             names = last.get((m.request_id, m.skill), ())
             tool, tgt = None, ()
-            if m.state in SERVOING and len(names) == NPOINTS.get(m.skill):
-                i, targets = SKILL_ROLES[m.skill]
+            roles = K.roles.get(m.skill)
+            if m.state in K.servoing and roles and len(names) == roles[2]:
+                i, targets, _ = roles
                 tool, tgt = names[i], tuple(names[k] for k in targets if names[k])
             rows.append((m.image_utime, (m.request_id, m.step), tool, tgt))
         self.u = [r[0] for r in rows]
@@ -216,6 +231,7 @@ class CornerPaths:
     """The corner and target series of a log (read_log's raw messages, in log order)."""
 
     def __init__(self, raw, cameras_path, tracker_path):
+        K.load()
         self.notes = []
         self.image, self.truth = Path(), Path()
         self.targets_image, self.targets_truth = {}, {}
@@ -231,7 +247,7 @@ class CornerPaths:
             self.notes.append(f"no setpoint definitions ({e}): setpoints have no truth")
         self.roles = Roles(raw["STATUS"])
         self.tc = {(m.sender, m.seq): m for _, m in raw["TRACKER_COMMAND"]
-                   if m.command == CMD_SET_SETPOINT}
+                   if m.command == K.set_setpoint}
         self.sp_acked = Timeline({})
         self.frames = {}                        # seq -> (utime, roles, setpoint d1, d2)
         self.by_utime = {}                      # capture utime -> tool point (images)
@@ -246,10 +262,10 @@ class CornerPaths:
 
     def _acks(self, skills, acks):
         """The calibration and setpoint timelines from what handeyed and the tracker applied."""
-        cams = {(m.sender, m.seq): m for _, m in skills if m.command == CMD_SET_CAMERAS}
+        cams = {(m.sender, m.seq): m for _, m in skills if m.command == K.set_cameras}
         sp = {}
         for t, a in acks:
-            if a.result not in APPLIED:
+            if a.result not in K.applied:
                 continue
             if a.process == "handeyed" and (a.sender, a.seq) in cams:
                 self._set_cameras(t, cams.pop((a.sender, a.seq)))
