@@ -260,6 +260,7 @@ class Plot(unittest.TestCase):
             s = json.load(f)
         self.assertIsNone(s["arm_tool_range_mm"])
         self.assertEqual(s["counts"], {channels.HEARTBEAT: 100})
+        self.assertEqual(s["drawn"]["path.png"], ["note: no servoed corner in this log"] * 2)
 
     def corner_plot(self, name, args=(), **kw):
         d = H.tmpdir(name)

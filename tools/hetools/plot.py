@@ -130,7 +130,7 @@ def closest_corners(pts):
 
 def _note(ax, text):
     ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=9,
-            color="0.35", wrap=True)
+            color="0.35", wrap=True, gid="note")
 
 
 def _save(plt, fig, title, path, grid=(), drawn=None):
@@ -141,7 +141,7 @@ def _save(plt, fig, title, path, grid=(), drawn=None):
     if drawn is not None:
         drawn[os.path.basename(path)] = [
             x for ax in fig.axes for x in ax.get_legend_handles_labels()[1]
-            + [f"note: {t.get_text()}" for t in ax.texts if t.get_color() == "0.35"]]
+            + [f"note: {t.get_text()}" for t in ax.texts if t.get_gid() == "note"]]
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
@@ -165,8 +165,8 @@ def _tool_names(cp):
 
 
 def _path_corner(ax, cp, i, j):
-    """The servoed corner and its targets in one projection. Returns whether anything was
-    drawn."""
+    """The servoed corner and its targets in one projection. Returns whether a corner path
+    was drawn."""
     tool = _tool_names(cp)
     if cp.image:
         _segments(ax, cp.image, lambda s, e: cp.image.col(i, s, e),
