@@ -18,7 +18,7 @@ import unittest
 
 import fhelpers as F
 from fhelpers import H
-from hetools import channels
+from hetools import channels, demo
 
 PORT = 7806                  # images on 7807
 LOSSY_MOVE_S = 8.0           # a touch move through the holds of a lossy link (3 s without loss)
@@ -74,8 +74,7 @@ class Loss(unittest.TestCase):
         self.assertTrue(os.path.exists(path), text[-3000:])
         with open(path) as f:
             s = json.load(f)
-        touch = [st for st in s["stations"]
-                 if st["true_error_mm"] is not None and "approximate" not in st["measured"]]
+        touch = demo.judged(s["stations"])     # the touch stations
         for st in touch:
             self.assertLessEqual(st["true_error_mm"], F.TRUE_TOL_MM, f"{st} ({text[-2000:]})")
         arm = last_arm(os.path.join(out, "demo.lcmlog"))

@@ -4,6 +4,7 @@ SIM_TRUTH: every visit of a step of the square task is one station, its true err
 distance named in SQUARE_STATIONS, computed from SIM_TRUTH, and the task counts as completed
 only on DONE for its request id. Port 7791."""
 import math
+import os
 import threading
 import time
 import unittest
@@ -147,9 +148,43 @@ class Stations(unittest.TestCase):
         self.assertAlmostEqual(err, 3.0)
         self.assertEqual(what, "tool.bl to target.tr")
         self.assertIsNone(demo.station_error({}, "touch_right")[0])
+        self.assertFalse(demo.judged_station("above_right", "tool.bl to target.sp"))
+        self.assertTrue(demo.judged_station("back_touch_right", "tool.bl to target.tr"))
+        self.assertTrue(demo.judged_station("somewhere", "closest tool and target corners"))
         self.assertAlmostEqual(demo.percentile([1, 2, 3, 4], 50), 2.5)
         self.assertIsNone(demo.percentile([], 99))
         self.assertTrue(math.isclose(demo.percentile(list(range(101)), 99), 99.0))
+
+    def test_system__above_station_goal_built_in_the_true_images(self):
+        """An 'above' station's goal is the setpoint target.sp (d1 = -0.5, d2 = 1) built in the
+        true cameras' images of the true target corners and triangulated: a tool corner placed
+        there measures 0 and one 1 mm off along x measures 1 mm; without the true cameras the
+        3-D approximation is used and says so."""
+        import numpy as np
+        from hetools import cameras, corner, geom
+        rig = [r[:6] for r in corner.rig_of(cameras.nominal(os.path.join(H.ROOT, "config",
+                                                                         "cameras.ini")))]
+        pts = dict(TARGET)
+        goal = corner.true_setpoint(np.asarray(pts["target.tl"]), np.asarray(pts["target.tr"]),
+                                    (-0.5, 1.0), rig)
+        self.assertIsNotNone(goal)
+        for off, want in ((0.0, 0.0), (1.0, 1.0)):
+            pts["tool.bl"] = tuple(np.asarray(goal) + [off, 0.0, 0.0])
+            err, what = demo.station_error(pts, "above_right", rig)
+            self.assertAlmostEqual(err, want, places=6)
+            self.assertEqual(what, "tool.bl to target.sp (d1 -0.5, d2 1) in the true images")
+        # the goal projects onto the setpoint in each camera (Figure 6's construction) up to
+        # the construction's stereo residual: the two images' setpoints are not one 3-D point
+        # (here about 1 px, across the baseline), and the triangulation splits the difference
+        for R, c, fx, fy, cx, cy in rig:
+            a = geom.project(R, c, fx, fy, cx, cy, pts["target.tl"])
+            b = geom.project(R, c, fx, fy, cx, cy, pts["target.tr"])
+            g = geom.project(R, c, fx, fy, cx, cy, goal)
+            ex, ey = b[0] - a[0], b[1] - a[1]
+            off = math.hypot(g[0] - (a[0] + ex + 0.5 * ey), g[1] - (a[1] + ey - 0.5 * ex))
+            self.assertLess(off, 1.5, "reprojection of the goal off the setpoint, px")
+        err, what = demo.station_error(pts, "above_right")
+        self.assertIn("(approximate)", what)
 
 
 if __name__ == "__main__":

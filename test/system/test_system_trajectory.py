@@ -20,7 +20,7 @@ import re
 import unittest
 
 import helpers as H
-from hetools import channels, lcmutil
+from hetools import channels, demo, lcmutil
 
 PORT = 7834  # images on 7835
 TASK = os.path.join(H.ROOT, "config", "tasks", "trajectory.task")
@@ -83,8 +83,7 @@ class Trajectory(unittest.TestCase):
         for k2, (r, s, _) in self.runs.items():
             self.assertEqual(r.returncode, 0, f"k2 {k2}: " + (r.stdout + r.stderr)[-3000:])
             self.assertTrue(s["completed"], f"k2 {k2}: {s['notes']}")
-            touch = [st for st in s["stations"] if st["true_error_mm"] is not None and
-                     "approximate" not in st["measured"]]
+            touch = demo.judged(s["stations"])     # the touch stations
             self.assertEqual(len(touch), 3, s["stations"])
             for st in touch:
                 self.assertLessEqual(st["true_error_mm"], 0.5, f"k2 {k2}: {st}")

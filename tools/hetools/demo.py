@@ -47,7 +47,7 @@ import subprocess
 import sys
 import time
 
-from hetools import (cameras, channels, command, geom, lcmutil, paths, plot, record, req,
+from hetools import (cameras, channels, command, corner, geom, lcmutil, paths, plot, record, req,
                      rundir, sysconfig, timing)
 
 TOLERANCE_MM = 1.0      # report §5.2: corners touch within 1 mm at every station
@@ -195,8 +195,21 @@ SQUARE_STATIONS = {
 }
 
 
-def station_error(points, step_name):
-    """(true error in mm or None, what was measured) for a station, from SIM_TRUTH points."""
+def truth_rig(truth):
+    """The true cameras SIM_TRUTH carries [(R, c, fx, fy, cx, cy)], or None when it carries none
+    (zero quaternions)."""
+    if truth is None or any(abs(sum(x * x for x in truth.cam_q[i]) - 1.0) > 1e-6 for i in (0, 1)):
+        return None
+    return corner.true_rig(truth)
+
+
+def station_error(points, step_name, rig=None):
+    """(true error in mm or None, what was measured) for a station, from SIM_TRUTH points. An
+    'above' station's goal is defined in the images (Figure 6: target.sp at d1 = -up, d2 = 1 at
+    target.tr or 0 at target.tl): with the true cameras (rig) it is built in their images and
+    triangulated (the two images' setpoints are one 3-D point only up to the construction's
+    stereo residual, about a pixel); without them it is approximated in 3-D along the target's
+    up edge, millimetres off, and says so."""
     import numpy as np
     key = step_name[5:] if step_name.startswith("back_") else step_name
     if key in SQUARE_STATIONS:
@@ -204,12 +217,18 @@ def station_error(points, step_name):
         need = [tool, target, "target.tl", "target.tr", "target.bl"]
         if all(n in points for n in need):
             tl, tr, bl = (np.asarray(points[n]) for n in ("target.tl", "target.tr", "target.bl"))
-            up_hat = (tl - bl) / np.linalg.norm(tl - bl)
-            goal = np.asarray(points[target]) + up * np.linalg.norm(tr - tl) * up_hat
-            # an 'above' goal is defined in the images (Figure 6), so this 3-D goal is only
-            # approximate there; the touch stations are exact
-            what = f"{tool} to {target}" + (f" + {up:g} disk length up (approximate)"
-                                            if up else "")
+            what = f"{tool} to {target}"
+            if not up:
+                goal = np.asarray(points[target])
+            else:
+                d2 = 1.0 if target == "target.tr" else 0.0
+                goal = corner.true_setpoint(tl, tr, (-up, d2), rig) if rig else None
+                if goal is not None:
+                    what = f"{tool} to target.sp (d1 {-up:g}, d2 {d2:g}) in the true images"
+                else:
+                    up_hat = (tl - bl) / np.linalg.norm(tl - bl)
+                    goal = np.asarray(points[target]) + up * np.linalg.norm(tr - tl) * up_hat
+                    what += f" + {up:g} disk length up (approximate)"
             return float(np.linalg.norm(np.asarray(points[tool]) - goal)), what
     d = plot.closest_corners(points)
     return d, "closest tool and target corners"
@@ -299,7 +318,7 @@ class TaskRun:
         err, what = None, "no SIM_TRUTH"
         if self.truth is not None:
             pts = dict(zip(self.truth.point_names, (tuple(p) for p in self.truth.points_mm)))
-            err, what = station_error(pts, v[1])
+            err, what = station_error(pts, v[1], truth_rig(self.truth))
         conv = now - v[2]
         move = max(0.0, conv - self.dwell.get(v[1], 0.0)) if converged else conv
         over = timing.overshoot_mm(self.path)
@@ -310,7 +329,7 @@ class TaskRun:
         e = f"{err:.2f} mm" if err is not None else "n/a"
         o = f", overshoot {over:.2f} mm" if over is not None else ""
         judge = ""
-        if err is not None and "approximate" not in what:
+        if err is not None and judged_station(name, what):
             ok = err <= TOLERANCE_MM and move <= MOVE_TIME_S
             judge = "" if ok else (f"  (outside the report's targets: {TOLERANCE_MM:g} mm, "
                                    f"{MOVE_TIME_S:g} s)")
@@ -632,11 +651,21 @@ def run_task(lc, cfg, a, h, summary, notes):
     return True, acked
 
 
+def judged_station(name, measured):
+    """Whether a station is judged against the report's targets (1 mm, 3 s): a touch station of
+    the square (the report's positioning accuracy), or a station of another task measured
+    between corners; the square's 'above' stations are reported, not judged."""
+    if "approximate" in measured:
+        return False
+    key = name[5:] if name.startswith("back_") else name
+    return key not in SQUARE_STATIONS or SQUARE_STATIONS[key][2] == 0.0
+
+
 def judged(stations):
-    """The stations judged against the report's targets: those with a true error that is not
-    approximate (the touch stations of the square)."""
-    return [st for st in stations
-            if st["true_error_mm"] is not None and "approximate" not in st["measured"]]
+    """The stations judged against the report's targets (judged_station) that have a true
+    error."""
+    return [st for st in stations if st["true_error_mm"] is not None and
+            judged_station(st["name"], st["measured"])]
 
 
 def strict_failures(summary, max_move_s=MOVE_TIME_S):
@@ -714,7 +743,8 @@ def plot_log(a, cfg, log_path, summary, notes):
         notes.append("no LCM log was written")
         return False
     s = plot.plot(log_path, os.path.join(a.out, "plots"), cfg.channel_prefix,
-                  "handeye demo" + (" (camera bumped mid-run)" if a.bump else ""))
+                  "handeye demo" + (" (camera bumped mid-run)" if a.bump else ""),
+                  cameras_path=a.cameras, tracker_path=a.tracker_config)
     notes += [f"plot: {n}" for n in s["notes"]]
     summary["log"] = log_path
     summary["log_counts"] = s["counts"]
