@@ -83,16 +83,7 @@ static int realise(acc_cam_t cam[2], int *iters, const acc_case_t *c, int np, ui
   tl_rng_t rng = tl_seeded(seed);
   int no = tc_observe(g_obs, MAX_OBS, &g_tru, g_size, g_poses, np, TC_X_T, TC_NPOINT, NOISE_PX,
                       &rng);
-  vs_calib_problem_t p;
-  memset(&p, 0, sizeof p);
-  p.rig = g_nom;
-  p.npose = np;
-  p.pose = g_poses;
-  p.npoint = TC_NPOINT;
-  p.X_T_mm = &TC_X_T[0][0];
-  p.point_name = TC_POINT_NAME;
-  p.nobs = no;
-  p.obs = g_obs;
+  vs_calib_problem_t p = tc_problem(&g_nom, g_poses, np, g_obs, no);
   vs_calib_options_t o;
   vs_calib_options_default(&o);
   o.intrinsics = c->intrinsics;

@@ -123,3 +123,19 @@ int tc_path_frames(vs_calib_pose_t *out, int max, const vs_calib_pose_t *start,
   }
   return m;
 }
+
+vs_calib_problem_t tc_problem(const vs_rig_t *start, const vs_calib_pose_t *poses, int np,
+                              const vs_calib_obs_t *obs, int no)
+{
+  vs_calib_problem_t p;
+  memset(&p, 0, sizeof p);
+  p.rig = *start;
+  p.npose = np;
+  p.pose = poses;
+  p.npoint = TC_NPOINT;
+  p.X_T_mm = &TC_X_T[0][0];
+  p.point_name = TC_POINT_NAME;
+  p.nobs = no;
+  p.obs = obs;
+  return p;
+}

@@ -25,6 +25,10 @@ void tc_world(double P[3], const vs_calib_pose_t *pose, const double X[3]);
 int tc_observe(vs_calib_obs_t *obs, int max, const vs_rig_t *rig, const int size[2][2],
                const vs_calib_pose_t *poses, int npose, const double X[][3], int npoint,
                double sigma, tl_rng_t *rng);
+/* The calibration problem of the shipped tool points (TC_X_T, TC_POINT_NAME) from start, the
+ * poses and the observations (the arrays are referenced, not copied). */
+vs_calib_problem_t tc_problem(const vs_rig_t *start, const vs_calib_pose_t *poses, int np,
+                              const vs_calib_obs_t *obs, int no);
 /* |c - c_true| (mm), angle of R R_true^T (deg), (fx - fx_true) / fx_true (%). */
 void tc_cam_error(double *dc_mm, double *rot_deg, double *focal_pct, const vs_camera_t *a,
                   const vs_camera_t *truth);

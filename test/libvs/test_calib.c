@@ -60,17 +60,7 @@ static void lab_plan(vs_calib_plan_t *pl) {
 
 static vs_calib_problem_t problem(const vs_rig_t *start, const vs_calib_pose_t *poses, int np,
                                   const vs_calib_obs_t *obs, int no) {
-  vs_calib_problem_t p;
-  memset(&p, 0, sizeof p);
-  p.rig = *start;
-  p.npose = np;
-  p.pose = poses;
-  p.npoint = TC_NPOINT;
-  p.X_T_mm = &TC_X_T[0][0];
-  p.point_name = TC_POINT_NAME;
-  p.nobs = no;
-  p.obs = obs;
-  return p;
+  return tc_problem(start, poses, np, obs, no);
 }
 
 /* The true rig's observations of TC_X_T from poses[0..np) (noise_px, rng) into g_obs: the

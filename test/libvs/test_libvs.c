@@ -506,50 +506,57 @@ START_TEST(test_skill__closed_loop_exact_calibration_converges) {
 }
 END_TEST
 
+/* Gamma near the goal (seed: a random offset of 2 mm, 0.01 rad: the linear regime), exact
+ * calibration, run for steps cycles of dt with params p: e0 the error rows at the start, en after. */
+static void gamma_near_goal(double e0[VS_MAX_ROWS], double en[VS_MAX_ROWS],
+                            const vs_skill_params_t *p, uint64_t seed, int steps, double dt) {
+  vs_rig_t rig;
+  tl_rig_lab(&rig);
+  tl_rng_t r;
+  tl_seed(&r, seed);
+  robot_t rb;
+  goal_for(&rb.g, VS_SKILL_GAMMA);
+  tl_motion_t m;
+  tl_motion_random(&m, &r, rb.g.target[0], 2, 0.01);
+  tl_motion_point(rb.g.tool, &m);
+  for (int j = 0; j < 2; j++) {
+    tl_motion_point(rb.g.line_d[j], &m);
+    tl_motion_dir(rb.g.line_v[j], &m);
+  }
+  int err;
+  vs_skill_t *sk = vs_skill_create(VS_SKILL_GAMMA, &rig, p, &err);
+  ck_assert_ptr_nonnull(sk);
+  vs_twist_t prev;
+  for (int n = 0; n <= steps; n++) {
+    vs_obs_t o = {0};
+    ck_assert_int_eq(vs_observe(&o, &rig, &rb.g, VS_SKILL_GAMMA), 0);
+    vs_skill_out_t out;
+    ck_assert_int_eq(vs_skill_step(&out, NULL, sk, &o, n ? &prev : NULL, dt), 0);
+    memcpy(n ? en : e0, out.e, sizeof out.e);
+    if (n == steps) break;
+    robot_apply(&rb, &out.twist, dt);
+    prev = out.twist;
+  }
+  vs_skill_destroy(sk);
+}
+
 /* What gamma adds to pose (eq. 23): rows 3-4 (the alignment rows, 0-based 2-3) regulated at
  * k1_align, the other rows at k1. With an exact calibration J(C) = J(C*) is square and
  * invertible, so near the goal each row decays on its own: e_j <- (1 - dt k_j) e_j per cycle.
  * Checked for k1_align faster, slower and unset (0 = k1) against k1 = 1: a gamma that ignored
  * k1_align would leave rows 2-3 at (1 - dt k1)^n. */
 START_TEST(test_skill__gamma_alignment_rows_decay_at_k1_align) {
-  vs_rig_t rig;
-  tl_rig_lab(&rig);
   const double dt = 0.1, k1 = 1.0, k1_align[] = {3.0, 0.4, 0.0};
   const int steps = 5;
   for (int c = 0; c < 3; c++) {
-    tl_rng_t r;
-    tl_seed(&r, 1300 + c);
-    robot_t rb;
-    goal_for(&rb.g, VS_SKILL_GAMMA);
-    tl_motion_t m;
-    tl_motion_random(&m, &r, rb.g.target[0], 2, 0.01);   /* near the goal: the linear regime */
-    tl_motion_point(rb.g.tool, &m);
-    for (int j = 0; j < 2; j++) {
-      tl_motion_point(rb.g.line_d[j], &m);
-      tl_motion_dir(rb.g.line_v[j], &m);
-    }
     vs_skill_params_t p;
     vs_skill_params_default(&p);
     p.k1 = k1;
     p.k1_align = k1_align[c];
     p.v_max = 200;
     p.w_max = 2;
-    int err;
-    vs_skill_t *sk = vs_skill_create(VS_SKILL_GAMMA, &rig, &p, &err);
-    ck_assert_ptr_nonnull(sk);
     double e0[VS_MAX_ROWS] = {0}, en[VS_MAX_ROWS] = {0};
-    vs_twist_t prev;
-    for (int n = 0; n <= steps; n++) {
-      vs_obs_t o = {0};
-      ck_assert_int_eq(vs_observe(&o, &rig, &rb.g, VS_SKILL_GAMMA), 0);
-      vs_skill_out_t out;
-      ck_assert_int_eq(vs_skill_step(&out, NULL, sk, &o, n ? &prev : NULL, dt), 0);
-      memcpy(n ? en : e0, out.e, sizeof e0);
-      if (n == steps) break;
-      robot_apply(&rb, &out.twist, dt);
-      prev = out.twist;
-    }
-    vs_skill_destroy(sk);
+    gamma_near_goal(e0, en, &p, 1300 + c, steps, dt);
     for (int j = 0; j < 6; j++) {
       double kj = (j == 2 || j == 3) && k1_align[c] > 0 ? k1_align[c] : k1;
       double want = pow(1 - dt * kj, steps), got = en[j] / e0[j];
@@ -582,8 +589,6 @@ static double gain_recurrence(double k1, double k2, double kd, double dt, int st
 }
 
 START_TEST(test_skill__integral_and_derivative_terms_follow_the_law) {
-  vs_rig_t rig;
-  tl_rig_lab(&rig);
   const double dt = 0.1, k1 = 1.0;
   const double gains[][2] = {{0.0, 0.3}, {0.8, 0.0}, {0.8, 0.3}};   /* (k2, kd) */
   const int steps = 8;
@@ -593,17 +598,6 @@ START_TEST(test_skill__integral_and_derivative_terms_follow_the_law) {
     double without = gain_recurrence(k1, kd > 0 ? k2 : 0, kd > 0 ? 0 : kd, dt, steps);
     ck_assert_msg(fabs(want - without) > 0.02, "k2 %g kd %g: the term is not visible in %d "
                   "cycles (%.4f vs %.4f)", k2, kd, steps, want, without);
-    tl_rng_t r;
-    tl_seed(&r, 1400 + c);
-    robot_t rb;
-    goal_for(&rb.g, VS_SKILL_GAMMA);
-    tl_motion_t m;
-    tl_motion_random(&m, &r, rb.g.target[0], 2, 0.01);   /* near the goal: the linear regime */
-    tl_motion_point(rb.g.tool, &m);
-    for (int j = 0; j < 2; j++) {
-      tl_motion_point(rb.g.line_d[j], &m);
-      tl_motion_dir(rb.g.line_v[j], &m);
-    }
     vs_skill_params_t p;
     vs_skill_params_default(&p);
     p.k1 = k1;
@@ -611,22 +605,8 @@ START_TEST(test_skill__integral_and_derivative_terms_follow_the_law) {
     p.kd = kd;
     p.v_max = 200;
     p.w_max = 2;
-    int err;
-    vs_skill_t *sk = vs_skill_create(VS_SKILL_GAMMA, &rig, &p, &err);
-    ck_assert_ptr_nonnull(sk);
     double e0[VS_MAX_ROWS] = {0}, en[VS_MAX_ROWS] = {0};
-    vs_twist_t prev;
-    for (int n = 0; n <= steps; n++) {
-      vs_obs_t o = {0};
-      ck_assert_int_eq(vs_observe(&o, &rig, &rb.g, VS_SKILL_GAMMA), 0);
-      vs_skill_out_t out;
-      ck_assert_int_eq(vs_skill_step(&out, NULL, sk, &o, n ? &prev : NULL, dt), 0);
-      memcpy(n ? en : e0, out.e, sizeof e0);
-      if (n == steps) break;
-      robot_apply(&rb, &out.twist, dt);
-      prev = out.twist;
-    }
-    vs_skill_destroy(sk);
+    gamma_near_goal(e0, en, &p, 1400 + c, steps, dt);
     for (int j = 0; j < 6; j++) {
       double got = en[j] / e0[j];
       ck_assert_msg(fabs(e0[j]) > 1e-5, "row %d starts at %g (too near the goal)", j, e0[j]);
