@@ -1,6 +1,7 @@
 /* bench_plant — plant_sim's figures (BENCH lines, see the common brief):
- *   real-time factor headless (physics + control, no rendering), stereo render time, CPU use of
- *   the real process at 20 Hz rendering, tracking error of a 5 cm/s twist, dead-man stop time.
+ *   real-time factor headless (physics + control, no rendering), stereo render time, the
+ *   publish of a stereo frame (udpm, port 7739, no receiver), CPU use of the real process at
+ *   20 Hz rendering, tracking error of a 5 cm/s twist, dead-man stop time.
  * Run from the repository root (config/plant.ini). */
 #include <math.h>
 #include <signal.h>
@@ -12,7 +13,10 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <lcm/lcm.h>
+
 #include "bench_baseline.h"
+#include "lcmtypes/handeye_stereo_image_t.h"
 #include "he/log.h"
 #include "he/time.h"
 #include "sim_world.h"
@@ -80,6 +84,48 @@ static void bench_render(void)
     free(img);
     sim_world_destroy(w);
   }
+}
+
+/* 2b. the publish of one rendered 640x480 stereo frame as HANDEYE_IMAGES, as the plant sends
+ * it, over udpm on a port of its own (the kernel's copy of the datagrams included) */
+static void bench_publish(void)
+{
+  lcm_t *lcm = lcm_create("udpm://239.255.76.67:7739?ttl=0");
+  if (!lcm) {
+    fprintf(stderr, "bench_plant: cannot join udpm port 7739: no publish figure\n");
+    return;
+  }
+  sim_world_t *w = world("camera.noise_sigma=2");
+  uint8_t *img[2] = {malloc(640 * 480), malloc(640 * 480)};
+  for (int i = 0; i < 2; i++) sim_world_render(w, i, img[i]);
+  enum { N = 200 };
+  static double us[N];
+  for (int k = 0; k < N; k++) {
+    int64_t t0 = he_mono_us();
+    handeye_stereo_image_t si;
+    memset(&si, 0, sizeof si);
+    si.utime = sim_world_utime(w);
+    si.seq = k;
+    si.source = (char *)sim_world_config(w)->source;
+    for (int i = 0; i < 2; i++) {
+      handeye_camera_image_t *ci = &si.images[i];
+      ci->camera = (int8_t)i;
+      ci->width = ci->stride = 640;
+      ci->height = 480;
+      ci->pixelformat = HANDEYE_CAMERA_IMAGE_T_FORMAT_GRAY8;
+      ci->size = 640 * 480;
+      ci->data = img[i];
+    }
+    handeye_stereo_image_t_publish(lcm, "HANDEYE_IMAGES", &si);
+    us[k] = (double)(he_mono_us() - t0);
+  }
+  qsort(us, N, sizeof us[0], cmp_d);
+  printf("BENCH plant.publish_stereo_us_median %.1f us baseline=" BENCH_BASE_MEMCPY_STEREO "\n",
+         us[N / 2]);
+  free(img[0]);
+  free(img[1]);
+  sim_world_destroy(w);
+  lcm_destroy(lcm);
 }
 
 /* 3. CPU use of the process itself at 20 Hz rendering, real time, 5 s; argv0: this bench, the
@@ -165,6 +211,7 @@ int main(int argc, char **argv)
   he_log_init("bench_plant", HE_LOG_ERROR);
   bench_realtime();
   bench_render();
+  bench_publish();
   bench_cpu(argv[0]);
   sim_world_t *w = world("camera.noise_sigma=0");
   bench_track(w);
