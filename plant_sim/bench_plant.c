@@ -16,9 +16,9 @@
 #include <lcm/lcm.h>
 
 #include "bench_baseline.h"
-#include "lcmtypes/handeye_stereo_image_t.h"
 #include "he/log.h"
 #include "he/time.h"
+#include "sim_frame.h"
 #include "sim_world.h"
 
 static sim_world_t *world(const char *noise)
@@ -86,8 +86,9 @@ static void bench_render(void)
   }
 }
 
-/* 2b. the publish of one rendered 640x480 stereo frame as HANDEYE_IMAGES, as the plant sends
- * it, over udpm on a port of its own (the kernel's copy of the datagrams included) */
+/* 2b. the publish of one rendered stereo frame as HANDEYE_IMAGES, as the plant sends it (the
+ * message the frame was rendered into, stamped), over udpm on a port of its own (the kernel's
+ * copy of the datagrams included) */
 static void bench_publish(void)
 {
   lcm_t *lcm = lcm_create("udpm://239.255.76.67:7739?ttl=0");
@@ -96,34 +97,27 @@ static void bench_publish(void)
     return;
   }
   sim_world_t *w = world("camera.noise_sigma=2");
-  uint8_t *img[2] = {malloc(640 * 480), malloc(640 * 480)};
-  for (int i = 0; i < 2; i++) sim_world_render(w, i, img[i]);
+  sim_frame_t f;
+  char err[256];
+  const int width[2] = {sim_world_camera(w, 0)->cfg.width, sim_world_camera(w, 1)->cfg.width};
+  const int height[2] = {sim_world_camera(w, 0)->cfg.height, sim_world_camera(w, 1)->cfg.height};
+  if (sim_frame_init(&f, sim_world_config(w)->source, width, height, err, sizeof err) != 0) {
+    fprintf(stderr, "bench_plant: %s\n", err);
+    exit(1);
+  }
+  for (int i = 0; i < 2; i++) sim_world_render(w, i, f.img[i]);
   enum { N = 200 };
   static double us[N];
   for (int k = 0; k < N; k++) {
     int64_t t0 = he_mono_us();
-    handeye_stereo_image_t si;
-    memset(&si, 0, sizeof si);
-    si.utime = sim_world_utime(w);
-    si.seq = k;
-    si.source = (char *)sim_world_config(w)->source;
-    for (int i = 0; i < 2; i++) {
-      handeye_camera_image_t *ci = &si.images[i];
-      ci->camera = (int8_t)i;
-      ci->width = ci->stride = 640;
-      ci->height = 480;
-      ci->pixelformat = HANDEYE_CAMERA_IMAGE_T_FORMAT_GRAY8;
-      ci->size = 640 * 480;
-      ci->data = img[i];
-    }
-    handeye_stereo_image_t_publish(lcm, "HANDEYE_IMAGES", &si);
+    sim_frame_stamp(&f, sim_world_utime(w), k);
+    sim_frame_publish(&f, lcm, "HANDEYE_IMAGES");
     us[k] = (double)(he_mono_us() - t0);
   }
   qsort(us, N, sizeof us[0], cmp_d);
   printf("BENCH plant.publish_stereo_us_median %.1f us baseline=" BENCH_BASE_MEMCPY_STEREO "\n",
          us[N / 2]);
-  free(img[0]);
-  free(img[1]);
+  sim_frame_fini(&f);
   sim_world_destroy(w);
   lcm_destroy(lcm);
 }

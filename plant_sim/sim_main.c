@@ -19,8 +19,8 @@
 #include "he/time.h"
 #include "he/cmdseq.h"
 #include "he/validate.h"
-#include "lcmtypes/handeye_stereo_image_t.h"
 #include "sim_budget.h"
+#include "sim_frame.h"
 #include "sim_world.h"
 
 static const char usage[] =
@@ -104,9 +104,10 @@ static void on_sim_control(const lcm_recv_buf_t *rb, const char *ch, void *user)
  * two frame periods at 20 Hz. */
 #define SIM_RESYNC_US 100000
 
+/* A slot of the frame-delay ring: a rendered frame, held as the message it is sent as. */
 typedef struct {
-  int64_t utime;
-  uint8_t *img[2];
+  int64_t utime;               /* capture time */
+  sim_frame_t msg;
 } frame_t;
 
 /* The process: the world, its buses and what it publishes when. */
@@ -168,18 +169,20 @@ static int plant_lcm(plant_t *p, const char *url)
   return 0;
 }
 
-/* The frames rendered but not yet sent ([camera] frame_delay). */
+/* The frames rendered but not yet sent ([camera] frame_delay), each slot its own message. */
 static int plant_ring(plant_t *p)
 {
   if (!p->render) return 0;
+  int width[2], height[2];
+  for (int i = 0; i < 2; i++) {
+    width[i] = sim_world_camera(p->w, i)->cfg.width;
+    height[i] = sim_world_camera(p->w, i)->cfg.height;
+  }
+  char err[256];
   for (int k = 0; k <= SIM_MAX_DELAY_FRAMES; k++)
-    for (int i = 0; i < 2; i++) {
-      const he_camera_cfg_t *c = &sim_world_camera(p->w, i)->cfg;
-      p->ring[k].img[i] = malloc((size_t)c->width * c->height);
-      if (!p->ring[k].img[i]) {
-        he_error("out of memory for the image ring");
-        return -1;
-      }
+    if (sim_frame_init(&p->ring[k].msg, p->cfg->source, width, height, err, sizeof err) != 0) {
+      he_error("the image ring: %s", err);
+      return -1;
     }
   return 0;
 }
@@ -202,29 +205,15 @@ static void plant_heartbeat_init(plant_t *p)
   p->c_over = he_heartbeat_counter(hb, "frames_over_budget");
 }
 
-/* The oldest frame of the ring, once frame_delay newer ones were rendered. */
+/* The oldest frame of the ring, once frame_delay newer ones were rendered: its message, stamped
+ * with its capture time however late it is sent. */
 static void publish_delayed_frame(plant_t *p)
 {
   int64_t k = p->frames_rendered - 1 - p->cfg->frame_delay;
   if (k < 0) return;
   frame_t *pub = &p->ring[k % (SIM_MAX_DELAY_FRAMES + 1)];
-  handeye_stereo_image_t si;
-  memset(&si, 0, sizeof si);
-  si.utime = pub->utime;   /* the capture time, however late it is sent */
-  si.seq = p->img_seq;
-  si.source = (char *)p->cfg->source;
-  for (int i = 0; i < 2; i++) {
-    const sim_camera_t *cam = sim_world_camera(p->w, i);
-    handeye_camera_image_t *ci = &si.images[i];
-    ci->camera = (int8_t)i;
-    ci->width = cam->cfg.width;
-    ci->height = cam->cfg.height;
-    ci->stride = cam->cfg.width;
-    ci->pixelformat = HANDEYE_CAMERA_IMAGE_T_FORMAT_GRAY8;
-    ci->size = cam->cfg.width * cam->cfg.height;
-    ci->data = pub->img[i];
-  }
-  handeye_stereo_image_t_publish(p->lcm_img ? p->lcm_img : p->lcm, p->ch_img, &si);
+  sim_frame_stamp(&pub->msg, pub->utime, p->img_seq);
+  sim_frame_publish(&pub->msg, p->lcm_img ? p->lcm_img : p->lcm, p->ch_img);
   p->last_img_seq = p->img_seq++;
 }
 
@@ -243,7 +232,7 @@ static int render_frame(plant_t *p)
   int64_t wall0 = he_mono_us(), cpu0 = cpu_us();
   frame_t *f = &p->ring[p->frames_rendered % (SIM_MAX_DELAY_FRAMES + 1)];
   f->utime = sim_world_utime(p->w);
-  if (sim_world_render(p->w, 0, f->img[0]) || sim_world_render(p->w, 1, f->img[1])) {
+  if (sim_world_render(p->w, 0, f->msg.img[0]) || sim_world_render(p->w, 1, f->msg.img[1])) {
     he_error("rendering failed");
     return -1;
   }
@@ -393,10 +382,7 @@ static void plant_brake(plant_t *p)
 
 static void plant_fini(plant_t *p)
 {
-  for (int k = 0; k <= SIM_MAX_DELAY_FRAMES; k++) {
-    free(p->ring[k].img[0]);
-    free(p->ring[k].img[1]);
-  }
+  for (int k = 0; k <= SIM_MAX_DELAY_FRAMES; k++) sim_frame_fini(&p->ring[k].msg);
   if (p->lcm_img) lcm_destroy(p->lcm_img);
   if (p->lcm) lcm_destroy(p->lcm);
   sim_world_destroy(p->w);

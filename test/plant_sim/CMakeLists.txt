@@ -2,3 +2,7 @@ handeye_check_test(NAME test_plant SOURCES test_plant.c LIBS handeye_plant TIMEO
 handeye_check_test(NAME test_plant_lcm SOURCES test_plant_lcm.c LIBS hecommon handeye_lcmtypes
   LABELS integration TIMEOUT 120)
 add_dependencies(test_plant_lcm handeye-plant)
+# The stereo frame as its message: the plant's code allocates nothing per frame, counted through a
+# malloc wrapper (see test_sim_frame.c).
+handeye_check_test(NAME test_sim_frame SOURCES test_sim_frame.c LIBS handeye_plant TIMEOUT 60)
+target_link_options(test_sim_frame PRIVATE -Wl,--wrap=malloc)
