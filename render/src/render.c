@@ -219,49 +219,116 @@ int hr_f32_polygon(float *img, int width, int height, int stride, const double *
   return polygon_blend(img, false, width, height, stride, xy, n, grey);
 }
 
+/* Blur: the kernel is symmetric, so each output is k[0] x[i] + sum over t = 1..rad of
+ * k[t] (x[i - t] + x[i + t]): rad + 1 products instead of 2 rad + 1, and no division. Both
+ * passes run along rows, the vertical one combining whole rows of the horizontal pass's output
+ * (the rows at j - t and j + t, clamped at the borders), so every load is contiguous and four
+ * pixels go through SSE2 at once; a column walk would touch a new cache line per pixel. */
+#define BLUR_RAD_MAX 350   /* ceil(3.5 x the largest sigma, 100 px) */
+
+/* y[m] = k[0] c[m] + sum_{t=1..rad} k[t] (lo[t][m] + hi[t][m]), m in [0, n). */
+static void blur_sym(float *restrict y, const float *c, const float *const *lo,
+                     const float *const *hi, const float *k, int rad, int n)
+{
+  int m = 0;
+#ifdef __SSE2__
+  const __m128 k0 = _mm_set1_ps(k[0]);
+  for (; m + 8 <= n; m += 8) {   /* two vectors a tap: the tap's weight and rows loaded once */
+    __m128 a = _mm_mul_ps(k0, _mm_loadu_ps(c + m)), b = _mm_mul_ps(k0, _mm_loadu_ps(c + m + 4));
+    for (int t = 1; t <= rad; t++) {
+      const __m128 kt = _mm_set1_ps(k[t]);
+      const float *l = lo[t] + m, *h = hi[t] + m;
+      a = _mm_add_ps(a, _mm_mul_ps(kt, _mm_add_ps(_mm_loadu_ps(l), _mm_loadu_ps(h))));
+      b = _mm_add_ps(b, _mm_mul_ps(kt, _mm_add_ps(_mm_loadu_ps(l + 4), _mm_loadu_ps(h + 4))));
+    }
+    _mm_storeu_ps(y + m, a);
+    _mm_storeu_ps(y + m + 4, b);
+  }
+  for (; m + 4 <= n; m += 4) {
+    __m128 a = _mm_mul_ps(k0, _mm_loadu_ps(c + m));
+    for (int t = 1; t <= rad; t++)
+      a = _mm_add_ps(a, _mm_mul_ps(_mm_set1_ps(k[t]),
+                                   _mm_add_ps(_mm_loadu_ps(lo[t] + m), _mm_loadu_ps(hi[t] + m))));
+    _mm_storeu_ps(y + m, a);
+  }
+#endif
+  for (; m < n; m++) {
+    float a = k[0] * c[m];
+    for (int t = 1; t <= rad; t++) a += k[t] * (lo[t][m] + hi[t][m]);
+    y[m] = a;
+  }
+}
+
+static int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+/* y[i] for i in [i0, i1) of a row x of n floats, its borders replicated. */
+static void blur_clamped(float *restrict y, const float *x, int n, const float *k, int rad,
+                         int i0, int i1)
+{
+  for (int i = i0; i < i1; i++) {
+    float a = k[0] * x[i];
+    for (int t = 1; t <= rad; t++) a += k[t] * (x[clampi(i - t, 0, n - 1)] + x[clampi(i + t, 0, n - 1)]);
+    y[i] = a;
+  }
+}
+
+/* One row, borders replicated: x -> y (n floats each). */
+static void blur_row(float *restrict y, const float *x, int n, const float *k, int rad)
+{
+  const float *lo[BLUR_RAD_MAX + 1], *hi[BLUR_RAD_MAX + 1];
+  int in0 = rad < n ? rad : n, in1 = n - rad > in0 ? n - rad : in0;   /* [in0, in1) needs no clamp */
+  blur_clamped(y, x, n, k, rad, 0, in0);
+  if (in1 > in0) {
+    for (int t = 1; t <= rad; t++) {
+      lo[t] = x + in0 - t;
+      hi[t] = x + in0 + t;
+    }
+    blur_sym(y + in0, x + in0, lo, hi, k, rad, in1 - in0);
+  }
+  blur_clamped(y, x, n, k, rad, in1, n);
+}
+
+int hr_f32_blur_ws(float *img, int width, int height, int stride, double sigma_px, float *ws,
+                   size_t ws_floats)
+{
+  if (!dims_ok(img, width, height, stride) || !isfinite(sigma_px) || sigma_px < 0.0 ||
+      sigma_px > 100.0)
+    return HR_EINVAL;
+  if (sigma_px == 0.0) return HR_OK;
+  if (!ws || ws_floats < (size_t)width * (size_t)height) return HR_EINVAL;
+  int rad = (int)ceil(3.5 * sigma_px);
+  float k[BLUR_RAD_MAX + 1];
+  double sum = 0.0;
+  for (int t = -rad; t <= rad; t++) sum += exp(-0.5 * t * t / (sigma_px * sigma_px));
+  for (int t = 0; t <= rad; t++) k[t] = (float)(exp(-0.5 * t * t / (sigma_px * sigma_px)) / sum);
+  /* rows: img -> ws */
+  for (int j = 0; j < height; j++)
+    blur_row(ws + (size_t)j * (size_t)width, img + (size_t)j * (size_t)stride, width, k, rad);
+  /* columns, a row at a time: ws -> img */
+  const float *lo[BLUR_RAD_MAX + 1], *hi[BLUR_RAD_MAX + 1];
+  for (int j = 0; j < height; j++) {
+    for (int t = 1; t <= rad; t++) {
+      lo[t] = ws + (size_t)clampi(j - t, 0, height - 1) * (size_t)width;
+      hi[t] = ws + (size_t)clampi(j + t, 0, height - 1) * (size_t)width;
+    }
+    blur_sym(img + (size_t)j * (size_t)stride, ws + (size_t)j * (size_t)width, lo, hi, k, rad,
+             width);
+  }
+  return HR_OK;
+}
+
 int hr_f32_blur(float *img, int width, int height, int stride, double sigma_px)
 {
   if (!dims_ok(img, width, height, stride) || !isfinite(sigma_px) || sigma_px < 0.0 ||
       sigma_px > 100.0)
     return HR_EINVAL;
   if (sigma_px == 0.0) return HR_OK;
-  int rad = (int)ceil(3.5 * sigma_px);
-  float *k = malloc((size_t)(2 * rad + 1) * sizeof *k);
-  float *tmp = malloc((size_t)width * (size_t)height * sizeof *tmp);
-  int maxd = width > height ? width : height;
-  float *line = malloc((size_t)(maxd + 2 * rad) * sizeof *line);
-  if (!k || !tmp || !line) {
-    free(k), free(tmp), free(line);
-    return HR_ENOMEM;
-  }
-  double sum = 0.0;
-  for (int t = -rad; t <= rad; t++) sum += exp(-0.5 * t * t / (sigma_px * sigma_px));
-  for (int t = -rad; t <= rad; t++)
-    k[t + rad] = (float)(exp(-0.5 * t * t / (sigma_px * sigma_px)) / sum);
-  /* rows: img -> tmp */
-  for (int j = 0; j < height; j++) {
-    const float *src = img + (size_t)j * (size_t)stride;
-    for (int i = -rad; i < width + rad; i++)
-      line[i + rad] = src[i < 0 ? 0 : (i >= width ? width - 1 : i)];
-    for (int i = 0; i < width; i++) {
-      float a = 0.0f;
-      for (int t = 0; t <= 2 * rad; t++) a += k[t] * line[i + t];
-      tmp[(size_t)j * (size_t)width + (size_t)i] = a;
-    }
-  }
-  /* columns: tmp -> img */
-  for (int i = 0; i < width; i++) {
-    for (int j = -rad; j < height + rad; j++)
-      line[j + rad] = tmp[(size_t)(j < 0 ? 0 : (j >= height ? height - 1 : j)) * (size_t)width +
-                          (size_t)i];
-    for (int j = 0; j < height; j++) {
-      float a = 0.0f;
-      for (int t = 0; t <= 2 * rad; t++) a += k[t] * line[j + t];
-      img[(size_t)j * (size_t)stride + (size_t)i] = a;
-    }
-  }
-  free(k), free(tmp), free(line);
-  return HR_OK;
+  size_t n = (size_t)width * (size_t)height;
+  float *ws = malloc(n * sizeof *ws);
+  if (!ws) return HR_ENOMEM;
+  int r = hr_f32_blur_ws(img, width, height, stride, sigma_px, ws, n);
+  free(ws);
+  return r;
 }
 
 static uint64_t splitmix64(uint64_t *s)

@@ -3,7 +3,8 @@
  * own), the scene that of bench_tracker's stereo frames (two rectangles, grey 160 on 100):
  *   render.scene_640x480_ms          background and two polygons on the float canvas;
  *   render.noise_quantise_640x480_ms noise sigma 2 (hr_f32_noise) and hr_f32_to_gray8;
- *   render.blur_640x480_ms           a Gaussian blur of sigma 1 px (hr_f32_blur);
+ *   render.blur_640x480_ms           a Gaussian blur of sigma 1 px (hr_f32_blur_ws, its
+ *                                    workspace the bench's own, as plant_sim's);
  * each read against the memcpy of one 640x480 image timed in the same run. */
 #include <math.h>
 #include <stdint.h>
@@ -42,10 +43,10 @@ static void rect(double xy[8], double cx, double cy, double w, double h, double 
 
 int main(void)
 {
-  float *f = malloc(sizeof(float) * W * H);
+  float *f = malloc(sizeof(float) * W * H), *ws = malloc(sizeof(float) * W * H);
   uint8_t *img = malloc(W * H);
   static double t_scene[FRAMES], t_noise[FRAMES], t_blur[FRAMES];
-  if (!f || !img || bench_baseline_memcpy_640x480(1) < 0) {
+  if (!f || !ws || !img || bench_baseline_memcpy_640x480(1) < 0) {
     fprintf(stderr, "bench_render: out of memory\n");
     return 1;
   }
@@ -60,7 +61,7 @@ int main(void)
     int rc = hr_f32_fill(f, W, H, W, 100.0);
     rc |= hr_f32_polygon(f, W, H, W, tgt, 4, 160.0) | hr_f32_polygon(f, W, H, W, tool, 4, 160.0);
     double t1 = now_ms();
-    rc |= hr_f32_blur(f, W, H, W, 1.0);
+    rc |= hr_f32_blur_ws(f, W, H, W, 1.0, ws, (size_t)W * H);
     double t2 = now_ms();
     rc |= hr_f32_noise(f, W, H, W, 2.0, &rng) | hr_f32_to_gray8(f, W, H, W, img, W);
     double t3 = now_ms();
@@ -82,6 +83,7 @@ int main(void)
   printf("BENCH render.blur_640x480_ms %.3f ms baseline=" BENCH_BASE_MEMCPY_IMAGE "\n",
          t_blur[FRAMES / 2]);
   free(f);
+  free(ws);
   free(img);
   return 0;
 }

@@ -1,12 +1,19 @@
-/* Check runner for render/ (hrender): exact coverage, edge positions, compositing, blur, noise
- * statistics (mean, variance, shape, independence per pixel and per frame), quantising,
- * argument checks. */
+/* Check runner for render/ (hrender): exact coverage, edge positions, compositing, blur (against
+ * a straightforward reference, and allocation-free with the caller's workspace: malloc is
+ * wrapped with -Wl,--wrap=malloc), noise statistics (mean, variance, shape, independence per
+ * pixel and per frame), quantising, argument checks. */
 #include "check_main.h"
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "hr/render.h"
+
+/* malloc wrapped: calls so far */
+void *__real_malloc(size_t n);
+void *__wrap_malloc(size_t n);
+static long g_mallocs;
+void *__wrap_malloc(size_t n) { return g_mallocs++, __real_malloc(n); }
 
 enum { W = 64, H = 48 };
 
@@ -188,6 +195,119 @@ START_TEST(test_render__blur_and_noise)
   for (int k = 0; k < W * H; k++) n255 += a[k] == 255;
   ck_assert(n255 > W * H / 4);   /* clamped at white, not wrapped to black */
   for (int k = 0; k < W * H; k++) ck_assert(a[k] > 100);
+}
+END_TEST
+
+/* ---------------- blur against a reference ----------------
+ * The reference is the direct form of the same blur: the full kernel of 2 rad + 1 taps over a
+ * border-replicated copy of each row, then of each column, summed in tap order. */
+static void ref_blur(float *img, int width, int height, int stride, double sigma)
+{
+  int rad = (int)ceil(3.5 * sigma), maxd = width > height ? width : height;
+  float *k = malloc((size_t)(2 * rad + 1) * sizeof *k);
+  float *tmp = malloc((size_t)width * (size_t)height * sizeof *tmp);
+  float *line = malloc((size_t)(maxd + 2 * rad) * sizeof *line);
+  ck_assert(k && tmp && line);
+  double sum = 0.0;
+  for (int t = -rad; t <= rad; t++) sum += exp(-0.5 * t * t / (sigma * sigma));
+  for (int t = -rad; t <= rad; t++) k[t + rad] = (float)(exp(-0.5 * t * t / (sigma * sigma)) / sum);
+  for (int j = 0; j < height; j++) {
+    const float *src = img + (size_t)j * (size_t)stride;
+    for (int i = -rad; i < width + rad; i++) line[i + rad] = src[i < 0 ? 0 : (i >= width ? width - 1 : i)];
+    for (int i = 0; i < width; i++) {
+      float a = 0.0f;
+      for (int t = 0; t <= 2 * rad; t++) a += k[t] * line[i + t];
+      tmp[(size_t)j * (size_t)width + (size_t)i] = a;
+    }
+  }
+  for (int i = 0; i < width; i++) {
+    for (int j = -rad; j < height + rad; j++)
+      line[j + rad] = tmp[(size_t)(j < 0 ? 0 : (j >= height ? height - 1 : j)) * (size_t)width + (size_t)i];
+    for (int j = 0; j < height; j++) {
+      float a = 0.0f;
+      for (int t = 0; t <= 2 * rad; t++) a += k[t] * line[j + t];
+      img[(size_t)j * (size_t)stride + (size_t)i] = a;
+    }
+  }
+  free(k), free(tmp), free(line);
+}
+
+static uint64_t g_lcg = 2024;
+static float rnd_grey(void)   /* 0..255, the same sequence on every run */
+{
+  g_lcg = g_lcg * 6364136223846793005ull + 1442695040888963407ull;
+  return (float)(g_lcg >> 40) * (255.0f / 16777216.0f);
+}
+
+/* The blur of a random image (and of one with a sharp step, the image's extremes side by side)
+ * against the reference, both hr_f32_blur_ws and hr_f32_blur; the pixels past width in each row
+ * stay as they were. Returns the largest difference, grey levels. */
+static double blur_vs_ref(int width, int height, int stride, double sigma, int step)
+{
+  size_t n = (size_t)stride * (size_t)height;
+  float *a = malloc(n * sizeof *a), *b = malloc(n * sizeof *b), *c = malloc(n * sizeof *c);
+  float *ws = malloc((size_t)width * (size_t)height * sizeof *ws);
+  ck_assert(a && b && c && ws);
+  for (size_t k = 0; k < n; k++) {
+    int i = (int)(k % (size_t)stride);
+    a[k] = i >= width ? -12345.0f : (step ? (i < width / 2 ? 0.0f : 255.0f) : rnd_grey());
+  }
+  memcpy(b, a, n * sizeof *a);
+  memcpy(c, a, n * sizeof *a);
+  ref_blur(a, width, height, stride, sigma);
+  ck_assert_int_eq(hr_f32_blur_ws(b, width, height, stride, sigma, ws, (size_t)width * height), HR_OK);
+  ck_assert_int_eq(hr_f32_blur(c, width, height, stride, sigma), HR_OK);
+  double worst = 0;
+  for (size_t k = 0; k < n; k++) {
+    if ((int)(k % (size_t)stride) >= width) {
+      ck_assert_msg(b[k] == -12345.0f && c[k] == -12345.0f, "%dx%d: padding at %zu written", width, height, k);
+      continue;
+    }
+    ck_assert_msg(b[k] == c[k], "%dx%d sigma %g: hr_f32_blur differs from hr_f32_blur_ws at %zu", width,
+                  height, sigma, k);
+    double d = fabs((double)b[k] - a[k]);
+    worst = d > worst ? d : worst;
+  }
+  free(a), free(b), free(c), free(ws);
+  return worst;
+}
+
+/* Sizes with an interior, narrower than the kernel (every pixel a border one), one row, one
+ * column, a padded stride; sigma from 0.3 (radius 2) to 10 px (radius 35). Within float
+ * rounding: 2e-4 grey levels is 13 units in the last place of 255. */
+START_TEST(test_render__blur_matches_reference)
+{
+  const struct {
+    int w, h, stride;
+    double sigma;
+  } cases[] = {{640, 480, 640, 1.0}, {640, 480, 640, 2.5}, {37, 23, 41, 0.7}, {5, 3, 8, 1.5},
+               {1, 1, 1, 3.0},       {1, 50, 1, 2.0},      {50, 1, 50, 2.0},  {9, 9, 9, 0.3},
+               {64, 48, 70, 5.0},    {13, 7, 13, 10.0},    {101, 77, 101, 1.3}};
+  for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++)
+    for (int step = 0; step < 2; step++) {
+      double d = blur_vs_ref(cases[c].w, cases[c].h, cases[c].stride, cases[c].sigma, step);
+      ck_assert_msg(d <= 2e-4, "%dx%d (stride %d) sigma %g%s: %.3g grey levels from the reference",
+                    cases[c].w, cases[c].h, cases[c].stride, cases[c].sigma, step ? " step" : "", d);
+    }
+}
+END_TEST
+
+/* With the caller's workspace a blur allocates nothing; a missing or short workspace is
+ * refused. */
+START_TEST(test_render__blur_ws_allocates_nothing)
+{
+  static float f[W * H], ws[W * H];
+  for (int k = 0; k < W * H; k++) f[k] = rnd_grey();
+  long m0 = g_mallocs;
+  int rc = hr_f32_blur_ws(f, W, H, W, 1.0, ws, (size_t)W * H);
+  rc |= hr_f32_blur_ws(f, W, H, W, 4.0, ws, (size_t)W * H);
+  long m1 = g_mallocs;
+  ck_assert_int_eq(rc, HR_OK);
+  ck_assert_int_eq(m1 - m0, 0);
+  ck_assert_int_eq(hr_f32_blur_ws(f, W, H, W, 1.0, NULL, (size_t)W * H), HR_EINVAL);
+  ck_assert_int_eq(hr_f32_blur_ws(f, W, H, W, 1.0, ws, (size_t)W * H - 1), HR_EINVAL);
+  ck_assert_int_eq(hr_f32_blur_ws(f, W, H, W, 100.5, ws, (size_t)W * H), HR_EINVAL);
+  ck_assert_int_eq(hr_f32_blur_ws(f, W, H, W, 0.0, NULL, 0), HR_OK);   /* sigma 0: nothing to do */
 }
 END_TEST
 
@@ -412,6 +532,8 @@ void he_check_suites(SRunner *sr)
       {"render", "edge_position_exact", test_render__edge_position_exact, 0, NULL},
       {"render", "later_polygons_occlude", test_render__later_polygons_occlude, 0, NULL},
       {"render", "blur_and_noise", test_render__blur_and_noise, 0, NULL},
+      {"render", "blur_matches_reference", test_render__blur_matches_reference, 0, NULL},
+      {"render", "blur_ws_allocates_nothing", test_render__blur_ws_allocates_nothing, 0, NULL},
       {"render", "noise_mean_variance_shape", test_render__noise_mean_variance_shape, 0, NULL},
       {"render", "noise_uncorrelated", test_render__noise_uncorrelated, 0, NULL},
       {"render", "noise_repeatable_and_per_pixel", test_render__noise_repeatable_and_per_pixel, 0,

@@ -46,8 +46,14 @@ int hr_polygon_coverage(double *cov, int width, int height, const double *xy, in
 int hr_f32_fill(float *img, int width, int height, int stride, double grey);
 int hr_f32_polygon(float *img, int width, int height, int stride, const double *xy, int n,
                    double grey);
-/* Separable Gaussian blur, sigma in px (0 = no-op, <0 error), kernel radius ceil(3.5 sigma),
- * borders replicated. Allocates a scratch of width x height floats per call. */
+/* Separable Gaussian blur, sigma in px (0 = no-op; < 0 or > 100: HR_EINVAL), kernel radius
+ * ceil(3.5 sigma), weights exp(-t^2 / (2 sigma^2)) normalised to sum 1, borders replicated,
+ * in place; the pixels between width and stride are not touched. ws: the caller's workspace of
+ * ws_floats >= width x height floats (not overlapping img; HR_EINVAL if NULL or smaller),
+ * overwritten. Allocates nothing. */
+int hr_f32_blur_ws(float *img, int width, int height, int stride, double sigma_px, float *ws,
+                   size_t ws_floats);
+/* hr_f32_blur_ws with a workspace of width x height floats allocated and freed per call. */
 int hr_f32_blur(float *img, int width, int height, int stride, double sigma_px);
 /* Adds zero-mean noise of variance sigma^2 to each pixel, sigma in grey levels (0 = no-op): the
  * Irwin-Hall approximation of a normal, the sum of 8 uniform bytes scaled to unit variance (the
