@@ -1,6 +1,7 @@
 /* bench_plant — plant_sim's figures (BENCH lines, see the common brief):
- *   real-time factor headless (physics + control, no rendering), stereo render time, CPU use of
- *   the real process at 20 Hz rendering, tracking error of a 5 cm/s twist, dead-man stop time.
+ *   real-time factor headless (physics + control, no rendering), stereo render time, the
+ *   publish of a stereo frame (udpm, port 7739, no receiver), CPU use of the real process at
+ *   20 Hz rendering, tracking error of a 5 cm/s twist, dead-man stop time.
  * Run from the repository root (config/plant.ini). */
 #include <math.h>
 #include <signal.h>
@@ -12,9 +13,12 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <lcm/lcm.h>
+
 #include "bench_baseline.h"
 #include "he/log.h"
 #include "he/time.h"
+#include "sim_frame.h"
 #include "sim_world.h"
 
 static sim_world_t *world(const char *noise)
@@ -80,6 +84,42 @@ static void bench_render(void)
     free(img);
     sim_world_destroy(w);
   }
+}
+
+/* 2b. the publish of one rendered stereo frame as HANDEYE_IMAGES, as the plant sends it (the
+ * message the frame was rendered into, stamped), over udpm on a port of its own (the kernel's
+ * copy of the datagrams included) */
+static void bench_publish(void)
+{
+  lcm_t *lcm = lcm_create("udpm://239.255.76.67:7739?ttl=0");
+  if (!lcm) {
+    fprintf(stderr, "bench_plant: cannot join udpm port 7739: no publish figure\n");
+    return;
+  }
+  sim_world_t *w = world("camera.noise_sigma=2");
+  sim_frame_t f;
+  char err[256];
+  const int width[2] = {sim_world_camera(w, 0)->cfg.width, sim_world_camera(w, 1)->cfg.width};
+  const int height[2] = {sim_world_camera(w, 0)->cfg.height, sim_world_camera(w, 1)->cfg.height};
+  if (sim_frame_init(&f, sim_world_config(w)->source, width, height, err, sizeof err) != 0) {
+    fprintf(stderr, "bench_plant: %s\n", err);
+    exit(1);
+  }
+  for (int i = 0; i < 2; i++) sim_world_render(w, i, f.img[i]);
+  enum { N = 200 };
+  static double us[N];
+  for (int k = 0; k < N; k++) {
+    int64_t t0 = he_mono_us();
+    sim_frame_stamp(&f, sim_world_utime(w), k);
+    sim_frame_publish(&f, lcm, "HANDEYE_IMAGES");
+    us[k] = (double)(he_mono_us() - t0);
+  }
+  qsort(us, N, sizeof us[0], cmp_d);
+  printf("BENCH plant.publish_stereo_us_median %.1f us baseline=" BENCH_BASE_MEMCPY_STEREO "\n",
+         us[N / 2]);
+  sim_frame_fini(&f);
+  sim_world_destroy(w);
+  lcm_destroy(lcm);
 }
 
 /* 3. CPU use of the process itself at 20 Hz rendering, real time, 5 s; argv0: this bench, the
@@ -165,6 +205,7 @@ int main(int argc, char **argv)
   he_log_init("bench_plant", HE_LOG_ERROR);
   bench_realtime();
   bench_render();
+  bench_publish();
   bench_cpu(argv[0]);
   sim_world_t *w = world("camera.noise_sigma=0");
   bench_track(w);
