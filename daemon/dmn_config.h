@@ -33,6 +33,9 @@ typedef struct {
   double timeout_s;            /* default skill timeout, s */
   double z_max;                /* integrator anti-windup bound, unit focal x s */
   double lost_gain;            /* gain scale while rows are missing (vs_skill_params_t) */
+  int delay_compensation;      /* 0 off, 1 on: the skill's proportional term acts on the error
+                                * predicted at the moment its twist takes effect (dmn_ctl.h) */
+  double actuation_delay_ms;   /* twist publish -> the arm moving by it, ms */
   /* [limits] */
   double v_max_mmps;           /* |u| clamp, mm/s */
   double w_max_radps;          /* |omega| clamp, rad/s */

@@ -853,6 +853,63 @@ static void lost_wait(dmn_ctl_t *ctl, int64_t now, const char *why)
            "twist, %.1f s left): %.180s", ctl->job.id, c->feature_lost_wait_s - waited, why);
 }
 
+/* ---- delay compensation ------------------------------------------------------------- */
+
+void dmn_history_motion(const dmn_history_t *h, int64_t t0, int64_t t1, double dq[6])
+{
+  memset(dq, 0, 6 * sizeof *dq);
+  int first = (h->next - h->n + DMN_TWIST_HISTORY) % DMN_TWIST_HISTORY;
+  for (int i = 0; i < h->n; i++) {
+    const dmn_twist_rec_t *r = &h->r[(first + i) % DMN_TWIST_HISTORY];
+    int64_t from = r->mono_us > t0 ? r->mono_us : t0;
+    int64_t to = t1;
+    if (i + 1 < h->n) {
+      int64_t end = h->r[(first + i + 1) % DMN_TWIST_HISTORY].mono_us;
+      if (end < to) to = end;
+    }
+    if (to <= from) continue;
+    double dt = (double)(to - from) / 1e6;
+    for (int k = 0; k < 3; k++) {
+      dq[k] += r->v0_mmps[k] * dt;
+      dq[3 + k] += r->w_radps[k] * dt;
+    }
+  }
+}
+
+/* Records the twist the cycle publishes (STOP and static: zero motion, see dmn_history_t). */
+static void history_record(dmn_ctl_t *ctl, const dmn_tick_t *tk, const dmn_ctl_out_t *out)
+{
+  if (!out->publish_twist) return;
+  dmn_history_t *h = &ctl->hist;
+  dmn_twist_rec_t *r = &h->r[h->next];
+  memset(r, 0, sizeof *r);
+  r->mono_us = tk->mono_us;
+  const handeye_twist_t *tw = &out->twist;
+  if (tw->mode == HANDEYE_TWIST_T_MODE_DYNAMIC) {
+    const double *u = tw->v_mmps, *w = tw->w_radps, *a = tw->a_mm;
+    double axw[3] = {a[1] * w[2] - a[2] * w[1], a[2] * w[0] - a[0] * w[2],
+                     a[0] * w[1] - a[1] * w[0]};
+    for (int k = 0; k < 3; k++) {
+      r->v0_mmps[k] = u[k] + axw[k];
+      r->w_radps[k] = w[k];
+    }
+  }
+  h->next = (h->next + 1) % DMN_TWIST_HISTORY;
+  if (h->n < DMN_TWIST_HISTORY) h->n++;
+}
+
+/* The motion the newest frame has not seen when this cycle's twist takes effect: the twists
+ * published over [capture - actuation delay, now] into dq. Returns dq, or NULL when the
+ * compensation is off (or in static mode, whose frames follow its moves). */
+static const double *unseen_motion(const dmn_ctl_t *ctl, int64_t now, double dq[6])
+{
+  const dmn_config_t *c = &ctl->set.c;
+  if (!c->delay_compensation || c->mode == DMN_MODE_STATIC || !ctl->m.feat.valid) return NULL;
+  int64_t capture = ctl->m.feat.arrival_mono_us - ctl->m.feat.transit_us;
+  dmn_history_motion(&ctl->hist, capture - (int64_t)(c->actuation_delay_ms * 1e3), now, dq);
+  return dq;
+}
+
 /* The step's skill starts once the tracker applied the step's setpoints (jump steps). Returns
  * true when the skill runs this cycle (false: waiting, a fault entered, or the approach move
  * goes first, next cycle). */
@@ -895,8 +952,9 @@ static bool step_skill(dmn_ctl_t *ctl, int64_t now, double v[3], double w[3])
     ctl->run.ramping = false;
     dmn_skill_reset_integrator(ctl->skill);
   }
-  dmn_skill_cycle(ctl->skill, &ctl->m.feat, ctl->lim.v_mmps, ctl->lim.w_radps, c->cond_max,
-                  c->sigma_min, &ctl->sk);
+  double dq[6];
+  dmn_skill_cycle(ctl->skill, &ctl->m.feat, ctl->lim.v_mmps, ctl->lim.w_radps,
+                  unseen_motion(ctl, now, dq), c->cond_max, c->sigma_min, &ctl->sk);
   if (ctl->sk.fault == FT(LOST_FEATURE)) {
     lost_wait(ctl, now, ctl->sk.why);
     return false;
@@ -1102,6 +1160,7 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
   if (active(ctl) && phase_check(ctl, tk, out)) offset_cycle = phase_step(ctl, tk, out);
   ctl->m.compute_us = (mono_ns() - t0) / 1e3;
   phase_publish(ctl, tk, out, offset_cycle);
+  history_record(ctl, tk, out);
 }
 
 void dmn_ctl_shutdown(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)

@@ -6,7 +6,11 @@
  * the newest inputs), check (setpoints sent and resent until the tracker applied them,
  * freshness, workspace, timeout, the stale hold), step (an open-loop offset move, or the skill:
  * started once its setpoints are applied, then run on the newest features), limit (speed and
- * acceleration clamps; then the convergence test), publish (the twist, STATUS). Each phase
+ * acceleration clamps; then the convergence test), publish (the twist, STATUS). With
+ * control.delay_compensation on (dynamic mode), the step's skill acts on the feature error
+ * predicted at the moment its twist takes effect: the capture time of the newest frame, the
+ * twists published since (dmn_history_t) and control.actuation_delay_ms give the motion the
+ * error has not seen yet (dmn_skill_cycle's dq). Each phase
  * keeps its own state in dmn_ctl_t; configuration, state and measurements are separate.
  *
  * States (status_t.STATE_*): IDLE -> RUNNING -> CONVERGED (single skill, within tolerance for
@@ -137,6 +141,25 @@ typedef struct {
   double v_mmps[3], w_radps[3];
 } dmn_limit_t;
 
+/* Delay compensation: the twists this controller published, newest last, each in force from its
+ * publish time until the next (a STOP or static twist records zero: the static mode's frames
+ * are captured after its moves end, and an offset move restarts the skill). The motion
+ * commanded between a frame's capture and the moment the new twist takes effect is their
+ * integral over [capture - actuation delay, now]: the motion the arm makes over [capture,
+ * now + actuation delay]. */
+#define DMN_TWIST_HISTORY 64
+
+typedef struct {
+  int64_t mono_us;               /* published at, monotonic */
+  double v0_mmps[3];             /* velocity of the point at the W origin, u + a x w, W */
+  double w_radps[3];             /* angular velocity, W */
+} dmn_twist_rec_t;
+
+typedef struct {
+  int n, next;                   /* records held; slot of the next one */
+  dmn_twist_rec_t r[DMN_TWIST_HISTORY];
+} dmn_history_t;
+
 /* The publish phase: sequence numbers, and status_t's row pointers into the skill output. */
 typedef struct {
   int64_t twist_seq, status_seq;
@@ -159,6 +182,7 @@ typedef struct {
   dmn_skill_out_t sk;
   dmn_setpoints_t sps;
   dmn_limit_t lim;
+  dmn_history_t hist;            /* the published twists (delay compensation) */
   dmn_publish_t pub;
 } dmn_ctl_t;
 
@@ -191,6 +215,12 @@ void dmn_ctl_shutdown(dmn_ctl_t *ctl, const dmn_tick_t *tick, dmn_ctl_out_t *out
  * or there are no features. The loop runs a cycle then instead of at the next tick (DESIGN.md
  * 5: a dead tracker stops the arm within the bound, not the bound + a control period). */
 int64_t dmn_ctl_stale_deadline(const dmn_ctl_t *ctl);
+
+/* The tool's motion (dq[0..2]: displacement of the point at the W origin, mm; dq[3..5]:
+ * rotation vector, rad; W) commanded by the published twists over [t0_mono_us, t1_mono_us]
+ * (the newest stays in force past its time; before the oldest held nothing counts). */
+void dmn_history_motion(const dmn_history_t *h, int64_t t0_mono_us, int64_t t1_mono_us,
+                        double dq[6]);
 
 /* Sets the measured latency (image capture -> twist publish) of the last twist, ms. */
 void dmn_ctl_set_latency(dmn_ctl_t *ctl, double latency_ms);

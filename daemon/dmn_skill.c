@@ -16,7 +16,8 @@
 struct dmn_skill {
   vs_rig_t rig;
   vs_skill_t *vs[NKINDS];        /* one per kind, created once: nothing allocates later */
-  vs_skill_params_t prm;
+  vs_skill_params_t prm;          /* the defaults (estimator gains, z_max) */
+  vs_skill_params_t run;          /* those of the running step (gains, clamps) */
   double fx[2];                  /* focal lengths of the nominal cameras, px */
   int kind;                      /* vs_skill_kind_t of the running skill, -1 none */
   double dt_s;
@@ -394,6 +395,7 @@ int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t 
     snprintf(why, whylen, "gains refused by libvs: %s", vs_strerror(rc));
     return FT(BAD_REQUEST);
   }
+  sk->run = prm;
   vs_skill_reset(sk->vs[kind]);
 
   vs_obs_t obs;
@@ -419,9 +421,34 @@ int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t 
   return 0;
 }
 
+/* Delay compensation: the twist of the regulator on the error predicted after the motion dq
+ * (about the W origin) instead of the measured one (vs_skill_predict about the twist's centre). */
+static void compensate(dmn_skill_out_t *out, const dmn_skill_t *sk, const vs_skill_out_t *vo,
+                       const double *J, const double dq_W0[6])
+{
+  const double *a = vo->twist.a, *dw = dq_W0 + 3;
+  double dq[6] = {dq_W0[0] + dw[1] * a[2] - dw[2] * a[1], dq_W0[1] + dw[2] * a[0] - dw[0] * a[2],
+                  dq_W0[2] + dw[0] * a[1] - dw[1] * a[0], dw[0], dw[1], dw[2]};
+  double e_pred[VS_MAX_ROWS], du[3], dwc[3];
+  if (vs_skill_predict(e_pred, du, dwc, (vs_skill_kind_t)sk->kind, &sk->run, J, vo->e, vo->rows,
+                       vo->rows_valid, dq) != 0)
+    return;   /* the regulator inverted these rows this cycle: only a non-finite dq gets here */
+  double px = 0;
+  for (int i = 0; i < out->nerror; i++) {
+    double e = fabs(e_pred[i]) * sk->fx[row_camera(sk, i)];
+    if (e > px) px = e;
+  }
+  out->predicted_px = px;
+  out->compensated = true;
+  for (int k = 0; k < 3; k++) {
+    out->v_mmps[k] += du[k];
+    out->w_radps[k] += dwc[k];
+  }
+}
+
 void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double last_v_mmps[3],
-                     const double last_w_radps[3], double cond_max, double sigma_min,
-                     dmn_skill_out_t *out)
+                     const double last_w_radps[3], const double dq_W0_opt[6], double cond_max,
+                     double sigma_min, dmn_skill_out_t *out)
 {
   sk->cond_max = cond_max;
   sk->sigma_min = sigma_min;
@@ -465,6 +492,7 @@ void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double las
     memset(out->w_radps, 0, sizeof out->w_radps);
     return;
   }
+  if (dq_W0_opt) compensate(out, sk, &vo, J, dq_W0_opt);
   sk->prev = vo.twist;
   sk->have_prev = true;
 }

@@ -27,6 +27,9 @@ typedef struct {
                                         the part of the stereo error no motion removes) */
   double cond_j, sigma_min;
   double v_mmps[3], w_radps[3], a_mm[3];   /* regulator output before clamping, W */
+  bool compensated;                  /* v, w act on the predicted error (dq given) */
+  double predicted_px;               /* largest component of the predicted error e + J dq, px
+                                        (0 unless compensated) */
   int npoints;
   const char *point_names[DMN_MAX_POINTS];
   double points_mm[DMN_MAX_POINTS][3];
@@ -72,11 +75,16 @@ int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t 
  * feed-forward of the last commanded twist, error, Jacobian, diagnostics, regulator. A role
  * feature lost in one camera takes its rows out (out->degraded, out->missing): the skill
  * runs on the rows left; none left is FAULT_LOST_FEATURE.
- * cond_max, sigma_min: the bounds in force (config). Fills out; out->fault != 0 means the
- * twist must be zero. */
+ * dq_W0_opt (6, or NULL = no delay compensation): the tool's motion commanded between the
+ * capture of fs and the moment this cycle's twist takes effect, (displacement of the point at
+ * the W origin, mm; rotation vector, rad), W; with it the proportional term acts on the
+ * predicted error e + J dq (vs_skill_predict: the same J, about the twist's centre), the
+ * integral and derivative terms on the measured e; error, error_px and convergence stay the
+ * measured ones. cond_max, sigma_min: the bounds in force (config). Fills out; out->fault != 0
+ * means the twist must be zero. */
 void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double last_v_mmps[3],
-                     const double last_w_radps[3], double cond_max, double sigma_min,
-                     dmn_skill_out_t *out);
+                     const double last_w_radps[3], const double dq_W0_opt[6], double cond_max,
+                     double sigma_min, dmn_skill_out_t *out);
 
 /* Clears the integrator of the running skill (at the end of a setpoint ramp, so that what it
  * wound up while tracking the moving setpoint does not overshoot the station). */

@@ -480,6 +480,51 @@ typedef struct {
 int vs_stability_2d(double M_opt[4], const vs_cam2d_t *true_cam, const vs_cam2d_t *cal_cam,
                     double Px, double Pz);
 
+/* ---------------------------------------------------------------------------------------- */
+/* Delay compensation                                                                        */
+/* ---------------------------------------------------------------------------------------- */
+
+/* The error a skill predicts after the tool moves by dq, and the change that prediction makes
+ * to its command (a Smith predictor on vs_skill_step's regulator). dq = (du; dw): the rigid
+ * motion of the tool commanded between the capture of the images and the moment the new twist
+ * takes effect, as the integral of the commanded twists: du = displacement of the point a
+ * (W, mm), dw = rotation vector (W, rad), about the centre a that J was computed for
+ * (vs_skill_out_t.twist.a). To first order
+ *   e_pred = e + J dq                      (observed rows; the others stay 0),
+ *   (du_cmd; dw_cmd) = -J^+ (g K1 (e_pred - e)),
+ * with vs_skill_step's inverse J^+ of the observed rows, its row gains K1 (k1; k1_align on
+ * GAMMA rows 3-4) and its scale g (1, or lost_gain with rows missing): the twist of the cycle
+ * plus (du_cmd; dw_cmd) is the regulator's output on e_pred instead of e; its integral and
+ * derivative terms stay on the measured e. No allocation (control cycle).
+ * e_pred: VS_MAX_ROWS; du_cmd, dw_cmd: 3 each (mm/s, rad/s; dw_cmd zero for POSITION/HOLD);
+ * p: the skill's params (k1, k1_align, lost_gain); J: rows*6 row-major and e: rows values, as
+ * vs_skill_step wrote them; rows_valid: vs_skill_out_t.rows_valid; dq: 6 values.
+ * Returns 0, VS_E_ARG (NULL, bad kind, rows not the kind's, no observed row), VS_E_NONFINITE,
+ * VS_E_SINGULAR (the observed rows are rank-deficient); on an error the outputs are zero. */
+int vs_skill_predict(double e_pred[VS_MAX_ROWS], double du_cmd[3], double dw_cmd[3],
+                     vs_skill_kind_t kind, const vs_skill_params_t *p, const double *J,
+                     const double *e, int rows, unsigned rows_valid, const double dq[6]);
+
+/* The discrete closed loop with a transport delay, mode by mode: for an eigenvalue lambda of
+ * vs_stability_eigs's M (1 with an exact calibration) and control period T, the error x of the
+ * mode and its commands c follow
+ *   x_{k+1} = x_k + T lambda ((1 - f) c_{k-d} + f c_{k-d-1})    (delay d + f periods, 0 <= f < 1,
+ *                                                                 capture to effect)
+ *   c_k = -k1 x_k                                   (uncompensated)
+ *   c_k = -k1 (x_k + T (c_{k-1} + ... + c_{k-d} + f c_{k-d-1}))   (compensated: the prediction
+ *                                                    of vs_skill_predict with the calibrated J)
+ * an augmented state of x and the last ceil(d + f) commands. vs_stability_delay_radius: its
+ * spectral radius (the largest over the n modes) at the dimensionless gain g = k1 T (> 0);
+ * the loop is stable iff it is below 1. delay: d + f in periods, 0..VS_DELAY_MAX.
+ * vs_stability_delay_margin: the largest g of the stable interval that starts at g -> 0+
+ * (0 if the loop is unstable at every gain), within 1e-6, searched up to g = 4.
+ * eig_re, eig_im: n values (1..6). Allocates (analysis only). Return 0 or VS_E_ARG. */
+#define VS_DELAY_MAX 32
+int vs_stability_delay_radius(double *rho, const double *eig_re, const double *eig_im, int n,
+                              double g, double delay, bool compensated);
+int vs_stability_delay_margin(double *g_max, const double *eig_re, const double *eig_im, int n,
+                              double delay, bool compensated);
+
 #ifdef __cplusplus
 }
 #endif

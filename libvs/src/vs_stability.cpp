@@ -1,6 +1,8 @@
 // Local stability under calibration error (4.1, eq. 24-26): 3-D skills and the 2-D problem.
 #include "vs_internal.hpp"
 
+#include <complex>
+
 using namespace vs;
 
 namespace {
@@ -96,6 +98,49 @@ int loop_eigs(double eig_re[6], double eig_im[6], int *n, const double *Jt, cons
   return VS_OK;
 }
 
+// The augmented map of one mode with eigenvalue lam and a delay of d + f periods (vs.h,
+// vs_stability_delay_radius): state (x_k, b_{k-1}, ..., b_{k-D}), D = ceil(d + f), b = T c.
+Eigen::MatrixXcd delay_map(std::complex<double> lam, double g, int d, double f, bool comp) {
+  const int D = d + (f > 0 ? 1 : 0);
+  Eigen::RowVectorXcd b = Eigen::RowVectorXcd::Zero(D + 1);  // b_k on the state
+  b(0) = -g;
+  if (comp)
+    for (int i = 1; i <= D; i++) b(i) = -g * (i <= d ? 1.0 : f);
+  Eigen::MatrixXcd A = Eigen::MatrixXcd::Zero(D + 1, D + 1);
+  A(0, 0) = 1.0;
+  // x_{k+1} = x_k + lam ((1 - f) b_{k-d} + f b_{k-d-1}); b_{k-0} is the row b itself
+  const double wgt[2] = {1.0 - f, f};
+  for (int j = 0; j < 2; j++) {
+    int lag = d + j;
+    if (wgt[j] == 0) continue;
+    if (lag == 0)
+      A.row(0) += lam * wgt[j] * b;
+    else
+      A(0, lag) += lam * wgt[j];
+  }
+  if (D >= 1) A.row(1) = b;
+  for (int i = 2; i <= D; i++) A(i, i - 1) = 1.0;
+  return A;
+}
+
+bool delay_args_ok(const double *eig_re, const double *eig_im, int n, double delay) {
+  return eig_re && eig_im && n >= 1 && n <= 6 && fin(delay) && delay >= 0 &&
+         delay <= VS_DELAY_MAX && finv(eig_re, n) && finv(eig_im, n);
+}
+
+double delay_radius(const double *eig_re, const double *eig_im, int n, double g, double delay,
+                    bool comp) {
+  int d = (int)std::floor(delay);
+  double f = delay - d;
+  double rho = 0;
+  for (int i = 0; i < n; i++) {
+    Eigen::MatrixXcd A = delay_map({eig_re[i], eig_im[i]}, g, d, f, comp);
+    Eigen::ComplexEigenSolver<Eigen::MatrixXcd> es(A, false);
+    rho = std::fmax(rho, es.eigenvalues().cwiseAbs().maxCoeff());
+  }
+  return rho;
+}
+
 }  // namespace
 
 extern "C" {
@@ -170,6 +215,42 @@ int vs_stability_eigs(double eig_re[6], double eig_im[6], int *n_opt, vs_skill_k
   int n;
   if ((rc = loop_eigs(eig_re, eig_im, &n, Jt, Jc, rows, translation_only(kind) ? 3 : 6))) return rc;
   if (n_opt) *n_opt = n;
+  return VS_OK;
+}
+
+int vs_stability_delay_radius(double *rho, const double *eig_re, const double *eig_im, int n,
+                              double g, double delay, bool compensated) {
+  if (!rho) return VS_E_ARG;
+  *rho = 0;
+  if (!delay_args_ok(eig_re, eig_im, n, delay) || !(g > 0) || !fin(g)) return VS_E_ARG;
+  *rho = delay_radius(eig_re, eig_im, n, g, delay, compensated);
+  return VS_OK;
+}
+
+int vs_stability_delay_margin(double *g_max, const double *eig_re, const double *eig_im, int n,
+                              double delay, bool compensated) {
+  if (!g_max) return VS_E_ARG;
+  *g_max = 0;
+  if (!delay_args_ok(eig_re, eig_im, n, delay)) return VS_E_ARG;
+  const double step = 1e-3, top = 4.0;
+  double lo = 0, hi = 0;
+  for (double g = step; g <= top + 1e-12; g += step) {
+    if (delay_radius(eig_re, eig_im, n, g, delay, compensated) >= 1.0) {
+      hi = g;
+      break;
+    }
+    lo = g;
+  }
+  if (hi == 0) {  // stable up to the top of the search
+    *g_max = lo;
+    return VS_OK;
+  }
+  if (lo == 0) return VS_OK;
+  while (hi - lo > 1e-6) {
+    double mid = 0.5 * (lo + hi);
+    (delay_radius(eig_re, eig_im, n, mid, delay, compensated) < 1.0 ? lo : hi) = mid;
+  }
+  *g_max = lo;
   return VS_OK;
 }
 

@@ -163,6 +163,29 @@ void sc_robot_step(sc_scene_t *s, const double v[3], const double w[3], const do
   sc_tool_move(s, r, a, t);
 }
 
+void sc_delay_init(sc_delay_t *dl, int d)
+{
+  memset(dl, 0, sizeof *dl);
+  dl->d = d < 0 ? 0 : d > SC_DELAY_MAX ? SC_DELAY_MAX : d;
+}
+
+void sc_delay_step(sc_scene_t *s, sc_delay_t *dl, const handeye_twist_t *tw, double dt)
+{
+  int slot = dl->n % (SC_DELAY_MAX + 1);
+  memset(dl->v[slot], 0, sizeof dl->v[slot]);
+  memset(dl->w[slot], 0, sizeof dl->w[slot]);
+  memset(dl->a[slot], 0, sizeof dl->a[slot]);
+  if (tw) {
+    memcpy(dl->v[slot], tw->v_mmps, sizeof dl->v[slot]);
+    memcpy(dl->w[slot], tw->w_radps, sizeof dl->w[slot]);
+    memcpy(dl->a[slot], tw->a_mm, sizeof dl->a[slot]);
+  }
+  dl->n++;
+  if (dl->n <= dl->d) return;   /* nothing commanded d cycles ago yet */
+  int old = (dl->n - 1 - dl->d) % (SC_DELAY_MAX + 1);
+  sc_robot_step(s, dl->v[old], dl->w[old], dl->a[old], dt);
+}
+
 int sc_position_lab(sc_scene_t *s, const char *cameras_path, double shift_mm, double rot_deg,
                     const double tool[3], const double target[3])
 {

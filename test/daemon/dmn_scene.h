@@ -65,6 +65,20 @@ int sc_features(sc_scene_t *s, handeye_features_t *m, int64_t utime, int64_t seq
 void sc_robot_step(sc_scene_t *s, const double v_mmps[3], const double w_radps[3],
                    const double a_mm[3], double dt);
 
+/* A delay line of d control cycles between the twists and the motion: the robot moves by the
+ * twist pushed d pushes before (zero until then). */
+#define SC_DELAY_MAX 16
+typedef struct {
+  int d, n;                      /* delay, cycles (0..SC_DELAY_MAX); twists pushed */
+  double v[SC_DELAY_MAX + 1][3], w[SC_DELAY_MAX + 1][3], a[SC_DELAY_MAX + 1][3];
+} sc_delay_t;
+
+/* Clears the line, delay d cycles (clamped to 0..SC_DELAY_MAX). */
+void sc_delay_init(sc_delay_t *dl, int d);
+/* Pushes the twist commanded this cycle (NULL: zero) and moves the tool by the one commanded d
+ * cycles ago for dt seconds (sc_robot_step). */
+void sc_delay_step(sc_scene_t *s, sc_delay_t *dl, const handeye_twist_t *tw, double dt);
+
 /* Rotates the tool points by the rotation vector r (rad) about c, then translates by t. */
 void sc_tool_move(sc_scene_t *s, const double r[3], const double c[3], const double t[3]);
 

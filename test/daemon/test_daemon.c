@@ -14,6 +14,7 @@
 #include "dmn_daemon.h"
 #include "dmn_scene.h"
 #include "dmn_task.h"
+#include "he/geom.h"
 #include "he/time.h"
 
 #define ST(x) HANDEYE_STATUS_T_STATE_##x
@@ -1348,6 +1349,235 @@ static void mq_teardown(void)
   lcm_destroy(mq);
 }
 
+/* ---- delay compensation ------------------------------------------------------------------ */
+
+/* The position skill in a loop with d control cycles (50 ms each) between a twist and the
+ * motion it makes (sc_delay_t), at gain k1, with the daemon told that delay
+ * (control.actuation_delay_ms) and compensation comp ("on"/"off"): a 7.2 mm move. */
+#define DELAY_CYCLES 48
+typedef struct {
+  double v[DELAY_CYCLES][3];     /* the twist of each cycle, mm/s */
+  double overshoot_mm;           /* largest travel past the target along the move */
+  double err_mm[DELAY_CYCLES];   /* tool - target after each cycle's motion, mm */
+} delay_run_t;
+
+static void delay_run(delay_run_t *run, const char *comp, int d, double k1)
+{
+  char comp_ov[64], delay_ov[64];
+  snprintf(comp_ov, sizeof comp_ov, "control.delay_compensation=%s", comp);
+  snprintf(delay_ov, sizeof delay_ov, "control.actuation_delay_ms=%d", d * 50);
+  const char *ov[] = {"limits.a_max_mmps2=100000", "limits.v_max_mmps=500",
+                      "safety.request_max_k1=20", comp_ov, delay_ov};
+  ctl_setup_with(ov, 5);
+  const double tool[3] = {350, 40, 200}, target[3] = {350, 46, 196};
+  ck_assert_int_eq(sc_position_lab(&sc, "config/cameras.ini", 0, 0, tool, target), 0);
+  U0 = 1700000000000000LL;     /* fixed: the run is compared with golden twists */
+  double dir[3], len = sc_dist(tool, target);
+  for (int k = 0; k < 3; k++) dir[k] = (target[k] - tool[k]) / len;
+  sc_delay_t dl;
+  sc_delay_init(&dl, d);
+  memset(run, 0, sizeof *run);
+  for (int i = 0; i < DELAY_CYCLES; i++) {
+    feed();
+    if (i == 0) {
+      handeye_skill_request_t r = position_request(31, "tool.bl", "target.tr");
+      r.k1 = k1;
+      ck_assert_msg(dmn_ctl_on_request(&ctl, &r, T) == 0, "%s", ctl.s.message);
+    }
+    cycle();
+    ck_assert_msg(out.status.state == ST(RUNNING) || out.status.state == ST(CONVERGED), "%s",
+                  out.status.message);
+    bool moving = out.publish_twist && out.twist.mode == HANDEYE_TWIST_T_MODE_DYNAMIC;
+    memcpy(run->v[i], out.twist.v_mmps, sizeof run->v[i]);
+    sc_delay_step(&sc, &dl, moving ? &out.twist : NULL, 0.05);
+    double past = 0;
+    for (int k = 0; k < 3; k++) past += (sc.tool[0][k] - target[k]) * dir[k];
+    if (past > run->overshoot_mm) run->overshoot_mm = past;
+    run->err_mm[i] = sc_dist(sc.tool[0], target);
+    T += 50000;
+  }
+  dmn_ctl_fini(&ctl);
+}
+
+/* Twists of the daemon without delay compensation in delay_run(.., 2, 8.0), cycles 0, 4, .. 36:
+ * what the controller computed before compensation existed. */
+static const double kUncompensated[10][3] = {
+    {-0.42555651953866125, 48.014123895154981, -31.993202312043746},
+    {0.32338757835832582, 9.5899793568265892, -6.4056600832771515},
+    {0.094733869828720563, -21.12329245269818, 14.078581619119642},
+    {-0.14656180423970011, 10.833840803146522, -7.2169680495661375},
+    {0.073167807275429597, 0.50433754678791842, -0.3390148020727482},
+    {0.014150523222657363, -4.3104912738087755, 2.8731210909813765},
+    {-0.033805521334069305, 2.702202072092931, -1.8001788200149722},
+    {0.017868076495786152, -0.22906314060951641, 0.15202746407643525},
+    {0.00085371063593461111, -0.83762989009342526, 0.55838737512992132},
+    {-0.0069789888154280846, 0.6450510470496188, -0.42976791582478818},
+};
+
+static delay_run_t run_off, run_on;
+
+START_TEST(test_delay__compensation_removes_the_overshoot)
+{
+  /* k1 T = 0.4 with a 2-cycle delay: the uncompensated loop rings (stable below 0.618) */
+  delay_run(&run_off, "off", 2, 8.0);
+  delay_run(&run_on, "on", 2, 8.0);
+  ck_assert_msg(run_off.overshoot_mm > 2.0, "uncompensated overshoot %.3f mm",
+                run_off.overshoot_mm);
+  ck_assert_msg(run_on.overshoot_mm < 0.05, "compensated overshoot %.3f mm (uncompensated %.3f)",
+                run_on.overshoot_mm, run_off.overshoot_mm);
+  /* settled within 1.5 s of the request (30 cycles); the uncompensated loop still swings */
+  for (int i = 30; i < DELAY_CYCLES; i++)
+    ck_assert_msg(run_on.err_mm[i] < 0.02, "cycle %d: compensated error %.4f mm", i,
+                  run_on.err_mm[i]);
+  double worst_off = 0;
+  for (int i = 30; i < DELAY_CYCLES; i++) worst_off = fmax(worst_off, run_off.err_mm[i]);
+  ck_assert_msg(worst_off > 0.05, "uncompensated error after 1.5 s %.4f mm", worst_off);
+}
+END_TEST
+
+START_TEST(test_delay__off_gives_the_uncompensated_twists)
+{
+  delay_run(&run_off, "off", 2, 8.0);
+  for (int j = 0; j < 10; j++)
+    for (int k = 0; k < 3; k++)
+      ck_assert_msg(run_off.v[4 * j][k] == kUncompensated[j][k], "cycle %d v[%d]: %.17g, "
+                    "uncompensated %.17g", 4 * j, k, run_off.v[4 * j][k], kUncompensated[j][k]);
+  /* with compensation on, the first cycle (nothing commanded yet) is the same, the rest not */
+  delay_run(&run_on, "on", 2, 8.0);
+  for (int k = 0; k < 3; k++) ck_assert_double_eq(run_on.v[0][k], run_off.v[0][k]);
+  double diff = 0;
+  for (int i = 1; i < 10; i++) diff = fmax(diff, fabs(run_on.v[i][1] - run_off.v[i][1]));
+  ck_assert_msg(diff > 1.0, "compensation changed the twists by only %.3g mm/s", diff);
+}
+END_TEST
+
+/* A rigid motion of the geometry's tool features: displacement du of a, rotation dw about a. */
+static void geo_move(vs_geometry_t *g, vs_skill_kind_t kind, const double dq[6])
+{
+  double R[9];
+  he_so3_exp(R, dq + 3);
+  double *pts[4] = {g->tool, g->line_d[0], g->line_d[1], NULL};
+  if (kind == VS_SKILL_POSITION || kind == VS_SKILL_HOLD) pts[1] = pts[2] = NULL;
+  for (int p = 0; p < 3 && pts[p]; p++) {
+    double x[3] = {pts[p][0] - g->a[0], pts[p][1] - g->a[1], pts[p][2] - g->a[2]};
+    for (int i = 0; i < 3; i++)
+      pts[p][i] = g->a[i] + dq[i] + R[3 * i] * x[0] + R[3 * i + 1] * x[1] + R[3 * i + 2] * x[2];
+  }
+  for (int l = 0; l < 2 && pts[1]; l++) {
+    double v[3] = {g->line_v[l][0], g->line_v[l][1], g->line_v[l][2]};
+    for (int i = 0; i < 3; i++)
+      g->line_v[l][i] = R[3 * i] * v[0] + R[3 * i + 1] * v[1] + R[3 * i + 2] * v[2];
+  }
+}
+
+/* The pose lab's geometry moved off its goal (as sc_pose_lab), centre a = L_d. */
+static void pose_geometry(vs_geometry_t *g)
+{
+  memset(g, 0, sizeof *g);
+  const double A[3] = {352, -22, 163};
+  for (int k = 0; k < 3; k++) {
+    g->target[0][k] = kA[k] + 15 * kL[k];
+    g->target[1][k] = kA[k] + 45 * kL[k];
+    g->target[2][k] = kA[k] + 30 * kM[k];
+    g->line_d[0][k] = g->line_d[1][k] = g->tool[k] = g->a[k] = A[k];
+    g->line_v[0][k] = kL[k];
+    g->line_v[1][k] = kM[k];
+  }
+  g->line_v[0][0] = 0.05;   /* a little off the goal's directions too */
+  g->line_v[1][2] += 0.04;
+}
+
+START_TEST(test_delay__prediction_is_first_order)
+{
+  vs_rig_t rig;
+  ck_assert_int_eq(sc_rig_load(&rig, "config/cameras.ini", 0, 0), 0);
+  vs_skill_params_t p;
+  vs_skill_params_default(&p);
+  p.k1 = 3.0;
+  const vs_skill_kind_t kinds[] = {VS_SKILL_POSITION, VS_SKILL_POSE, VS_SKILL_ALIGN,
+                                   VS_SKILL_ALIGN_POINT, VS_SKILL_GAMMA};
+  const double dir[6] = {0.6, -0.3, 0.5, 0.004, -0.003, 0.005};   /* mm, rad */
+  for (size_t n = 0; n < sizeof kinds / sizeof kinds[0]; n++) {
+    vs_skill_kind_t kind = kinds[n];
+    vs_geometry_t g;
+    pose_geometry(&g);
+    double e[VS_MAX_ROWS], J[VS_MAX_ROWS * 6], e1[VS_MAX_ROWS], ep[VS_MAX_ROWS], du[3], dw[3];
+    int rows;
+    ck_assert_int_eq(vs_skill_error(e, J, &rows, kind, &rig, &g, 0), 0);
+    unsigned all = (1u << rows) - 1;
+    double gap[2];
+    for (int h = 0; h < 2; h++) {   /* the step and half of it: the gap falls as its square */
+      double dq[6], s = h ? 0.5 : 1.0;
+      for (int i = 0; i < 6; i++) dq[i] = dir[i] * s;
+      if (kind == VS_SKILL_POSITION) dq[3] = dq[4] = dq[5] = 0;
+      vs_geometry_t m = g;
+      geo_move(&m, kind, dq);
+      ck_assert_int_eq(vs_skill_error(e1, NULL, NULL, kind, &rig, &m, 0), 0);
+      ck_assert_int_eq(vs_skill_predict(ep, du, dw, kind, &p, J, e, rows, all, dq), 0);
+      double change = 0;
+      gap[h] = 0;
+      for (int r = 0; r < rows; r++) {
+        change = fmax(change, fabs(e1[r] - e[r]));
+        gap[h] = fmax(gap[h], fabs(ep[r] - e1[r]));
+      }
+      ck_assert_msg(gap[h] < 0.02 * change, "kind %d: prediction off by %.3g of a change %.3g",
+                    kind, gap[h], change);
+      if (kind == VS_SKILL_POSE || kind == VS_SKILL_GAMMA) {
+        /* square J: the command's change is -k1 dq (GAMMA: k1_align = 0 means k1) */
+        for (int i = 0; i < 3; i++) {
+          ck_assert_double_eq_tol(du[i], -p.k1 * dq[i], 1e-9);
+          ck_assert_double_eq_tol(dw[i], -p.k1 * dq[3 + i], 1e-9);
+        }
+      }
+    }
+    ck_assert_msg(gap[1] < 0.35 * gap[0], "kind %d: not second order (%.3g, %.3g)", kind,
+                  gap[0], gap[1]);
+  }
+}
+END_TEST
+
+START_TEST(test_delay__stability_margin_grows)
+{
+  /* an exact calibration (lambda = 1): the classic margins, k1 T < 1 with a 1-cycle delay,
+   * < (sqrt 5 - 1)/2 with 2; compensated, the delay-free margin 2 */
+  const double one_re[1] = {1}, one_im[1] = {0};
+  double g;
+  ck_assert_int_eq(vs_stability_delay_margin(&g, one_re, one_im, 1, 1, false), 0);
+  ck_assert_double_eq_tol(g, 1.0, 1e-5);
+  ck_assert_int_eq(vs_stability_delay_margin(&g, one_re, one_im, 1, 2, false), 0);
+  ck_assert_double_eq_tol(g, (sqrt(5.0) - 1) / 2, 1e-5);
+  ck_assert_int_eq(vs_stability_delay_margin(&g, one_re, one_im, 1, 2, true), 0);
+  ck_assert_double_eq_tol(g, 2.0, 1e-5);
+  ck_assert_int_eq(vs_stability_delay_margin(&g, one_re, one_im, 1, 0, false), 0);
+  ck_assert_double_eq_tol(g, 2.0, 1e-5);
+  /* the pose skill under a calibration error (camera 1 shifted 20 mm, turned 2 deg) */
+  vs_rig_t tru, cal;
+  ck_assert_int_eq(sc_rig_load(&tru, "config/cameras.ini", 20, 2), 0);
+  ck_assert_int_eq(sc_rig_load(&cal, "config/cameras.ini", 0, 0), 0);
+  vs_geometry_t goal;
+  pose_geometry(&goal);
+  double re[6], im[6];
+  int n;
+  ck_assert_int_eq(vs_stability_eigs(re, im, &n, VS_SKILL_POSE, &tru, &cal, &goal, 0), 0);
+  ck_assert_int_eq(n, 6);
+  const double delays[] = {0.5, 1, 1.5, 2, 3};
+  for (int i = 0; i < 5; i++) {
+    double g_off, g_on, rho;
+    ck_assert_int_eq(vs_stability_delay_margin(&g_off, re, im, n, delays[i], false), 0);
+    ck_assert_int_eq(vs_stability_delay_margin(&g_on, re, im, n, delays[i], true), 0);
+    ck_assert_msg(g_off > 0.1 && g_on > 1.2 * g_off, "delay %.1f: margin %.4f compensated, "
+                  "%.4f not", delays[i], g_on, g_off);
+    /* between the two margins: unstable without, stable with */
+    double mid = 0.5 * (g_off + g_on);
+    ck_assert_int_eq(vs_stability_delay_radius(&rho, re, im, n, mid, delays[i], false), 0);
+    ck_assert_double_gt(rho, 1.0);
+    ck_assert_int_eq(vs_stability_delay_radius(&rho, re, im, n, mid, delays[i], true), 0);
+    ck_assert_double_lt(rho, 1.0);
+  }
+  ck_assert_int_eq(vs_stability_delay_margin(&g, one_re, one_im, 1, -1, false), VS_E_ARG);
+}
+END_TEST
+
 static const he_check_opts_t ctl_opts = {ctl_setup, ctl_teardown, 0};
 static const he_check_opts_t ctl_teardown_opts = {NULL, ctl_teardown, 0};
 static const he_check_opts_t ctl_loop5_opts = {ctl_setup, ctl_teardown, 5};
@@ -1454,6 +1684,10 @@ void he_check_suites(SRunner *sr)
       {"daemon", "task_square", test_task__square_runs_to_done, 30, CTL},
       {"daemon", "skills", test_skills__every_kind_converges, 0, CTL_LOOP5},
       {"daemon", "skills", test_skills__pose_with_appendix_b_approach, 0, CTL},
+      {"daemon", "delay_overshoot", test_delay__compensation_removes_the_overshoot, 30, CTL_TEARDOWN},
+      {"daemon", "delay_off", test_delay__off_gives_the_uncompensated_twists, 30, CTL_TEARDOWN},
+      {"daemon", "delay_prediction", test_delay__prediction_is_first_order, 30, NULL},
+      {"daemon", "delay_margin", test_delay__stability_margin_grows, 30, NULL},
       {"daemon", "lcm_request", test_lcm__request_runs_and_twist_carries_image_utime, 30, MQ},
       {"daemon", "lcm_garbage", test_lcm__garbage_counted_on_every_channel, 30, MQ},
   };

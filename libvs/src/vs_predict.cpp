@@ -1,0 +1,84 @@
+// vs_skill_predict: delay compensation, the error predicted after a known motion of the tool and
+// the change it makes to the regulator's proportional command.
+#include "vs_internal.hpp"
+
+#include <cstring>
+
+using namespace vs;
+
+namespace {
+
+int nrows_of(vs_skill_kind_t kind) {
+  switch (kind) {
+    case VS_SKILL_POSITION:
+    case VS_SKILL_HOLD:
+    case VS_SKILL_ALIGN: return 4;
+    case VS_SKILL_ALIGN_POINT: return 5;
+    default: return 6;
+  }
+}
+
+// The argument checks of vs_skill_predict: 0 or the code to return.
+int predict_check(vs_skill_kind_t kind, const vs_skill_params_t *p, const double *J,
+                  const double *e, int rows, unsigned rows_valid, const double *dq) {
+  if (!p || !J || !e || !dq) return VS_E_ARG;
+  const int k = (int)kind;
+  if (k < VS_SKILL_POSITION || k > VS_SKILL_HOLD || rows != nrows_of(kind)) return VS_E_ARG;
+  if (!(rows_valid & ((1u << rows) - 1))) return VS_E_ARG;
+  if (!finv(J, rows * 6) || !finv(e, rows) || !finv(dq, 6)) return VS_E_NONFINITE;
+  return VS_OK;
+}
+
+double row_gain(vs_skill_kind_t kind, const vs_skill_params_t &p, int row) {
+  bool align = kind == VS_SKILL_GAMMA && p.k1_align > 0 && (row == 2 || row == 3);
+  return align ? p.k1_align : p.k1;
+}
+
+}  // namespace
+
+int vs_skill_predict(double e_pred[VS_MAX_ROWS], double du[3], double dw[3], vs_skill_kind_t kind,
+                     const vs_skill_params_t *p, const double *J, const double *e, int rows,
+                     unsigned rows_valid, const double dq[6]) {
+  if (!e_pred || !du || !dw) return VS_E_ARG;
+  std::memset(e_pred, 0, sizeof(double) * VS_MAX_ROWS);
+  std::memset(du, 0, 3 * sizeof *du);
+  std::memset(dw, 0, 3 * sizeof *dw);
+  int rc = predict_check(kind, p, J, e, rows, rows_valid, dq);
+  if (rc) return rc;
+  const unsigned all = (1u << rows) - 1;
+  rows_valid &= all;
+  const bool translation = kind == VS_SKILL_POSITION || kind == VS_SKILL_HOLD;
+  const int nc = translation ? 3 : 6;
+  const double g = rows_valid == all ? 1.0 : p->lost_gain;
+  Eigen::Map<const Eigen::Matrix<double, 6, 1>> q(dq);
+  int nv = 0;
+  for (int j = 0; j < rows; j++) nv += (rows_valid >> j) & 1u;
+  MJ Jv(nv, nc);
+  VE rhs(nv);
+  nv = 0;
+  for (int j = 0; j < rows; j++) {
+    if (!(rows_valid & (1u << j))) continue;
+    Eigen::Map<const R6> row(J + 6 * j);
+    double de = row.dot(q);  // the first-order change of row j over the motion
+    e_pred[j] = e[j] + de;
+    Jv.row(nv) = row.head(nc);
+    rhs(nv) = g * row_gain(kind, *p, j) * de;
+    nv++;
+  }
+  // the regulator's inverse (vs_skill_step): least squares over-determined, minimum norm under
+  Eigen::JacobiSVD<MJ> svd(Jv, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const auto &sv = svd.singularValues();
+  if (!(sv(sv.size() - 1) > 1e-12 * sv(0))) {
+    std::memset(e_pred, 0, sizeof(double) * VS_MAX_ROWS);
+    return VS_E_SINGULAR;
+  }
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> d = -svd.solve(rhs);
+  if (!d.allFinite()) {
+    std::memset(e_pred, 0, sizeof(double) * VS_MAX_ROWS);
+    return VS_E_NONFINITE;
+  }
+  for (int i = 0; i < 3; i++) du[i] = d(i);
+  if (nc == 6)
+    for (int i = 0; i < 3; i++) dw[i] = d(3 + i);
+  return VS_OK;
+}
