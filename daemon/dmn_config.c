@@ -41,7 +41,7 @@ static const he_cfg_entry_t table[] = {
         "integrator anti-windup bound per component, unit focal x s"),
     HE_CFG_ROW_DOUBLE(T, "control", lost_gain, 0.01, 1, "0.5",
         "gain scale while a skill runs on part of its rows (a feature lost in one camera)"),
-    HE_CFG_ROW_ENUM(T, "control", delay_compensation, "off|on", "on",
+    HE_CFG_ROW_ENUM(T, "control", delay_compensation, "off|on", "off",
         "dynamic mode: the proportional term acts on the error predicted at the moment the twist takes effect (capture -> now -> + actuation_delay_ms), e + J dq with dq the twists commanded since capture"),
     HE_CFG_ROW_DOUBLE(T, "control", actuation_delay_ms, 0, 1000, "10",
         "time from publishing a twist to the arm moving by it, ms (the simulated plant: its next 100 Hz resolved-rate update and acceleration ramp)"),

@@ -16,8 +16,8 @@
 struct dmn_skill {
   vs_rig_t rig;
   vs_skill_t *vs[NKINDS];        /* one per kind, created once: nothing allocates later */
-  vs_skill_params_t prm;          /* the defaults (estimator gains, z_max) */
-  vs_skill_params_t run;          /* those of the running step (gains, clamps) */
+  vs_skill_params_t prm;         /* the defaults (estimator gains, z_max) */
+  vs_skill_params_t run;         /* those of the running step (gains, clamps) */
   double fx[2];                  /* focal lengths of the nominal cameras, px */
   int kind;                      /* vs_skill_kind_t of the running skill, -1 none */
   double dt_s;

@@ -4,6 +4,12 @@ Writes, for a camera rotation error +dth (cameras pointed together) and -dth (ap
 maps of the 2-D positioning problem and the 6-DOF pose problem, a 2x2 PNG plot with the analytic
 curves of eq. 27-30 (eq. 29 corrected) drawn over the 2-D maps, and runs the numeric check that
 the 2-D boundary lies on those curves within the grid step (non-zero exit if it does not).
+
+--delay D prints instead the margin of the discrete loop with a delay of D control periods
+(capture -> the twist taking effect) without and with the daemon's delay compensation: the
+spectral radius against the gain k1 T and the largest stable k1 T both ways, for the pose skill
+under the rotation error --dth and for an exact calibration (non-zero exit if compensation does
+not raise the margin).
 """
 import argparse
 import csv
@@ -42,6 +48,8 @@ def main(argv):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dth", type=float, default=0.3, help="rotation error, rad (default 0.3)")
     ap.add_argument("--step", type=float, default=0.05, help="grid step, half-baselines")
+    ap.add_argument("--delay", type=float, default=None,
+                    help="only the delayed loop's margin: capture -> effect, control periods (0..32)")
     ap.add_argument("--out-dir", default=os.path.join(paths.BUILD, "stability-map"),
                     help="where the CSV files and stability-map.png go")
     a = ap.parse_args(argv)
@@ -52,6 +60,11 @@ def main(argv):
     if not os.path.exists(exe):
         print(f"handeye stability-map: {exe} is missing: run 'make' first", file=sys.stderr)
         return 2
+    if a.delay is not None:
+        if not 0 <= a.delay <= 32:
+            print("handeye stability-map: need 0 <= delay <= 32", file=sys.stderr)
+            return 2
+        return subprocess.call([exe, "--dth", repr(a.dth), "--delay", repr(a.delay)])
     os.makedirs(a.out_dir, exist_ok=True)
     maps = {}
     rc = 0

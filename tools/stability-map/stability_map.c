@@ -1,6 +1,7 @@
 /* stability-map: local stability of the closed loop under camera rotation error (4.1, eq. 26,
  * Figure 5) over the x-z plane, for the 2-D positioning problem and the 6-DOF pose problem,
- * written as CSV; and the numeric check of the 2-D map's boundary against eq. 27-30. */
+ * written as CSV; the numeric check of the 2-D map's boundary against eq. 27-30; and the
+ * margin of the discrete loop with a delay, with and without delay compensation. */
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
@@ -11,7 +12,7 @@
 #include "vs.h"
 
 static const char *HELP =
-    "usage: stability-map [--dth RAD] [--step S] [--out FILE.csv] [--check] [--help]\n"
+    "usage: stability-map [--dth RAD] [--step S] [--out FILE.csv] [--check] [--delay D] [--help]\n"
     "\n"
     "Maps local stability of the closed loop e' = M e, M = -J(S, C*) J^-1(S^, C) (eq. 26), over\n"
     "the x-z plane in units of half the baseline (cameras at x = -1 and +1, z = 0, calibrated\n"
@@ -28,7 +29,13 @@ static const char *HELP =
     "--step S    grid step (default 0.05; 0.005..0.5)\n"
     "--out FILE  CSV output (default stdout)\n"
     "--check     only the numeric check: the 2-D map's boundary vs eq. 27-30 (eq. 29 corrected,\n"
-    "            see docs/libvs.md) within the grid step; exit 1 if it fails.\n";
+    "            see docs/libvs.md) within the grid step; exit 1 if it fails.\n"
+    "--delay D   only the delayed discrete loop: the pose skill at (x, z) = (0, 1) under the\n"
+    "            rotation error dth, capture -> effect D control periods (0..32, may be\n"
+    "            fractional): the spectral radius of the closed loop (error + the last ceil(D)\n"
+    "            commands, vs_stability_delay_radius) against the gain k1 T without and with\n"
+    "            delay compensation, and the largest stable k1 T both ways (also for an exact\n"
+    "            calibration); exit 1 if compensation does not raise the margin.\n";
 
 static int fail(const char *m) {
   fprintf(stderr, "stability-map: %s\n", m);
@@ -49,6 +56,7 @@ typedef struct {
   double dth, step;
   const char *out;
   int check;
+  double delay;                  /* < 0: no --delay */
 } args_t;
 
 /* Fills a; returns -1 to go on, or the exit code. */
@@ -57,6 +65,7 @@ static int parse_args(args_t *a, int argc, char **argv) {
   int c;
   static struct option lo[] = {{"dth", required_argument, 0, 'd'}, {"step", required_argument, 0, 's'},
                                {"out", required_argument, 0, 'o'}, {"check", no_argument, 0, 'c'},
+                               {"delay", required_argument, 0, 'D'},
                                {"help", no_argument, 0, 'h'},      {0, 0, 0, 0}};
   while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
     switch (c) {
@@ -70,6 +79,10 @@ static int parse_args(args_t *a, int argc, char **argv) {
         break;
       case 'o': a->out = optarg; break;
       case 'c': a->check = 1; break;
+      case 'D':
+        a->delay = strtod(optarg, &end);
+        if (*end || !(a->delay >= 0 && a->delay <= VS_DELAY_MAX)) return fail("--delay: periods, 0..32");
+        break;
       case 'h': fputs(HELP, stdout); return 0;
       default: fputs(HELP, stderr); return 2;
     }
@@ -123,6 +136,39 @@ static void write_6dof(FILE *f, const vs_rig_t *tru, const vs_rig_t *cal, double
   fprintf(f, "6dof,%.4f,%.4f,%d,%.6g,%.6g\n", x, z, st, mre, mim);
 }
 
+/* --delay: the margin of the delayed loop of the pose skill, with and without compensation. */
+static int run_delay(double dth, double delay) {
+  vs_rig_t tru, cal;
+  rig3(&tru, dth, -dth);
+  rig3(&cal, 0, 0);
+  vs_geometry_t g;
+  pose_geometry(&g, 0, 1);
+  double re[6], im[6];
+  int n;
+  if (vs_stability_eigs(re, im, &n, VS_SKILL_POSE, &tru, &cal, &g, 0) || n == 0)
+    return fail("the pose problem at (0, 1) is undefined for this dth");
+  printf("pose skill at (x, z) = (0, 1), true cameras turned by %+g / %+g rad; capture -> effect "
+         "%g control periods\neigenvalues of J^+(C) J(C*):", dth, -dth, delay);
+  for (int i = 0; i < n; i++) printf(" %.4f%+.4fi", re[i], im[i]);
+  printf("\n  k1 T   rho uncompensated   rho compensated\n");
+  for (int i = 1; i <= 20; i++) {
+    double gk = 0.1 * i, r0, r1;
+    vs_stability_delay_radius(&r0, re, im, n, gk, delay, false);
+    vs_stability_delay_radius(&r1, re, im, n, gk, delay, true);
+    printf("  %4.2f   %8.4f%s   %8.4f%s\n", gk, r0, r0 < 1 ? "         " : " unstable", r1,
+           r1 < 1 ? "" : " unstable");
+  }
+  const double one_re[1] = {1}, one_im[1] = {0};
+  double g0, g1, e0, e1;
+  vs_stability_delay_margin(&g0, re, im, n, delay, false);
+  vs_stability_delay_margin(&g1, re, im, n, delay, true);
+  vs_stability_delay_margin(&e0, one_re, one_im, 1, delay, false);
+  vs_stability_delay_margin(&e1, one_re, one_im, 1, delay, true);
+  printf("largest stable k1 T: uncompensated %.4f, compensated %.4f (exact calibration: %.4f, "
+         "%.4f)\n", g0, g1, e0, e1);
+  return delay > 0 && !(g1 > g0) ? 1 : 0;
+}
+
 static void write_map(FILE *f, double dth, double step) {
   fprintf(f, "problem,x,z,stable,det,trace\n");
   vs_cam2d_t tc, cc;
@@ -142,10 +188,11 @@ static void write_map(FILE *f, double dth, double step) {
 }
 
 int main(int argc, char **argv) {
-  args_t a = {.dth = 0.3, .step = 0.05, .out = NULL, .check = 0};
+  args_t a = {.dth = 0.3, .step = 0.05, .out = NULL, .check = 0, .delay = -1};
   int rc = parse_args(&a, argc, argv);
   if (rc >= 0) return rc;
   if (a.check) return run_check(a.dth, a.step);
+  if (a.delay >= 0) return run_delay(a.dth, a.delay);
   FILE *f = a.out ? fopen(a.out, "w") : stdout;
   if (!f) return fail("cannot open --out file");
   write_map(f, a.dth, a.step);
