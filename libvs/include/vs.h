@@ -498,9 +498,13 @@ int vs_stability_2d(double M_opt[4], const vs_cam2d_t *true_cam, const vs_cam2d_
  * derivative terms stay on the measured e. No allocation (control cycle).
  * e_pred: VS_MAX_ROWS; du_cmd, dw_cmd: 3 each (mm/s, rad/s; dw_cmd zero for POSITION/HOLD);
  * p: the skill's params (k1, k1_align, lost_gain); J: rows*6 row-major and e: rows values, as
- * vs_skill_step wrote them; rows_valid: vs_skill_out_t.rows_valid; dq: 6 values.
+ * a successful vs_skill_step wrote them (its regulator checked J's rank and condition: with six
+ * observed rows and one gain, POSE and GAMMA take J^+ J = I without a solve, and so do
+ * POSITION and HOLD with three or more rows for a dq without rotation); rows_valid:
+ * vs_skill_out_t.rows_valid; dq: 6 values.
  * Returns 0, VS_E_ARG (NULL, bad kind, rows not the kind's, no observed row), VS_E_NONFINITE,
- * VS_E_SINGULAR (the observed rows are rank-deficient); on an error the outputs are zero. */
+ * VS_E_SINGULAR (the observed rows are rank-deficient, where a solve is needed); on an error
+ * the outputs are zero. */
 int vs_skill_predict(double e_pred[VS_MAX_ROWS], double du_cmd[3], double dw_cmd[3],
                      vs_skill_kind_t kind, const vs_skill_params_t *p, const double *J,
                      const double *e, int rows, unsigned rows_valid, const double dq[6]);

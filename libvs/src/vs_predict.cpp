@@ -2,6 +2,7 @@
 // the change it makes to the regulator's proportional command.
 #include "vs_internal.hpp"
 
+#include <algorithm>
 #include <cstring>
 
 using namespace vs;
@@ -32,6 +33,20 @@ int predict_check(vs_skill_kind_t kind, const vs_skill_params_t *p, const double
 double row_gain(vs_skill_kind_t kind, const vs_skill_params_t &p, int row) {
   bool align = kind == VS_SKILL_GAMMA && p.k1_align > 0 && (row == 2 || row == 3);
   return align ? p.k1_align : p.k1;
+}
+
+// J^+ (c J dq) = c dq without a solve where J^+ J = I on dq: square J with one gain, or
+// translation only (full column rank) with no rotation in dq. Returns false where it does not.
+bool shortcut(double du[3], double dw[3], vs_skill_kind_t kind, const vs_skill_params_t &p,
+              double g, int nc, int nv, const double dq[6]) {
+  const bool uniform = !(kind == VS_SKILL_GAMMA && p.k1_align > 0 && p.k1_align != p.k1);
+  const bool still = dq[3] == 0 && dq[4] == 0 && dq[5] == 0;
+  if (!(nc == 6 && nv == 6 && uniform) && !(nc == 3 && nv >= 3 && still)) return false;
+  for (int i = 0; i < 3; i++) {
+    du[i] = -g * p.k1 * dq[i];
+    if (nc == 6) dw[i] = -g * p.k1 * dq[3 + i];
+  }
+  return true;
 }
 
 }  // namespace
@@ -65,14 +80,17 @@ int vs_skill_predict(double e_pred[VS_MAX_ROWS], double du[3], double dw[3], vs_
     rhs(nv) = g * row_gain(kind, *p, j) * de;
     nv++;
   }
-  // the regulator's inverse (vs_skill_step): least squares over-determined, minimum norm under
-  Eigen::JacobiSVD<MJ> svd(Jv, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const auto &sv = svd.singularValues();
-  if (!(sv(sv.size() - 1) > 1e-12 * sv(0))) {
+  if (shortcut(du, dw, kind, *p, g, nc, nv, dq)) return VS_OK;
+  // the regulator's inverse (vs_skill_step's SVD solve): least squares over-determined, minimum
+  // norm under-determined; for a J of full rank the complete orthogonal decomposition gives the
+  // same pseudo-inverse at a fraction of the cost
+  Eigen::CompleteOrthogonalDecomposition<MJ> cod(Jv);
+  cod.setThreshold(1e-12);
+  if (cod.rank() < std::min(nv, nc)) {
     std::memset(e_pred, 0, sizeof(double) * VS_MAX_ROWS);
     return VS_E_SINGULAR;
   }
-  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> d = -svd.solve(rhs);
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> d = -cod.solve(rhs);
   if (!d.allFinite()) {
     std::memset(e_pred, 0, sizeof(double) * VS_MAX_ROWS);
     return VS_E_NONFINITE;

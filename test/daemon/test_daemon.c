@@ -1522,6 +1522,23 @@ START_TEST(test_delay__prediction_is_first_order)
       }
       ck_assert_msg(gap[h] < 0.02 * change, "kind %d: prediction off by %.3g of a change %.3g",
                     kind, gap[h], change);
+      /* the command's change is the regulator's inverse of -k1 J dq: J_c d = -k1 J dq on the
+       * columns the skill moves (exactly for the square and minimum-norm kinds, in the least
+       * squares sense for POSITION: J_c^T (J_c d + k1 J dq) = 0) */
+      int nc = kind == VS_SKILL_POSITION ? 3 : 6;
+      double d[6] = {du[0], du[1], du[2], dw[0], dw[1], dw[2]}, res[VS_MAX_ROWS], normal = 0;
+      for (int r = 0; r < rows; r++) {
+        res[r] = p.k1 * (ep[r] - e[r]);
+        for (int c = 0; c < nc; c++) res[r] += J[6 * r + c] * d[c];
+      }
+      for (int c = 0; c < nc; c++) {
+        double x = 0;
+        for (int r = 0; r < rows; r++) x += (rows >= nc ? J[6 * r + c] : 0) * res[r];
+        normal = fmax(normal, fabs(x));
+      }
+      for (int r = 0; r < rows && rows < nc; r++) normal = fmax(normal, fabs(res[r]));
+      ck_assert_msg(normal < 1e-9, "kind %d: the command's change is not J^+ k1 J dq (%.3g)",
+                    kind, normal);
       if (kind == VS_SKILL_POSE || kind == VS_SKILL_GAMMA) {
         /* square J: the command's change is -k1 dq (GAMMA: k1_align = 0 means k1) */
         for (int i = 0; i < 3; i++) {
