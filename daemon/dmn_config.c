@@ -63,6 +63,8 @@ static const he_cfg_entry_t table[] = {
         "largest open-loop rotation (CMD_MOVE, task 'rotate'), degrees"),
     HE_CFG_ROW_INT(T, "safety", feature_stale_frames, 1, 100, "3",
         "features older than this many frame periods are stale"),
+    HE_CFG_ROW_DOUBLE(T, "safety", feature_stale_min_ms, 0, 10000, "0",
+        "the feature bound is at least this, ms (0 = the frames alone; keeps a bound in time at high frame rates)"),
     HE_CFG_ROW_DOUBLE(T, "safety", arm_stale_ms, 1, 10000, "250",
         "arm state older than this is stale, ms"),
     HE_CFG_ROW_DOUBLE(T, "safety", stale_hold_ms, 0, 10000, "0",
@@ -168,4 +170,11 @@ int dmn_settings_load(dmn_settings_t *out, const char *path, const char *const *
   if (config_check(&out->c, where, err, errlen) != 0) return -1;
   if (cameras_path(out, path, where, err, errlen) != 0) return -1;
   return cameras_load(out, &ov[1], where, err, errlen);
+}
+
+int64_t dmn_feature_bound_us(const dmn_config_t *c)
+{
+  double us = c->feature_stale_frames * 1e6 / c->feature_rate_hz;
+  if (c->feature_stale_min_ms * 1e3 > us) us = c->feature_stale_min_ms * 1e3;
+  return (int64_t)us;
 }

@@ -6,6 +6,7 @@
 #ifndef DMN_CONFIG_H
 #define DMN_CONFIG_H
 #include <stdbool.h>
+#include <stdint.h>
 #include <stddef.h>
 
 #include "he/camera_cfg.h"
@@ -47,6 +48,7 @@ typedef struct {
   double move_max_deg;
   /* [safety] */
   int feature_stale_frames;    /* features older than this many frame periods are stale */
+  double feature_stale_min_ms; /* ... and older than this, ms (0: the frames alone) */
   double arm_stale_ms;         /* arm state older than this is stale, ms */
   double stale_hold_ms;        /* stale inputs: zero twist at the bound, FAULT only after
                                 * this much longer without fresh ones, ms (0 = at once) */
@@ -75,5 +77,8 @@ int dmn_settings_load(dmn_settings_t *out, const char *path, const char *const *
 
 /* Prints the key table (key, type, range, default, help) to stdout. */
 void dmn_config_print(void);
+/* The features' staleness bound: feature_stale_frames frame periods, at least
+ * feature_stale_min_ms, us. */
+int64_t dmn_feature_bound_us(const dmn_config_t *c);
 
 #endif

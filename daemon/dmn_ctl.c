@@ -102,7 +102,7 @@ static double period_s(const dmn_ctl_t *ctl) { return 1.0 / ctl->set.c.rate_hz; 
 
 static int64_t feature_bound_us(const dmn_ctl_t *ctl)
 {
-  return (int64_t)(ctl->set.c.feature_stale_frames * 1e6 / ctl->set.c.feature_rate_hz);
+  return dmn_feature_bound_us(&ctl->set.c);
 }
 
 static bool is_move(const dmn_step_t *st) { return st->skill == RQ(SKILL_MOVE); }
@@ -627,8 +627,10 @@ static int16_t check_inputs(dmn_ctl_t *ctl, const dmn_tick_t *tk, char *why, siz
     int64_t bound = feature_bound_us(ctl);
     int64_t age = he_loop_age_at_due(dmn_features_age_us(&ctl->m.feat, now), tk->credit_us, bound);
     if (age > bound) {
-      snprintf(why, whylen, "features are %.0f ms old (bound %d frames = %.0f ms)", age / 1e3,
-               c->feature_stale_frames, bound / 1e3);
+      snprintf(why, whylen, "features are %.0f ms old (bound %.0f ms: %d frames at %g Hz%s)",
+               age / 1e3, bound / 1e3, c->feature_stale_frames, c->feature_rate_hz,
+               c->feature_stale_min_ms * 1e3 >= (double)bound ? ", raised to feature_stale_min_ms"
+                                                             : "");
       return FT(STALE_FEATURES);
     }
   }

@@ -317,7 +317,7 @@ static int add_timers(dmn_daemon_t *d, he_loop_t *l)
 {
   const dmn_config_t *c = &d->ctl.set.c;
   int64_t period_us = (int64_t)(1e9 / c->rate_hz) / 1000;
-  int64_t fbound = (int64_t)(c->feature_stale_frames * 1e6 / c->feature_rate_hz);
+  int64_t fbound = dmn_feature_bound_us(c);
   int64_t abound = (int64_t)(c->arm_stale_ms * 1e3);
   he_loop_timer_cfg_t tick = {.period_us = period_us,
                               .late_cap_us = fbound > abound ? fbound : abound};

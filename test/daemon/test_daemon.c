@@ -707,6 +707,36 @@ START_TEST(test_safety__stale_hold_takes_a_request)
 }
 END_TEST
 
+/* safety.feature_stale_min_ms: at 100 Hz, 3 frames are 30 ms; a floor of 300 ms keeps the
+ * bound in time: 200 ms old features still run the skill, 310 ms old ones stop it, and the
+ * fault says the bound was raised. Without the floor the bound is the frames'. */
+START_TEST(test_safety__stale_bound_floor_in_ms)
+{
+  static const char *ov[] = {"control.feature_rate_hz=100", "safety.feature_stale_min_ms=300"};
+  ctl_setup_with(ov, 2);
+  ck_assert_int_eq(dmn_feature_bound_us(&ctl.set.c), 300000);
+  dmn_config_t c0 = ctl.set.c;
+  c0.feature_stale_min_ms = 0;
+  ck_assert_int_eq(dmn_feature_bound_us(&c0), 30000);
+  start_position();
+  int64_t last = T - 50000;
+  T = last + 200000;
+  feed_arm();
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(RUNNING));
+  ck_assert(twist_moving(&out.twist));
+  T = last + 310000;
+  feed_arm();
+  cycle();
+  ck_assert_int_eq(out.status.state, ST(FAULT));
+  ck_assert_int_eq(out.status.fault, FT(STALE_FEATURES));
+  ck_assert_msg(strstr(out.status.message, "bound 300 ms") &&
+                strstr(out.status.message, "raised to feature_stale_min_ms"), "%s",
+                out.status.message);
+  ck_assert(twist_zero(&out.twist));
+}
+END_TEST
+
 /* The hold covers the arm state too; another fault during a hold is not swallowed by it. */
 START_TEST(test_safety__stale_hold_arm_then_lost_feature)
 {
@@ -1691,6 +1721,7 @@ void he_check_suites(SRunner *sr)
       {"daemon", "safety_hold_runs_out", test_safety__stale_hold_runs_out_and_latches, 30, CTL_TEARDOWN},
       {"daemon", "safety_hold_arm_lost", test_safety__stale_hold_arm_then_lost_feature, 30, CTL_TEARDOWN},
       {"daemon", "safety_hold_request", test_safety__stale_hold_takes_a_request, 30, CTL_TEARDOWN},
+      {"daemon", "safety_stale_floor", test_safety__stale_bound_floor_in_ms, 30, CTL_TEARDOWN},
       {"daemon", "safety_bounds", test_safety__bound_faults, 30, CTL_LOOP_BOUNDS},
       {"daemon", "safety_nonfinite", test_safety__nonfinite, 30, CTL},
       {"daemon", "safety_shutdown", test_safety__shutdown, 30, CTL},

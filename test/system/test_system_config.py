@@ -39,6 +39,7 @@ class Config(unittest.TestCase):
                  "handeye-tracker": ["--set", "tracker.images_lcm_url=" + cfg.images_url,
                                      "--set", "tracker.rate_hz=20"],
                  "handeyed": ["--set", "safety.feature_stale_frames=6",
+                              "--set", "safety.feature_stale_min_ms=300",
                               "--set", "safety.arm_stale_ms=350",
                               "--set", "safety.stale_hold_ms=2000",
                               "--set", "control.feature_rate_hz=20",
