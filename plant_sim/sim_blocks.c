@@ -399,7 +399,7 @@ void sim_blocks_grip(sim_blocks_t *b, bool close)
 
 /* ---------------- state ---------------- */
 
-int sim_blocks_count(const sim_blocks_t *b) { return b->s.nblocks; }
+int sim_blocks_count(const sim_blocks_t *b) { return b ? b->s.nblocks : 0; }
 const char *sim_blocks_name(const sim_blocks_t *b, int i) { return b->s.block[i].name; }
 
 int sim_blocks_find(const sim_blocks_t *b, const char *name)
@@ -433,7 +433,7 @@ void sim_blocks_gripper(const sim_blocks_t *b, sim_gripper_state_t *st, sim_tf_t
   memset(st, 0, sizeof *st);
   st->holding = -1;
   if (T_WG) sim_tf_identity(T_WG);
-  if (!b->has_gripper) return;
+  if (!b || !b->has_gripper) return;
   double shut = 0;
   for (int f = 0; f < 2; f++) shut += dJointGetSliderPosition(b->slider[f]) / MM;
   st->width_mm = b->g.max_width_mm - shut;

@@ -92,7 +92,7 @@ void sim_blocks_prepare(sim_blocks_t *b, double dt_s);
 /* After dWorldStep: drops the step's contact joints and places the palm exactly. */
 void sim_blocks_finish(sim_blocks_t *b);
 
-int sim_blocks_count(const sim_blocks_t *b);
+int sim_blocks_count(const sim_blocks_t *b);   /* NULL: 0 */
 const char *sim_blocks_name(const sim_blocks_t *b, int i);
 /* Index of the block called name, or -1. */
 int sim_blocks_find(const sim_blocks_t *b, const char *name);
@@ -100,7 +100,7 @@ int sim_blocks_find(const sim_blocks_t *b, const char *name);
  * velocity (rad/s), W. */
 void sim_blocks_pose(const sim_blocks_t *b, int i, sim_tf_t *T_WB, double v_mmps[3],
                      double w_radps[3]);
-/* The gripper's state and optional (NULL) palm pose T_WG. Without a gripper: width 0, open,
- * holding -1, T_WG the identity. */
+/* The gripper's state and optional (NULL) palm pose T_WG. Without a gripper (or b NULL): width
+ * 0, open, holding -1, T_WG the identity. */
 void sim_blocks_gripper(const sim_blocks_t *b, sim_gripper_state_t *st, sim_tf_t *T_WG);
 #endif

@@ -7,6 +7,7 @@
 
 #define O(f) offsetof(sim_config_t, f)
 #define OC(f) (offsetof(sim_config_t, ctrl) + offsetof(sim_ctrl_params_t, f))
+#define OG(f) (offsetof(sim_config_t, grip) + offsetof(sim_gripper_params_t, f))
 #define OR(f) (offsetof(sim_config_t, render) + offsetof(sim_render_params_t, f))
 
 /* Default arm: a Zebra-Zero-sized 6R arm (shoulder 250 mm up, 280 mm upper arm, 280 mm
@@ -41,6 +42,21 @@ static const he_cfg_entry_t table[] = {
      "LCM URL HANDEYE_IMAGES are published on (\"\" = the bus of --lcm-url)"},
     {"sim", "seed", HE_CFG_INT, 0, 2147483647, "1", O(seed), 0, NULL,
      "image noise seed"},
+    {"sim", "gripper", HE_CFG_ENUM, 0, 0, "none", O(gripper), 0, "none|parallel",
+     "the tool's gripper: none, or parallel ([gripper], blocks in the scene can be grasped)"},
+
+    {"gripper", "finger_mm", HE_CFG_VEC, 0.1, 500, "20, 8, 50", OG(finger_mm), 3, NULL,
+     "each finger box: across, thickness (the closing direction), length (tip to palm), mm"},
+    {"gripper", "finger_mass_kg", HE_CFG_DOUBLE, 0.001, 10, "0.02", OG(finger_mass_kg), 0, NULL,
+     "mass of each finger, kg"},
+    {"gripper", "finger_mu", HE_CFG_DOUBLE, 0, 10, "1", OG(finger_mu), 0, NULL,
+     "Coulomb friction coefficient of the finger pads"},
+    {"gripper", "max_width_mm", HE_CFG_DOUBLE, 1, 500, "80", OG(max_width_mm), 0, NULL,
+     "gap between the fingers' inner faces when fully open, mm"},
+    {"gripper", "speed_mmps", HE_CFG_DOUBLE, 0.1, 1000, "25", OG(speed_mmps), 0, NULL,
+     "each finger's drive speed, mm/s (the gap changes at twice this)"},
+    {"gripper", "force_n", HE_CFG_DOUBLE, 0.01, 1000, "10", OG(force_n), 0, NULL,
+     "each finger's drive force limit, N (the squeeze on a held block)"},
 
     {"arm", "axes", HE_CFG_VEC, -1, 1, "0,0,1, 0,1,0, 0,1,0, 1,0,0, 0,1,0, 0,0,1", O(axis), 18, NULL,
      "joint axes at q = 0, W (6 x 3)"},
@@ -122,7 +138,7 @@ int sim_config_load(sim_config_t *c, const char *path, const char *const *overri
 {
   memset(c, 0, sizeof *c);
   /* plant.ini, the camera file's true cameras (sim_camera_load), the scene (sim_scene_load) */
-  he_cfg_file_ov_t ov[3] = {{.sections = "sim arm control camera"},
+  he_cfg_file_ov_t ov[3] = {{.sections = "sim gripper arm control camera"},
                             {.sections = "true.camera0 true.camera1"},
                             {.sections = "scene object.*"}};
   if (he_cfg_overrides_split(overrides, noverrides, ov, 3, err, errlen) != 0) return -1;

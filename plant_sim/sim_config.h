@@ -1,5 +1,5 @@
 /* sim_config.h — handeye-plant's own configuration (config/plant.ini): the simulation's rates
- * and files, the arm, its controller and the image settings. Angles are degrees in the file
+ * and files, the gripper, the arm, its controller and the image settings. Angles are degrees in the file
  * (the user's edge) and radians in sim_config_t after sim_config_load. */
 #ifndef SIM_CONFIG_H
 #define SIM_CONFIG_H
@@ -7,10 +7,13 @@
 #include <stddef.h>
 
 #include "sim_arm.h"
+#include "sim_blocks.h"
 #include "sim_camera.h"
 #include "sim_ctrl.h"
 
 #define SIM_MAX_DELAY_FRAMES 10
+
+enum { SIM_GRIPPER_NONE = 0, SIM_GRIPPER_PARALLEL = 1 };   /* [sim] gripper */
 
 typedef struct {
   /* [sim] */
@@ -26,6 +29,9 @@ typedef struct {
   char source[64];
   char images_lcm_url[256];    /* HANDEYE_IMAGES on this LCM URL; "" = the bus (--lcm-url) */
   int seed;
+  int gripper;                 /* SIM_GRIPPER_*: the tool's gripper */
+  /* [gripper] (used when gripper is SIM_GRIPPER_PARALLEL) */
+  sim_gripper_params_t grip;
   /* [arm] (converted to rad / mm in arm) */
   double axis[SIM_NJ * 3], point_mm[SIM_NJ * 3], tool0_mm[3];
   double mass_kg[SIM_NJ], fmax_nm[SIM_NJ], vmax_dps[SIM_NJ], amax_dps2[SIM_NJ];
@@ -44,7 +50,7 @@ typedef struct {
 } sim_config_t;
 
 /* Loads path (NULL = built-in defaults only) and the overrides that belong to plant.ini
- * (sections sim, arm, control, camera; others are left to the cameras and scene loaders).
+ * (sections sim, gripper, arm, control, camera; others are left to the cameras and scene loaders).
  * Returns 0, or -1 with a message naming file, line and key in err. */
 int sim_config_load(sim_config_t *c, const char *path, const char *const *overrides,
                     int noverrides, char *err, size_t errlen);

@@ -1,6 +1,6 @@
 /* handeye-plant — the simulated arm, scene and stereo cameras (DESIGN.md §1).
  *
- * Subscribes HANDEYE_TWIST and HANDEYE_SIM_CONTROL; publishes HANDEYE_ARM_STATE, HANDEYE_SIM_TRUTH
+ * Subscribes HANDEYE_TWIST, HANDEYE_SIM_CONTROL and HANDEYE_GRIPPER_COMMAND; publishes HANDEYE_ARM_STATE, HANDEYE_SIM_TRUTH
  * and HANDEYE_IMAGES (unless headless) at their configured rates on the simulation clock, and
  * HANDEYE_HEARTBEAT at 4 Hz. Runs in real time (or at [sim] speed); headless it runs at
  * headless_speed (0 = as fast as possible). SIGINT/SIGTERM: the arm is brought to rest, then
@@ -38,6 +38,9 @@ typedef struct {
   lcm_t *lcm;
   char ch_ack[HE_CHANNEL_NAME_MAX];
   he_cmdseq_t cmds;            /* SIM_CONTROL applied at most once, in order per sender */
+  char ch_grip[HE_CHANNEL_NAME_MAX];
+  int64_t gripper_commands, gripper_commands_rejected;
+  he_cmdseq_t grip_cmds;       /* GRIPPER_COMMAND: the same, its own target */
 } app_t;
 
 static int extra_opt(int argc, char **argv, int i, void *user)
@@ -100,6 +103,42 @@ static void on_sim_control(const lcm_recv_buf_t *rb, const char *ch, void *user)
   handeye_sim_control_t_decode_cleanup(&m);
 }
 
+static void on_gripper_command(const lcm_recv_buf_t *rb, const char *ch, void *user)
+{
+  (void)ch;
+  app_t *app = user;
+  handeye_gripper_command_t m;
+  char why[256];
+  app->gripper_commands++;
+  int rc = he_decode_gripper_command(rb->data, rb->data_size, &m, why, sizeof why);
+  if (rc != 0) {
+    app->gripper_commands_rejected++;
+    he_warn("GRIPPER_COMMAND rejected: %s", why);
+    /* a command whose identity survived decoding hears why it was refused */
+    if (rc == HE_EINVAL && handeye_gripper_command_t_decode(rb->data, 0, (int)rb->data_size, &m) > 0) {
+      if (m.sender && m.sender[0] && m.seq > 0)
+        he_cmd_ack(app->lcm, app->ch_ack, "handeye-plant", HE_CHANNEL_GRIPPER_COMMAND, m.sender, m.seq,
+                   HANDEYE_ACK_T_RESULT_REFUSED, why);
+      handeye_gripper_command_t_decode_cleanup(&m);
+    }
+    return;
+  }
+  he_cmd_verdict_t v = he_cmdseq_accept(&app->grip_cmds, m.sender, m.seq, NULL, 0);
+  int8_t result = he_cmd_verdict_result(v);
+  bool close = m.command == HANDEYE_GRIPPER_COMMAND_T_CMD_CLOSE;
+  snprintf(why, sizeof why, "%s", he_cmd_verdict_name(v));
+  if (v == HE_CMD_APPLY && sim_world_gripper(app->w, close, why, sizeof why) != 0) {
+    app->gripper_commands_rejected++;
+    result = HANDEYE_ACK_T_RESULT_REFUSED;
+    he_warn("GRIPPER_COMMAND %s/%lld rejected: %s", m.sender, (long long)m.seq, why);
+  } else if (v == HE_CMD_APPLY) {
+    snprintf(why, sizeof why, "gripper %s", close ? "closing" : "opening");
+  }
+  he_cmd_ack(app->lcm, app->ch_ack, "handeye-plant", HE_CHANNEL_GRIPPER_COMMAND, m.sender, m.seq,
+             result, why);
+  handeye_gripper_command_t_decode_cleanup(&m);
+}
+
 /* behind real time by more than this: the world paused, resume from now (not by racing):
  * two frame periods at 20 Hz. */
 #define SIM_RESYNC_US 100000
@@ -126,6 +165,7 @@ typedef struct {
   he_heartbeat_t hb;
   int c_acc, c_rej, c_busy, c_dm, c_frames, c_ctl, c_ctlrej, c_simms, c_freezes, c_frozen;
   int c_late, c_over;
+  int c_grip, c_griprej;
 } plant_t;
 
 static int plant_channels(plant_t *p)
@@ -136,7 +176,8 @@ static int plant_channels(plant_t *p)
       he_channel_name(p->ch_state, sizeof p->ch_state, pf, HE_CHANNEL_ARM_STATE) ||
       he_channel_name(p->ch_truth, sizeof p->ch_truth, pf, HE_CHANNEL_SIM_TRUTH) ||
       he_channel_name(p->ch_img, sizeof p->ch_img, pf, HE_CHANNEL_IMAGES) ||
-      he_channel_name(p->app.ch_ack, sizeof p->app.ch_ack, pf, HE_CHANNEL_ACK)) {
+      he_channel_name(p->app.ch_ack, sizeof p->app.ch_ack, pf, HE_CHANNEL_ACK) ||
+      he_channel_name(p->app.ch_grip, sizeof p->app.ch_grip, pf, HE_CHANNEL_GRIPPER_COMMAND)) {
     he_error("configuration: [sim] channel_prefix '%s' is invalid (<= %d of [A-Za-z0-9_])", pf,
              HE_CHANNEL_PREFIX_MAX);
     return -1;
@@ -165,6 +206,8 @@ static int plant_lcm(plant_t *p, const char *url)
   he_cmdseq_init(&p->app.cmds);
   lcm_subscribe(p->lcm, p->ch_twist, on_twist, &p->app);
   lcm_subscribe(p->lcm, p->ch_ctl, on_sim_control, &p->app);
+  he_cmdseq_init(&p->app.grip_cmds);
+  lcm_subscribe(p->lcm, p->app.ch_grip, on_gripper_command, &p->app);
   return 0;
 }
 
@@ -200,6 +243,8 @@ static void plant_heartbeat_init(plant_t *p)
   p->c_frozen = he_heartbeat_counter(hb, "frozen_ms");
   p->c_late = he_heartbeat_counter(hb, "frames_late");
   p->c_over = he_heartbeat_counter(hb, "frames_over_budget");
+  p->c_grip = he_heartbeat_counter(hb, "gripper_commands");
+  p->c_griprej = he_heartbeat_counter(hb, "gripper_commands_rejected");
 }
 
 /* The oldest frame of the ring, once frame_delay newer ones were rendered. */
@@ -336,6 +381,8 @@ static void on_heartbeat(he_loop_t *l, const he_loop_fire_t *f, void *user)
   v[p->c_frozen] = he_loop_stats(l)->frozen_us / 1000;
   v[p->c_late] = p->budget.late;
   v[p->c_over] = p->budget.over;
+  v[p->c_grip] = p->app.gripper_commands;
+  v[p->c_griprej] = p->app.gripper_commands_rejected;
   p->hb.health = ctrl->state == HANDEYE_ARM_STATE_T_STATE_FROZEN ? HANDEYE_HEARTBEAT_T_HEALTH_WARN
                                                                   : HANDEYE_HEARTBEAT_T_HEALTH_OK;
   snprintf(p->hb.detail, sizeof p->hb.detail, "state %d mode %d sim %.1f s%s", ctrl->state,

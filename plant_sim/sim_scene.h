@@ -37,7 +37,8 @@ typedef struct {
 } sim_scene_t;
 
 /* Loads path ([scene] background plus one [object.NAME] section per plate; overrides
- * "scene.KEY=V" or "object.NAME.KEY=V"). Returns 0, or -1 with a message naming file, line
+ * "scene.KEY=V" or "object.NAME.KEY=V"). The sections [table] and [block.NAME] belong to
+ * sim_blocks_load and are skipped. Returns 0, or -1 with a message naming file, line
  * and key in err. */
 int sim_scene_load(sim_scene_t *s, const char *path, const char *const *overrides, int noverrides,
                    char *err, size_t errlen);

@@ -13,6 +13,8 @@
 struct sim_world {
   sim_config_t cfg;
   sim_scene_t scene;
+  sim_blocks_scene_t bscene;    /* the scene's [table] and [block.NAME] sections */
+  sim_blocks_t *blocks;         /* NULL: no blocks and no gripper (nothing to step) */
   sim_camera_t cam[2];
   sim_arm_t *arm;
   sim_ctrl_t ctrl;
@@ -28,7 +30,32 @@ struct sim_world {
   char *pname_ptr[MAX_PTS], *lname_ptr[MAX_PTS];
   double pts[MAX_PTS][3], ld[MAX_PTS][3], lv[MAX_PTS][3];
   double *pts_ptr[MAX_PTS], *ld_ptr[MAX_PTS], *lv_ptr[MAX_PTS];
+  char *bname_ptr[SIM_MAX_BLOCKS];
+  double bp[SIM_MAX_BLOCKS][3], bq[SIM_MAX_BLOCKS][4];
+  double *bp_ptr[SIM_MAX_BLOCKS], *bq_ptr[SIM_MAX_BLOCKS];
 };
+
+/* The blocks of the scene file and the gripper of [sim] gripper, in the arm's world, the palm
+ * at the true tool pose. Neither: nothing is built. */
+static int world_blocks(sim_world_t *w, char *err, size_t errlen)
+{
+  if (sim_blocks_load(&w->bscene, w->cfg.scene_path, err, errlen) != 0) return -1;
+  bool grip = w->cfg.gripper == SIM_GRIPPER_PARALLEL;
+  if (w->bscene.nblocks == 0 && !grip) return 0;
+  sim_tf_t T_WT;
+  sim_arm_true_tool(w->arm, &T_WT, NULL, NULL);
+  w->blocks = sim_blocks_create(sim_arm_world(w->arm), &w->bscene, grip ? &w->cfg.grip : NULL, &T_WT);
+  if (!w->blocks) {
+    snprintf(err, errlen, "%s: invalid blocks or [gripper] parameters (see the log)", w->cfg.scene_path);
+    return -1;
+  }
+  for (int i = 0; i < SIM_MAX_BLOCKS; i++) {
+    w->bname_ptr[i] = w->bscene.block[i].name;
+    w->bp_ptr[i] = w->bp[i];
+    w->bq_ptr[i] = w->bq[i];
+  }
+  return 0;
+}
 
 sim_world_t *sim_world_create(const char *config_path, const char *const *overrides,
                               int noverrides, char *err, size_t errlen)
@@ -49,6 +76,7 @@ sim_world_t *sim_world_create(const char *config_path, const char *const *overri
     goto fail;
   }
   sim_arm_set_backlash(w->arm, w->cfg.backlash_deg * M_PI / 180);
+  if (world_blocks(w, err, errlen) != 0) goto fail;
   sim_ctrl_init(&w->ctrl, &w->cfg.ctrl, sim_arm_params(w->arm));
   w->substeps = w->cfg.physics_hz / (int)w->cfg.ctrl.rate_hz;
   int npx = w->cam[0].cfg.width * w->cam[0].cfg.height, n1 = w->cam[1].cfg.width * w->cam[1].cfg.height;
@@ -80,6 +108,7 @@ fail:
 void sim_world_destroy(sim_world_t *w)
 {
   if (!w) return;
+  sim_blocks_destroy(w->blocks);   /* its bodies live in the arm's world */
   sim_arm_destroy(w->arm);
   free(w->work);
   free(w);
@@ -96,6 +125,22 @@ int64_t sim_world_utime(const sim_world_t *w) { return w->start_utime + w->t_us;
 void sim_world_set_start_utime(sim_world_t *w, int64_t utime) { w->start_utime = utime; }
 int64_t sim_world_control_period_us(const sim_world_t *w) { return (int64_t)(1e6 / w->cfg.ctrl.rate_hz + 0.5); }
 
+/* One ODE step of the arm's world; the blocks and the gripper move in it, the palm following
+ * the arm's true tool pose. */
+static void physics_step(sim_world_t *w, double dt)
+{
+  if (!w->blocks) {
+    sim_arm_step(w->arm, dt);
+    return;
+  }
+  sim_tf_t T_WT;
+  sim_arm_true_tool(w->arm, &T_WT, NULL, NULL);
+  sim_blocks_palm(w->blocks, &T_WT);
+  sim_blocks_prepare(w->blocks, dt);
+  sim_arm_step(w->arm, dt);
+  sim_blocks_finish(w->blocks);
+}
+
 void sim_world_advance(sim_world_t *w)
 {
   if (sim_arm_frozen(w->arm) && w->freeze_until_us > 0 && w->t_us >= w->freeze_until_us) {
@@ -107,9 +152,22 @@ void sim_world_advance(sim_world_t *w)
   sim_ctrl_update(&w->ctrl, w->t_us, m, sim_arm_frozen(w->arm), qd);
   sim_arm_command(w->arm, qd);
   double dt = 1.0 / w->cfg.physics_hz;
-  for (int i = 0; i < w->substeps; i++) sim_arm_step(w->arm, dt);
+  for (int i = 0; i < w->substeps; i++) physics_step(w, dt);
   w->t_us += sim_world_control_period_us(w);
 }
+
+int sim_world_gripper(sim_world_t *w, bool close, char *why, size_t whylen)
+{
+  if (w->cfg.gripper != SIM_GRIPPER_PARALLEL) {
+    snprintf(why, whylen, "the tool has no gripper ([sim] gripper = none)");
+    return -1;
+  }
+  sim_blocks_grip(w->blocks, close);
+  he_info("gripper %s", close ? "closing" : "opening");
+  return 0;
+}
+
+const sim_blocks_t *sim_world_blocks(const sim_world_t *w) { return w->blocks; }
 
 int sim_world_twist(sim_world_t *w, const handeye_twist_t *t, char *why, size_t whylen)
 {
@@ -278,6 +336,36 @@ void sim_world_arm_state(sim_world_t *w, handeye_arm_state_t *m, int64_t seq)
   m->last_twist_utime = c->last_twist_utime;
   m->twists_accepted = c->accepted;
   m->twists_rejected = c->rejected;
+  sim_gripper_state_t g;
+  sim_blocks_gripper(w->blocks, &g, NULL);
+  m->gripper_present = w->cfg.gripper == SIM_GRIPPER_PARALLEL;
+  m->gripper_width_mm = g.width_mm;
+  m->gripper_close_cmd = g.close_cmd;
+  m->gripper_closed = g.closed;
+  m->gripper_holding = g.holding;
+}
+
+/* The blocks' and the gripper's part of SIM_TRUTH. */
+static void truth_blocks(sim_world_t *w, handeye_sim_truth_t *m)
+{
+  m->nblocks = sim_blocks_count(w->blocks);
+  for (int i = 0; i < m->nblocks; i++) {
+    sim_tf_t T;
+    sim_blocks_pose(w->blocks, i, &T, NULL, NULL);
+    memcpy(w->bp[i], T.p, sizeof T.p);
+    he_R_to_quat(w->bq[i], T.R);
+  }
+  m->block_names = w->bname_ptr;
+  m->block_p_mm = w->bp_ptr;
+  m->block_q = w->bq_ptr;
+  sim_gripper_state_t g;
+  sim_tf_t T_WG;
+  sim_blocks_gripper(w->blocks, &g, &T_WG);
+  m->gripper_present = w->cfg.gripper == SIM_GRIPPER_PARALLEL;
+  memcpy(m->gripper_p_mm, T_WG.p, sizeof T_WG.p);
+  he_R_to_quat(m->gripper_q, T_WG.R);
+  m->gripper_width_mm = g.width_mm;
+  m->gripper_holding = g.holding;
 }
 
 void sim_world_truth(sim_world_t *w, handeye_sim_truth_t *m, int64_t seq, int64_t image_seq)
@@ -306,6 +394,7 @@ void sim_world_truth(sim_world_t *w, handeye_sim_truth_t *m, int64_t seq, int64_
     m->cam_cx_px[i] = c->cfg.cx_px;
     m->cam_cy_px[i] = c->cfg.cy_px;
   }
+  truth_blocks(w, m);
 }
 
 int sim_world_render(sim_world_t *w, int i, uint8_t *img)

@@ -1,5 +1,6 @@
 /* sim_world.h — the whole simulated world of handeye-plant: the arm with its controller, the
- * scene, the two true cameras, on one simulation clock. Used by sim_main.c (which adds LCM and
+ * scene (its plates, and its blocks on a table as ODE bodies in the arm's world), the gripper
+ * ([sim] gripper), the two true cameras, on one simulation clock. Used by sim_main.c (which adds LCM and
  * timing) and, in-process, by the tests and the benchmark.
  *
  * Time: sim_world_time_us() counts simulated microseconds from 0; message utimes are
@@ -16,6 +17,7 @@
 #include "lcmtypes/handeye_sim_truth_t.h"
 #include "lcmtypes/handeye_twist_t.h"
 #include "sim_arm.h"
+#include "sim_blocks.h"
 #include "sim_camera.h"
 #include "sim_config.h"
 #include "sim_ctrl.h"
@@ -48,6 +50,13 @@ void sim_world_advance(sim_world_t *w);
 int sim_world_twist(sim_world_t *w, const handeye_twist_t *t, char *why, size_t whylen);
 /* A SIM_CONTROL request. Returns 0, or -1 with a reason (invalid request; nothing changed). */
 int sim_world_sim_control(sim_world_t *w, const handeye_sim_control_t *m, char *why, size_t whylen);
+
+/* A gripper command: close (true) or open. Returns 0, or -1 with a reason when the tool has no
+ * gripper (nothing changed). */
+int sim_world_gripper(sim_world_t *w, bool close, char *why, size_t whylen);
+/* The blocks and the gripper (NULL when the scene has no blocks and the tool no gripper; the
+ * sim_blocks queries take NULL as an empty set). Owned by the world. */
+const sim_blocks_t *sim_world_blocks(const sim_world_t *w);
 
 /* Tool pose from the encoders (what the arm reports) and from the ODE bodies (the truth). */
 void sim_world_tool_reported(sim_world_t *w, sim_tf_t *T_WT);

@@ -399,6 +399,12 @@ int he_validate_arm_state(const handeye_arm_state_t *m, char *why, size_t whylen
   TRY(chk_nonneg(&w, "arm_state_t.last_twist_utime", m->last_twist_utime));
   TRY(chk_nonneg(&w, "arm_state_t.twists_accepted", m->twists_accepted));
   TRY(chk_nonneg(&w, "arm_state_t.twists_rejected", m->twists_rejected));
+  TRY(chk_bool(&w, "arm_state_t.gripper_present", m->gripper_present));
+  TRY(chk_bool(&w, "arm_state_t.gripper_close_cmd", m->gripper_close_cmd));
+  TRY(chk_bool(&w, "arm_state_t.gripper_closed", m->gripper_closed));
+  TRY(chk_finite(&w, "arm_state_t.gripper_width_mm", m->gripper_width_mm));
+  TRY(chk_nonneg_d(&w, "arm_state_t.gripper_width_mm", m->gripper_width_mm));
+  TRY(chk_range(&w, "arm_state_t.gripper_holding", m->gripper_holding, -1, HANDEYE_SIM_TRUTH_T_MAX_BLOCKS - 1));
   return 0;
 }
 
@@ -485,6 +491,27 @@ int he_validate_heartbeat(const handeye_heartbeat_t *m, char *why, size_t whylen
   return 0;
 }
 
+/* The blocks and the gripper of a sim_truth_t. */
+static int chk_sim_truth_blocks(why_t *w, const handeye_sim_truth_t *m)
+{
+  TRY(chk_counts(w, "sim_truth_t.nblocks", m->nblocks, HANDEYE_SIM_TRUTH_T_MAX_BLOCKS, (const void *[]){m->block_names, m->block_p_mm, m->block_q}, 3));
+  TRY(chk_names(w, "sim_truth_t.block_names", m->block_names, m->nblocks));
+  TRY(chk_coord_rows(w, "sim_truth_t.block_p_mm", m->block_p_mm, m->nblocks));
+  for (int i = 0; i < m->nblocks; i++) {
+    TRY(chk_finite_row(w, "sim_truth_t.block_q", i, m->block_q[i], 4));
+    TRY(chk_unit_row(w, "sim_truth_t.block_q", i, m->block_q[i], 4));
+  }
+  TRY(chk_bool(w, "sim_truth_t.gripper_present", m->gripper_present));
+  TRY(chk_finite_arr(w, "sim_truth_t.gripper_p_mm", m->gripper_p_mm, 3));
+  TRY(chk_finite_arr(w, "sim_truth_t.gripper_q", m->gripper_q, 4));
+  TRY(chk_abs_max(w, "sim_truth_t.gripper_p_mm", m->gripper_p_mm, 3, HE_COORD_MAX_MM, "mm"));
+  TRY(chk_finite(w, "sim_truth_t.gripper_width_mm", m->gripper_width_mm));
+  TRY(chk_nonneg_d(w, "sim_truth_t.gripper_width_mm", m->gripper_width_mm));
+  if (!m->gripper_present) return 0;   /* the rest describes a gripper */
+  TRY(chk_unit_quat(w, "sim_truth_t.gripper_q", m->gripper_q));
+  return chk_range(w, "sim_truth_t.gripper_holding", m->gripper_holding, -1, (long long)m->nblocks - 1);
+}
+
 int he_validate_sim_truth(const handeye_sim_truth_t *m, char *why, size_t whylen)
 {
   OPEN_STAMPED("sim_truth_t");
@@ -520,7 +547,7 @@ int he_validate_sim_truth(const handeye_sim_truth_t *m, char *why, size_t whylen
     if (!(m->cam_fy_px[c] > 0))
       return fail(&w, HE_EINVAL, "sim_truth_t.cam_fy_px[%d] = %g must be > 0", c, m->cam_fy_px[c]);
   }
-  return 0;
+  return chk_sim_truth_blocks(&w, m);
 }
 
 int he_validate_sim_control(const handeye_sim_control_t *m, char *why, size_t whylen)
@@ -578,6 +605,13 @@ int he_validate_tracker_command(const handeye_tracker_command_t *m, char *why, s
   TRY(chk_finite(&w, "tracker_command_t.d1", m->d1));
   TRY(chk_finite(&w, "tracker_command_t.d2", m->d2));
   return 0;
+}
+
+int he_validate_gripper_command(const handeye_gripper_command_t *m, char *why, size_t whylen)
+{
+  OPEN_COMMAND("gripper_command_t");
+  return chk_range(&w, "gripper_command_t.command", m->command, HANDEYE_GRIPPER_COMMAND_T_CMD_OPEN,
+                   HANDEYE_GRIPPER_COMMAND_T_CMD_CLOSE);
 }
 
 int he_validate_ack(const handeye_ack_t *m, char *why, size_t whylen)
@@ -788,6 +822,7 @@ static void scan_arm_state(wire_t *c)
   int32_t n = w_count(c, "njoints", HANDEYE_ARM_STATE_T_MAX_JOINTS, 2 * F64);
   w_skip(c, (size_t)n * 2 * F64, "q_rad/qd_radps");
   w_skip(c, 13 * F64 + 3 * I8 + 3 * I64, "tool_p_mm..twists_rejected");
+  w_skip(c, I8 + F64 + 2 * I8 + I32, "gripper_present..gripper_holding");
 }
 
 static void scan_skill_request(wire_t *c)
@@ -835,6 +870,8 @@ static void scan_sim_truth(wire_t *c)
   w_named_rows(c, "npoints", HANDEYE_SIM_TRUTH_T_MAX_POINTS, "point_names[%d]", 3 * F64, "points_mm");
   w_named_rows(c, "nlines", HANDEYE_SIM_TRUTH_T_MAX_LINES, "line_names[%d]", 6 * F64, "line_d_mm/line_v");
   w_skip(c, (6 + 8 + 8) * F64, "cam_c_mm..cam_cy_px");
+  w_named_rows(c, "nblocks", HANDEYE_SIM_TRUTH_T_MAX_BLOCKS, "block_names[%d]", 7 * F64, "block_p_mm/block_q");
+  w_skip(c, I8 + 8 * F64 + I32, "gripper_present..gripper_holding");
 }
 
 static void scan_sim_control(wire_t *c)
@@ -853,6 +890,14 @@ static void scan_tracker_command(wire_t *c)
   w_skip(c, I64 + I32 + I8, "seq/id/command");
   w_string(c, "name", HE_NAME_MAX);
   w_skip(c, I8 + 8 * F64, "camera..d2");
+}
+
+static void scan_gripper_command(wire_t *c)
+{
+  w_hash(c, __handeye_gripper_command_t_get_hash());
+  w_skip(c, I64, "utime");
+  w_string(c, "sender", HE_NAME_MAX);
+  w_skip(c, I64 + I32 + I8, "seq/id/command");
 }
 
 static void scan_ack(wire_t *c)
@@ -911,6 +956,7 @@ HE_DEFINE_DECODE(heartbeat, heartbeat_t)
 HE_DEFINE_DECODE(sim_truth, sim_truth_t)
 HE_DEFINE_DECODE(sim_control, sim_control_t)
 HE_DEFINE_DECODE(tracker_command, tracker_command_t)
+HE_DEFINE_DECODE(gripper_command, gripper_command_t)
 HE_DEFINE_DECODE(ack, ack_t)
 
 int he_view_stereo_image(const void *buf, size_t len, handeye_stereo_image_t *out, char *why, size_t whylen)

@@ -33,6 +33,7 @@ DECODER(sim_truth, sim_truth_t)
 DECODER(sim_control, sim_control_t)
 DECODER(tracker_command, tracker_command_t)
 DECODER(ack, ack_t)
+DECODER(gripper_command, gripper_command_t)
 
 static struct {
   const char *channel;
@@ -44,7 +45,7 @@ static struct {
     {HE_CHANNEL_SKILL, dec_skill_request, 0},     {HE_CHANNEL_STATUS, dec_status, 0},
     {HE_CHANNEL_HEARTBEAT, dec_heartbeat, 0},     {HE_CHANNEL_SIM_TRUTH, dec_sim_truth, 0},
     {HE_CHANNEL_SIM_CONTROL, dec_sim_control, 0}, {HE_CHANNEL_TRACKER_COMMAND, dec_tracker_command, 0},
-    {HE_CHANNEL_ACK, dec_ack, 0},
+    {HE_CHANNEL_ACK, dec_ack, 0},                 {HE_CHANNEL_GRIPPER_COMMAND, dec_gripper_command, 0},
 };
 #define NCH ((int)(sizeof chans / sizeof chans[0]))
 static int g_bad;

@@ -40,10 +40,11 @@ typedef union {
   handeye_sim_control_t sim_control;
   handeye_tracker_command_t tracker_command;
   handeye_ack_t ack;
+  handeye_gripper_command_t gripper_command;
 } any_t;
 
 enum { T_STEREO, T_FEATURES, T_TWIST, T_ARM, T_SKILL, T_STATUS, T_HEARTBEAT, T_TRUTH, T_SIMCTL, T_TRKCMD,
-       T_ACK, NTYPES };
+       T_ACK, T_GRIPCMD, NTYPES };
 
 /* Backing storage of the variable parts (rebuilt by every make_*). */
 static uint8_t img_data[2][10 * 6];
@@ -314,7 +315,29 @@ static void make_truth_n(any_t *a, int np, int nl)
   }
 }
 
-static void make_truth(any_t *a) { make_truth_n(a, 4, 2); }
+static char *tr_bnames[1] = {"a"};
+static double tr_bp_rows[1][3], tr_bq_rows[1][4];
+static double *tr_bp[1] = {tr_bp_rows[0]}, *tr_bq[1] = {tr_bq_rows[0]};
+
+/* One block, held by a gripper. */
+static void make_truth(any_t *a)
+{
+  make_truth_n(a, 4, 2);
+  handeye_sim_truth_t *m = &a->sim_truth;
+  m->nblocks = 1;
+  m->block_names = tr_bnames;
+  m->block_p_mm = tr_bp;
+  m->block_q = tr_bq;
+  static const double p[3] = {330, -100, 40}, q[4] = {0.9961947, 0, 0, 0.0871557};   /* 10 deg yaw */
+  memcpy(tr_bp_rows[0], p, sizeof p);
+  memcpy(tr_bq_rows[0], q, sizeof q);
+  m->gripper_present = 1;
+  m->gripper_p_mm[0] = 330;
+  m->gripper_p_mm[2] = 50;
+  m->gripper_q[0] = 1;
+  m->gripper_width_mm = 39.8;
+  m->gripper_holding = 0;
+}
 
 static void make_simctl(any_t *a)
 {
@@ -348,6 +371,17 @@ static void make_trkcmd(any_t *a)
   m->y_px[0] = 200;
   m->angle_rad[0] = 0;
   m->angle_rad[1] = 1.5708;
+}
+
+static void make_gripcmd(any_t *a)
+{
+  handeye_gripper_command_t *m = &a->gripper_command;
+  memset(m, 0, sizeof *m);
+  m->utime = 1700000000000000;
+  m->sender = "handeye-gripper:4:ab";
+  m->seq = 2;
+  m->id = 1;
+  m->command = HANDEYE_GRIPPER_COMMAND_T_CMD_CLOSE;
 }
 
 static void make_ack(any_t *a)
@@ -395,13 +429,14 @@ OPS(sim_truth, sim_truth_t, sim_truth)
 OPS(sim_control, sim_control_t, sim_control)
 OPS(tracker_command, tracker_command_t, tracker_command)
 OPS(ack, ack_t, ack)
+OPS(gripper_command, gripper_command_t, gripper_command)
 
 #define T(nm, mk) {#nm "_t", mk, enc_##nm, sz_##nm, dec_##nm, val_##nm, cln_##nm}
 static const type_ops_t types[NTYPES] = {
     T(stereo_image, make_stereo), T(features, make_features), T(twist, make_twist),
     T(arm_state, make_arm),       T(skill_request, make_skill), T(status, make_status),
     T(heartbeat, make_heartbeat), T(sim_truth, make_truth),    T(sim_control, make_simctl),
-    T(tracker_command, make_trkcmd), T(ack, make_ack)};
+    T(tracker_command, make_trkcmd), T(ack, make_ack), T(gripper_command, make_gripcmd)};
 
 /* Encodes *m into a fresh malloc'd buffer of exactly its size. */
 static uint8_t *encode(int t, const any_t *m, size_t *len)
@@ -626,6 +661,9 @@ static int length_fields(int t, const any_t *a, lenfield_t *f)
   case T_SIMCTL:
     f[n++] = (lenfield_t){"sender", 16, (uint32_t)strlen(a->sim_control.sender) + 1, 1};
     break;
+  case T_GRIPCMD:
+    f[n++] = (lenfield_t){"sender", 16, (uint32_t)strlen(a->gripper_command.sender) + 1, 1};
+    break;
   case T_ACK: {
     const handeye_ack_t *m = &a->ack;
     f[n++] = (lenfield_t){"process", 16, (uint32_t)strlen(m->process) + 1, 1};
@@ -751,6 +789,12 @@ DSET(d_tr_cy, a->sim_truth.cam_cy_px[0])
 DSET(d_sc_dp, a->sim_control.dp_mm[2])
 DSET(d_sc_dr, a->sim_control.drot_rad[0])
 DSET(d_sc_val, a->sim_control.value)
+DSET(d_tr_bp, a->sim_truth.block_p_mm[0][1])
+DSET(d_tr_bq, a->sim_truth.block_q[0][3])
+DSET(d_tr_gp, a->sim_truth.gripper_p_mm[2])
+DSET(d_tr_gq, a->sim_truth.gripper_q[0])
+DSET(d_tr_gw, a->sim_truth.gripper_width_mm)
+DSET(d_arm_gw, a->arm_state.gripper_width_mm)
 DSET(d_tc_x, a->tracker_command.x_px[1])
 DSET(d_tc_y, a->tracker_command.y_px[0])
 DSET(d_tc_a, a->tracker_command.angle_rad[1])
@@ -804,6 +848,12 @@ static const dfield_t dfields[] = {
     {T_TRUTH, "sim_truth_t.cam_fy_px[0]", d_tr_fy},
     {T_TRUTH, "sim_truth_t.cam_cx_px[1]", d_tr_cx},
     {T_TRUTH, "sim_truth_t.cam_cy_px[0]", d_tr_cy},
+    {T_TRUTH, "sim_truth_t.block_p_mm[0][1]", d_tr_bp},
+    {T_TRUTH, "sim_truth_t.block_q[0][3]", d_tr_bq},
+    {T_TRUTH, "sim_truth_t.gripper_p_mm[2]", d_tr_gp},
+    {T_TRUTH, "sim_truth_t.gripper_q[0]", d_tr_gq},
+    {T_TRUTH, "sim_truth_t.gripper_width_mm", d_tr_gw},
+    {T_ARM, "arm_state_t.gripper_width_mm", d_arm_gw},
     {T_SIMCTL, "sim_control_t.dp_mm[2]", d_sc_dp},
     {T_SIMCTL, "sim_control_t.drot_rad[0]", d_sc_dr},
     {T_SIMCTL, "sim_control_t.value", d_sc_val},
@@ -845,7 +895,7 @@ START_TEST(test_validate__every_double_type_is_covered)
   for (int t = 0; t < NTYPES; t++) {
     int n = 0;
     for (int i = 0; i < NDFIELDS; i++) n += dfields[i].type == t;
-    if (t == T_STEREO || t == T_HEARTBEAT || t == T_ACK) ck_assert_int_eq(n, 0);
+    if (t == T_STEREO || t == T_HEARTBEAT || t == T_ACK || t == T_GRIPCMD) ck_assert_int_eq(n, 0);
     else ck_assert_msg(n > 0, "%s has no NaN case", types[t].name);
   }
 }
@@ -883,6 +933,12 @@ ESET(e_sc_cam, a->sim_control.camera)
 ESET(e_tc_cmd, a->tracker_command.command)
 ESET(e_tc_cam, a->tracker_command.camera)
 ESET(e_ack_result, a->ack.result)
+ESET(e_gc_cmd, a->gripper_command.command)
+ESET(e_arm_gpres, a->arm_state.gripper_present)
+ESET(e_arm_gclosed, a->arm_state.gripper_closed)
+ESET(e_tr_gpres, a->sim_truth.gripper_present)
+static void e_arm_ghold(any_t *a, int v) { a->arm_state.gripper_holding = v; }
+static void e_tr_ghold(any_t *a, int v) { a->sim_truth.gripper_holding = v; }
 static void e_st_fault(any_t *a, int v) { a->status.fault = (int16_t)v; }
 static void e_tr_iseq(any_t *a, int v) { a->sim_truth.image_seq = v; }
 
@@ -919,6 +975,15 @@ static const efield_t efields[] = {
     {T_TRKCMD, "tracker_command_t.camera", e_tc_cam, 2},
     {T_ACK, "ack_t.result", e_ack_result, 4},
     {T_ACK, "ack_t.result", e_ack_result, -1},
+    {T_GRIPCMD, "gripper_command_t.command", e_gc_cmd, 0},
+    {T_GRIPCMD, "gripper_command_t.command", e_gc_cmd, 3},
+    {T_ARM, "arm_state_t.gripper_present", e_arm_gpres, 2},
+    {T_ARM, "arm_state_t.gripper_closed", e_arm_gclosed, 3},
+    {T_ARM, "arm_state_t.gripper_holding", e_arm_ghold, -2},
+    {T_ARM, "arm_state_t.gripper_holding", e_arm_ghold, 8},
+    {T_TRUTH, "sim_truth_t.gripper_present", e_tr_gpres, 2},
+    {T_TRUTH, "sim_truth_t.gripper_holding", e_tr_ghold, 1},
+    {T_TRUTH, "sim_truth_t.gripper_holding", e_tr_ghold, -2},
 };
 #define NEFIELDS ((int)(sizeof efields / sizeof efields[0]))
 
@@ -1100,6 +1165,11 @@ static void mu_sk_nosender(any_t *a) { a->skill_request.sender = empty; }
 static void mu_sk_seq0(any_t *a) { a->skill_request.seq = 0; }
 static void mu_sk_turn(any_t *a) { a->skill_request.move_rot_rad[1] = 7; }
 static void mu_sc_seq(any_t *a) { a->sim_control.seq = -4; }
+static void mu_gc_seq(any_t *a) { a->gripper_command.seq = 0; }
+static void mu_gc_nosender(any_t *a) { a->gripper_command.sender = ""; }
+static void mu_tr_bq(any_t *a) { a->sim_truth.block_q[0][0] = 0.5; }
+static void mu_tr_gq(any_t *a) { a->sim_truth.gripper_q[0] = 0.5; }
+static void mu_tr_gw(any_t *a) { a->sim_truth.gripper_width_mm = -1; }
 static void mu_tc_sender(any_t *a) { a->tracker_command.sender = sp_name; }
 static void mu_ft_cmd(any_t *a) { a->features.features[0].cmd_seq = 5; }
 static void mu_ack_seq(any_t *a) { a->ack.seq = 0; }
@@ -1154,6 +1224,11 @@ static const smut_t smuts[] = {
     {T_SKILL, mu_sk_seq0, "skill_request_t.seq = 0 must be > 0", 1},
     {T_SKILL, mu_sk_turn, "skill_request_t.move_rot_rad[1] = 7 exceeds", 1},
     {T_SIMCTL, mu_sc_seq, "sim_control_t.seq = -4 must be > 0", 1},
+    {T_GRIPCMD, mu_gc_seq, "gripper_command_t.seq = 0 must be > 0", 1},
+    {T_GRIPCMD, mu_gc_nosender, "gripper_command_t.sender is empty", 1},
+    {T_TRUTH, mu_tr_bq, "sim_truth_t.block_q[0] is not a unit", 1},
+    {T_TRUTH, mu_tr_gq, "sim_truth_t.gripper_q is not a unit quaternion", 1},
+    {T_TRUTH, mu_tr_gw, "sim_truth_t.gripper_width_mm = -1 is negative", 1},
     {T_TRKCMD, mu_tc_sender, "tracker_command_t.sender has a space or non-printable char (0x20) at 4", 1},
     {T_FEATURES, mu_ft_cmd, "features_t.features[0].cmd_seq = 5 with cmd_sender \"\" (both or neither)", 1},
     {T_ACK, mu_ack_seq, "ack_t.seq = 0 must be > 0", 1},

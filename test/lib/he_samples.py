@@ -105,6 +105,11 @@ def samples(prefix=""):
     m.x_px, m.y_px, m.angle_rad = [300.0, 0.0], [200.0, 0.0], [0.0, 1.5708]
     out.append((ch["TRACKER_COMMAND"], m))
 
+    m = handeye.gripper_command_t()
+    m.utime, m.id, m.sender, m.seq = now, 1, "he_samples", 4
+    m.command = handeye.gripper_command_t.CMD_CLOSE
+    out.append((ch["GRIPPER_COMMAND"], m))
+
     m = handeye.ack_t()
     m.utime, m.process, m.channel = now, "he_samples", channels()["TRACKER_COMMAND"]
     m.sender, m.seq, m.result, m.message = "he_samples", 3, handeye.ack_t.RESULT_APPLIED, "ok"

@@ -29,7 +29,7 @@
  * |v| <= HE_TWIST_MAX_V_MMPS, |w| <= HE_TWIST_MAX_W_RADPS, MODE_STATIC has granularity_s in
  * (0, 10]; images: camera == index, 1 <= width, height <= HE_IMAGE_MAX_DIM, stride >= width,
  * size == stride * height, FORMAT_GRAY8; ids > 0 where the .lcm says so; commands
- * (skill_request_t, tracker_command_t, sim_control_t) and ack_t: a non-empty sender (a name) and
+ * (skill_request_t, tracker_command_t, sim_control_t, gripper_command_t) and ack_t: a non-empty sender (a name) and
  * seq > 0. All functions are
  * reentrant; he_validate_<type>() allocates nothing. */
 #ifndef HE_VALIDATE_H
@@ -39,6 +39,7 @@
 #include "lcmtypes/handeye_ack_t.h"
 #include "lcmtypes/handeye_arm_state_t.h"
 #include "lcmtypes/handeye_features_t.h"
+#include "lcmtypes/handeye_gripper_command_t.h"
 #include "lcmtypes/handeye_heartbeat_t.h"
 #include "lcmtypes/handeye_sim_control_t.h"
 #include "lcmtypes/handeye_sim_truth_t.h"
@@ -72,6 +73,7 @@ int he_validate_heartbeat(const handeye_heartbeat_t *m, char *why, size_t whylen
 int he_validate_sim_truth(const handeye_sim_truth_t *m, char *why, size_t whylen);
 int he_validate_sim_control(const handeye_sim_control_t *m, char *why, size_t whylen);
 int he_validate_tracker_command(const handeye_tracker_command_t *m, char *why, size_t whylen);
+int he_validate_gripper_command(const handeye_gripper_command_t *m, char *why, size_t whylen);
 int he_validate_ack(const handeye_ack_t *m, char *why, size_t whylen);
 
 int he_decode_stereo_image(const void *buf, size_t len, handeye_stereo_image_t *out, char *why, size_t whylen);
@@ -84,6 +86,8 @@ int he_decode_heartbeat(const void *buf, size_t len, handeye_heartbeat_t *out, c
 int he_decode_sim_truth(const void *buf, size_t len, handeye_sim_truth_t *out, char *why, size_t whylen);
 int he_decode_sim_control(const void *buf, size_t len, handeye_sim_control_t *out, char *why, size_t whylen);
 int he_decode_tracker_command(const void *buf, size_t len, handeye_tracker_command_t *out, char *why, size_t whylen);
+int he_decode_gripper_command(const void *buf, size_t len, handeye_gripper_command_t *out, char *why,
+                              size_t whylen);
 int he_decode_ack(const void *buf, size_t len, handeye_ack_t *out, char *why, size_t whylen);
 
 /* Decodes a stereo_image_t payload in place, without copying the pixels: the walk of
