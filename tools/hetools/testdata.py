@@ -35,8 +35,10 @@ DAEMON_CHANNELS = "HANDEYE_(FEATURES|ARM_STATE|SKILL|TWIST|STATUS|TRACKER_COMMAN
 TRACKER_CHANNELS = "HANDEYE_(TRACKER_COMMAND|IMAGES|FEATURES)"
 # the recorded daemon's settings beyond config/handeyed.ini: a replay must use the same ones.
 # A wider staleness bound than the default 3 frames, so that a frame delayed on a loaded
-# machine does not fault the recorded skill.
-DAEMON_SET = ["safety.feature_stale_frames=6"]
+# machine does not fault the recorded skill. Cycles on the timer: the replay runs a cycle at
+# each recorded STATUS on the inputs lcm-logger stamped before it, and a cycle triggered by a
+# frame (trigger = frame) often runs before the logger has stamped that frame's FEATURES.
+DAEMON_SET = ["safety.feature_stale_frames=6", "control.trigger=timer"]
 
 
 def log(text):
