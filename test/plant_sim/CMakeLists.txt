@@ -3,3 +3,4 @@ handeye_check_test(NAME test_plant_lcm SOURCES test_plant_lcm.c LIBS hecommon ha
   LABELS integration TIMEOUT 120)
 add_dependencies(test_plant_lcm handeye-plant)
 handeye_check_test(NAME test_blocks SOURCES test_blocks.c LIBS handeye_plant TIMEOUT 120)
+handeye_py_test(test_plant_gripper_tool "integration" 60)

@@ -20,6 +20,7 @@ COMMANDS = {
     "clear": ("hetools.req.clear", "clear the daemon's latched fault"),
     "run": ("hetools.run", "run a task file and follow it to DONE"),
     "perturb": ("hetools.perturb", "move/rotate a simulated camera, occlude, noise, freeze"),
+    "gripper": ("hetools.gripper", "open or close the tool's gripper (the plant's, when it has one)"),
     "record": ("hetools.record", "record the bus to an LCM log (lcm-logger)"),
     "record-video": ("hetools.record_video", "record the cameras: PNG folders + frames.txt (source = video)"),
     "play": ("hetools.play", "replay an LCM log onto the bus (lcm-logplayer)"),
