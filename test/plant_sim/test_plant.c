@@ -1,11 +1,13 @@
 /* Unit tests of plant_sim (in-process, no LCM): arm kinematics against ODE, the resolved-rate
  * controller, the dead-man and validation, the scene, the rendered images against the true
- * camera projection, and the frame budget's decision. The default configuration (config/plant.ini) is used, with image noise 0. */
+ * camera projection, the blocks and the gripper in the arm's world, and the frame budget's
+ * decision. The default configuration (config/plant.ini) is used, with image noise 0. */
 #include "check_main.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "he/log.h"
 #include "he/validate.h"
@@ -834,6 +836,99 @@ START_TEST(test_scene__other_scene_as_data)
 }
 END_TEST
 
+/* ---------------- blocks and gripper ---------------- */
+
+/* The shipped scene and lab: nothing of the blocks' module is built, nothing reported. */
+START_TEST(test_world__no_blocks_no_gripper_by_default)
+{
+  sim_world_t *w = make_world(NULL, 0);
+  ck_assert_ptr_null(sim_world_blocks(w));
+  handeye_sim_truth_t m;
+  sim_world_truth(w, &m, 0, -1);
+  ck_assert_int_eq(m.nblocks, 0);
+  ck_assert(!m.gripper_present);
+  ck_assert_int_eq(m.gripper_holding, -1);
+  char why[256];
+  ck_assert_int_eq(he_validate_sim_truth(&m, why, sizeof why), 0);
+  handeye_arm_state_t a;
+  sim_world_arm_state(w, &a, 0);
+  ck_assert(!a.gripper_present);
+  ck_assert_int_eq(a.gripper_holding, -1);
+  ck_assert_double_eq(a.gripper_width_mm, 0);
+  ck_assert_int_eq(he_validate_arm_state(&a, why, sizeof why), 0);
+  ck_assert_int_eq(sim_world_gripper(w, true, why, sizeof why), -1);
+  ck_assert_msg(strstr(why, "no gripper"), "%s", why);
+  sim_world_destroy(w);
+}
+END_TEST
+
+/* The same twists move the arm exactly the same with and without the blocks and the gripper in
+ * its world (they are bodies of their own: the arm never touches them here), and the palm
+ * follows the true tool pose within one physics step. */
+START_TEST(test_world__blocks_and_gripper_leave_the_arm_alone)
+{
+  const char *ov[] = {"sim.scene=config/scenes/tower.ini", "sim.gripper=parallel"};
+  sim_world_t *w0 = make_world(NULL, 0), *w1 = make_world(ov, 2);
+  ck_assert_ptr_nonnull(sim_world_blocks(w1));
+  double v[3] = {-20, -40, -60}, om[3] = {0, 0, 0.2};
+  handeye_twist_t t = twist(HANDEYE_TWIST_T_MODE_DYNAMIC, v, om, NULL, 0);
+  run(w0, 1.0, &t);
+  run(w1, 1.0, &t);
+  sim_tf_t A, B;
+  sim_world_tool_true(w0, &A);
+  sim_world_tool_true(w1, &B);
+  double e[6];
+  sim_tf_error(&B, &A, e);
+  for (int k = 0; k < 6; k++) ck_assert_msg(fabs(e[k]) < 1e-9, "tool pose differs: e[%d] = %g", k, e[k]);
+  handeye_sim_truth_t m;
+  sim_world_truth(w1, &m, 0, -1);
+  char why[256];
+  ck_assert_msg(he_validate_sim_truth(&m, why, sizeof why) == 0, "%s", why);
+  ck_assert_int_eq(m.nblocks, 3);
+  ck_assert_str_eq(m.block_names[1], "b");
+  ck_assert_double_eq_tol(m.block_p_mm[1][0], 370, 0.01);   /* resting where the scene puts it */
+  ck_assert_double_eq_tol(m.block_p_mm[1][2], 40, 0.01);
+  ck_assert_double_eq_tol(m.block_q[1][3], sin(-15 * M_PI / 360), 1e-4);
+  ck_assert(m.gripper_present);
+  double d[3];
+  sim_v3_sub(m.gripper_p_mm, B.p, d);
+  /* one 1 ms step behind a tool moving at |v| = 75 mm/s (and turning 0.2 rad/s) */
+  ck_assert_msg(sim_v3_norm(d) < 0.1, "palm %.4f mm from the tool", sim_v3_norm(d));
+  handeye_arm_state_t a;
+  sim_world_arm_state(w1, &a, 0);
+  ck_assert(a.gripper_present);
+  ck_assert_double_eq_tol(a.gripper_width_mm, 80, 0.01);
+  ck_assert_int_eq(a.gripper_holding, -1);
+  ck_assert_int_eq(sim_world_gripper(w1, true, why, sizeof why), 0);
+  run(w1, 2.0, NULL);   /* nothing between the fingers: they shut (80 mm at 2 x 25 mm/s) */
+  sim_world_arm_state(w1, &a, 0);
+  ck_assert(a.gripper_close_cmd && a.gripper_closed);
+  ck_assert_double_lt(a.gripper_width_mm, 0.5);
+  sim_world_destroy(w0);
+  sim_world_destroy(w1);
+}
+END_TEST
+
+/* A scene file's sections other than [scene], [object.NAME], [table] and [block.NAME] are
+ * refused, naming the section. */
+START_TEST(test_scene__unknown_section_refused)
+{
+  char path[] = "/tmp/test_plant_sceneXXXXXX";
+  int fd = mkstemp(path);
+  ck_assert_int_ge(fd, 0);
+  static const char text[] = "[scene]\nbackground = 40\n[table]\nheight_mm = 40\n[tabel]\nmu = 1\n";
+  ck_assert_int_eq(write(fd, text, sizeof text - 1), (ssize_t)(sizeof text - 1));
+  close(fd);
+  char set[64], err[512];
+  snprintf(set, sizeof set, "sim.scene=%s", path);
+  const char *ov[] = {set};
+  sim_world_t *w = sim_world_create(CFG, ov, 1, err, sizeof err);
+  unlink(path);
+  ck_assert_ptr_null(w);
+  ck_assert_msg(strstr(err, "tabel") && strstr(err, "unknown section"), "%s", err);
+}
+END_TEST
+
 /* ---------------- frame budget ---------------- */
 
 START_TEST(test_budget__fits_or_warns_once_per_interval)
@@ -910,6 +1005,9 @@ START_TEST(test_config__errors_name_the_key)
       {"object.target.width_mm=-3", "width_mm"},
       {"arm.home_deg=0,0,0,0,0,175", "joint 6"},
       {"control.rate_hz=300", "rate_hz"},
+      {"gripper.force_n=0", "force_n"},
+      {"gripper.finger_mm=20,8", "finger_mm"},
+      {"sim.gripper=vacuum", "gripper"},
   };
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     ck_assert_msg(sim_world_create(CFG, &bad[i].set, 1, err, sizeof err) == NULL, "%s accepted", bad[i].set);
@@ -935,6 +1033,9 @@ void he_check_suites(SRunner *sr)
       {"scene", "named_points_and_lines", test_scene__named_points_and_lines, 60, NULL},
       {"scene", "trajectory_reachable_and_visible", test_scene__trajectory_reachable_and_visible, 60, NULL},
       {"scene", "other_scene_as_data", test_scene__other_scene_as_data, 60, NULL},
+      {"scene", "unknown_section_refused", test_scene__unknown_section_refused, 60, NULL},
+      {"world", "no_blocks_no_gripper_by_default", test_world__no_blocks_no_gripper_by_default, 60, NULL},
+      {"world", "blocks_and_gripper_leave_the_arm_alone", test_world__blocks_and_gripper_leave_the_arm_alone, 60, NULL},
       {"render", "corners_match_true_projection", test_render__corners_match_true_projection, 60, NULL},
       {"render", "blur_keeps_edges", test_render__blur_keeps_edges, 60, NULL},
       {"render", "distortion_follows_model", test_render__distortion_follows_model, 60, NULL},
