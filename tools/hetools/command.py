@@ -8,6 +8,7 @@ after a newer one (common/include/he/cmdseq.h), so a copy that arrives late is h
 LCM messages of other subscriptions on the same lcm.LCM are handled while a command waits."""
 import os
 import random
+import sys
 import time
 
 from hetools import channels, lcmutil
@@ -122,3 +123,19 @@ class Commander:
     def retries(self):
         """Copies beyond the first, over every command sent so far."""
         return sum(max(0, c - 1) for c in self.copies)
+
+
+def send_one(a, channel, msg, what, tool):
+    """One command of a one-shot tool ('handeye-<tool>'): msg on channel (a base name) on the bus
+    and prefix of the parsed arguments a (--lcm-url, --prefix; default the running system's),
+    until its ACK. Returns (exit code, ack_t or None, url, prefix): 0 answered, 1 refused,
+    3 unanswered (the reason printed to stderr)."""
+    from hetools import rundir
+    url = rundir.lcm_url(a.lcm_url)
+    prefix = a.prefix if a.prefix is not None else rundir.channel_prefix()
+    cm = Commander(lcmutil.connect(url), prefix, name=f"handeye-{tool}")
+    try:
+        return 0, cm.send(channel, msg, what), url, prefix
+    except CommandError as e:
+        print(f"handeye {tool}: {e}", file=sys.stderr)
+        return (3 if "no answer" in str(e) else 1), None, url, prefix

@@ -7,9 +7,8 @@ The plant answers on HANDEYE_ACK: applied, or refused when its tool has no gripp
 gripper = none, the shipped lab). The gripper's state is in HANDEYE_ARM_STATE (gripper_*).
 """
 import argparse
-import sys
 
-from hetools import channels, command, lcmutil, req, rundir
+from hetools import channels, command, lcmutil, req
 
 
 def build(h, what, rid=None):
@@ -34,15 +33,10 @@ def parser():
 def main(argv):
     a = parser().parse_args(argv)
     m = build(lcmutil.types(), a.what, a.id)
-    url = rundir.lcm_url(a.lcm_url)
-    prefix = a.prefix if a.prefix is not None else rundir.channel_prefix()
-    lc = lcmutil.connect(url)
-    cm = command.Commander(lc, prefix, name="handeye-gripper")
-    try:
-        ack = cm.send(channels.GRIPPER_COMMAND, m, f"gripper {a.what}")
-    except command.CommandError as e:
-        print(f"handeye gripper: {e}", file=sys.stderr)
-        return 3 if "no answer" in str(e) else 1
+    rc, ack, url, prefix = command.send_one(a, channels.GRIPPER_COMMAND, m, f"gripper {a.what}",
+                                            "gripper")
+    if rc:
+        return rc
     print(f"gripper {a.what}: gripper_command_t id {m.id} {command.result_name(ack.result)} by "
           f"{ack.process} on {prefix}HANDEYE_GRIPPER_COMMAND ({url})")
     return 0

@@ -18,7 +18,7 @@ import argparse
 import math
 import sys
 
-from hetools import channels, command, lcmutil, req, rundir
+from hetools import channels, command, lcmutil, req
 
 
 def _finite(text):
@@ -122,15 +122,10 @@ def main(argv):
         sys.exit("handeye perturb delay: FRAMES must be >= 0")
     h = lcmutil.types()
     m = build(h, a)
-    url = rundir.lcm_url(a.lcm_url)
-    prefix = a.prefix if a.prefix is not None else rundir.channel_prefix()
-    lc = lcmutil.connect(url)
-    cm = command.Commander(lc, prefix, name="handeye-perturb")
-    try:
-        ack = cm.send(channels.SIM_CONTROL, m, f"perturb {a.what}")
-    except command.CommandError as e:
-        print(f"handeye perturb: {e}", file=sys.stderr)
-        return 3 if "no answer" in str(e) else 1
+    rc, ack, url, prefix = command.send_one(a, channels.SIM_CONTROL, m, f"perturb {a.what}",
+                                            "perturb")
+    if rc:
+        return rc
     print(f"perturb {a.what}: sim_control_t id {m.id} command {m.command} "
           f"{command.result_name(ack.result)} by {ack.process} on "
           f"{prefix}HANDEYE_SIM_CONTROL ({url})")
