@@ -26,7 +26,7 @@ class Channels(unittest.TestCase):
         c = self.c_side()
         py = channels.read()
         self.assertEqual([(nm, ch, t) for nm, ch, t, _ in c], [(nm, ch, t) for nm, ch, t, _ in py])
-        self.assertEqual(len(c), 11)
+        self.assertEqual(len(c), 12)
         h = lcmutil.types()
         for nm, ch, t, fp in c:
             self.assertEqual(getattr(channels, nm), ch)
@@ -38,7 +38,8 @@ class Channels(unittest.TestCase):
     def test_names__receivers_are_the_command_channels(self):
         self.assertEqual(channels.RECEIVER, {channels.SKILL: "handeyed",
                                              channels.SIM_CONTROL: "handeye-plant",
-                                             channels.TRACKER_COMMAND: "handeye-tracker"})
+                                             channels.TRACKER_COMMAND: "handeye-tracker",
+                                             channels.GRIPPER_COMMAND: "handeye-plant"})
 
     def test_names__prefix_and_lookup(self):
         self.assertEqual(channels.name(channels.TWIST, "LAB2_"), "LAB2_" + channels.TWIST)
