@@ -26,8 +26,8 @@
 static const char usage[] =
     "usage: handeye-plant [--config FILE] [--lcm-url URL] [--set SECTION.KEY=VALUE]...\n"
     "                     [--print-config] [--help] [--version]\n"
-    "  Simulated 6-DOF arm, scene and stereo cameras. Config: config/plant.ini (sections sim, arm,\n"
-    "  control, camera), the camera file it names ([true.cameraN]) and the scene file.\n"
+    "  Simulated 6-DOF arm, scene and stereo cameras. Config: config/plant.ini (sections sim,\n"
+    "  gripper, arm, control, camera), the camera file it names ([true.cameraN]) and the scene file.\n"
     "  --set sim.headless=true runs without images, faster than real time.\n"
     "  --print-config lists every plant.ini key with its range and default.\n";
 
