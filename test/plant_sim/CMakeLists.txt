@@ -7,3 +7,4 @@ handeye_check_test(NAME test_blocks SOURCES test_blocks.c LIBS handeye_plant TIM
 # malloc wrapper (see test_sim_frame.c).
 handeye_check_test(NAME test_sim_frame SOURCES test_sim_frame.c LIBS handeye_plant TIMEOUT 60)
 target_link_options(test_sim_frame PRIVATE -Wl,--wrap=malloc)
+handeye_py_test(test_plant_gripper_tool "integration" 60)
