@@ -376,7 +376,8 @@ static void replay_flush(dmn_daemon_t *d, int64_t t)
     free(d->rq[k].data);
     k++;
   }
-  memmove(d->rq, d->rq + k, (size_t)(d->rq_n - k) * sizeof d->rq[0]);
+  if (k > 0 && k < d->rq_n)   /* nothing to move (and no queue yet) otherwise */
+    memmove(d->rq, d->rq + k, (size_t)(d->rq_n - k) * sizeof d->rq[0]);
   d->rq_n -= k;
 }
 
