@@ -69,6 +69,16 @@ M36 line_m_jac(const vs_camera_t &cam, const V3 &Ld, const V3 &Lv, const V3 &a) 
   return D;
 }
 
+R6 line_row_jac(const vs_camera_t &cam, const V3 &Ld, const V3 &Lv, const V3 &a, const V3 &r) {
+  // w^T sk(v) = (w x v)^T with w = R^T r: the rows of line_m_jac's blocks, left-multiplied
+  V3 w = camR(cam).transpose() * r;
+  V3 wl = w.cross(Lv);
+  R6 J;
+  J.head<3>() = wl.transpose();
+  J.tail<3>() = (wl.cross(a - Ld) + w.cross(Ld - camC(cam)).cross(Lv)).transpose();
+  return J;
+}
+
 Eigen::Matrix<double, 2, 6> point_q_jac(const M23 &G, const V3 &X, const V3 &a) {
   // X' = u + w x (X - a) = [I | sk(a - X)] q  (eq. 4)
   Eigen::Matrix<double, 2, 6> J;

@@ -39,6 +39,45 @@ int left_inverse(Eigen::Matrix<double, 3, 4> &Ap, double *cond, const M43 &A) {
   Ap = svd.matrixV() * s.cwiseInverse().asDiagonal() * svd.matrixU().leftCols<3>().transpose();
   return VS_OK;
 }
+
+// x = A# r (A# of left_inverse, with its baseline test) by modified Gram-Schmidt on [A | r]:
+// A = Q R, x = R^-1 Q^T r. The Frobenius condition |R| |R^-1| bounds the 2-norm one from
+// above, so a bound under 1e8 passes left_inverse's test too; above it, left_inverse decides.
+int left_solve(V3 &x, const M43 &A, const Eigen::Vector4d &r) {
+  Eigen::Vector4d q[3], z = r;
+  M3 R = M3::Zero();
+  V3 zq = V3::Zero();
+  for (int j = 0; j < 3; j++) {
+    q[j] = A.col(j);
+    for (int k = 0; k < j; k++) {
+      R(k, j) = q[k].dot(q[j]);
+      q[j] -= R(k, j) * q[k];
+    }
+    R(j, j) = q[j].norm();
+    if (!(R(j, j) > 0)) break;
+    q[j] /= R(j, j);
+    zq(j) = q[j].dot(z);
+    z -= zq(j) * q[j];
+  }
+  if (R(0, 0) > 0 && R(1, 1) > 0 && R(2, 2) > 0) {
+    M3 Ri = M3::Zero();  // R^-1, upper triangular
+    Ri(0, 0) = 1 / R(0, 0);
+    Ri(1, 1) = 1 / R(1, 1);
+    Ri(2, 2) = 1 / R(2, 2);
+    Ri(0, 1) = -R(0, 1) * Ri(1, 1) * Ri(0, 0);
+    Ri(1, 2) = -R(1, 2) * Ri(2, 2) * Ri(1, 1);
+    Ri(0, 2) = -(R(0, 1) * Ri(1, 2) + R(0, 2) * Ri(2, 2)) * Ri(0, 0);
+    double c = R.norm() * Ri.norm();
+    if (c < 1e8) {
+      x = Ri * zq;
+      return VS_OK;
+    }
+  }
+  Eigen::Matrix<double, 3, 4> Ap;
+  int rc = left_inverse(Ap, nullptr, A);
+  if (!rc) x = Ap * r;
+  return rc;
+}
 }  // namespace
 
 int triangulate(V3 &P, double *cond, const vs_rig_t &rig, const vs_point_obs_t &o) {
@@ -125,10 +164,10 @@ int point_correct(V3 &Xn, const vs_rig_t &rig, const vs_point_obs_t &obs, const 
   build_A(A, b, rig, obs);
   Xn = pred;
   if (both(obs)) {
-    Eigen::Matrix<double, 3, 4> Ap;
-    int rc = left_inverse(Ap, nullptr, A);
+    V3 dx;
+    int rc = left_solve(dx, A, A * pred - b);
     if (rc) return rc;
-    Xn = pred - k3 * Ap * (A * pred - b);  // eq. 17
+    Xn = pred - k3 * dx;  // eq. 17
   } else if (!obs.lost[0] || !obs.lost[1]) {
     int i = obs.lost[0] ? 1 : 0;
     M23 Ai = A.middleRows<2>(2 * i);

@@ -59,6 +59,8 @@ int project_line(V3 &l, V3 *m_out, const vs_camera_t &cam, const V3 &Ld, const V
 M3 norm_jac(const V3 &m);
 // d m / d q for a line (Ld; Lv) on the tool rotating about a (eq. 13), 3x6.
 M36 line_m_jac(const vs_camera_t &cam, const V3 &Ld, const V3 &Lv, const V3 &a);
+// r^T d m / d q of line_m_jac for one row vector r (3), by cross products: 1x6.
+R6 line_row_jac(const vs_camera_t &cam, const V3 &Ld, const V3 &Lv, const V3 &a, const V3 &r);
 // d p / d q for a tool point X rotating about a, 2x6.
 Eigen::Matrix<double, 2, 6> point_q_jac(const M23 &G, const V3 &X, const V3 &a);
 

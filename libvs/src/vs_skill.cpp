@@ -69,7 +69,7 @@ int beta_row(double &e, R6 &J, const vs_camera_t &cam, const V2 &q, const V3 &l,
   V3 lh, m;
   int rc = project_line(lh, &m, cam, Ld, Lv);
   if (rc) return rc;
-  J = qh.transpose() * norm_jac(m) * line_m_jac(cam, Ld, Lv, a);
+  J = line_row_jac(cam, Ld, Lv, a, norm_jac(m).transpose() * qh);
   return VS_OK;
 }
 
@@ -374,6 +374,7 @@ void put_estimates(vs_skill_out_t *out, const vs_skill *s) {
 }
 
 using VQ = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+using M6 = Eigen::Matrix<double, 6, 6>;
 using SVD = Eigen::JacobiSVD<MJ>;
 
 // The regulator's terms on the observed rows (all of them, normally): row indices, J's first
@@ -384,6 +385,46 @@ struct Reg {
   MJ J;
   VE e, ed, znew, zold, k1v;
   double g = 1.0;
+};
+
+// The factorisation of the observed rows' J: its extreme singular values and the minimum-norm
+// least-squares solve J^+ r. A square J is solved by LU, its singular values taken from the
+// eigenvalues of J^T J, while its condition is under kLuCond (the smallest singular value is
+// then accurate to about eps cond^2 < 1e-8 relative); otherwise, and for a J that is not
+// square, one SVD gives the three forms at once (eq. 8, eq. 10, minimum norm of 3.3).
+struct RegFact {
+  static constexpr double kLuCond = 1e4;
+  bool lu_path = false;
+  Eigen::PartialPivLU<M6> lu;
+  Eigen::SelfAdjointEigenSolver<M6> eig;
+  SVD svd;
+  double smax = 0, smin = 0;
+
+  void compute(const MJ &J) {
+    lu_path = false;
+    if (J.rows() == 6 && J.cols() == 6) {  // the only square J: pose, gamma with every row
+      const M6 Jf = J;
+      M6 G = Jf.transpose() * Jf;
+      eig.compute(G, Eigen::EigenvaluesOnly);
+      const auto &ev = eig.eigenvalues();  // ascending
+      double lmax = ev(ev.size() - 1), lmin = ev(0);
+      if (eig.info() == Eigen::Success && lmin > 0 && lmax < kLuCond * kLuCond * lmin) {
+        smax = std::sqrt(lmax);
+        smin = std::sqrt(lmin);
+        lu.compute(Jf);
+        lu_path = true;
+        return;
+      }
+    }
+    svd.compute(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    const auto &sv = svd.singularValues();
+    smax = sv(0);
+    smin = sv(sv.size() - 1);
+  }
+  VQ solve(const VE &rhs) const {
+    if (lu_path) return lu.solve(rhs);
+    return svd.solve(rhs);
+  }
 };
 
 void reg_rows(Reg &rg, const VE &e, const MJ &J, unsigned valid, int nc) {
@@ -420,18 +461,16 @@ void reg_terms(Reg &rg, const vs_skill *s, const VE &e, double dt) {
 }
 
 // The singular values of the observed rows; false if J is singular or too ill-conditioned.
-bool reg_conditioned(vs_skill_out_t *out, const SVD &svd, double cond_max) {
-  const auto &sv = svd.singularValues();
-  int ns = (int)sv.size();
-  double smax = sv(0), smin = sv(ns - 1);
+bool reg_conditioned(vs_skill_out_t *out, const RegFact &f, double cond_max) {
+  double smax = f.smax, smin = f.smin;
   out->sigma_min = smin;
   out->cond = smin > 0 ? smax / smin : 1e300;
   return (smin > 1e-12 * smax) && (out->cond <= cond_max);
 }
 
-VQ reg_solve(const SVD &svd, const Reg &rg, const vs_skill_params_t &p) {
+VQ reg_solve(const RegFact &f, const Reg &rg, const vs_skill_params_t &p) {
   VE rhs = rg.g * (rg.k1v.cwiseProduct(rg.e) + p.k2 * rg.znew + p.kd * rg.ed);
-  VQ q = -svd.solve(rhs);
+  VQ q = -f.solve(rhs);
   return q;
 }
 
@@ -456,14 +495,15 @@ int regulate(vs_skill_out_t *out, vs_skill *s, const VE &e, const MJ &J, unsigne
   Reg rg;
   reg_rows(rg, e, J, valid, nc);
   rg.g = valid == all ? 1.0 : s->p.lost_gain;
-  SVD svd(rg.J, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  if (!reg_conditioned(out, svd, s->p.cond_max)) return fail_out(out, VS_E_SINGULAR);
+  RegFact f;
+  f.compute(rg.J);
+  if (!reg_conditioned(out, f, s->p.cond_max)) return fail_out(out, VS_E_SINGULAR);
   reg_terms(rg, s, e, dt);
-  VQ q = reg_solve(svd, rg, s->p);
+  VQ q = reg_solve(f, rg, s->p);
   double sc = reg_scale(q, s->p, nc);
   if (sc < 1.0) {  // anti-windup: conditional integration, the integrator holds while saturated
     rg.znew = rg.zold;
-    q = reg_solve(svd, rg, s->p);
+    q = reg_solve(f, rg, s->p);
     sc = reg_scale(q, s->p, nc);
     out->diag |= VS_DIAG_SATURATED;
   }
