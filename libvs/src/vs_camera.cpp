@@ -10,11 +10,21 @@ int camera_check(const vs_camera_t &c) {
       !fin(c.p1) || !fin(c.p2) || !fin3(c.c) || !finv(c.R, 9))
     return VS_E_NONFINITE;
   if (!(c.fx > 0) || !(c.fy > 0)) return VS_E_CAMERA;
-  M3 R = camR(c);
-  if ((R * R.transpose() - M3::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() < 0)
-    return VS_E_CAMERA;
+  // R R^T = I within 1e-6 (its six distinct entries, rows r_i . r_j) and det R = r_0 . (r_1 x r_2)
+  const double *R = c.R;
+  for (int i = 0; i < 3; i++)
+    for (int j = i; j < 3; j++) {
+      double d = R[3 * i] * R[3 * j] + R[3 * i + 1] * R[3 * j + 1] + R[3 * i + 2] * R[3 * j + 2];
+      if (!(std::fabs(d - (i == j ? 1.0 : 0.0)) <= 1e-6)) return VS_E_CAMERA;
+    }
+  double det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
+               R[2] * (R[3] * R[7] - R[4] * R[6]);
+  if (det < 0) return VS_E_CAMERA;
   return VS_OK;
 }
+
+// |(x, y)| of a vector known to be finite and of moderate size (no overflow to guard against).
+inline double norm2(double x, double y) { return std::sqrt(x * x + y * y); }
 
 int rig_check(const vs_rig_t &r) {
   for (int i = 0; i < 2; i++) {
@@ -220,7 +230,7 @@ int vs_line_foot(double x[2], const double l[3], const double p[2]) {
   x[0] = x[1] = 0;
   if (!l || !p) return VS_E_ARG;
   if (!finv(l, 3) || !fin(p[0]) || !fin(p[1])) return VS_E_NONFINITE;
-  double nn = std::hypot(l[0], l[1]);
+  double nn = norm2(l[0], l[1]);
   if (std::fabs(nn - 1) > 1e-3) return VS_E_ARG;
   double nx = l[0] / nn, ny = l[1] / nn, off = nx * p[0] + ny * p[1] + l[2] / nn;
   x[0] = p[0] - off * nx;
@@ -244,10 +254,10 @@ int vs_camera_pixel_line_to_line(double l[3], const vs_camera_t *cam, double u_r
                                  double v_ref_px, double nx, double ny, double d_px) {
   if (!l || !cam) return VS_E_ARG;
   if (!fin(u_ref_px) || !fin(v_ref_px) || !fin(nx) || !fin(ny) || !fin(d_px)) return VS_E_NONFINITE;
-  if (std::fabs(std::hypot(nx, ny) - 1) > 1e-3) return VS_E_ARG;
+  double nn = norm2(nx, ny);
+  if (std::fabs(nn - 1) > 1e-3) return VS_E_ARG;
   int rc = camera_check(*cam);
   if (rc) return rc;
-  double nn = std::hypot(nx, ny);
   nx /= nn;
   ny /= nn;
   // reference point projected onto the line, and a second point 4 px along theta = n - pi/2
