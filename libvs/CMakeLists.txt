@@ -1,7 +1,7 @@
 # libvs: the hand-eye skill math (C API in include/vs.h, C++17 + Eigen inside, fixed-size) and
 # the calibration by tracking the arm (include/vs_calib.h; allocates, never in a control cycle).
 add_library(vs STATIC
-  src/vs_camera.cpp src/vs_estimate.cpp src/vs_skill.cpp src/vs_station.cpp src/vs_stability.cpp
+  src/vs_camera.cpp src/vs_dense.cpp src/vs_estimate.cpp src/vs_skill.cpp src/vs_station.cpp src/vs_stability.cpp
   src/vs_error.cpp src/vs_calib.cpp src/vs_calib_verdict.cpp src/vs_calib_plan.cpp)
 target_include_directories(vs PUBLIC include)
 target_compile_features(vs PUBLIC cxx_std_17)

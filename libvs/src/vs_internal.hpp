@@ -64,6 +64,20 @@ R6 line_row_jac(const vs_camera_t &cam, const V3 &Ld, const V3 &Lv, const V3 &a,
 // d p / d q for a tool point X rotating about a, 2x6.
 Eigen::Matrix<double, 2, 6> point_q_jac(const M23 &G, const V3 &X, const V3 &a);
 
+// The eigenvalues d[0..n-1] (unsorted) of the symmetric a (n x n, n <= 6, both triangles set;
+// overwritten): Householder tridiagonalisation and implicit QL with Wilkinson shifts. False if
+// the iteration did not converge or a value is not finite.
+bool sym_eigenvalues(double d[6], double a[6][6], int n);
+// A = P^T L U of a 6x6 by partial pivoting (row-major factors in lu, the row swaps in perm).
+struct Lu6 {
+  double lu[6][6];
+  int perm[6];
+  // False if a pivot is zero or not finite (A singular to working precision).
+  bool compute(const Eigen::Matrix<double, 6, 6> &A);
+  // x = A^-1 b.
+  void solve(double x[6], const double b[6]) const;
+};
+
 int triangulate(V3 &P, double *cond, const vs_rig_t &rig, const vs_point_obs_t &o);
 int line_dir_closed(V3 &Lv, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld);
 int line_sign(int &sigma, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld, const V3 &Lv);

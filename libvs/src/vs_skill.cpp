@@ -395,35 +395,42 @@ struct Reg {
 struct RegFact {
   static constexpr double kLuCond = 1e4;
   bool lu_path = false;
-  Eigen::PartialPivLU<M6> lu;
-  Eigen::SelfAdjointEigenSolver<M6> eig;
+  Lu6 lu;
   SVD svd;
   double smax = 0, smin = 0;
 
-  void compute(const MJ &J) {
-    lu_path = false;
-    if (J.rows() == 6 && J.cols() == 6) {  // the only square J: pose, gamma with every row
-      const M6 Jf = J;
-      M6 G = Jf.transpose() * Jf;
-      eig.compute(G, Eigen::EigenvaluesOnly);
-      const auto &ev = eig.eigenvalues();  // ascending
-      double lmax = ev(ev.size() - 1), lmin = ev(0);
-      if (eig.info() == Eigen::Success && lmin > 0 && lmax < kLuCond * kLuCond * lmin) {
-        smax = std::sqrt(lmax);
-        smin = std::sqrt(lmin);
-        lu.compute(Jf);
-        lu_path = true;
-        return;
-      }
+  // The square path; false (nothing decided) if J is not square or its condition is too high.
+  bool compute_square(const MJ &J) {
+    if (J.rows() != 6 || J.cols() != 6) return false;  // the only square J: pose, gamma
+    const M6 Jf = J;
+    const M6 G = Jf.transpose() * Jf;
+    double a[6][6], ev[6];
+    for (int i = 0; i < 6; i++)
+      for (int j = 0; j < 6; j++) a[i][j] = G(i, j);
+    if (!sym_eigenvalues(ev, a, 6)) return false;
+    double lmin = ev[0], lmax = ev[0];
+    for (int i = 1; i < 6; i++) {
+      lmin = std::fmin(lmin, ev[i]);
+      lmax = std::fmax(lmax, ev[i]);
     }
+    if (!(lmin > 0) || !(lmax < kLuCond * kLuCond * lmin) || !lu.compute(Jf)) return false;
+    smax = std::sqrt(lmax);
+    smin = std::sqrt(lmin);
+    return true;
+  }
+  void compute(const MJ &J) {
+    lu_path = compute_square(J);
+    if (lu_path) return;
     svd.compute(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
     const auto &sv = svd.singularValues();
     smax = sv(0);
     smin = sv(sv.size() - 1);
   }
   VQ solve(const VE &rhs) const {
-    if (lu_path) return lu.solve(rhs);
-    return svd.solve(rhs);
+    if (!lu_path) return svd.solve(rhs);
+    VQ q(6);
+    lu.solve(q.data(), rhs.data());
+    return q;
   }
 };
 
