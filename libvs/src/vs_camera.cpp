@@ -1,4 +1,6 @@
 // Camera model, Appendix A conversions, projections g_i (eq. 1) and h_i (eq. 2-3).
+#include <cstring>
+
 #include "vs_internal.hpp"
 
 using namespace vs;
@@ -20,6 +22,23 @@ int camera_check(const vs_camera_t &c) {
   double det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
                R[2] * (R[3] * R[7] - R[4] * R[6]);
   if (det < 0) return VS_E_CAMERA;
+  return VS_OK;
+}
+
+// camera_check for the pixel conversions, which check the rig's two cameras on every call: the
+// two cameras last found valid are remembered by their bytes (vs_camera_t is doubles only, no
+// padding), per thread, and pass at once.
+static_assert(sizeof(vs_camera_t) == 20 * sizeof(double), "vs_camera_t has padding");
+static int camera_check_seen(const vs_camera_t &c) {
+  thread_local vs_camera_t seen[2];
+  thread_local int nseen = 0, next = 0;
+  for (int k = 0; k < nseen; k++)
+    if (std::memcmp(&seen[k], &c, sizeof c) == 0) return VS_OK;
+  int rc = camera_check(c);
+  if (rc) return rc;
+  seen[next] = c;
+  next ^= 1;
+  if (nseen < 2) nseen++;
   return VS_OK;
 }
 
@@ -187,7 +206,7 @@ int vs_camera_look_at(double R[9], const double c[3], const double look_at[3], c
 int vs_camera_pixel_to_point(double p[2], const vs_camera_t *cam, double u_px, double v_px) {
   if (!p || !cam) return VS_E_ARG;
   if (!fin(u_px) || !fin(v_px)) return VS_E_NONFINITE;
-  int rc = camera_check(*cam);
+  int rc = camera_check_seen(*cam);
   if (rc) return rc;
   V2 q;
   rc = undistort(q, *cam, u_px, v_px);
@@ -200,7 +219,7 @@ int vs_camera_pixel_to_point(double p[2], const vs_camera_t *cam, double u_px, d
 int vs_camera_point_to_pixel(double *u_px, double *v_px, const vs_camera_t *cam, const double p[2]) {
   if (!u_px || !v_px || !cam || !p) return VS_E_ARG;
   if (!fin(p[0]) || !fin(p[1])) return VS_E_NONFINITE;
-  int rc = camera_check(*cam);
+  int rc = camera_check_seen(*cam);
   if (rc) return rc;
   double xd, yd;
   distort(xd, yd, *cam, p[0], p[1]);
@@ -256,7 +275,7 @@ int vs_camera_pixel_line_to_line(double l[3], const vs_camera_t *cam, double u_r
   if (!fin(u_ref_px) || !fin(v_ref_px) || !fin(nx) || !fin(ny) || !fin(d_px)) return VS_E_NONFINITE;
   double nn = norm2(nx, ny);
   if (std::fabs(nn - 1) > 1e-3) return VS_E_ARG;
-  int rc = camera_check(*cam);
+  int rc = camera_check_seen(*cam);
   if (rc) return rc;
   nx /= nn;
   ny /= nn;
