@@ -98,20 +98,34 @@ int triangulate(V3 &P, double *cond, const vs_rig_t &rig, const vs_point_obs_t &
   return VS_OK;
 }
 
-int line_sign(int &sigma, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld, const V3 &Lv) {
-  // 3.2's sign rule, stated on the normals: h_i(L) . l_i must have the same sign in both
-  // cameras (equivalent to s_1 s_2 > 0 of the report); sigma is that sign.
+namespace {
+// The images h_i(L) of a line in both cameras (eq. 2-3).
+int line_images(V3 h[2], const vs_rig_t &rig, const V3 &Ld, const V3 &Lv) {
+  for (int i = 0; i < 2; i++) {
+    int rc = project_line(h[i], nullptr, rig.cam[i], Ld, Lv);
+    if (rc) return rc;
+  }
+  return VS_OK;
+}
+
+// 3.2's sign rule, stated on the normals: h_i(L) . l_i must have the same sign in both cameras
+// (equivalent to s_1 s_2 > 0 of the report); sigma is that sign.
+int sign_of(int &sigma, const V3 h[2], const vs_line_obs_t &o) {
   int sg[2];
   for (int i = 0; i < 2; i++) {
-    V3 h;
-    int rc = project_line(h, nullptr, rig.cam[i], Ld, Lv);
-    if (rc) return rc;
-    double d = h.head<2>().dot(V2(o.l[i][0], o.l[i][1]));
+    double d = h[i].head<2>().dot(V2(o.l[i][0], o.l[i][1]));
     sg[i] = d >= 0 ? 1 : -1;
   }
   if (sg[0] != sg[1]) return VS_E_SIGN;
   sigma = sg[0];
   return VS_OK;
+}
+}  // namespace
+
+int line_sign(int &sigma, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld, const V3 &Lv) {
+  V3 h[2];
+  int rc = line_images(h, rig, Ld, Lv);
+  return rc ? rc : sign_of(sigma, h, o);
 }
 
 int line_dir_closed(V3 &Lv, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld) {
@@ -187,13 +201,11 @@ int line_update_check(const double Lv[3], const vs_rig_t *rig, const vs_line_obs
 }
 
 // The corrected direction (eq. 21 exact, or eq. 22), before its sense is settled: nv from the
-// prediction v and the observations taken in the estimate's orientation sigma.
-int line_correct(V3 &nv, const vs_rig_t &rig, const vs_line_obs_t &obs, const V3 &ld, const V3 &v,
+// prediction v, its images lh, and the observations taken in the estimate's orientation sigma.
+int line_correct(V3 &nv, const vs_rig_t &rig, const vs_line_obs_t &obs, const V3 lh[2],
                  int sigma, double k4, bool exact) {
-  int rc;
-  V3 lh[2], e[2], d[2], n[2], E[2];
+  V3 e[2], d[2], n[2], E[2];
   for (int i = 0; i < 2; i++) {
-    if ((rc = project_line(lh[i], nullptr, rig.cam[i], ld, v))) return rc;
     V3 l = sigma * v3(obs.l[i]);
     d[i] = lh[i].cross(l);     // delta_i = h_i(L^) x l_i
     e[i] = d[i].cross(lh[i]);  // e_i = delta_i x l^_i  (l_i ~ l^_i + e_i)
@@ -265,10 +277,11 @@ int vs_line_dir_update(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *o
   }
   V3 ld = v3(Ld);
   int sigma;
-  if ((rc = line_sign(sigma, *rig, *obs, ld, v))) return rc;
+  V3 lh[2];
+  if ((rc = line_images(lh, *rig, ld, v)) || (rc = sign_of(sigma, lh, *obs))) return rc;
   // observations taken in the estimate's orientation (sigma = -1: both are flipped)
   V3 nv;
-  if ((rc = line_correct(nv, *rig, *obs, ld, v, sigma, k4, exact))) return rc;
+  if ((rc = line_correct(nv, *rig, *obs, lh, sigma, k4, exact))) return rc;
   if (!(nv.norm() > 0) || !nv.allFinite()) return VS_E_NONFINITE;
   nv.normalize();
   if (nv.dot(v) < 0) nv = -nv;  // raw may be antiparallel to v: keep the estimate's sense

@@ -61,15 +61,34 @@ unsigned diag_of(int rc) {
   }
 }
 
-// One beta row: q . l_i (eq. 11) and q^T N(m) dm/dq (eq. 12-13).
-int beta_row(double &e, R6 &J, const vs_camera_t &cam, const V2 &q, const V3 &l, const V3 &Ld,
-             const V3 &Lv, const V3 &a) {
+// The unnormalised images m of the lines' estimates (project_line), each computed once a cycle
+// when a row first needs it.
+struct LineImages {
+  LineImages(const vs_rig_t &r, const EvalIn &i) : rig(r), in(i) {}
+  const vs_rig_t &rig;
+  const EvalIn &in;
+  bool done[2][2] = {};
+  int rc[2][2] = {};
+  V3 m[2][2];
+  int get(V3 &out, int k, int i) {
+    if (!done[k][i]) {
+      V3 lh;
+      rc[k][i] = project_line(lh, &m[k][i], rig.cam[i], in.Ld[k], in.Lv[k]);
+      done[k][i] = true;
+    }
+    out = m[k][i];
+    return rc[k][i];
+  }
+};
+
+// One beta row: q . l_i (eq. 11) and q^T N(m) dm/dq (eq. 12-13), line k in camera i.
+int beta_row(double &e, R6 &J, LineImages &li, const V2 &q, int k, int i) {
   V3 qh(q.x(), q.y(), 1.0);
-  e = qh.dot(l);
-  V3 lh, m;
-  int rc = project_line(lh, &m, cam, Ld, Lv);
+  e = qh.dot(li.in.l[k][i]);
+  V3 m;
+  int rc = li.get(m, k, i);
   if (rc) return rc;
-  J = line_row_jac(cam, Ld, Lv, a, norm_jac(m).transpose() * qh);
+  J = line_row_jac(li.rig.cam[i], li.in.Ld[k], li.in.Lv[k], li.in.a, norm_jac(m).transpose() * qh);
   return VS_OK;
 }
 
@@ -92,6 +111,7 @@ int eval(VE &e, MJ &J, vs_skill_kind_t kind, const vs_rig_t &rig, const EvalIn &
     return VS_OK;
   }
   // beta rows: (P on L) cam 0, 1; (S on L) cam 0, 1; (T on M) cam 0, 1
+  LineImages li(rig, in);
   int nb = (kind == VS_SKILL_POSE || kind == VS_SKILL_GAMMA) ? 3 : 2;
   for (int j = 0; j < nb; j++) {
     int k = j < 2 ? 0 : 1;
@@ -102,8 +122,7 @@ int eval(VE &e, MJ &J, vs_skill_kind_t kind, const vs_rig_t &rig, const EvalIn &
         continue;
       double ej;
       R6 Jj;
-      if ((rc = beta_row(ej, Jj, rig.cam[i], in.tq[j][i], in.l[k][i], in.Ld[k], in.Lv[k], in.a)))
-        return rc;
+      if ((rc = beta_row(ej, Jj, li, in.tq[j][i], k, i))) return rc;
       e(2 * j + i) = ej;
       J.row(2 * j + i) = Jj;
     }
@@ -122,8 +141,8 @@ int eval(VE &e, MJ &J, vs_skill_kind_t kind, const vs_rig_t &rig, const EvalIn &
     V2 b(l.y(), -l.x());
     V2 dxp = in.xq[xcam] - in.tq[0][xcam];
     e(4) = b.dot(dxp);
-    V3 lh, m;
-    if ((rc = project_line(lh, &m, cam, in.Ld[0], in.Lv[0]))) return rc;
+    V3 m;
+    if ((rc = li.get(m, 0, xcam))) return rc;
     M23 dB;
     dB << 0, 1, 0, -1, 0, 0;
     V2 x;
