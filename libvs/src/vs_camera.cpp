@@ -56,7 +56,7 @@ int rig_check(const vs_rig_t &r) {
 
 int project_point(V2 &p, M23 *J, const vs_camera_t &cam, const V3 &P) {
   if (!P.allFinite()) return VS_E_NONFINITE;
-  M3 R = camR(cam);
+  const auto R = camR(cam);
   V3 Pc = R * (P - camC(cam));
   if (!(Pc.z() > 1e-9)) return VS_E_BEHIND;
   p = Pc.head<2>() / Pc.z();
@@ -91,7 +91,7 @@ M3 norm_jac(const V3 &m) {
 
 M36 line_m_jac(const vs_camera_t &cam, const V3 &Ld, const V3 &Lv, const V3 &a) {
   // eq. 13: m' = R [ sk(Lv) | sk(Lv) sk(a - Ld) + sk(Ld - c) sk(Lv) ] q
-  M3 R = camR(cam);
+  const auto R = camR(cam);
   M36 D;
   D.leftCols<3>() = R * sk(Lv);
   D.rightCols<3>() = R * (sk(Lv) * sk(a - Ld) + sk(Ld - camC(cam)) * sk(Lv));

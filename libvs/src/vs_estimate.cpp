@@ -22,7 +22,7 @@ bool both(const vs_line_obs_t &o) { return !o.lost[0] && !o.lost[1]; }
 // eq. 14-15: A P = b for the two cameras.
 void build_A(M43 &A, Eigen::Vector4d &b, const vs_rig_t &rig, const vs_point_obs_t &o) {
   for (int i = 0; i < 2; i++) {
-    M3 R = camR(rig.cam[i]);
+    const auto R = camR(rig.cam[i]);
     A.row(2 * i) = R.row(2) * o.x[i][0] - R.row(0);
     A.row(2 * i + 1) = R.row(2) * o.x[i][1] - R.row(1);
     b.segment<2>(2 * i) = A.middleRows<2>(2 * i) * camC(rig.cam[i]);
@@ -209,7 +209,7 @@ int line_correct(V3 &nv, const vs_rig_t &rig, const vs_line_obs_t &obs, const V3
     V3 l = sigma * v3(obs.l[i]);
     d[i] = lh[i].cross(l);     // delta_i = h_i(L^) x l_i
     e[i] = d[i].cross(lh[i]);  // e_i = delta_i x l^_i  (l_i ~ l^_i + e_i)
-    M3 Rt = camR(rig.cam[i]).transpose();
+    const auto Rt = camR(rig.cam[i]).transpose();
     n[i] = Rt * lh[i];
     E[i] = Rt * e[i];
     d[i] = Rt * d[i];
@@ -226,6 +226,23 @@ int line_correct(V3 &nv, const vs_rig_t &rig, const vs_line_obs_t &obs, const V3
 }
 
 }  // namespace
+
+namespace vs {
+
+int point_update(V3 &X, const vs_rig_t &rig, const vs_point_obs_t &obs, const double *u_opt,
+                 const double *w_opt, const double *a_opt, double dt, double k3) {
+  V3 pred = X;
+  if (u_opt) pred += dt * v3(u_opt);
+  if (w_opt) pred += dt * v3(w_opt).cross(X - (a_opt ? v3(a_opt) : V3::Zero()));
+  V3 Xn;
+  int rc = point_correct(Xn, rig, obs, pred, k3);
+  if (rc) return rc;
+  if (!Xn.allFinite()) return VS_E_NONFINITE;
+  X = Xn;
+  return VS_OK;
+}
+
+}  // namespace vs
 
 extern "C" {
 
@@ -244,13 +261,8 @@ int vs_point_update(double P[3], const vs_rig_t *rig, const vs_point_obs_t *obs,
   int rc = point_update_check(P, rig, obs, u_opt, w_opt, a_opt, dt, k3);
   if (rc) return rc;
   V3 X = v3(P);
-  V3 pred = X;
-  if (u_opt) pred += dt * v3(u_opt);
-  if (w_opt) pred += dt * v3(w_opt).cross(X - (a_opt ? v3(a_opt) : V3::Zero()));
-  V3 Xn;
-  if ((rc = point_correct(Xn, *rig, *obs, pred, k3))) return rc;
-  if (!Xn.allFinite()) return VS_E_NONFINITE;
-  put3(P, Xn);
+  if ((rc = point_update(X, *rig, *obs, u_opt, w_opt, a_opt, dt, k3))) return rc;
+  put3(P, X);
   return VS_OK;
 }
 

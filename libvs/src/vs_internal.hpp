@@ -41,7 +41,8 @@ inline M3 sk(const V3 &v) {
   s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
   return s;
 }
-inline M3 camR(const vs_camera_t &c) { return m3(c.R); }
+// R of a camera, in place (row-major, not copied).
+inline Eigen::Map<const RowM3> camR(const vs_camera_t &c) { return Eigen::Map<const RowM3>(c.R); }
 inline V3 camC(const vs_camera_t &c) { return v3(c.c); }
 
 // Exp: rotation by angle |r| about r (he/geom.h).
@@ -78,6 +79,10 @@ struct Lu6 {
   void solve(double x[6], const double b[6]) const;
 };
 
+// vs_point_update (eq. 17) on arguments already checked (X finite, obs finite where observed,
+// the feed-forward finite, dt >= 0, 0 < k3 <= 1): X updated, or an error and X as it was.
+int point_update(V3 &X, const vs_rig_t &rig, const vs_point_obs_t &obs, const double *u_opt,
+                 const double *w_opt, const double *a_opt, double dt, double k3);
 int triangulate(V3 &P, double *cond, const vs_rig_t &rig, const vs_point_obs_t &o);
 int line_dir_closed(V3 &Lv, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld);
 int line_sign(int &sigma, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld, const V3 &Lv);

@@ -236,11 +236,9 @@ int estimate(vs_skill *s, const vs_obs_t &o, const vs_twist_t *prev, double dt) 
                *fa = prev ? prev->a : nullptr;
   auto point = [&](V3 &X, const vs_point_obs_t &po, bool tool) -> int {
     if (!s->init) return triangulate(X, nullptr, rig, po);
-    double P[3] = {X.x(), X.y(), X.z()};
-    int r = vs_point_update(P, &rig, &po, tool ? fu : nullptr, tool ? fw : nullptr,
-                            tool ? fa : nullptr, dt, s->p.k3);
-    if (!r) X = v3(P);
-    return r;
+    // (step_check and params_ok have checked what vs_point_update would)
+    return point_update(X, rig, po, tool ? fu : nullptr, tool ? fw : nullptr,
+                        tool ? fa : nullptr, dt, s->p.k3);
   };
   for (int j = 0; j < u.ntarget; j++)
     if ((rc = point(pt[VS_PT_TARGET0 + j], o.target[j], false))) return rc;
