@@ -250,20 +250,17 @@ static long ctl_cycles_alloc(bool pose, bool *running)
   double r[3] = {0.05, -0.04, 0.06}, t[3] = {4, -6, 5};
   const double A[3] = {350, -20, 160};
   ck_assert_int_eq(sc_pose_lab(&sc, r, t, "tool.c"), 0);
-  handeye_skill_request_t q;
-  memset(&q, 0, sizeof q);
-  q.id = 1;
-  q.command = HANDEYE_SKILL_REQUEST_T_CMD_SKILL;
-  q.skill = pose ? HANDEYE_SKILL_REQUEST_T_SKILL_POSE : HANDEYE_SKILL_REQUEST_T_SKILL_POSITION;
-  q.p = "target.p";
-  q.s = pose ? "target.s" : "tool.c";
-  q.t = pose ? "target.t" : "";
-  q.l = pose ? "tool.l" : "";
-  q.m = pose ? "tool.m" : "";
+  handeye_skill_request_t q = {.id = 1, .command = HANDEYE_SKILL_REQUEST_T_CMD_SKILL, .seq = 1,
+                               .sender = "test", .tolerance_px = 1e-9};   /* never converges */
   q.x = q.task_text = "";
-  q.sender = "test";
-  q.seq = 1;
-  q.tolerance_px = 1e-9;   /* never converges: every cycle runs the whole skill */
+  if (pose) {
+    sc_pose_request(&q);
+  } else {   /* the tool corner onto target.p */
+    q.skill = HANDEYE_SKILL_REQUEST_T_SKILL_POSITION;
+    q.p = "target.p";
+    q.s = "tool.c";
+    q.t = q.l = q.m = "";
+  }
   int64_t T = 1000000, U0 = 1700000000000000;
   handeye_features_t m;
   handeye_arm_state_t a;
