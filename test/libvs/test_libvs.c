@@ -85,6 +85,28 @@ START_TEST(test_camera__invalid_models_rejected) {
 }
 END_TEST
 
+/* The pixel conversions remember the cameras last found valid: a camera changed after it passed
+ * is checked again (a bad rotation, a bad focal length, a NaN), and passes again once restored. */
+START_TEST(test_camera__conversions_check_a_changed_camera) {
+  vs_rig_t rig = lab_rig();
+  double p[2], l[3], u, v;
+  for (int pass = 0; pass < 2; pass++)
+    for (int i = 0; i < 2; i++) ck_assert_int_eq(vs_camera_pixel_to_point(p, &rig.cam[i], 0.01, 0.02), 0);
+  vs_camera_t bad = rig.cam[0];
+  bad.R[0] += 1e-3;   /* no longer orthonormal */
+  ck_assert_int_eq(vs_camera_pixel_to_point(p, &bad, 0.01, 0.02), VS_E_CAMERA);
+  ck_assert_int_eq(vs_camera_pixel_line_to_line(l, &bad, 0.01, 0.02, 1, 0, 0.01), VS_E_CAMERA);
+  ck_assert_int_eq(vs_camera_point_to_pixel(&u, &v, &bad, p), VS_E_CAMERA);
+  bad = rig.cam[1];
+  bad.fx = -bad.fx;
+  ck_assert_int_eq(vs_camera_pixel_to_point(p, &bad, 0.01, 0.02), VS_E_CAMERA);
+  bad = rig.cam[1];
+  bad.k1 = NAN;
+  ck_assert_int_eq(vs_camera_pixel_to_point(p, &bad, 0.01, 0.02), VS_E_NONFINITE);
+  for (int i = 0; i < 2; i++) ck_assert_int_eq(vs_camera_pixel_to_point(p, &rig.cam[i], 0.01, 0.02), 0);
+}
+END_TEST
+
 /* ---------------------------------------------------------------------------------------- */
 /* Jacobians against central differences                                                     */
 
@@ -1218,6 +1240,7 @@ void he_check_suites(SRunner *sr)
       {"libvs", "camera_roundtrip", test_camera__pixel_point_roundtrip_with_distortion, 60, NULL},
       {"libvs", "camera_line", test_camera__pixel_line_keeps_direction_and_zero_on_line, 60, NULL},
       {"libvs", "camera_invalid", test_camera__invalid_models_rejected, 60, NULL},
+      {"libvs", "camera_changed", test_camera__conversions_check_a_changed_camera, 60, NULL},
       {"libvs", "jacobian_random", test_jacobian__all_skills_random_vs_central_differences, 60, NULL},
       {"libvs", "jacobian_hard", test_jacobian__hard_cases, 60, NULL},
       {"libvs", "jacobian_printed_N", test_jacobian__printed_normalisation_jacobian_is_wrong, 60, NULL},
