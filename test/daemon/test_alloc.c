@@ -24,7 +24,10 @@ static volatile int counting;
 static volatile long nalloc;
 
 #if defined(__SANITIZE_ADDRESS__)
-#include <sanitizer/allocator_interface.h>
+/* The sanitizer runtime's hook (declared in sanitizer/allocator_interface.h, which GCC does not
+ * install): called on every allocation and free while installed. */
+int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void *, size_t),
+                                              void (*free_hook)(const volatile void *));
 
 static void on_malloc(const volatile void *p, size_t n)
 {
