@@ -289,8 +289,9 @@ unsigned near_singular(const vs_skill *s) {
     double n = a.norm() * b.norm();
     return n > 0 ? a.cross(b).norm() / n : 0.0;
   };
+  const unsigned used = pt_mask_of(u, s->kind);
   for (int k = 0; k < VS_NPT; k++)
-    if ((pt_mask_of(u, s->kind) & (1u << k)) && ray_sin(s->pt[k]) < VS_NEAR_BASELINE_SIN) d |= VS_DIAG_BASELINE;
+    if ((used & (1u << k)) && ray_sin(s->pt[k]) < VS_NEAR_BASELINE_SIN) d |= VS_DIAG_BASELINE;
   for (int j = 0; j < u.nline; j++) {
     V3 n = (c1 - c0).cross(s->pt[VS_PT_LINE0 + j] - c0);
     double nn = n.norm();
@@ -420,10 +421,9 @@ struct RegFact {
   bool compute_square(const MJ &J) {
     if (J.rows() != 6 || J.cols() != 6) return false;  // the only square J: pose, gamma
     const M6 Jf = J;
-    const M6 G = Jf.transpose() * Jf;
-    double a[6][6], ev[6];
+    double a[6][6], ev[6];  // J^T J, one triangle computed
     for (int i = 0; i < 6; i++)
-      for (int j = 0; j < 6; j++) a[i][j] = G(i, j);
+      for (int j = i; j < 6; j++) a[i][j] = a[j][i] = Jf.col(i).dot(Jf.col(j));
     if (!sym_eigenvalues(ev, a, 6)) return false;
     double lmin = ev[0], lmax = ev[0];
     for (int i = 1; i < 6; i++) {
