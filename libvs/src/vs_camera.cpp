@@ -1,4 +1,6 @@
 // Camera model, Appendix A conversions, projections g_i (eq. 1) and h_i (eq. 2-3).
+#include <cstring>
+
 #include "vs_internal.hpp"
 
 using namespace vs;
@@ -10,11 +12,38 @@ int camera_check(const vs_camera_t &c) {
       !fin(c.p1) || !fin(c.p2) || !fin3(c.c) || !finv(c.R, 9))
     return VS_E_NONFINITE;
   if (!(c.fx > 0) || !(c.fy > 0)) return VS_E_CAMERA;
-  M3 R = camR(c);
-  if ((R * R.transpose() - M3::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() < 0)
-    return VS_E_CAMERA;
+  // R R^T = I within 1e-6 (its six distinct entries, rows r_i . r_j) and det R = r_0 . (r_1 x r_2)
+  const double *R = c.R;
+  for (int i = 0; i < 3; i++)
+    for (int j = i; j < 3; j++) {
+      double d = R[3 * i] * R[3 * j] + R[3 * i + 1] * R[3 * j + 1] + R[3 * i + 2] * R[3 * j + 2];
+      if (!(std::fabs(d - (i == j ? 1.0 : 0.0)) <= 1e-6)) return VS_E_CAMERA;
+    }
+  double det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
+               R[2] * (R[3] * R[7] - R[4] * R[6]);
+  if (det < 0) return VS_E_CAMERA;
   return VS_OK;
 }
+
+// camera_check for the pixel conversions, which check the rig's two cameras on every call: the
+// two cameras last found valid are remembered by their bytes (vs_camera_t is doubles only, no
+// padding), per thread, and pass at once.
+static_assert(sizeof(vs_camera_t) == 20 * sizeof(double), "vs_camera_t has padding");
+static int camera_check_seen(const vs_camera_t &c) {
+  thread_local vs_camera_t seen[2];
+  thread_local int nseen = 0, next = 0;
+  for (int k = 0; k < nseen; k++)
+    if (std::memcmp(&seen[k], &c, sizeof c) == 0) return VS_OK;
+  int rc = camera_check(c);
+  if (rc) return rc;
+  seen[next] = c;
+  next ^= 1;
+  if (nseen < 2) nseen++;
+  return VS_OK;
+}
+
+// |(x, y)| of a vector known to be finite and of moderate size (no overflow to guard against).
+inline double norm2(double x, double y) { return std::sqrt(x * x + y * y); }
 
 int rig_check(const vs_rig_t &r) {
   for (int i = 0; i < 2; i++) {
@@ -27,7 +56,7 @@ int rig_check(const vs_rig_t &r) {
 
 int project_point(V2 &p, M23 *J, const vs_camera_t &cam, const V3 &P) {
   if (!P.allFinite()) return VS_E_NONFINITE;
-  M3 R = camR(cam);
+  const auto R = camR(cam);
   V3 Pc = R * (P - camC(cam));
   if (!(Pc.z() > 1e-9)) return VS_E_BEHIND;
   p = Pc.head<2>() / Pc.z();
@@ -62,11 +91,21 @@ M3 norm_jac(const V3 &m) {
 
 M36 line_m_jac(const vs_camera_t &cam, const V3 &Ld, const V3 &Lv, const V3 &a) {
   // eq. 13: m' = R [ sk(Lv) | sk(Lv) sk(a - Ld) + sk(Ld - c) sk(Lv) ] q
-  M3 R = camR(cam);
+  const auto R = camR(cam);
   M36 D;
   D.leftCols<3>() = R * sk(Lv);
   D.rightCols<3>() = R * (sk(Lv) * sk(a - Ld) + sk(Ld - camC(cam)) * sk(Lv));
   return D;
+}
+
+R6 line_row_jac(const vs_camera_t &cam, const V3 &Ld, const V3 &Lv, const V3 &a, const V3 &r) {
+  // w^T sk(v) = (w x v)^T with w = R^T r: the rows of line_m_jac's blocks, left-multiplied
+  V3 w = camR(cam).transpose() * r;
+  V3 wl = w.cross(Lv);
+  R6 J;
+  J.head<3>() = wl.transpose();
+  J.tail<3>() = (wl.cross(a - Ld) + w.cross(Ld - camC(cam)).cross(Lv)).transpose();
+  return J;
 }
 
 Eigen::Matrix<double, 2, 6> point_q_jac(const M23 &G, const V3 &X, const V3 &a) {
@@ -167,7 +206,7 @@ int vs_camera_look_at(double R[9], const double c[3], const double look_at[3], c
 int vs_camera_pixel_to_point(double p[2], const vs_camera_t *cam, double u_px, double v_px) {
   if (!p || !cam) return VS_E_ARG;
   if (!fin(u_px) || !fin(v_px)) return VS_E_NONFINITE;
-  int rc = camera_check(*cam);
+  int rc = camera_check_seen(*cam);
   if (rc) return rc;
   V2 q;
   rc = undistort(q, *cam, u_px, v_px);
@@ -180,7 +219,7 @@ int vs_camera_pixel_to_point(double p[2], const vs_camera_t *cam, double u_px, d
 int vs_camera_point_to_pixel(double *u_px, double *v_px, const vs_camera_t *cam, const double p[2]) {
   if (!u_px || !v_px || !cam || !p) return VS_E_ARG;
   if (!fin(p[0]) || !fin(p[1])) return VS_E_NONFINITE;
-  int rc = camera_check(*cam);
+  int rc = camera_check_seen(*cam);
   if (rc) return rc;
   double xd, yd;
   distort(xd, yd, *cam, p[0], p[1]);
@@ -210,7 +249,7 @@ int vs_line_foot(double x[2], const double l[3], const double p[2]) {
   x[0] = x[1] = 0;
   if (!l || !p) return VS_E_ARG;
   if (!finv(l, 3) || !fin(p[0]) || !fin(p[1])) return VS_E_NONFINITE;
-  double nn = std::hypot(l[0], l[1]);
+  double nn = norm2(l[0], l[1]);
   if (std::fabs(nn - 1) > 1e-3) return VS_E_ARG;
   double nx = l[0] / nn, ny = l[1] / nn, off = nx * p[0] + ny * p[1] + l[2] / nn;
   x[0] = p[0] - off * nx;
@@ -234,10 +273,10 @@ int vs_camera_pixel_line_to_line(double l[3], const vs_camera_t *cam, double u_r
                                  double v_ref_px, double nx, double ny, double d_px) {
   if (!l || !cam) return VS_E_ARG;
   if (!fin(u_ref_px) || !fin(v_ref_px) || !fin(nx) || !fin(ny) || !fin(d_px)) return VS_E_NONFINITE;
-  if (std::fabs(std::hypot(nx, ny) - 1) > 1e-3) return VS_E_ARG;
-  int rc = camera_check(*cam);
+  double nn = norm2(nx, ny);
+  if (std::fabs(nn - 1) > 1e-3) return VS_E_ARG;
+  int rc = camera_check_seen(*cam);
   if (rc) return rc;
-  double nn = std::hypot(nx, ny);
   nx /= nn;
   ny /= nn;
   // reference point projected onto the line, and a second point 4 px along theta = n - pi/2

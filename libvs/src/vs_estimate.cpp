@@ -22,7 +22,7 @@ bool both(const vs_line_obs_t &o) { return !o.lost[0] && !o.lost[1]; }
 // eq. 14-15: A P = b for the two cameras.
 void build_A(M43 &A, Eigen::Vector4d &b, const vs_rig_t &rig, const vs_point_obs_t &o) {
   for (int i = 0; i < 2; i++) {
-    M3 R = camR(rig.cam[i]);
+    const auto R = camR(rig.cam[i]);
     A.row(2 * i) = R.row(2) * o.x[i][0] - R.row(0);
     A.row(2 * i + 1) = R.row(2) * o.x[i][1] - R.row(1);
     b.segment<2>(2 * i) = A.middleRows<2>(2 * i) * camC(rig.cam[i]);
@@ -38,6 +38,45 @@ int left_inverse(Eigen::Matrix<double, 3, 4> &Ap, double *cond, const M43 &A) {
   if (!(s(2) > 0) || !(c < 1e8)) return VS_E_BASELINE;
   Ap = svd.matrixV() * s.cwiseInverse().asDiagonal() * svd.matrixU().leftCols<3>().transpose();
   return VS_OK;
+}
+
+// x = A# r (A# of left_inverse, with its baseline test) by modified Gram-Schmidt on [A | r]:
+// A = Q R, x = R^-1 Q^T r. The Frobenius condition |R| |R^-1| bounds the 2-norm one from
+// above, so a bound under 1e8 passes left_inverse's test too; above it, left_inverse decides.
+int left_solve(V3 &x, const M43 &A, const Eigen::Vector4d &r) {
+  Eigen::Vector4d q[3], z = r;
+  M3 R = M3::Zero();
+  V3 zq = V3::Zero();
+  for (int j = 0; j < 3; j++) {
+    q[j] = A.col(j);
+    for (int k = 0; k < j; k++) {
+      R(k, j) = q[k].dot(q[j]);
+      q[j] -= R(k, j) * q[k];
+    }
+    R(j, j) = q[j].norm();
+    if (!(R(j, j) > 0)) break;
+    q[j] /= R(j, j);
+    zq(j) = q[j].dot(z);
+    z -= zq(j) * q[j];
+  }
+  if (R(0, 0) > 0 && R(1, 1) > 0 && R(2, 2) > 0) {
+    M3 Ri = M3::Zero();  // R^-1, upper triangular
+    Ri(0, 0) = 1 / R(0, 0);
+    Ri(1, 1) = 1 / R(1, 1);
+    Ri(2, 2) = 1 / R(2, 2);
+    Ri(0, 1) = -R(0, 1) * Ri(1, 1) * Ri(0, 0);
+    Ri(1, 2) = -R(1, 2) * Ri(2, 2) * Ri(1, 1);
+    Ri(0, 2) = -(R(0, 1) * Ri(1, 2) + R(0, 2) * Ri(2, 2)) * Ri(0, 0);
+    double c = R.norm() * Ri.norm();
+    if (c < 1e8) {
+      x = Ri * zq;
+      return VS_OK;
+    }
+  }
+  Eigen::Matrix<double, 3, 4> Ap;
+  int rc = left_inverse(Ap, nullptr, A);
+  if (!rc) x = Ap * r;
+  return rc;
 }
 }  // namespace
 
@@ -59,20 +98,34 @@ int triangulate(V3 &P, double *cond, const vs_rig_t &rig, const vs_point_obs_t &
   return VS_OK;
 }
 
-int line_sign(int &sigma, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld, const V3 &Lv) {
-  // 3.2's sign rule, stated on the normals: h_i(L) . l_i must have the same sign in both
-  // cameras (equivalent to s_1 s_2 > 0 of the report); sigma is that sign.
+namespace {
+// The images h_i(L) of a line in both cameras (eq. 2-3).
+int line_images(V3 h[2], const vs_rig_t &rig, const V3 &Ld, const V3 &Lv) {
+  for (int i = 0; i < 2; i++) {
+    int rc = project_line(h[i], nullptr, rig.cam[i], Ld, Lv);
+    if (rc) return rc;
+  }
+  return VS_OK;
+}
+
+// 3.2's sign rule, stated on the normals: h_i(L) . l_i must have the same sign in both cameras
+// (equivalent to s_1 s_2 > 0 of the report); sigma is that sign.
+int sign_of(int &sigma, const V3 h[2], const vs_line_obs_t &o) {
   int sg[2];
   for (int i = 0; i < 2; i++) {
-    V3 h;
-    int rc = project_line(h, nullptr, rig.cam[i], Ld, Lv);
-    if (rc) return rc;
-    double d = h.head<2>().dot(V2(o.l[i][0], o.l[i][1]));
+    double d = h[i].head<2>().dot(V2(o.l[i][0], o.l[i][1]));
     sg[i] = d >= 0 ? 1 : -1;
   }
   if (sg[0] != sg[1]) return VS_E_SIGN;
   sigma = sg[0];
   return VS_OK;
+}
+}  // namespace
+
+int line_sign(int &sigma, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld, const V3 &Lv) {
+  V3 h[2];
+  int rc = line_images(h, rig, Ld, Lv);
+  return rc ? rc : sign_of(sigma, h, o);
 }
 
 int line_dir_closed(V3 &Lv, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld) {
@@ -125,10 +178,10 @@ int point_correct(V3 &Xn, const vs_rig_t &rig, const vs_point_obs_t &obs, const 
   build_A(A, b, rig, obs);
   Xn = pred;
   if (both(obs)) {
-    Eigen::Matrix<double, 3, 4> Ap;
-    int rc = left_inverse(Ap, nullptr, A);
+    V3 dx;
+    int rc = left_solve(dx, A, A * pred - b);
     if (rc) return rc;
-    Xn = pred - k3 * Ap * (A * pred - b);  // eq. 17
+    Xn = pred - k3 * dx;  // eq. 17
   } else if (!obs.lost[0] || !obs.lost[1]) {
     int i = obs.lost[0] ? 1 : 0;
     M23 Ai = A.middleRows<2>(2 * i);
@@ -148,17 +201,15 @@ int line_update_check(const double Lv[3], const vs_rig_t *rig, const vs_line_obs
 }
 
 // The corrected direction (eq. 21 exact, or eq. 22), before its sense is settled: nv from the
-// prediction v and the observations taken in the estimate's orientation sigma.
-int line_correct(V3 &nv, const vs_rig_t &rig, const vs_line_obs_t &obs, const V3 &ld, const V3 &v,
+// prediction v, its images lh, and the observations taken in the estimate's orientation sigma.
+int line_correct(V3 &nv, const vs_rig_t &rig, const vs_line_obs_t &obs, const V3 lh[2],
                  int sigma, double k4, bool exact) {
-  int rc;
-  V3 lh[2], e[2], d[2], n[2], E[2];
+  V3 e[2], d[2], n[2], E[2];
   for (int i = 0; i < 2; i++) {
-    if ((rc = project_line(lh[i], nullptr, rig.cam[i], ld, v))) return rc;
     V3 l = sigma * v3(obs.l[i]);
     d[i] = lh[i].cross(l);     // delta_i = h_i(L^) x l_i
     e[i] = d[i].cross(lh[i]);  // e_i = delta_i x l^_i  (l_i ~ l^_i + e_i)
-    M3 Rt = camR(rig.cam[i]).transpose();
+    const auto Rt = camR(rig.cam[i]).transpose();
     n[i] = Rt * lh[i];
     E[i] = Rt * e[i];
     d[i] = Rt * d[i];
@@ -175,6 +226,23 @@ int line_correct(V3 &nv, const vs_rig_t &rig, const vs_line_obs_t &obs, const V3
 }
 
 }  // namespace
+
+namespace vs {
+
+int point_update(V3 &X, const vs_rig_t &rig, const vs_point_obs_t &obs, const double *u_opt,
+                 const double *w_opt, const double *a_opt, double dt, double k3) {
+  V3 pred = X;
+  if (u_opt) pred += dt * v3(u_opt);
+  if (w_opt) pred += dt * v3(w_opt).cross(X - (a_opt ? v3(a_opt) : V3::Zero()));
+  V3 Xn;
+  int rc = point_correct(Xn, rig, obs, pred, k3);
+  if (rc) return rc;
+  if (!Xn.allFinite()) return VS_E_NONFINITE;
+  X = Xn;
+  return VS_OK;
+}
+
+}  // namespace vs
 
 extern "C" {
 
@@ -193,13 +261,8 @@ int vs_point_update(double P[3], const vs_rig_t *rig, const vs_point_obs_t *obs,
   int rc = point_update_check(P, rig, obs, u_opt, w_opt, a_opt, dt, k3);
   if (rc) return rc;
   V3 X = v3(P);
-  V3 pred = X;
-  if (u_opt) pred += dt * v3(u_opt);
-  if (w_opt) pred += dt * v3(w_opt).cross(X - (a_opt ? v3(a_opt) : V3::Zero()));
-  V3 Xn;
-  if ((rc = point_correct(Xn, *rig, *obs, pred, k3))) return rc;
-  if (!Xn.allFinite()) return VS_E_NONFINITE;
-  put3(P, Xn);
+  if ((rc = point_update(X, *rig, *obs, u_opt, w_opt, a_opt, dt, k3))) return rc;
+  put3(P, X);
   return VS_OK;
 }
 
@@ -226,10 +289,11 @@ int vs_line_dir_update(double Lv[3], const vs_rig_t *rig, const vs_line_obs_t *o
   }
   V3 ld = v3(Ld);
   int sigma;
-  if ((rc = line_sign(sigma, *rig, *obs, ld, v))) return rc;
+  V3 lh[2];
+  if ((rc = line_images(lh, *rig, ld, v)) || (rc = sign_of(sigma, lh, *obs))) return rc;
   // observations taken in the estimate's orientation (sigma = -1: both are flipped)
   V3 nv;
-  if ((rc = line_correct(nv, *rig, *obs, ld, v, sigma, k4, exact))) return rc;
+  if ((rc = line_correct(nv, *rig, *obs, lh, sigma, k4, exact))) return rc;
   if (!(nv.norm() > 0) || !nv.allFinite()) return VS_E_NONFINITE;
   nv.normalize();
   if (nv.dot(v) < 0) nv = -nv;  // raw may be antiparallel to v: keep the estimate's sense

@@ -41,7 +41,8 @@ inline M3 sk(const V3 &v) {
   s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
   return s;
 }
-inline M3 camR(const vs_camera_t &c) { return m3(c.R); }
+// R of a camera, in place (row-major, not copied).
+inline Eigen::Map<const RowM3> camR(const vs_camera_t &c) { return Eigen::Map<const RowM3>(c.R); }
 inline V3 camC(const vs_camera_t &c) { return v3(c.c); }
 
 // Exp: rotation by angle |r| about r (he/geom.h).
@@ -59,9 +60,29 @@ int project_line(V3 &l, V3 *m_out, const vs_camera_t &cam, const V3 &Ld, const V
 M3 norm_jac(const V3 &m);
 // d m / d q for a line (Ld; Lv) on the tool rotating about a (eq. 13), 3x6.
 M36 line_m_jac(const vs_camera_t &cam, const V3 &Ld, const V3 &Lv, const V3 &a);
+// r^T d m / d q of line_m_jac for one row vector r (3), by cross products: 1x6.
+R6 line_row_jac(const vs_camera_t &cam, const V3 &Ld, const V3 &Lv, const V3 &a, const V3 &r);
 // d p / d q for a tool point X rotating about a, 2x6.
 Eigen::Matrix<double, 2, 6> point_q_jac(const M23 &G, const V3 &X, const V3 &a);
 
+// The eigenvalues d[0..n-1] (unsorted) of the symmetric a (n x n, n <= 6, both triangles set;
+// overwritten): Householder tridiagonalisation and implicit QL with Wilkinson shifts. False if
+// the iteration did not converge or a value is not finite.
+bool sym_eigenvalues(double d[6], double a[6][6], int n);
+// A = P^T L U of a 6x6 by partial pivoting (row-major factors in lu, the row swaps in perm).
+struct Lu6 {
+  double lu[6][6];
+  int perm[6];
+  // False if a pivot is zero or not finite (A singular to working precision).
+  bool compute(const Eigen::Matrix<double, 6, 6> &A);
+  // x = A^-1 b.
+  void solve(double x[6], const double b[6]) const;
+};
+
+// vs_point_update (eq. 17) on arguments already checked (X finite, obs finite where observed,
+// the feed-forward finite, dt >= 0, 0 < k3 <= 1): X updated, or an error and X as it was.
+int point_update(V3 &X, const vs_rig_t &rig, const vs_point_obs_t &obs, const double *u_opt,
+                 const double *w_opt, const double *a_opt, double dt, double k3);
 int triangulate(V3 &P, double *cond, const vs_rig_t &rig, const vs_point_obs_t &o);
 int line_dir_closed(V3 &Lv, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld);
 int line_sign(int &sigma, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld, const V3 &Lv);

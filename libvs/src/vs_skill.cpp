@@ -61,15 +61,34 @@ unsigned diag_of(int rc) {
   }
 }
 
-// One beta row: q . l_i (eq. 11) and q^T N(m) dm/dq (eq. 12-13).
-int beta_row(double &e, R6 &J, const vs_camera_t &cam, const V2 &q, const V3 &l, const V3 &Ld,
-             const V3 &Lv, const V3 &a) {
+// The unnormalised images m of the lines' estimates (project_line), each computed once a cycle
+// when a row first needs it.
+struct LineImages {
+  LineImages(const vs_rig_t &r, const EvalIn &i) : rig(r), in(i) {}
+  const vs_rig_t &rig;
+  const EvalIn &in;
+  bool done[2][2] = {};
+  int rc[2][2] = {};
+  V3 m[2][2];
+  int get(V3 &out, int k, int i) {
+    if (!done[k][i]) {
+      V3 lh;
+      rc[k][i] = project_line(lh, &m[k][i], rig.cam[i], in.Ld[k], in.Lv[k]);
+      done[k][i] = true;
+    }
+    out = m[k][i];
+    return rc[k][i];
+  }
+};
+
+// One beta row: q . l_i (eq. 11) and q^T N(m) dm/dq (eq. 12-13), line k in camera i.
+int beta_row(double &e, R6 &J, LineImages &li, const V2 &q, int k, int i) {
   V3 qh(q.x(), q.y(), 1.0);
-  e = qh.dot(l);
-  V3 lh, m;
-  int rc = project_line(lh, &m, cam, Ld, Lv);
+  e = qh.dot(li.in.l[k][i]);
+  V3 m;
+  int rc = li.get(m, k, i);
   if (rc) return rc;
-  J = qh.transpose() * norm_jac(m) * line_m_jac(cam, Ld, Lv, a);
+  J = line_row_jac(li.rig.cam[i], li.in.Ld[k], li.in.Lv[k], li.in.a, norm_jac(m).transpose() * qh);
   return VS_OK;
 }
 
@@ -92,6 +111,7 @@ int eval(VE &e, MJ &J, vs_skill_kind_t kind, const vs_rig_t &rig, const EvalIn &
     return VS_OK;
   }
   // beta rows: (P on L) cam 0, 1; (S on L) cam 0, 1; (T on M) cam 0, 1
+  LineImages li(rig, in);
   int nb = (kind == VS_SKILL_POSE || kind == VS_SKILL_GAMMA) ? 3 : 2;
   for (int j = 0; j < nb; j++) {
     int k = j < 2 ? 0 : 1;
@@ -102,8 +122,7 @@ int eval(VE &e, MJ &J, vs_skill_kind_t kind, const vs_rig_t &rig, const EvalIn &
         continue;
       double ej;
       R6 Jj;
-      if ((rc = beta_row(ej, Jj, rig.cam[i], in.tq[j][i], in.l[k][i], in.Ld[k], in.Lv[k], in.a)))
-        return rc;
+      if ((rc = beta_row(ej, Jj, li, in.tq[j][i], k, i))) return rc;
       e(2 * j + i) = ej;
       J.row(2 * j + i) = Jj;
     }
@@ -122,8 +141,8 @@ int eval(VE &e, MJ &J, vs_skill_kind_t kind, const vs_rig_t &rig, const EvalIn &
     V2 b(l.y(), -l.x());
     V2 dxp = in.xq[xcam] - in.tq[0][xcam];
     e(4) = b.dot(dxp);
-    V3 lh, m;
-    if ((rc = project_line(lh, &m, cam, in.Ld[0], in.Lv[0]))) return rc;
+    V3 m;
+    if ((rc = li.get(m, 0, xcam))) return rc;
     M23 dB;
     dB << 0, 1, 0, -1, 0, 0;
     V2 x;
@@ -217,11 +236,9 @@ int estimate(vs_skill *s, const vs_obs_t &o, const vs_twist_t *prev, double dt) 
                *fa = prev ? prev->a : nullptr;
   auto point = [&](V3 &X, const vs_point_obs_t &po, bool tool) -> int {
     if (!s->init) return triangulate(X, nullptr, rig, po);
-    double P[3] = {X.x(), X.y(), X.z()};
-    int r = vs_point_update(P, &rig, &po, tool ? fu : nullptr, tool ? fw : nullptr,
-                            tool ? fa : nullptr, dt, s->p.k3);
-    if (!r) X = v3(P);
-    return r;
+    // (step_check and params_ok have checked what vs_point_update would)
+    return point_update(X, rig, po, tool ? fu : nullptr, tool ? fw : nullptr,
+                        tool ? fa : nullptr, dt, s->p.k3);
   };
   for (int j = 0; j < u.ntarget; j++)
     if ((rc = point(pt[VS_PT_TARGET0 + j], o.target[j], false))) return rc;
@@ -272,8 +289,9 @@ unsigned near_singular(const vs_skill *s) {
     double n = a.norm() * b.norm();
     return n > 0 ? a.cross(b).norm() / n : 0.0;
   };
+  const unsigned used = pt_mask_of(u, s->kind);
   for (int k = 0; k < VS_NPT; k++)
-    if ((pt_mask_of(u, s->kind) & (1u << k)) && ray_sin(s->pt[k]) < VS_NEAR_BASELINE_SIN) d |= VS_DIAG_BASELINE;
+    if ((used & (1u << k)) && ray_sin(s->pt[k]) < VS_NEAR_BASELINE_SIN) d |= VS_DIAG_BASELINE;
   for (int j = 0; j < u.nline; j++) {
     V3 n = (c1 - c0).cross(s->pt[VS_PT_LINE0 + j] - c0);
     double nn = n.norm();
@@ -374,6 +392,7 @@ void put_estimates(vs_skill_out_t *out, const vs_skill *s) {
 }
 
 using VQ = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+using M6 = Eigen::Matrix<double, 6, 6>;
 using SVD = Eigen::JacobiSVD<MJ>;
 
 // The regulator's terms on the observed rows (all of them, normally): row indices, J's first
@@ -384,6 +403,52 @@ struct Reg {
   MJ J;
   VE e, ed, znew, zold, k1v;
   double g = 1.0;
+};
+
+// The factorisation of the observed rows' J: its extreme singular values and the minimum-norm
+// least-squares solve J^+ r. A square J is solved by LU, its singular values taken from the
+// eigenvalues of J^T J, while its condition is under kLuCond (the smallest singular value is
+// then accurate to about eps cond^2 < 1e-8 relative); otherwise, and for a J that is not
+// square, one SVD gives the three forms at once (eq. 8, eq. 10, minimum norm of 3.3).
+struct RegFact {
+  static constexpr double kLuCond = 1e4;
+  bool lu_path = false;
+  Lu6 lu;
+  SVD svd;
+  double smax = 0, smin = 0;
+
+  // The square path; false (nothing decided) if J is not square or its condition is too high.
+  bool compute_square(const MJ &J) {
+    if (J.rows() != 6 || J.cols() != 6) return false;  // the only square J: pose, gamma
+    const M6 Jf = J;
+    double a[6][6], ev[6];  // J^T J, one triangle computed
+    for (int i = 0; i < 6; i++)
+      for (int j = i; j < 6; j++) a[i][j] = a[j][i] = Jf.col(i).dot(Jf.col(j));
+    if (!sym_eigenvalues(ev, a, 6)) return false;
+    double lmin = ev[0], lmax = ev[0];
+    for (int i = 1; i < 6; i++) {
+      lmin = std::fmin(lmin, ev[i]);
+      lmax = std::fmax(lmax, ev[i]);
+    }
+    if (!(lmin > 0) || !(lmax < kLuCond * kLuCond * lmin) || !lu.compute(Jf)) return false;
+    smax = std::sqrt(lmax);
+    smin = std::sqrt(lmin);
+    return true;
+  }
+  void compute(const MJ &J) {
+    lu_path = compute_square(J);
+    if (lu_path) return;
+    svd.compute(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    const auto &sv = svd.singularValues();
+    smax = sv(0);
+    smin = sv(sv.size() - 1);
+  }
+  VQ solve(const VE &rhs) const {
+    if (!lu_path) return svd.solve(rhs);
+    VQ q(6);
+    lu.solve(q.data(), rhs.data());
+    return q;
+  }
 };
 
 void reg_rows(Reg &rg, const VE &e, const MJ &J, unsigned valid, int nc) {
@@ -420,18 +485,16 @@ void reg_terms(Reg &rg, const vs_skill *s, const VE &e, double dt) {
 }
 
 // The singular values of the observed rows; false if J is singular or too ill-conditioned.
-bool reg_conditioned(vs_skill_out_t *out, const SVD &svd, double cond_max) {
-  const auto &sv = svd.singularValues();
-  int ns = (int)sv.size();
-  double smax = sv(0), smin = sv(ns - 1);
+bool reg_conditioned(vs_skill_out_t *out, const RegFact &f, double cond_max) {
+  double smax = f.smax, smin = f.smin;
   out->sigma_min = smin;
   out->cond = smin > 0 ? smax / smin : 1e300;
   return (smin > 1e-12 * smax) && (out->cond <= cond_max);
 }
 
-VQ reg_solve(const SVD &svd, const Reg &rg, const vs_skill_params_t &p) {
+VQ reg_solve(const RegFact &f, const Reg &rg, const vs_skill_params_t &p) {
   VE rhs = rg.g * (rg.k1v.cwiseProduct(rg.e) + p.k2 * rg.znew + p.kd * rg.ed);
-  VQ q = -svd.solve(rhs);
+  VQ q = -f.solve(rhs);
   return q;
 }
 
@@ -456,14 +519,15 @@ int regulate(vs_skill_out_t *out, vs_skill *s, const VE &e, const MJ &J, unsigne
   Reg rg;
   reg_rows(rg, e, J, valid, nc);
   rg.g = valid == all ? 1.0 : s->p.lost_gain;
-  SVD svd(rg.J, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  if (!reg_conditioned(out, svd, s->p.cond_max)) return fail_out(out, VS_E_SINGULAR);
+  RegFact f;
+  f.compute(rg.J);
+  if (!reg_conditioned(out, f, s->p.cond_max)) return fail_out(out, VS_E_SINGULAR);
   reg_terms(rg, s, e, dt);
-  VQ q = reg_solve(svd, rg, s->p);
+  VQ q = reg_solve(f, rg, s->p);
   double sc = reg_scale(q, s->p, nc);
   if (sc < 1.0) {  // anti-windup: conditional integration, the integrator holds while saturated
     rg.znew = rg.zold;
-    q = reg_solve(svd, rg, s->p);
+    q = reg_solve(f, rg, s->p);
     sc = reg_scale(q, s->p, nc);
     out->diag |= VS_DIAG_SATURATED;
   }
