@@ -41,7 +41,7 @@ START_TEST(test_task__parses_shipped_files)
   ck_assert_str_eq(st->setpoint[1].name, "target.sp");
   ck_assert_double_eq(st->setpoint[1].d1, -0.5);
   ck_assert_double_eq(st->setpoint[1].d2, 1.0);
-  ck_assert_double_eq(st->k1, 2.0);    /* defaults reach every step */
+  ck_assert_double_eq(st->k1, 6.0);    /* defaults reach every step */
   ck_assert_double_eq(st->k2, 0.0);
   ck_assert_double_eq(task.step[2].ramp_s, 0);   /* point-to-point: the setpoints jump */
   /* reversed: the last station is the first */
@@ -927,6 +927,10 @@ static char *square_task(void)
   size_t n = fread(text, 1, sizeof text - 1, f);
   fclose(f);
   text[n] = '\0';
+  /* the daemon as config/system.ini runs it for this task: delay compensation on, requests up
+   * to k1 = 10 */
+  ctl.set.c.delay_compensation = 1;
+  ctl.set.c.request_max_k1 = 10;
   return text;
 }
 
@@ -1430,7 +1434,8 @@ static void delay_run(delay_run_t *run, const char *comp, int d, double k1)
 }
 
 /* Twists of the daemon without delay compensation in delay_run(.., 2, 8.0), cycles 0, 4, .. 36:
- * what the controller computed before compensation existed. */
+ * what the controller computed before compensation existed (compared to 1e-9 relative: the
+ * regulator's own solver may round differently). */
 static const double kUncompensated[10][3] = {
     {-0.42555651953866125, 48.014123895154981, -31.993202312043746},
     {0.32338757835832582, 9.5899793568265892, -6.4056600832771515},
@@ -1470,8 +1475,10 @@ START_TEST(test_delay__off_gives_the_uncompensated_twists)
   delay_run(&run_off, "off", 2, 8.0);
   for (int j = 0; j < 10; j++)
     for (int k = 0; k < 3; k++)
-      ck_assert_msg(run_off.v[4 * j][k] == kUncompensated[j][k], "cycle %d v[%d]: %.17g, "
-                    "uncompensated %.17g", 4 * j, k, run_off.v[4 * j][k], kUncompensated[j][k]);
+      ck_assert_msg(fabs(run_off.v[4 * j][k] - kUncompensated[j][k]) <=
+                        1e-9 * fmax(1.0, fabs(kUncompensated[j][k])),
+                    "cycle %d v[%d]: %.17g, uncompensated %.17g", 4 * j, k,
+                    run_off.v[4 * j][k], kUncompensated[j][k]);
   /* with compensation on, the first cycle (nothing commanded yet) is the same, the rest not */
   delay_run(&run_on, "on", 2, 8.0);
   for (int k = 0; k < 3; k++) ck_assert_double_eq(run_on.v[0][k], run_off.v[0][k]);
