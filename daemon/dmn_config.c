@@ -69,6 +69,8 @@ static const he_cfg_entry_t table[] = {
         "arm state older than this is stale, ms"),
     HE_CFG_ROW_DOUBLE(T, "safety", stale_hold_ms, 0, 10000, "0",
         "stale features or arm state: zero twist at the bound, then wait this long for fresh inputs before the fault latches, ms (0 = latch at the bound)"),
+    HE_CFG_ROW_DOUBLE(T, "safety", hold_resume_ms, 0, 10000, "0",
+        "a stale hold resumes the skill once its inputs have been fresh this long, ms (0 = on the first fresh cycle): time for a command sent into an outage, a STOP, to land first"),
     HE_CFG_ROW_DOUBLE(T, "safety", feature_lost_wait_s, 0, 600, "3",
         "a feature the skill needs lost in every camera that could serve: zero twist, and wait this long for the tracker to re-acquire it before FAULT_LOST_FEATURE, s"),
     HE_CFG_ROW_DOUBLE(T, "safety", setpoint_ack_s, 0.1, 60, "2",

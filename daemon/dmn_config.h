@@ -52,6 +52,7 @@ typedef struct {
   double arm_stale_ms;         /* arm state older than this is stale, ms */
   double stale_hold_ms;        /* stale inputs: zero twist at the bound, FAULT only after
                                 * this much longer without fresh ones, ms (0 = at once) */
+  double hold_resume_ms;       /* a hold ends after its inputs are fresh this long, ms */
   double feature_lost_wait_s;  /* lost in every camera that could serve: wait this long, s */
   double setpoint_ack_s;       /* the tracker must apply a setpoint within this, s */
   bool require_arm;            /* a skill needs a fresh ARM_STATE to run */

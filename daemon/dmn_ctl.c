@@ -302,6 +302,7 @@ static bool hold_at_start(dmn_ctl_t *ctl, int16_t fault, int64_t past_us, int64_
   double hold_ms = ctl->set.c.stale_hold_ms;
   if (!(hold_ms > 0) || past_us > (int64_t)(hold_ms * 1e3)) return false;
   dmn_wait_t *w = &ctl->wait;
+  w->fresh_since_mono = 0;
   if (!w->holding) {
     w->holding = true;
     w->hold_since_mono = now - past_us;
@@ -328,6 +329,7 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, bool re
   ctl->off.pending = ctl->off.waiting = false;
   ctl->wait.lost_since_mono = 0;
   ctl->wait.holding = false;
+  ctl->wait.fresh_since_mono = 0;
   ctl->run.start_mono = now;
   ctl->run.ramp_start_mono = now;
   ctl->run.ramp_end_mono = now + (eff.ramp_s > 0 ? (int64_t)(eff.ramp_s * 1e6) : 0);
@@ -673,6 +675,7 @@ static int16_t check_hold(dmn_ctl_t *ctl, int64_t now, int16_t fault, char *why,
   bool stale = fault == FT(STALE_FEATURES) || fault == FT(STALE_ARM);
   if (stale && c->stale_hold_ms > 0) {
     int64_t hold_us = (int64_t)(c->stale_hold_ms * 1e3);
+    w->fresh_since_mono = 0;
     if (!w->holding) {
       w->holding = true;
       w->hold_since_mono = now;
@@ -692,10 +695,22 @@ static int16_t check_hold(dmn_ctl_t *ctl, int64_t now, int16_t fault, char *why,
              (double)(hold_us - (now - w->hold_since_mono)) / 1e3);
     return FT(NONE);
   }
+  if (w->holding && fault == FT(NONE) && c->hold_resume_ms > 0) {
+    /* fresh again: hold on for hold_resume_ms, so that what was sent into the outage (a STOP
+     * republished every 10 ms) lands before the arm moves again */
+    if (!w->fresh_since_mono) w->fresh_since_mono = now;
+    double left_ms = c->hold_resume_ms - (double)(now - w->fresh_since_mono) / 1e3;
+    if (left_ms > 0) {
+      snprintf(ctl->s.message, sizeof ctl->s.message, "request %d: inputs fresh again: "
+               "resuming in %.0f ms (zero twist)", ctl->job.id, left_ms);
+      return FT(NONE);
+    }
+  }
   if (w->holding) {
     /* the dwell goes on through a hold: the arm stood still (zero twist) where the error was
      * within tolerance, and the first fresh frame says whether it still is */
     w->holding = false;
+    w->fresh_since_mono = 0;
     if (fault == FT(NONE)) {
       double held_ms = (double)(now - w->hold_since_mono) / 1e3;
       he_info("request %d: fresh inputs after a %.0f ms hold (%s): resumed", ctl->job.id,

@@ -116,6 +116,7 @@ typedef struct {
   int64_t hold_since_mono;
   int16_t hold_fault;
   int64_t holds;                 /* holds begun since the start */
+  int64_t fresh_since_mono;      /* a hold's inputs fresh again since then (0 = not yet) */
   int64_t lost_since_mono;       /* a needed feature unobserved since then (0 = none) */
 } dmn_wait_t;
 

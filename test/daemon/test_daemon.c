@@ -641,6 +641,49 @@ START_TEST(test_safety__stale_hold_resumes_on_fresh_features)
 }
 END_TEST
 
+/* safety.hold_resume_ms: after a hold the skill resumes only once the inputs have been fresh
+ * that long (zero twist until then), so that a STOP sent into the outage lands first: a STOP
+ * within the settle ends the request without a single moving twist. */
+static const char *hold_resume[] = {"safety.stale_hold_ms=2000", "safety.hold_resume_ms=100"};
+
+START_TEST(test_safety__stale_hold_resumes_after_the_settle)
+{
+  for (int with_stop = 0; with_stop < 2; with_stop++) {
+    ctl_setup_with(hold_resume, 2);
+    start_position();
+    T += 500000;                          /* an outage: features 550 ms old, holding */
+    feed_arm();
+    cycle();
+    ck_assert_msg(strstr(out.status.message, "holding"), "%s", out.status.message);
+    feed();                               /* fresh again at T */
+    cycle();
+    ck_assert(twist_zero(&out.twist));
+    ck_assert_msg(strstr(out.status.message, "resuming in 100 ms"), "%s", out.status.message);
+    T += 50000;
+    feed();
+    cycle();                              /* 50 ms fresh: still zero */
+    ck_assert(twist_zero(&out.twist));
+    if (with_stop) {
+      handeye_skill_request_t stop = position_request(9, "", "");
+      stop.command = RQ(CMD_STOP);
+      ck_assert_int_eq(dmn_ctl_on_request(&ctl, &stop, T), 0);
+      for (int i = 0; i < 4; i++) {
+        tick();
+        ck_assert_int_eq(out.status.state, ST(IDLE));
+        ck_assert(twist_zero(&out.twist));
+      }
+    } else {
+      T += 60000;                         /* 110 ms fresh: resumed */
+      feed();
+      cycle();
+      ck_assert(twist_moving(&out.twist));
+      ck_assert_msg(strstr(out.status.message, "resumed after a"), "%s", out.status.message);
+    }
+    dmn_ctl_fini(&ctl);
+  }
+}
+END_TEST
+
 /* No fresh features within the hold: the fault latches at bound + hold, and stays. */
 START_TEST(test_safety__stale_hold_runs_out_and_latches)
 {
@@ -1729,6 +1772,7 @@ void he_check_suites(SRunner *sr)
       {"daemon", "safety_hold_arm_lost", test_safety__stale_hold_arm_then_lost_feature, 30, CTL_TEARDOWN},
       {"daemon", "safety_hold_request", test_safety__stale_hold_takes_a_request, 30, CTL_TEARDOWN},
       {"daemon", "safety_stale_floor", test_safety__stale_bound_floor_in_ms, 30, CTL_TEARDOWN},
+      {"daemon", "safety_hold_settle", test_safety__stale_hold_resumes_after_the_settle, 30, NULL},
       {"daemon", "safety_bounds", test_safety__bound_faults, 30, CTL_LOOP_BOUNDS},
       {"daemon", "safety_nonfinite", test_safety__nonfinite, 30, CTL},
       {"daemon", "safety_shutdown", test_safety__shutdown, 30, CTL},
