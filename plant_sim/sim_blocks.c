@@ -54,8 +54,8 @@ typedef struct {
   unsigned seen[SIM_MAX_BLOCKS];
 } load_ctx_t;
 
-enum { K_SIZE, K_MASS, K_MU, K_ORIGIN, K_YAW, K_COUNT };
-static const char *block_keys[K_COUNT] = {"size_mm", "mass_kg", "mu", "origin_mm", "yaw_deg"};
+enum { K_SIZE, K_MASS, K_MU, K_ORIGIN, K_YAW, K_GREY, K_COUNT };
+static const char *block_keys[K_COUNT] = {"size_mm", "mass_kg", "mu", "origin_mm", "yaw_deg", "grey"};
 static const unsigned required = (1u << K_SIZE) | (1u << K_MASS) | (1u << K_ORIGIN);
 
 static int block_index(sim_blocks_scene_t *s, const char *name, char *why, size_t whylen)
@@ -76,6 +76,7 @@ static int block_index(sim_blocks_scene_t *s, const char *name, char *why, size_
   memset(p, 0, sizeof *p);
   snprintf(p->name, sizeof p->name, "%s", name);
   p->mu = 0.5;
+  p->grey = 170;
   return s->nblocks++;
 }
 
@@ -104,7 +105,8 @@ static int block_set(sim_block_params_t *p, int k, const char *value, char *why,
   case K_MASS: return parse_in(value, &p->mass_kg, 1, 0, true, 100, why, whylen);
   case K_MU: return parse_in(value, &p->mu, 1, 0, false, 10, why, whylen);
   case K_ORIGIN: return parse_in(value, p->origin_mm, 3, -1e5, false, 1e5, why, whylen);
-  default: return parse_in(value, &p->yaw_deg, 1, -360, false, 360, why, whylen);
+  case K_YAW: return parse_in(value, &p->yaw_deg, 1, -360, false, 360, why, whylen);
+  default: return parse_in(value, &p->grey, 1, 0, false, 255, why, whylen);
   }
 }
 

@@ -32,6 +32,7 @@ typedef struct {
   double mu;             /* Coulomb friction coefficient of its faces, [0, 10] */
   double origin_mm[3];   /* start pose: B's origin (bottom-face centre) in W, mm */
   double yaw_deg;        /* start pose: rotation about W's z, deg (B's z = W's z) */
+  double grey;           /* its grey in the images, [0, 255] (default 170; faces shaded) */
 } sim_block_params_t;
 
 /* A scene file's physical part: [table] height_mm, mu, and one [block.NAME] per block. */
@@ -43,7 +44,7 @@ typedef struct {
 } sim_blocks_scene_t;
 
 /* Loads the [table] and [block.NAME] sections of path (keys size_mm, mass_kg, mu, origin_mm,
- * yaw_deg; size_mm, mass_kg and origin_mm required). The sections [scene] and [object.NAME]
+ * yaw_deg, grey; size_mm, mass_kg and origin_mm required). The sections [scene] and [object.NAME]
  * belong to sim_scene_load and are skipped; any other section or key is an error. Returns 0, or
  * -1 with a message naming file, line, section and key in err. */
 int sim_blocks_load(sim_blocks_scene_t *s, const char *path, char *err, size_t errlen);

@@ -15,6 +15,17 @@
 #include "vs.h"
 
 #define SIM_MAX_OCCLUSIONS 8
+#define SIM_MAX_BOXES 16
+
+/* A solid box drawn in the images (a block, a finger, the palm): T maps the box's centre frame
+ * (axes along its edges) to W, half its edge lengths along x, y, z (mm), and its grey. Each face
+ * seen from the front is painted with grey times a shade of its axis (+z 1, -z 0.6, +-x 0.85,
+ * +-y 0.7), so that the edges between faces show. */
+typedef struct {
+  sim_tf_t T;
+  double half_mm[3];
+  double grey;
+} sim_box_t;
 
 typedef struct {
   int x, y, w, h;              /* px */
@@ -53,4 +64,10 @@ int sim_camera_sync(sim_camera_t *cam);
  * code. */
 int sim_camera_render(const sim_camera_t *cam, const sim_scene_t *scene, const sim_tf_t *T_WT,
                       const sim_render_params_t *rp, float *work, uint8_t *img, uint64_t *rng);
+/* The same with nbox solid boxes (at most SIM_MAX_BOXES; more is HR_EINVAL): their faces seen
+ * from the front and the scene's faces painted together, farthest first (the distance from the
+ * camera to the face's centre). nbox 0 renders exactly as sim_camera_render. */
+int sim_camera_render_boxes(const sim_camera_t *cam, const sim_scene_t *scene, const sim_tf_t *T_WT,
+                            const sim_box_t *box, int nbox, const sim_render_params_t *rp,
+                            float *work, uint8_t *img, uint64_t *rng);
 #endif

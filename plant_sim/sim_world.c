@@ -397,9 +397,52 @@ void sim_world_truth(sim_world_t *w, handeye_sim_truth_t *m, int64_t seq, int64_
   truth_blocks(w, m);
 }
 
+#define GRIPPER_GREY 110.0
+#define PALM_MM 10.0   /* the palm's thickness above the fingers' roots, mm */
+
+/* A box of full edges e_mm whose centre is at c_G in the frame T. */
+static sim_box_t box_at(const sim_tf_t *T, const double c_G[3], const double e_mm[3], double grey)
+{
+  sim_box_t b = {.T = *T, .grey = grey};
+  sim_tf_apply(T, c_G, b.T.p);
+  for (int d = 0; d < 3; d++) b.half_mm[d] = e_mm[d] / 2;
+  return b;
+}
+
+/* The solid boxes in view: every block and, with a gripper, its fingers (set symmetrically
+ * about G at the current width) and its palm. Returns the count. */
+static int world_boxes(const sim_world_t *w, sim_box_t box[SIM_MAX_BOXES])
+{
+  int n = 0, nb = sim_blocks_count(w->blocks);
+  for (int i = 0; i < nb && n < SIM_MAX_BOXES; i++) {
+    sim_tf_t T;
+    sim_blocks_pose(w->blocks, i, &T, NULL, NULL);
+    const sim_block_params_t *p = &w->bscene.block[i];
+    double up[3] = {0, 0, p->size_mm[2] / 2};
+    box[n++] = box_at(&T, up, p->size_mm, p->grey);
+  }
+  if (w->cfg.gripper != SIM_GRIPPER_PARALLEL || n + 3 > SIM_MAX_BOXES) return n;
+  sim_gripper_state_t st;
+  sim_tf_t G;
+  sim_blocks_gripper(w->blocks, &st, &G);
+  const sim_gripper_params_t *g = &w->cfg.grip;
+  for (int f = 0; f < 2; f++) {
+    double side = f ? 1 : -1;
+    double c_G[3] = {0, side * (st.width_mm + g->finger_mm[1]) / 2, g->finger_mm[2] / 2};
+    box[n++] = box_at(&G, c_G, g->finger_mm, GRIPPER_GREY);
+  }
+  double palm[3] = {g->finger_mm[0], g->max_width_mm + 2 * g->finger_mm[1], PALM_MM};
+  double c_P[3] = {0, 0, g->finger_mm[2] + PALM_MM / 2};
+  box[n++] = box_at(&G, c_P, palm, GRIPPER_GREY);
+  return n;
+}
+
 int sim_world_render(sim_world_t *w, int i, uint8_t *img)
 {
   sim_tf_t T;
   sim_arm_true_tool(w->arm, &T, NULL, NULL);
-  return sim_camera_render(&w->cam[i], &w->scene, &T, &w->cfg.render, w->work, img, &w->rng);
+  sim_box_t box[SIM_MAX_BOXES];
+  int n = world_boxes(w, box);
+  return sim_camera_render_boxes(&w->cam[i], &w->scene, &T, box, n, &w->cfg.render, w->work, img,
+                                 &w->rng);
 }

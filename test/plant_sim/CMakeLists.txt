@@ -8,3 +8,5 @@ handeye_check_test(NAME test_blocks SOURCES test_blocks.c LIBS handeye_plant TIM
 handeye_check_test(NAME test_sim_frame SOURCES test_sim_frame.c LIBS handeye_plant TIMEOUT 60)
 target_link_options(test_sim_frame PRIVATE -Wl,--wrap=malloc)
 handeye_py_test(test_plant_gripper_tool "integration" 60)
+# The blocks and the gripper's boxes in the images (sim_camera_render_boxes).
+handeye_check_test(NAME test_render_boxes SOURCES test_render_boxes.c LIBS handeye_plant TIMEOUT 120)
