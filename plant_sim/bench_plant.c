@@ -1,7 +1,9 @@
 /* bench_plant — plant_sim's figures (BENCH lines, see the common brief):
  *   real-time factor headless (physics + control, no rendering), stereo render time, the
  *   publish of a stereo frame (udpm, port 7739, no receiver), CPU use of the real process at
- *   20 Hz rendering, tracking error of a 5 cm/s twist, dead-man stop time.
+ *   20 Hz rendering, tracking error of a 5 cm/s twist, dead-man stop time. The stereo render
+ *   time is also given for a scene of blocks with the gripper on the tool: argv[1], by default
+ *   config/scenes/tower.ini.
  * Run from the repository root (config/plant.ini). */
 #include <math.h>
 #include <signal.h>
@@ -21,17 +23,22 @@
 #include "sim_frame.h"
 #include "sim_world.h"
 
-static sim_world_t *world(const char *noise)
+/* The default world with the noise override, and with a scene (NULL: the default) and the
+ * parallel gripper. */
+static sim_world_t *world_in(const char *noise, const char *scene)
 {
-  char err[512];
-  const char *ov[1] = {noise};
-  sim_world_t *w = sim_world_create("config/plant.ini", ov, 1, err, sizeof err);
+  char err[512], sc[4096];
+  snprintf(sc, sizeof sc, "sim.scene=%s", scene ? scene : "");
+  const char *ov[3] = {noise, sc, "sim.gripper=parallel"};
+  sim_world_t *w = sim_world_create("config/plant.ini", ov, scene ? 3 : 1, err, sizeof err);
   if (!w) {
     fprintf(stderr, "bench_plant: %s\n", err);
     exit(1);
   }
   return w;
 }
+
+static sim_world_t *world(const char *noise) { return world_in(noise, NULL); }
 
 static handeye_twist_t dyn(double vy)
 {
@@ -64,12 +71,15 @@ static void bench_realtime(void)
   sim_world_destroy(w);
 }
 
-/* 2. render time of one stereo pair (default noise 2, and noise 0) */
-static void bench_render(void)
+/* 2. render time of one stereo pair (default noise 2, noise 0, and noise 2 in the blocks' scene
+ * with the gripper) */
+static void bench_render(const char *blocks_scene)
 {
   if (bench_baseline_memcpy_640x480(2) < 0) exit(1);
-  for (int pass = 0; pass < 2; pass++) {
-    sim_world_t *w = world(pass ? "camera.noise_sigma=0" : "camera.noise_sigma=2");
+  static const char *const suffix[3] = {"", "_no_noise", "_blocks_gripper"};
+  for (int pass = 0; pass < 3; pass++) {
+    sim_world_t *w = world_in(pass == 1 ? "camera.noise_sigma=0" : "camera.noise_sigma=2",
+                              pass == 2 ? blocks_scene : NULL);
     uint8_t *img = malloc(640 * 480);
     double ms[60];
     for (int k = 0; k < 60; k++) {
@@ -80,7 +90,7 @@ static void bench_render(void)
     }
     qsort(ms, 60, sizeof ms[0], cmp_d);
     printf("BENCH plant.render_stereo_ms_median%s %.2f ms baseline=" BENCH_BASE_MEMCPY_STEREO "\n",
-           pass ? "_no_noise" : "", ms[30]);
+           suffix[pass], ms[30]);
     free(img);
     sim_world_destroy(w);
   }
@@ -201,10 +211,9 @@ static void bench_deadman(sim_world_t *w)
 
 int main(int argc, char **argv)
 {
-  (void)argc;
   he_log_init("bench_plant", HE_LOG_ERROR);
   bench_realtime();
-  bench_render();
+  bench_render(argc > 1 ? argv[1] : "config/scenes/tower.ini");
   bench_publish();
   bench_cpu(argv[0]);
   sim_world_t *w = world("camera.noise_sigma=0");

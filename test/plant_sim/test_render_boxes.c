@@ -8,9 +8,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "he/log.h"
 #include "hr/render.h"
+#include "sim_blocks.h"
 #include "sim_camera.h"
 #include "sim_world.h"
 
@@ -301,6 +303,31 @@ START_TEST(test_boxes__scene_without_boxes_renders_as_before)
 }
 END_TEST
 
+/* [block.NAME] grey: default 170, a given value kept, out of [0, 255] refused naming the key. */
+START_TEST(test_boxes__block_grey_key)
+{
+  char path[] = "/tmp/test_render_boxes_XXXXXX";
+  int fd = mkstemp(path);
+  ck_assert_int_ge(fd, 0);
+  FILE *f = fdopen(fd, "w");
+  fprintf(f, "[block.a]\nsize_mm = 40, 40, 40\nmass_kg = 0.05\norigin_mm = 0, 0, 0\n"
+             "[block.b]\nsize_mm = 40, 40, 40\nmass_kg = 0.05\norigin_mm = 100, 0, 0\ngrey = 90\n");
+  fclose(f);
+  sim_blocks_scene_t s;
+  char err[512];
+  ck_assert_msg(sim_blocks_load(&s, path, err, sizeof err) == 0, "%s", err);
+  ck_assert_int_eq(s.nblocks, 2);
+  ck_assert_double_eq(s.block[0].grey, 170);
+  ck_assert_double_eq(s.block[1].grey, 90);
+  f = fopen(path, "w");
+  fprintf(f, "[block.a]\nsize_mm = 40, 40, 40\nmass_kg = 0.05\norigin_mm = 0, 0, 0\ngrey = 256\n");
+  fclose(f);
+  ck_assert_int_eq(sim_blocks_load(&s, path, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "grey") && strstr(err, "out of range"), "%s", err);
+  unlink(path);
+}
+END_TEST
+
 void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
@@ -310,6 +337,7 @@ void he_check_suites(SRunner *sr)
       {"boxes", "block_follows_its_pose", test_boxes__block_follows_its_pose, 60, NULL},
       {"boxes", "scene_without_boxes_renders_as_before",
        test_boxes__scene_without_boxes_renders_as_before, 60, NULL},
+      {"boxes", "block_grey_key", test_boxes__block_grey_key, 60, NULL},
   };
   he_check_add(sr, cases, sizeof cases / sizeof cases[0]);
 }
