@@ -291,6 +291,19 @@ static bool waits_for_setpoints(const dmn_step_t *eff)
   return eff->nsetpoints > 0 && !(eff->ramp_s > 0);
 }
 
+/* Inputs stale (again): the settle of a resume starts over, and a hold begins at since unless
+ * one is on. Returns true when it began one. */
+static bool hold_begin(dmn_wait_t *w, int64_t since, int16_t fault)
+{
+  w->fresh_since_mono = 0;
+  if (w->holding) return false;
+  w->holding = true;
+  w->hold_since_mono = since;
+  w->hold_fault = fault;
+  w->holds++;
+  return true;
+}
+
 /* A request that finds an input stale by past_us beyond its bound: with safety.stale_hold_ms
  * and past_us within it, the request is taken and waits in the hold that began when the input
  * went stale (the check phase resumes it on fresh inputs, or latches the fault when the hold
@@ -301,14 +314,7 @@ static bool hold_at_start(dmn_ctl_t *ctl, int16_t fault, int64_t past_us, int64_
 {
   double hold_ms = ctl->set.c.stale_hold_ms;
   if (!(hold_ms > 0) || past_us > (int64_t)(hold_ms * 1e3)) return false;
-  dmn_wait_t *w = &ctl->wait;
-  w->fresh_since_mono = 0;
-  if (!w->holding) {
-    w->holding = true;
-    w->hold_since_mono = now - past_us;
-    w->hold_fault = fault;
-    w->holds++;
-  }
+  hold_begin(&ctl->wait, now - past_us, fault);
   he_warn("request %d: HOLD %s at the start: %s; zero twist, FAULT %.0f ms after the bound "
           "without fresh inputs", ctl->job.id, dmn_fault_name(fault), why, hold_ms);
   return true;
@@ -675,15 +681,9 @@ static int16_t check_hold(dmn_ctl_t *ctl, int64_t now, int16_t fault, char *why,
   bool stale = fault == FT(STALE_FEATURES) || fault == FT(STALE_ARM);
   if (stale && c->stale_hold_ms > 0) {
     int64_t hold_us = (int64_t)(c->stale_hold_ms * 1e3);
-    w->fresh_since_mono = 0;
-    if (!w->holding) {
-      w->holding = true;
-      w->hold_since_mono = now;
-      w->hold_fault = fault;
-      w->holds++;
+    if (hold_begin(w, now, fault))
       he_warn("HOLD %s: %s; zero twist, FAULT after %.0f ms without fresh inputs",
               dmn_fault_name(fault), why, c->stale_hold_ms);
-    }
     if (now - w->hold_since_mono > hold_us) {
       size_t n = strlen(why);
       snprintf(why + n, whylen - n, " (no fresh inputs within the %.0f ms hold)",
