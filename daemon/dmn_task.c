@@ -193,6 +193,20 @@ static int kw_task(parse_t *st)
   return 0;
 }
 
+/* scene FILE, tracker FILE, plant KEY VALUE: the world the task is written for (the plant's
+ * scene, the tracker's config, a plant setting), read by the tools that start the system
+ * ('tools/handeye demo'); the daemon checks their place and form and otherwise ignores them. */
+static int kw_world(parse_t *st)
+{
+  if (st->out->nsteps > 0)
+    return fail(&st->ps, "'%s' belongs before the steps (it describes the task's world)", st->w[0]);
+  for (int i = 1; i < st->nw; i++)
+    for (const char *c = st->w[i]; *c; c++)
+      if (!isalnum((unsigned char)*c) && !strchr("_.-/", *c))
+        return fail(&st->ps, "%s: '%s' is not a path or key of [A-Za-z0-9_./-]", st->w[0], st->w[i]);
+  return 0;
+}
+
 static int kw_repeat(parse_t *st)
 {
   if (st->have_repeat || st->out->nsteps > 0)
@@ -344,6 +358,7 @@ static const keyword_t KEYWORDS[] = {
     {"task", 1, kw_task},         {"repeat", 1, kw_repeat},     {"let", 2, kw_let},
     {"step", 1, kw_step},         {"skill", 1, kw_skill},       {"setpoint", 3, kw_setpoint},
     {"move", 3, kw_move},         {"rotate", 3, kw_move},       {"approach", 1, kw_approach},
+    {"scene", 1, kw_world},       {"tracker", 1, kw_world},     {"plant", 2, kw_world},
 };
 #define NKEYWORDS (sizeof KEYWORDS / sizeof KEYWORDS[0])
 

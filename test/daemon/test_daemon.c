@@ -70,6 +70,9 @@ static const struct {
     {"step a\n skill position\n p x\n s y\nstep b\n skill pose\n p x\n", "task:5: step 'b': skill pose needs"},
     {"step a b\n", "task:1: 'step' takes 1 argument, got 2"},
     {"step a\n skill position\n p bad\"name\n", "task:3: bad feature name"},
+    {"step a\n skill position\n p x\n s y\nscene s.ini\n", "task:5: 'scene' belongs before the steps"},
+    {"tracker a;b\nstep a\n", "task:1: tracker: 'a;b' is not a path"},
+    {"plant sim.gripper\nstep a\n", "task:1: 'plant' takes 2 arguments, got 1"},
 };
 
 START_TEST(test_task__rejects_malformed_with_line_numbers)
@@ -91,6 +94,16 @@ START_TEST(test_task__variables_and_flipped_sign)
   ck_assert_double_eq(task.step[0].setpoint[0].d1, -0.5);
   ck_assert_double_eq(task.step[0].setpoint[0].d2, 0.5);
   ck_assert_double_eq(task.step[0].dwell_s, -1.0);   /* -1 = daemon default */
+}
+END_TEST
+
+START_TEST(test_task__world_header_is_accepted)
+{
+  char err[256];
+  const char *t = "scene config/scenes/tower.ini\ntracker config/scenes/tower-tracker.ini\n"
+                  "plant sim.gripper=parallel\nstep a\n skill position\n p x\n s y\n";
+  ck_assert_msg(dmn_task_parse(&task, t, "t", err, sizeof err) == 0, "%s", err);
+  ck_assert_int_eq(task.nsteps, 1);
 }
 END_TEST
 
@@ -1748,6 +1761,7 @@ void he_check_suites(SRunner *sr)
       {"daemon", "gate_frames", test_gate__cycle_per_fresh_frame_at_most_at_the_rate, 30, &gate_opts},
       {"daemon", "task_malformed", test_task__rejects_malformed_with_line_numbers, 30, NULL},
       {"daemon", "task_variables", test_task__variables_and_flipped_sign, 30, NULL},
+      {"daemon", "task_world_header", test_task__world_header_is_accepted, 30, NULL},
       {"daemon", "config_shipped", test_config__loads_shipped_file_and_cameras, 30, NULL},
       {"daemon", "config_bad", test_config__bad_values_name_file_line_key, 30, NULL},
       {"daemon", "request_refused", test_request__refused_with_reason, 30, CTL},

@@ -92,6 +92,24 @@ class Config(unittest.TestCase):
         self.assertEqual(a.lcm_url, "udpm://239.255.76.67:7790?ttl=1")
         self.assertEqual(sysconfig.load(p, port=7791).port, 7791)
 
+    def test_system__task_world_becomes_scene_args(self):
+        text = ("scene config/scenes/tower.ini  # the blocks\ntracker = config/t.ini\n"
+                "plant sim.gripper parallel\nplant sim.blur_sigma=0.5\nstep a\nscene late.ini\n")
+        ov = sysconfig.task_world(text)
+        self.assertEqual(ov, ["scene.file=config/scenes/tower.ini", "scene.tracker=config/t.ini",
+                              "scene.plant=sim.gripper=parallel sim.blur_sigma=0.5"])
+        cfg = sysconfig.load(None, ov)
+        plant = next(p for p in cfg.processes if p.name == "handeye-plant")
+        tracker = next(p for p in cfg.processes if p.name == "handeye-tracker")
+        self.assertIn("sim.scene=config/scenes/tower.ini", plant.argv)
+        self.assertIn("sim.gripper=parallel", plant.argv)
+        self.assertEqual(tracker.argv[-2:], ["--config", "config/t.ini"])
+        self.assertEqual(cfg.scene["tracker"], "config/t.ini")
+        with self.assertRaisesRegex(sysconfig.ConfigError, r"\[scene\] plant.*'x' is not KEY=VALUE"):
+            sysconfig.load(None, ["scene.plant=x"])
+        with self.assertRaisesRegex(sysconfig.ConfigError, r"unknown key"):
+            sysconfig.load(None, ["scene.bogus=1"])
+
     def test_system__config_errors_name_file_line_key(self):
         cases = [
             ("[process.x]\ncommand = /bin/true\nrestart = sometimes\n",

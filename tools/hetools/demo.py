@@ -496,8 +496,9 @@ def parse_args(argv):
     ap.add_argument("--run-dir", help="the supervisor's run directory (default "
                                       "build/run/demo-<time>, linked as build/run/latest)")
     req.add_cameras_arg(ap, "the daemon's nominal calibration")
-    ap.add_argument("--tracker-config", default=os.path.join(paths.ROOT, "config", "tracker.ini"),
-                    help="the tracker's config (its corners and [acquire] names)")
+    ap.add_argument("--tracker-config",
+                    help="the tracker's config (its corners and [acquire] names; default the "
+                         "task's 'tracker FILE', else config/tracker.ini)")
     ap.add_argument("--from-truth", action="store_true",
                     help="place the corners from SIM_TRUTH instead of finding them in the images")
     ap.add_argument("--init-objects", default="tool,target", metavar="LIST",
@@ -796,10 +797,15 @@ def load_config(a):
     exits with the error of a bad config or --rates."""
     try:
         overrides = sysconfig.rate_overrides(*sysconfig.parse_rates(a.rates)) if a.rates else []
+        if os.path.isfile(a.task):
+            with open(a.task, encoding="utf-8", errors="replace") as f:
+                overrides += sysconfig.task_world(f.read())
         cfg = sysconfig.load(a.config, overrides, port=a.port)
         sysconfig.check_executables(cfg)
     except sysconfig.ConfigError as e:
         sys.exit(f"handeye demo: {e}")
+    if a.tracker_config is None:
+        a.tracker_config = os.path.join(paths.ROOT, cfg.scene["tracker"] or "config/tracker.ini")
     return cfg, overrides
 
 

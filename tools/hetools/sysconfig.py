@@ -39,6 +39,7 @@ RATE_KEYS = {
     "handeyed": (("control.feature_rate_hz", "feature"), ("control.rate_hz", "control")),
 }
 MAX_RATE_HZ = 100
+SCENE_SECTION_KEYS = ("file", "tracker", "plant")
 RATE_SECTION_KEYS = {"feature_hz", "control_hz"}
 
 
@@ -127,6 +128,7 @@ class SystemConfig:
         self.policy = Policy()
         self.processes = []        # ProcessSpec, in start order
         self.rates = None          # {"feature": Hz, "control": Hz} of [rates], or None
+        self.scene = {"file": "", "tracker": "", "plant": []}   # [scene]
 
     @property
     def lcm_url(self):
@@ -213,6 +215,46 @@ def _apply_rates(cfg, s):
             p.argv += ["--set", f"{key}={rate[which]}"]
 
 
+def _apply_scene(cfg, s):
+    """[scene]: the world the processes run: file (the plant's sim.scene), tracker (the
+    tracker's --config), plant (blank-separated KEY=VALUE plant settings), appended to the
+    args of the processes that run those programs. Paths are relative to the repository."""
+    ini.check_keys(s, SCENE_SECTION_KEYS)
+    plant = [f"sim.scene={ini.get_str(s, 'file', '')}"] if ini.get_str(s, "file", "") else []
+    for kv in ini.get_str(s, "plant", "").split():
+        if "=" not in kv or kv.startswith("="):
+            raise s.error("plant", f"'{kv}' is not KEY=VALUE")
+        plant.append(kv)
+    tracker = ini.get_str(s, "tracker", "")
+    cfg.scene = {"file": ini.get_str(s, "file", ""), "tracker": tracker, "plant": plant}
+    for p in cfg.processes:
+        prog = os.path.basename(p.argv[0])
+        if prog == "handeye-plant":
+            for kv in plant:
+                p.argv += ["--set", kv]
+        elif prog == "handeye-tracker" and tracker:
+            p.argv += ["--config", tracker]
+
+
+def task_world(text):
+    """The world a task file is written for, from its header lines 'scene FILE', 'tracker
+    FILE', 'plant KEY VALUE' (the daemon's task language): [scene] overrides for load()."""
+    out, plant = [], []
+    for line in text.splitlines():
+        w = line.split("#", 1)[0].replace("=", " ").split()
+        if not w:
+            continue
+        if w[0] == "step":
+            break
+        if w[0] == "scene" and len(w) == 2:
+            out.append(f"scene.file={w[1]}")
+        elif w[0] == "tracker" and len(w) == 2:
+            out.append(f"scene.tracker={w[1]}")
+        elif w[0] == "plant" and len(w) == 3:
+            plant.append(f"{w[1]}={w[2]}")
+    return out + ([f"scene.plant={' '.join(plant)}"] if plant else [])
+
+
 def load(path=None, overrides=(), port=None, run_dir=""):
     """Loads the system config. overrides: 'SECTION.KEY=VALUE' strings applied over the file;
     port: the LCM port to use instead of the file's. Raises ConfigError."""
@@ -273,17 +315,19 @@ def _build(path, secs, port, run_dir):
     subst = {"root": paths.ROOT, "build": paths.BUILD, "bin": paths.BIN,
              "config_dir": os.path.dirname(os.path.abspath(path)), "run_dir": run_dir}
     for idx, (name, s) in enumerate(secs.items()):
-        if name in ("lcm", "supervisor", "rates"):
+        if name in ("lcm", "supervisor", "rates", "scene"):
             continue
         if not name.startswith("process."):
             raise ini.IniError(f"{s.path}:{s.line}: unknown section [{name}] "
-                               "(known: [lcm], [supervisor], [rates], [process.NAME])")
+                               "(known: [lcm], [supervisor], [rates], [scene], [process.NAME])")
         cfg.processes.append(_process(cfg, name[len("process."):], s, idx, subst))
     if not cfg.processes:
         raise ConfigError(f"{path}: no [process.NAME] section: nothing to supervise")
     cfg.processes.sort(key=lambda p: (p.order, p.index))
     if "rates" in secs:
         _apply_rates(cfg, secs["rates"])
+    if "scene" in secs:
+        _apply_scene(cfg, secs["scene"])
     return cfg
 
 
