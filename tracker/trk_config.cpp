@@ -116,6 +116,7 @@ struct Pending {  // one [feature NAME] section as read
   bool has_init[2] = {false, false};
   double init[2][4] = {};
   std::string ref[2];
+  std::string ref_key[2];    // the key that named it (c1, p1, l1; c2, p2, l2)
   int ref_line[2] = {0, 0};
   double d1 = 0, d2 = 0;
   double length = 0;
@@ -222,8 +223,8 @@ Pending *feature_section(Loader *L, const char *section, int line, char *why, si
 int feature_type(Pending *f, const char *value, int line, char *why, size_t whylen)
 {
   if (strcmp(value, "corner") && strcmp(value, "line") && strcmp(value, "setpoint") &&
-      strcmp(value, "line2")) {
-    snprintf(why, whylen, "'%s' is not one of corner|line|setpoint|line2", value);
+      strcmp(value, "line2") && strcmp(value, "midline")) {
+    snprintf(why, whylen, "'%s' is not one of corner|line|setpoint|line2|midline", value);
     return -1;
   }
   f->type = value;
@@ -269,9 +270,10 @@ int feature_key(Pending *f, const std::string &k, const char *value, int line, c
   if (k == "type") return feature_type(f, value, line, why, whylen);
   if (k == "cameras") return feature_cameras(f, value, why, whylen);
   if (k == "init0" || k == "init1") return feature_init(f, k[4] - '0', value, why, whylen);
-  if (k == "c1" || k == "c2" || k == "p1" || k == "p2") {
+  if (k == "c1" || k == "c2" || k == "p1" || k == "p2" || k == "l1" || k == "l2") {
     int i = k[1] - '1';
     f->ref[i] = value;
+    f->ref_key[i] = k;
     f->ref_line[i] = line;
     return 0;
   }
@@ -280,7 +282,7 @@ int feature_key(Pending *f, const std::string &k, const char *value, int line, c
                                                                                           : -1;
   if (k == "length_px") return number_in(value, 10, 400, nullptr, &f->length, why, whylen) ? 0 : -1;
   snprintf(why, whylen, "unknown key (feature keys: type, cameras, init0, init1, c1, c2, p1, "
-                        "p2, d1, d2, length_px)");
+                        "p2, l1, l2, d1, d2, length_px)");
   return -1;
 }
 
@@ -459,16 +461,27 @@ int feature_kind(const std::string &type)
   return type == "corner" ? KIND_CORNER
          : type == "line" ? KIND_LINE
          : type == "setpoint" ? KIND_SETPOINT
+         : type == "midline" ? KIND_MIDLINE
                               : KIND_LINE2;
 }
+
+// The keys naming a derived feature's two references: setpoint c1, c2; line2 p1, p2; midline
+// l1, l2.
+const char *ref_key(int kind, int k)
+{
+  static const char *keys[3][2] = {{"c1", "c2"}, {"p1", "p2"}, {"l1", "l2"}};
+  return keys[kind == KIND_SETPOINT ? 0 : kind == KIND_LINE2 ? 1 : 2][k];
+}
+
+bool is_derived(int kind) { return kind == KIND_SETPOINT || kind == KIND_LINE2 || kind == KIND_MIDLINE; }
 
 // The keys of a [feature NAME] that depend on its type: references for derived features only,
 // initial positions for tracked ones only, offsets for setpoints only.
 int check_feature_keys(const Pending &f, int kind, const std::string &path, std::string *err)
 {
   std::string sec = "feature " + f.name;
-  bool derived = kind == KIND_SETPOINT || kind == KIND_LINE2;
-  const char *r1 = kind == KIND_SETPOINT ? "c1" : "p1", *r2 = kind == KIND_SETPOINT ? "c2" : "p2";
+  bool derived = is_derived(kind);
+  const char *r1 = ref_key(kind, 0), *r2 = ref_key(kind, 1);
   if (derived) {
     if (f.ref[0].empty() || f.ref[1].empty())
       return fail_at(err, path, f.type_line, sec, f.ref[0].empty() ? r1 : r2, "missing");
@@ -478,8 +491,13 @@ int check_feature_keys(const Pending &f, int kind, const std::string &path, std:
   } else if (!f.ref[0].empty() || !f.ref[1].empty()) {
     return fail_at(err, path, f.ref_line[f.ref[0].empty() ? 1 : 0], sec,
                    f.ref[0].empty() ? "c2" : "c1",
-                   "only setpoints and line2 features name other features");
+                   "only setpoints, line2 and midline features name other features");
   }
+  for (int k = 0; derived && k < 2; k++)  // l1, l2 name lines: a midline's, and only its
+    if ((kind == KIND_MIDLINE) != (f.ref_key[k][0] == 'l'))
+      return fail_at(err, path, f.ref_line[k], sec, f.ref_key[k].c_str(),
+                     std::string("a ") + kind_name(kind) + " names its references " + r1 +
+                         ", " + r2);
   if (kind != KIND_SETPOINT && (f.d1 != 0 || f.d2 != 0))
     return fail_at(err, path, f.type_line, sec, "d1", "only setpoints have d1, d2");
   return 0;
@@ -516,22 +534,28 @@ int add_feature(const Pending &f, const std::string &path, Tracker *tracker, std
   return 0;
 }
 
-// The features a setpoint (two corners) or a line2 (two corners or setpoints) names.
+// The features a setpoint (two corners), a line2 (two corners or setpoints) or a midline (two
+// lines or line2) names.
 int check_refs(const Pending &f, const std::string &path, Tracker *tracker, std::string *err)
 {
-  bool setpoint = f.type == "setpoint";
+  int kind = feature_kind(f.type);
+  static const char *rule[3] = {"a setpoint needs two corners",
+                                "a line2 needs two corners or setpoints",
+                                "a midline needs two lines or line2"};
   for (int k = 0; k < 2; k++) {
-    const char *key = setpoint ? (k ? "c2" : "c1") : (k ? "p2" : "p1");
+    const char *key = ref_key(kind, k);
     int i = tracker->find(f.ref[k]);
     if (i < 0)
       return fail_at(err, path, f.ref_line[k], "feature " + f.name, key,
                      "no feature '" + f.ref[k] + "'");
     int rk = tracker->get(i)->kind;
-    if (setpoint ? rk != KIND_CORNER : (rk != KIND_CORNER && rk != KIND_SETPOINT))
+    bool ok = kind == KIND_SETPOINT ? rk == KIND_CORNER
+              : kind == KIND_LINE2  ? (rk == KIND_CORNER || rk == KIND_SETPOINT)
+                                    : (rk == KIND_LINE || rk == KIND_LINE2);
+    if (!ok)
       return fail_at(err, path, f.ref_line[k], "feature " + f.name, key,
                      "'" + f.ref[k] + "' is a " + kind_name(rk) + "; " +
-                         (setpoint ? "a setpoint needs two corners"
-                                   : "a line2 needs two corners or setpoints"));
+                         rule[kind == KIND_SETPOINT ? 0 : kind == KIND_LINE2 ? 1 : 2]);
   }
   return 0;
 }
@@ -604,7 +628,7 @@ int config_load(const char *path, const char *const *overrides, int noverrides, 
   for (const Pending &f : L.feats)
     if (add_feature(f, L.path, tracker, err) != 0) return -1;
   for (const Pending &f : L.feats)
-    if ((f.type == "setpoint" || f.type == "line2") && check_refs(f, L.path, tracker, err) != 0)
+    if (is_derived(feature_kind(f.type)) && check_refs(f, L.path, tracker, err) != 0)
       return -1;
   std::string why;
   if (tracker->resolve(&why) != 0) {

@@ -29,6 +29,27 @@ bool name_ok(const std::string &n)
 
 bool is_point(int kind) { return kind == KIND_CORNER || kind == KIND_SETPOINT; }
 
+bool is_line(int kind) { return kind == KIND_LINE || kind == KIND_LINE2 || kind == KIND_MIDLINE; }
+
+bool is_derived(int kind) { return kind == KIND_SETPOINT || kind == KIND_LINE2 || kind == KIND_MIDLINE; }
+
+// What a derived feature's references must be, and the config keys that name them.
+bool ref_ok(int kind, int ref_kind)
+{
+  if (kind == KIND_SETPOINT) return ref_kind == KIND_CORNER;
+  if (kind == KIND_LINE2) return is_point(ref_kind);
+  return ref_kind == KIND_LINE || ref_kind == KIND_LINE2;
+}
+
+const char *ref_key(int kind) { return kind == KIND_SETPOINT ? "c" : kind == KIND_LINE2 ? "p" : "l"; }
+
+const char *ref_rule(int kind)
+{
+  return kind == KIND_SETPOINT ? ", a setpoint needs two corners"
+         : kind == KIND_LINE2  ? ", a line2 needs two points (corners or setpoints)"
+                               : ", a midline needs two lines (tracked lines or line2)";
+}
+
 bool good(const CamState &c) { return c.placed && c.status != ST_LOST; }
 
 // outside the image's area [-0.5, w - 0.5] x [-0.5, h - 0.5]
@@ -53,6 +74,7 @@ const char *kind_name(int kind)
   case KIND_LINE: return "line";
   case KIND_SETPOINT: return "setpoint";
   case KIND_LINE2: return "line2";
+  case KIND_MIDLINE: return "midline";
   }
   return "?";
 }
@@ -102,20 +124,17 @@ int Tracker::find(const std::string &name) const
 int Tracker::resolve(std::string *err)
 {
   for (auto &f : feats_) {
-    if (f.kind != KIND_SETPOINT && f.kind != KIND_LINE2) continue;
+    if (!is_derived(f.kind)) continue;
     for (int k = 0; k < 2; k++) {
       int i = find(f.ref[k]);
       if (i < 0) {
-        *err = "feature '" + f.name + "': " + (f.kind == KIND_SETPOINT ? "c" : "p") +
-               std::to_string(k + 1) + " names unknown feature '" + f.ref[k] + "'";
+        *err = "feature '" + f.name + "': " + ref_key(f.kind) + std::to_string(k + 1) +
+               " names unknown feature '" + f.ref[k] + "'";
         return -1;
       }
       int rk = feats_[i].kind;
-      bool ok = f.kind == KIND_SETPOINT ? rk == KIND_CORNER : is_point(rk);
-      if (!ok) {
-        *err = "feature '" + f.name + "': '" + f.ref[k] + "' is a " + kind_name(rk) +
-               (f.kind == KIND_SETPOINT ? ", a setpoint needs two corners"
-                                        : ", a line2 needs two points (corners or setpoints)");
+      if (!ref_ok(f.kind, rk)) {
+        *err = "feature '" + f.name + "': '" + f.ref[k] + "' is a " + kind_name(rk) + ref_rule(f.kind);
         return -1;
       }
       f.iref[k] = i;
@@ -868,8 +887,33 @@ bool Tracker::predicted_input(int fi, int cam, double *x, double *y, double *sig
   return true;
 }
 
+// The midline of two lines (trk_track.h): the bisector n = n1 + n2, d = d1 + d2 normalised,
+// l2 first turned to run as l1 does.
+void Tracker::derive_midline(Feature *f, int cam)
+{
+  CamState &c = f->cam[cam];
+  const CamState &a = feats_[f->iref[0]].cam[cam], &b = feats_[f->iref[1]].cam[cam];
+  c.placed = a.placed && b.placed;
+  c.status = c.placed ? std::max(a.status, b.status) : ST_LOST;
+  c.reason = c.status == ST_LOST ? LR_INPUT_LOST : LR_NONE;
+  if (c.status == ST_LOST) return;
+  double sb = a.tx * b.tx + a.ty * b.ty < 0 ? -1.0 : 1.0;   // l2 the way l1 runs
+  double nx = -a.ty - sb * b.ty, ny = a.tx + sb * b.tx;     // n1 + n2, n = (-t.v, t.u)
+  double d = (-a.ty * a.x + a.tx * a.y) + sb * (-b.ty * b.x + b.tx * b.y);
+  double m = std::hypot(nx, ny);   // >= sqrt(2): the two directions are within 90 degrees
+  nx /= m, ny /= m, d /= m;
+  double mx = 0.5 * (a.x + b.x), my = 0.5 * (a.y + b.y), off = d - (nx * mx + ny * my);
+  c.x = mx + off * nx, c.y = my + off * ny;
+  c.tx = ny, c.ty = -nx;          // t = (n.v, -n.u): l1's side of the bisector
+  c.sigma = std::sqrt(a.sigma * a.sigma + b.sigma * b.sigma) / m;
+}
+
 void Tracker::derive(Feature *f, int cam)
 {
+  if (f->kind == KIND_MIDLINE) {
+    derive_midline(f, cam);
+    return;
+  }
   CamState &c = f->cam[cam];
   const CamState &a = feats_[f->iref[0]].cam[cam], &b = feats_[f->iref[1]].cam[cam];
   c.placed = a.placed && b.placed;
@@ -1015,16 +1059,15 @@ void Tracker::search_lost(const Image img[2], bool just_failed[][2])
     }
 }
 
-// The derived features from this frame's primitives: setpoints first, line2 may use them.
+// The derived features from this frame's primitives: setpoints first, line2 may use them, then
+// the midlines of lines and line2.
 void Tracker::derive_all()
 {
-  for (int pass = 0; pass < 2; pass++)
+  const int order[3] = {KIND_SETPOINT, KIND_LINE2, KIND_MIDLINE};
+  for (int pass = 0; pass < 3; pass++)
     for (auto &f : feats_)
-      for (int k = 0; k < 2; k++) {
-        if (f.iref[0] < 0 || f.iref[1] < 0) continue;
-        if ((pass == 0 && f.kind == KIND_SETPOINT) || (pass == 1 && f.kind == KIND_LINE2))
-          derive(&f, k);
-      }
+      for (int k = 0; k < 2; k++)
+        if (f.kind == order[pass] && f.iref[0] >= 0 && f.iref[1] >= 0) derive(&f, k);
 }
 
 void Tracker::process(const Image img[2], int64_t utime)
@@ -1055,7 +1098,7 @@ int Tracker::fill(handeye_features_t *msg, handeye_feature_t *storage) const
     o.name = const_cast<char *>(f.name.c_str());
     o.cmd_sender = const_cast<char *>(f.cmd_sender.c_str());
     o.cmd_seq = f.cmd_seq;
-    bool line = f.kind == KIND_LINE || f.kind == KIND_LINE2;
+    bool line = is_line(f.kind);
     o.kind = line ? HANDEYE_FEATURE_T_KIND_LINE : HANDEYE_FEATURE_T_KIND_POINT;
     for (int k = 0; k < 2; k++) {
       const CamState &c = f.cam[k];

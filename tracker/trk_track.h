@@ -13,6 +13,14 @@
 // placed with (segment start -> end), carried continuously; a line through two points runs
 // from p1 to p2 and its reference point is p1.
 //
+// Midline (the centreline of a shaft between its two sides, §3.3's lines from a part's edges):
+// the line midway between two lines l1, l2 (tracked lines or line2), the bisector of their
+// directions. With l2 turned to run the way l1 does (n2 -> -n2, d2 -> -d2 when t1 . t2 < 0),
+// n = (n1 + n2) / |n1 + n2|, d = (d1 + d2) / |n1 + n2|: the points equally far from both, on
+// opposite sides. Its direction is l1's side of the bisector, its reference point the midpoint
+// of l1's and l2's reference points projected onto it, its sigma the offsets' errors
+// sqrt(s1^2 + s2^2) / |n1 + n2|; WEAK or LOST as the worse of its inputs.
+//
 // Status per camera: OK (both segments found, >= ok_inlier_frac of their rows fitted, rms <=
 // ok_rms_px), WEAK (>= weak_inlier_frac; or a derived feature computed from a predicted
 // input), LOST (not found, contrast or polarity changed, corner angle out of bounds or jumped,
@@ -32,7 +40,8 @@
 //   corner whose sibling prediction is outside the image is LOST "outside the image" and is
 //   searched again when the prediction re-enters.
 // - A setpoint or line2 whose input corner is lost in one camera (tracked in the other) is
-//   computed from that input's sibling prediction, WEAK, for at most predict_hold_s.
+//   computed from that input's sibling prediction, WEAK, for at most predict_hold_s; a midline
+//   takes its lines' status.
 #ifndef TRK_TRACK_H
 #define TRK_TRACK_H
 #include <cstdint>
@@ -46,7 +55,7 @@
 
 namespace trk {
 
-enum Kind { KIND_CORNER = 0, KIND_LINE = 1, KIND_SETPOINT = 2, KIND_LINE2 = 3 };
+enum Kind { KIND_CORNER = 0, KIND_LINE = 1, KIND_SETPOINT = 2, KIND_LINE2 = 3, KIND_MIDLINE = 4 };
 enum Status { ST_OK = 0, ST_WEAK = 1, ST_LOST = 2 };
 // Why a slot is LOST (LR_NONE while OK or WEAK).
 enum LostReason {
@@ -124,7 +133,7 @@ struct Feature {
   int kind = KIND_CORNER;
   bool in_cam[2] = {true, true};
   CamState cam[2];
-  std::string ref[2];    // setpoint c1, c2; line2 p1, p2
+  std::string ref[2];    // setpoint c1, c2; line2 p1, p2; midline l1, l2
   int iref[2] = {-1, -1};
   double d1 = 0, d2 = 0; // setpoint coefficients
   std::string cmd_sender;// the last command applied to it (feature_t.cmd_sender, cmd_seq)
@@ -141,8 +150,9 @@ class Tracker {
   // Adds a feature (no state). Returns its index, or -1 with a reason in *err (duplicate name,
   // full, bad name). Derived features are resolved by resolve().
   int add(const std::string &name, int kind, std::string *err);
-  // Resolves the references of derived features (must name point features: corners or, for a
-  // line2, setpoints too). Returns 0 or -1 with a reason naming the feature.
+  // Resolves the references of derived features (a setpoint's two corners; a line2's two
+  // points, corners or setpoints; a midline's two lines, tracked lines or line2). Returns 0 or
+  // -1 with a reason naming the feature.
   int resolve(std::string *err);
   int find(const std::string &name) const;
   Feature *get(int i) { return &feats_[i]; }
@@ -199,6 +209,7 @@ class Tracker {
   bool track_line(const Image &img, CamState *c, bool lost_search);
   bool predicted_input(int fi, int cam, double *x, double *y, double *sigma) const;
   void derive(Feature *f, int cam);
+  void derive_midline(Feature *f, int cam);
   int place(const std::string &name, int kind, int camera, const CamState &c, std::string *err);
   void track_all(const Image img[2], bool just_failed[][2]);
   void search_lost(const Image img[2], bool just_failed[][2]);

@@ -15,3 +15,7 @@ set_target_properties(bench_tracker PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_
 handeye_check_test(NAME test_acquire SOURCES test_acquire.cpp LIBS trkcore handeye_plant hrender TIMEOUT 300)
 target_include_directories(test_acquire PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_acquire handeye-acquire)
+
+# the midline (centreline between two side lines) on the screwdriver scene as plant_sim renders it
+handeye_check_test(NAME test_midline SOURCES test_midline.cpp LIBS trkcore handeye_plant hrender TIMEOUT 300)
+target_include_directories(test_midline PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -226,6 +226,13 @@ START_TEST(test_acquire__drive_slot_scene)
 }
 END_TEST
 
+START_TEST(test_acquire__screwdriver_scene)
+{
+  check_all_offs("config/scenes/screwdriver.ini", "config/scenes/screwdriver-tracker.ini",
+                 "screwdriver");
+}
+END_TEST
+
 // Without distortion and with the nominal calibration as shipped: the default noise only.
 START_TEST(test_acquire__shipped_cameras)
 {
@@ -492,6 +499,7 @@ void he_check_suites(SRunner *sr)
       {"acquire", "default_scene", test_acquire__default_scene, 120, NULL},
       {"acquire", "pose_scene", test_acquire__pose_scene, 120, NULL},
       {"acquire", "drive_slot_scene", test_acquire__drive_slot_scene, 120, NULL},
+      {"acquire", "screwdriver_scene", test_acquire__screwdriver_scene, 120, NULL},
       {"acquire", "shipped_cameras", test_acquire__shipped_cameras, 120, NULL},
       {"acquire", "naming_rule", test_acquire__naming_rule, 30, NULL},
       {"acquire", "corner_outside_the_image", test_acquire__corner_outside_the_image, 60, NULL},
