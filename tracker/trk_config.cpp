@@ -223,8 +223,9 @@ Pending *feature_section(Loader *L, const char *section, int line, char *why, si
 int feature_type(Pending *f, const char *value, int line, char *why, size_t whylen)
 {
   if (strcmp(value, "corner") && strcmp(value, "line") && strcmp(value, "setpoint") &&
-      strcmp(value, "line2") && strcmp(value, "midline")) {
-    snprintf(why, whylen, "'%s' is not one of corner|line|setpoint|line2|midline", value);
+      strcmp(value, "line2") && strcmp(value, "midline") && strcmp(value, "intersection")) {
+    snprintf(why, whylen, "'%s' is not one of corner|line|setpoint|line2|midline|intersection",
+             value);
     return -1;
   }
   f->type = value;
@@ -462,18 +463,23 @@ int feature_kind(const std::string &type)
          : type == "line" ? KIND_LINE
          : type == "setpoint" ? KIND_SETPOINT
          : type == "midline" ? KIND_MIDLINE
+         : type == "intersection" ? KIND_INTERSECTION
                               : KIND_LINE2;
 }
 
 // The keys naming a derived feature's two references: setpoint c1, c2; line2 p1, p2; midline
-// l1, l2.
+// and intersection l1, l2.
 const char *ref_key(int kind, int k)
 {
   static const char *keys[3][2] = {{"c1", "c2"}, {"p1", "p2"}, {"l1", "l2"}};
   return keys[kind == KIND_SETPOINT ? 0 : kind == KIND_LINE2 ? 1 : 2][k];
 }
 
-bool is_derived(int kind) { return kind == KIND_SETPOINT || kind == KIND_LINE2 || kind == KIND_MIDLINE; }
+bool is_derived(int kind)
+{
+  return kind == KIND_SETPOINT || kind == KIND_LINE2 || kind == KIND_MIDLINE ||
+         kind == KIND_INTERSECTION;
+}
 
 // The keys of a [feature NAME] that depend on its type: references for derived features only,
 // initial positions for tracked ones only, offsets for setpoints only.
@@ -491,10 +497,12 @@ int check_feature_keys(const Pending &f, int kind, const std::string &path, std:
   } else if (!f.ref[0].empty() || !f.ref[1].empty()) {
     return fail_at(err, path, f.ref_line[f.ref[0].empty() ? 1 : 0], sec,
                    f.ref[0].empty() ? "c2" : "c1",
-                   "only setpoints, line2 and midline features name other features");
+                   "only setpoint, line2, midline and intersection features name other "
+                   "features");
   }
-  for (int k = 0; derived && k < 2; k++)  // l1, l2 name lines: a midline's, and only its
-    if ((kind == KIND_MIDLINE) != (f.ref_key[k][0] == 'l'))
+  bool lines = kind == KIND_MIDLINE || kind == KIND_INTERSECTION;
+  for (int k = 0; derived && k < 2; k++)  // l1, l2 name lines: a midline's or an intersection's
+    if (lines != (f.ref_key[k][0] == 'l'))
       return fail_at(err, path, f.ref_line[k], sec, f.ref_key[k].c_str(),
                      std::string("a ") + kind_name(kind) + " names its references " + r1 +
                          ", " + r2);
@@ -534,14 +542,16 @@ int add_feature(const Pending &f, const std::string &path, Tracker *tracker, std
   return 0;
 }
 
-// The features a setpoint (two corners), a line2 (two corners or setpoints) or a midline (two
-// lines or line2) names.
+// The features a setpoint (two corners), a line2 (two corners or setpoints), a midline (two
+// lines or line2) or an intersection (two lines, line2 or midlines) names.
 int check_refs(const Pending &f, const std::string &path, Tracker *tracker, std::string *err)
 {
   int kind = feature_kind(f.type);
-  static const char *rule[3] = {"a setpoint needs two corners",
+  static const char *rule[4] = {"a setpoint needs two corners",
                                 "a line2 needs two corners or setpoints",
-                                "a midline needs two lines or line2"};
+                                "a midline needs two lines or line2",
+                                "an intersection needs two lines, line2 or midlines"};
+  int which = kind == KIND_SETPOINT ? 0 : kind == KIND_LINE2 ? 1 : kind == KIND_MIDLINE ? 2 : 3;
   for (int k = 0; k < 2; k++) {
     const char *key = ref_key(kind, k);
     int i = tracker->find(f.ref[k]);
@@ -549,13 +559,14 @@ int check_refs(const Pending &f, const std::string &path, Tracker *tracker, std:
       return fail_at(err, path, f.ref_line[k], "feature " + f.name, key,
                      "no feature '" + f.ref[k] + "'");
     int rk = tracker->get(i)->kind;
-    bool ok = kind == KIND_SETPOINT ? rk == KIND_CORNER
-              : kind == KIND_LINE2  ? (rk == KIND_CORNER || rk == KIND_SETPOINT)
-                                    : (rk == KIND_LINE || rk == KIND_LINE2);
+    bool line = rk == KIND_LINE || rk == KIND_LINE2;
+    bool ok = which == 0 ? rk == KIND_CORNER
+              : which == 1 ? (rk == KIND_CORNER || rk == KIND_SETPOINT)
+              : which == 2 ? line
+                           : line || rk == KIND_MIDLINE;
     if (!ok)
       return fail_at(err, path, f.ref_line[k], "feature " + f.name, key,
-                     "'" + f.ref[k] + "' is a " + kind_name(rk) + "; " +
-                         rule[kind == KIND_SETPOINT ? 0 : kind == KIND_LINE2 ? 1 : 2]);
+                     "'" + f.ref[k] + "' is a " + kind_name(rk) + "; " + rule[which]);
   }
   return 0;
 }

@@ -27,18 +27,19 @@ bool name_ok(const std::string &n)
   return true;
 }
 
-bool is_point(int kind) { return kind == KIND_CORNER || kind == KIND_SETPOINT; }
+bool is_point(int kind) { return kind == KIND_CORNER || kind == KIND_SETPOINT || kind == KIND_INTERSECTION; }
 
 bool is_line(int kind) { return kind == KIND_LINE || kind == KIND_LINE2 || kind == KIND_MIDLINE; }
 
-bool is_derived(int kind) { return kind == KIND_SETPOINT || kind == KIND_LINE2 || kind == KIND_MIDLINE; }
+bool is_derived(int kind) { return kind >= KIND_SETPOINT && kind <= KIND_INTERSECTION && kind != KIND_LINE; }
 
 // What a derived feature's references must be, and the config keys that name them.
 bool ref_ok(int kind, int ref_kind)
 {
   if (kind == KIND_SETPOINT) return ref_kind == KIND_CORNER;
   if (kind == KIND_LINE2) return is_point(ref_kind);
-  return ref_kind == KIND_LINE || ref_kind == KIND_LINE2;
+  if (kind == KIND_MIDLINE) return ref_kind == KIND_LINE || ref_kind == KIND_LINE2;
+  return is_line(ref_kind);
 }
 
 const char *ref_key(int kind) { return kind == KIND_SETPOINT ? "c" : kind == KIND_LINE2 ? "p" : "l"; }
@@ -47,7 +48,8 @@ const char *ref_rule(int kind)
 {
   return kind == KIND_SETPOINT ? ", a setpoint needs two corners"
          : kind == KIND_LINE2  ? ", a line2 needs two points (corners or setpoints)"
-                               : ", a midline needs two lines (tracked lines or line2)";
+         : kind == KIND_MIDLINE ? ", a midline needs two lines (tracked lines or line2)"
+                                : ", an intersection needs two lines (tracked lines, line2 or midlines)";
 }
 
 bool good(const CamState &c) { return c.placed && c.status != ST_LOST; }
@@ -75,6 +77,7 @@ const char *kind_name(int kind)
   case KIND_SETPOINT: return "setpoint";
   case KIND_LINE2: return "line2";
   case KIND_MIDLINE: return "midline";
+  case KIND_INTERSECTION: return "intersection";
   }
   return "?";
 }
@@ -908,10 +911,29 @@ void Tracker::derive_midline(Feature *f, int cam)
   c.sigma = std::sqrt(a.sigma * a.sigma + b.sigma * b.sigma) / m;
 }
 
+// The crossing of two lines (trk_track.h): n1 . x = d1, n2 . x = d2 solved by Cramer's rule.
+void Tracker::derive_intersection(Feature *f, int cam)
+{
+  CamState &c = f->cam[cam];
+  const CamState &a = feats_[f->iref[0]].cam[cam], &b = feats_[f->iref[1]].cam[cam];
+  c.placed = a.placed && b.placed;
+  c.status = c.placed ? std::max(a.status, b.status) : ST_LOST;
+  double n1x = -a.ty, n1y = a.tx, n2x = -b.ty, n2y = b.tx;
+  double det = n1x * n2y - n1y * n2x;   // sin of the angle between them
+  if (std::fabs(det) < std::sin(5 * kPi / 180)) c.status = ST_LOST;
+  c.reason = c.status == ST_LOST ? LR_INPUT_LOST : LR_NONE;
+  if (c.status == ST_LOST) return;
+  double d1 = n1x * a.x + n1y * a.y, d2 = n2x * b.x + n2y * b.y;
+  c.x = (d1 * n2y - n1y * d2) / det;
+  c.y = (n1x * d2 - d1 * n2x) / det;
+  c.sigma = std::sqrt(a.sigma * a.sigma + b.sigma * b.sigma) / std::fabs(det);
+}
+
 void Tracker::derive(Feature *f, int cam)
 {
-  if (f->kind == KIND_MIDLINE) {
-    derive_midline(f, cam);
+  if (f->kind == KIND_MIDLINE || f->kind == KIND_INTERSECTION) {
+    if (f->kind == KIND_MIDLINE) derive_midline(f, cam);
+    else derive_intersection(f, cam);
     return;
   }
   CamState &c = f->cam[cam];
@@ -1060,11 +1082,11 @@ void Tracker::search_lost(const Image img[2], bool just_failed[][2])
 }
 
 // The derived features from this frame's primitives: setpoints first, line2 may use them, then
-// the midlines of lines and line2.
+// the midlines of lines and line2, the intersections of all of them.
 void Tracker::derive_all()
 {
-  const int order[3] = {KIND_SETPOINT, KIND_LINE2, KIND_MIDLINE};
-  for (int pass = 0; pass < 3; pass++)
+  const int order[4] = {KIND_SETPOINT, KIND_LINE2, KIND_MIDLINE, KIND_INTERSECTION};
+  for (int pass = 0; pass < 4; pass++)
     for (auto &f : feats_)
       for (int k = 0; k < 2; k++)
         if (f.kind == order[pass] && f.iref[0] >= 0 && f.iref[1] >= 0) derive(&f, k);

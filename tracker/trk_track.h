@@ -21,6 +21,12 @@
 // of l1's and l2's reference points projected onto it, its sigma the offsets' errors
 // sqrt(s1^2 + s2^2) / |n1 + n2|; WEAK or LOST as the worse of its inputs.
 //
+// Intersection: the point where two lines l1, l2 (tracked lines, line2 or midlines) cross, e.g.
+// a centreline with a part's end edge. Lines map to lines under a camera's projection, so the
+// image intersection is the image of the 3-D intersection (a midpoint of a projected segment is
+// not the image of the segment's midpoint). Its sigma sqrt(s1^2 + s2^2) / sin(angle between
+// them); LOST when they are within 5 degrees of parallel, or as the worse of its inputs.
+//
 // Status per camera: OK (both segments found, >= ok_inlier_frac of their rows fitted, rms <=
 // ok_rms_px), WEAK (>= weak_inlier_frac; or a derived feature computed from a predicted
 // input), LOST (not found, contrast or polarity changed, corner angle out of bounds or jumped,
@@ -55,7 +61,14 @@
 
 namespace trk {
 
-enum Kind { KIND_CORNER = 0, KIND_LINE = 1, KIND_SETPOINT = 2, KIND_LINE2 = 3, KIND_MIDLINE = 4 };
+enum Kind {
+  KIND_CORNER = 0,
+  KIND_LINE = 1,
+  KIND_SETPOINT = 2,
+  KIND_LINE2 = 3,
+  KIND_MIDLINE = 4,
+  KIND_INTERSECTION = 5,
+};
 enum Status { ST_OK = 0, ST_WEAK = 1, ST_LOST = 2 };
 // Why a slot is LOST (LR_NONE while OK or WEAK).
 enum LostReason {
@@ -133,7 +146,7 @@ struct Feature {
   int kind = KIND_CORNER;
   bool in_cam[2] = {true, true};
   CamState cam[2];
-  std::string ref[2];    // setpoint c1, c2; line2 p1, p2; midline l1, l2
+  std::string ref[2];    // setpoint c1, c2; line2 p1, p2; midline and intersection l1, l2
   int iref[2] = {-1, -1};
   double d1 = 0, d2 = 0; // setpoint coefficients
   std::string cmd_sender;// the last command applied to it (feature_t.cmd_sender, cmd_seq)
@@ -151,8 +164,9 @@ class Tracker {
   // full, bad name). Derived features are resolved by resolve().
   int add(const std::string &name, int kind, std::string *err);
   // Resolves the references of derived features (a setpoint's two corners; a line2's two
-  // points, corners or setpoints; a midline's two lines, tracked lines or line2). Returns 0 or
-  // -1 with a reason naming the feature.
+  // points, corners or setpoints; a midline's two lines, tracked lines or line2; an
+  // intersection's two lines, tracked lines, line2 or midlines). Returns 0 or -1 with a reason
+  // naming the feature.
   int resolve(std::string *err);
   int find(const std::string &name) const;
   Feature *get(int i) { return &feats_[i]; }
@@ -210,6 +224,7 @@ class Tracker {
   bool predicted_input(int fi, int cam, double *x, double *y, double *sigma) const;
   void derive(Feature *f, int cam);
   void derive_midline(Feature *f, int cam);
+  void derive_intersection(Feature *f, int cam);
   int place(const std::string &name, int kind, int camera, const CamState &c, std::string *err);
   void track_all(const Image img[2], bool just_failed[][2]);
   void search_lost(const Image img[2], bool just_failed[][2]);

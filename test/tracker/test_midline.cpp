@@ -2,8 +2,9 @@
 // tracked side lines. The screwdriver scene (config/scenes/screwdriver.ini) rendered as plant_sim
 // renders it (config/plant.ini's [camera] noise, the true cameras of config/cameras.ini), the
 // corners placed at their true projections, tracked with config/scenes/screwdriver-tracker.ini:
-// the screw's and the screwdriver's centrelines against the true projections of their axes; the
-// status of a midline whose side is lost; the config's midline errors.
+// the screw's and the screwdriver's centrelines against the true projections of their axes, the
+// points where they meet the end edges (intersection) against the true projections of those
+// points; the status of a midline whose side is lost; the config's errors.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -171,6 +172,32 @@ START_TEST(test_midline__rendered_axes)
 }
 END_TEST
 
+// The points where the centrelines meet the end edges (intersection) within 0.1 px of the true
+// projections of the 3-D points: the middles of the head's top edge, of the shaft's bottom edge
+// and of the screwdriver's tip edge.
+START_TEST(test_midline__rendered_intersections)
+{
+  const double dp[3] = {0, -90, -40};
+  World w(dp);
+  Tracked k;
+  track(&k, &w, 4);
+  const char *feat[3] = {"head.sp", "screw.sp", "tool.tip"};
+  const char *ends[3][2] = {{"head.tl", "head.tr"}, {"screw.bl", "screw.br"}, {"tool.bl", "tool.br"}};
+  for (int i = 0; i < 3; i++)
+    for (int c = 0; c < 2; c++) {
+      const handeye_feature_t *f = k.get(feat[i]);
+      ck_assert_int_eq(f->kind, HANDEYE_FEATURE_T_KIND_POINT);
+      ck_assert_int_eq(f->status[c], HANDEYE_FEATURE_T_STATUS_OK);
+      double uv[2];
+      w.uv(c, w.mid(ends[i][0], ends[i][1]), uv);
+      double e = std::hypot(f->u_px[c] - uv[0], f->v_px[c] - uv[1]);
+      printf("intersection %s camera %d: %.4f px, sigma %.4f px\n", feat[i], c, e, f->sigma_px[c]);
+      ck_assert_msg(e < 0.1, "%s camera %d: %.3f px off", feat[i], c, e);
+      ck_assert_msg(f->sigma_px[c] > 0 && f->sigma_px[c] < 0.2, "%s sigma %g", feat[i], f->sigma_px[c]);
+    }
+}
+END_TEST
+
 // A side lost in one camera loses the midline there (input lost); the other camera's and the
 // other shaft's stay OK; placed again, it is OK again.
 START_TEST(test_midline__status_follows_the_sides)
@@ -189,6 +216,8 @@ START_TEST(test_midline__status_follows_the_sides)
   ck_assert_int_eq(k.get("screw.axis")->status[1], HANDEYE_FEATURE_T_STATUS_LOST);
   ck_assert_int_eq(k.get("screw.axis")->status[0], HANDEYE_FEATURE_T_STATUS_OK);
   ck_assert_int_eq(k.get("tool.axis")->status[1], HANDEYE_FEATURE_T_STATUS_OK);
+  ck_assert_int_eq(k.get("head.sp")->status[1], HANDEYE_FEATURE_T_STATUS_LOST);   // on the axis
+  ck_assert_int_eq(k.get("tool.tip")->status[1], HANDEYE_FEATURE_T_STATUS_OK);
   const trk::Feature *ax = k.t.get(k.t.find("screw.axis"));
   ck_assert_int_eq(ax->cam[1].reason, trk::LR_INPUT_LOST);
   ck_assert_str_eq(trk::kind_name(ax->kind), "midline");
@@ -242,6 +271,15 @@ START_TEST(test_midline__config)
   e = load_text("[feature a.sp]\ntype = setpoint\nl1 = a.bl\nl2 = a.br\n");
   ck_assert_msg(e.find("[feature a.sp] l1: a setpoint names its references c1, c2") !=
                     std::string::npos, "%s", e.c_str());
+  ck_assert_str_eq(load_text("[feature a.axis]\ntype = midline\nl1 = a.left\nl2 = a.right\n"
+                             "[feature a.x]\ntype = intersection\nl1 = a.axis\nl2 = a.edge\n").c_str(), "");
+  e = load_text("[feature a.x]\ntype = intersection\nl1 = a.left\nl2 = a.tr\n");
+  ck_assert_msg(e.find("[feature a.x] l2: 'a.tr' is a corner; an intersection needs two lines") !=
+                    std::string::npos, "%s", e.c_str());
+  e = load_text("[feature a.axis]\ntype = midline\nl1 = a.left\nl2 = a.right\n"
+                "[feature a.m]\ntype = midline\nl1 = a.axis\nl2 = a.edge\n");
+  ck_assert_msg(e.find("l1: 'a.axis' is a midline; a midline needs two lines or line2") !=
+                    std::string::npos, "%s", e.c_str());
   e = load_text("[feature a.axis]\ntype = midline\nl1 = a.left\nl2 = a.nope\n");
   ck_assert_msg(e.find("l2: no feature 'a.nope'") != std::string::npos, "%s", e.c_str());
 }
@@ -251,6 +289,7 @@ void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
       {"midline", "rendered_axes", test_midline__rendered_axes, 120, NULL},
+      {"midline", "rendered_intersections", test_midline__rendered_intersections, 120, NULL},
       {"midline", "status_follows_the_sides", test_midline__status_follows_the_sides, 60, NULL},
       {"midline", "config", test_midline__config, 30, NULL},
   };

@@ -23,7 +23,9 @@
                      "measured"}...],
        "latency_ms": {"p50", "p95", "p99", "split": {"capture_to_features", "tracking",
                       "features_to_twist", "capture_to_twist"}},
-       "host_stalls": {"count", "worst_ms", "by_process"}, "rates": {...}, ...}
+       "host_stalls": {"count", "worst_ms", "by_process"}, "rates": {...},
+       "final": {"lateral_error_mm", "angle_error_deg", "inserted", ...} (a task's end state:
+                 the screwdriver's, hetools.score_screw), ...}
     "completed" is true only when STATUS said DONE for the task's request id. latency_ms p50,
     p95, p99 are STATUS.latency_ms (capture -> TWIST as the daemon measures it); the split and
     host_stalls come from the log of the task's span (hetools.timing says how).
@@ -48,7 +50,7 @@ import sys
 import time
 
 from hetools import (cameras, channels, command, corner, geom, lcmutil, paths, plot, record, req,
-                     rundir, sysconfig, timing)
+                     rundir, score_screw, sysconfig, timing)
 
 TOLERANCE_MM = 1.0      # report §5.2: corners touch within 1 mm at every station
 MOVE_TIME_S = 3.0       # report §5.2: each point-to-point move in <= 3 s
@@ -637,6 +639,10 @@ def run_task(lc, cfg, a, h, summary, notes):
     log(f"running {a.task}")
     code, msg, acked = tr.run()
     wait_at_rest(lc, prefix, h, notes)
+    final = score_screw.final(first_truth(lc, prefix, h))   # None unless the scene has a screw
+    if final is not None:
+        summary["final"] = final
+        log(score_screw.describe(final))
     summary["completed"] = code == lcmutil.EXIT_OK
     summary["stations"] = tr.stations
     summary["latency_ms"] = {"p50": percentile(tr.latency, 50), "p95": percentile(tr.latency, 95),
