@@ -33,3 +33,5 @@ handeye_py_test(test_system_calibrate "integration;system" 320)
 handeye_py_test(test_system_video     "integration;system" 150)
 # the operator's window under Xvfb (xvfb-run, xdotool) with the real plant (ports 7830-7831)
 handeye_py_test(test_system_view      "integration;system" 120)
+# the screwdriver on the screw (config/tasks/screwdriver.task) through the demo: port 7860/7861
+handeye_py_test(test_system_screwdriver "integration;system" 300)
