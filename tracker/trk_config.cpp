@@ -475,18 +475,13 @@ const char *ref_key(int kind, int k)
   return keys[kind == KIND_SETPOINT ? 0 : kind == KIND_LINE2 ? 1 : 2][k];
 }
 
-bool is_derived(int kind)
-{
-  return kind == KIND_SETPOINT || kind == KIND_LINE2 || kind == KIND_MIDLINE ||
-         kind == KIND_INTERSECTION;
-}
 
 // The keys of a [feature NAME] that depend on its type: references for derived features only,
 // initial positions for tracked ones only, offsets for setpoints only.
 int check_feature_keys(const Pending &f, int kind, const std::string &path, std::string *err)
 {
   std::string sec = "feature " + f.name;
-  bool derived = is_derived(kind);
+  bool derived = kind_is_derived(kind);
   const char *r1 = ref_key(kind, 0), *r2 = ref_key(kind, 1);
   if (derived) {
     if (f.ref[0].empty() || f.ref[1].empty())
@@ -639,7 +634,7 @@ int config_load(const char *path, const char *const *overrides, int noverrides, 
   for (const Pending &f : L.feats)
     if (add_feature(f, L.path, tracker, err) != 0) return -1;
   for (const Pending &f : L.feats)
-    if (is_derived(feature_kind(f.type)) && check_refs(f, L.path, tracker, err) != 0)
+    if (kind_is_derived(feature_kind(f.type)) && check_refs(f, L.path, tracker, err) != 0)
       return -1;
   std::string why;
   if (tracker->resolve(&why) != 0) {

@@ -31,7 +31,6 @@ bool is_point(int kind) { return kind == KIND_CORNER || kind == KIND_SETPOINT ||
 
 bool is_line(int kind) { return kind == KIND_LINE || kind == KIND_LINE2 || kind == KIND_MIDLINE; }
 
-bool is_derived(int kind) { return kind >= KIND_SETPOINT && kind <= KIND_INTERSECTION && kind != KIND_LINE; }
 
 // What a derived feature's references must be, and the config keys that name them.
 bool ref_ok(int kind, int ref_kind)
@@ -82,6 +81,12 @@ const char *kind_name(int kind)
   return "?";
 }
 
+bool kind_is_derived(int kind)
+{
+  return kind == KIND_SETPOINT || kind == KIND_LINE2 || kind == KIND_MIDLINE ||
+         kind == KIND_INTERSECTION;
+}
+
 const char *lost_reason_name(int reason)
 {
   switch (reason) {
@@ -127,7 +132,7 @@ int Tracker::find(const std::string &name) const
 int Tracker::resolve(std::string *err)
 {
   for (auto &f : feats_) {
-    if (!is_derived(f.kind)) continue;
+    if (!kind_is_derived(f.kind)) continue;
     for (int k = 0; k < 2; k++) {
       int i = find(f.ref[k]);
       if (i < 0) {

@@ -84,6 +84,8 @@ constexpr int kMaxFeatures = 64;  // features_t.MAX_FEATURES
 constexpr int kMaxSiblings = 8;   // siblings per corner used for its prediction (more: ignored)
 
 const char *kind_name(int kind);
+// Setpoint, line2, midline, intersection: computed from other features, never placed.
+bool kind_is_derived(int kind);
 // "not placed", "not found", "outside the image", "input lost", "inconsistent with its
 // siblings", or "" for LR_NONE. Static.
 const char *lost_reason_name(int reason);
