@@ -252,14 +252,21 @@ std::string load_text(const std::string &features)
   return r == 0 ? "" : err;
 }
 
+// The config loads.
+void loads(const std::string &features)
+{
+  std::string e = load_text(features);
+  ck_assert_msg(e.empty(), "%s", e.c_str());
+}
+
 }  // namespace
 
 // Two lines or line2 load; a corner, a missing side, the keys of another kind are errors naming
 // file:line, the section and the key.
 START_TEST(test_midline__config)
 {
-  ck_assert_str_eq(load_text("[feature a.axis]\ntype = midline\nl1 = a.left\nl2 = a.right\n").c_str(), "");
-  ck_assert_str_eq(load_text("[feature a.axis]\ntype = midline\nl1 = a.left\nl2 = a.edge\n").c_str(), "");
+  loads("[feature a.axis]\ntype = midline\nl1 = a.left\nl2 = a.right\n");
+  loads("[feature a.axis]\ntype = midline\nl1 = a.left\nl2 = a.edge\n");
   std::string e = load_text("[feature a.axis]\ntype = midline\nl1 = a.bl\nl2 = a.right\n");
   ck_assert_msg(e.find("midline_config.ini:21: [feature a.axis] l1: 'a.bl' is a corner; a midline needs two lines") !=
                     std::string::npos, "%s", e.c_str());
@@ -271,8 +278,8 @@ START_TEST(test_midline__config)
   e = load_text("[feature a.sp]\ntype = setpoint\nl1 = a.bl\nl2 = a.br\n");
   ck_assert_msg(e.find("[feature a.sp] l1: a setpoint names its references c1, c2") !=
                     std::string::npos, "%s", e.c_str());
-  ck_assert_str_eq(load_text("[feature a.axis]\ntype = midline\nl1 = a.left\nl2 = a.right\n"
-                             "[feature a.x]\ntype = intersection\nl1 = a.axis\nl2 = a.edge\n").c_str(), "");
+  loads("[feature a.axis]\ntype = midline\nl1 = a.left\nl2 = a.right\n"
+                             "[feature a.x]\ntype = intersection\nl1 = a.axis\nl2 = a.edge\n");
   e = load_text("[feature a.x]\ntype = intersection\nl1 = a.left\nl2 = a.tr\n");
   ck_assert_msg(e.find("[feature a.x] l2: 'a.tr' is a corner; an intersection needs two lines") !=
                     std::string::npos, "%s", e.c_str());
