@@ -1,7 +1,7 @@
 # handeye-plant: the simulated arm, scene and cameras. The modules form the library
 # handeye_plant, shared by the executable, the tests (test/plant_sim) and bench_plant.
 add_library(handeye_plant STATIC sim_arm.c sim_blocks.c sim_ctrl.c sim_scene.c sim_camera.c
-  sim_config.c sim_world.c sim_budget.c sim_frame.c)
+  sim_config.c sim_world.c sim_budget.c sim_frame.c sim_cavity.c)
 target_include_directories(handeye_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(handeye_plant PRIVATE ${HANDEYE_WARN})
 target_link_libraries(handeye_plant PUBLIC hecommon handeye_lcmtypes hrender vs PkgConfig::ODE lcm::lcm m)

@@ -116,8 +116,10 @@ static int other_section(void *user, const char *section, const char *key, const
   (void)line;
   load_ctx_t *ctx = user;
   if (!strcmp(section, "scene") || !strncmp(section, "object.", 7)) return 0;   /* sim_scene's */
+  if (!strncmp(section, "cavity.", 7)) return 0;                                 /* sim_cavity's */
   if (strncmp(section, "block.", 6)) {
-    snprintf(why, whylen, "unknown section (expected [table], [block.NAME], [scene], [object.NAME])");
+    snprintf(why, whylen, "unknown section (expected [table], [block.NAME], [scene], [object.NAME], "
+             "[cavity.NAME])");
     return -1;
   }
   int i = block_index(ctx->s, section + 6, why, whylen);

@@ -117,9 +117,11 @@ static int other(void *user, const char *section, const char *key, const char *v
   (void)line;
   load_ctx_t *ctx = user;
   /* the physical part of the scene, read by sim_blocks_load */
-  if (!strcmp(section, "table") || !strncmp(section, "block.", 6)) return 0;
+  if (!strcmp(section, "table") || !strncmp(section, "block.", 6) || !strncmp(section, "cavity.", 7))
+    return 0;
   if (strncmp(section, "object.", 7)) {
-    snprintf(why, whylen, "unknown section (expected [scene], [object.NAME], [table] or [block.NAME])");
+    snprintf(why, whylen, "unknown section (expected [scene], [object.NAME], [table], [block.NAME] "
+             "or [cavity.NAME])");
     return -1;
   }
   int i = find_or_add(ctx->s, section + 7, why, whylen);

@@ -15,6 +15,10 @@ struct sim_world {
   sim_scene_t scene;
   sim_blocks_scene_t bscene;    /* the scene's [table] and [block.NAME] sections */
   sim_blocks_t *blocks;         /* NULL: no blocks and no gripper (nothing to step) */
+  sim_cavities_t *cavities;     /* NULL: the scene has no [cavity.NAME] */
+  sim_cavity_contact_t jam;     /* the wall the tool met (jammed) */
+  bool jammed;                  /* latched: the arm is held where the tool met a wall */
+  char jam_none[1];             /* "" for SIM_TRUTH's tool_jam_wall */
   sim_camera_t cam[2];
   sim_arm_t *arm;
   sim_ctrl_t ctrl;
@@ -57,6 +61,21 @@ static int world_blocks(sim_world_t *w, char *err, size_t errlen)
   return 0;
 }
 
+/* The scene's cavities, tested against the tool's plate every physics step. */
+static int world_cavities(sim_world_t *w, char *err, size_t errlen)
+{
+  sim_cavities_scene_t cs;
+  if (sim_cavities_load(&cs, w->cfg.scene_path, err, errlen) != 0) return -1;
+  w->cavities = sim_cavities_create(&cs, &w->scene, err, errlen);
+  if (!w->cavities && cs.ncav > 0) {
+    char why[200];
+    snprintf(why, sizeof why, "%s", err);
+    snprintf(err, errlen, "%s: %s", w->cfg.scene_path, why);
+    return -1;
+  }
+  return 0;
+}
+
 sim_world_t *sim_world_create(const char *config_path, const char *const *overrides,
                               int noverrides, char *err, size_t errlen)
 {
@@ -77,6 +96,7 @@ sim_world_t *sim_world_create(const char *config_path, const char *const *overri
   }
   sim_arm_set_backlash(w->arm, w->cfg.backlash_deg * M_PI / 180);
   if (world_blocks(w, err, errlen) != 0) goto fail;
+  if (world_cavities(w, err, errlen) != 0) goto fail;
   sim_ctrl_init(&w->ctrl, &w->cfg.ctrl, sim_arm_params(w->arm));
   w->substeps = w->cfg.physics_hz / (int)w->cfg.ctrl.rate_hz;
   int npx = w->cam[0].cfg.width * w->cam[0].cfg.height, n1 = w->cam[1].cfg.width * w->cam[1].cfg.height;
@@ -109,6 +129,7 @@ void sim_world_destroy(sim_world_t *w)
 {
   if (!w) return;
   sim_blocks_destroy(w->blocks);   /* its bodies live in the arm's world */
+  sim_cavities_destroy(w->cavities);
   sim_arm_destroy(w->arm);
   free(w->work);
   free(w);
@@ -125,12 +146,29 @@ int64_t sim_world_utime(const sim_world_t *w) { return w->start_utime + w->t_us;
 void sim_world_set_start_utime(sim_world_t *w, int64_t utime) { w->start_utime = utime; }
 int64_t sim_world_control_period_us(const sim_world_t *w) { return (int64_t)(1e6 / w->cfg.ctrl.rate_hz + 0.5); }
 
+/* The tool's plate inside a cavity's wall after a step: the arm is held there from now on (a
+ * jam: the motion into the wall stops; the arm is driven, not pushed back by the contact). */
+static void check_cavities(sim_world_t *w)
+{
+  if (!w->cavities || w->jammed) return;
+  sim_tf_t T_WT;
+  sim_arm_true_tool(w->arm, &T_WT, NULL, NULL);
+  if (!sim_cavities_contact(w->cavities, &T_WT, &w->jam)) return;
+  w->jammed = true;
+  sim_arm_set_frozen(w->arm, true);
+  w->freeze_until_us = 0;
+  he_warn("the tool jammed: its plate is %.3f mm inside the wall %s with the tool at (%.2f, %.2f, "
+          "%.2f) mm; the arm is held there", w->jam.depth_mm, w->jam.wall, T_WT.p[0], T_WT.p[1],
+          T_WT.p[2]);
+}
+
 /* One ODE step of the arm's world; the blocks and the gripper move in it, the palm following
  * the arm's true tool pose. */
 static void physics_step(sim_world_t *w, double dt)
 {
   if (!w->blocks) {
     sim_arm_step(w->arm, dt);
+    check_cavities(w);
     return;
   }
   sim_tf_t T_WT;
@@ -139,10 +177,12 @@ static void physics_step(sim_world_t *w, double dt)
   sim_blocks_prepare(w->blocks, dt);
   sim_arm_step(w->arm, dt);
   sim_blocks_finish(w->blocks);
+  check_cavities(w);
 }
 
 void sim_world_advance(sim_world_t *w)
 {
+  if (w->jammed) sim_arm_set_frozen(w->arm, true);   /* an UNFREEZE does not free a jam */
   if (sim_arm_frozen(w->arm) && w->freeze_until_us > 0 && w->t_us >= w->freeze_until_us) {
     sim_arm_set_frozen(w->arm, false);
     he_info("arm unfrozen (freeze time over)");
@@ -168,6 +208,12 @@ int sim_world_gripper(sim_world_t *w, bool close, char *why, size_t whylen)
 }
 
 const sim_blocks_t *sim_world_blocks(const sim_world_t *w) { return w->blocks; }
+
+bool sim_world_jammed(const sim_world_t *w, sim_cavity_contact_t *jam)
+{
+  if (jam && w->jammed) *jam = w->jam;
+  return w->jammed;
+}
 
 int sim_world_twist(sim_world_t *w, const handeye_twist_t *t, char *why, size_t whylen)
 {
@@ -395,6 +441,9 @@ void sim_world_truth(sim_world_t *w, handeye_sim_truth_t *m, int64_t seq, int64_
     m->cam_cy_px[i] = c->cfg.cy_px;
   }
   truth_blocks(w, m);
+  m->tool_jammed = w->jammed;
+  m->tool_jam_wall = w->jammed ? w->jam.wall : w->jam_none;
+  m->tool_jam_depth_mm = w->jammed ? w->jam.depth_mm : 0;
 }
 
 #define GRIPPER_GREY 110.0

@@ -19,6 +19,7 @@
 #include "sim_arm.h"
 #include "sim_blocks.h"
 #include "sim_camera.h"
+#include "sim_cavity.h"
 #include "sim_config.h"
 #include "sim_ctrl.h"
 #include "sim_scene.h"
@@ -57,6 +58,9 @@ int sim_world_gripper(sim_world_t *w, bool close, char *why, size_t whylen);
 /* The blocks and the gripper (NULL when the scene has no blocks and the tool no gripper; the
  * sim_blocks queries take NULL as an empty set). Owned by the world. */
 const sim_blocks_t *sim_world_blocks(const sim_world_t *w);
+/* Whether the tool jammed in a cavity of the scene (the arm is held there; latched), and the
+ * wall it met (may be NULL). */
+bool sim_world_jammed(const sim_world_t *w, sim_cavity_contact_t *jam);
 
 /* Tool pose from the encoders (what the arm reports) and from the ODE bodies (the truth). */
 void sim_world_tool_reported(sim_world_t *w, sim_tf_t *T_WT);

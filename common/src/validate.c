@@ -501,6 +501,10 @@ static int chk_sim_truth_blocks(why_t *w, const handeye_sim_truth_t *m)
     TRY(chk_finite_row(w, "sim_truth_t.block_q", i, m->block_q[i], 4));
     TRY(chk_unit_row(w, "sim_truth_t.block_q", i, m->block_q[i], 4));
   }
+  TRY(chk_bool(w, "sim_truth_t.tool_jammed", m->tool_jammed));
+  TRY(chk_str(w, "sim_truth_t.tool_jam_wall", m->tool_jam_wall, HE_NAME_MAX, m->tool_jammed));
+  TRY(chk_finite(w, "sim_truth_t.tool_jam_depth_mm", m->tool_jam_depth_mm));
+  TRY(chk_nonneg_d(w, "sim_truth_t.tool_jam_depth_mm", m->tool_jam_depth_mm));
   TRY(chk_bool(w, "sim_truth_t.gripper_present", m->gripper_present));
   TRY(chk_finite_arr(w, "sim_truth_t.gripper_p_mm", m->gripper_p_mm, 3));
   TRY(chk_finite_arr(w, "sim_truth_t.gripper_q", m->gripper_q, 4));
@@ -872,6 +876,9 @@ static void scan_sim_truth(wire_t *c)
   w_skip(c, (6 + 8 + 8) * F64, "cam_c_mm..cam_cy_px");
   w_named_rows(c, "nblocks", HANDEYE_SIM_TRUTH_T_MAX_BLOCKS, "block_names[%d]", 7 * F64, "block_p_mm/block_q");
   w_skip(c, I8 + 8 * F64 + I32, "gripper_present..gripper_holding");
+  w_skip(c, I8, "tool_jammed");
+  w_string(c, "tool_jam_wall", HE_NAME_MAX);
+  w_skip(c, F64, "tool_jam_depth_mm");
 }
 
 static void scan_sim_control(wire_t *c)

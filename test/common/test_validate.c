@@ -271,6 +271,7 @@ static void make_truth_n(any_t *a, int np, int nl)
   m->utime = 1700000000000000;
   m->seq = 8;
   m->image_seq = -1;
+  m->tool_jam_wall = "";
   m->tool_p_mm[0] = 400;
   m->tool_q[0] = 1;
   m->npoints = np;

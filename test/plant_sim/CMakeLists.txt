@@ -10,3 +10,5 @@ target_link_options(test_sim_frame PRIVATE -Wl,--wrap=malloc)
 handeye_py_test(test_plant_gripper_tool "integration" 60)
 # The blocks and the gripper's boxes in the images (sim_camera_render_boxes).
 handeye_check_test(NAME test_render_boxes SOURCES test_render_boxes.c LIBS handeye_plant TIMEOUT 120)
+# The slot's pocket of config/scenes/drive_slot.ini: enters when aligned, jams when not (sim_cavity).
+handeye_check_test(NAME test_cavity SOURCES test_cavity.c LIBS handeye_plant TIMEOUT 120)
