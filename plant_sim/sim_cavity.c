@@ -21,8 +21,8 @@ struct sim_cavities {
 
 /* ---------------- the scene file ---------------- */
 
-enum { K_MOUTH, K_SIZE, K_WALL, K_TOOL, K_COUNT };
-static const char *cav_keys[K_COUNT] = {"mouth_mm", "size_mm", "wall_mm", "tool"};
+enum { K_MOUTH, K_RPY, K_SIZE, K_WALL, K_TOOL, K_COUNT };
+static const char *cav_keys[K_COUNT] = {"mouth_mm", "rpy_deg", "size_mm", "wall_mm", "tool"};
 static const unsigned required = (1u << K_MOUTH) | (1u << K_SIZE);
 
 typedef struct {
@@ -73,6 +73,7 @@ static int cav_set(sim_cavity_params_t *p, int k, const char *value, char *why, 
 {
   switch (k) {
   case K_MOUTH: return parse_nums(value, p->mouth_mm, 3, false, why, whylen);
+  case K_RPY: return parse_nums(value, p->rpy_deg, 3, false, why, whylen);
   case K_SIZE: return parse_nums(value, p->size_mm, 3, true, why, whylen);
   case K_WALL: return parse_nums(value, &p->wall_mm, 1, true, why, whylen);
   default:
@@ -122,27 +123,46 @@ int sim_cavities_load(sim_cavities_scene_t *s, const char *path, char *err, size
 
 /* ---------------- the walls ---------------- */
 
-/* A static box from lo to hi (W, mm). */
-static dGeomID box_between(const double lo[3], const double hi[3])
+/* Sets geom g's pose to T (mm). */
+static void geom_set_pose(dGeomID g, const sim_tf_t *T)
+{
+  dMatrix3 R;
+  for (int r = 0; r < 3; r++) {
+    for (int k = 0; k < 3; k++) R[4 * r + k] = T->R[3 * r + k];
+    R[4 * r + 3] = 0;
+  }
+  dGeomSetRotation(g, R);
+  dGeomSetPosition(g, T->p[0], T->p[1], T->p[2]);
+}
+
+/* A static box from lo to hi in the cavity's frame (T_WC: C in W, mm). */
+static dGeomID box_between(const sim_tf_t *T_WC, const double lo[3], const double hi[3])
 {
   dGeomID g = dCreateBox(0, hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
-  dGeomSetPosition(g, (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2);
+  const double c_C[3] = {(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2};
+  sim_tf_t T = *T_WC;
+  sim_tf_apply(T_WC, c_C, T.p);
+  geom_set_pose(g, &T);
   return g;
 }
 
-/* The five walls around the opening [x ± gap/2] x [y ± width/2] x [z - depth, z]: the lips in
+/* The five walls around the opening [± gap/2] x [± width/2] x [−depth, 0] of C: the lips in
  * front (+x) and behind (−x) span the whole width and depth with the side walls and the floor
  * between them. */
 static void make_walls(const sim_cavity_params_t *p, dGeomID wall[SIM_CAVITY_WALLS])
 {
-  const double *m = p->mouth_mm, gx = p->size_mm[0] / 2, wy = p->size_mm[1] / 2,
-               d = p->size_mm[2], t = p->wall_mm;
-  const double bot = m[2] - d - t, y0 = m[1] - wy - t, y1 = m[1] + wy + t;
-  wall[0] = box_between((double[]){m[0] + gx, y0, bot}, (double[]){m[0] + gx + t, y1, m[2]});
-  wall[1] = box_between((double[]){m[0] - gx - t, y0, bot}, (double[]){m[0] - gx, y1, m[2]});
-  wall[2] = box_between((double[]){m[0] - gx, y0, m[2] - d}, (double[]){m[0] + gx, m[1] - wy, m[2]});
-  wall[3] = box_between((double[]){m[0] - gx, m[1] + wy, m[2] - d}, (double[]){m[0] + gx, y1, m[2]});
-  wall[4] = box_between((double[]){m[0] - gx, y0, bot}, (double[]){m[0] + gx, y1, m[2] - d});
+  sim_tf_t C;
+  double rpy[3];
+  for (int k = 0; k < 3; k++) rpy[k] = p->rpy_deg[k] * M_PI / 180;
+  sim_rpy_to_R(rpy, C.R);
+  memcpy(C.p, p->mouth_mm, sizeof C.p);
+  const double gx = p->size_mm[0] / 2, wy = p->size_mm[1] / 2, d = p->size_mm[2], t = p->wall_mm;
+  const double bot = -d - t, y0 = -wy - t, y1 = wy + t;
+  wall[0] = box_between(&C, (double[]){gx, y0, bot}, (double[]){gx + t, y1, 0});
+  wall[1] = box_between(&C, (double[]){-gx - t, y0, bot}, (double[]){-gx, y1, 0});
+  wall[2] = box_between(&C, (double[]){-gx, y0, -d}, (double[]){gx, -wy, 0});
+  wall[3] = box_between(&C, (double[]){-gx, wy, -d}, (double[]){gx, y1, 0});
+  wall[4] = box_between(&C, (double[]){-gx, y0, bot}, (double[]){gx, y1, -d});
 }
 
 static int tool_plate(const sim_scene_t *scene, const char *name)
@@ -200,14 +220,8 @@ static void place_tool(sim_cavities_t *c, int i, const sim_tf_t *T_WT)
   sim_tf_t T;
   sim_scene_object_pose(c->scene, c->plate[i], T_WT, &T);
   double th = o->thickness_mm > 0 ? o->thickness_mm : 0.01;
-  dMatrix3 R;
-  for (int r = 0; r < 3; r++) {
-    for (int k = 0; k < 3; k++) R[4 * r + k] = T.R[3 * r + k];
-    R[4 * r + 3] = 0;
-  }
-  dGeomSetRotation(c->tool[i], R);
-  dGeomSetPosition(c->tool[i], T.p[0] - T.R[0] * th / 2, T.p[1] - T.R[3] * th / 2,
-                   T.p[2] - T.R[6] * th / 2);
+  for (int k = 0; k < 3; k++) T.p[k] -= T.R[3 * k] * th / 2;
+  geom_set_pose(c->tool[i], &T);
 }
 
 bool sim_cavities_contact(sim_cavities_t *c, const sim_tf_t *T_WT, sim_cavity_contact_t *out)

@@ -1,7 +1,8 @@
 /* sim_cavity.h — slots as static walls the held tool plate cannot pass: a cavity of the scene
- * ([cavity.NAME]) is an open box cut into solid matter, its mouth a rectangle in a horizontal
- * plane, entered downwards (−z of W). Five static ODE box geoms surround it (front and back lips,
- * left and right walls, the floor); the tool's plate (a [object.NAME] attached to the tool, a
+ * ([cavity.NAME]) is an open box cut into solid matter, its mouth a rectangle in the x-y plane of
+ * its frame C, entered along −z of C (C = W turned by rpy_deg: downwards when not turned). Five
+ * static ODE box geoms surround it (front and back lips, left and right walls, the floor); the
+ * tool's plate (a [object.NAME] attached to the tool, a
  * box of its width, height and thickness behind its front face) is tested against them at the
  * arm's true tool pose. The arm is driven, not pushed by contacts: a penetration is reported as
  * a jam and the caller (sim_world) stops the arm there (docs/plant_sim.md, "Cavities").
@@ -21,9 +22,10 @@
 
 typedef struct {
   char name[SIM_NAME_MAX];
-  double mouth_mm[3];    /* centre of the mouth (the cavity's top face), W, mm */
-  double size_mm[3];     /* the opening along x (gap), y (width) and its depth down z, mm, each
-                            in (0, 1000] */
+  double mouth_mm[3];    /* centre of the mouth (the cavity's top face): C's origin, W, mm */
+  double rpy_deg[3];     /* C's orientation in W: Rz(yaw) Ry(pitch) Rx(roll), deg (default 0) */
+  double size_mm[3];     /* the opening along x (gap), y (width) and its depth down z of C, mm,
+                            each in (0, 1000] */
   double wall_mm;        /* thickness of the solid around it, mm, (0, 1000] (default 20) */
   char tool[SIM_NAME_MAX];   /* the tool plate that collides with it (default "tool") */
 } sim_cavity_params_t;
@@ -34,7 +36,8 @@ typedef struct {
   sim_cavity_params_t cav[SIM_MAX_CAVITIES];
 } sim_cavities_scene_t;
 
-/* Loads the [cavity.NAME] sections of path (keys mouth_mm, size_mm required; wall_mm, tool).
+/* Loads the [cavity.NAME] sections of path (keys mouth_mm, size_mm required; rpy_deg, wall_mm,
+ * tool).
  * Every other section is skipped (sim_scene's and sim_blocks'); an unknown key, a value out of
  * range or given twice, a missing key is an error. Returns 0, or -1 with a message naming file,
  * section and key in err. */

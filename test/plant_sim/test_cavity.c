@@ -18,12 +18,8 @@ void he_check_setup(void)
 }
 
 #define CFG "config/plant.ini"
-#define SCENE "sim.scene=config/scenes/drive_slot.ini"
-/* config/scenes/drive_slot.ini [cavity.slot]: the mouth's centre; the tool's plate is 94 mm
- * tall below the TCP with its box centred on the TCP's x (its front face 1.5 mm ahead) */
-#define MOUTH_X 349.0
-#define MOUTH_Z 128.0
-#define DISK_H 94.0
+#define SCENE_FILE "config/scenes/drive_slot.ini"
+#define SCENE "sim.scene=" SCENE_FILE
 
 static sim_world_t *make_world(const char *scene)
 {
@@ -34,20 +30,19 @@ static sim_world_t *make_world(const char *scene)
   return w;
 }
 
-/* A STATIC offset move: the TCP by d_mm, the tool turned by rot_rad about the TCP, over T s;
+/* A STATIC offset move: the point a_mm by d_mm, the tool turned by rot_rad about it, over T s;
  * runs until the plant says done (or 3 s past T). */
-static void offset(sim_world_t *w, const double d_mm[3], const double rot_rad[3], double T)
+static void offset(sim_world_t *w, const double a_mm[3], const double d_mm[3], const double rot_rad[3],
+                   double T)
 {
   static int64_t seq;
   handeye_twist_t t;
   memset(&t, 0, sizeof t);
   t.mode = HANDEYE_TWIST_T_MODE_STATIC;
-  sim_tf_t P;
-  sim_world_tool_true(w, &P);
   for (int k = 0; k < 3; k++) {
     t.v_mmps[k] = d_mm[k] / T;
     t.w_radps[k] = rot_rad ? rot_rad[k] / T : 0;
-    t.a_mm[k] = P.p[k];
+    t.a_mm[k] = a_mm[k];
   }
   t.granularity_s = T;
   t.seq = ++seq;
@@ -59,24 +54,76 @@ static void offset(sim_world_t *w, const double d_mm[3], const double rot_rad[3]
   while (!sim_world_ctrl(w)->move_done && sim_world_time_us(w) < end) sim_world_advance(w);
 }
 
-/* Brings the disk's bottom edge 2 mm above the mouth, off by (dx, dy) mm from its centre and
- * turned by yaw_deg about W's z, then lowers the TCP 12 mm (10 mm into the pocket). Returns the
- * TCP's z after the descent. */
-static double insert(sim_world_t *w, double dx, double dy, double yaw_deg)
+/* The scene's cavity: its frame C in W (mouth_mm, rpy_deg). */
+static sim_tf_t cavity_frame(void)
 {
+  sim_cavities_scene_t cs;
+  char err[512];
+  ck_assert_msg(sim_cavities_load(&cs, SCENE_FILE, err, sizeof err) == 0, "%s", err);
+  ck_assert_int_eq(cs.ncav, 1);
+  sim_tf_t C;
+  double rpy[3];
+  for (int k = 0; k < 3; k++) rpy[k] = cs.cav[0].rpy_deg[k] * M_PI / 180;
+  sim_rpy_to_R(rpy, C.R);
+  memcpy(C.p, cs.cav[0].mouth_mm, sizeof C.p);
+  return C;
+}
+
+/* The middle of the disk's bottom edge (on its front face) in C. */
+static void edge_mid_C(sim_world_t *w, const sim_tf_t *C, double m_C[3])
+{
+  const sim_scene_t *s = sim_world_scene(w);
+  int i = 0;
+  while (i < s->nobj && strcmp(s->obj[i].name, "tool")) i++;
+  ck_assert_int_lt(i, s->nobj);
   sim_tf_t T;
   sim_world_tool_true(w, &T);
-  double to[3] = {MOUTH_X + dx - T.p[0], dy - T.p[1], MOUTH_Z + DISK_H + 2 - T.p[2]};
-  double rot[3] = {0, 0, yaw_deg * M_PI / 180};
-  offset(w, to, rot, 3.0);
-  sim_world_tool_true(w, &T);
-  ck_assert_msg(fabs(T.p[1] - dy) < 0.2 && fabs(T.p[2] - (MOUTH_Z + DISK_H + 2)) < 0.2,
-                "above the mouth at (%.2f, %.2f, %.2f)", T.p[0], T.p[1], T.p[2]);
+  double c[4][3], m[3], d[3];
+  sim_scene_corners(s, i, &T, c);
+  for (int k = 0; k < 3; k++) m[k] = (c[SIM_BL][k] + c[SIM_BR][k]) / 2;
+  sim_v3_sub(m, C->p, d);
+  for (int r = 0; r < 3; r++) m_C[r] = C->R[r] * d[0] + C->R[3 + r] * d[1] + C->R[6 + r] * d[2];
+}
+
+/* C's axis k times len, in W. */
+static void along(const sim_tf_t *C, int k, double len, double v[3])
+{
+  for (int r = 0; r < 3; r++) v[r] = C->R[3 * r + k] * len;
+}
+
+/* Brings the middle of the disk's bottom edge 50 mm, then 2 mm above the mouth (along C's z),
+ * off by (dx, dy) mm from its centre (the disk's front face 1.5 mm ahead of the mouth's centre),
+ * turned by yaw_deg about C's z, then moves it 12 mm down C's z (10 mm into the pocket). Returns
+ * how far the edge went past the mouth, mm. */
+static void edge_to(sim_world_t *w, const sim_tf_t *C, const double goal[3], double yaw_deg)
+{
+  double m[3], d_C[3], d[3], a[3], rot[3];
+  edge_mid_C(w, C, m);
+  sim_v3_sub(goal, m, d_C);
+  sim_m3_mulv(C->R, d_C, d);
+  sim_m3_mulv(C->R, m, a);
+  for (int k = 0; k < 3; k++) a[k] += C->p[k];
+  along(C, 2, yaw_deg * M_PI / 180, rot);
+  offset(w, a, d, rot, 3.0);
+}
+
+static double insert(sim_world_t *w, double dx, double dy, double yaw_deg)
+{
+  sim_tf_t C = cavity_frame();
+  double m[3], d[3], high[3] = {dx + 1.5, dy, 50}, goal[3] = {dx + 1.5, dy, 2};
+  edge_to(w, &C, high, yaw_deg);   /* from home over the drive's side: clear of its walls */
+  edge_to(w, &C, goal, 0);
+  edge_mid_C(w, &C, m);
+  ck_assert_msg(fabs(m[0] - goal[0]) < 0.2 && fabs(m[1] - dy) < 0.2 && fabs(m[2] - 2) < 0.2,
+                "edge above the mouth at (%.2f, %.2f, %.2f) in C", m[0], m[1], m[2]);
   ck_assert_msg(!sim_world_jammed(w, NULL), "jammed before the descent");
-  offset(w, (double[]){0, 0, -12}, NULL, 2.0);
-  for (int i = 0; i < 50; i++) sim_world_advance(w);   /* 0.5 s more: a held arm stays */
+  sim_tf_t T;
   sim_world_tool_true(w, &T);
-  return T.p[2];
+  along(&C, 2, -12, d);
+  offset(w, T.p, d, NULL, 2.0);
+  for (int i = 0; i < 50; i++) sim_world_advance(w);   /* 0.5 s more: a held arm stays */
+  edge_mid_C(w, &C, m);
+  return -m[2];
 }
 
 static void check_truth(sim_world_t *w, bool jammed, const char *wall)
@@ -95,11 +142,10 @@ START_TEST(test_cavity__aligned_disk_enters)
    * 90 sin 1 deg = 1.6 mm of the 2 mm left across) */
   static const double cases[][3] = {{0, 0, 0}, {0.5, 2.5, 0}, {-0.5, -2.5, 0}, {0, 0, 0.8}};
   sim_world_t *w = make_world(SCENE);
-  double z = insert(w, cases[_i][0], cases[_i][1], cases[_i][2]);
+  double in = insert(w, cases[_i][0], cases[_i][1], cases[_i][2]);
   printf("aligned (%.1f mm across, %.1f mm along, %.1f deg): the disk's edge %.2f mm into the "
-         "pocket\n", cases[_i][0], cases[_i][1], cases[_i][2], MOUTH_Z - (z - DISK_H));
-  ck_assert_msg(fabs(z - DISK_H - (MOUTH_Z - 10)) < 0.5, "the disk's edge at z %.2f mm, not 10 mm "
-                "below the mouth", z - DISK_H);
+         "pocket\n", cases[_i][0], cases[_i][1], cases[_i][2], in);
+  ck_assert_msg(fabs(in - 10) < 0.5, "the disk's edge %.2f mm into the pocket, not 10 mm", in);
   ck_assert(!sim_world_jammed(w, NULL));
   check_truth(w, false, "");
   sim_world_destroy(w);
@@ -113,17 +159,16 @@ START_TEST(test_cavity__misaligned_disk_jams)
       {0, 3.5, 0, "slot.right"}, {0, -3.5, 0, "slot.left"}, {1.3, 0, 0, "slot.front"},
       {-1.3, 0, 0, "slot.back"}, {0, 0, 2.0, ""}};
   sim_world_t *w = make_world(SCENE);
-  double z = insert(w, cases[_i].dx, cases[_i].dy, cases[_i].yaw);
+  double in = insert(w, cases[_i].dx, cases[_i].dy, cases[_i].yaw);
   sim_cavity_contact_t jam;
   ck_assert(sim_world_jammed(w, &jam));
   printf("off by (%.1f mm across, %.1f mm along, %.1f deg): jammed on %s, %.3f mm in; the disk's "
          "edge stopped %.3f mm below the mouth\n", cases[_i].dx, cases[_i].dy, cases[_i].yaw,
-         jam.wall, jam.depth_mm, MOUTH_Z - (z - DISK_H));
+         jam.wall, jam.depth_mm, in);
   if (cases[_i].wall[0]) ck_assert_str_eq(jam.wall, cases[_i].wall);
   else ck_assert(!strcmp(jam.wall, "slot.front") || !strcmp(jam.wall, "slot.back"));
   /* stopped at the wall's top: the edge no lower than the mouth by more than the braking */
-  ck_assert_msg(z - DISK_H > MOUTH_Z - 0.5, "the disk's edge went %.2f mm below the mouth",
-                MOUTH_Z - (z - DISK_H));
+  ck_assert_msg(in < 0.5, "the disk's edge went %.2f mm past the mouth", in);
   ck_assert(sim_arm_frozen(sim_world_arm(w)));
   check_truth(w, true, jam.wall);
   sim_world_destroy(w);
@@ -175,7 +220,9 @@ START_TEST(test_cavity__scene_without_cavities_reports_none)
 {
   sim_world_t *w = make_world("sim.scene=config/scene.ini");
   double d[3] = {0, 0, -60};
-  offset(w, d, NULL, 2.0);   /* the disk where a pocket would be: nothing to meet */
+  sim_tf_t T;
+  sim_world_tool_true(w, &T);
+  offset(w, T.p, d, NULL, 2.0);   /* the disk where a pocket would be: nothing to meet */
   ck_assert(!sim_world_jammed(w, NULL));
   check_truth(w, false, "");
   sim_world_destroy(w);
