@@ -642,6 +642,8 @@ def run_task(lc, cfg, a, h, summary, notes):
     summary["latency_ms"] = {"p50": percentile(tr.latency, 50), "p95": percentile(tr.latency, 95),
                              "p99": percentile(tr.latency, 99)}
     summary["task_span_utime"] = tr.window()
+    from hetools import score_disk   # the disk-into-slot task's "final" (SIM_TRUTH, scoring)
+    summary.update(score_disk.final(tr.truth, cfg.scene["file"], tr.window()) or {})
     if a.bump:
         summary["bump"]["at_station"] = tr.bumped_at
     log(f"task: {msg}")
