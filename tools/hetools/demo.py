@@ -23,7 +23,9 @@
                      "measured"}...],
        "latency_ms": {"p50", "p95", "p99", "split": {"capture_to_features", "tracking",
                       "features_to_twist", "capture_to_twist"}},
-       "host_stalls": {"count", "worst_ms", "by_process"}, "rates": {...}, ...}
+       "host_stalls": {"count", "worst_ms", "by_process"}, "rates": {...}, ...,
+       "final": {"lateral_error_mm", "angle_error_deg", "inserted"}, "disk": {...}}
+    ("final" and "disk" for a scene with a slot: hetools.score_disk)
     "completed" is true only when STATUS said DONE for the task's request id. latency_ms p50,
     p95, p99 are STATUS.latency_ms (capture -> TWIST as the daemon measures it); the split and
     host_stalls come from the log of the task's span (hetools.timing says how).
