@@ -817,10 +817,12 @@ START_TEST(test_scene__other_scene_as_data)
   sim_world_t *w = make_world(ov, 1);
   handeye_sim_truth_t m;
   sim_world_truth(w, &m, 0, -1);
-  ck_assert_int_eq(m.npoints, 12);
+  ck_assert_int_eq(m.npoints, 20);   /* the bezel, the slot, two tabs, the disk */
   ck_assert_str_eq(m.point_names[4], "slot.bl");
-  ck_assert_double_eq_tol(m.points_mm[4][1], -48, 1e-9);
-  ck_assert_double_eq_tol(m.points_mm[4][2], 122, 1e-9);
+  /* (0, -48, -8) of the slot's centre (350.5, 0, 125), turned -25 deg about x */
+  const double c = cos(25 * M_PI / 180), s = sin(25 * M_PI / 180);
+  ck_assert_double_eq_tol(m.points_mm[4][1], -48 * c - 8 * s, 1e-9);
+  ck_assert_double_eq_tol(m.points_mm[4][2], 125 + 48 * s - 8 * c, 1e-9);
   /* the slot is drawn over the panel */
   uint8_t *img = malloc(640 * 480);
   ck_assert_int_eq(sim_world_render(w, 1, img), 0);
