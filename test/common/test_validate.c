@@ -938,6 +938,7 @@ ESET(e_gc_cmd, a->gripper_command.command)
 ESET(e_arm_gpres, a->arm_state.gripper_present)
 ESET(e_arm_gclosed, a->arm_state.gripper_closed)
 ESET(e_tr_gpres, a->sim_truth.gripper_present)
+ESET(e_tr_jammed, a->sim_truth.tool_jammed)
 static void e_arm_ghold(any_t *a, int v) { a->arm_state.gripper_holding = v; }
 static void e_tr_ghold(any_t *a, int v) { a->sim_truth.gripper_holding = v; }
 static void e_st_fault(any_t *a, int v) { a->status.fault = (int16_t)v; }
@@ -985,6 +986,7 @@ static const efield_t efields[] = {
     {T_TRUTH, "sim_truth_t.gripper_present", e_tr_gpres, 2},
     {T_TRUTH, "sim_truth_t.gripper_holding", e_tr_ghold, 1},
     {T_TRUTH, "sim_truth_t.gripper_holding", e_tr_ghold, -2},
+    {T_TRUTH, "sim_truth_t.tool_jammed", e_tr_jammed, 2},
 };
 #define NEFIELDS ((int)(sizeof efields / sizeof efields[0]))
 
