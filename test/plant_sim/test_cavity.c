@@ -170,6 +170,9 @@ START_TEST(test_cavity__misaligned_disk_jams)
   /* stopped at the wall's top: the edge no lower than the mouth by more than the braking */
   ck_assert_msg(in < 0.5, "the disk's edge went %.2f mm past the mouth", in);
   ck_assert(sim_arm_frozen(sim_world_arm(w)));
+  handeye_arm_state_t a;
+  sim_world_arm_state(w, &a, 1);
+  ck_assert_int_eq(a.state, HANDEYE_ARM_STATE_T_STATE_FROZEN);   /* as the arm reports it */
   check_truth(w, true, jam.wall);
   sim_world_destroy(w);
 }
