@@ -23,9 +23,10 @@
                      "measured"}...],
        "latency_ms": {"p50", "p95", "p99", "split": {"capture_to_features", "tracking",
                       "features_to_twist", "capture_to_twist"}},
-       "host_stalls": {"count", "worst_ms", "by_process"}, "rates": {...},
-       "final": {"lateral_error_mm", "angle_error_deg", "inserted", ...} (a task's end state:
-                 the screwdriver's, hetools.score_screw), ...}
+       "host_stalls": {"count", "worst_ms", "by_process"}, "rates": {...}, ...,
+       "final": {"lateral_error_mm", "angle_error_deg", "inserted", ...}, "disk": {...}}
+    (a task's end state: "final" and "disk" for a scene with a slot, hetools.score_disk;
+    "final" for a scene with a screw, hetools.score_screw)
     "completed" is true only when STATUS said DONE for the task's request id. latency_ms p50,
     p95, p99 are STATUS.latency_ms (capture -> TWIST as the daemon measures it); the split and
     host_stalls come from the log of the task's span (hetools.timing says how).
@@ -50,7 +51,7 @@ import sys
 import time
 
 from hetools import (cameras, channels, command, corner, geom, lcmutil, paths, plot, record, req,
-                     rundir, score_screw, sysconfig, timing)
+                     rundir, score_disk, score_screw, sysconfig, timing)
 
 TOLERANCE_MM = 1.0      # report §5.2: corners touch within 1 mm at every station
 MOVE_TIME_S = 3.0       # report §5.2: each point-to-point move in <= 3 s
@@ -648,6 +649,7 @@ def run_task(lc, cfg, a, h, summary, notes):
     summary["latency_ms"] = {"p50": percentile(tr.latency, 50), "p95": percentile(tr.latency, 95),
                              "p99": percentile(tr.latency, 99)}
     summary["task_span_utime"] = tr.window()
+    summary.update(score_disk.final(tr.truth, cfg.scene["file"], tr.window()) or {})
     if a.bump:
         summary["bump"]["at_station"] = tr.bumped_at
     log(f"task: {msg}")
