@@ -107,6 +107,11 @@ static int64_t feature_bound_us(const dmn_ctl_t *ctl)
 
 static bool is_move(const dmn_step_t *st) { return st->skill == RQ(SKILL_MOVE); }
 
+static bool is_grip(const dmn_step_t *st) { return st->gripper != 0; }
+
+/* Steps that need no features: the open-loop move and the gripper. */
+static bool needs_features(const dmn_step_t *st) { return !is_move(st) && !is_grip(st); }
+
 /* The step with the daemon's defaults filled in. */
 static void effective_step(const dmn_ctl_t *ctl, const dmn_step_t *st, dmn_step_t *eff)
 {
@@ -328,7 +333,7 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, bool re
 {
   dmn_step_t eff;
   effective_step(ctl, st, &eff);
-  int rc = check_step_request(ctl, &eff, why, whylen);
+  int rc = is_grip(&eff) ? 0 : check_step_request(ctl, &eff, why, whylen);
   if (rc) return rc;
   memset(&ctl->run, 0, sizeof ctl->run);
   memset(&ctl->sk, 0, sizeof ctl->sk);
@@ -343,6 +348,10 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, bool re
   if (is_move(&eff)) {
     ctl->job.eff = eff;
     return move_prepare(ctl, &eff, now, why, whylen);
+  }
+  if (is_grip(&eff)) {
+    ctl->job.eff = eff;
+    return dmn_grip_begin(&ctl->grip, eff.gripper, &ctl->m.arm, why, whylen) ? FT(BAD_REQUEST) : 0;
   }
   int64_t age = dmn_features_age_us(&ctl->m.feat, now), bound = feature_bound_us(ctl);
   if (age > bound) {
@@ -631,7 +640,7 @@ static int16_t check_inputs(dmn_ctl_t *ctl, const dmn_tick_t *tk, char *why, siz
 {
   const dmn_config_t *c = &ctl->set.c;
   const int64_t now = tk->mono_us;
-  if (!is_move(&ctl->job.eff)) {
+  if (needs_features(&ctl->job.eff)) {
     int64_t bound = feature_bound_us(ctl);
     int64_t age = he_loop_age_at_due(dmn_features_age_us(&ctl->m.feat, now), tk->credit_us, bound);
     if (age > bound) {
@@ -647,7 +656,7 @@ static int16_t check_inputs(dmn_ctl_t *ctl, const dmn_tick_t *tk, char *why, siz
              "state is unknown", (long long)ctl->m.arm.seq, (long long)ctl->m.arm.restart_prev_seq);
     return FT(ARM_RESTARTED);
   }
-  if (c->require_arm || is_move(&ctl->job.eff)) {
+  if (c->require_arm || !needs_features(&ctl->job.eff)) {
     int64_t abound = (int64_t)(c->arm_stale_ms * 1e3);
     int64_t aage = he_loop_age_at_due(dmn_arm_age_us(&ctl->m.arm, now), tk->credit_us, abound);
     if (aage > abound) {
@@ -660,6 +669,12 @@ static int16_t check_inputs(dmn_ctl_t *ctl, const dmn_tick_t *tk, char *why, siz
     snprintf(why, whylen, "tool at (%.1f, %.1f, %.1f) mm is outside the workspace",
              ctl->m.arm.tool_p_mm[0], ctl->m.arm.tool_p_mm[1], ctl->m.arm.tool_p_mm[2]);
     return FT(WORKSPACE);
+  }
+  if ((double)(now - ctl->run.start_mono) > ctl->job.eff.timeout_s * 1e6 && is_grip(&ctl->job.eff)) {
+    snprintf(why, whylen, "gripper %s not reached within %.1f s (width %.1f mm, %s)",
+             dmn_grip_name(ctl->job.eff.gripper), ctl->job.eff.timeout_s,
+             ctl->m.arm.gripper_width_mm, ctl->grip.taken ? "command taken" : "command not taken");
+    return FT(TIMEOUT);
   }
   if ((double)(now - ctl->run.start_mono) > ctl->job.eff.timeout_s * 1e6) {
     snprintf(why, whylen, "step did not converge within %.1f s (error %.2f px, tolerance "
@@ -1122,6 +1137,7 @@ static void phase_read(const dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t
   memset(tw, 0, sizeof *tw);
   out->ncmds = 0;
   out->publish_twist = true;
+  out->publish_gripper = false;
   tw->utime = tk->utime;
   tw->image_utime = ctl->m.feat.valid ? ctl->m.feat.utime : 0;
   tw->mode = HANDEYE_TWIST_T_MODE_STOP;
@@ -1158,6 +1174,12 @@ static bool phase_step(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
     step_done(ctl, tk->mono_us);
     return false;
   }
+  if (is_grip(&ctl->job.eff)) {   /* zero twist while the fingers move */
+    if (dmn_grip_cycle(&ctl->grip, &ctl->m.arm, ctl->sps.sender, tk->utime, &out->gripper,
+                       &out->publish_gripper))
+      step_done(ctl, tk->mono_us);
+    return false;
+  }
   double v[3], w[3];
   if (step_skill(ctl, tk->mono_us, v, w)) {
     phase_limit(ctl, v, w);
@@ -1189,6 +1211,6 @@ void dmn_ctl_shutdown(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
 
 int64_t dmn_ctl_stale_deadline(const dmn_ctl_t *ctl)
 {
-  if (!active(ctl) || !ctl->m.feat.valid || is_move(&ctl->job.eff)) return INT64_MAX;
+  if (!active(ctl) || !ctl->m.feat.valid || !needs_features(&ctl->job.eff)) return INT64_MAX;
   return ctl->m.feat.arrival_mono_us - ctl->m.feat.transit_us + feature_bound_us(ctl) + 1;
 }

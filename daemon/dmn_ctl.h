@@ -28,6 +28,7 @@
 
 #include "dmn_config.h"
 #include "dmn_features.h"
+#include "dmn_grip.h"
 #include "dmn_skill.h"
 #include "dmn_task.h"
 #include "lcmtypes/handeye_skill_request_t.h"
@@ -55,6 +56,8 @@ typedef struct {
   handeye_status_t status;       /* arrays point into the dmn_ctl_t: valid until the next cycle */
   int ncmds;
   handeye_tracker_command_t cmd[DMN_STEP_MAX_SETPOINTS];
+  bool publish_gripper;          /* a gripper step's command (copy) is due */
+  handeye_gripper_command_t gripper;
 } dmn_ctl_out_t;
 
 /* Measurements: what came in, and what the last cycle measured. */
@@ -178,6 +181,7 @@ typedef struct {
   dmn_job_t job;                 /* the request, its step and the step's progress */
   dmn_run_t run;
   dmn_offset_t off;
+  dmn_grip_t grip;               /* a gripper step */
   dmn_wait_t wait;               /* holds, lost features (the check phase) */
   dmn_skill_t *skill;            /* the step phase: the skills and their last output */
   dmn_skill_out_t sk;

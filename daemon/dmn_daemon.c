@@ -101,7 +101,7 @@ int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char
       {d->ch_features, HE_CHANNEL_FEATURES}, {d->ch_arm, HE_CHANNEL_ARM_STATE},
       {d->ch_skill, HE_CHANNEL_SKILL},       {d->ch_twist, HE_CHANNEL_TWIST},
       {d->ch_status, HE_CHANNEL_STATUS},     {d->ch_tracker, HE_CHANNEL_TRACKER_COMMAND},
-      {d->ch_ack, HE_CHANNEL_ACK}};
+      {d->ch_ack, HE_CHANNEL_ACK},           {d->ch_grip, HE_CHANNEL_GRIPPER_COMMAND}};
   for (size_t i = 0; i < sizeof ch / sizeof ch[0]; i++)
     if (he_channel_name(ch[i].out, HE_CHANNEL_NAME_MAX, pf, ch[i].base) != 0) {
       snprintf(why, whylen, "[daemon] channel_prefix '%s' gives an invalid channel name", pf);
@@ -152,6 +152,8 @@ static void publish(dmn_daemon_t *d)
   for (int i = 0; i < o->ncmds; i++)
     if (handeye_tracker_command_t_publish(d->lcm, d->ch_tracker, &o->cmd[i]) != 0)
       d->publish_errors++;
+  if (o->publish_gripper && handeye_gripper_command_t_publish(d->lcm, d->ch_grip, &o->gripper) != 0)
+    d->publish_errors++;
   if (o->publish_twist) {
     if (handeye_twist_t_publish(d->lcm, d->ch_twist, &o->twist) != 0) d->publish_errors++;
     if (o->twist.image_utime > 0)

@@ -43,7 +43,7 @@ typedef struct {
   char ch_features[HE_CHANNEL_NAME_MAX], ch_arm[HE_CHANNEL_NAME_MAX],
       ch_skill[HE_CHANNEL_NAME_MAX], ch_twist[HE_CHANNEL_NAME_MAX],
       ch_status[HE_CHANNEL_NAME_MAX], ch_tracker[HE_CHANNEL_NAME_MAX],
-      ch_ack[HE_CHANNEL_NAME_MAX];
+      ch_ack[HE_CHANNEL_NAME_MAX], ch_grip[HE_CHANNEL_NAME_MAX];
   he_cmdseq_t cmds;              /* requests applied at most once, in order per sender */
   lcm_subscription_t *sub[3];
   int stale_timer;               /* the loop's timer at dmn_ctl_stale_deadline */

@@ -79,6 +79,10 @@ void dmn_arm_store(dmn_arm_t *arm, const handeye_arm_state_t *m, int64_t now_mon
   arm->state = m->state;
   arm->move_done = m->move_done;
   arm->last_twist_utime = m->last_twist_utime;
+  arm->gripper_present = m->gripper_present;
+  arm->gripper_width_mm = m->gripper_width_mm;
+  arm->gripper_close_cmd = m->gripper_close_cmd;
+  arm->gripper_closed = m->gripper_closed;
 }
 
 int64_t dmn_arm_age_us(const dmn_arm_t *arm, int64_t now_mono_us)

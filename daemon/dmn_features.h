@@ -47,6 +47,9 @@ typedef struct {
   int64_t seq;                   /* of the last ARM_STATE */
   int64_t restarts;              /* ARM_STATE seq went backwards: the arm process restarted */
   int64_t restart_prev_seq;      /* the seq before the last restart */
+  bool gripper_present;          /* arm_state_t.gripper_*: the tool's gripper */
+  double gripper_width_mm;
+  bool gripper_close_cmd, gripper_closed;
 } dmn_arm_t;
 
 /* Copies a validated message in (names longer than 63 chars are cut; the validator bounds

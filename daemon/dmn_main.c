@@ -55,7 +55,10 @@ static int check_task(const char *path)
          task.nsteps == 1 ? "" : "s", task.repeat);
   for (int i = 0; i < task.nsteps; i++) {
     const dmn_step_t *s = &task.step[i];
-    printf("  %2d %-16s %-11s", i + 1, s->name, dmn_skill_name(s->skill));
+    printf("  %2d %-16s %-11s", i + 1, s->name,
+           s->gripper ? (s->gripper == HANDEYE_GRIPPER_COMMAND_T_CMD_CLOSE ? "gripper close"
+                                                                        : "gripper open")
+                      : dmn_skill_name(s->skill));
     for (int r = 0; r < DMN_NROLES; r++)
       if (s->role[r][0]) printf(" %s=%s", dmn_role_name((dmn_role_t)r), s->role[r]);
     for (int k = 0; k < s->nsetpoints; k++)

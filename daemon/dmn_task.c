@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dmn_grip.h"
 #include "lcmtypes/handeye_skill_request_t.h"
 
 #define P_ (1u << DMN_ROLE_P)
@@ -137,6 +138,14 @@ static int number(parser_t *ps, const char *word, const char *what, double lo, d
 
 static int check_step(parser_t *ps, const dmn_step_t *st)
 {
+  if (st->gripper && st->skill != HANDEYE_SKILL_REQUEST_T_SKILL_NONE)
+    return fail(ps, "step '%s': a gripper step runs no skill (its 'skill' line comes after "
+                "'gripper')", st->name);
+  bool moves = false;
+  for (int k = 0; k < 3; k++) moves = moves || st->move_mm[k] != 0 || st->rotate_rad[k] != 0;
+  if (st->gripper && (moves || st->nsetpoints))
+    return fail(ps, "step '%s': a gripper step takes no 'move', 'rotate' or 'setpoint'", st->name);
+  if (st->gripper) return 0;
   if (st->skill == HANDEYE_SKILL_REQUEST_T_SKILL_NONE)
     return fail(ps, "step '%s' has no skill line", st->name);
   unsigned need = dmn_skill_roles(st->skill);
@@ -148,8 +157,6 @@ static int check_step(parser_t *ps, const dmn_step_t *st)
   }
   if (st->approach && st->skill != HANDEYE_SKILL_REQUEST_T_SKILL_POSE)
     return fail(ps, "step '%s': approach is only for the pose skill", st->name);
-  bool moves = false;
-  for (int k = 0; k < 3; k++) moves = moves || st->move_mm[k] != 0 || st->rotate_rad[k] != 0;
   if (st->skill == HANDEYE_SKILL_REQUEST_T_SKILL_MOVE && !moves)
     return fail(ps, "step '%s': skill move needs 'move DX DY DZ' (mm) or 'rotate RX RY RZ' "
                 "(degrees)", st->name);
@@ -339,6 +346,20 @@ static int kw_move(parse_t *st)
   return 0;
 }
 
+/* gripper open|close: the step commands the gripper and runs no skill (the defaults' skill and
+ * roles do not apply to it). */
+static int kw_gripper(parse_t *st)
+{
+  dmn_step_t *cur = st->cur;
+  if (cur == &st->defaults) return fail(&st->ps, "'gripper' belongs inside a step");
+  int c = dmn_grip_parse(st->w[1]);
+  if (c < 0) return fail(&st->ps, "gripper: expected open or close, got '%s'", st->w[1]);
+  cur->gripper = (int8_t)c;
+  cur->skill = HANDEYE_SKILL_REQUEST_T_SKILL_NONE;
+  memset(cur->role, 0, sizeof cur->role);
+  return 0;
+}
+
 static int kw_approach(parse_t *st)
 {
   if (!strcmp(st->w[1], "on")) st->cur->approach = true;
@@ -359,6 +380,7 @@ static const keyword_t KEYWORDS[] = {
     {"step", 1, kw_step},         {"skill", 1, kw_skill},       {"setpoint", 3, kw_setpoint},
     {"move", 3, kw_move},         {"rotate", 3, kw_move},       {"approach", 1, kw_approach},
     {"scene", 1, kw_world},       {"tracker", 1, kw_world},     {"plant", 2, kw_world},
+    {"gripper", 1, kw_gripper},
 };
 #define NKEYWORDS (sizeof KEYWORDS / sizeof KEYWORDS[0])
 

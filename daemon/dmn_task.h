@@ -36,6 +36,8 @@ typedef struct {
   bool approach;                 /* Appendix B open-loop approach first (pose only) */
   double move_mm[3];             /* skill move: TCP translation, W, mm */
   double rotate_rad[3];          /*   and rotation vector about the TCP, W, rad */
+  int8_t gripper;                /* a gripper step: gripper_command_t CMD_OPEN / CMD_CLOSE (skill
+                                  * NONE, no roles; dmn_grip.h); 0 = not one */
   int nsetpoints;
   dmn_setpoint_t setpoint[DMN_STEP_MAX_SETPOINTS];
 } dmn_step_t;

@@ -73,6 +73,10 @@ static const struct {
     {"step a\n skill position\n p x\n s y\nscene s.ini\n", "task:5: 'scene' belongs before the steps"},
     {"tracker a;b\nstep a\n", "task:1: tracker: 'a;b' is not a path"},
     {"plant sim.gripper\nstep a\n", "task:1: 'plant' takes 2 arguments, got 1"},
+    {"gripper close\nstep a\n", "task:1: 'gripper' belongs inside a step"},
+    {"step a\n gripper shut\n", "task:2: gripper: expected open or close, got 'shut'"},
+    {"step a\n gripper close\n skill position\n p x\n s y\n", "task:1: step 'a': a gripper step runs no skill"},
+    {"step a\n gripper open\n setpoint x 0 0\n", "task:1: step 'a': a gripper step takes no"},
 };
 
 START_TEST(test_task__rejects_malformed_with_line_numbers)
@@ -1688,6 +1692,104 @@ START_TEST(test_delay__stability_margin_grows)
 }
 END_TEST
 
+/* ---- gripper steps ----------------------------------------------------------------------- */
+
+static const char *grip_task = "task grip\n"
+                               "skill position\np target.tr\ns tool.bl\n"   /* defaults: ignored */
+                               "step shut\n  gripper close\n  timeout 3\n"
+                               "step release\n  gripper open\n  timeout 3\n";
+
+/* One 50 ms step: an ARM_STATE with the given gripper state, one cycle. */
+static void step_grip(bool present, double width, bool close_cmd, bool closed)
+{
+  T += 50000;
+  handeye_arm_state_t a;
+  sc_arm_state(&sc, &a, U0 + T, arm_seq++, true, 0);
+  a.gripper_present = present;
+  a.gripper_width_mm = width;
+  a.gripper_close_cmd = close_cmd;
+  a.gripper_closed = closed;
+  a.gripper_holding = closed ? 0 : -1;
+  dmn_ctl_on_arm(&ctl, &a, T);
+  cycle();
+}
+
+static void start_grip_task(bool present)
+{
+  step_grip(present, 80, false, false);
+  handeye_skill_request_t r = position_request(41, "", "");
+  r.command = RQ(CMD_TASK);
+  r.task_text = (char *)grip_task;
+  dmn_ctl_on_request(&ctl, &r, T);
+  cycle();
+}
+
+START_TEST(test_grip__close_then_open_on_arm_state)
+{
+  start_grip_task(true);
+  ck_assert_msg(ctl.s.state == ST(RUNNING), "%s", ctl.s.message);
+  ck_assert(out.publish_gripper);           /* no features needed: the arm stands still */
+  ck_assert(twist_zero(&out.twist));
+  handeye_gripper_command_t first = out.gripper;
+  ck_assert_int_eq(first.command, HANDEYE_GRIPPER_COMMAND_T_CMD_CLOSE);
+  ck_assert_int_gt(first.seq, 0);
+  ck_assert_str_eq(first.sender, "handeyed:test");
+  for (int k = 0; k < 3; k++) {             /* arm states that do not show it: the same copy */
+    step_grip(true, 80, false, false);
+    ck_assert(out.publish_gripper);
+    ck_assert_int_eq(out.gripper.seq, first.seq);
+    ck_assert_int_eq(out.gripper.utime, first.utime);
+  }
+  for (double w = 75; w > 40; w -= 5) {     /* taken, closing: no copies, still running */
+    step_grip(true, w, true, false);
+    ck_assert(!out.publish_gripper);
+    ck_assert_msg(out.status.state == ST(RUNNING), "%s", out.status.message);
+    ck_assert(twist_zero(&out.twist));
+  }
+  step_grip(true, 40, true, true);          /* at rest on the block: step 2, open */
+  ck_assert_msg(ctl.job.step == 1, "%s", out.status.message);
+  cycle();
+  ck_assert(out.publish_gripper);
+  ck_assert_int_eq(out.gripper.command, HANDEYE_GRIPPER_COMMAND_T_CMD_OPEN);
+  ck_assert_int_gt(out.gripper.seq, first.seq);
+  for (double w = 45; w < 80; w += 5) {     /* opening: not done while the width changes */
+    step_grip(true, w, false, false);
+    ck_assert_msg(out.status.state == ST(RUNNING), "%s", out.status.message);
+  }
+  for (int k = 0; k < 5 && out.status.state == ST(RUNNING); k++) step_grip(true, 80, false, false);
+  ck_assert_msg(out.status.state == ST(DONE), "%s", out.status.message);
+  ck_assert(!out.publish_gripper);
+}
+END_TEST
+
+START_TEST(test_grip__timeout_fails_stop_and_no_gripper)
+{
+  start_grip_task(true);
+  for (int k = 0; k < 80 && out.status.state == ST(RUNNING); k++)
+    step_grip(true, 60, true, false);       /* never at rest */
+  ck_assert_msg(out.status.state == ST(FAILED) && out.status.fault == FT(TIMEOUT), "%s",
+                out.status.message);
+  ck_assert_msg(strstr(out.status.message, "gripper close not reached within 3.0 s"), "%s",
+                out.status.message);
+  ck_assert_double_ge((double)(T - ctl.run.start_mono) / 1e6, 3.0);
+  /* a STOP while it runs: no more commands (the gripper keeps its last one) */
+  start_grip_task(true);
+  ck_assert(out.publish_gripper);
+  handeye_skill_request_t stop = position_request(42, "", "");
+  stop.command = RQ(CMD_STOP);
+  dmn_ctl_on_request(&ctl, &stop, T);
+  for (int k = 0; k < 5; k++) {
+    step_grip(true, 80, false, false);
+    ck_assert(!out.publish_gripper);
+    ck_assert_int_eq(out.status.state, ST(IDLE));
+  }
+  /* a tool without a gripper: refused at the start */
+  start_grip_task(false);
+  ck_assert_int_eq(ctl.s.state, ST(REJECTED));
+  ck_assert_msg(strstr(ctl.s.message, "the tool has no gripper"), "%s", ctl.s.message);
+}
+END_TEST
+
 static const he_check_opts_t ctl_opts = {ctl_setup, ctl_teardown, 0};
 static const he_check_opts_t ctl_teardown_opts = {NULL, ctl_teardown, 0};
 static const he_check_opts_t ctl_loop5_opts = {ctl_setup, ctl_teardown, 5};
@@ -1754,6 +1856,58 @@ START_TEST(test_lcm__garbage_counted_on_every_channel)
 }
 END_TEST
 
+static int n_grip;
+static handeye_gripper_command_t last_grip;
+
+static void on_grip(const lcm_recv_buf_t *rb, const char *ch, const handeye_gripper_command_t *m,
+                    void *u)
+{
+  (void)rb; (void)ch; (void)u;
+  n_grip++;
+  last_grip = *m;   /* scalars only are used after the callback */
+}
+
+/* A task's gripper step over memq: the command goes out on HANDEYE_GRIPPER_COMMAND until an
+ * ARM_STATE shows it; the step is done when the arm state says closed. */
+START_TEST(test_lcm__gripper_step_publishes_the_command)
+{
+  handeye_gripper_command_t_subscription_t *sub =
+      handeye_gripper_command_t_subscribe(mq, "HANDEYE_GRIPPER_COMMAND", on_grip, NULL);
+  n_grip = 0;
+  handeye_arm_state_t a;
+  sc_arm_state(&sc, &a, he_utime_now(), 1, true, 0);
+  a.gripper_present = true;
+  a.gripper_width_mm = 80;
+  a.gripper_holding = -1;
+  handeye_arm_state_t_publish(mq, "HANDEYE_ARM_STATE", &a);
+  handeye_skill_request_t r = position_request(6, "", "");
+  r.command = RQ(CMD_TASK);
+  r.task_text = "task g\nstep shut\n gripper close\n";
+  handeye_skill_request_t_publish(mq, "HANDEYE_SKILL", &r);
+  mq_round();
+  mq_round();
+  ck_assert_msg(last_status.state == ST(RUNNING), "%s", last_msg);
+  ck_assert_int_eq(n_grip, 1);
+  ck_assert_int_eq(last_grip.command, HANDEYE_GRIPPER_COMMAND_T_CMD_CLOSE);
+  int64_t seq = last_grip.seq;
+  a.seq = 2;
+  a.utime = he_utime_now();
+  handeye_arm_state_t_publish(mq, "HANDEYE_ARM_STATE", &a);   /* not taken: one more copy */
+  mq_round();
+  ck_assert_int_eq(n_grip, 2);
+  ck_assert_int_eq(last_grip.seq, seq);
+  a.seq = 3;
+  a.utime = he_utime_now();
+  a.gripper_close_cmd = a.gripper_closed = true;
+  a.gripper_width_mm = 40;
+  handeye_arm_state_t_publish(mq, "HANDEYE_ARM_STATE", &a);
+  mq_round();
+  ck_assert_int_eq(n_grip, 2);
+  ck_assert_msg(last_status.state == ST(DONE), "%s", last_msg);
+  handeye_gripper_command_t_unsubscribe(mq, sub);
+}
+END_TEST
+
 void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
@@ -1778,6 +1932,8 @@ void he_check_suites(SRunner *sr)
       {"daemon", "setpoint_ack", test_setpoint__resent_until_applied_then_fault, 30, CTL},
       {"daemon", "cameras_replaced", test_cameras__replaced_by_request, 30, CTL},
       {"daemon", "move_offset", test_move__offset_resent_until_taken_then_done, 30, CTL},
+      {"daemon", "grip_close_open", test_grip__close_then_open_on_arm_state, 30, CTL},
+      {"daemon", "grip_timeout_stop", test_grip__timeout_fails_stop_and_no_gripper, 30, CTL},
       {"daemon", "safety_missing", test_safety__missing_feature, 30, CTL},
       {"daemon", "safety_stale_arm", test_safety__stale_arm, 30, CTL},
       {"daemon", "safety_arm_restarted", test_safety__arm_restarted, 30, CTL},
@@ -1803,6 +1959,7 @@ void he_check_suites(SRunner *sr)
       {"daemon", "delay_margin", test_delay__stability_margin_grows, 30, NULL},
       {"daemon", "lcm_request", test_lcm__request_runs_and_twist_carries_image_utime, 30, MQ},
       {"daemon", "lcm_garbage", test_lcm__garbage_counted_on_every_channel, 30, MQ},
+      {"daemon", "lcm_gripper", test_lcm__gripper_step_publishes_the_command, 30, MQ},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
 }
