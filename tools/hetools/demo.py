@@ -24,6 +24,10 @@
        "latency_ms": {"p50", "p95", "p99", "split": {"capture_to_features", "tracking",
                       "features_to_twist", "capture_to_twist"}},
        "host_stalls": {"count", "worst_ms", "by_process"}, "rates": {...}, ...}
+    and, on a scene of blocks ([scene] file with [block.NAME], e.g. a task's 'scene' line):
+      "blocks": [{"name", "placement_error_mm", "placement_error_deg", "seconds", "on"}...],
+      "tower_standing": bool, "tower_settled_s"
+    from SIM_TRUTH 5 s after the last release (hetools.score_tower says how).
     "completed" is true only when STATUS said DONE for the task's request id. latency_ms p50,
     p95, p99 are STATUS.latency_ms (capture -> TWIST as the daemon measures it); the split and
     host_stalls come from the log of the task's span (hetools.timing says how).
@@ -48,7 +52,7 @@ import sys
 import time
 
 from hetools import (cameras, channels, command, corner, geom, lcmutil, paths, plot, record, req,
-                     rundir, sysconfig, timing)
+                     rundir, score_tower, sysconfig, timing)
 
 TOLERANCE_MM = 1.0      # report §5.2: corners touch within 1 mm at every station
 MOVE_TIME_S = 3.0       # report §5.2: each point-to-point move in <= 3 s
@@ -634,9 +638,13 @@ def run_task(lc, cfg, a, h, summary, notes):
     from hetools import run as runcmd
     text = runcmd.read_task(a.task)
     tr = TaskRun(lc, prefix, text, a.task_timeout, a.ack_timeout, a.bump, a.bump_camera)
+    scene = cfg.scene["file"] and os.path.join(paths.ROOT, cfg.scene["file"])
+    tower = score_tower.watch(lc, prefix, h, scene)   # a scene of blocks: the tower's score
     log(f"running {a.task}")
     code, msg, acked = tr.run()
     wait_at_rest(lc, prefix, h, notes)
+    if tower is not None:
+        summary.update(tower.summary(notes))
     summary["completed"] = code == lcmutil.EXIT_OK
     summary["stations"] = tr.stations
     summary["latency_ms"] = {"p50": percentile(tr.latency, 50), "p95": percentile(tr.latency, 95),
