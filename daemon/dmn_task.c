@@ -209,8 +209,8 @@ static int kw_world(parse_t *st)
     return fail(&st->ps, "'%s' belongs before the steps (it describes the task's world)", st->w[0]);
   for (int i = 1; i < st->nw; i++)
     for (const char *c = st->w[i]; *c; c++)
-      if (!isalnum((unsigned char)*c) && !strchr("_.-/", *c))
-        return fail(&st->ps, "%s: '%s' is not a path or key of [A-Za-z0-9_./-]", st->w[0], st->w[i]);
+      if (!isalnum((unsigned char)*c) && !strchr("_.-/,", *c))
+        return fail(&st->ps, "%s: '%s' is not a path, key or value of [A-Za-z0-9_./,-]", st->w[0], st->w[i]);
   return 0;
 }
 

@@ -1,136 +1,79 @@
 #!/usr/bin/env python3
-"""The tower's score (hetools.score_tower), without processes: the placement errors of known
-poses (offsets, turns, the footprint's symmetry, a block on the table, a block off the one
-below), "tower_standing" against the 1 mm / 1 degree targets, and the Watcher over memq://
-following synthetic SIM_TRUTH (holds, releases, the wait until 5 s after the last release)."""
+"""config/tasks/tower.task end to end (real processes over udpm ttl=0, port 7844, images 7845):
+'tools/handeye demo --task config/tasks/tower.task' in the task's world (config/scenes/tower.ini,
+the parallel gripper, config/scenes/tower-tracker.ini), the cameras off calibration as in the
+demo (camera 1: 21.2 mm, 2.5 deg), the corners placed from SIM_TRUTH as the task file says.
+One run; its outcome from SIM_TRUTH in the demo's log (scoring only): the gripper, moved above
+block a and down onto it by the position skill on the images, closed on a and held it while
+it rose 60 mm; a came down again within 15 mm of where it was, on the table, let go; the other
+blocks did not move; the summary carries the tower's keys."""
+import json
 import math
 import os
+import sys
 import unittest
 
 import helpers as H
-from hetools import score_tower as S
 
-SCENE = os.path.join(H.ROOT, "config", "scenes", "tower.ini")
-CUBE = (40.0, 40.0, 40.0)
-
-
-def qz(deg):
-    """The quaternion (w, x, y, z) of a turn about W's z, degrees."""
-    return (math.cos(math.radians(deg) / 2), 0.0, 0.0, math.sin(math.radians(deg) / 2))
+PORT = 7844
+TASK = os.path.join(H.ROOT, "config", "tasks", "tower.task")
 
 
-def qx(deg):
-    return (math.cos(math.radians(deg) / 2), math.sin(math.radians(deg) / 2), 0.0, 0.0)
+def truth_track(log_path):
+    """(first, last SIM_TRUTH, {block: highest bottom z mm while held}, blocks ever held)."""
+    sys.path.insert(0, os.path.join(H.BUILD, "lcmtypes", "python"))
+    import lcm
+    from handeye import sim_truth_t
+    first = last = None
+    zmax, held = {}, set()
+    for ev in lcm.EventLog(log_path, "r"):
+        if ev.channel != H.channels.SIM_TRUTH:
+            continue
+        m = sim_truth_t.decode(ev.data)
+        first = first or m
+        last = m
+        if 0 <= m.gripper_holding < m.nblocks:
+            n = m.block_names[m.gripper_holding]
+            held.add(n)
+            zmax[n] = max(zmax.get(n, -math.inf), m.block_p_mm[m.gripper_holding][2])
+    return first, last, zmax, held
 
 
-def qmul(a, b):
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
-
-
-class Placement(unittest.TestCase):
-    def test_score__offsets_and_turns(self):
-        below = ((370.0, 0.0, 40.0), qz(-15))
-        # 0.6 mm along x, 0.8 mm along y: 1.0 mm; a quarter turn more is the same square
-        above = ((370.6, 0.8, 80.0), qz(-15 + 90 + 0.7))
-        mm, deg = S.placement(below, above, CUBE, CUBE)
-        self.assertAlmostEqual(mm, 1.0, places=6)
-        self.assertAlmostEqual(deg, 0.7, places=6)
-        # a tilt counts too, and a 45 degree turn is 45 degrees off
-        mm, deg = S.placement(below, ((370.0, 0.0, 80.0), qmul(qz(-15), qx(2.0))), CUBE, CUBE)
-        self.assertAlmostEqual(deg, 2.0, places=6)
-        self.assertAlmostEqual(S.placement(below, ((370, 0, 80), qz(30)), CUBE, CUBE)[1], 45.0,
-                               places=6)
-        # a footprint that is not square: only half turns are the same
-        brick = (40.0, 60.0, 40.0)
-        self.assertAlmostEqual(S.placement(below, ((370, 0, 80), qz(75)), brick, brick)[1], 90.0,
-                               places=6)
-        self.assertAlmostEqual(S.placement(below, ((370, 0, 80), qz(165)), brick, brick)[1], 0.0,
-                               places=6)
-        # the top of a tilted block below is where its z axis points
-        tilted = ((0.0, 0.0, 0.0), qx(90))
-        mm, _ = S.placement(tilted, ((0.0, -40.0, 0.0), qx(90)), CUBE, CUBE)
-        self.assertAlmostEqual(mm, 0.0, places=6)
-
-    def test_score__tower_standing_and_its_targets(self):
-        sizes = S.scene_sizes(SCENE)
-        self.assertEqual(sizes, {"a": CUBE, "b": CUBE, "c": CUBE})
-        poses = {"b": ((370.0, 0.0, 40.0), qz(-15)),
-                 "a": ((370.3, 0.4, 80.0), qz(-15.5)),
-                 "c": ((370.0, 0.0, 120.3), qz(-15))}
-        r = S.score(poses, sizes, {"a": 30.0, "c": 75.0}, 5.0)
-        self.assertTrue(r["tower_standing"], r)
-        self.assertEqual([b["name"] for b in r["blocks"]], ["a", "c", "b"])
-        a, c, b = r["blocks"]
-        self.assertEqual((a["on"], c["on"], b["on"]), ("b", "a", None))
-        self.assertAlmostEqual(a["placement_error_mm"], 0.5, places=3)
-        self.assertAlmostEqual(a["placement_error_deg"], 0.5, places=3)
-        self.assertAlmostEqual(c["placement_error_deg"], 0.5, places=3)
-        self.assertEqual((a["seconds"], c["seconds"], b["seconds"]), (25.0, 45.0, None))
-        self.assertIsNone(b["placement_error_mm"])
-        # just over the targets: standing, but not within them
-        for key, pose in (("mm", ((371.2, 0.0, 80.0), qz(-15))), ("deg", ((370, 0, 80), qz(-13.8)))):
-            r = S.score(dict(poses, a=pose), sizes, {"a": 30.0, "c": 75.0}, 5.0)
-            self.assertFalse(r["tower_standing"], key)
-            self.assertEqual(r["blocks"][0]["on"], "b", key)
-        # c fell off onto the table: two blocks on the table, the tower is not standing
-        r = S.score(dict(poses, c=((340.0, 100.0, 40.0), qz(25))), sizes, {"a": 30.0}, 5.0)
-        self.assertFalse(r["tower_standing"])
-        self.assertEqual(r["blocks"][0]["on"], "b")
-        self.assertEqual([b["placement_error_mm"] for b in r["blocks"][1:]], [None, None])
-        # a block lying beside the one below, not on it
-        r = S.score({"b": poses["b"], "a": ((370.0, 45.0, 80.0), qz(-15))}, sizes, {}, None)
-        self.assertFalse(r["tower_standing"])
-        self.assertIsNone(r["blocks"][0]["on"] if r["blocks"][0]["name"] == "a" else
-                          r["blocks"][1]["on"])
-
-
-class WatcherOverMemq(unittest.TestCase):
-    def test_watcher__releases_and_the_settle_wait(self):
-        import lcm
-        from handeye import sim_truth_t
-        lc = lcm.LCM("memq://")
-        h = __import__("hetools.lcmutil", fromlist=["types"]).types()
-        w = S.watch(lc, "", h, SCENE)
-        self.assertIsNotNone(w)
-        self.assertIsNone(S.watch(lc, "", h, os.path.join(H.ROOT, "config", "scene.ini")))
-        t0 = 1_700_000_000.0
-        poses = {"a": ((330.0, -100.0, 40.0), qz(10)), "b": ((370.0, 0.0, 40.0), qz(-15)),
-                 "c": ((340.0, 100.0, 40.0), qz(25))}
-
-        def truth(t, holding):
-            m = sim_truth_t()
-            m.utime = int(t * 1e6)
-            m.nblocks = 3
-            m.block_names = ["a", "b", "c"]
-            m.block_p_mm = [list(poses[n][0]) for n in m.block_names]
-            m.block_q = [list(poses[n][1]) for n in m.block_names]
-            m.gripper_present, m.gripper_holding = True, holding
-            m.cam_c_mm = [[0.0] * 3, [0.0] * 3]
-            m.cam_q = [[1.0, 0, 0, 0], [1.0, 0, 0, 0]]
-            lc.publish("HANDEYE_SIM_TRUTH", m.encode())
-            lc.handle_timeout(10)
-
-        truth(t0, -1)
-        for k in range(1, 20):                     # a held from 1 s to 19 s
-            truth(t0 + k, 0)
-        poses["a"] = ((370.2, 0.0, 80.0), qz(-15.3))
-        truth(t0 + 20, -1)                         # let go: released at 19 s (the last held)
-        self.assertEqual(w.released(), {"a": t0 + 19})
-        for k in range(21, 24):                    # 4 s after the release: not yet scored
-            truth(t0 + k, -1)
-        notes = []
-        truth(t0 + 25, -1)                         # 6 s after: settled
-        r = w.summary(notes)
-        self.assertEqual(notes, [])
-        self.assertFalse(r["tower_standing"])      # c is still on the table
-        a = r["blocks"][0]
-        self.assertEqual((a["name"], a["on"], a["seconds"]), ("a", "b", 19.0))
-        self.assertAlmostEqual(a["placement_error_mm"], 0.2, places=3)
-        self.assertAlmostEqual(a["placement_error_deg"], 0.3, places=3)
-        self.assertGreaterEqual(r["tower_settled_s"], S.SETTLE_S)
+class TowerTask(unittest.TestCase):
+    def test_system__tower_task_picks_block_a_up_and_sets_it_down(self):
+        d = H.tmpdir("tower")
+        r = H.handeye("demo", "--port", str(PORT), "--out", d, "--run-dir", os.path.join(d, "run"),
+                      "--task", TASK, "--from-truth", "--init-objects", "a,gl,gr",
+                      "--task-timeout", "200", timeout=280)
+        self.assertEqual(r.returncode, 0, r.stdout[-4000:] + r.stderr[-2000:])
+        with open(os.path.join(d, "summary.json")) as f:
+            s = json.load(f)
+        self.assertIs(s["completed"], True, s.get("notes"))
+        self.assertGreaterEqual(s["camera_offset"]["translation_mm"], 20.0)
+        self.assertGreaterEqual(s["camera_offset"]["rotation_deg"], 2.0)
+        self.assertEqual(s["acquisition"]["source"], "truth")
+        # the tower's keys: a let go once (its time), b and c never held
+        self.assertIsInstance(s["tower_standing"], bool)
+        blocks = {b["name"]: b for b in s["blocks"]}
+        self.assertEqual(set(blocks), {"a", "b", "c"})
+        self.assertGreater(blocks["a"]["seconds"], 5.0)
+        self.assertIsNone(blocks["b"]["seconds"])
+        self.assertGreaterEqual(s["tower_settled_s"], 5.0)
+        first, last, zmax, held = truth_track(os.path.join(d, "demo.lcmlog"))
+        self.assertEqual(held, {"a"})
+        ia = first.block_names.index("a")
+        z0 = first.block_p_mm[ia][2]
+        self.assertGreater(zmax["a"] - z0, 55.0, "a was not lifted with the gripper")
+        self.assertEqual(last.gripper_holding, -1)
+        moved = math.dist(first.block_p_mm[ia], last.block_p_mm[ia])
+        self.assertLess(moved, 15.0)
+        self.assertAlmostEqual(last.block_p_mm[ia][2], z0, delta=1.0)   # on the table
+        for n in ("b", "c"):
+            i = first.block_names.index(n)
+            self.assertLess(math.dist(first.block_p_mm[i], last.block_p_mm[i]), 0.5, n)
+        print(f"tower: a lifted {zmax['a'] - z0:.1f} mm, set down {moved:.2f} mm from where it "
+              f"was; task {blocks['a']['seconds']:.1f} s to the release, demo "
+              f"{s['wall_time_s']:.1f} s", flush=True)
 
 
 if __name__ == "__main__":

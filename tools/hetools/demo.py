@@ -432,6 +432,9 @@ def init_tracker(cfg, a, notes):
             "--tracker-config", a.tracker_config, "--score", "--json", out]
     if a.from_truth:
         argv += ["--from-truth", "--objects", a.init_objects]
+    if cfg.scene["file"]:             # a scene of blocks: their corners for --from-truth, --score
+        argv += ["--scene", os.path.join(paths.ROOT, cfg.scene["file"])]
+        argv += [f"--plant-set={kv}" for kv in cfg.scene["plant"]]
     env = dict(os.environ, PYTHONPATH=os.path.join(paths.ROOT, "tools"))
     try:
         os.remove(out)

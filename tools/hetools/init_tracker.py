@@ -46,10 +46,21 @@ def project(truth, cam, p):
                         truth.cam_cy_px[cam], p)
 
 
-def corner_commands(truth, objects=None, width=640, height=480, margin=12):
+def truth_points(truth, scene=None, plant_sets=()):
+    """{name: (x, y, z) mm}: SIM_TRUTH's named points and, with a scene file of blocks, the
+    corners of the blocks' and the fingers' faces (hetools.tower_truth)."""
+    pts = {name: truth.points_mm[i] for i, name in enumerate(truth.point_names)}
+    if scene:
+        from hetools import tower_truth
+        pts.update(tower_truth.points(truth, scene, plant_sets))
+    return pts
+
+
+def corner_commands(truth, objects=None, width=640, height=480, margin=12, scene=None,
+                    plant_sets=()):
     """tracker_command_t messages for every named corner visible in both true cameras."""
     from handeye import tracker_command_t
-    pts = {name: truth.points_mm[i] for i, name in enumerate(truth.point_names)}
+    pts = truth_points(truth, scene, plant_sets)
     cmds, skipped = [], []
     for name in sorted(pts):
         if "." not in name:
@@ -70,6 +81,13 @@ def corner_commands(truth, objects=None, width=640, height=480, margin=12):
             cmds.append(corner_command(tracker_command_t, name, cam, uv,
                                        [math.atan2(a[1] - uv[1], a[0] - uv[0]) for a in arms]))
     return cmds, skipped
+
+
+def config_corners(path):
+    """The names of the corner features of a tracker config ([feature NAME] type = corner)."""
+    from hetools import ini
+    return {name.split(None, 1)[1] for name, sec in ini.load(path).items()
+            if name.startswith("feature ") and str(sec.items.get("type", "")) == "corner"}
 
 
 def corner_command(T, name, cam, uv, angles):
@@ -217,14 +235,14 @@ def wait_locked(lc, prefix, h, wanted, timeout_s, frames=3):
     return False, "not tracked after %g s: %s" % (timeout_s, "; ".join(why))
 
 
-def score(lc, prefix, h, feats, timeout_s):
+def score(lc, prefix, h, feats, timeout_s, scene=None, plant_sets=()):
     """Per-corner distance (px) of the tracked positions from the true projections
     (SIM_TRUTH: scoring only). Returns a list of {name, camera, error_px} or None."""
     truth = wait_one(lc, channels.name(channels.SIM_TRUTH, prefix), h.sim_truth_t.decode,
                      timeout_s)
     if truth is None:
         return None
-    pts = {n: truth.points_mm[i] for i, n in enumerate(truth.point_names)}
+    pts = truth_points(truth, scene, plant_sets)
     out = []
     for x in feats.features:
         if x.name not in pts:
@@ -281,6 +299,11 @@ def main(argv):
     ap.add_argument("--from-truth", action="store_true",
                     help="place the corners from SIM_TRUTH instead (tests that need it)")
     ap.add_argument("--objects", default="", help="--from-truth: objects (default: all)")
+    ap.add_argument("--scene", help="--from-truth, --score: the plant's scene file; its blocks' "
+                                    "and the fingers' face corners count as SIM_TRUTH points "
+                                    "(hetools.tower_truth)")
+    ap.add_argument("--plant-set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help="--scene: a setting the plant runs with (its gripper.finger_mm)")
     ap.add_argument("--score", action="store_true",
                     help="print each corner's error against SIM_TRUTH (simulation only)")
     ap.add_argument("--json", metavar="FILE", help="write the result as JSON")
@@ -300,7 +323,11 @@ def main(argv):
                              a.timeout)
             if truth is None:
                 raise RuntimeError(f"no HANDEYE_SIM_TRUTH within {a.timeout:g} s on {a.lcm_url}")
-            cmds, skipped = corner_commands(truth, set(a.objects.split(",")) - {""} or None)
+            cmds, skipped = corner_commands(truth, set(a.objects.split(",")) - {""} or None,
+                                            scene=a.scene, plant_sets=a.plant_set)
+            if a.scene:               # the corners the tracker config has (not every face's)
+                wanted = config_corners(a.tracker_config)
+                cmds = [m for m in cmds if m.name in wanted]
             result["skipped"] = skipped
         else:
             lc_img = lc if a.images_url == a.lcm_url else lcmutil.connect(a.images_url)
@@ -324,7 +351,7 @@ def main(argv):
     log(f"placed {len(cmds)} corners from {result['source']} in {result['seconds']:.2f} s; all "
         f"tracked ({cm.retries()} command copies resent)")
     if a.score:
-        errs = score(lc, a.prefix, h, feats, a.timeout)
+        errs = score(lc, a.prefix, h, feats, a.timeout, a.scene, a.plant_set)
         result["errors"] = errs
         if errs:
             worst = max(errs, key=lambda e: e["error_px"])
