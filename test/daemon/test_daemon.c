@@ -49,6 +49,11 @@ START_TEST(test_task__parses_shipped_files)
   ck_assert_double_eq(task.step[6].setpoint[1].d1, task.step[0].setpoint[1].d1);
   ck_assert_msg(dmn_task_load(&task, "config/tasks/point.task", err, sizeof err) == 0, "%s", err);
   ck_assert_int_eq(task.nsteps, 1);
+  ck_assert_msg(dmn_task_load(&task, "config/tasks/tower.task", err, sizeof err) == 0, "%s", err);
+  ck_assert_int_eq(task.step[0].gripper, HANDEYE_GRIPPER_COMMAND_T_CMD_OPEN);
+  ck_assert_int_eq(task.step[3].gripper, HANDEYE_GRIPPER_COMMAND_T_CMD_CLOSE);
+  ck_assert_int_eq(task.step[3].skill, RQ(SKILL_NONE));
+  ck_assert_str_eq(task.step[2].role[DMN_ROLE_S], "g.sp");
 }
 END_TEST
 
@@ -105,7 +110,8 @@ START_TEST(test_task__world_header_is_accepted)
 {
   char err[256];
   const char *t = "scene config/scenes/tower.ini\ntracker config/scenes/tower-tracker.ini\n"
-                  "plant sim.gripper=parallel\nstep a\n skill position\n p x\n s y\n";
+                  "plant sim.gripper=parallel\nplant gripper.finger_mm 20,24,50\n"
+                  "step a\n skill position\n p x\n s y\n";
   ck_assert_msg(dmn_task_parse(&task, t, "t", err, sizeof err) == 0, "%s", err);
   ck_assert_int_eq(task.nsteps, 1);
 }
