@@ -136,7 +136,7 @@ class WatcherOverMemq(unittest.TestCase):
             m.gripper_present, m.gripper_holding = True, holding
             m.cam_c_mm = [[0.0] * 3, [0.0] * 3]
             m.cam_q = [[1.0, 0, 0, 0], [1.0, 0, 0, 0]]
-            lc.publish("HANDEYE_SIM_TRUTH", m.encode())
+            lc.publish(H.channels.SIM_TRUTH, m.encode())
             lc.handle_timeout(10)
 
         truth(t0, -1)
