@@ -141,6 +141,7 @@ static int check_step_request(const dmn_ctl_t *ctl, const dmn_step_t *eff, char 
                               size_t whylen)
 {
   const dmn_config_t *c = &ctl->set.c;
+  if (is_grip(eff)) return 0;   /* no skill, no gains: the parser checked it */
   if (eff->k1 > c->request_max_k1) {
     snprintf(why, whylen, "k1 %g is above the limit %g", eff->k1, c->request_max_k1);
     return FT(BAD_REQUEST);
@@ -262,6 +263,16 @@ static int move_prepare(dmn_ctl_t *ctl, const dmn_step_t *eff, int64_t now, char
   return 0;
 }
 
+/* A step without features: the move's offset move, or the gripper's command. Returns 0 or a
+ * FAULT_*. */
+static int open_loop_begin(dmn_ctl_t *ctl, const dmn_step_t *eff, int64_t now, char *why,
+                           size_t whylen)
+{
+  ctl->job.eff = *eff;
+  if (is_move(eff)) return move_prepare(ctl, eff, now, why, whylen);
+  return dmn_grip_begin(&ctl->grip, eff->gripper, &ctl->m.arm, why, whylen) ? FT(BAD_REQUEST) : 0;
+}
+
 /* The skill's estimators on the current features, then the Appendix B approach if asked. */
 static int skill_start(dmn_ctl_t *ctl, char *why, size_t whylen)
 {
@@ -333,7 +344,7 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, bool re
 {
   dmn_step_t eff;
   effective_step(ctl, st, &eff);
-  int rc = is_grip(&eff) ? 0 : check_step_request(ctl, &eff, why, whylen);
+  int rc = check_step_request(ctl, &eff, why, whylen);
   if (rc) return rc;
   memset(&ctl->run, 0, sizeof ctl->run);
   memset(&ctl->sk, 0, sizeof ctl->sk);
@@ -345,14 +356,7 @@ static int step_begin(dmn_ctl_t *ctl, const dmn_step_t *st, int64_t now, bool re
   ctl->run.ramp_start_mono = now;
   ctl->run.ramp_end_mono = now + (eff.ramp_s > 0 ? (int64_t)(eff.ramp_s * 1e6) : 0);
   ctl->run.ramping = eff.ramp_s > 0;
-  if (is_move(&eff)) {
-    ctl->job.eff = eff;
-    return move_prepare(ctl, &eff, now, why, whylen);
-  }
-  if (is_grip(&eff)) {
-    ctl->job.eff = eff;
-    return dmn_grip_begin(&ctl->grip, eff.gripper, &ctl->m.arm, why, whylen) ? FT(BAD_REQUEST) : 0;
-  }
+  if (!needs_features(&eff)) return open_loop_begin(ctl, &eff, now, why, whylen);
   int64_t age = dmn_features_age_us(&ctl->m.feat, now), bound = feature_bound_us(ctl);
   if (age > bound) {
     snprintf(why, whylen, ctl->m.feat.valid ? "features are stale (%.0f ms old)"
