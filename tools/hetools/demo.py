@@ -27,6 +27,10 @@
        "final": {"lateral_error_mm", "angle_error_deg", "inserted", ...}, "disk": {...}}
     (a task's end state: "final" and "disk" for a scene with a slot, hetools.score_disk;
     "final" for a scene with a screw, hetools.score_screw)
+    and, on a scene of blocks ([scene] file with [block.NAME], e.g. a task's 'scene' line):
+      "blocks": [{"name", "placement_error_mm", "placement_error_deg", "seconds", "on"}...],
+      "tower_standing": bool, "tower_settled_s"
+    from SIM_TRUTH 5 s after the last release (hetools.score_tower says how).
     "completed" is true only when STATUS said DONE for the task's request id. latency_ms p50,
     p95, p99 are STATUS.latency_ms (capture -> TWIST as the daemon measures it); the split and
     host_stalls come from the log of the task's span (hetools.timing says how).
@@ -51,7 +55,7 @@ import sys
 import time
 
 from hetools import (cameras, channels, command, corner, geom, lcmutil, paths, plot, record, req,
-                     rundir, score_disk, score_screw, sysconfig, timing)
+                     rundir, score_disk, score_screw, score_tower, sysconfig, timing)
 
 TOLERANCE_MM = 1.0      # report §5.2: corners touch within 1 mm at every station
 MOVE_TIME_S = 3.0       # report §5.2: each point-to-point move in <= 3 s
@@ -431,6 +435,9 @@ def init_tracker(cfg, a, notes):
             "--tracker-config", a.tracker_config, "--score", "--json", out]
     if a.from_truth:
         argv += ["--from-truth", "--objects", a.init_objects]
+    if cfg.scene["file"]:             # a scene of blocks: their corners for --from-truth, --score
+        argv += ["--scene", os.path.join(paths.ROOT, cfg.scene["file"])]
+        argv += [f"--plant-set={kv}" for kv in cfg.scene["plant"]]
     env = dict(os.environ, PYTHONPATH=os.path.join(paths.ROOT, "tools"))
     try:
         os.remove(out)
@@ -637,6 +644,8 @@ def run_task(lc, cfg, a, h, summary, notes):
     from hetools import run as runcmd
     text = runcmd.read_task(a.task)
     tr = TaskRun(lc, prefix, text, a.task_timeout, a.ack_timeout, a.bump, a.bump_camera)
+    scene = cfg.scene["file"] and os.path.join(paths.ROOT, cfg.scene["file"])
+    tower = score_tower.watch(lc, prefix, h, scene)   # a scene of blocks: the tower's score
     log(f"running {a.task}")
     code, msg, acked = tr.run()
     wait_at_rest(lc, prefix, h, notes)
@@ -644,6 +653,8 @@ def run_task(lc, cfg, a, h, summary, notes):
     if final is not None:
         summary["final"] = final
         log(score_screw.describe(final))
+    if tower is not None:
+        summary.update(tower.summary(notes))
     summary["completed"] = code == lcmutil.EXIT_OK
     summary["stations"] = tr.stations
     summary["latency_ms"] = {"p50": percentile(tr.latency, 50), "p95": percentile(tr.latency, 95),

@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""config/tasks/tower.task end to end (real processes over udpm ttl=0, port 7844, images 7845):
+'tools/handeye demo --task config/tasks/tower.task' in the task's world (config/scenes/tower.ini,
+the parallel gripper, config/scenes/tower-tracker.ini), the cameras off calibration as in the
+demo (camera 1: 21.2 mm, 2.5 deg), the corners placed from SIM_TRUTH as the task file says.
+One run; its outcome from SIM_TRUTH in the demo's log (scoring only): the gripper, moved above
+block a and down onto it by the position skill on the images, closed on a and held it while
+it rose 60 mm; a came down again within 15 mm of where it was, on the table, let go; the other
+blocks did not move; the summary carries the tower's keys."""
+import json
+import math
+import os
+import sys
+import unittest
+
+import helpers as H
+
+PORT = 7844
+TASK = os.path.join(H.ROOT, "config", "tasks", "tower.task")
+
+
+def truth_track(log_path):
+    """(first, last SIM_TRUTH, {block: highest bottom z mm while held}, blocks ever held)."""
+    sys.path.insert(0, os.path.join(H.BUILD, "lcmtypes", "python"))
+    import lcm
+    from handeye import sim_truth_t
+    first = last = None
+    zmax, held = {}, set()
+    for ev in lcm.EventLog(log_path, "r"):
+        if ev.channel != H.channels.SIM_TRUTH:
+            continue
+        m = sim_truth_t.decode(ev.data)
+        first = first or m
+        last = m
+        if 0 <= m.gripper_holding < m.nblocks:
+            n = m.block_names[m.gripper_holding]
+            held.add(n)
+            zmax[n] = max(zmax.get(n, -math.inf), m.block_p_mm[m.gripper_holding][2])
+    return first, last, zmax, held
+
+
+class TowerTask(unittest.TestCase):
+    def test_system__tower_task_picks_block_a_up_and_sets_it_down(self):
+        d = H.tmpdir("tower")
+        r = H.handeye("demo", "--port", str(PORT), "--out", d, "--run-dir", os.path.join(d, "run"),
+                      "--task", TASK, "--from-truth", "--init-objects", "a,gl,gr",
+                      "--task-timeout", "200", timeout=280)
+        self.assertEqual(r.returncode, 0, r.stdout[-4000:] + r.stderr[-2000:])
+        with open(os.path.join(d, "summary.json")) as f:
+            s = json.load(f)
+        self.assertIs(s["completed"], True, s.get("notes"))
+        self.assertGreaterEqual(s["camera_offset"]["translation_mm"], 20.0)
+        self.assertGreaterEqual(s["camera_offset"]["rotation_deg"], 2.0)
+        self.assertEqual(s["acquisition"]["source"], "truth")
+        # the tower's keys: a let go once (its time), b and c never held
+        self.assertIsInstance(s["tower_standing"], bool)
+        blocks = {b["name"]: b for b in s["blocks"]}
+        self.assertEqual(set(blocks), {"a", "b", "c"})
+        self.assertGreater(blocks["a"]["seconds"], 5.0)
+        self.assertIsNone(blocks["b"]["seconds"])
+        self.assertGreaterEqual(s["tower_settled_s"], 5.0)
+        first, last, zmax, held = truth_track(os.path.join(d, "demo.lcmlog"))
+        self.assertEqual(held, {"a"})
+        ia = first.block_names.index("a")
+        z0 = first.block_p_mm[ia][2]
+        self.assertGreater(zmax["a"] - z0, 55.0, "a was not lifted with the gripper")
+        self.assertEqual(last.gripper_holding, -1)
+        moved = math.dist(first.block_p_mm[ia], last.block_p_mm[ia])
+        self.assertLess(moved, 15.0)
+        self.assertAlmostEqual(last.block_p_mm[ia][2], z0, delta=1.0)   # on the table
+        for n in ("b", "c"):
+            i = first.block_names.index(n)
+            self.assertLess(math.dist(first.block_p_mm[i], last.block_p_mm[i]), 0.5, n)
+        print(f"tower: a lifted {zmax['a'] - z0:.1f} mm, set down {moved:.2f} mm from where it "
+              f"was; task {blocks['a']['seconds']:.1f} s to the release, demo "
+              f"{s['wall_time_s']:.1f} s", flush=True)
+
+
+if __name__ == "__main__":
+    unittest.main()
