@@ -269,12 +269,39 @@ typedef struct {
   vs_center_mode_t center;/* how a is chosen (POSE, ALIGN*, GAMMA; POSITION/HOLD need none) */
   int xcam;               /* ALIGN_POINT: camera (0 or 1) of the extra row */
   double lost_gain;       /* (0, 1]: k1, k2, kd are scaled by this while rows are missing */
+  double k1_inf;          /* adaptive gain (vs_gain_adaptive): the proportional gain at a
+                           * large error, 1/s (> 0 when k1_slope > 0); k1 is the gain at zero */
+  double k1_slope;        /* |d lambda / d x| at x = |e| = 0, 1/s per unit-focal unit (>= 0;
+                           * 0 = fixed gain k1, the default) */
 } vs_skill_params_t;
 
 /* Defaults: k1 = 1, k2 = 0, kd = 0, k3 = k4 = 1, k1_align = 0, z_max = 1e3, v_max = 50 mm/s,
  * w_max = 0.5 rad/s, cond_max = 1e6, line_exact = true, center = VS_CENTER_LINE_PT, xcam = 0,
- * lost_gain = 0.5. */
+ * lost_gain = 0.5, k1_inf = 0, k1_slope = 0 (fixed gain). */
 void vs_skill_params_default(vs_skill_params_t *p);
+
+/* The adaptive gain schedule on the error norm x >= 0 (the form of ViSP's vpAdaptiveGain):
+ *   lambda(x) = (l0 - linf) exp(-slope x / |l0 - linf|) + linf,
+ * lambda(0) = l0, lambda(x) -> linf as x grows, monotone between them, |lambda'(0)| = slope;
+ * l0 = linf (or slope = 0) is the fixed gain l0. With slope > 0 and linf > 0, vs_skill_step's
+ * proportional gain is lambda(|e|) with l0 = k1, linf = k1_inf, slope = k1_slope and |e| the
+ * norm of the observed rows (GAMMA rows 3-4 keep k1_align if it is set); vs_skill_predict uses
+ * the same gain. Returns lambda, or l0 for a bad argument (non-finite, l0 or linf <= 0,
+ * slope < 0, x < 0 or NaN). No allocation. */
+double vs_gain_adaptive(double l0, double linf, double slope, double x);
+
+/* The null-space projection of a secondary motion (the projection operator of ViSP's
+ * secondary task, (I - J^+ J) q2): q_out = (I - J^+ J) q2, J^+ the pseudo-inverse of J's
+ * observed rows, so that J q_out = 0 on those rows: the secondary motion leaves the primary
+ * error's rate unchanged (to first order). J: rows*6 row-major about the twist's centre a
+ * (vs_skill_step's J_opt; POSITION and HOLD have zero rotation columns, so their null space is
+ * the rotations about a); q2, q_out: 6 values (u, w) about the same a (mm/s, rad/s, W); q_out
+ * may alias q2. Singular values below 1e-9 sigma_max count as zero (their directions pass).
+ * rows_valid: bit j = row j used (vs_skill_out_t.rows_valid). No allocation.
+ * Returns 0, VS_E_ARG (NULL, rows not in 1..VS_MAX_ROWS, no row used), VS_E_NONFINITE; on an
+ * error q_out is zero. */
+int vs_null_project(double q_out[6], const double *J, int rows, unsigned rows_valid,
+                    const double q2[6]);
 
 /* Diagnostic flags (bit set in vs_skill_out_t.diag; more than one may be set). BASELINE and
  * EPIPOLAR are also set as warnings on a successful cycle (status 0) when an estimate is NEAR

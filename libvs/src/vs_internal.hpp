@@ -88,5 +88,9 @@ int line_dir_closed(V3 &Lv, const vs_rig_t &rig, const vs_line_obs_t &o, const V
 int line_sign(int &sigma, const vs_rig_t &rig, const vs_line_obs_t &o, const V3 &Ld, const V3 &Lv);
 int camera_check(const vs_camera_t &c);
 int rig_check(const vs_rig_t &r);
+// The proportional gain for the error norm e_norm: k1, or the adaptive schedule (vs_gain.cpp).
+double k1_scheduled(const vs_skill_params_t &p, double e_norm);
+// The adaptive gain's fields of p are in range (k1_slope >= 0; k1_inf > 0 when it is on).
+bool gain_params_ok(const vs_skill_params_t &p);
 
 }  // namespace vs

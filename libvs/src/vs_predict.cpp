@@ -62,6 +62,13 @@ int vs_skill_predict(double e_pred[VS_MAX_ROWS], double du[3], double dw[3], vs_
   if (rc) return rc;
   const unsigned all = (1u << rows) - 1;
   rows_valid &= all;
+  // the regulator's gain on the measured error (adaptive: its norm over the observed rows)
+  double e2 = 0;
+  for (int j = 0; j < rows; j++)
+    if (rows_valid & (1u << j)) e2 += e[j] * e[j];
+  vs_skill_params_t pk = *p;
+  pk.k1 = k1_scheduled(*p, std::sqrt(e2));
+  p = &pk;
   const bool translation = kind == VS_SKILL_POSITION || kind == VS_SKILL_HOLD;
   const int nc = translation ? 3 : 6;
   const double g = rows_valid == all ? 1.0 : p->lost_gain;

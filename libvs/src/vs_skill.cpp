@@ -162,7 +162,7 @@ bool params_ok(const vs_skill_params_t &p) {
          p.k4 <= 1 && nonneg(p.k1_align) && pos(p.z_max) && pos(p.v_max) && pos(p.w_max) &&
          std::isfinite(p.cond_max) && p.cond_max > 1 &&
          (p.center == VS_CENTER_GIVEN || p.center == VS_CENTER_LINE_PT) &&
-         (p.xcam == 0 || p.xcam == 1);
+         (p.xcam == 0 || p.xcam == 1) && gain_params_ok(p);
 }
 
 V2 ob(const vs_point_obs_t &o, int i) { return V2(o.x[i][0], o.x[i][1]); }
@@ -478,7 +478,7 @@ void reg_terms(Reg &rg, const vs_skill *s, const VE &e, double dt) {
     double zj = s->p.k2 > 0 ? s->z[j] + e(j) * dt : s->z[j];
     rg.znew(k) = std::fmax(-s->p.z_max, std::fmin(s->p.z_max, zj));
   }
-  rg.k1v = VE::Constant(nv, s->p.k1);
+  rg.k1v = VE::Constant(nv, k1_scheduled(s->p, rg.e.norm()));
   if (s->kind == VS_SKILL_GAMMA && s->p.k1_align > 0)
     for (int k = 0; k < nv; k++)
       if (rg.idx[k] == 2 || rg.idx[k] == 3) rg.k1v(k) = s->p.k1_align;
@@ -556,7 +556,7 @@ void vs_skill_params_default(vs_skill_params_t *p) {
   *p = vs_skill_params_t{.k1 = 1.0, .k2 = 0.0, .kd = 0.0, .k3 = 1.0, .k4 = 1.0, .k1_align = 0.0,
                          .z_max = 1e3, .v_max = 50.0, .w_max = 0.5, .cond_max = 1e6,
                          .line_exact = true, .center = VS_CENTER_LINE_PT, .xcam = 0,
-                         .lost_gain = 0.5};
+                         .lost_gain = 0.5, .k1_inf = 0.0, .k1_slope = 0.0};
 }
 
 vs_skill_t *vs_skill_create(vs_skill_kind_t kind, const vs_rig_t *rig,

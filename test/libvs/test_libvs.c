@@ -428,6 +428,15 @@ static void robot_apply(robot_t *rb, const vs_twist_t *tw, double dt) {
   }
 }
 
+/* The tool of rb moved by the rigid motion m. */
+static void robot_apply_motion(robot_t *rb, const tl_motion_t *m) {
+  tl_motion_point(rb->g.tool, m);
+  for (int j = 0; j < 2; j++) {
+    tl_motion_point(rb->g.line_d[j], m);
+    tl_motion_dir(rb->g.line_v[j], m);
+  }
+}
+
 static void goal_for(vs_geometry_t *g, vs_skill_kind_t k) {
   tl_goal_lab(g);
   if (k == VS_SKILL_ALIGN_POINT) /* L_d elsewhere on L; X must come to P */
@@ -1349,6 +1358,194 @@ START_TEST(test_skill__cycles_match_recorded_twists) {
 }
 END_TEST
 
+/* ---------------------------------------------------------------------------------------- */
+/* gain: the adaptive schedule lambda(|e|)                                                   */
+
+/* lambda(0) = l0, lambda -> linf, monotone between them, |lambda'(0)| = slope (central
+ * differences), in both orders (fast far / fast near the goal); fixed where it must be. */
+START_TEST(test_gain__schedule_values_and_limits) {
+  const double cases[][3] = {{4.0, 0.5, 30.0}, {0.5, 4.0, 30.0}, {2.0, 1.0, 0.1}};
+  for (int c = 0; c < 3; c++) {
+    double l0 = cases[c][0], li = cases[c][1], sl = cases[c][2];
+    ck_assert_double_eq_tol(vs_gain_adaptive(l0, li, sl, 0), l0, 1e-15);
+    ck_assert_double_eq_tol(vs_gain_adaptive(l0, li, sl, 1e6), li, 1e-12);
+    ck_assert_double_eq_tol(vs_gain_adaptive(l0, li, sl, INFINITY), li, 1e-15);
+    double h = 1e-7, d = (vs_gain_adaptive(l0, li, sl, 2 * h) - vs_gain_adaptive(l0, li, sl, 0)) /
+                         (2 * h);
+    ck_assert_msg(fabs(fabs(d) - sl) < 1e-5 * sl, "case %d: slope at 0 %g, not %g", c, d, sl);
+    ck_assert_msg((d < 0) == (l0 > li), "case %d: slope %g has the wrong sign", c, d);
+    double prev = l0;
+    for (double x = 0.001; x < 10; x *= 1.5) {
+      double g = vs_gain_adaptive(l0, li, sl, x);
+      ck_assert(g >= fmin(l0, li) && g <= fmax(l0, li));
+      ck_assert(l0 > li ? g <= prev : g >= prev);
+      /* the closed form */
+      ck_assert_double_eq_tol(g, (l0 - li) * exp(-sl * x / fabs(l0 - li)) + li, 1e-14);
+      prev = g;
+    }
+  }
+  ck_assert_double_eq(vs_gain_adaptive(1.5, 1.5, 10, 0.3), 1.5);  /* l0 = linf: fixed */
+  ck_assert_double_eq(vs_gain_adaptive(1.5, 0.5, 0, 0.3), 1.5);   /* slope 0: fixed */
+  ck_assert_double_eq(vs_gain_adaptive(1.5, 0.5, 10, -1), 1.5);   /* bad arguments: l0 */
+  ck_assert_double_eq(vs_gain_adaptive(1.5, 0.5, 10, NAN), 1.5);
+  ck_assert_double_eq(vs_gain_adaptive(1.5, 0, 10, 0.3), 1.5);
+  ck_assert_double_eq(vs_gain_adaptive(1.5, 0.5, -1, 0.3), 1.5);
+  ck_assert_double_eq(vs_gain_adaptive(NAN, 0.5, 1, 0.3), 0.0);
+  vs_skill_params_t p;
+  vs_skill_params_default(&p);
+  ck_assert(p.k1_slope == 0 && p.k1_inf == 0);
+  vs_rig_t rig = lab_rig();
+  p.k1_slope = 10;   /* on without a linf */
+  ck_assert_ptr_null(vs_skill_create(VS_SKILL_POSITION, &rig, &p, NULL));
+  p.k1_inf = 0.5;
+  p.k1_slope = -1;
+  ck_assert_ptr_null(vs_skill_create(VS_SKILL_POSITION, &rig, &p, NULL));
+  p.k1_slope = 10;
+  vs_skill_t *sk = vs_skill_create(VS_SKILL_POSITION, &rig, &p, NULL);
+  ck_assert_ptr_nonnull(sk);
+  vs_skill_destroy(sk);
+}
+END_TEST
+
+/* The regulator applies lambda(|e|): with k2 = kd = 0 the adaptive twist is the fixed-gain
+ * (k1 = l0) twist scaled by lambda(|e|) / l0, at errors from far to near the goal (a regulator
+ * that ignored the schedule gives the ratio 1); vs_skill_predict's command uses the same gain;
+ * and the adaptive loop converges to the goal (exact calibration, integrator robot). */
+START_TEST(test_gain__regulator_applies_the_schedule) {
+  vs_rig_t rig = lab_rig();
+  const double l0 = 3.0, li = 0.6, sl = 40.0, dt = 0.1;
+  vs_skill_params_t pf, pa;
+  vs_skill_params_default(&pf);
+  pf.k1 = l0;
+  pf.v_max = 1e4;
+  pf.w_max = 1e2;
+  pa = pf;
+  pa.k1_inf = li;
+  pa.k1_slope = sl;
+  const vs_skill_kind_t kinds[] = {VS_SKILL_POSITION, VS_SKILL_POSE, VS_SKILL_ALIGN};
+  for (int ki = 0; ki < 3; ki++) {
+    vs_skill_kind_t k = kinds[ki];
+    for (int c = 0; c < 4; c++) {
+      robot_t rb;
+      goal_for(&rb.g, k);
+      tl_rng_t r = tl_seeded(2100 + 10 * ki + c);
+      tl_motion_t m;
+      double sz = pow(0.25, c);
+      tl_motion_random(&m, &r, rb.g.target[0], 60 * sz, translation_only(k) ? 0 : 0.2 * sz);
+      robot_apply_motion(&rb, &m);
+      vs_obs_t o = {0};
+      ck_assert_int_eq(vs_observe(&o, &rig, &rb.g, k), 0);
+      vs_skill_t *sf = vs_skill_create(k, &rig, &pf, NULL), *sa = vs_skill_create(k, &rig, &pa, NULL);
+      ck_assert(sf && sa);
+      vs_skill_out_t of, oa;
+      double J[VS_MAX_ROWS * 6];
+      ck_assert_int_eq(vs_skill_step(&of, NULL, sf, &o, NULL, dt), 0);
+      ck_assert_int_eq(vs_skill_step(&oa, J, sa, &o, NULL, dt), 0);
+      double want = vs_gain_adaptive(l0, li, sl, oa.e_norm) / l0;
+      ck_assert_msg(fabs(want - 1) > 0.02 || c == 3, "case %d: the schedule is flat here", c);
+      for (int i = 0; i < 3; i++) {
+        ck_assert_double_eq_tol(oa.twist.u[i], want * of.twist.u[i], 1e-9 * (1 + fabs(of.twist.u[i])));
+        ck_assert_double_eq_tol(oa.twist.w[i], want * of.twist.w[i], 1e-9 * (1 + fabs(of.twist.w[i])));
+      }
+      double dq[6] = {0.3, -0.2, 0.1, 0, 0, 0}, ep[VS_MAX_ROWS], du[3], dw[3];
+      ck_assert_int_eq(vs_skill_predict(ep, du, dw, k, &pa, J, oa.e, oa.rows, oa.rows_valid, dq), 0);
+      if (translation_only(k) || k == VS_SKILL_POSE)   /* the shortcut: -lambda dq */
+        for (int i = 0; i < 3; i++)
+          ck_assert_double_eq_tol(du[i], -want * l0 * dq[i], 1e-9);
+      vs_skill_destroy(sf);
+      vs_skill_destroy(sa);
+    }
+  }
+  robot_t rb;
+  goal_for(&rb.g, VS_SKILL_POSITION);
+  rb.g.tool[0] += 60;
+  rb.g.tool[2] -= 40;
+  vs_skill_t *sa = vs_skill_create(VS_SKILL_POSITION, &rig, &pa, NULL);
+  vs_twist_t prev;
+  for (int n = 0; n < 60; n++) {
+    vs_obs_t o = {0};
+    ck_assert_int_eq(vs_observe(&o, &rig, &rb.g, VS_SKILL_POSITION), 0);
+    vs_skill_out_t out;
+    ck_assert_int_eq(vs_skill_step(&out, NULL, sa, &o, n ? &prev : NULL, dt), 0);
+    robot_apply(&rb, &out.twist, dt);
+    prev = out.twist;
+  }
+  vs_skill_destroy(sa);
+  ck_assert_msg(goal_dist(VS_SKILL_POSITION, &rb.g, NULL) < 1e-6, "adaptive loop ends %g mm off",
+                goal_dist(VS_SKILL_POSITION, &rb.g, NULL));
+}
+END_TEST
+
+/* ---------------------------------------------------------------------------------------- */
+/* null: the secondary task's projection (I - J^+ J) q2                                      */
+
+/* For random configurations of every skill, and with rows missing: J q = 0 on the rows used
+ * (the primary error's rate is unchanged), the projection is idempotent, and the free
+ * directions are the skill's: rotations about a pass the position and hold skills untouched,
+ * pose and gamma (square, full rank) leave nothing, align keeps two directions and
+ * align-point one. */
+static int null_rank(const double *J, int rows, unsigned valid) {
+  double tr = 0;   /* the trace of the projector is its rank */
+  for (int b = 0; b < 6; b++) {
+    double q[6] = {0}, o[6];
+    q[b] = 1;
+    ck_assert_int_eq(vs_null_project(o, J, rows, valid, q), 0);
+    tr += o[b];
+  }
+  return (int)lround(tr);
+}
+
+START_TEST(test_null__projected_motion_leaves_the_primary_rate_unchanged) {
+  vs_rig_t rig = lab_rig();
+  const int free_dim[NKINDS] = {3, 0, 2, 1, 0, 3};
+  for (int ki = 0; ki < NKINDS; ki++) {
+    vs_skill_kind_t k = KINDS[ki];
+    tl_rng_t r = tl_seeded(2200 + ki);
+    int done = 0;
+    for (int n = 0; n < 400 && done < 40; n++) {
+      vs_geometry_t g;
+      random_geometry(&g, &r);
+      if (translation_only(k)) memcpy(g.a, g.tool, sizeof g.a);  /* the skill's centre */
+      double e[VS_MAX_ROWS], J[VS_MAX_ROWS * 6];
+      int rows;
+      if (vs_skill_error(e, J, &rows, k, &rig, &g, 0)) continue;
+      done++;
+      unsigned all = (1u << rows) - 1, valid = done % 4 == 3 ? all & ~1u : all;
+      double q2[6], q[6], qq[6], Jn = 0, qn = 0;
+      for (int i = 0; i < 6; i++) q2[i] = tl_uniform(&r, -1, 1) * (i < 3 ? 20 : 0.2);
+      ck_assert_int_eq(vs_null_project(q, J, rows, valid, q2), 0);
+      for (int i = 0; i < rows * 6; i++) Jn = fmax(Jn, fabs(J[i]));
+      for (int i = 0; i < 6; i++) qn = fmax(qn, fabs(q2[i]));
+      for (int j = 0; j < rows; j++) {
+        if (!(valid & (1u << j))) continue;
+        double rate = 0;
+        for (int c = 0; c < 6; c++) rate += J[j * 6 + c] * q[c];
+        ck_assert_msg(fabs(rate) < 1e-9 * Jn * qn, "%s config %d row %d: J q = %g",
+                      KNAME[ki], done, j, rate);
+      }
+      ck_assert_int_eq(vs_null_project(qq, J, rows, valid, q), 0);
+      for (int i = 0; i < 6; i++) ck_assert_double_eq_tol(qq[i], q[i], 1e-9 * qn);
+      if (valid == all)
+        ck_assert_msg(null_rank(J, rows, valid) == free_dim[ki], "%s: %d free directions, not %d",
+                      KNAME[ki], null_rank(J, rows, valid), free_dim[ki]);
+      if (translation_only(k))
+        for (int i = 0; i < 6; i++)
+          ck_assert_double_eq_tol(q[i], i < 3 ? 0 : q2[i], 1e-12 * qn);
+    }
+    ck_assert_msg(done == 40, "%s: only %d valid configurations", KNAME[ki], done);
+  }
+  double J[6] = {1, 0, 0, 0, 0, 0}, q[6] = {1, 2, 3, 4, 5, 6}, o[6];
+  ck_assert_int_eq(vs_null_project(o, J, 1, 1, q), 0);
+  ck_assert(o[0] == 0 && o[1] == 2 && o[5] == 6);
+  ck_assert_int_eq(vs_null_project(o, J, 1, 0, q), VS_E_ARG);
+  ck_assert_int_eq(vs_null_project(o, J, 0, 1, q), VS_E_ARG);
+  ck_assert_int_eq(vs_null_project(o, NULL, 1, 1, q), VS_E_ARG);
+  q[2] = NAN;
+  ck_assert_int_eq(vs_null_project(o, J, 1, 1, q), VS_E_NONFINITE);
+  ck_assert(o[0] == 0 && o[1] == 0);
+}
+END_TEST
+
 void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
@@ -1376,6 +1573,9 @@ void he_check_suites(SRunner *sr)
       {"libvs", "stability_2d", test_stability__map_boundary_matches_eq27_30, 60, NULL},
       {"libvs", "stability_2d_sign", test_stability__map_sign_matches_an_independent_closed_loop, 60, NULL},
       {"libvs", "skill_recorded", test_skill__cycles_match_recorded_twists, 60, NULL},
+      {"libvs", "gain_schedule", test_gain__schedule_values_and_limits, 60, NULL},
+      {"libvs", "gain_regulator", test_gain__regulator_applies_the_schedule, 60, NULL},
+      {"libvs", "null_project", test_null__projected_motion_leaves_the_primary_rate_unchanged, 60, NULL},
   };
   he_check_add(sr, cases, HE_NCASES(cases));
 }
