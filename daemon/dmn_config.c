@@ -27,6 +27,10 @@ static const he_cfg_entry_t table[] = {
         "default integral gain, 1/s^2 (report: < 0.05)"),
     HE_CFG_ROW_DOUBLE(T, "control", kd, 0, 10, "0",
         "default derivative gain"),
+    HE_CFG_ROW_VEC(T, "control", k1_adaptive, 0, 100, "0, 0, 0",
+        "adaptive proportional gain L0, LINF, SLOPE: k1 = (L0 - LINF) exp(-SLOPE x / |L0 - LINF|) + LINF of the error norm x in px (L0 at the goal, LINF far from it, 1/s; SLOPE 1/s per px); SLOPE 0 = the fixed k1"),
+    HE_CFG_ROW_DOUBLE(T, "control", secondary_orientation_gain, 0, 10, "0",
+        "hold the tool's orientation (ARM_STATE) in the skill's free directions with this gain, 1/s (0 = off)"),
     HE_CFG_ROW_DOUBLE(T, "control", k3, 0.01, 1, "1.0",
         "point estimator gain of eq. 17 (1 = deadbeat)"),
     HE_CFG_ROW_DOUBLE(T, "control", k4, 0.01, 1, "1.0",
@@ -112,6 +116,11 @@ static int config_check(const dmn_config_t *c, const char *where, char *err, siz
                "workspace_max_mm", where, k);
       return -1;
     }
+  if (c->k1_adaptive[2] > 0 && !(c->k1_adaptive[0] >= 0.01 && c->k1_adaptive[1] >= 0.01)) {
+    snprintf(err, errlen, "%s: [control] k1_adaptive: L0 and LINF must be at least 0.01 when "
+             "SLOPE is above 0", where);
+    return -1;
+  }
   for (const char *p = c->channel_prefix; *p; p++)
     if (!prefix_char_ok(*p)) {
       snprintf(err, errlen, "%s: [daemon] channel_prefix: '%s' has characters outside "

@@ -28,6 +28,9 @@ typedef struct {
   int mode;                    /* dmn_mode_t */
   double granularity_s;        /* static mode: offset = velocity x granularity */
   double k1, k2, kd;           /* default gains: 1/s, 1/s^2, dimensionless */
+  double k1_adaptive[3];       /* default gain schedule L0, LINF (1/s), SLOPE (1/s per px);
+                                  SLOPE 0 = the fixed k1 (dmn_skill_set_schedule) */
+  double secondary_orientation_gain; /* orientation hold in the free directions, 1/s; 0 off */
   double k3, k4;               /* estimator gains of eq. 17 and eq. 21/22 */
   double tolerance_px;         /* default convergence tolerance, px */
   double dwell_s;              /* default dwell, s */

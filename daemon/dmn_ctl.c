@@ -112,6 +112,12 @@ static void effective_step(const dmn_ctl_t *ctl, const dmn_step_t *st, dmn_step_
 {
   const dmn_config_t *c = &ctl->set.c;
   *eff = *st;
+  if (!eff->k1_adaptive_set && eff->k1 <= 0 && c->k1_adaptive[2] > 0) {
+    memcpy(eff->k1_adaptive, c->k1_adaptive, sizeof eff->k1_adaptive);
+    eff->k1_adaptive_set = true;
+  }
+  if (eff->k1_adaptive_set && eff->k1_adaptive[2] > 0) eff->k1 = eff->k1_adaptive[0];
+  else memset(eff->k1_adaptive, 0, sizeof eff->k1_adaptive);
   if (eff->k1 <= 0) eff->k1 = c->k1;
   if (eff->tolerance_px <= 0) eff->tolerance_px = c->tolerance_px;
   if (eff->dwell_s < 0) eff->dwell_s = c->dwell_s;
@@ -138,6 +144,11 @@ static int check_step_request(const dmn_ctl_t *ctl, const dmn_step_t *eff, char 
   const dmn_config_t *c = &ctl->set.c;
   if (eff->k1 > c->request_max_k1) {
     snprintf(why, whylen, "k1 %g is above the limit %g", eff->k1, c->request_max_k1);
+    return FT(BAD_REQUEST);
+  }
+  if (eff->k1_adaptive[2] > 0 && eff->k1_adaptive[1] > c->request_max_k1) {
+    snprintf(why, whylen, "k1_adaptive LINF %g is above the limit %g", eff->k1_adaptive[1],
+             c->request_max_k1);
     return FT(BAD_REQUEST);
   }
   if (eff->k2 > c->request_max_k2) {
@@ -263,6 +274,8 @@ static int skill_start(dmn_ctl_t *ctl, char *why, size_t whylen)
   const dmn_config_t *c = &ctl->set.c;
   const dmn_step_t *eff = &ctl->job.eff;
   double dt = c->mode == DMN_MODE_STATIC ? c->granularity_s : period_s(ctl);
+  dmn_skill_set_schedule(ctl->skill, eff->k1_adaptive);
+  dmn_secondary_reset(&ctl->sec);
   int rc = dmn_skill_start(ctl->skill, eff, &ctl->m.feat, eff->k1, eff->k2, eff->kd,
                            c->lost_gain, dt, c->cond_max, c->sigma_min, why, whylen);
   if (rc != 0) return rc;
@@ -988,6 +1001,7 @@ static bool step_skill(dmn_ctl_t *ctl, int64_t now, double v[3], double w[3])
   }
   memcpy(v, ctl->sk.v_mmps, 3 * sizeof *v);
   memcpy(w, ctl->sk.w_radps, 3 * sizeof *w);
+  dmn_secondary_apply(&ctl->sec, ctl->skill, &ctl->m.arm, c->secondary_orientation_gain, v, w);
   bool finite = true;
   for (int k = 0; k < 3; k++)
     finite = finite && isfinite(v[k]) && isfinite(w[k]) && isfinite(ctl->sk.a_mm[k]);

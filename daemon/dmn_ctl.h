@@ -28,6 +28,7 @@
 
 #include "dmn_config.h"
 #include "dmn_features.h"
+#include "dmn_secondary.h"
 #include "dmn_skill.h"
 #include "dmn_task.h"
 #include "lcmtypes/handeye_skill_request_t.h"
@@ -181,6 +182,7 @@ typedef struct {
   dmn_wait_t wait;               /* holds, lost features (the check phase) */
   dmn_skill_t *skill;            /* the step phase: the skills and their last output */
   dmn_skill_out_t sk;
+  dmn_secondary_t sec;           /* the secondary task in the skill's free directions */
   dmn_setpoints_t sps;
   dmn_limit_t lim;
   dmn_history_t hist;            /* the published twists (delay compensation) */

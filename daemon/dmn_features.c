@@ -76,6 +76,7 @@ void dmn_arm_store(dmn_arm_t *arm, const handeye_arm_state_t *m, int64_t now_mon
   arm->utime = m->utime;
   arm->received++;
   memcpy(arm->tool_p_mm, m->tool_p_mm, sizeof arm->tool_p_mm);
+  memcpy(arm->tool_q, m->tool_q, sizeof arm->tool_q);
   arm->state = m->state;
   arm->move_done = m->move_done;
   arm->last_twist_utime = m->last_twist_utime;

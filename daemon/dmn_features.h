@@ -41,6 +41,7 @@ typedef struct {
   int64_t utime;
   int64_t received;
   double tool_p_mm[3];
+  double tool_q[4];              /* tool orientation, W, unit quaternion (w, x, y, z) */
   int8_t state;                  /* arm_state_t.STATE_* */
   bool move_done;
   int64_t last_twist_utime;

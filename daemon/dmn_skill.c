@@ -28,6 +28,11 @@ struct dmn_skill {
   char lpt[DMN_NAME_MAX], mpt[DMN_NAME_MAX];   /* explicit "line@point" points, "" = none */
   vs_twist_t prev;
   bool have_prev;
+  double sched[3];               /* adaptive gain of the next start: l0, linf (1/s), slope
+                                    (1/s per px); slope 0 = fixed k1 */
+  double J[VS_MAX_ROWS * 6];     /* the last good cycle's Jacobian (about its twist's a) */
+  int jrows;                     /* its rows, 0 = none (no good cycle since the start) */
+  unsigned jvalid;               /* its observed rows */
 };
 
 static int kind_of(int8_t skill)
@@ -385,6 +390,12 @@ int dmn_skill_start(dmn_skill_t *sk, const dmn_step_t *st, const dmn_features_t 
   prm.k2 = k2;
   prm.kd = kd;
   prm.lost_gain = lost_gain;
+  if (sk->sched[2] > 0) {   /* the schedule's slope per px -> per unit-focal unit */
+    prm.k1 = sk->sched[0];
+    prm.k1_inf = sk->sched[1];
+    prm.k1_slope = sk->sched[2] * 0.5 * (sk->fx[0] + sk->fx[1]);
+  }
+  sk->jrows = 0;
   /* the daemon clamps speed and acceleration itself; libvs's own clamp is kept wide so
    * that its anti-windup sees the same saturation */
   prm.v_max = 1e4;
@@ -495,6 +506,21 @@ void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double las
   if (dq_W0_opt) compensate(out, sk, &vo, J, dq_W0_opt);
   sk->prev = vo.twist;
   sk->have_prev = true;
+  memcpy(sk->J, J, sizeof sk->J);
+  sk->jrows = vo.rows;
+  sk->jvalid = vo.rows_valid;
+}
+
+void dmn_skill_set_schedule(dmn_skill_t *sk, const double k1_adaptive[3])
+{
+  memcpy(sk->sched, k1_adaptive, sizeof sk->sched);
+}
+
+int dmn_skill_null_project(const dmn_skill_t *sk, const double q2[6], double q[6])
+{
+  memset(q, 0, 6 * sizeof *q);
+  if (sk->kind < 0 || sk->jrows <= 0) return -1;
+  return vs_null_project(q, sk->J, sk->jrows, sk->jvalid, q2) == 0 ? 0 : -1;
 }
 
 void dmn_skill_reset_integrator(dmn_skill_t *sk)

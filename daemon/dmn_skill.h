@@ -86,6 +86,20 @@ void dmn_skill_cycle(dmn_skill_t *sk, const dmn_features_t *fs, const double las
                      const double last_w_radps[3], const double dq_W0_opt[6], double cond_max,
                      double sigma_min, dmn_skill_out_t *out);
 
+/* The adaptive gain schedule of the steps started from now on (vs_gain_adaptive): k1_adaptive
+ * = (l0, linf in 1/s, slope in 1/s per px), the proportional gain lambda(x) of the error norm x
+ * in px of the nominal cameras (|e| unit focal x their mean focal length): l0 at x = 0,
+ * tending to linf, |lambda'(0)| = slope. It replaces the k1 of dmn_skill_start; slope 0 = the
+ * fixed k1. The values must be in range (l0, linf > 0 when slope > 0), or the start is refused
+ * by libvs (BAD_REQUEST). */
+void dmn_skill_set_schedule(dmn_skill_t *sk, const double k1_adaptive[3]);
+
+/* The secondary motion q2 = (u; w) (about the running skill's twist centre a, out->a_mm of the
+ * last cycle; mm/s, rad/s, W) projected onto the null space of the last good cycle's Jacobian,
+ * q = (I - J^+ J) q2 (vs_null_project): a motion the skill's error does not see, to first
+ * order. Returns 0, or -1 (q zero) when no cycle since the start produced a Jacobian. */
+int dmn_skill_null_project(const dmn_skill_t *sk, const double q2[6], double q[6]);
+
 /* Clears the integrator of the running skill (at the end of a setpoint ramp, so that what it
  * wound up while tracking the moving setpoint does not overshoot the station). */
 void dmn_skill_reset_integrator(dmn_skill_t *sk);

@@ -325,6 +325,18 @@ static int kw_move(parse_t *st)
   return 0;
 }
 
+/* k1_adaptive L0 LINF SLOPE: the gain schedule (SLOPE 0 = the fixed k1). */
+static int kw_adaptive(parse_t *st)
+{
+  double v[3];
+  static const char *what[3] = {"k1_adaptive L0", "k1_adaptive LINF", "k1_adaptive SLOPE"};
+  for (int k = 0; k < 3; k++)
+    if (number(&st->ps, st->w[1 + k], what[k], k < 2 ? 0.01 : 0, 100, &v[k]) != 0) return -1;
+  memcpy(st->cur->k1_adaptive, v, sizeof v);
+  st->cur->k1_adaptive_set = true;
+  return 0;
+}
+
 static int kw_approach(parse_t *st)
 {
   if (!strcmp(st->w[1], "on")) st->cur->approach = true;
@@ -344,6 +356,7 @@ static const keyword_t KEYWORDS[] = {
     {"task", 1, kw_task},         {"repeat", 1, kw_repeat},     {"let", 2, kw_let},
     {"step", 1, kw_step},         {"skill", 1, kw_skill},       {"setpoint", 3, kw_setpoint},
     {"move", 3, kw_move},         {"rotate", 3, kw_move},       {"approach", 1, kw_approach},
+    {"k1_adaptive", 3, kw_adaptive},
 };
 #define NKEYWORDS (sizeof KEYWORDS / sizeof KEYWORDS[0])
 

@@ -29,6 +29,9 @@ typedef struct {
   int8_t skill;                  /* handeye_skill_request_t SKILL_* */
   char role[DMN_NROLES][DMN_NAME_MAX];  /* feature names, "" where unused */
   double k1, k2, kd;             /* gains; 0 = the daemon's default (k1) / none (k2, kd) */
+  bool k1_adaptive_set;          /* 'k1_adaptive' given: k1_adaptive replaces the daemon's */
+  double k1_adaptive[3];         /* gain schedule L0, LINF (1/s), SLOPE (1/s per px) of
+                                    dmn_skill_set_schedule; SLOPE > 0: k1 = L0 at the goal */
   double tolerance_px;           /* 0 = default */
   double dwell_s;                /* < 0 = default */
   double timeout_s;              /* 0 = default */

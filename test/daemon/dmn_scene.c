@@ -146,8 +146,18 @@ int sc_features(sc_scene_t *s, handeye_features_t *m, int64_t utime, int64_t seq
 void sc_tool_move(sc_scene_t *s, const double r[3], const double c_in[3], const double t[3])
 {
   const double c[3] = {c_in[0], c_in[1], c_in[2]};   /* c_in may be one of the tool points */
-  double R[9];
+  double R[9], Rt[9];
   he_so3_exp(R, r);
+  if (!s->R_set) {
+    memset(s->R_tool, 0, sizeof s->R_tool);
+    s->R_tool[0] = s->R_tool[4] = s->R_tool[8] = 1;
+    s->R_set = true;
+  }
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++)
+      Rt[i * 3 + j] = R[i * 3] * s->R_tool[j] + R[i * 3 + 1] * s->R_tool[3 + j] +
+                      R[i * 3 + 2] * s->R_tool[6 + j];
+  memcpy(s->R_tool, Rt, sizeof Rt);
   for (int i = 0; i < s->ntool; i++) {
     double d[3] = {s->tool[i][0] - c[0], s->tool[i][1] - c[1], s->tool[i][2] - c[2]}, y[3];
     matvec(R, d, y);
@@ -161,6 +171,10 @@ void sc_robot_step(sc_scene_t *s, const double v[3], const double w[3], const do
   double r[3] = {w[0] * dt, w[1] * dt, w[2] * dt};
   double t[3] = {v[0] * dt, v[1] * dt, v[2] * dt};
   sc_tool_move(s, r, a, t);
+  if (s->w_drift[0] == 0 && s->w_drift[1] == 0 && s->w_drift[2] == 0) return;
+  double rd[3], zero[3] = {0, 0, 0};
+  for (int k = 0; k < 3; k++) rd[k] = s->w_drift[k] * dt;
+  sc_tool_move(s, rd, s->tool[0], zero);
 }
 
 void sc_delay_init(sc_delay_t *dl, int d)
@@ -218,6 +232,7 @@ void sc_arm_state(const sc_scene_t *s, handeye_arm_state_t *m, int64_t utime, in
   m->njoints = 0;
   memcpy(m->tool_p_mm, s->tool[0], sizeof m->tool_p_mm);
   m->tool_q[0] = 1;
+  if (s->R_set) he_R_to_quat(m->tool_q, s->R_tool);
   m->mode = HANDEYE_TWIST_T_MODE_DYNAMIC;
   m->state = HANDEYE_ARM_STATE_T_STATE_MOVING;
   m->move_done = move_done;

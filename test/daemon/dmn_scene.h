@@ -34,6 +34,12 @@ typedef struct {
   int ntool, ntarget;
   double tool[8][3];             /* tool points, W, mm (moved by the robot) */
   double target[8][3];           /* W-fixed points, mm */
+  bool R_set;                    /* R_tool holds the tool's rotation (false: identity) */
+  double R_tool[9];              /* the tool's rotation since the scene was built (every
+                                    sc_tool_move), W, row-major: ARM_STATE's tool_q */
+  double w_drift[3];             /* rad/s, W: the robot turns the tool by this on top of every
+                                    sc_robot_step, about the first tool point (an arm that
+                                    does not hold the tool's orientation exactly); 0 = none */
   int nf;
   sc_feature_t f[SC_MAX_FEATURES];
   /* message storage */

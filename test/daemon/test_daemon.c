@@ -13,6 +13,7 @@
 #include "dmn_ctl.h"
 #include "dmn_daemon.h"
 #include "dmn_scene.h"
+#include "he/geom.h"
 #include "dmn_task.h"
 #include "he/geom.h"
 #include "he/time.h"
@@ -1741,6 +1742,125 @@ START_TEST(test_lcm__garbage_counted_on_every_channel)
 }
 END_TEST
 
+/* ---- adaptive gain and the secondary task ------------------------------------------- */
+
+/* k1_adaptive L0 LINF SLOPE in a task (defaults and steps) and in the config; out of range, a
+ * schedule without L0 or LINF, refused with the key named. */
+START_TEST(test_task__k1_adaptive_in_tasks_and_config)
+{
+  char err[768];
+  const char *t = "k1_adaptive 2 0.5 0.02\nstep a\n skill position\n p x\n s y\n"
+                  "step b\n skill position\n p x\n s y\n k1_adaptive 1.5 3 0\n";
+  ck_assert_msg(dmn_task_parse(&task, t, "t", err, sizeof err) == 0, "%s", err);
+  ck_assert(task.step[0].k1_adaptive_set && task.step[1].k1_adaptive_set);
+  ck_assert_double_eq(task.step[0].k1_adaptive[0], 2);
+  ck_assert_double_eq(task.step[0].k1_adaptive[1], 0.5);
+  ck_assert_double_eq(task.step[0].k1_adaptive[2], 0.02);
+  ck_assert_double_eq(task.step[1].k1_adaptive[1], 3);
+  ck_assert_double_eq(task.step[1].k1_adaptive[2], 0);
+  const char *bad[][2] = {
+      {"step a\n skill position\n p x\n s y\n k1_adaptive 0 1 1\n", "task:5: k1_adaptive L0: 0 is outside"},
+      {"step a\n skill position\n p x\n s y\n k1_adaptive 1 1 -2\n", "task:5: k1_adaptive SLOPE: -2 is outside"},
+      {"step a\n skill position\n p x\n s y\n k1_adaptive 1 1\n", "task:5: 'k1_adaptive' takes 3 arguments, got 2"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    ck_assert_int_eq(dmn_task_parse(&task, bad[i][0], "task", err, sizeof err), -1);
+    ck_assert_msg(strstr(err, bad[i][1]), "case %zu: got '%s'", i, err);
+  }
+  ck_assert_msg(dmn_settings_load(&set, "config/handeyed.ini", NULL, 0, err, sizeof err) == 0,
+                "%s", err);
+  ck_assert(set.c.k1_adaptive[2] == 0 && set.c.secondary_orientation_gain == 0);  /* off */
+  const char *ov[] = {"control.k1_adaptive=0, 1, 0.5"};
+  ck_assert_int_eq(dmn_settings_load(&set, "config/handeyed.ini", ov, 1, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "k1_adaptive"), "%s", err);
+}
+END_TEST
+
+/* A position request's first cycle and its run to convergence under overrides ov: the
+ * regulator's twist before the clamps (|v|), the error norm it acted on (px of the nominal
+ * cameras' mean focal length), the ticks to CONVERGED, the tool's final distance from the target
+ * and the tool's rotation at the end (scene truth, deg). */
+typedef struct {
+  double v0, x0_px;
+  int ticks;
+  double dist_mm, drift_deg, w_max;
+} pos_run_t;
+
+static pos_run_t position_run(const char *const *ov, int nov, const double w_drift[3])
+{
+  pos_run_t r = {0};
+  ctl_setup_with(ov, nov);
+  if (w_drift) memcpy(sc.w_drift, w_drift, sizeof sc.w_drift);
+  start_position();
+  double f = 0.5 * (set.cam[0].fx_px + set.cam[1].fx_px);
+  r.v0 = sqrt(ctl.sk.v_mmps[0] * ctl.sk.v_mmps[0] + ctl.sk.v_mmps[1] * ctl.sk.v_mmps[1] +
+              ctl.sk.v_mmps[2] * ctl.sk.v_mmps[2]);
+  r.x0_px = ctl.sk.error_norm * f;
+  for (r.ticks = 0; r.ticks < 600 && out.status.state != ST(CONVERGED); r.ticks++) {
+    tick();
+    double wn = sqrt(out.twist.w_radps[0] * out.twist.w_radps[0] +
+                     out.twist.w_radps[1] * out.twist.w_radps[1] +
+                     out.twist.w_radps[2] * out.twist.w_radps[2]);
+    r.w_max = fmax(r.w_max, wn);
+  }
+  ck_assert_msg(out.status.state == ST(CONVERGED), "%s", ctl.s.message);
+  r.dist_mm = sc_dist(sc.tool[0], sc.target[1]);
+  double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  r.drift_deg = sc.R_set ? he_so3_angle(sc.R_tool, I) * 180 / M_PI : 0;
+  dmn_ctl_fini(&ctl);
+  return r;
+}
+
+/* The schedule is applied in the daemon's loop: with control.k1_adaptive the first cycle's
+ * regulator output is the fixed gain's (k1 = L0) scaled by lambda(x) / L0 at the measured error
+ * norm x (a daemon that ignored the schedule gives the ratio 1), with the slope read per px;
+ * the adaptive run converges to the target. */
+START_TEST(test_gain__adaptive_schedule_applied_in_the_loop)
+{
+  const char *fixed[] = {"control.k1=2"}, *adapt[] = {"control.k1_adaptive=2, 0.5, 0.01"};
+  pos_run_t a = position_run(fixed, 1, NULL), b = position_run(adapt, 1, NULL);
+  ck_assert_double_eq_tol(a.x0_px, b.x0_px, 1e-9);
+  double want = vs_gain_adaptive(2, 0.5, 0.01, b.x0_px) / 2;
+  ck_assert_msg(want < 0.9, "the schedule is flat at %.1f px", b.x0_px);
+  ck_assert_msg(fabs(b.v0 / a.v0 - want) < 1e-6, "adaptive |v| %.4f / fixed %.4f = %.5f, the "
+                "schedule says %.5f at %.1f px", b.v0, a.v0, b.v0 / a.v0, want, b.x0_px);
+  ck_assert_double_lt(b.dist_mm, 0.5);
+  ck_assert_double_lt(a.dist_mm, 0.5);
+  fprintf(stderr, "position move: fixed k1 2 converged in %d ticks, adaptive (2, 0.5, 0.01) in "
+          "%d\n", a.ticks, b.ticks);
+}
+END_TEST
+
+/* The orientation hold in the position skill's free directions: an arm that turns the tool by
+ * itself (sc.w_drift) leaves it turned by the end of the move without the hold; with
+ * control.secondary_orientation_gain the drift stays near w_drift / gain, and the primary
+ * convergence is the same (ticks to CONVERGED, final distance). */
+START_TEST(test_secondary__orientation_hold_keeps_the_primary_convergence)
+{
+  const double drift[3] = {0.01, 0.03, -0.02};   /* rad/s */
+  const char *on[] = {"control.secondary_orientation_gain=2"};
+  pos_run_t a = position_run(NULL, 0, drift), b = position_run(on, 1, drift);
+  pos_run_t c = position_run(NULL, 0, NULL), d = position_run(on, 1, NULL);
+  double wd = sqrt(drift[0] * drift[0] + drift[1] * drift[1] + drift[2] * drift[2]);
+  fprintf(stderr, "orientation drift at convergence: %.3f deg without the hold (%d ticks), "
+          "%.3f deg with it (%d ticks); final distance %.3f / %.3f mm\n", a.drift_deg, a.ticks,
+          b.drift_deg, b.ticks, a.dist_mm, b.dist_mm);
+  ck_assert_msg(a.drift_deg > 2 * wd / 2 * 180 / M_PI, "no drift without the hold: %.3f deg",
+                a.drift_deg);
+  ck_assert_msg(b.drift_deg < 0.3 * a.drift_deg && b.drift_deg < 1.5 * wd / 2 * 180 / M_PI,
+                "with the hold %.3f deg, without %.3f deg", b.drift_deg, a.drift_deg);
+  ck_assert_msg(b.w_max > 0.5 * wd, "the hold commanded no rotation (%.4f rad/s)", b.w_max);
+  ck_assert_msg(abs(a.ticks - b.ticks) <= 2 + a.ticks / 10, "converged in %d ticks without the "
+                "hold, %d with it", a.ticks, b.ticks);
+  ck_assert_double_lt(a.dist_mm, 0.5);
+  ck_assert_double_lt(b.dist_mm, 0.5);
+  /* without a drift the hold adds nothing: the same run */
+  ck_assert_int_eq(c.ticks, d.ticks);
+  ck_assert_double_eq_tol(c.dist_mm, d.dist_mm, 1e-9);
+  ck_assert_double_eq_tol(d.drift_deg, 0, 1e-9);
+}
+END_TEST
+
 void he_check_suites(SRunner *sr)
 {
   const he_check_case_t cases[] = {
@@ -1748,6 +1868,9 @@ void he_check_suites(SRunner *sr)
       {"daemon", "gate_frames", test_gate__cycle_per_fresh_frame_at_most_at_the_rate, 30, &gate_opts},
       {"daemon", "task_malformed", test_task__rejects_malformed_with_line_numbers, 30, NULL},
       {"daemon", "task_variables", test_task__variables_and_flipped_sign, 30, NULL},
+      {"daemon", "task_k1_adaptive", test_task__k1_adaptive_in_tasks_and_config, 30, NULL},
+      {"daemon", "gain_adaptive_loop", test_gain__adaptive_schedule_applied_in_the_loop, 60, NULL},
+      {"daemon", "secondary_orientation", test_secondary__orientation_hold_keeps_the_primary_convergence, 60, NULL},
       {"daemon", "config_shipped", test_config__loads_shipped_file_and_cameras, 30, NULL},
       {"daemon", "config_bad", test_config__bad_values_name_file_line_key, 30, NULL},
       {"daemon", "request_refused", test_request__refused_with_reason, 30, CTL},
