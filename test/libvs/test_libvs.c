@@ -659,6 +659,18 @@ END_TEST
  * the k2 = 0.3 lag (the transient, roots of z^2 - (2 - k1 dt - k2 dt^2) z + 1 - k1 dt = 0 of
  * modulus 0.95, is gone by then); then the target stops and the tool comes within 0.5 mm of it
  * in 20 s every time. */
+/* One cycle of a position skill on the integrator robot: observe, step (feed-forward of *prev
+ * after the first cycle n = 0), move the tool by the twist; *prev = the twist. */
+static void position_cycle(robot_t *rb, vs_skill_t *sk, const vs_rig_t *rig, vs_twist_t *prev,
+                           int n, double dt) {
+  vs_obs_t o = {0};
+  ck_assert_int_eq(vs_observe(&o, rig, &rb->g, VS_SKILL_POSITION), 0);
+  vs_skill_out_t out;
+  ck_assert_int_eq(vs_skill_step(&out, NULL, sk, &o, n ? prev : NULL, dt), 0);
+  robot_apply(rb, &out.twist, dt);
+  *prev = out.twist;
+}
+
 static double ramp_lag(double k2, double *final_mm)
 {
   vs_rig_t rig;
@@ -676,12 +688,7 @@ static double ramp_lag(double k2, double *final_mm)
   vs_twist_t prev;
   double lag = 0;
   for (int n = 0; n < 500; n++) {
-    vs_obs_t o = {0};
-    ck_assert_int_eq(vs_observe(&o, &rig, &rb.g, VS_SKILL_POSITION), 0);
-    vs_skill_out_t out;
-    ck_assert_int_eq(vs_skill_step(&out, NULL, sk, &o, n ? &prev : NULL, dt), 0);
-    robot_apply(&rb, &out.twist, dt);
-    prev = out.twist;
+    position_cycle(&rb, sk, &rig, &prev, n, dt);
     if (n < 300)
       for (int i = 0; i < 3; i++) rb.g.target[0][i] += vel[i] * dt;
     double d[3];
@@ -1462,14 +1469,7 @@ START_TEST(test_gain__regulator_applies_the_schedule) {
   rb.g.tool[2] -= 40;
   vs_skill_t *sa = vs_skill_create(VS_SKILL_POSITION, &rig, &pa, NULL);
   vs_twist_t prev;
-  for (int n = 0; n < 60; n++) {
-    vs_obs_t o = {0};
-    ck_assert_int_eq(vs_observe(&o, &rig, &rb.g, VS_SKILL_POSITION), 0);
-    vs_skill_out_t out;
-    ck_assert_int_eq(vs_skill_step(&out, NULL, sa, &o, n ? &prev : NULL, dt), 0);
-    robot_apply(&rb, &out.twist, dt);
-    prev = out.twist;
-  }
+  for (int n = 0; n < 60; n++) position_cycle(&rb, sa, &rig, &prev, n, dt);
   vs_skill_destroy(sa);
   ck_assert_msg(goal_dist(VS_SKILL_POSITION, &rb.g, NULL) < 1e-6, "adaptive loop ends %g mm off",
                 goal_dist(VS_SKILL_POSITION, &rb.g, NULL));
