@@ -241,18 +241,22 @@ static dmn_settings_t set;
 static sc_scene_t sc;
 
 /* Heap allocations in 40 control cycles of a running skill (after 2 warm-up cycles), the scene's
- * tool moving a little every cycle; *running: every counted cycle was RUNNING. */
-static long ctl_cycles_alloc(bool pose, bool *running)
+ * tool moving a little every cycle; *running: every counted cycle was RUNNING. extras: with the
+ * adaptive gain and the orientation hold on (the scene's arm turning the tool by itself). */
+static long ctl_cycles_alloc(bool pose, bool extras, bool *running)
 {
   char err[768];
-  const char *ov[] = {"control.rate_hz=20", "control.feature_rate_hz=20", "control.timeout_s=3600"};
-  ck_assert_msg(dmn_settings_load(&set, "config/handeyed.ini", ov, 3, err, sizeof err) == 0, "%s", err);
+  const char *ov[] = {"control.rate_hz=20", "control.feature_rate_hz=20", "control.timeout_s=3600",
+                      "control.k1_adaptive=1.5, 0.5, 0.01", "control.secondary_orientation_gain=1"};
+  ck_assert_msg(dmn_settings_load(&set, "config/handeyed.ini", ov, extras ? 5 : 3, err,
+                                  sizeof err) == 0, "%s", err);
   ck_assert_msg(dmn_ctl_init(&ctl, &set, "handeyed:test", err, sizeof err) == 0, "%s", err);
   memset(&sc, 0, sizeof sc);
   ck_assert_int_eq(sc_rig_load(&sc.rig, "config/cameras.ini", 0, 0), 0);
   double r[3] = {0.05, -0.04, 0.06}, t[3] = {4, -6, 5};
   const double A[3] = {350, -20, 160};
   ck_assert_int_eq(sc_pose_lab(&sc, r, t, "tool.c"), 0);
+  if (extras) sc.w_drift[2] = 0.02;
   handeye_skill_request_t q = {.id = 1, .command = HANDEYE_SKILL_REQUEST_T_CMD_SKILL, .seq = 1,
                                .sender = "test", .tolerance_px = 1e-9};   /* never converges */
   q.x = q.task_text = "";
@@ -295,13 +299,14 @@ static long ctl_cycles_alloc(bool pose, bool *running)
 
 START_TEST(test_alloc__daemon_cycle_allocates_nothing)
 {
-  for (int pose = 0; pose < 2; pose++) {
-    bool running;
-    long n = ctl_cycles_alloc(pose, &running);
-    ck_assert_msg(running, "%s: the skill stopped running: %s", pose ? "pose" : "position",
-                  ctl.s.message);
-    ck_assert_msg(n == 0, "%s: %ld heap allocations in 40 control cycles",
-                  pose ? "pose" : "position", n);
+  for (int c = 0; c < 4; c++) {
+    bool running, pose = c & 1, extras = c & 2;
+    long n = ctl_cycles_alloc(pose, extras, &running);
+    const char *what = extras ? (pose ? "pose, adaptive gain and orientation hold"
+                                      : "position, adaptive gain and orientation hold")
+                              : (pose ? "pose" : "position");
+    ck_assert_msg(running, "%s: the skill stopped running: %s", what, ctl.s.message);
+    ck_assert_msg(n == 0, "%s: %ld heap allocations in 40 control cycles", what, n);
   }
 }
 END_TEST
