@@ -384,7 +384,8 @@ int vs_skill_set_center(vs_skill_t *s, const double a[3]);
  *      a camera is estimated from what is left (vs_point_update, vs_line_dir_update);
  *   2. error e and analytic Jacobian J at the estimates (J_opt, optional, VS_MAX_ROWS*6
  *      doubles row-major, first out->rows rows written);
- *   3. regulator: q = -J^+ (k1 e + k2 z + kd de/dt), J^+ = J^-1 (square), (J^T J)^-1 J^T
+ *   3. regulator: q = -J^+ (k1 e + k2 z + kd de/dt) (k1 = vs_gain_adaptive(k1, k1_inf,
+ *      k1_slope, |e|) when k1_slope > 0), J^+ = J^-1 (square), (J^T J)^-1 J^T
  *      (POSITION/HOLD, eq. 10) or J^T (J J^T)^-1 (ALIGN*, 3.3); clamped to v_max/w_max by a
  *      common scale; z += e dt unless the output saturated, then |z_j| <= z_max. With rows
  *      missing (rows_valid) the observed rows alone are used, through the minimum-norm
@@ -519,8 +520,8 @@ int vs_stability_2d(double M_opt[4], const vs_cam2d_t *true_cam, const vs_cam2d_
  * (vs_skill_out_t.twist.a). To first order
  *   e_pred = e + J dq                      (observed rows; the others stay 0),
  *   (du_cmd; dw_cmd) = -J^+ (g K1 (e_pred - e)),
- * with vs_skill_step's inverse J^+ of the observed rows, its row gains K1 (k1; k1_align on
- * GAMMA rows 3-4) and its scale g (1, or lost_gain with rows missing): the twist of the cycle
+ * with vs_skill_step's inverse J^+ of the observed rows, its row gains K1 (k1, or the
+ * adaptive gain at |e| of the observed rows of the e passed; k1_align on GAMMA rows 3-4) and its scale g (1, or lost_gain with rows missing): the twist of the cycle
  * plus (du_cmd; dw_cmd) is the regulator's output on e_pred instead of e; its integral and
  * derivative terms stay on the measured e. No allocation (control cycle).
  * e_pred: VS_MAX_ROWS; du_cmd, dw_cmd: 3 each (mm/s, rad/s; dw_cmd zero for POSITION/HOLD);
