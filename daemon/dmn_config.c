@@ -87,6 +87,7 @@ static const he_cfg_entry_t table[] = {
         "requests with k1 above this are refused, 1/s"),
     HE_CFG_ROW_DOUBLE(T, "safety", request_max_k2, 0, 100, "0.5",
         "requests with k2 above this are refused, 1/s^2"),
+    DMN_ONLINE_CFG_ROWS(T),
 };
 #undef T
 #define NTABLE (sizeof table / sizeof table[0])

@@ -9,6 +9,7 @@
 #include <stdint.h>
 #include <stddef.h>
 
+#include "dmn_online.h"
 #include "he/camera_cfg.h"
 
 #define DMN_PATH_MAX 512
@@ -61,6 +62,8 @@ typedef struct {
   double static_wait_s;        /* static mode: longest wait for move_done, s */
   double request_max_k1;       /* requested k1 above this is refused */
   double request_max_k2;       /* requested k2 above this is refused */
+  /* [online] */
+  dmn_online_cfg_t online;     /* online calibration (dmn_online.h) */
 } dmn_config_t;
 
 typedef struct {

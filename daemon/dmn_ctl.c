@@ -41,6 +41,11 @@ int dmn_ctl_init(dmn_ctl_t *ctl, const dmn_settings_t *set, const char *sender, 
   snprintf(ctl->sps.sender, sizeof ctl->sps.sender, "%s", sender && sender[0] ? sender : "handeyed");
   ctl->skill = dmn_skill_create(set->cam, set->c.k3, set->c.k4, set->c.z_max, why, whylen);
   if (!ctl->skill) return -1;
+  if (dmn_online_init(&ctl->online, &set->c.online, set->cam, why, whylen) != 0) {
+    dmn_skill_destroy(ctl->skill);
+    ctl->skill = NULL;
+    return -1;
+  }
   ctl->s.state = ST(IDLE);
   ctl->job.step = -1;
   snprintf(ctl->s.message, sizeof ctl->s.message, "idle");
@@ -57,11 +62,13 @@ void dmn_ctl_on_features(dmn_ctl_t *ctl, const handeye_features_t *m, int64_t no
                          int64_t now_utime)
 {
   dmn_features_store(&ctl->m.feat, m, now_mono_us, now_utime);
+  dmn_online_on_features(&ctl->online, m);
 }
 
 void dmn_ctl_on_arm(dmn_ctl_t *ctl, const handeye_arm_state_t *m, int64_t now_mono_us)
 {
   dmn_arm_store(&ctl->m.arm, m, now_mono_us);
+  dmn_online_on_arm(&ctl->online, m);
 }
 
 void dmn_ctl_set_latency(dmn_ctl_t *ctl, double latency_ms) { ctl->m.latency_ms = latency_ms; }
@@ -485,6 +492,7 @@ static int set_cameras(dmn_ctl_t *ctl, int32_t id, const char *text)
   unlink(path);
   if (!wrote) return refuse(ctl, "%s", "cannot write a temporary file", id);
   if (rc == 0) rc = dmn_skill_set_cameras(ctl->skill, cam, err, sizeof err);
+  if (rc == 0) rc = dmn_online_set_file(&ctl->online, cam, err, sizeof err);
   if (rc != 0) return refuse(ctl, "cameras: %.180s", err, id);
   ctl->set.cam[0] = cam[0];
   ctl->set.cam[1] = cam[1];
@@ -1169,6 +1177,22 @@ static bool phase_step(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
   return offset;
 }
 
+/* Between cycles: the online calibration's step; a refined calibration is used from the next
+ * cycle on (the skills' estimates start again from it, as with CMD_SET_CAMERAS). */
+static void online_between(dmn_ctl_t *ctl)
+{
+  if (!dmn_online_step(&ctl->online)) return;
+  he_camera_cfg_t cam[2];
+  char err[160];
+  dmn_online_take(&ctl->online, cam);
+  if (dmn_skill_set_cameras(ctl->skill, cam, err, sizeof err) != 0) {
+    he_warn("online calibration: not used: %s", err);
+    return;
+  }
+  ctl->set.cam[0] = cam[0];
+  ctl->set.cam[1] = cam[1];
+}
+
 void dmn_ctl_cycle(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
 {
   double t0 = mono_ns();
@@ -1178,6 +1202,7 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
   ctl->m.compute_us = (mono_ns() - t0) / 1e3;
   phase_publish(ctl, tk, out, offset_cycle);
   history_record(ctl, tk, out);
+  online_between(ctl);
 }
 
 void dmn_ctl_shutdown(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)

@@ -28,6 +28,7 @@
 
 #include "dmn_config.h"
 #include "dmn_features.h"
+#include "dmn_online.h"
 #include "dmn_skill.h"
 #include "dmn_task.h"
 #include "lcmtypes/handeye_skill_request_t.h"
@@ -185,6 +186,7 @@ typedef struct {
   dmn_limit_t lim;
   dmn_history_t hist;            /* the published twists (delay compensation) */
   dmn_publish_t pub;
+  dmn_online_t online;           /* online calibration: refines set.cam between cycles */
 } dmn_ctl_t;
 
 /* Initialises ctl with loaded settings (copied); sender = the id of the tracker commands this

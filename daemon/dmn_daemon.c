@@ -101,7 +101,7 @@ int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char
       {d->ch_features, HE_CHANNEL_FEATURES}, {d->ch_arm, HE_CHANNEL_ARM_STATE},
       {d->ch_skill, HE_CHANNEL_SKILL},       {d->ch_twist, HE_CHANNEL_TWIST},
       {d->ch_status, HE_CHANNEL_STATUS},     {d->ch_tracker, HE_CHANNEL_TRACKER_COMMAND},
-      {d->ch_ack, HE_CHANNEL_ACK}};
+      {d->ch_ack, HE_CHANNEL_ACK},           {d->ch_calibration, HE_CHANNEL_CALIBRATION}};
   for (size_t i = 0; i < sizeof ch / sizeof ch[0]; i++)
     if (he_channel_name(ch[i].out, HE_CHANNEL_NAME_MAX, pf, ch[i].base) != 0) {
       snprintf(why, whylen, "[daemon] channel_prefix '%s' gives an invalid channel name", pf);
@@ -146,6 +146,20 @@ void dmn_daemon_fini(dmn_daemon_t *d)
   dmn_ctl_fini(&d->ctl);
 }
 
+/* CALIBRATION: once a second (every rate_hz cycles), and after an online switch or rollback. */
+static void publish_calibration(dmn_daemon_t *d)
+{
+  const dmn_online_t *on = &d->ctl.online;
+  int64_t events = 0;
+  for (int i = 0; i < 2; i++) events += on->cam[i].updates + on->cam[i].rollbacks;
+  int64_t every = (int64_t)d->ctl.set.c.rate_hz;
+  if (events == d->calibration_events && d->cycles % (every > 0 ? every : 1) != 0) return;
+  d->calibration_events = events;
+  handeye_calibration_t m;
+  dmn_online_message(on, clock_utime(d), ++d->calibration_seq, &m);
+  if (handeye_calibration_t_publish(d->lcm, d->ch_calibration, &m) != 0) d->publish_errors++;
+}
+
 static void publish(dmn_daemon_t *d)
 {
   dmn_ctl_out_t *o = &d->out;
@@ -159,6 +173,7 @@ static void publish(dmn_daemon_t *d)
   }
   o->status.latency_ms = d->ctl.m.latency_ms;
   if (handeye_status_t_publish(d->lcm, d->ch_status, &o->status) != 0) d->publish_errors++;
+  publish_calibration(d);
 }
 
 /* One cycle now, its inputs judged credit_us earlier (the loop's capped lateness credit). */

@@ -43,7 +43,7 @@ typedef struct {
   char ch_features[HE_CHANNEL_NAME_MAX], ch_arm[HE_CHANNEL_NAME_MAX],
       ch_skill[HE_CHANNEL_NAME_MAX], ch_twist[HE_CHANNEL_NAME_MAX],
       ch_status[HE_CHANNEL_NAME_MAX], ch_tracker[HE_CHANNEL_NAME_MAX],
-      ch_ack[HE_CHANNEL_NAME_MAX];
+      ch_ack[HE_CHANNEL_NAME_MAX], ch_calibration[HE_CHANNEL_NAME_MAX];
   he_cmdseq_t cmds;              /* requests applied at most once, in order per sender */
   lcm_subscription_t *sub[3];
   int stale_timer;               /* the loop's timer at dmn_ctl_stale_deadline */
@@ -53,6 +53,8 @@ typedef struct {
   int64_t early_for;             /* the features (received count) an early stale cycle ran for */
   int64_t cycles;
   int64_t publish_errors;
+  int64_t calibration_seq;       /* CALIBRATION messages published */
+  int64_t calibration_events;    /* online switches and rollbacks at the last one */
 
   /* replay (dmn_daemon_replay): the clock is the log's */
   bool replay;
@@ -67,7 +69,8 @@ int dmn_daemon_init(dmn_daemon_t *d, const dmn_settings_t *set, lcm_t *lcm, char
 void dmn_daemon_fini(dmn_daemon_t *d);
 
 /* One control cycle now: dmn_ctl_cycle, then TRACKER_COMMANDs, TWIST, STATUS (in this order;
- * STATUS carries the twist's measured latency). */
+ * STATUS carries the twist's measured latency), and CALIBRATION (the calibration in use,
+ * dmn_online.h) once a second and after every online switch or rollback. */
 void dmn_daemon_cycle(dmn_daemon_t *d);
 
 /* Handles every LCM message already waiting, without blocking. Returns the number handled or

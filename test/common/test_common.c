@@ -253,7 +253,7 @@ START_TEST(test_channels__list_names_every_channel)
   n++;
   HE_CHANNEL_LIST(CHECK)
 #undef CHECK
-  ck_assert_int_eq(n, 12);
+  ck_assert_int_eq(n, 13);
 }
 END_TEST
 

@@ -114,4 +114,15 @@ def samples(prefix=""):
     m.utime, m.process, m.channel = now, "he_samples", channels()["TRACKER_COMMAND"]
     m.sender, m.seq, m.result, m.message = "he_samples", 3, handeye.ack_t.RESULT_APPLIED, "ok"
     out.append((ch["ACK"], m))
+
+    m = handeye.calibration_t()
+    m.utime, m.seq, m.online = now, 1, True
+    m.width, m.height = [640, 640], [480, 480]
+    m.fx_px, m.fy_px = [1136.4, 727.3], [1136.4, 727.3]
+    m.cx_px, m.cy_px = [319.5, 319.5], [239.5, 239.5]
+    m.c_mm = [[1000.0, -125.0, 200.0], [1000.0, 125.0, 200.0]]
+    m.R = [[0.0, 1.0, 0.0, 0.0, 0.0, -1.0, -1.0, 0.0, 0.0]] * 2
+    m.rms_px, m.cond, m.window = [0.1, 0.1], [30.0, 30.0], [40, 40]
+    m.event = "camera 1: switch 1"
+    out.append((ch["CALIBRATION"], m))
     return out

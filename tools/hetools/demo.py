@@ -12,8 +12,9 @@
     every station the TRUE positioning error from SIM_TRUTH (see SQUARE_STATIONS: e.g. at
     touch_right the distance from the true tool.bl to the true target.tr) and the time of the
     move; --bump moves camera 1 by 30 mm and rotates it 3 deg (about world z) when half the
-    stations are done; when there is no task file, or the daemon does not answer, the bus is
-    only recorded for --duration s;
+    stations are done (--bump-mm DX DY DZ and --bump-rot-deg RX RY RZ, in the world frame about
+    the camera centre, set the move instead, and imply --bump); when there is no task file, or
+    the daemon does not answer, the bus is only recorded for --duration s;
  6. plots the log (tools/handeye plot) into build/demo/plots/;
  7. stops everything ('tools/handeye down') and checks that no process is left;
  8. writes build/demo/summary.json:
@@ -29,6 +30,10 @@
     host_stalls come from the log of the task's span (hetools.timing says how).
     overshoot_mm: how far the tool went past where the station's move ended, along the move
     (ARM_STATE tool positions from the step's start to CONVERGED; hetools.timing.overshoot_mm).
+    "calibration_online": the daemon's online calibration (its CALIBRATION against the plant's
+    true cameras; hetools.score_online says what): {"enabled", "updates", "rollbacks",
+    "cameras": [{"final_translation_error_mm", "final_rotation_error_deg", ...}], "trace"}.
+    --no-adapt runs the daemon with the online calibration off (--set online.enabled=false).
 
 SIM_TRUTH is used only to score: nothing in the control path reads it.
 Exit 0 when the system came up, was recorded and went down cleanly and the task either
@@ -47,8 +52,8 @@ import subprocess
 import sys
 import time
 
-from hetools import (cameras, channels, command, corner, geom, lcmutil, paths, plot, record, req,
-                     rundir, sysconfig, timing)
+from hetools import (cameras, channels, command, corner, geom, ini, lcmutil, paths, plot, record,
+                     req, rundir, score_online, sysconfig, timing)
 
 TOLERANCE_MM = 1.0      # report §5.2: corners touch within 1 mm at every station
 MOVE_TIME_S = 3.0       # report §5.2: each point-to-point move in <= 3 s
@@ -274,13 +279,14 @@ class TaskRun:
     `overshoot_mm` how far the tool (ARM_STATE) went past where it was at CONVERGED, along the
     move from where it was at the step's start."""
 
-    def __init__(self, lc, prefix, text, timeout_s, ack_timeout_s, bump, bump_camera):
+    def __init__(self, lc, prefix, text, timeout_s, ack_timeout_s, bump, bump_camera,
+                 bump_move=(BUMP_DP_MM, BUMP_ROT_DEG)):
         self.h = lcmutil.types()
         self.lc, self.prefix = lc, prefix
         self.text = text
         self.dwell = task_dwells(text)
         self.timeout_s, self.ack_timeout_s = timeout_s, ack_timeout_s
-        self.bump, self.bump_camera = bump, bump_camera
+        self.bump, self.bump_camera, self.bump_move = bump, bump_camera, bump_move
         self.truth = None
         self.stations = []
         self.visit = None          # [step, step name, start time, measured?]
@@ -343,7 +349,7 @@ class TaskRun:
     def idle(self):
         if self.bump_due:
             self.bump_due = False
-            send_bump(self.cm, self.h, self.bump_camera)
+            send_bump(self.cm, self.h, self.bump_camera, *self.bump_move)
 
     def on_status(self, st):
         now = st.utime / 1e6           # the daemon's cycle time: not our receive delays
@@ -399,13 +405,13 @@ class TaskRun:
         return int(self.t_first * 1e6), int(self.t_last * 1e6)
 
 
-def send_bump(cm, h, camera):
+def send_bump(cm, h, camera, dp_mm=BUMP_DP_MM, rot_deg=BUMP_ROT_DEG):
     m = h.sim_control_t()
     m.id = lcmutil.new_request_id()
     m.command = h.sim_control_t.CMD_MOVE_CAMERA
     m.camera = camera
-    m.dp_mm = list(BUMP_DP_MM)
-    m.drot_rad = [math.radians(x) for x in BUMP_ROT_DEG]
+    m.dp_mm = list(dp_mm)
+    m.drot_rad = [math.radians(x) for x in rot_deg]
     m.rect_px = [0, 0, 0, 0]
     m.value = 0.0
     try:
@@ -413,7 +419,7 @@ def send_bump(cm, h, camera):
     except command.CommandError as e:
         log(f"bump: {e}")
         return
-    log(f"bump: camera {camera} moved by {BUMP_DP_MM} mm and rotated by {BUMP_ROT_DEG} deg "
+    log(f"bump: camera {camera} moved by {tuple(dp_mm)} mm and rotated by {tuple(rot_deg)} deg "
         "(SIM_CONTROL)")
 
 
@@ -483,6 +489,13 @@ def parse_args(argv):
     ap.add_argument("--bump", action="store_true",
                     help="move camera 1 by 3 cm and rotate it 3 deg mid-run")
     ap.add_argument("--bump-camera", type=int, choices=(0, 1), default=1)
+    ap.add_argument("--bump-mm", type=float, nargs=3, metavar=("DX", "DY", "DZ"),
+                    help="the bump's move of the camera, W, mm (default 0 30 0; implies --bump)")
+    ap.add_argument("--bump-rot-deg", type=float, nargs=3, metavar=("RX", "RY", "RZ"),
+                    help="the bump's rotation vector, W, degrees, about the camera centre "
+                         "(default 0 0 3; implies --bump)")
+    ap.add_argument("--no-adapt", action="store_true",
+                    help="run the daemon with the online calibration off (online.enabled=false)")
     ap.add_argument("--duration", type=float, default=5.0, metavar="S",
                     help="record this long when no task runs (default %(default)g s)")
     ap.add_argument("--task-timeout", type=float, default=600.0, metavar="S")
@@ -516,6 +529,8 @@ def parse_args(argv):
     a = ap.parse_args(argv)
     if not a.duration > 0:
         sys.exit("handeye demo: --duration must be > 0")
+    a.bump = a.bump or a.bump_mm is not None or a.bump_rot_deg is not None
+    a.bump_move = (tuple(a.bump_mm or BUMP_DP_MM), tuple(a.bump_rot_deg or BUMP_ROT_DEG))
     return a
 
 
@@ -632,10 +647,16 @@ def run_task(lc, cfg, a, h, summary, notes):
                 f"camera {i}: {d:.2f} mm, {r:.3f} deg" for i, (d, r) in enumerate(offs)))
     from hetools import run as runcmd
     text = runcmd.read_task(a.task)
-    tr = TaskRun(lc, prefix, text, a.task_timeout, a.ack_timeout, a.bump, a.bump_camera)
+    tr = TaskRun(lc, prefix, text, a.task_timeout, a.ack_timeout, a.bump, a.bump_camera,
+                 a.bump_move)
+    online = score_online.OnlineScore(lc, prefix, h)
     log(f"running {a.task}")
     code, msg, acked = tr.run()
     wait_at_rest(lc, prefix, h, notes)
+    listen(lc, 1.2)                   # the daemon's CALIBRATION comes once a second
+    summary["calibration_online"] = online.summary()
+    online.close()
+    log_online(summary["calibration_online"])
     summary["completed"] = code == lcmutil.EXIT_OK
     summary["stations"] = tr.stations
     summary["latency_ms"] = {"p50": percentile(tr.latency, 50), "p95": percentile(tr.latency, 95),
@@ -717,7 +738,7 @@ def run_system(cfg, a, sysm, summary, notes, log_path):
             log(f"recording {a.duration:g} s of what the processes publish")
             listen(lc, a.duration / 2 if a.bump else a.duration)
             if a.bump:
-                send_bump(req.commander(lc, prefix), h, a.bump_camera)
+                send_bump(req.commander(lc, prefix), h, a.bump_camera, *a.bump_move)
                 listen(lc, a.duration / 2)
         if a.bump:
             verify_bump(lc, prefix, h, a, truth0, summary, notes)
@@ -728,6 +749,16 @@ def run_system(cfg, a, sysm, summary, notes, log_path):
         logger_err.close()
 
 
+def log_online(s):
+    if s["enabled"] is None:
+        log("online calibration: no CALIBRATION from the daemon")
+        return
+    log(f"online calibration {'on' if s['enabled'] else 'off'}: {s['updates']} updates, "
+        f"{s['rollbacks']} rollbacks; against the true cameras at the end: " + "; ".join(
+            f"camera {i}: {c['final_translation_error_mm']} mm, {c['final_rotation_error_deg']} deg"
+            for i, c in enumerate(s["cameras"])))
+
+
 def verify_bump(lc, prefix, h, a, truth0, summary, notes):
     truth1 = first_truth(lc, prefix, h)
     if truth0 is None or truth1 is None:
@@ -735,6 +766,9 @@ def verify_bump(lc, prefix, h, a, truth0, summary, notes):
         return
     moved = math.dist(truth0.cam_c_mm[a.bump_camera], truth1.cam_c_mm[a.bump_camera])
     summary["bump"]["measured_translation_mm"] = round(moved, 2)
+    turn = geom.q_rotvec(geom.q_mul(truth1.cam_q[a.bump_camera],
+                                    geom.q_conj(truth0.cam_q[a.bump_camera])))
+    summary["bump"]["measured_rotation_deg"] = round(math.degrees(math.hypot(*turn)), 2)
     log(f"bump: SIM_TRUTH camera {a.bump_camera} centre moved {moved:.1f} mm")
 
 
@@ -796,11 +830,24 @@ def load_config(a):
     exits with the error of a bad config or --rates."""
     try:
         overrides = sysconfig.rate_overrides(*sysconfig.parse_rates(a.rates)) if a.rates else []
+        if a.no_adapt:
+            overrides.append(no_adapt_override(a.config))
         cfg = sysconfig.load(a.config, overrides, port=a.port)
         sysconfig.check_executables(cfg)
     except sysconfig.ConfigError as e:
         sys.exit(f"handeye demo: {e}")
     return cfg, overrides
+
+
+def no_adapt_override(path):
+    """The system config override that runs handeyed with the online calibration off: its
+    [process.handeyed] args with --set online.enabled=false appended."""
+    try:
+        s = ini.load(path or sysconfig.DEFAULT_CONFIG)["process.handeyed"]
+        args = str(s.items["args"])
+    except (ini.IniError, KeyError, OSError) as e:
+        raise sysconfig.ConfigError(f"--no-adapt: no [process.handeyed] args: {e}") from None
+    return f"process.handeyed.args={args} --set online.enabled=false"
 
 
 def rates_text(cfg):
@@ -822,8 +869,11 @@ def main(argv):
                "stations": [], "latency_ms": {"p50": None, "p95": None, "p99": None},
                "rates": cfg.rates and {f"{k}_hz": v for k, v in cfg.rates.items()}}
     if a.bump:
-        summary["bump"] = {"camera": a.bump_camera, "translation_mm": math.hypot(*BUMP_DP_MM),
-                           "rotation_deg": math.hypot(*BUMP_ROT_DEG), "at_station": None}
+        summary["bump"] = {"camera": a.bump_camera, "mm": list(a.bump_move[0]),
+                           "rot_deg": list(a.bump_move[1]),
+                           "translation_mm": round(math.hypot(*a.bump_move[0]), 3),
+                           "rotation_deg": round(math.hypot(*a.bump_move[1]), 3),
+                           "at_station": None}
     t_start = time.monotonic()
     log(f"starting the system ({cfg.path}, LCM {cfg.lcm_url}{rates_text(cfg)})")
     sysm = System(cfg.path, a.port, a.out, a.run_dir and os.path.abspath(a.run_dir), overrides)
