@@ -229,7 +229,7 @@ static void window_add(dmn_online_t *o, int i, dmn_online_frame_t *f)
   }
   w->f[w->next] = *f;
   w->next = (w->next + 1) % DMN_ONLINE_WINDOW;
-  if (w->n < DMN_ONLINE_WINDOW) w->n++;
+  if (w->n < o->cfg.window_frames) w->n++;
 }
 
 /* The pending frames whose pose is known go to the windows. */
