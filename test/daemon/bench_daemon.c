@@ -2,6 +2,8 @@
  * pose), latency image capture -> twist reception over loopback udpm with the real process at
  * 10 Hz, and that process's CPU use. Prints BENCH lines. */
 #include <errno.h>
+#include <math.h>
+#include <time.h>
 #include <lcm/lcm.h>
 #include <signal.h>
 #include <stdio.h>
@@ -14,9 +16,12 @@
 #include "dmn_config.h"
 #include "dmn_ctl.h"
 #include "dmn_scene.h"
+#include "he/geom.h"
 #include "he/log.h"
 #include "he/proc.h"
 #include "he/time.h"
+#include "vs_calib.h"
+#include "vs_calib_online.h"
 
 static int cmp(const void *a, const void *b)
 {
@@ -208,12 +213,60 @@ static int bench_process(void)
   return 0;
 }
 
+/* The online calibration's solve (dmn_online.h): one camera's full window (40 frames of the 4
+ * tool corners over a loop of +-40 mm and a few degrees) from a camera 5 mm and 0.5 deg off,
+ * the shipped [online] options; the time of one vs_calib_online_solve. */
+static vs_calib_online_obs_t win[160];
+
+static int bench_online(void)
+{
+  if (sc_rig_load(&sc.rig, "config/cameras.ini", 0, 0) != 0) return -1;
+  const vs_camera_t *truth = &sc.rig.cam[1];
+  vs_camera_t start = *truth;
+  double w[3] = {0, 0.5 * M_PI / 180, 0};
+  he_camera_turn(start.R, truth->R, w);
+  start.c[1] += 5;
+  const double X[4][3] = {{1.5, -45, -94}, {1.5, 45, -94}, {1.5, 45, 0}, {1.5, -45, 0}};
+  for (int k = 0; k < 40; k++) {
+    double ph = 2 * M_PI * k / 40, rv[3] = {0.05 * sin(ph), 0.04 * cos(ph), 0}, R[9];
+    vs_calib_pose_t pose = {{348.5, 120 + 40 * sin(ph), 278 + 40 * cos(ph)}, {1, 0, 0, 0}};
+    he_so3_exp(R, rv);
+    he_R_to_quat(pose.q, R);
+    for (int j = 0; j < 4; j++) {
+      vs_calib_online_obs_t *o = &win[4 * k + j];
+      double r[2];
+      for (int a = 0; a < 3; a++)
+        o->P_W_mm[a] = pose.p_mm[a] + R[3 * a] * X[j][0] + R[3 * a + 1] * X[j][1] + R[3 * a + 2] * X[j][2];
+      if (vs_calib_residual(r, NULL, NULL, NULL, NULL, truth, &pose, X[j], 0, 0) != 0) return -1;
+      o->u_px = r[0];
+      o->v_px = r[1];
+    }
+  }
+  vs_calib_online_options_t opt = {.huber_px = 2, .max_iter = 15};
+  int n = 2000;
+  for (int i = 0; i < n; i++) {
+    struct timespec a, b;
+    vs_calib_online_result_t res;
+    clock_gettime(CLOCK_MONOTONIC, &a);
+    int rc = vs_calib_online_solve(&res, &start, win, 160, &opt);
+    clock_gettime(CLOCK_MONOTONIC, &b);
+    if (rc != 0 || res.rms_px > 1e-3) return -1;
+    samples[i] = (double)(b.tv_sec - a.tv_sec) * 1e6 + (double)(b.tv_nsec - a.tv_nsec) / 1e3;
+  }
+  printf("BENCH daemon.online_solve_160obs_us_median %.2f us baseline=" BENCH_BASE_QR16X6 "\n",
+         pct(samples, n, 0.5));
+  printf("BENCH daemon.online_solve_160obs_us_p99 %.2f us baseline=" BENCH_BASE_QR16X6 "\n",
+         pct(samples, n, 0.99));
+  return 0;
+}
+
 int main(void)
 {
   he_log_init("bench_daemon", HE_LOG_WARN);
   bench_baseline_qr16x6();
   if (bench_cycles("position", false) != 0) return 1;
   if (bench_cycles("pose", true) != 0) return 1;
+  if (bench_online() != 0) return 1;
   if (bench_process() != 0) return 1;
   return 0;
 }

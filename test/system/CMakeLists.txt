@@ -29,7 +29,17 @@ handeye_py_test(test_system_pose      "integration;system" 150)
 handeye_py_test(test_system_bump      "integration;system" 170)
 handeye_py_test(test_system_truth_off "integration;system" 200)
 handeye_py_test(test_system_calibrate "integration;system" 320)
+# online calibration: a camera bumped 5 cm / 8 deg during the square (ports 7880/7881)
+handeye_py_test(test_system_online   "integration;system" 420)
 # recorded cameras (record-video, source = video) against the bus, the real plant (7824/7825)
 handeye_py_test(test_system_video     "integration;system" 150)
 # the operator's window under Xvfb (xvfb-run, xdotool) with the real plant (ports 7830-7831)
 handeye_py_test(test_system_view      "integration;system" 120)
+
+# make soak (not part of make test): the square for 10 minutes with random 3 cm / 3 deg camera
+# bumps, online calibration on (ports 7884/7885; docs/system.md)
+add_custom_target(soak
+  COMMAND ${CMAKE_COMMAND} -E env HANDEYE_ROOT=${CMAKE_SOURCE_DIR} HANDEYE_BUILD=${CMAKE_BINARY_DIR}
+    PYTHONPATH=${CMAKE_SOURCE_DIR}/tools:${CMAKE_SOURCE_DIR}/test/lib PYTHONDONTWRITEBYTECODE=1
+    ${CMAKE_SOURCE_DIR}/.venv/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/soak_online.py
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} USES_TERMINAL)

@@ -30,6 +30,7 @@ COMMANDS = {
     "init-tracker": ("hetools.init_tracker", "find the corners in the images and place the tracker's"),
     "calibrate": ("hetools.calibrate", "calibrate both cameras by tracking the arm (report 5)"),
     "cameras": ("hetools.cameras", "cameras files: a wrong calibration to start from; send one to the daemon"),
+    "calibration": ("hetools.calibration", "the daemon's calibration in use: show it, or save it as a cameras file"),
     "view": ("hetools.view", "the operator's window: both cameras live, features, click to place"),
     "record-testdata": ("hetools.testdata", "re-record the playback logs of test/data/ from this system"),
     "tables": ("hetools.tables", "the report's simulation Tables 1 and 2 (5.1) on libvs"),

@@ -655,6 +655,7 @@ def run_task(lc, cfg, a, h, summary, notes):
     wait_at_rest(lc, prefix, h, notes)
     listen(lc, 1.2)                   # the daemon's CALIBRATION comes once a second
     summary["calibration_online"] = online.summary()
+    summary["calibration_online"]["file"] = online.save(os.path.join(a.out, "cameras-online.ini"))
     online.close()
     log_online(summary["calibration_online"])
     summary["completed"] = code == lcmutil.EXIT_OK

@@ -7,10 +7,10 @@ OnlineScore(lc, prefix, h) subscribes to both on lc (messages are handled wherev
   {"enabled", "updates", "rollbacks",
    "cameras": [{"final_translation_error_mm", "final_rotation_error_deg", "drift_mm",
                 "drift_deg", "updates", "rollbacks", "rms_px"}, ...],
-   "trace": [{"t_s", "errors": [[mm, deg], [mm, deg]]}, ...]}
+   "trace": [{"t_s", "updates", "errors": [[mm, deg], [mm, deg]]}, ...], "file"}
 with the errors of the last CALIBRATION against the last SIM_TRUTH, and the trace: the error
 of every CALIBRATION against the SIM_TRUTH of its time (t_s from the first), thinned to at most
-one a second except around a change.
+one a second except around a change; "file": the last CALIBRATION as a cameras file (.save).
 """
 import math
 
@@ -73,6 +73,16 @@ class OnlineScore:
 
     def errors(self, m, i):
         return camera_error(list(m.c_mm[i]), rows(list(m.R[i])), self.truth, i)
+
+    def save(self, path):
+        """Writes the last CALIBRATION as a cameras file ('tools/handeye calibration save');
+        returns path, or None when none came."""
+        if self.cal is None:
+            return None
+        from hetools import calibration
+        with open(path, "w") as f:
+            f.write(calibration.file_text(self.cal))
+        return path
 
     def summary(self):
         m = self.cal
