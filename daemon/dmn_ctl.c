@@ -1177,9 +1177,9 @@ static bool phase_step(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
   return offset;
 }
 
-/* Between cycles: the online calibration's step; a refined calibration is used from the next
- * cycle on (the skills' estimates start again from it, as with CMD_SET_CAMERAS). */
-static void online_between(dmn_ctl_t *ctl)
+/* The online calibration's step; a refined calibration is used from the next cycle on (the
+ * skills' estimates start again from it, as with CMD_SET_CAMERAS). */
+void dmn_ctl_between(dmn_ctl_t *ctl)
 {
   if (!dmn_online_step(&ctl->online)) return;
   he_camera_cfg_t cam[2];
@@ -1202,7 +1202,6 @@ void dmn_ctl_cycle(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)
   ctl->m.compute_us = (mono_ns() - t0) / 1e3;
   phase_publish(ctl, tk, out, offset_cycle);
   history_record(ctl, tk, out);
-  online_between(ctl);
 }
 
 void dmn_ctl_shutdown(dmn_ctl_t *ctl, const dmn_tick_t *tk, dmn_ctl_out_t *out)

@@ -210,6 +210,11 @@ void dmn_ctl_refuse(dmn_ctl_t *ctl, const char *why);
 /* One control cycle at tick: the phases above. Fills out (twist, status, tracker commands). */
 void dmn_ctl_cycle(dmn_ctl_t *ctl, const dmn_tick_t *tick, dmn_ctl_out_t *out);
 
+/* The work between cycles, after a cycle's outputs are published: the online calibration's
+ * step (dmn_online_step: one camera's bounded solve; a switch takes effect in the next
+ * cycle). Nothing when [online] is off. */
+void dmn_ctl_between(dmn_ctl_t *ctl);
+
 /* Shutdown: latches FAULT_SHUTDOWN and fills out with a zero twist and the last status. */
 void dmn_ctl_shutdown(dmn_ctl_t *ctl, const dmn_tick_t *tick, dmn_ctl_out_t *out);
 

@@ -182,6 +182,7 @@ static void daemon_cycle(dmn_daemon_t *d, int64_t credit_us)
   dmn_tick_t tk = {.mono_us = clock_mono(d), .utime = clock_utime(d), .credit_us = credit_us};
   dmn_ctl_cycle(&d->ctl, &tk, &d->out);
   publish(d);
+  dmn_ctl_between(&d->ctl);
   d->cycles++;
 }
 

@@ -70,7 +70,8 @@ void dmn_daemon_fini(dmn_daemon_t *d);
 
 /* One control cycle now: dmn_ctl_cycle, then TRACKER_COMMANDs, TWIST, STATUS (in this order;
  * STATUS carries the twist's measured latency), and CALIBRATION (the calibration in use,
- * dmn_online.h) once a second and after every online switch or rollback. */
+ * dmn_online.h) once a second and after every online switch or rollback; then the work
+ * between cycles (dmn_ctl_between). */
 void dmn_daemon_cycle(dmn_daemon_t *d);
 
 /* Handles every LCM message already waiting, without blocking. Returns the number handled or

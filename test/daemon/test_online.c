@@ -194,10 +194,11 @@ static int converge(dmn_online_t *o, const vs_camera_t truth[2], int i, int k0, 
   return k;
 }
 
-START_TEST(test_online__recovers_a_bumped_camera_in_bounded_switches)
+/* on (the shipped keys, enabled) with the cameras file's calibration, the true cameras that
+ * calibration */
+static void start_on_file(vs_camera_t cam[2], vs_camera_t truth[2])
 {
   he_camera_cfg_t cfg[2];
-  vs_camera_t cam[2], truth[2];
   nominal(cfg, cam);
   dmn_online_cfg_t oc;
   cfg_default(&oc);
@@ -205,6 +206,12 @@ START_TEST(test_online__recovers_a_bumped_camera_in_bounded_switches)
   ck_assert_msg(dmn_online_init(&on, &oc, cfg, why, sizeof why) == 0, "%s", why);
   truth[0] = cam[0];
   truth[1] = cam[1];
+}
+
+START_TEST(test_online__recovers_a_bumped_camera_in_bounded_switches)
+{
+  vs_camera_t cam[2], truth[2];
+  start_on_file(cam, truth);
   int k = 0;
   for (; k < 20; k++) ck_assert(!feed(&on, truth, k));   /* the file is right: no switch */
   ck_assert_int_eq(on.cam[0].updates + on.cam[1].updates, 0);
@@ -239,15 +246,8 @@ END_TEST
 
 START_TEST(test_online__corrupted_update_is_rolled_back)
 {
-  he_camera_cfg_t cfg[2];
   vs_camera_t cam[2], truth[2];
-  nominal(cfg, cam);
-  dmn_online_cfg_t oc;
-  cfg_default(&oc);
-  char why[256];
-  ck_assert_msg(dmn_online_init(&on, &oc, cfg, why, sizeof why) == 0, "%s", why);
-  truth[0] = cam[0];
-  truth[1] = cam[1];
+  start_on_file(cam, truth);
   int k = 0;
   for (; k < 20; k++) feed(&on, truth, k);
   /* a deliberately wrong update: camera 0 moved 20 mm and turned 1 deg */

@@ -45,6 +45,7 @@ class Config(unittest.TestCase):
                               "--set", "safety.arm_stale_ms=350",
                               "--set", "safety.stale_hold_ms=2000",
                               "--set", "safety.hold_resume_ms=100",
+                              "--set", "online.enabled=true",
                               "--set", "control.feature_rate_hz=20",
                               "--set", "control.rate_hz=10"]}
         self.assertEqual(cfg.rates, {"feature": 20, "control": 10})
