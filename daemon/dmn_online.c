@@ -126,6 +126,22 @@ void dmn_online_on_features(dmn_online_t *o, const handeye_features_t *m)
   if (f->n[0] + f->n[1] > 0) o->pend_n++;
 }
 
+/* R = Exp(s Log(Rb Ra^T)) Ra: the rotation a fraction s of the way from Ra to Rb along the
+ * geodesic (row-major; R may not alias the inputs). */
+static void rot_between(double R[9], const double Ra[9], const double Rb[9], double s)
+{
+  double D[9], w[3];
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++)
+      D[3 * r + c] = Rb[3 * r] * Ra[3 * c] + Rb[3 * r + 1] * Ra[3 * c + 1] + Rb[3 * r + 2] * Ra[3 * c + 2];
+  he_so3_log(w, D);
+  for (int k = 0; k < 3; k++) w[k] *= s;
+  he_so3_exp(D, w);
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++)
+      R[3 * r + c] = D[3 * r] * Ra[c] + D[3 * r + 1] * Ra[3 + c] + D[3 * r + 2] * Ra[6 + c];
+}
+
 /* The tool pose at utime, interpolated between the ARM_STATEs around it (the rotation along
  * the shorter arc). Returns 1 found, 0 not yet (no ARM_STATE after it), -1 never (before the
  * history, or a gap above max_gap_ms). */
@@ -147,21 +163,11 @@ static int pose_at(const dmn_online_t *o, int64_t utime, double p[3], double q[4
   if (!b) return 0;
   if (!a || b->utime - a->utime > gap) return -1;
   double s = (double)(utime - a->utime) / (double)(b->utime - a->utime);
-  double Ra[9], Rb[9], D[9], w[3], R[9];
+  double Ra[9], Rb[9], R[9];
   he_quat_to_R(Ra, a->q);
   he_quat_to_R(Rb, b->q);
-  for (int r = 0; r < 3; r++)          /* D = Rb Ra^T */
-    for (int c = 0; c < 3; c++)
-      D[3 * r + c] = Rb[3 * r] * Ra[3 * c] + Rb[3 * r + 1] * Ra[3 * c + 1] + Rb[3 * r + 2] * Ra[3 * c + 2];
-  he_so3_log(w, D);
-  for (int k = 0; k < 3; k++) {
-    p[k] = a->p_mm[k] + s * (b->p_mm[k] - a->p_mm[k]);
-    w[k] *= s;
-  }
-  he_so3_exp(D, w);
-  for (int r = 0; r < 3; r++)
-    for (int c = 0; c < 3; c++)
-      R[3 * r + c] = D[3 * r] * Ra[c] + D[3 * r + 1] * Ra[3 + c] + D[3 * r + 2] * Ra[6 + c];
+  rot_between(R, Ra, Rb, s);
+  for (int k = 0; k < 3; k++) p[k] = a->p_mm[k] + s * (b->p_mm[k] - a->p_mm[k]);
   he_R_to_quat(q, R);
   return 1;
 }
@@ -216,9 +222,9 @@ static void window_add(dmn_online_t *o, int i, dmn_online_frame_t *f)
 {
   dmn_online_cam_t *c = &o->cam[i];
   dmn_online_window_t *w = &c->win;
-  const dmn_online_frame_t *last = win_last(w);
+  if (c->checking) check_switch(o, i, f);   /* may roll back: then the window is empty */
   f->rms_in_use_px = sqrt(frame_sq(&c->in_use, f) / f->n);
-  if (c->checking) check_switch(o, i, f);
+  const dmn_online_frame_t *last = win_last(w);
   if (last && f->rms_in_use_px > last->rms_in_use_px + o->cfg.jump_px) {
     w->n = w->next = 0;          /* the camera moved: the old frames no longer hold */
     c->windows++;
@@ -294,22 +300,13 @@ void dmn_online_distance(const vs_camera_t *a, const vs_camera_t *b, double *d_m
 static void bounded_step(vs_camera_t *out, const vs_camera_t *cur, const vs_camera_t *cand,
                          double max_mm, double max_rad)
 {
-  double d, r, D[9], w[3];
+  double d, r;
   dmn_online_distance(cur, cand, &d, &r);
   double st = d > max_mm ? max_mm / d : 1.0;
   if (r > max_rad && max_rad / r < st) st = max_rad / r;
   *out = *cur;
   for (int k = 0; k < 3; k++) out->c[k] = cur->c[k] + st * (cand->c[k] - cur->c[k]);
-  for (int i = 0; i < 3; i++)          /* D = Rcand Rcur^T */
-    for (int j = 0; j < 3; j++)
-      D[3 * i + j] = cand->R[3 * i] * cur->R[3 * j] + cand->R[3 * i + 1] * cur->R[3 * j + 1] +
-                     cand->R[3 * i + 2] * cur->R[3 * j + 2];
-  he_so3_log(w, D);
-  for (int k = 0; k < 3; k++) w[k] *= st;
-  he_so3_exp(D, w);
-  for (int i = 0; i < 3; i++)
-    for (int j = 0; j < 3; j++)
-      out->R[3 * i + j] = D[3 * i] * cur->R[j] + D[3 * i + 1] * cur->R[3 + j] + D[3 * i + 2] * cur->R[6 + j];
+  rot_between(out->R, cur->R, cand->R, st);
 }
 
 static void switch_to(dmn_online_t *o, int i, const vs_camera_t *next, const char *why)

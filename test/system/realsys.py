@@ -24,9 +24,9 @@ step touch_right
 """
 
 
-def write_config(d, port, plant_args="", tracker_args=""):
+def write_config(d, port, plant_args="", tracker_args="", daemon_args=""):
     """config/system.ini as shipped (its staleness bounds included), on `port`, images on
-    port + 1, with extra arguments for the plant and the tracker."""
+    port + 1, with extra arguments for the plant, the tracker and the daemon."""
     with open(os.path.join(H.ROOT, "config", "system.ini")) as f:
         text = f.read()
     text = text.replace("port = 7667 ", f"port = {port} ").replace(
@@ -38,6 +38,7 @@ def write_config(d, port, plant_args="", tracker_args=""):
     text = text.replace("args = --lcm-url {lcm_url} --set tracker.images_lcm_url={images_url}",
                         "args = --lcm-url {lcm_url} --set tracker.images_lcm_url={images_url} "
                         + tracker_args)
+    text = text.replace("--set online.enabled=true", "--set online.enabled=true " + daemon_args)
     text = text.replace("foreign_check_s = 1.5", "foreign_check_s = 0.5")
     path = os.path.join(d, "system.ini")
     with open(path, "w") as f:

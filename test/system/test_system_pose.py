@@ -45,11 +45,18 @@ def angle_deg(a, b):
     return math.degrees(math.acos(min(1.0, c)))
 
 
+# the online calibration's tool points: pose.ini's disk (centre (1.5, -80, -78), turned 40 deg
+# about x), its corners bl, br, tr, tl in the tool frame
+POSE_TOOL_ONLINE = ("--set online.offsets_mm=1.5,-84.261,-142.930,1.5,-15.317,-85.079,"
+                    "1.5,-75.739,-13.070,1.5,-144.683,-70.921")
+
+
 class Pose(unittest.TestCase):
     def test_system__pose_skill_true_error_below_1mm_1deg(self):
         d = H.tmpdir("pose")
         cfg = realsys.write_config(d, PORT, plant_args="--set sim.scene=config/scenes/pose.ini",
-                                   tracker_args="--config config/scenes/pose-tracker.ini")
+                                   tracker_args="--config config/scenes/pose-tracker.ini",
+                                   daemon_args=POSE_TOOL_ONLINE)
         r, s = realsys.demo(d, cfg, TASK, "--tracker-config", "config/scenes/pose-tracker.ini")
         self.assertEqual(s["acquisition"]["source"], "images", s.get("acquisition"))
         self.assertEqual(r.returncode, 0, r.stdout[-3000:] + r.stderr[-2000:])
