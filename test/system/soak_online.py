@@ -23,7 +23,7 @@ import helpers as H
 import realsys
 
 PORT = 7884
-SQUARE_S = 20.0          # one round of the square, s (7 stations)
+SQUARE_S = 17.0          # one round of the square, s (7 stations): sets the repeat count
 
 
 def bumper(url, stop, rng, log, started):

@@ -7,7 +7,10 @@ camera centre) after half of the stations. The task completes with every touch s
 1 mm TRUE error (SIM_TRUTH); the daemon's calibration ends within 1 mm and 0.1 deg of the true
 cameras (both: camera 0 was right, camera 1 is 21 mm / 2.5 deg off its file before the bump and
 another 50 mm / 8 deg after it); the saved estimate (the demo's cameras-online.ini, written as
-'tools/handeye calibration save' does) is a cameras file the daemon accepts."""
+'tools/handeye calibration save' does) is a cameras file the daemon accepts.
+With --no-adapt (port 7882/7883, a short touch-above-touch task) the daemon's calibration stays
+the file's: no update, and camera 1 ends as far from the truth as the file and the bump put it
+(whether the task then completes is the stability margin's business, not asserted here)."""
 import os
 import subprocess
 import unittest
@@ -16,6 +19,27 @@ import helpers as H
 import realsys
 
 PORT = 7880
+PORT_NO_ADAPT = 7882
+SHORT_TASK = """let up = -0.5
+task short
+repeat 2
+skill position
+s tool.sp
+p target.sp
+k1 2.0
+tolerance_px 1.0
+dwell 0.5
+timeout 30
+step touch_right
+  setpoint tool.sp 0 0
+  setpoint target.sp 0 1
+step above_right
+  setpoint tool.sp 0 0
+  setpoint target.sp $up 1
+step back_touch_right
+  setpoint tool.sp 0 0
+  setpoint target.sp 0 1
+"""
 
 
 class Online(unittest.TestCase):
@@ -55,6 +79,22 @@ class Online(unittest.TestCase):
         self.assertEqual(p.returncode, 0, p.stderr)
         for n, p in s["processes"].items():
             self.assertEqual((p["state"], p["restarts"]), ("READY", 0), n)
+
+    def test_system__no_adapt_keeps_the_file_calibration(self):
+        d = H.tmpdir("online-off")
+        r, s = realsys.demo(d, realsys.write_config(d, PORT_NO_ADAPT), SHORT_TASK, "--bump-mm",
+                            "0", "50", "0", "--bump-rot-deg", "0", "0", "8", "--no-adapt",
+                            timeout=300)
+        self.assertEqual(s["bump"]["at_station"], 3, (r.stdout[-3000:], s["notes"]))
+        on = s["calibration_online"]
+        self.assertIs(on["enabled"], False, on)
+        self.assertEqual((on["updates"], on["rollbacks"]), (0, 0), on)
+        c0, c1 = on["cameras"]
+        self.assertLess(c0["final_translation_error_mm"], 0.01, c0)
+        self.assertEqual((c1["drift_mm"], c1["drift_deg"]), (0.0, 0.0), c1)
+        # the file's 21.2 mm / 2.5 deg and the bump's 50 mm / 8 deg
+        self.assertGreater(c1["final_translation_error_mm"], 60.0, c1)
+        self.assertGreater(c1["final_rotation_error_deg"], 10.0, c1)
 
 
 if __name__ == "__main__":
