@@ -627,6 +627,43 @@ int he_validate_ack(const handeye_ack_t *m, char *why, size_t whylen)
   return 0;
 }
 
+/* One camera i of a calibration_t (fields named field[i]). */
+static int chk_calibration_camera(why_t *w, const handeye_calibration_t *m, int i)
+{
+  static const char *const dn[] = {"fx_px", "fy_px", "cx_px", "cy_px", "drift_mm", "drift_deg",
+                                   "rms_px", "cond", "solve_us"};
+  const double dv[] = {m->fx_px[i], m->fy_px[i], m->cx_px[i], m->cy_px[i], m->drift_mm[i],
+                       m->drift_deg[i], m->rms_px[i], m->cond[i], m->solve_us[i]};
+  char f[64];
+  for (int k = 0; k < 9; k++) {
+    snprintf(f, sizeof f, "calibration_t.%s[%d]", dn[k], i);
+    TRY(chk_finite(w, f, dv[k]));
+  }
+  if (!(m->fx_px[i] > 0 && m->fy_px[i] > 0))
+    return fail(w, HE_EINVAL, "calibration_t.fx_px/fy_px[%d] is not > 0", i);
+  TRY(chk_range(w, "calibration_t.width", m->width[i], 1, HE_IMAGE_MAX_DIM));
+  TRY(chk_range(w, "calibration_t.height", m->height[i], 1, HE_IMAGE_MAX_DIM));
+  TRY(chk_finite_row(w, "calibration_t.dist", i, m->dist[i], 4));
+  TRY(chk_finite_row(w, "calibration_t.c_mm", i, m->c_mm[i], 3));
+  TRY(chk_abs_max_row(w, "calibration_t.c_mm", i, m->c_mm[i], 3, HE_COORD_MAX_MM, "mm"));
+  TRY(chk_finite_row(w, "calibration_t.R", i, m->R[i], 9));
+  TRY(chk_abs_max_row(w, "calibration_t.R", i, m->R[i], 9, 1.0 + 1e-6, "(a rotation)"));
+  TRY(chk_nonneg(w, "calibration_t.window", m->window[i]));
+  TRY(chk_nonneg(w, "calibration_t.updates", m->updates[i]));
+  return chk_nonneg(w, "calibration_t.rollbacks", m->rollbacks[i]);
+}
+
+int he_validate_calibration(const handeye_calibration_t *m, char *why, size_t whylen)
+{
+  why_t w = {why, whylen};
+  TRY(chk_null(&w, "calibration_t", m));
+  TRY(chk_stamp(&w, "calibration_t", m->utime, m->seq));
+  TRY(chk_bool(&w, "calibration_t.online", m->online));
+  for (int i = 0; i < 2; i++) TRY(chk_calibration_camera(&w, m, i));
+  TRY(chk_str(&w, "calibration_t.event", m->event, HE_TEXT_MAX, false));
+  return 0;
+}
+
 /* ---- wire pre-scan ------------------------------------------------------------------------ */
 
 /* A cursor over a payload; the first failure sticks (rc) and later calls do nothing. */
@@ -911,6 +948,13 @@ static void scan_ack(wire_t *c)
   w_string(c, "message", HE_TEXT_MAX);
 }
 
+static void scan_calibration(wire_t *c)
+{
+  w_hash(c, __handeye_calibration_t_get_hash());
+  w_skip(c, 2 * I64 + I8 + 4 * I32 + 50 * F64 + 2 * I32 + 4 * I64, "calibration fields");
+  w_string(c, "event", HE_TEXT_MAX);
+}
+
 /* The opening of every decoder: an output to fill (zeroed here) and a payload that exists and
  * whose length fits the LCM decoder's int. */
 static int chk_payload(why_t *w, const char *type, void *out, size_t outsz, const void *buf, size_t len)
@@ -958,6 +1002,7 @@ HE_DEFINE_DECODE(sim_control, sim_control_t)
 HE_DEFINE_DECODE(tracker_command, tracker_command_t)
 HE_DEFINE_DECODE(gripper_command, gripper_command_t)
 HE_DEFINE_DECODE(ack, ack_t)
+HE_DEFINE_DECODE(calibration, calibration_t)
 
 int he_view_stereo_image(const void *buf, size_t len, handeye_stereo_image_t *out, char *why, size_t whylen)
 {

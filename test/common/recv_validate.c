@@ -34,6 +34,7 @@ DECODER(sim_control, sim_control_t)
 DECODER(tracker_command, tracker_command_t)
 DECODER(ack, ack_t)
 DECODER(gripper_command, gripper_command_t)
+DECODER(calibration, calibration_t)
 
 static struct {
   const char *channel;
@@ -46,6 +47,7 @@ static struct {
     {HE_CHANNEL_HEARTBEAT, dec_heartbeat, 0},     {HE_CHANNEL_SIM_TRUTH, dec_sim_truth, 0},
     {HE_CHANNEL_SIM_CONTROL, dec_sim_control, 0}, {HE_CHANNEL_TRACKER_COMMAND, dec_tracker_command, 0},
     {HE_CHANNEL_ACK, dec_ack, 0},                 {HE_CHANNEL_GRIPPER_COMMAND, dec_gripper_command, 0},
+    {HE_CHANNEL_CALIBRATION, dec_calibration, 0},
 };
 #define NCH ((int)(sizeof chans / sizeof chans[0]))
 static int g_bad;

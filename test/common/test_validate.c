@@ -41,10 +41,11 @@ typedef union {
   handeye_tracker_command_t tracker_command;
   handeye_ack_t ack;
   handeye_gripper_command_t gripper_command;
+  handeye_calibration_t calibration;
 } any_t;
 
 enum { T_STEREO, T_FEATURES, T_TWIST, T_ARM, T_SKILL, T_STATUS, T_HEARTBEAT, T_TRUTH, T_SIMCTL, T_TRKCMD,
-       T_ACK, T_GRIPCMD, NTYPES };
+       T_ACK, T_GRIPCMD, T_CALIB, NTYPES };
 
 /* Backing storage of the variable parts (rebuilt by every make_*). */
 static uint8_t img_data[2][10 * 6];
@@ -397,6 +398,33 @@ static void make_ack(any_t *a)
   m->message = "corner target.tl camera 0 placed";
 }
 
+static void make_calib(any_t *a)
+{
+  handeye_calibration_t *m = &a->calibration;
+  memset(m, 0, sizeof *m);
+  m->utime = 1700000000000000;
+  m->seq = 12;
+  m->online = 1;
+  const double R[9] = {0, 1, 0, 0, 0, -1, -1, 0, 0};
+  for (int i = 0; i < 2; i++) {
+    m->width[i] = 640;
+    m->height[i] = 480;
+    m->fx_px[i] = m->fy_px[i] = i ? 727.3 : 1136.4;
+    m->cx_px[i] = 319.5;
+    m->cy_px[i] = 239.5;
+    m->c_mm[i][0] = 1000;
+    m->c_mm[i][1] = i ? 125 : -125;
+    m->c_mm[i][2] = 200;
+    memcpy(m->R[i], R, sizeof R);
+    m->drift_mm[i] = 21.2 * i;
+    m->rms_px[i] = 0.01;
+    m->cond[i] = 420;
+    m->window[i] = 40;
+    m->updates[i] = 2 * i;
+  }
+  m->event = "camera 1: switch 2";
+}
+
 /* ---- per-type operations ----------------------------------------------------------------- */
 typedef struct {
   const char *name;
@@ -430,13 +458,15 @@ OPS(sim_control, sim_control_t, sim_control)
 OPS(tracker_command, tracker_command_t, tracker_command)
 OPS(ack, ack_t, ack)
 OPS(gripper_command, gripper_command_t, gripper_command)
+OPS(calibration, calibration_t, calibration)
 
 #define T(nm, mk) {#nm "_t", mk, enc_##nm, sz_##nm, dec_##nm, val_##nm, cln_##nm}
 static const type_ops_t types[NTYPES] = {
     T(stereo_image, make_stereo), T(features, make_features), T(twist, make_twist),
     T(arm_state, make_arm),       T(skill_request, make_skill), T(status, make_status),
     T(heartbeat, make_heartbeat), T(sim_truth, make_truth),    T(sim_control, make_simctl),
-    T(tracker_command, make_trkcmd), T(ack, make_ack), T(gripper_command, make_gripcmd)};
+    T(tracker_command, make_trkcmd), T(ack, make_ack), T(gripper_command, make_gripcmd),
+    T(calibration, make_calib)};
 
 /* Encodes *m into a fresh malloc'd buffer of exactly its size. */
 static uint8_t *encode(int t, const any_t *m, size_t *len)
@@ -664,6 +694,10 @@ static int length_fields(int t, const any_t *a, lenfield_t *f)
   case T_GRIPCMD:
     f[n++] = (lenfield_t){"sender", 16, (uint32_t)strlen(a->gripper_command.sender) + 1, 1};
     break;
+  case T_CALIB: /* utime seq online width height, 50 doubles, window updates rollbacks */
+    f[n++] = (lenfield_t){"event", 8 + 17 + 16 + 400 + 8 + 32,
+                          (uint32_t)strlen(a->calibration.event) + 1, 1};
+    break;
   case T_ACK: {
     const handeye_ack_t *m = &a->ack;
     f[n++] = (lenfield_t){"process", 16, (uint32_t)strlen(m->process) + 1, 1};
@@ -800,6 +834,10 @@ DSET(d_tc_y, a->tracker_command.y_px[0])
 DSET(d_tc_a, a->tracker_command.angle_rad[1])
 DSET(d_tc_d1, a->tracker_command.d1)
 DSET(d_tc_d2, a->tracker_command.d2)
+DSET(d_cal_fx, a->calibration.fx_px[1])
+DSET(d_cal_c, a->calibration.c_mm[1][2])
+DSET(d_cal_R, a->calibration.R[0][4])
+DSET(d_cal_rms, a->calibration.rms_px[0])
 
 static const dfield_t dfields[] = {
     {T_FEATURES, "features_t.features[1].u_px[1]", d_ft_u},
@@ -862,6 +900,10 @@ static const dfield_t dfields[] = {
     {T_TRKCMD, "tracker_command_t.angle_rad[1]", d_tc_a},
     {T_TRKCMD, "tracker_command_t.d1", d_tc_d1},
     {T_TRKCMD, "tracker_command_t.d2", d_tc_d2},
+    {T_CALIB, "calibration_t.fx_px[1]", d_cal_fx},
+    {T_CALIB, "calibration_t.c_mm[1][2]", d_cal_c},
+    {T_CALIB, "calibration_t.R[0][4]", d_cal_R},
+    {T_CALIB, "calibration_t.rms_px[0]", d_cal_rms},
 };
 #define NDFIELDS ((int)(sizeof dfields / sizeof dfields[0]))
 

@@ -26,7 +26,7 @@ class Channels(unittest.TestCase):
         c = self.c_side()
         py = channels.read()
         self.assertEqual([(nm, ch, t) for nm, ch, t, _ in c], [(nm, ch, t) for nm, ch, t, _ in py])
-        self.assertEqual(len(c), 12)
+        self.assertEqual(len(c), 13)
         h = lcmutil.types()
         for nm, ch, t, fp in c:
             self.assertEqual(getattr(channels, nm), ch)

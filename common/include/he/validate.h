@@ -38,6 +38,7 @@
 
 #include "lcmtypes/handeye_ack_t.h"
 #include "lcmtypes/handeye_arm_state_t.h"
+#include "lcmtypes/handeye_calibration_t.h"
 #include "lcmtypes/handeye_features_t.h"
 #include "lcmtypes/handeye_gripper_command_t.h"
 #include "lcmtypes/handeye_heartbeat_t.h"
@@ -75,6 +76,7 @@ int he_validate_sim_control(const handeye_sim_control_t *m, char *why, size_t wh
 int he_validate_tracker_command(const handeye_tracker_command_t *m, char *why, size_t whylen);
 int he_validate_gripper_command(const handeye_gripper_command_t *m, char *why, size_t whylen);
 int he_validate_ack(const handeye_ack_t *m, char *why, size_t whylen);
+int he_validate_calibration(const handeye_calibration_t *m, char *why, size_t whylen);
 
 int he_decode_stereo_image(const void *buf, size_t len, handeye_stereo_image_t *out, char *why, size_t whylen);
 int he_decode_features(const void *buf, size_t len, handeye_features_t *out, char *why, size_t whylen);
@@ -89,6 +91,8 @@ int he_decode_tracker_command(const void *buf, size_t len, handeye_tracker_comma
 int he_decode_gripper_command(const void *buf, size_t len, handeye_gripper_command_t *out, char *why,
                               size_t whylen);
 int he_decode_ack(const void *buf, size_t len, handeye_ack_t *out, char *why, size_t whylen);
+int he_decode_calibration(const void *buf, size_t len, handeye_calibration_t *out, char *why,
+                          size_t whylen);
 
 /* Decodes a stereo_image_t payload in place, without copying the pixels: the walk of
  * he_decode_stereo_image() (fingerprint, every length against the len bytes of buf, no trailing
