@@ -30,6 +30,7 @@
 #include "dmn_features.h"
 #include "dmn_grip.h"
 #include "dmn_secondary.h"
+#include "dmn_online.h"
 #include "dmn_skill.h"
 #include "dmn_task.h"
 #include "lcmtypes/handeye_skill_request_t.h"
@@ -191,6 +192,7 @@ typedef struct {
   dmn_limit_t lim;
   dmn_history_t hist;            /* the published twists (delay compensation) */
   dmn_publish_t pub;
+  dmn_online_t online;           /* online calibration: refines set.cam between cycles */
 } dmn_ctl_t;
 
 /* Initialises ctl with loaded settings (copied); sender = the id of the tracker commands this
@@ -213,6 +215,11 @@ void dmn_ctl_refuse(dmn_ctl_t *ctl, const char *why);
 
 /* One control cycle at tick: the phases above. Fills out (twist, status, tracker commands). */
 void dmn_ctl_cycle(dmn_ctl_t *ctl, const dmn_tick_t *tick, dmn_ctl_out_t *out);
+
+/* The work between cycles, after a cycle's outputs are published: the online calibration's
+ * step (dmn_online_step: one camera's bounded solve; a switch takes effect in the next
+ * cycle). Nothing when [online] is off. */
+void dmn_ctl_between(dmn_ctl_t *ctl);
 
 /* Shutdown: latches FAULT_SHUTDOWN and fills out with a zero twist and the last status. */
 void dmn_ctl_shutdown(dmn_ctl_t *ctl, const dmn_tick_t *tick, dmn_ctl_out_t *out);

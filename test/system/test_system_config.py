@@ -45,6 +45,7 @@ class Config(unittest.TestCase):
                               "--set", "safety.arm_stale_ms=350",
                               "--set", "safety.stale_hold_ms=2000",
                               "--set", "safety.hold_resume_ms=100",
+                              "--set", "online.enabled=true",
                               "--set", "control.feature_rate_hz=20",
                               "--set", "control.rate_hz=10"]}
         self.assertEqual(cfg.rates, {"feature": 20, "control": 10})
@@ -105,6 +106,18 @@ class Config(unittest.TestCase):
         self.assertIn("sim.gripper=parallel", plant.argv)
         self.assertEqual(tracker.argv[-2:], ["--config", "config/t.ini"])
         self.assertEqual(cfg.scene["tracker"], "config/t.ini")
+        daemon = next(p for p in cfg.processes if p.name == "handeyed")
+        self.assertEqual(daemon.argv[-2:], ["--set", "online.enabled=false"])   # no tool plate
+        cfg = sysconfig.load(None, sysconfig.task_world("scene config/scenes/pose.ini\n"))
+        daemon = next(p for p in cfg.processes if p.name == "handeyed")
+        # pose.ini's disk: centre (1.5, -80, -78), turned 40 deg about x: bl, br, tr, tl
+        want = [1.5, -84.261, -142.93, 1.5, -15.317, -85.079, 1.5, -75.739, -13.07,
+                1.5, -144.683, -70.921]
+        got = [float(v) for v in daemon.argv[-1].split("=", 1)[1].split(",")]
+        self.assertEqual(daemon.argv[-2], "--set")
+        for g, w in zip(got, want):
+            self.assertAlmostEqual(g, w, places=2)
+        self.assertEqual(len(got), 12)
         with self.assertRaisesRegex(sysconfig.ConfigError, r"\[scene\] plant.*'x' is not KEY=VALUE"):
             sysconfig.load(None, ["scene.plant=x"])
         with self.assertRaisesRegex(sysconfig.ConfigError, r"unknown key"):

@@ -4,6 +4,7 @@ checks that URL needs (../shared/FIELD-NOTES.md: rmem_max for recv_buf_size, a m
 The file format is in docs/system.md; load() turns it into a SystemConfig and names file, line,
 section and key on any error.
 """
+import math
 import os
 import re
 import shlex
@@ -227,6 +228,14 @@ def _apply_scene(cfg, s):
         plant.append(kv)
     tracker = ini.get_str(s, "tracker", "")
     cfg.scene = {"file": ini.get_str(s, "file", ""), "tracker": tracker, "plant": plant}
+    daemon = []
+    if cfg.scene["file"]:
+        try:
+            pts = scene_tool_points(os.path.join(paths.ROOT, cfg.scene["file"]))
+        except OSError as e:
+            raise s.error("file", f"{cfg.scene['file']}: {e.strerror}") from None
+        daemon = (["--set", "online.offsets_mm=" + ",".join(f"{v:g}" for v in pts)] if pts
+                  else ["--set", "online.enabled=false"])   # no tool plate: nothing to fit
     for p in cfg.processes:
         prog = os.path.basename(p.argv[0])
         if prog == "handeye-plant":
@@ -234,6 +243,43 @@ def _apply_scene(cfg, s):
                 p.argv += ["--set", kv]
         elif prog == "handeye-tracker" and tracker:
             p.argv += ["--config", tracker]
+        elif prog == "handeyed":
+            p.argv += daemon
+
+
+def _numbers(sec, key, n, default):
+    text = ini.get_str(sec, key, "")
+    if not text:
+        return default
+    try:
+        v = [float(x) for x in text.replace(",", " ").split()]
+    except ValueError:
+        v = []
+    if len(v) != n:
+        raise sec.error(key, f"'{text}': expected {n} numbers")
+    return v
+
+
+def scene_tool_points(path):
+    """The tool plate's corners bl, br, tr, tl in the tool frame (12 numbers, mm) of a scene
+    file's [object.tool] held by the tool (its origin_mm the front face's centre, rpy_deg
+    turned z·y·x as plant_sim does), or None when the scene has no such plate. This is the
+    tool's model the daemon's online calibration needs (online.offsets_mm)."""
+    sec = ini.load(path).get("object.tool")
+    if sec is None or ini.get_str(sec, "attach", "world") != "tool":
+        return None
+    w = ini.get_float(sec, "width_mm", 0.0) / 2
+    h = ini.get_float(sec, "height_mm", 0.0) / 2
+    o = _numbers(sec, "origin_mm", 3, [0.0, 0.0, 0.0])
+    r, p, y = (math.radians(a) for a in _numbers(sec, "rpy_deg", 3, [0.0, 0.0, 0.0]))
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    R = [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+         [-sp, cp * sr, cp * cr]]
+    out = []
+    for dy, dz in ((-w, -h), (w, -h), (w, h), (-w, h)):
+        out += [round(o[i] + R[i][1] * dy + R[i][2] * dz, 4) for i in range(3)]
+    return out
 
 
 def task_world(text):
