@@ -3,7 +3,7 @@
 add_library(vs STATIC
   src/vs_camera.cpp src/vs_dense.cpp src/vs_estimate.cpp src/vs_skill.cpp src/vs_station.cpp
   src/vs_stability.cpp src/vs_error.cpp src/vs_predict.cpp src/vs_calib.cpp src/vs_calib_verdict.cpp
-  src/vs_calib_plan.cpp)
+  src/vs_calib_plan.cpp src/vs_margin.cpp)
 target_include_directories(vs PUBLIC include)
 target_compile_features(vs PUBLIC cxx_std_17)
 target_compile_options(vs PRIVATE ${HANDEYE_WARN})

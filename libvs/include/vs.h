@@ -481,6 +481,89 @@ int vs_stability_2d(double M_opt[4], const vs_cam2d_t *true_cam, const vs_cam2d_
                     double Px, double Pz);
 
 /* ---------------------------------------------------------------------------------------- */
+/* Online stability margin (eq. 26 from the observed motion)                                 */
+/* ---------------------------------------------------------------------------------------- */
+
+/* The loop matrix M of vs_stability_eigs estimated while a skill runs, from what the features
+ * did against what the arm did. A sample is one interval between two control cycles: J, the
+ * calibrated Jacobian vs_skill_step computed at its start (rows*6 row-major, columns about the
+ * twist's centre a), de = e(end) - e(start), the change of the skill's error (rows), and dq, the
+ * arm's MEASURED motion over the same interval (dq[0..2]: displacement of the point a, mm;
+ * dq[3..5]: rotation vector, rad; W). To first order de = J(C*) dq, so the samples give
+ *   POSITION, HOLD, POSE, GAMMA (n = 3, 3, 6, 6):  x = dq (first n),  y = J^+ de = M x,
+ *   ALIGN, ALIGN_POINT (n = rows):                 x = J dq,         y = de      = M x,
+ * with M = J^+(C) J(C*) or J(C*) J^+(C) exactly as vs_stability_eigs. M is the least-squares fit
+ * y = M x over the window, regularised towards I (the exact calibration) by ridge x the mean
+ * excitation, so that a direction the window did not excite keeps the calibrated model's
+ * prediction; rotation columns are scaled by len_mm (a similarity: the eigenvalues are kept).
+ *   margin = min_i Re(lambda_i(M)): 1 with an exact calibration, 0 at the edge of the stability
+ * region, negative outside it (vs_stability_eigs's criterion; vs_margin_of_eigs computes the
+ * same number from its eigenvalues). The camera whose model disagrees most: the larger relative
+ * prediction residual |de_c - J_c dq| / |J_c dq| over the window, rows by camera as the skill
+ * (POSITION, HOLD: rows 0-1 camera 0, 2-3 camera 1; ALIGN_POINT row 4: xcam; else row & 1).
+ * vs_margin_t is caller-owned and fixed-size; add and estimate allocate nothing (control cycle). */
+#define VS_MARGIN_WINDOW_MAX 32
+
+typedef struct {
+  int window;             /* samples kept, 1..VS_MARGIN_WINDOW_MAX (oldest dropped) */
+  double len_mm;          /* scale of the rotation columns, mm (> 0) */
+  double min_motion;      /* samples with |x| below this are skipped: the motion is lost in the
+                           * tracker's noise (x in mm and len_mm x rad, or for ALIGN* in 1e-3
+                           * unit focal) */
+  double max_gain;        /* samples with |y| > max_gain |x| are outliers (a feature jump, a
+                           * bumped camera within the interval) and skipped (> 1) */
+  double ridge;           /* regularisation towards I, relative to the mean excitation (> 0) */
+} vs_margin_params_t;
+
+/* Defaults: window 16, len_mm 100, min_motion 0.2, max_gain 50, ridge 1e-3. */
+void vs_margin_params_default(vs_margin_params_t *p);
+
+typedef struct {
+  vs_margin_params_t p;
+  int kind;               /* vs_skill_kind_t */
+  int xcam;
+  int dim;                /* n of M */
+  int n, next;            /* samples held; slot of the next one */
+  double x[VS_MARGIN_WINDOW_MAX][6], y[VS_MARGIN_WINDOW_MAX][6];   /* scaled */
+  double res2[VS_MARGIN_WINDOW_MAX][2], pred2[VS_MARGIN_WINDOW_MAX][2];  /* per camera */
+  long skipped_small, skipped_outlier, skipped_rows;
+} vs_margin_t;
+
+typedef struct {
+  double margin;          /* min Re(lambda) of the estimated M (1 = exact calibration) */
+  int n;                  /* eigenvalues (dim of M) */
+  double eig_re[6], eig_im[6];
+  int camera;             /* 0 or 1: the camera whose model disagrees most (-1: no samples) */
+  double disagree[2];     /* relative prediction residual per camera (0 = as predicted) */
+  int samples;            /* samples in the window */
+  double excitation;      /* sqrt(smallest / largest eigenvalue) of sum x x^T: 1 = every
+                           * direction excited equally, 0 = some direction not at all */
+} vs_margin_out_t;
+
+/* Initialises m for a skill kind (xcam: ALIGN_POINT's camera) with params p (NULL = defaults).
+ * Returns 0 or VS_E_ARG (bad kind, xcam, a parameter out of range). */
+int vs_margin_init(vs_margin_t *m, vs_skill_kind_t kind, int xcam, const vs_margin_params_t *p);
+
+/* Drops every sample (a new skill or step: its M is another one). */
+void vs_margin_reset(vs_margin_t *m);
+
+/* Adds a sample (J, de, dq as above; rows = the kind's rows; rows_valid = vs_skill_out_t's at
+ * the start and at the end, ANDed: a sample needs every row). Returns 1 if it was added, 0 if
+ * it was skipped (rows missing, motion too small, an outlier: counted in m), VS_E_ARG,
+ * VS_E_NONFINITE, VS_E_SINGULAR (J rank-deficient). No allocation. */
+int vs_margin_add(vs_margin_t *m, const double *J, const double *de, int rows,
+                  unsigned rows_valid, const double dq[6]);
+
+/* The estimate over the window. Returns 0, or VS_E_UNOBSERVED with no sample (out: margin 1,
+ * camera -1), VS_E_NONFINITE. No allocation. */
+int vs_margin_estimate(vs_margin_out_t *out, const vs_margin_t *m);
+
+/* The margin of vs_stability_eigs's eigenvalues (n of them), the offline counterpart of
+ * vs_margin_estimate's: min_i Re(lambda_i), leaving out structural zeros (|lambda| < 1e-9: a
+ * direction the regulator never moves in); 0 if n < 1. */
+double vs_margin_of_eigs(const double *eig_re, const double *eig_im, int n);
+
+/* ---------------------------------------------------------------------------------------- */
 /* Delay compensation                                                                        */
 /* ---------------------------------------------------------------------------------------- */
 

@@ -3,6 +3,9 @@ handeye_check_test(NAME test_libvs
   SOURCES test_libvs.c tl_util.c ${CMAKE_SOURCE_DIR}/tools/stability-map/stab2d_check.c
   LIBS vs m TIMEOUT 120)
 target_include_directories(test_libvs PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tools/stability-map)
+# test_margin: the online stability margin (vs_margin_*) against eq. 26 (vs_stability_eigs).
+handeye_check_test(NAME test_margin SOURCES test_margin.c tl_util.c LIBS vs m TIMEOUT 120)
+target_include_directories(test_margin PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # test_calib: calibration by tracking the arm (vs_calib.h) and the handeye-calib-solve CLI.
 handeye_check_test(NAME test_calib SOURCES test_calib.c tc_scene.c tl_util.c
   LIBS vs hecommon m TIMEOUT 300)
