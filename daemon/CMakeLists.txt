@@ -1,6 +1,6 @@
 # handeyed: the controller daemon. The modules are a static library so that the tests and
 # the benchmark drive the same code in-process.
-add_library(dmn STATIC dmn_config.c dmn_task.c dmn_features.c dmn_skill.c dmn_ctl.c
+add_library(dmn STATIC dmn_config.c dmn_task.c dmn_features.c dmn_skill.c dmn_margin.c dmn_ctl.c
   dmn_daemon.c)
 target_include_directories(dmn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(dmn PRIVATE ${HANDEYE_WARN})

@@ -87,6 +87,14 @@ static const he_cfg_entry_t table[] = {
         "requests with k1 above this are refused, 1/s"),
     HE_CFG_ROW_DOUBLE(T, "safety", request_max_k2, 0, 100, "0.5",
         "requests with k2 above this are refused, 1/s^2"),
+    HE_CFG_ROW_DOUBLE(T, "safety", margin_slow, 0, 1, "0.5",
+        "live stability margin below this scales the twist by margin/margin_slow (0 = never)"),
+    HE_CFG_ROW_DOUBLE(T, "safety", margin_stop, -10, 1, "0",
+        "live stability margin at or below this stops the arm: FAULT_UNSTABLE_CALIBRATION"),
+    HE_CFG_ROW_INT(T, "safety", margin_samples, 1, 32, "4",
+        "motion samples the live margin needs before it scales or stops"),
+    HE_CFG_ROW_INT(T, "safety", margin_window, 1, 32, "8",
+        "motion samples (control cycles) in the live margin's window"),
 };
 #undef T
 #define NTABLE (sizeof table / sizeof table[0])

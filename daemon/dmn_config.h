@@ -61,6 +61,11 @@ typedef struct {
   double static_wait_s;        /* static mode: longest wait for move_done, s */
   double request_max_k1;       /* requested k1 above this is refused */
   double request_max_k2;       /* requested k2 above this is refused */
+  double margin_slow;          /* stability margin below this scales the twist by
+                                * margin / margin_slow (dmn_margin.h) */
+  double margin_stop;          /* margin at or below this: FAULT_UNSTABLE_CALIBRATION */
+  int margin_samples;          /* samples the margin needs before it acts */
+  int margin_window;           /* samples in the estimator's window */
 } dmn_config_t;
 
 typedef struct {

@@ -21,7 +21,7 @@ static const char *state_names[] = {"IDLE", "RUNNING", "CONVERGED", "DONE", "FAU
 static const char *fault_names[] = {"NONE", "STALE_FEATURES", "LOST_FEATURE", "STALE_ARM",
                                     "SINGULAR", "ILL_CONDITIONED", "NONFINITE", "SHUTDOWN",
                                     "BAD_REQUEST", "TIMEOUT", "WORKSPACE", "LINE_SIGN",
-                                    "TRACKER_COMMAND", "ARM_RESTARTED"};
+                                    "TRACKER_COMMAND", "ARM_RESTARTED", "UNSTABLE_CALIBRATION"};
 
 const char *dmn_state_name(int8_t s)
 {
@@ -62,6 +62,7 @@ void dmn_ctl_on_features(dmn_ctl_t *ctl, const handeye_features_t *m, int64_t no
 void dmn_ctl_on_arm(dmn_ctl_t *ctl, const handeye_arm_state_t *m, int64_t now_mono_us)
 {
   dmn_arm_store(&ctl->m.arm, m, now_mono_us);
+  dmn_margin_on_arm(&ctl->mg, m);
 }
 
 void dmn_ctl_set_latency(dmn_ctl_t *ctl, double latency_ms) { ctl->m.latency_ms = latency_ms; }
@@ -267,6 +268,7 @@ static int skill_start(dmn_ctl_t *ctl, char *why, size_t whylen)
                            c->lost_gain, dt, c->cond_max, c->sigma_min, why, whylen);
   if (rc != 0) return rc;
   ctl->run.skill_started = true;
+  dmn_margin_stop(&ctl->mg);
   if (!eff->approach) return 0;
   double t[3], r[3], a[3];
   rc = dmn_skill_approach(ctl->skill, &ctl->m.feat, t, r, a, why, whylen);
@@ -955,6 +957,24 @@ static bool step_start(dmn_ctl_t *ctl, int64_t now)
   return !ctl->off.pending;
 }
 
+/* The live stability margin on this cycle's sample (dmn_margin.h); false when it went to or
+ * below safety.margin_stop and the arm is stopped. */
+static bool margin_check(dmn_ctl_t *ctl, int64_t now)
+{
+  const dmn_config_t *c = &ctl->set.c;
+  bool sampling = c->mode == DMN_MODE_DYNAMIC && !ctl->run.ramping && now >= ctl->run.ramp_end_mono;
+  dmn_margin_cycle(&ctl->mg, &ctl->sk, ctl->m.feat.utime, sampling, c->margin_samples,
+                   c->margin_window);
+  const vs_margin_out_t *o = &ctl->mg.out;
+  if (!ctl->mg.valid || o->margin > c->margin_stop) return true;
+  enter(ctl, ST(FAULT), FT(UNSTABLE_CALIBRATION), "step '%.40s': stability margin %.2f <= %.2f "
+        "(%d samples): the calibration is outside the skill's stability region; camera %d's "
+        "model disagrees most (prediction residual %.2f, camera %d %.2f)", ctl->job.eff.name,
+        o->margin, c->margin_stop, o->samples, o->camera, o->disagree[o->camera],
+        1 - o->camera, o->disagree[1 - o->camera]);
+  return false;
+}
+
 /* The skill's cycle on the newest features: its twist in v, w. Returns false when there is none
  * this cycle (waiting for the start, a frame or the tracker, or a fault entered). */
 static bool step_skill(dmn_ctl_t *ctl, int64_t now, double v[3], double w[3])
@@ -986,8 +1006,12 @@ static bool step_skill(dmn_ctl_t *ctl, int64_t now, double v[3], double w[3])
             ctl->sk.degraded ? "some rows still missing" : "every row observed");
     ctl->wait.lost_since_mono = 0;
   }
-  memcpy(v, ctl->sk.v_mmps, 3 * sizeof *v);
-  memcpy(w, ctl->sk.w_radps, 3 * sizeof *w);
+  if (!margin_check(ctl, now)) return false;
+  double g = dmn_margin_scale(&ctl->mg, c->margin_slow);
+  for (int k = 0; k < 3; k++) {
+    v[k] = g * ctl->sk.v_mmps[k];
+    w[k] = g * ctl->sk.w_radps[k];
+  }
   bool finite = true;
   for (int k = 0; k < 3; k++)
     finite = finite && isfinite(v[k]) && isfinite(w[k]) && isfinite(ctl->sk.a_mm[k]);
@@ -1075,6 +1099,8 @@ static void fill_status(dmn_ctl_t *ctl, int64_t now_utime, const handeye_twist_t
   s->rejected_requests = ctl->m.rejected_requests;
   s->missing = active(ctl) ? (char *)k->missing : "";
   s->message = ctl->s.message;
+  s->margin = dmn_margin_value(&ctl->mg);   /* the running or the last skill's */
+  s->margin_camera = (int8_t)dmn_margin_camera(&ctl->mg);
 }
 
 /* The twist of the cycle: an offset move's (phase_offset chose whether to publish), the

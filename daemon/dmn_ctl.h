@@ -28,6 +28,7 @@
 
 #include "dmn_config.h"
 #include "dmn_features.h"
+#include "dmn_margin.h"
 #include "dmn_skill.h"
 #include "dmn_task.h"
 #include "lcmtypes/handeye_skill_request_t.h"
@@ -184,6 +185,7 @@ typedef struct {
   dmn_setpoints_t sps;
   dmn_limit_t lim;
   dmn_history_t hist;            /* the published twists (delay compensation) */
+  dmn_margin_t mg;               /* the live stability margin of the running step */
   dmn_publish_t pub;
 } dmn_ctl_t;
 

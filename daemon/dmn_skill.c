@@ -300,6 +300,8 @@ static void fill_out(dmn_skill_out_t *out, const dmn_skill_t *sk, const vs_skill
 {
   out->nerror = vo->rows > DMN_MAX_ERROR ? DMN_MAX_ERROR : vo->rows;
   out->rows = vo->rows;
+  out->kind = sk->kind;
+  memcpy(out->J, J, sizeof(double) * 6 * (size_t)out->nerror);
   out->rows_valid = vo->rows_valid;
   out->degraded = vo->rows_valid != (1u << vo->rows) - 1;
   double ec[VS_MAX_ROWS];

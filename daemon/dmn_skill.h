@@ -37,6 +37,9 @@ typedef struct {
   const char *line_names[DMN_MAX_LINES];
   double line_dirs[DMN_MAX_LINES][3];
   int rows;                          /* error rows of the skill */
+  int kind;                          /* vs_skill_kind_t of the skill (-1 none) */
+  double J[DMN_MAX_ERROR * 6];       /* its Jacobian, rows x 6 row-major, columns about a_mm
+                                        (vs_skill_step's J_opt) */
   unsigned rows_valid;               /* bit j: row j observed and used (vs_skill_out_t) */
   bool degraded;                     /* some rows missing: the skill runs on the others */
   char missing[200];                 /* role features lost, "NAME@camK" blank-separated */
