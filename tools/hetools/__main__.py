@@ -34,6 +34,7 @@ COMMANDS = {
     "record-testdata": ("hetools.testdata", "re-record the playback logs of test/data/ from this system"),
     "tables": ("hetools.tables", "the report's simulation Tables 1 and 2 (5.1) on libvs"),
     "stability-map": ("hetools.stability", "stability maps of 4.1 / Figure 5 (CSV + PNG)"),
+    "stability": ("hetools.stability_margin", "the stability margin of true vs assumed cameras (JSON)"),
 }
 
 

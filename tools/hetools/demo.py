@@ -842,6 +842,10 @@ def main(argv):
         clean = stop_system(sysm, notes) and clean
     clean = plot_log(a, cfg, log_path, summary, notes) and clean
     report_timing(log_path, cfg, summary, notes)
+    if os.path.exists(log_path):
+        from hetools import score_stability
+        summary["stability"] = score_stability.score(log_path, cfg.channel_prefix,
+                                                     station_error=station_error, rig_of=truth_rig)
     if a.strict:
         why = strict_failures(summary, a.max_move_s)
         notes += [f"strict: {w}" for w in why]
