@@ -45,6 +45,17 @@ inline M3 sk(const V3 &v) {
 inline Eigen::Map<const RowM3> camR(const vs_camera_t &c) { return Eigen::Map<const RowM3>(c.R); }
 inline V3 camC(const vs_camera_t &c) { return v3(c.c); }
 
+// The number of error rows of a skill kind (vs.h's vs_skill_kind_t comments).
+inline int skill_rows(int kind) {
+  switch (kind) {
+    case VS_SKILL_POSITION:
+    case VS_SKILL_HOLD:
+    case VS_SKILL_ALIGN: return 4;
+    case VS_SKILL_ALIGN_POINT: return 5;
+    default: return 6;
+  }
+}
+
 // Exp: rotation by angle |r| about r (he/geom.h).
 inline M3 rotvec(const V3 &r) {
   double w[3] = {r.x(), r.y(), r.z()}, R[9];

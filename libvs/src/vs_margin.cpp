@@ -14,16 +14,6 @@ using V6 = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
 bool translation_only(int kind) { return kind == VS_SKILL_POSITION || kind == VS_SKILL_HOLD; }
 bool under_determined(int kind) { return kind == VS_SKILL_ALIGN || kind == VS_SKILL_ALIGN_POINT; }
 
-int rows_of(int kind) {
-  switch (kind) {
-    case VS_SKILL_POSITION:
-    case VS_SKILL_HOLD:
-    case VS_SKILL_ALIGN: return 4;
-    case VS_SKILL_ALIGN_POINT: return 5;
-    default: return 6;
-  }
-}
-
 // The camera of an error row, as the skill builds its rows.
 int row_camera(int kind, int xcam, int row) {
   if (translation_only(kind)) return row < 2 ? 0 : 1;
@@ -40,7 +30,7 @@ bool params_ok(const vs_margin_params_t &p) {
 // x and y of a sample (scaled), or VS_E_SINGULAR where J^+ does not exist.
 int sample_xy(V6 &x, V6 &y, const vs_margin_t &m, const double *J, const double *de,
               const double dq[6]) {
-  const int rows = rows_of(m.kind);
+  const int rows = skill_rows(m.kind);
   MJ Jm = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor, VS_MAX_ROWS, 6>>(
       J, rows, 6);
   Eigen::Map<const Eigen::Matrix<double, 6, 1>> q(dq);
@@ -68,7 +58,7 @@ int sample_xy(V6 &x, V6 &y, const vs_margin_t &m, const double *J, const double 
 void camera_residuals(double res2[2], double pred2[2], const vs_margin_t &m, const double *J,
                       const double *de, const double dq[6]) {
   res2[0] = res2[1] = pred2[0] = pred2[1] = 0;
-  for (int j = 0; j < rows_of(m.kind); j++) {
+  for (int j = 0; j < skill_rows(m.kind); j++) {
     double p = 0;
     for (int k = 0; k < 6; k++) p += J[6 * j + k] * dq[k];
     int c = row_camera(m.kind, m.xcam, j);
@@ -100,7 +90,7 @@ int vs_margin_init(vs_margin_t *m, vs_skill_kind_t kind, int xcam, const vs_marg
     return VS_E_ARG;
   m->kind = (int)kind;
   m->xcam = xcam;
-  m->dim = under_determined(kind) ? rows_of(kind) : translation_only(kind) ? 3 : 6;
+  m->dim = under_determined(kind) ? skill_rows(kind) : translation_only(kind) ? 3 : 6;
   return VS_OK;
 }
 
@@ -111,7 +101,7 @@ void vs_margin_reset(vs_margin_t *m) {
 
 int vs_margin_add(vs_margin_t *m, const double *J, const double *de, int rows,
                   unsigned rows_valid, const double dq[6]) {
-  if (!m || !J || !de || !dq || rows != rows_of(m->kind) || m->dim < 1) return VS_E_ARG;
+  if (!m || !J || !de || !dq || rows != skill_rows(m->kind) || m->dim < 1) return VS_E_ARG;
   if (!finv(J, rows * 6) || !finv(de, rows) || !finv(dq, 6)) return VS_E_NONFINITE;
   const unsigned all = (1u << rows) - 1;
   if ((rows_valid & all) != all) {

@@ -9,22 +9,12 @@ using namespace vs;
 
 namespace {
 
-int nrows_of(vs_skill_kind_t kind) {
-  switch (kind) {
-    case VS_SKILL_POSITION:
-    case VS_SKILL_HOLD:
-    case VS_SKILL_ALIGN: return 4;
-    case VS_SKILL_ALIGN_POINT: return 5;
-    default: return 6;
-  }
-}
-
 // The argument checks of vs_skill_predict: 0 or the code to return.
 int predict_check(vs_skill_kind_t kind, const vs_skill_params_t *p, const double *J,
                   const double *e, int rows, unsigned rows_valid, const double *dq) {
   if (!p || !J || !e || !dq) return VS_E_ARG;
   const int k = (int)kind;
-  if (k < VS_SKILL_POSITION || k > VS_SKILL_HOLD || rows != nrows_of(kind)) return VS_E_ARG;
+  if (k < VS_SKILL_POSITION || k > VS_SKILL_HOLD || rows != skill_rows(kind)) return VS_E_ARG;
   if (!(rows_valid & ((1u << rows) - 1))) return VS_E_ARG;
   if (!finv(J, rows * 6) || !finv(e, rows) || !finv(dq, 6)) return VS_E_NONFINITE;
   return VS_OK;

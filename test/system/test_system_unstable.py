@@ -24,19 +24,7 @@ from hetools import channels, lcmutil
 PORT = 7870
 BUMP_DP_MM = (0.0, 0.0, 50.0)
 BUMP_ROT_DEG = (-8.0, 0.0, 0.0)
-TASK = """task unstable
-skill pose
-p mark_p.tr
-s mark_s.tl
-t mark_t.br
-l tool.bottom
-m tool.left
-k1 1.5
-tolerance_px 0.5
-dwell 0.5
-timeout 40
-step pose
-"""
+from test_system_pose import TASK  # noqa: E402  the pose task of the pose scene
 
 
 def cameras_file(d, extra_mm=(0, 0, 0), extra_deg=(0, 0, 0)):

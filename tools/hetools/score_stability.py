@@ -42,6 +42,52 @@ class _Step:
         self.worst = 0.0      # largest growth above it since the margin went down
 
 
+class _Scorer:
+    """The state of score() over the log's events."""
+
+    def __init__(self, h, down, station_error, rig_of):
+        self.h, self.down = h, down
+        self.station_error, self.rig_of = station_error, rig_of
+        self.line_skills = (h.skill_request_t.SKILL_POSE, h.skill_request_t.SKILL_GAMMA)
+        self.min_margin = self.camera = self.stopped = self.result = None
+        self.st, self.step, self.cur, self.went_down = None, None, _Step(), False
+
+    def on_status(self, st):
+        h = self.h
+        if (st.step, st.step_name, st.request_id) != self.step:
+            self.step, self.cur, self.went_down = (st.step, st.step_name, st.request_id), _Step(), False
+        self.st = st
+        if (st.state == h.status_t.STATE_FAULT and self.stopped is None
+                and st.fault != h.status_t.FAULT_SHUTDOWN):
+            self.stopped = lcmutil.const_names("status_t", "FAULT_").get(st.fault, str(st.fault))
+        if st.margin_camera >= 0:
+            if self.min_margin is None or st.margin < self.min_margin:
+                self.min_margin, self.camera = st.margin, st.margin_camera
+            self.went_down = self.went_down or st.margin < self.down
+
+    def true_error(self, tr):
+        st = self.st
+        d = None
+        if st.skill in self.line_skills:
+            d = line_error(tr, list(st.point_names), list(st.line_names))
+        if d is None and self.station_error is not None and st.step_name:
+            pts = dict(zip(tr.point_names, (tuple(p) for p in tr.points_mm)))
+            d, _ = self.station_error(pts, st.step_name, self.rig_of(tr) if self.rig_of else None)
+        return d
+
+    def on_truth(self, tr):
+        if self.st is None or not self.st.request_id:
+            return
+        d = self.true_error(tr)
+        if d is None:
+            return
+        cur = self.cur
+        cur.best = d if cur.best is None else min(cur.best, d)
+        if self.went_down:
+            cur.worst = max(cur.worst, d - cur.best)
+            self.result = max(self.result or 0.0, cur.worst)
+
+
 def score(log_path, prefix="", down=DOWN, station_error=None, rig_of=None):
     """{"min_margin", "margin_camera", "stopped", "wrong_way_mm"} of the log (module doc).
     station_error(points, step_name, rig) -> (mm, what): the demo's; rig_of(truth): the true
@@ -49,38 +95,12 @@ def score(log_path, prefix="", down=DOWN, station_error=None, rig_of=None):
     h = lcmutil.types()
     ch_status = channels.name(channels.STATUS, prefix)
     ch_truth = channels.name(channels.SIM_TRUTH, prefix)
-    line_skills = (h.skill_request_t.SKILL_POSE, h.skill_request_t.SKILL_GAMMA)
-    min_margin, camera, stopped = None, None, None
-    st_last, step, cur, went_down, result = None, None, _Step(), False, None
+    sc = _Scorer(h, down, station_error, rig_of)
     for ev in lcm.EventLog(log_path, "r"):
         if ev.channel == ch_status:
-            st = h.status_t.decode(ev.data)
-            if (st.step, st.step_name, st.request_id) != step:
-                step, cur = (st.step, st.step_name, st.request_id), _Step()
-                went_down = False
-            st_last = st
-            if st.state == h.status_t.STATE_FAULT and stopped is None and \
-                    st.fault != h.status_t.FAULT_SHUTDOWN:
-                stopped = lcmutil.const_names("status_t", "FAULT_").get(st.fault, str(st.fault))
-            if st.margin_camera >= 0:
-                if min_margin is None or st.margin < min_margin:
-                    min_margin, camera = st.margin, st.margin_camera
-                if st.margin < down:
-                    went_down = True
-        elif ev.channel == ch_truth and st_last is not None and st_last.request_id:
-            tr = h.sim_truth_t.decode(ev.data)
-            d = None
-            if st_last.skill in line_skills:
-                d = line_error(tr, list(st_last.point_names), list(st_last.line_names))
-            if d is None and station_error is not None and st_last.step_name:
-                pts = dict(zip(tr.point_names, (tuple(p) for p in tr.points_mm)))
-                d, _ = station_error(pts, st_last.step_name, rig_of(tr) if rig_of else None)
-            if d is None:
-                continue
-            cur.best = d if cur.best is None else min(cur.best, d)
-            if went_down:
-                cur.worst = max(cur.worst, d - cur.best)
-                result = max(result or 0.0, cur.worst)
-    return {"min_margin": None if min_margin is None else round(min_margin, 4),
-            "margin_camera": camera, "stopped": stopped,
-            "wrong_way_mm": None if result is None else round(result, 3)}
+            sc.on_status(h.status_t.decode(ev.data))
+        elif ev.channel == ch_truth:
+            sc.on_truth(h.sim_truth_t.decode(ev.data))
+    return {"min_margin": None if sc.min_margin is None else round(sc.min_margin, 4),
+            "margin_camera": sc.camera, "stopped": sc.stopped,
+            "wrong_way_mm": None if sc.result is None else round(sc.result, 3)}

@@ -51,32 +51,42 @@ static void goal_at(vs_geometry_t *g, const double P[3])
   }
 }
 
-int main(int argc, char **argv)
+typedef struct {
+  const char *path;
+  int kind;
+  double P[3], lines[12], targets[9];
+  bool have_lines, have_targets;
+} args_t;
+
+/* Reads n numbers after argv[*i] into out. */
+static void numbers(double *out, int n, char **argv, int *i)
 {
-  const char *path = NULL;
-  int kind = VS_SKILL_POSITION;
-  double P[3] = {350, 0, 170}, lines[12], targets[9];
-  bool have_lines = false, have_targets = false;
+  for (int k = 0; k < n; k++) out[k] = atof(argv[++*i]);
+}
+
+/* The command line into a; 0, or 2 (usage printed). */
+static int parse(args_t *a, int argc, char **argv)
+{
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--cameras") && i + 1 < argc) {
-      path = argv[++i];
+      a->path = argv[++i];
     } else if (!strcmp(argv[i], "--skill") && i + 1 < argc) {
       const char *s = argv[++i];
-      kind = -1;
+      a->kind = -1;
       for (int k = 0; k < 5; k++)
-        if (!strcmp(s, KIND_NAME[k])) kind = k;
-      if (kind < 0) {
+        if (!strcmp(s, KIND_NAME[k])) a->kind = k;
+      if (a->kind < 0) {
         fprintf(stderr, "stability-margin: unknown skill '%s'\n", s);
         return 2;
       }
     } else if (!strcmp(argv[i], "--point") && i + 3 < argc) {
-      for (int k = 0; k < 3; k++) P[k] = atof(argv[++i]);
+      numbers(a->P, 3, argv, &i);
     } else if (!strcmp(argv[i], "--lines") && i + 12 < argc) {
-      for (int k = 0; k < 12; k++) lines[k] = atof(argv[++i]);
-      have_lines = true;
+      numbers(a->lines, 12, argv, &i);
+      a->have_lines = true;
     } else if (!strcmp(argv[i], "--targets") && i + 9 < argc) {
-      for (int k = 0; k < 9; k++) targets[k] = atof(argv[++i]);
-      have_targets = true;
+      numbers(a->targets, 9, argv, &i);
+      a->have_targets = true;
     } else {
       fprintf(stderr, "usage: stability-margin --cameras FILE [--skill position|pose|align|"
                       "align_point|gamma] [--point X Y Z] [--lines LD LV MD MV] [--targets P S "
@@ -84,38 +94,56 @@ int main(int argc, char **argv)
       return 2;
     }
   }
-  vs_rig_t tru, cal;
-  if (!path || rig_load(&tru, path, "true") || rig_load(&cal, path, "nominal")) return 2;
-  vs_geometry_t goal;
-  goal_at(&goal, P);
-  if (have_targets) {
-    memcpy(goal.target, targets, sizeof targets);
-    memcpy(goal.tool, targets, 3 * sizeof *targets);
+  if (!a->path) {
+    fprintf(stderr, "stability-margin: --cameras FILE is required\n");
+    return 2;
   }
-  if (have_lines) {
-    for (int j = 0; j < 2; j++) {
-      memcpy(goal.line_d[j], lines + 6 * j, 3 * sizeof *lines);
-      double *v = goal.line_v[j], n;
-      memcpy(v, lines + 6 * j + 3, 3 * sizeof *lines);
-      n = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-      if (!(n > 0)) {
-        fprintf(stderr, "stability-margin: --lines: a zero direction\n");
-        return 2;
-      }
-      for (int k = 0; k < 3; k++) v[k] /= n;
+  return 0;
+}
+
+/* The goal of a: goal_at(P), then --targets and --lines. 0, or 2 on a zero direction. */
+static int goal_of(vs_geometry_t *goal, const args_t *a)
+{
+  goal_at(goal, a->P);
+  if (a->have_targets) {
+    memcpy(goal->target, a->targets, sizeof a->targets);
+    memcpy(goal->tool, a->targets, 3 * sizeof *a->targets);
+  }
+  if (!a->have_lines) return 0;
+  for (int j = 0; j < 2; j++) {
+    memcpy(goal->line_d[j], a->lines + 6 * j, 3 * sizeof *a->lines);
+    double *v = goal->line_v[j];
+    memcpy(v, a->lines + 6 * j + 3, 3 * sizeof *a->lines);
+    double n = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (!(n > 0)) {
+      fprintf(stderr, "stability-margin: --lines: a zero direction\n");
+      return 2;
     }
+    for (int k = 0; k < 3; k++) v[k] /= n;
   }
+  return 0;
+}
+
+int main(int argc, char **argv)
+{
+  args_t a = {.path = NULL, .kind = VS_SKILL_POSITION, .P = {350, 0, 170}};
+  if (parse(&a, argc, argv)) return 2;
+  vs_rig_t tru, cal;
+  vs_geometry_t goal;
+  if (rig_load(&tru, a.path, "true") || rig_load(&cal, a.path, "nominal") || goal_of(&goal, &a))
+    return 2;
   double re[6], im[6];
   int n = 0;
-  int rc = vs_stability_eigs(re, im, &n, (vs_skill_kind_t)kind, &tru, &cal, &goal, 0);
+  const double *P = a.P;
+  int rc = vs_stability_eigs(re, im, &n, (vs_skill_kind_t)a.kind, &tru, &cal, &goal, 0);
   if (rc) {
     printf("{\"skill\": \"%s\", \"point_mm\": [%.3f, %.3f, %.3f], \"error\": \"%s\"}\n",
-           KIND_NAME[kind], P[0], P[1], P[2], vs_strerror(rc));
+           KIND_NAME[a.kind], P[0], P[1], P[2], vs_strerror(rc));
     return 1;
   }
   double m = vs_margin_of_eigs(re, im, n);
   printf("{\"skill\": \"%s\", \"point_mm\": [%.3f, %.3f, %.3f], \"margin\": %.6f, "
-         "\"stable\": %s, \"eigenvalues\": [", KIND_NAME[kind], P[0], P[1], P[2], m,
+         "\"stable\": %s, \"eigenvalues\": [", KIND_NAME[a.kind], P[0], P[1], P[2], m,
          m > 0 ? "true" : "false");
   for (int i = 0; i < n; i++) printf("%s[%.6f, %.6f]", i ? ", " : "", re[i], im[i]);
   printf("]}\n");
