@@ -962,7 +962,10 @@ static bool step_start(dmn_ctl_t *ctl, int64_t now)
 static bool margin_check(dmn_ctl_t *ctl, int64_t now)
 {
   const dmn_config_t *c = &ctl->set.c;
-  bool sampling = c->mode == DMN_MODE_DYNAMIC && !ctl->run.ramping && now >= ctl->run.ramp_end_mono;
+  /* the error changes by the arm's motion alone: not while setpoints move or a new one has
+   * not reached the frames yet */
+  bool sampling = c->mode == DMN_MODE_DYNAMIC && !ctl->run.ramping &&
+                  now >= ctl->run.ramp_end_mono && setpoints_applied(ctl);
   dmn_margin_cycle(&ctl->mg, &ctl->sk, ctl->m.feat.utime, sampling, c->margin_samples,
                    c->margin_window);
   const vs_margin_out_t *o = &ctl->mg.out;

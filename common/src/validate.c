@@ -450,7 +450,7 @@ int he_validate_status(const handeye_status_t *m, char *why, size_t whylen)
   TRY(chk_nonneg(&w, "status_t.image_utime", m->image_utime));
   TRY(chk_nonneg(&w, "status_t.request_id", m->request_id));
   TRY(chk_range(&w, "status_t.state", m->state, HANDEYE_STATUS_T_STATE_IDLE, HANDEYE_STATUS_T_STATE_FAILED));
-  TRY(chk_range(&w, "status_t.fault", m->fault, HANDEYE_STATUS_T_FAULT_NONE, HANDEYE_STATUS_T_FAULT_ARM_RESTARTED));
+  TRY(chk_range(&w, "status_t.fault", m->fault, HANDEYE_STATUS_T_FAULT_NONE, HANDEYE_STATUS_T_FAULT_UNSTABLE_CALIBRATION));
   TRY(chk_range(&w, "status_t.skill", m->skill, HANDEYE_SKILL_REQUEST_T_SKILL_NONE, HANDEYE_SKILL_REQUEST_T_SKILL_MOVE));
   TRY(chk_range(&w, "status_t.step", m->step, -1, INT32_MAX));
   TRY(chk_nonneg(&w, "status_t.nsteps", m->nsteps));
@@ -476,6 +476,8 @@ int he_validate_status(const handeye_status_t *m, char *why, size_t whylen)
   TRY(chk_nonneg(&w, "status_t.rejected_requests", m->rejected_requests));
   TRY(chk_str(&w, "status_t.missing", m->missing, HE_TEXT_MAX, false));
   TRY(chk_str(&w, "status_t.message", m->message, HE_TEXT_MAX, false));
+  TRY(chk_finite(&w, "status_t.margin", m->margin));
+  TRY(chk_range(&w, "status_t.margin_camera", m->margin_camera, -1, 1));
   return 0;
 }
 
@@ -851,6 +853,7 @@ static void scan_status(wire_t *c)
   w_skip(c, 8 * F64 + 3 * I64, "twist_v_mmps..rejected_requests");
   w_string(c, "missing", HE_TEXT_MAX);
   w_string(c, "message", HE_TEXT_MAX);
+  w_skip(c, F64 + I8, "margin/margin_camera");
 }
 
 static void scan_heartbeat(wire_t *c)

@@ -515,7 +515,9 @@ typedef struct {
   double ridge;           /* regularisation towards I, relative to the mean excitation (> 0) */
 } vs_margin_params_t;
 
-/* Defaults: window 16, len_mm 100, min_motion 0.2, max_gain 50, ridge 1e-3. */
+/* Defaults: window 16, len_mm 100, min_motion 0.3, max_gain 50, ridge 0.03 (a direction the
+ * window excited less than 3 % of the mean keeps the calibrated model's prediction: the motion
+ * of a servo near its goal is the tracker's noise in every direction but the one it moves in). */
 void vs_margin_params_default(vs_margin_params_t *p);
 
 typedef struct {

@@ -75,9 +75,9 @@ void vs_margin_params_default(vs_margin_params_t *p) {
   if (!p) return;
   p->window = 16;
   p->len_mm = 100;
-  p->min_motion = 0.2;
+  p->min_motion = 0.3;
   p->max_gain = 50;
-  p->ridge = 1e-3;
+  p->ridge = 0.03;
 }
 
 int vs_margin_init(vs_margin_t *m, vs_skill_kind_t kind, int xcam, const vs_margin_params_t *p) {

@@ -940,6 +940,7 @@ ESET(e_tr_gpres, a->sim_truth.gripper_present)
 static void e_arm_ghold(any_t *a, int v) { a->arm_state.gripper_holding = v; }
 static void e_tr_ghold(any_t *a, int v) { a->sim_truth.gripper_holding = v; }
 static void e_st_fault(any_t *a, int v) { a->status.fault = (int16_t)v; }
+static void e_st_mcam(any_t *a, int v) { a->status.margin_camera = (int8_t)v; }
 static void e_tr_iseq(any_t *a, int v) { a->sim_truth.image_seq = v; }
 
 static const efield_t efields[] = {
@@ -960,8 +961,10 @@ static const efield_t efields[] = {
     {T_SKILL, "skill_request_t.skill", e_sk_skill, -1},
     {T_SKILL, "skill_request_t.approach", e_sk_appr, 2},
     {T_STATUS, "status_t.state", e_st_state, 7},
-    {T_STATUS, "status_t.fault", e_st_fault, 14},
+    {T_STATUS, "status_t.fault", e_st_fault, 15},
     {T_STATUS, "status_t.fault", e_st_fault, -1},
+    {T_STATUS, "status_t.margin_camera", e_st_mcam, 2},
+    {T_STATUS, "status_t.margin_camera", e_st_mcam, -2},
     {T_STATUS, "status_t.skill", e_st_skill, 8},
     {T_HEARTBEAT, "heartbeat_t.health", e_hb_health, 3},
     {T_HEARTBEAT, "heartbeat_t.health", e_hb_health, -1},

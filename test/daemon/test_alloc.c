@@ -234,6 +234,40 @@ START_TEST(test_alloc__error_split_allocates_nothing)
 }
 END_TEST
 
+/* The live margin's sample and estimate (vs_margin_add, vs_margin_estimate: the solves and the
+ * eigenvalues) for every kind, on a full window of samples that are all taken. */
+START_TEST(test_alloc__margin_allocates_nothing)
+{
+  for (size_t k = 0; k < sizeof kinds / sizeof kinds[0]; k++) {
+    int rows = kinds[k] == VS_SKILL_ALIGN_POINT ? 5 : kinds[k] == VS_SKILL_POSE ||
+               kinds[k] == VS_SKILL_GAMMA ? 6 : 4;
+    double J[VS_MAX_ROWS * 6];
+    for (int r = 0; r < rows; r++)
+      for (int c = 0; c < 6; c++) J[r * 6 + c] = 1e-3 * ((r == c % rows ? 3.0 : 0.0) + 0.1 * ((r * 7 + c * 3) % 5));
+    vs_margin_t m;
+    ck_assert_int_eq(vs_margin_init(&m, kinds[k], 0, NULL), 0);
+    vs_margin_out_t o;
+    int added = 0, rc = 0;
+    long n = 0;
+    for (int i = 0; i < 2 * VS_MARGIN_WINDOW_MAX; i++) {
+      double dq[6], de[VS_MAX_ROWS];
+      for (int c = 0; c < 6; c++) dq[c] = (c < 3 ? 1.0 : 0.01) * (((i + c) % 4) - 1.5);
+      for (int r = 0; r < rows; r++) {
+        de[r] = 0;
+        for (int c = 0; c < 6; c++) de[r] += 0.9 * J[r * 6 + c] * dq[c];
+      }
+      count_start();
+      added += vs_margin_add(&m, J, de, rows, 0x3f, dq);
+      rc |= vs_margin_estimate(&o, &m);
+      n += count_stop();
+    }
+    ck_assert_int_eq(rc, 0);
+    ck_assert_int_eq(added, 2 * VS_MARGIN_WINDOW_MAX);
+    ck_assert_msg(n == 0, "kind %d: %ld heap allocations", (int)kinds[k], n);
+  }
+}
+END_TEST
+
 /* ---- the daemon's cycle ---------------------------------------------------------------- */
 
 static dmn_ctl_t ctl;
@@ -314,6 +348,7 @@ void he_check_suites(SRunner *sr)
       {"alloc", "skill_step_with_rows_lost_allocates_nothing",
        test_alloc__skill_step_with_rows_lost_allocates_nothing, 60, NULL},
       {"alloc", "error_split_allocates_nothing", test_alloc__error_split_allocates_nothing, 30, NULL},
+      {"alloc", "margin_allocates_nothing", test_alloc__margin_allocates_nothing, 30, NULL},
       {"alloc", "daemon_cycle_allocates_nothing", test_alloc__daemon_cycle_allocates_nothing, 60,
        NULL},
   };

@@ -202,9 +202,11 @@ START_TEST(test_margin__one_direction_skips_and_reset) {
   for (int i = 0; i < 5; i++) ck_assert_int_eq(vs_margin_add(&m, J, de, 4, 0xf, dq), 1);
   vs_margin_out_t o;
   ck_assert_int_eq(vs_margin_estimate(&o, &m), 0);
-  ck_assert_double_eq_tol(o.margin, -0.5, 0.01);
+  /* along x: (y x^T + mu I)(x x^T + mu I)^-1 x with mu = ridge |x|^2 / 3 */
+  double mu = 0.03 / 3;
+  ck_assert_double_eq_tol(o.margin, (-0.5 + mu) / (1 + mu), 1e-9);
   ck_assert_double_lt(o.excitation, 1e-3);
-  double small[6] = {0.05, 0, 0, 0, 0, 0}, jump[4] = {0.5, 0, 0.5, 0};
+  double small[6] = {0.1, 0, 0, 0, 0, 0}, jump[4] = {0.5, 0, 0.5, 0};
   ck_assert_int_eq(vs_margin_add(&m, J, de, 4, 0xf, small), 0);
   ck_assert_int_eq(vs_margin_add(&m, J, jump, 4, 0xf, dq), 0);
   ck_assert_int_eq(vs_margin_add(&m, J, de, 4, 0x7, dq), 0);
