@@ -57,7 +57,7 @@ static int online_margin(vs_margin_out_t *out, vs_skill_kind_t k, const vs_rig_t
   ck_assert_ptr_nonnull(s);
   vs_margin_params_t mp;
   vs_margin_params_default(&mp);
-  mp.min_motion = 1e-3;
+  mp.min_motion = 1e-4;
   mp.max_gain = 1e3;   /* far outside the region M is large */
   mp.ridge = 1e-7;     /* noise-free samples: the fit alone */
   mp.window = nsamp;
@@ -71,11 +71,11 @@ static int online_margin(vs_margin_out_t *out, vs_skill_kind_t k, const vs_rig_t
     if ((rc = cycle(&o0, J, s, tru, goal, k))) break;
     double dq[6] = {0}, u[3];
     tl_unit(r, u);
-    double mag = tl_uniform(r, 0.05, 0.3);
+    double mag = tl_uniform(r, 0.01, 0.05);
     for (int i = 0; i < 3; i++) dq[i] = mag * u[i];
     if (rot) {
       tl_unit(r, u);
-      mag = tl_uniform(r, 0.0005, 0.003);
+      mag = tl_uniform(r, 0.0001, 0.0005);
       for (int i = 0; i < 3; i++) dq[3 + i] = mag * u[i];
     }
     if (k == VS_SKILL_ALIGN || k == VS_SKILL_ALIGN_POINT) {
@@ -133,10 +133,10 @@ START_TEST(test_margin__random_pairs_match_eq26_within_10pct) {
       double tol = 0.1 * fmax(fabs(off), 0.1);
       double d = fabs(o.margin - off) / fmax(fabs(off), 0.1);
       if (d > worst) worst = d;
-      /* GAMMA's and ALIGN_POINT's rows use the calibrated 3-D estimates (eq. 23, the point
-       * row's estimate of X): the offline J(C*) is then not the loop's own and only the
-       * image-built rows are held to the bound (the others' figures are printed) */
-      if (ki < 3)
+      /* ALIGN_POINT's point row is built from the calibrated estimate of X (the other camera's
+       * view): the offline J(C*) is then not the loop's own, and its figures are printed, not
+       * held to the bound */
+      if (k != VS_SKILL_ALIGN_POINT)
         ck_assert_msg(fabs(o.margin - off) <= tol, "%s case %d: online margin %.4f, offline "
                       "%.4f", KNAME[ki], n, o.margin, off);
       ck_assert_int_eq(o.n, ne);
