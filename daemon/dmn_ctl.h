@@ -31,6 +31,7 @@
 #include "dmn_grip.h"
 #include "dmn_secondary.h"
 #include "dmn_online.h"
+#include "dmn_margin.h"
 #include "dmn_skill.h"
 #include "dmn_task.h"
 #include "lcmtypes/handeye_skill_request_t.h"
@@ -191,6 +192,7 @@ typedef struct {
   dmn_setpoints_t sps;
   dmn_limit_t lim;
   dmn_history_t hist;            /* the published twists (delay compensation) */
+  dmn_margin_t mg;               /* the live stability margin of the running step */
   dmn_publish_t pub;
   dmn_online_t online;           /* online calibration: refines set.cam between cycles */
 } dmn_ctl_t;
