@@ -22,6 +22,8 @@
 #define CONTACT_SLIP 1e-5    /* (m/s)/N: a held 50 g block creeps about 1 um/s */
 #define REST_MMPS 1.0        /* a finger slower than this along its slider is at rest, */
 #define REST_S 0.05          /* and closed when both have been for this long */
+#define FOLLOW_GAIN 0.1      /* finger 0 follows finger 1 on its slider: this part of the */
+#define FOLLOW_FORCE 2       /* difference a step, with up to this many times the drive's force */
 
 enum { TAG_TABLE = 1, TAG_BLOCK = 2, TAG_FINGER = 3 };   /* geom data: tag * 16 + index */
 
@@ -250,6 +252,7 @@ static void make_gripper(sim_blocks_t *b, const sim_tf_t *T_WG0)
     dJointSetSliderParam(b->slider[f], dParamBounce, 0);
     dJointSetSliderParam(b->slider[f], dParamFMax, g->force_n);
   }
+  dJointSetSliderParam(b->slider[0], dParamFMax, FOLLOW_FORCE * g->force_n);
 }
 
 sim_blocks_t *sim_blocks_create(struct dxWorld *world, const sim_blocks_scene_t *s,
@@ -349,12 +352,17 @@ static void drive_gripper(sim_blocks_t *b, double dt)
   dBodySetLinearVel(b->palm, (b->T_cmd.p[0] - P.p[0]) * MM / dt, (b->T_cmd.p[1] - P.p[1]) * MM / dt,
                     (b->T_cmd.p[2] - P.p[2]) * MM / dt);
   dBodySetAngularVel(b->palm, w[0] / dt, w[1] / dt, w[2] / dt);
+  /* one drive, as a parallel gripper's fingers geared together: finger 1 is driven at the
+   * speed and force limit, finger 0 follows it to the same place on its slider, so the gap
+   * stays centred on G (two drives that each stall on a held block at their force limit would
+   * let the block and both fingers slide sideways together, free) */
   double v = (b->close_cmd ? 1 : -1) * b->g.speed_mmps * MM;
+  double lag = dJointGetSliderPosition(b->slider[1]) - dJointGetSliderPosition(b->slider[0]);
+  dJointSetSliderParam(b->slider[1], dParamVel, v);
+  dJointSetSliderParam(b->slider[0], dParamVel, v + FOLLOW_GAIN * lag / dt);
   bool rest = true;
-  for (int f = 0; f < 2; f++) {
-    dJointSetSliderParam(b->slider[f], dParamVel, v);
+  for (int f = 0; f < 2; f++)
     rest = rest && fabs(dJointGetSliderPositionRate(b->slider[f])) / MM < REST_MMPS;
-  }
   b->rest_s = rest ? b->rest_s + dt : 0;
 }
 
@@ -438,9 +446,10 @@ void sim_blocks_gripper(const sim_blocks_t *b, sim_gripper_state_t *st, sim_tf_t
   st->holding = -1;
   if (T_WG) sim_tf_identity(T_WG);
   if (!b || !b->has_gripper) return;
-  double shut = 0;
-  for (int f = 0; f < 2; f++) shut += dJointGetSliderPosition(b->slider[f]) / MM;
-  st->width_mm = b->g.max_width_mm - shut;
+  double s0 = dJointGetSliderPosition(b->slider[0]) / MM;
+  double s1 = dJointGetSliderPosition(b->slider[1]) / MM;
+  st->width_mm = b->g.max_width_mm - s0 - s1;
+  st->centre_mm = (s0 - s1) / 2;   /* finger 0 closes towards +y, finger 1 towards -y */
   st->close_cmd = b->close_cmd;
   st->closed = b->close_cmd && b->rest_s >= REST_S;
   st->holding = b->holding;

@@ -64,6 +64,8 @@ void sim_gripper_defaults(sim_gripper_params_t *g);
 
 typedef struct {
   double width_mm;       /* the gap between the fingers' inner faces, mm */
+  double centre_mm;      /* the gap's centre on G's y axis, mm: the fingers' drives hold the
+                          * gap, not its centre, so a held block pushed sideways moves them */
   bool close_cmd;        /* the last command: true = close */
   bool closed;           /* commanded closed and the fingers at rest (on a block or shut) */
   int holding;           /* the block both fingers touch while commanded closed, or -1 */

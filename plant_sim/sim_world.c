@@ -458,8 +458,8 @@ static sim_box_t box_at(const sim_tf_t *T, const double c_G[3], const double e_m
   return b;
 }
 
-/* The solid boxes in view: every block and, with a gripper, its fingers (set symmetrically
- * about G at the current width) and its palm. Returns the count. */
+/* The solid boxes in view: every block and, with a gripper, its fingers (where they are on
+ * their slides: the gap's width and centre) and its palm. Returns the count. */
 static int world_boxes(const sim_world_t *w, sim_box_t box[SIM_MAX_BOXES])
 {
   int n = 0, nb = sim_blocks_count(w->blocks);
@@ -477,7 +477,8 @@ static int world_boxes(const sim_world_t *w, sim_box_t box[SIM_MAX_BOXES])
   const sim_gripper_params_t *g = &w->cfg.grip;
   for (int f = 0; f < 2; f++) {
     double side = f ? 1 : -1;
-    double c_G[3] = {0, side * (st.width_mm + g->finger_mm[1]) / 2, g->finger_mm[2] / 2};
+    double c_G[3] = {0, st.centre_mm + side * (st.width_mm + g->finger_mm[1]) / 2,
+                     g->finger_mm[2] / 2};
     box[n++] = box_at(&G, c_G, g->finger_mm, GRIPPER_GREY);
   }
   double palm[3] = {g->finger_mm[0], g->max_width_mm + 2 * g->finger_mm[1], PALM_MM};

@@ -887,10 +887,10 @@ START_TEST(test_world__blocks_and_gripper_leave_the_arm_alone)
   char why[256];
   ck_assert_msg(he_validate_sim_truth(&m, why, sizeof why) == 0, "%s", why);
   ck_assert_int_eq(m.nblocks, 3);
-  ck_assert_str_eq(m.block_names[1], "b");
-  ck_assert_double_eq_tol(m.block_p_mm[1][0], 370, 0.01);   /* resting where the scene puts it */
-  ck_assert_double_eq_tol(m.block_p_mm[1][2], 40, 0.01);
-  ck_assert_double_eq_tol(m.block_q[1][3], sin(-15 * M_PI / 360), 1e-4);
+  ck_assert_str_eq(m.block_names[2], "c");
+  ck_assert_double_eq_tol(m.block_p_mm[2][0], 340, 0.01);   /* resting where the scene puts it */
+  ck_assert_double_eq_tol(m.block_p_mm[2][2], 40, 0.01);
+  ck_assert_double_eq_tol(m.block_q[2][3], sin(25 * M_PI / 360), 1e-4);
   ck_assert(m.gripper_present);
   double d[3];
   sim_v3_sub(m.gripper_p_mm, B.p, d);

@@ -3,10 +3,11 @@
 'tools/handeye demo --task config/tasks/tower.task' in the task's world (config/scenes/tower.ini,
 the parallel gripper, config/scenes/tower-tracker.ini), the cameras off calibration as in the
 demo (camera 1: 21.2 mm, 2.5 deg), the corners placed from SIM_TRUTH as the task file says.
-One run; its outcome from SIM_TRUTH in the demo's log (scoring only): the gripper, moved above
-block a and down onto it by the position skill on the images, closed on a and held it while
-it rose 60 mm; a came down again within 15 mm of where it was, on the table, let go; the other
-blocks did not move; the summary carries the tower's keys."""
+One run; its outcome from SIM_TRUTH in the demo's log and the demo's summary (scoring only): the
+gripper, moved above block a and down onto it by the position skill on the images, closed on a
+and lifted it; carried by the position skill on the fingers' outer corners onto block b, a was
+let go there and stands on b, within PLACE_MM and PLACE_DEG of b's top 5 s after the release;
+blocks b and c did not move."""
 import json
 import math
 import os
@@ -17,6 +18,8 @@ import helpers as H
 
 PORT = 7844
 TASK = os.path.join(H.ROOT, "config", "tasks", "tower.task")
+PLACE_MM = 5.0      # a on b: within this of b's top-face centre (the task places it to ~3 mm)
+PLACE_DEG = 1.0     # and its faces within this of b's
 
 
 def truth_track(log_path):
@@ -40,10 +43,10 @@ def truth_track(log_path):
 
 
 class TowerTask(unittest.TestCase):
-    def test_system__tower_task_picks_block_a_up_and_sets_it_down(self):
+    def test_system__tower_task_stacks_block_a_on_block_b(self):
         d = H.tmpdir("tower")
         r = H.handeye("demo", "--port", str(PORT), "--out", d, "--run-dir", os.path.join(d, "run"),
-                      "--task", TASK, "--from-truth", "--init-objects", "a,gl,gr",
+                      "--task", TASK, "--from-truth", "--init-objects", "a,b,gl,gr",
                       "--task-timeout", "200", timeout=280)
         self.assertEqual(r.returncode, 0, r.stdout[-4000:] + r.stderr[-2000:])
         with open(os.path.join(d, "summary.json")) as f:
@@ -52,28 +55,30 @@ class TowerTask(unittest.TestCase):
         self.assertGreaterEqual(s["camera_offset"]["translation_mm"], 20.0)
         self.assertGreaterEqual(s["camera_offset"]["rotation_deg"], 2.0)
         self.assertEqual(s["acquisition"]["source"], "truth")
-        # the tower's keys: a let go once (its time), b and c never held
+        # the tower's keys: a let go once (its time) on b, b and c never held
         self.assertIsInstance(s["tower_standing"], bool)
         blocks = {b["name"]: b for b in s["blocks"]}
         self.assertEqual(set(blocks), {"a", "b", "c"})
         self.assertGreater(blocks["a"]["seconds"], 5.0)
         self.assertIsNone(blocks["b"]["seconds"])
         self.assertGreaterEqual(s["tower_settled_s"], 5.0)
+        self.assertEqual(blocks["a"]["on"], "b", blocks["a"])
+        self.assertLess(blocks["a"]["placement_error_mm"], PLACE_MM, blocks["a"])
+        self.assertLess(blocks["a"]["placement_error_deg"], PLACE_DEG, blocks["a"])
         first, last, zmax, held = truth_track(os.path.join(d, "demo.lcmlog"))
         self.assertEqual(held, {"a"})
-        ia = first.block_names.index("a")
+        ia, ib = first.block_names.index("a"), first.block_names.index("b")
         z0 = first.block_p_mm[ia][2]
         self.assertGreater(zmax["a"] - z0, 55.0, "a was not lifted with the gripper")
         self.assertEqual(last.gripper_holding, -1)
-        moved = math.dist(first.block_p_mm[ia], last.block_p_mm[ia])
-        self.assertLess(moved, 15.0)
-        self.assertAlmostEqual(last.block_p_mm[ia][2], z0, delta=1.0)   # on the table
+        # on b's top, 5 s after the release (SIM_TRUTH block_p_mm: the bottom-face centre)
+        self.assertAlmostEqual(last.block_p_mm[ia][2], first.block_p_mm[ib][2] + 40.0, delta=0.5)
         for n in ("b", "c"):
             i = first.block_names.index(n)
             self.assertLess(math.dist(first.block_p_mm[i], last.block_p_mm[i]), 0.5, n)
-        print(f"tower: a lifted {zmax['a'] - z0:.1f} mm, set down {moved:.2f} mm from where it "
-              f"was; task {blocks['a']['seconds']:.1f} s to the release, demo "
-              f"{s['wall_time_s']:.1f} s", flush=True)
+        print(f"tower: a on b {blocks['a']['placement_error_mm']:.2f} mm, "
+              f"{blocks['a']['placement_error_deg']:.2f} deg; task {blocks['a']['seconds']:.1f} s "
+              f"to the release, demo {s['wall_time_s']:.1f} s", flush=True)
 
 
 if __name__ == "__main__":
