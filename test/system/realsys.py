@@ -60,6 +60,16 @@ def demo(d, cfg, task_text, *extra, timeout=170):
     return r, s
 
 
+def first_truth(log_path):
+    """The first SIM_TRUTH of an LCM log (the geometry at the start), or None."""
+    import lcm
+    from handeye import sim_truth_t
+    for ev in lcm.EventLog(log_path, "r"):
+        if ev.channel == channels.SIM_TRUTH:
+            return sim_truth_t.decode(ev.data)
+    return None
+
+
 def last_truth(log_path):
     """The last SIM_TRUTH of an LCM log (the arm at rest after DONE)."""
     import lcm

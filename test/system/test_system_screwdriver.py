@@ -12,7 +12,8 @@ import os
 import unittest
 
 import helpers as H
-from hetools import channels, lcmutil, paths, score_screw
+import realsys
+from hetools import paths, score_screw
 
 PORT = 7860  # images on 7861 (config/system.ini: images_port = port + 1)
 TASK = os.path.join(paths.ROOT, "config", "tasks", "screwdriver.task")
@@ -25,15 +26,6 @@ def plate(name, centre, up, right, w, h):
     return {f"{name}.bl": at(-1, -1), f"{name}.br": at(1, -1), f"{name}.tr": at(1, 1),
             f"{name}.tl": at(-1, 1)}
 
-
-def first_truth(log_path):
-    """The first SIM_TRUTH of an LCM log, decoded."""
-    import lcm
-    h = lcmutil.types()
-    for ev in lcm.EventLog(log_path, "r"):
-        if ev.channel == channels.SIM_TRUTH:
-            return h.sim_truth_t.decode(ev.data)
-    return None
 
 
 class Score(unittest.TestCase):
@@ -90,7 +82,7 @@ class Screwdriver(unittest.TestCase):
         self.assertLessEqual(fin["angle_error_deg"], 1.0, fin)
         self.assertIs(fin["inserted"], True, fin)
         # ... from a start far from there: the tip 100 mm from the head, the axes 10 deg apart
-        start = score_screw.final(first_truth(s["log"]))
+        start = score_screw.final(realsys.first_truth(s["log"]))
         self.assertGreater(start["tip_to_head_mm"], 50.0, start)
         self.assertGreater(start["angle_error_deg"], 5.0, start)
         for n, p in s["processes"].items():

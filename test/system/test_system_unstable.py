@@ -74,15 +74,6 @@ class Watcher:
             self.lc.handle_timeout(50)
 
 
-def first_truth(log_path):
-    """The first SIM_TRUTH of an LCM log (the geometry at the start)."""
-    import lcm
-    h = lcmutil.types()
-    for ev in lcm.EventLog(log_path, "r"):
-        if ev.channel == channels.SIM_TRUTH:
-            return h.sim_truth_t.decode(ev.data)
-    return None
-
 
 def run(d, port, cams=None):
     """The pose task on the pose scene (the plant's true cameras from cams), watched: (the
@@ -107,7 +98,7 @@ class Margin(unittest.TestCase):
         cams = cameras_file(d, BUMP_DP_MM, BUMP_ROT_DEG)
         r, s, margins = run(d, PORT, cams)
         st = s["stability"]
-        t0 = first_truth(s["log"])
+        t0 = realsys.first_truth(s["log"])
         off = offline(cams, t0)
         print(f"unstable: stability {st}, offline {off['margin']:.3f}, margins published "
               f"{[round(m, 3) for m in margins]}", flush=True)
@@ -125,7 +116,7 @@ class Margin(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stdout[-3000:] + r.stderr[-2000:])
         self.assertIs(s["completed"], True, s["notes"])
         self.assertIsNone(s["stability"]["stopped"], s["stability"])
-        off = offline(os.path.join(H.ROOT, "config", "cameras.ini"), first_truth(s["log"]))
+        off = offline(os.path.join(H.ROOT, "config", "cameras.ini"), realsys.first_truth(s["log"]))
         self.assertTrue(margins, "no margin published")
         online = sorted(margins)[len(margins) // 2]
         print(f"margin: online median {online:.3f} of {len(margins)} (min {min(margins):.3f}), "
